@@ -1,0 +1,119 @@
+//! Hydrostatics of the hemispherical buoy (flat face up): the submerged body is a
+//! spherical cap of the sphere's lower half, so volume and waterplane change with draft.
+
+use super::error::{HydroError, Result};
+
+/// Volume of a spherical cap of height `d` cut from a sphere of radius `a`:
+/// V = π d² (3a − d) / 3.
+pub fn cap_volume_m3(radius_m: f64, draft_m: f64) -> f64 {
+    let d = draft_m.clamp(0.0, 2.0 * radius_m);
+    std::f64::consts::PI * d * d * (3.0 * radius_m - d) / 3.0
+}
+
+/// Radius of the waterplane circle of a cap of height `d`: r² = d (2a − d).
+pub fn waterplane_radius_m(radius_m: f64, draft_m: f64) -> f64 {
+    let d = draft_m.clamp(0.0, 2.0 * radius_m);
+    (d * (2.0 * radius_m - d)).max(0.0).sqrt()
+}
+
+/// Volume of the hemisphere (the most the buoy can displace before its flat deck floods).
+pub fn hemisphere_volume_m3(radius_m: f64) -> f64 {
+    2.0 / 3.0 * std::f64::consts::PI * radius_m.powi(3)
+}
+
+/// Draft at which a hemisphere of radius `a` (flat face up) displaces `volume_m3`.
+/// Errors when the volume is not positive or exceeds the hemisphere's.
+pub fn draft_for_volume_m(radius_m: f64, volume_m3: f64) -> Result<f64> {
+    if !(radius_m > 0.0 && radius_m.is_finite()) {
+        return Err(HydroError::Parameter(format!(
+            "buoy radius must be positive, got {radius_m} m"
+        )));
+    }
+    let v_max = hemisphere_volume_m3(radius_m);
+    if !(volume_m3 > 0.0) || volume_m3 > v_max {
+        return Err(HydroError::Parameter(format!(
+            "a hemisphere of radius {radius_m} m displaces at most {v_max:.4} m³ \
+             (mass {:.1} kg at 1000 kg/m³); asked to displace {volume_m3:.4} m³",
+            v_max * 1000.0
+        )));
+    }
+    // The cap volume rises monotonically on [0, a]: bisection then Newton polish.
+    let (mut lo, mut hi) = (0.0, radius_m);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if cap_volume_m3(radius_m, mid) < volume_m3 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+        if hi - lo < 1e-15 * radius_m {
+            break;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// Draft of a buoy of `mass_kg` floating freely in water of `density_kg_m3`.
+pub fn draft_for_mass_m(radius_m: f64, mass_kg: f64, density_kg_m3: f64) -> Result<f64> {
+    if !(mass_kg > 0.0 && mass_kg.is_finite()) {
+        return Err(HydroError::Parameter(format!(
+            "buoy mass must be positive, got {mass_kg} kg"
+        )));
+    }
+    if !(density_kg_m3 > 0.0 && density_kg_m3.is_finite()) {
+        return Err(HydroError::Parameter(format!(
+            "water density must be positive, got {density_kg_m3} kg/m³"
+        )));
+    }
+    draft_for_volume_m(radius_m, mass_kg / density_kg_m3)
+}
+
+/// Linear heave stiffness at draft `d`: ρ g π r_wl².
+pub fn linear_heave_stiffness_n_m(
+    radius_m: f64,
+    draft_m: f64,
+    density_kg_m3: f64,
+    gravity_m_s2: f64,
+) -> f64 {
+    let r = waterplane_radius_m(radius_m, draft_m);
+    density_kg_m3 * gravity_m_s2 * std::f64::consts::PI * r * r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn half_sphere_volume_and_waterplane() {
+        let a = 0.6;
+        assert!((cap_volume_m3(a, a) - hemisphere_volume_m3(a)).abs() < 1e-12);
+        assert!((waterplane_radius_m(a, a) - a).abs() < 1e-12);
+    }
+
+    #[test]
+    fn draft_inverts_volume() {
+        for m in [40.0, 78.0, 178.0, 278.0, 400.0] {
+            let d = draft_for_mass_m(0.6, m, 1000.0).unwrap();
+            assert!((cap_volume_m3(0.6, d) * 1000.0 - m).abs() < 1e-9, "{m}");
+            assert!(d > 0.0 && d < 0.6);
+        }
+    }
+
+    #[test]
+    fn sinking_mass_is_an_error() {
+        let err = draft_for_mass_m(0.6, 460.0, 1000.0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("displaces at most"), "{err}");
+        assert!(draft_for_mass_m(0.6, -1.0, 1000.0).is_err());
+    }
+
+    #[test]
+    fn stiffness_is_derivative_of_buoyancy() {
+        // dV/dd = π r_wl²: the linear stiffness is the slope of ρ g V(d).
+        let (a, d, h) = (0.6, 0.3, 1e-6);
+        let slope = (cap_volume_m3(a, d + h) - cap_volume_m3(a, d - h)) / (2.0 * h) * 1000.0 * 9.81;
+        let k = linear_heave_stiffness_n_m(a, d, 1000.0, 9.81);
+        assert!((slope - k).abs() / k < 1e-8);
+    }
+}

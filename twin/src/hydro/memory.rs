@@ -1,0 +1,539 @@
+//! Radiation memory: the impulse-response function K(t), its direct convolution, and a
+//! state-space approximation for time-domain models.
+//!
+//! Cummins: F_r(t) = −A(∞)·ẍ − ∫₀^t K(τ)·ẋ(t−τ) dτ with
+//! K(t) = (2/π)∫₀^∞ B(ω) cos(ωt) dω, and in the frequency domain
+//! K̂(ω) = ∫₀^∞ K(t) e^{−iωt} dt = B(ω) + iω(A(ω) − A(∞)).
+//!
+//! **Tail treatment.** B(ω) is taken as the piecewise-linear interpolant of the table, with
+//! B(0) = 0 below the first frequency (radiation damping vanishes at zero frequency in
+//! deep and in finite water) and, above the last frequency ω_N, the power-law tail
+//! B(ω) = B(ω_N)·(ω_N/ω)^p out to 100·ω_N, with p the log-log slope of the last tenth of
+//! the table clamped to [2, 12] (4 when that slope cannot be measured).
+//! Each linear segment is integrated against cos(ωt) exactly, so K has no aliasing from
+//! the frequency spacing; `KernelReport::tail_fraction` reports the share of ∫B dω that
+//! the tail carries, an upper bound on the relative error of K(0) from the tail.
+//!
+//! **State space.** K is sampled at Δt, the samples realised as a discrete system by
+//! Kung's SVD of their Hankel matrix (eigensystem realisation), and mapped to continuous
+//! time with the bilinear transform. The order is the smallest that brings the relative
+//! RMS misfit of both B(ω) and A(ω) − A(∞) over the table's band below the tolerance,
+//! among stable realisations with no pole faster than 10·ω_N.
+
+use nalgebra::{Complex, DMatrix, DVector};
+
+use super::database::{Dof, HydroDatabase};
+
+/// Exponent of the high-frequency tail B ∝ ω^(−p) when the table does not give one.
+pub const DEFAULT_TAIL_EXPONENT: f64 = 4.0;
+/// How far (in multiples of the last frequency) the tail is integrated.
+pub const TAIL_EXTENT: f64 = 100.0;
+/// Points of the tail's geometric grid.
+const TAIL_POINTS: usize = 160;
+
+/// The tail exponent p of B ∝ ω^(−p), from the log-log slope of the last tenth of the table.
+pub fn tail_exponent(omega: &[f64], b: &[f64]) -> f64 {
+    let n = omega.len();
+    if n < 4 {
+        return DEFAULT_TAIL_EXPONENT;
+    }
+    let k0 = n - (n / 10).max(2) - 1;
+    let (w0, w1, b0, b1) = (omega[k0], omega[n - 1], b[k0], b[n - 1]);
+    if !(b0 > 0.0 && b1 > 0.0 && w1 > w0 && w0 > 0.0) {
+        return DEFAULT_TAIL_EXPONENT;
+    }
+    let p = -(b1 / b0).ln() / (w1 / w0).ln();
+    if p.is_finite() {
+        p.clamp(2.0, 12.0)
+    } else {
+        DEFAULT_TAIL_EXPONENT
+    }
+}
+
+/// B(ω) on the extended grid the kernel integrates: 0 at ω = 0, the table, the tail.
+fn extended_damping(omega: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut w = Vec::with_capacity(omega.len() + 64);
+    let mut v = Vec::with_capacity(omega.len() + 64);
+    if omega.first().is_some_and(|&w0| w0 > 0.0) {
+        w.push(0.0);
+        v.push(0.0);
+    }
+    w.extend_from_slice(omega);
+    v.extend_from_slice(b);
+    if let (Some(&wn), Some(&bn)) = (omega.last(), b.last()) {
+        let p = tail_exponent(omega, b);
+        let ratio = TAIL_EXTENT.powf(1.0 / TAIL_POINTS as f64);
+        let mut x = wn;
+        for _ in 0..TAIL_POINTS {
+            x *= ratio;
+            w.push(x);
+            v.push(bn * (wn / x).powf(p));
+        }
+    }
+    (w, v)
+}
+
+/// ∫ over one segment [w0, w1] of the linear interpolant (b0 → b1) times cos(ωt).
+fn segment_cos_integral(w0: f64, w1: f64, b0: f64, b1: f64, t: f64) -> f64 {
+    let h = w1 - w0;
+    if h <= 0.0 {
+        return 0.0;
+    }
+    if t * h < 1e-4 {
+        // Short segment or small t: Simpson on the product (exact to O((th)^4)).
+        let wm = 0.5 * (w0 + w1);
+        let bm = 0.5 * (b0 + b1);
+        return h / 6.0 * (b0 * (w0 * t).cos() + 4.0 * bm * (wm * t).cos() + b1 * (w1 * t).cos());
+    }
+    let s = (b1 - b0) / h;
+    // ∫ b cos = b sin(ωt)/t + s cos(ωt)/t²
+    (b1 * (w1 * t).sin() - b0 * (w0 * t).sin()) / t
+        + s * ((w1 * t).cos() - (w0 * t).cos()) / (t * t)
+}
+
+/// K(t) at the given times from the damping table of one mode.
+pub fn impulse_response(omega_rad_s: &[f64], damping: &[f64], times_s: &[f64]) -> Vec<f64> {
+    let (w, b) = extended_damping(omega_rad_s, damping);
+    times_s
+        .iter()
+        .map(|&t| {
+            let mut acc = 0.0;
+            for k in 0..w.len() - 1 {
+                acc += segment_cos_integral(w[k], w[k + 1], b[k], b[k + 1], t);
+            }
+            acc * 2.0 / std::f64::consts::PI
+        })
+        .collect()
+}
+
+/// Share of ∫B dω carried by the high-frequency tail.
+pub fn tail_fraction(omega_rad_s: &[f64], damping: &[f64]) -> f64 {
+    let (w, b) = extended_damping(omega_rad_s, damping);
+    let n_table = w.len() - TAIL_POINTS;
+    let mut total = 0.0;
+    let mut tail = 0.0;
+    for k in 0..w.len() - 1 {
+        let seg = 0.5 * (b[k] + b[k + 1]) * (w[k + 1] - w[k]);
+        total += seg.abs();
+        if k + 1 >= n_table {
+            tail += seg.abs();
+        }
+    }
+    if total > 0.0 {
+        tail / total
+    } else {
+        0.0
+    }
+}
+
+/// A sampled radiation kernel of one mode.
+#[derive(Debug, Clone)]
+pub struct Kernel {
+    /// Sample spacing.
+    pub dt_s: f64,
+    /// K(k·dt), k = 0…
+    pub values: Vec<f64>,
+}
+
+/// Chooses how long K must be sampled: up to where its envelope has fallen below 10⁻⁴ of
+/// its peak (with margin), at most π/Δω_min (the resolution the table supports).
+pub fn kernel_for(omega_rad_s: &[f64], damping: &[f64], dt_s: f64) -> Kernel {
+    let dw_min = omega_rad_s
+        .windows(2)
+        .map(|p| p[1] - p[0])
+        .fold(f64::INFINITY, f64::min)
+        .max(1e-6);
+    let t_cap = (std::f64::consts::PI / dw_min).min(200.0);
+    let n_cap = ((t_cap / dt_s).ceil() as usize).max(16);
+    let times: Vec<f64> = (0..=n_cap).map(|k| k as f64 * dt_s).collect();
+    let values = impulse_response(omega_rad_s, damping, &times);
+    let peak = values.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    // Last sample whose magnitude exceeds 1e-4 of the peak.
+    let last = values
+        .iter()
+        .rposition(|v| v.abs() > 1e-4 * peak)
+        .unwrap_or(0);
+    let keep = ((last as f64 * 1.2) as usize + 8).min(values.len());
+    Kernel {
+        dt_s,
+        values: values[..keep].to_vec(),
+    }
+}
+
+/// A continuous-time state-space model of the radiation convolution of one mode:
+/// ż = A z + B ẋ, μ = C z, with μ ≈ ∫₀^t K(τ) ẋ(t−τ) dτ.
+#[derive(Debug, Clone)]
+pub struct StateSpace {
+    /// A (order × order).
+    pub a: DMatrix<f64>,
+    /// B (order).
+    pub b: DVector<f64>,
+    /// C (order).
+    pub c: DVector<f64>,
+}
+
+impl StateSpace {
+    /// Model order.
+    pub fn order(&self) -> usize {
+        self.b.len()
+    }
+
+    /// K̂(ω) = C (iωI − A)⁻¹ B.
+    pub fn frequency_response(&self, omega_rad_s: f64) -> Complex<f64> {
+        let n = self.order();
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let diag = if i == j {
+                Complex::new(0.0, omega_rad_s)
+            } else {
+                Complex::new(0.0, 0.0)
+            };
+            diag - Complex::new(self.a[(i, j)], 0.0)
+        });
+        let rhs = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(self.b[i], 0.0));
+        match m.lu().solve(&rhs) {
+            Some(x) => x.iter().zip(self.c.iter()).map(|(xi, ci)| xi * *ci).sum(),
+            None => Complex::new(f64::NAN, f64::NAN),
+        }
+    }
+
+    /// dz/dt for the state z and the body velocity.
+    pub fn derivative(&self, z: &DVector<f64>, velocity: f64) -> DVector<f64> {
+        &self.a * z + &self.b * velocity
+    }
+
+    /// The radiation memory force μ = C z (the force on the body is −μ).
+    pub fn output(&self, z: &DVector<f64>) -> f64 {
+        self.c.dot(z)
+    }
+
+    /// Poles (eigenvalues of A).
+    pub fn poles(&self) -> Vec<Complex<f64>> {
+        self.a.complex_eigenvalues().iter().copied().collect()
+    }
+}
+
+/// Relative RMS misfits of a state-space model against the table over its band.
+#[derive(Debug, Clone, Copy)]
+pub struct FitError {
+    /// ‖B̂ − B‖₂ / ‖B‖₂.
+    pub damping: f64,
+    /// ‖Â − (A − A∞)‖₂ / ‖A − A∞‖₂.
+    pub added_mass: f64,
+}
+
+impl FitError {
+    /// The larger of the two.
+    pub fn worst(&self) -> f64 {
+        self.damping.max(self.added_mass)
+    }
+}
+
+/// The result of fitting one mode.
+#[derive(Debug, Clone)]
+pub struct RadiationFit {
+    /// The chosen model.
+    pub state_space: StateSpace,
+    /// Its misfit.
+    pub error: FitError,
+    /// Whether it meets the tolerance asked for.
+    pub meets_tolerance: bool,
+    /// The sampled kernel the model was realised from.
+    pub kernel: Kernel,
+    /// Share of ∫B dω in the extrapolated tail.
+    pub tail_fraction: f64,
+}
+
+/// Misfit of a model against the table.
+pub fn fit_error(
+    ss: &StateSpace,
+    omega_rad_s: &[f64],
+    damping: &[f64],
+    added_mass: &[f64],
+    added_mass_inf: f64,
+) -> FitError {
+    let (mut eb, mut nb, mut ea, mut na) = (0.0, 0.0, 0.0, 0.0);
+    for ((&w, &b), &a) in omega_rad_s.iter().zip(damping).zip(added_mass) {
+        if w <= 0.0 {
+            continue;
+        }
+        let k = ss.frequency_response(w);
+        let a_fit = k.im / w;
+        let a_ref = a - added_mass_inf;
+        eb += (k.re - b).powi(2);
+        nb += b * b;
+        ea += (a_fit - a_ref).powi(2);
+        na += a_ref * a_ref;
+    }
+    let rel = |e: f64, n: f64| {
+        if n > 0.0 {
+            (e / n).sqrt()
+        } else if e > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        }
+    };
+    let out = FitError {
+        damping: rel(eb, nb),
+        added_mass: rel(ea, na),
+    };
+    if out.damping.is_nan() || out.added_mass.is_nan() {
+        FitError {
+            damping: f64::INFINITY,
+            added_mass: f64::INFINITY,
+        }
+    } else {
+        out
+    }
+}
+
+/// Largest order tried.
+pub const MAX_ORDER: usize = 20;
+/// Default tolerance on the relative RMS misfit.
+pub const DEFAULT_TOLERANCE: f64 = 0.02;
+/// Largest Hankel dimension (the kernel is resampled to fit).
+const MAX_HANKEL: usize = 300;
+
+/// Fits a state-space model to one mode of a database.
+pub fn fit_mode(db: &HydroDatabase, dof: Dof, tolerance: f64) -> RadiationFit {
+    let i = dof as usize;
+    let b = db.damping_of(dof);
+    let a = db.added_mass_of(dof);
+    fit(
+        &db.omega_rad_s,
+        &b,
+        &a,
+        db.added_mass_inf[(i, i)],
+        tolerance,
+    )
+}
+
+/// Fits a state-space model to a damping / added-mass table.
+pub fn fit(
+    omega_rad_s: &[f64],
+    damping: &[f64],
+    added_mass: &[f64],
+    added_mass_inf: f64,
+    tolerance: f64,
+) -> RadiationFit {
+    let w_max = omega_rad_s.last().copied().unwrap_or(1.0);
+    let tail = tail_fraction(omega_rad_s, damping);
+    // Sampling: fine enough that the bilinear warp is < 1 % at the top of the band…
+    let mut dt = 0.2 / w_max;
+    let mut kernel = kernel_for(omega_rad_s, damping, dt);
+    // …but coarse enough that the Hankel matrix stays small.
+    if kernel.values.len() > 2 * MAX_HANKEL + 2 {
+        let factor = (kernel.values.len() as f64 / (2 * MAX_HANKEL + 2) as f64).ceil();
+        dt *= factor;
+        kernel = kernel_for(omega_rad_s, damping, dt);
+    }
+    let h: Vec<f64> = kernel.values.iter().map(|k| k * dt).collect();
+    let n = ((h.len() - 2) / 2).clamp(1, MAX_HANKEL);
+    let hankel = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 1).copied().unwrap_or(0.0));
+    let shifted = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 2).copied().unwrap_or(0.0));
+    let svd = hankel.svd(true, true);
+    let empty = StateSpace {
+        a: DMatrix::from_element(1, 1, -1.0),
+        b: DVector::zeros(1),
+        c: DVector::zeros(1),
+    };
+    let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
+        return RadiationFit {
+            error: fit_error(&empty, omega_rad_s, damping, added_mass, added_mass_inf),
+            state_space: empty,
+            meets_tolerance: false,
+            kernel,
+            tail_fraction: tail,
+        };
+    };
+    let sigma = svd.singular_values;
+    let mut best: Option<(StateSpace, FitError)> = None;
+    let max_order = MAX_ORDER.min(n);
+    for order in 1..=max_order {
+        if sigma[order - 1] <= sigma[0] * 1e-13 {
+            break;
+        }
+        let Some(ss) = realise(&u, &v_t, &sigma, &shifted, order, dt) else {
+            continue;
+        };
+        let poles = ss.poles();
+        let stable = poles
+            .iter()
+            .all(|p| p.re < 0.0 && p.norm() < 10.0 * w_max && p.re.is_finite());
+        if !stable {
+            continue;
+        }
+        let err = fit_error(&ss, omega_rad_s, damping, added_mass, added_mass_inf);
+        let better = best.as_ref().is_none_or(|(_, e)| err.worst() < e.worst());
+        if err.worst() <= tolerance {
+            return RadiationFit {
+                state_space: ss,
+                error: err,
+                meets_tolerance: true,
+                kernel,
+                tail_fraction: tail,
+            };
+        }
+        if better {
+            best = Some((ss, err));
+        }
+    }
+    let (state_space, error) = match best {
+        Some(b) => b,
+        None => {
+            let e = fit_error(&empty, omega_rad_s, damping, added_mass, added_mass_inf);
+            (empty, e)
+        }
+    };
+    RadiationFit {
+        state_space,
+        error,
+        meets_tolerance: false,
+        kernel,
+        tail_fraction: tail,
+    }
+}
+
+/// Kung's realisation of order `r` and its bilinear map to continuous time.
+fn realise(
+    u: &DMatrix<f64>,
+    v_t: &DMatrix<f64>,
+    sigma: &DVector<f64>,
+    shifted: &DMatrix<f64>,
+    r: usize,
+    dt: f64,
+) -> Option<StateSpace> {
+    let s_inv_sqrt =
+        DMatrix::<f64>::from_diagonal(&DVector::from_fn(r, |i, _| 1.0 / sigma[i].sqrt()));
+    let s_sqrt = DMatrix::<f64>::from_diagonal(&DVector::from_fn(r, |i, _| sigma[i].sqrt()));
+    let u_r = u.columns(0, r);
+    let v_r = v_t.rows(0, r).transpose();
+    let ad = &s_inv_sqrt * u_r.transpose() * shifted * &v_r * &s_inv_sqrt;
+    let ob = u_r * &s_sqrt; // n × r
+    let ct = &s_sqrt * v_r.transpose(); // r × n
+    let bd = ct.column(0).into_owned();
+    let cd = ob.row(0).transpose().into_owned();
+    // Bilinear (Tustin) map: A = (2/T)(Ad+I)⁻¹(Ad−I), B = (2/T)(Ad+I)⁻¹Bd, C = 2(Ad+I)⁻ᵀCd.
+    let eye = DMatrix::<f64>::identity(r, r);
+    let m_inv = (&ad + &eye).try_inverse()?;
+    let a = (&m_inv * (&ad - &eye)) * (2.0 / dt);
+    let b = (&m_inv * bd) * (2.0 / dt);
+    let c = (m_inv.transpose() * cd) * 2.0;
+    if a.iter()
+        .chain(b.iter())
+        .chain(c.iter())
+        .any(|x| !x.is_finite())
+    {
+        return None;
+    }
+    Some(StateSpace { a, b, c })
+}
+
+/// Estimates A(∞) of one mode from Ogilvie's relation
+/// A(∞) = A(ω) + (1/ω)∫₀^∞ K(t) sin(ωt) dt, averaged over the upper half of the table.
+pub fn estimate_added_mass_inf(db: &HydroDatabase, dof: Dof) -> f64 {
+    let b = db.damping_of(dof);
+    let a = db.added_mass_of(dof);
+    let w = &db.omega_rad_s;
+    let dt = 0.2 / db.omega_max().max(1e-3);
+    let kernel = kernel_for(w, &b, dt);
+    let start = w.len() / 2;
+    let mut acc = 0.0;
+    let mut count = 0.0;
+    for k in start..w.len() {
+        let om = w[k];
+        let s: f64 = kernel
+            .values
+            .iter()
+            .enumerate()
+            .map(|(j, kv)| {
+                let t = j as f64 * dt;
+                let wt = if j == 0 || j + 1 == kernel.values.len() {
+                    0.5
+                } else {
+                    1.0
+                };
+                wt * kv * (om * t).sin()
+            })
+            .sum::<f64>()
+            * dt;
+        acc += a[k] + s / om;
+        count += 1.0;
+    }
+    if count > 0.0 {
+        acc / count
+    } else {
+        a.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// The radiation memory integral by direct convolution of the sampled kernel with the
+/// velocity history (trapezoid rule), the reference the state-space model is checked
+/// against. Velocities must be pushed at the kernel's spacing.
+#[derive(Debug, Clone)]
+pub struct Convolution {
+    kernel: Kernel,
+    history: std::collections::VecDeque<f64>,
+}
+
+impl Convolution {
+    /// A convolution with no history (the body was at rest).
+    pub fn new(kernel: Kernel) -> Self {
+        let cap = kernel.values.len();
+        Self {
+            kernel,
+            history: std::collections::VecDeque::with_capacity(cap),
+        }
+    }
+
+    /// Pushes the velocity at the next sample time and returns μ = ∫₀^t K(τ) ẋ(t−τ) dτ.
+    pub fn push(&mut self, velocity: f64) -> f64 {
+        if self.history.len() == self.kernel.values.len() {
+            self.history.pop_back();
+        }
+        self.history.push_front(velocity);
+        let n = self.history.len();
+        let mut acc = 0.0;
+        for (j, v) in self.history.iter().enumerate() {
+            let w = if j == 0 || j + 1 == n { 0.5 } else { 1.0 };
+            acc += w * self.kernel.values[j] * v;
+        }
+        acc * self.kernel.dt_s
+    }
+}
+
+/// A(ω) − A(∞) implied by a sampled kernel: −(1/ω)∫₀^∞ K(t) sin(ωt) dt (trapezoid).
+pub fn kernel_added_mass(kernel: &Kernel, omega_rad_s: f64) -> f64 {
+    let n = kernel.values.len();
+    let s: f64 = kernel
+        .values
+        .iter()
+        .enumerate()
+        .map(|(j, kv)| {
+            let w = if j == 0 || j + 1 == n { 0.5 } else { 1.0 };
+            w * kv * (omega_rad_s * j as f64 * kernel.dt_s).sin()
+        })
+        .sum::<f64>()
+        * kernel.dt_s;
+    -s / omega_rad_s
+}
+
+/// How well the table's A(ω) − A(∞) agrees with its own B(ω) through the kernel
+/// (Kramers–Kronig): the relative RMS difference over the band. No state-space model can
+/// fit A better than this, so it bounds what the fit error can reach.
+pub fn kernel_consistency(db: &HydroDatabase, dof: Dof, kernel: &Kernel) -> f64 {
+    let i = dof as usize;
+    let a = db.added_mass_of(dof);
+    let (mut e, mut n) = (0.0, 0.0);
+    for (&w, &ak) in db.omega_rad_s.iter().zip(&a) {
+        let want = ak - db.added_mass_inf[(i, i)];
+        let got = kernel_added_mass(kernel, w);
+        e += (got - want).powi(2);
+        n += want * want;
+    }
+    if n > 0.0 {
+        (e / n).sqrt()
+    } else {
+        0.0
+    }
+}
