@@ -1,1 +1,5 @@
-fn main() {}
+//! `wec`: the command-line front end of wec-twin.
+
+fn main() -> std::process::ExitCode {
+    wec::cli::main()
+}

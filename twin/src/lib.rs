@@ -2,3 +2,5 @@
 //! power take-off. No rendering, no video, no command line here.
 
 pub mod hydro;
+pub mod scenario;
+pub mod waves;

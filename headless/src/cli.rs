@@ -1,0 +1,80 @@
+//! Argument parsing and dispatch.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{CliError, CliResult};
+
+/// wec-twin: a digital twin of a wave energy converter with a mechanical power take-off.
+#[derive(Debug, Parser)]
+#[command(name = "wec", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Hydrodynamic databases.
+    Hydro {
+        #[command(subcommand)]
+        command: HydroCommand,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum HydroCommand {
+    /// Print the coefficients of a database at one frequency as JSON.
+    Inspect {
+        /// A WAMIT file root (ROOT.1, ROOT.3, ROOT.hst), a WAMIT .out report, or a folder of
+        /// generated databases (resolved by the buoy's draft).
+        path: PathBuf,
+        /// Wave frequency in rad/s.
+        #[arg(long = "omega")]
+        omega_rad_s: Option<f64>,
+        /// Override a parameter: buoy.radius_m, buoy.mass_kg, water.density_kg_m3,
+        /// water.depth_m (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+}
+
+/// Runs the command line and maps the outcome to an exit code.
+pub fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn run(cli: Cli) -> CliResult<()> {
+    match cli.command {
+        Command::Hydro {
+            command:
+                HydroCommand::Inspect {
+                    path,
+                    omega_rad_s,
+                    set,
+                },
+        } => {
+            let json = crate::hydro_cmd::inspect(&path, omega_rad_s, &set)?;
+            let text = serde_json::to_string_pretty(&json)
+                .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
+            println!("{text}");
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! Errors of the command line and their exit codes.
+
+use std::fmt;
+
+/// A failed command: bad input (exit 2) or anything else (exit 1).
+#[derive(Debug)]
+pub enum CliError {
+    /// The user's input is wrong: a file, a key, a value. Exit code 2.
+    BadInput(String),
+    /// Something failed that the input does not explain. Exit code 1.
+    Failed(String),
+}
+
+impl CliError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            CliError::BadInput(_) => 2,
+            CliError::Failed(_) => 1,
+        }
+    }
+
+    /// Bad input with a message.
+    pub fn bad(message: impl Into<String>) -> Self {
+        CliError::BadInput(message.into())
+    }
+}
+
+impl fmt::Display for CliError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            CliError::BadInput(m) | CliError::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
+impl From<twin::hydro::HydroError> for CliError {
+    fn from(e: twin::hydro::HydroError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+/// Result of a command.
+pub type CliResult<T> = Result<T, CliError>;
