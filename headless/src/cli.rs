@@ -17,6 +17,20 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    /// Run a scenario: writes DIR/summary.json and DIR/timeseries.csv.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Which model.
+        #[arg(long, value_enum, default_value = "lumped")]
+        model: crate::run_cmd::ModelKind,
+        /// Override a scenario key, e.g. --set pto.load_coefficient=0.2 (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
@@ -62,6 +76,12 @@ pub fn main() -> ExitCode {
 
 fn run(cli: Cli) -> CliResult<()> {
     match cli.command {
+        Command::Run {
+            scenario,
+            model,
+            set,
+            out,
+        } => crate::run_cmd::run(&scenario, model, &set, out),
         Command::Hydro {
             command:
                 HydroCommand::Inspect {

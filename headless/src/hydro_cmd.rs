@@ -108,6 +108,7 @@ fn mode_report(db: &HydroDatabase, dof: Dof, omega_rad_s: f64) -> CliResult<Valu
         "excitation_phase_rad": c.excitation.arg(),
         "added_mass_inf_kg": db.added_mass_inf[(i, i)],
         "added_mass_inf_estimated": db.added_mass_inf_estimated,
+        "added_mass_inf_time_domain_kg": fit.added_mass_inf_time_domain,
         "state_space_order": fit.state_space.order(),
         "state_space_fit_error": fit.error.worst(),
         "state_space_fit_error_damping": fit.error.damping,

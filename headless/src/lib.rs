@@ -4,3 +4,4 @@
 pub mod cli;
 pub mod error;
 pub mod hydro_cmd;
+pub mod run_cmd;

@@ -1,6 +1,10 @@
 //! wec-twin core: the physics of a heaving-buoy wave energy converter with a mechanical
 //! power take-off. No rendering, no video, no command line here.
 
+pub mod energy;
 pub mod hydro;
+pub mod lumped;
+pub mod pto;
+pub mod run;
 pub mod scenario;
 pub mod waves;

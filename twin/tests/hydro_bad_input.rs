@@ -1,6 +1,8 @@
 //! Bad hydrodynamic input gives an error that names the file, the line and what was
 //! expected; nothing panics.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use std::path::{Path, PathBuf};
 
 use twin::hydro::{load, Dimensions, HydroError};

@@ -1,6 +1,8 @@
 //! The WAMIT readers against real WAMIT reports: values read off the files by hand, the
 //! non-dimensionalisation undone, and the deep-water sphere against Hulme (1982).
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common_paths;
 
 use common_paths::{hulme_rows, reference};

@@ -2,6 +2,8 @@
 //! state-space realisation of an exactly rational kernel, and the state-space force
 //! against the direct convolution and the frequency-domain coefficients.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 mod common_paths;
 
 use nalgebra::{Complex, DVector};
@@ -87,7 +89,7 @@ fn memory_force_matches_frequency_domain_in_steady_state() {
         let t = k as f64 * dt;
         let v = omega * (omega * t).cos(); // x = sin ωt, X = 1 m
         let mu_conv = conv.push(v);
-        let mu_ss = ss.output(&z);
+        let mu_ss = ss.output(&z, v);
         // Exact steady state: V = ω (phasor of cos), μ = Re(K̂ ω e^{iωt}).
         let exact = (khat * Complex::new(omega, 0.0) * Complex::from_polar(1.0, omega * t)).re;
         if t > 40.0 {

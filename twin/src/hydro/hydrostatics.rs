@@ -32,9 +32,8 @@ pub fn draft_for_volume_m(radius_m: f64, volume_m3: f64) -> Result<f64> {
     let v_max = hemisphere_volume_m3(radius_m);
     if !(volume_m3 > 0.0) || volume_m3 > v_max {
         return Err(HydroError::Parameter(format!(
-            "a hemisphere of radius {radius_m} m displaces at most {v_max:.4} m³ \
-             (mass {:.1} kg at 1000 kg/m³); asked to displace {volume_m3:.4} m³",
-            v_max * 1000.0
+            "a hemisphere of radius {radius_m} m displaces at most {v_max:.4} m³; \
+             asked to displace {volume_m3:.4} m³"
         )));
     }
     // The cap volume rises monotonically on [0, a]: bisection then Newton polish.
@@ -65,7 +64,13 @@ pub fn draft_for_mass_m(radius_m: f64, mass_kg: f64, density_kg_m3: f64) -> Resu
             "water density must be positive, got {density_kg_m3} kg/m³"
         )));
     }
-    draft_for_volume_m(radius_m, mass_kg / density_kg_m3)
+    draft_for_volume_m(radius_m, mass_kg / density_kg_m3).map_err(|_| {
+        HydroError::Parameter(format!(
+            "a buoy of {mass_kg} kg sinks: a hemisphere of radius {radius_m} m floats at most \
+             {:.1} kg in water of {density_kg_m3} kg/m³",
+            hemisphere_volume_m3(radius_m) * density_kg_m3
+        ))
+    })
 }
 
 /// Linear heave stiffness at draft `d`: ρ g π r_wl².
@@ -104,7 +109,7 @@ mod tests {
         let err = draft_for_mass_m(0.6, 460.0, 1000.0)
             .unwrap_err()
             .to_string();
-        assert!(err.contains("displaces at most"), "{err}");
+        assert!(err.contains("floats at most"), "{err}");
         assert!(draft_for_mass_m(0.6, -1.0, 1000.0).is_err());
     }
 

@@ -8,17 +8,24 @@
 //! **Tail treatment.** B(ω) is taken as the piecewise-linear interpolant of the table, with
 //! B(0) = 0 below the first frequency (radiation damping vanishes at zero frequency in
 //! deep and in finite water) and, above the last frequency ω_N, the power-law tail
-//! B(ω) = B(ω_N)·(ω_N/ω)^p out to 100·ω_N, with p the log-log slope of the last tenth of
-//! the table clamped to [2, 12] (4 when that slope cannot be measured).
-//! Each linear segment is integrated against cos(ωt) exactly, so K has no aliasing from
-//! the frequency spacing; `KernelReport::tail_fraction` reports the share of ∫B dω that
-//! the tail carries, an upper bound on the relative error of K(0) from the tail.
+//! B(ω) = B(ω_N)·(ω_N/ω)^p, p the log-log slope of the last tenth of the table clamped to
+//! [1.2, 12] (4 when it cannot be measured), tapered by a half cosine from 5·ω_N to zero at
+//! 10·ω_N. Each linear segment is integrated against cos(ωt) exactly, so K has no aliasing
+//! from the frequency spacing. `RadiationFit::tail_fraction` is the share of ∫B dω that
+//! the tail carries. Surface-piercing bodies with a shallow draft (the tank buoy) radiate
+//! heave waves well above any affordable BEM band, so that share can be large; it only
+//! changes K at times shorter than ~1/ω_N, and its effect on the band, a slowly varying
+//! added mass, is absorbed by fitting the time-domain A(∞) (below).
 //!
 //! **State space.** K is sampled at Δt, the samples realised as a discrete system by
 //! Kung's SVD of their Hankel matrix (eigensystem realisation), and mapped to continuous
-//! time with the bilinear transform. The order is the smallest that brings the relative
-//! RMS misfit of both B(ω) and A(ω) − A(∞) over the table's band below the tolerance,
-//! among stable realisations with no pole faster than 10·ω_N.
+//! time with the bilinear transform. For each candidate order the time-domain
+//! infinite-frequency added mass A_td(∞) is the least-squares constant that makes
+//! A_td(∞) + Im K̂_ss(ω)/ω match the table's A(ω) over the band (the BEM A(∞) is kept and
+//! reported beside it). The order is the smallest that brings the relative RMS misfit of
+//! both B(ω) and A(ω) over the band below the tolerance (misfits are normalised by the
+//! RMS of B and of A(ω) − A_BEM(∞)), among stable realisations with no pole faster than
+//! 10·ω_N.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
@@ -27,9 +34,11 @@ use super::database::{Dof, HydroDatabase};
 /// Exponent of the high-frequency tail B ∝ ω^(−p) when the table does not give one.
 pub const DEFAULT_TAIL_EXPONENT: f64 = 4.0;
 /// How far (in multiples of the last frequency) the tail is integrated.
-pub const TAIL_EXTENT: f64 = 100.0;
+pub const TAIL_EXTENT: f64 = 10.0;
+/// Where (in multiples of the last frequency) the tail's taper starts.
+pub const TAIL_TAPER_START: f64 = 5.0;
 /// Points of the tail's geometric grid.
-const TAIL_POINTS: usize = 160;
+const TAIL_POINTS: usize = 120;
 
 /// The tail exponent p of B ∝ ω^(−p), from the log-log slope of the last tenth of the table.
 pub fn tail_exponent(omega: &[f64], b: &[f64]) -> f64 {
@@ -44,7 +53,7 @@ pub fn tail_exponent(omega: &[f64], b: &[f64]) -> f64 {
     }
     let p = -(b1 / b0).ln() / (w1 / w0).ln();
     if p.is_finite() {
-        p.clamp(2.0, 12.0)
+        p.clamp(1.2, 12.0)
     } else {
         DEFAULT_TAIL_EXPONENT
     }
@@ -67,7 +76,13 @@ fn extended_damping(omega: &[f64], b: &[f64]) -> (Vec<f64>, Vec<f64>) {
         for _ in 0..TAIL_POINTS {
             x *= ratio;
             w.push(x);
-            v.push(bn * (wn / x).powf(p));
+            let taper = if x <= TAIL_TAPER_START * wn {
+                1.0
+            } else {
+                let u = (x / wn - TAIL_TAPER_START) / (TAIL_EXTENT - TAIL_TAPER_START);
+                0.5 * (1.0 + (std::f64::consts::PI * u.min(1.0)).cos())
+            };
+            v.push(bn * (wn / x).powf(p) * taper);
         }
     }
     (w, v)
@@ -161,7 +176,9 @@ pub fn kernel_for(omega_rad_s: &[f64], damping: &[f64], dt_s: f64) -> Kernel {
 }
 
 /// A continuous-time state-space model of the radiation convolution of one mode:
-/// ż = A z + B ẋ, μ = C z, with μ ≈ ∫₀^t K(τ) ẋ(t−τ) dτ.
+/// ż = A z + B ẋ, μ = C z + D ẋ, with μ ≈ ∫₀^t K(τ) ẋ(t−τ) dτ. D ≥ 0 stands for the part of
+/// K narrower than the sampling (the high-frequency tail: K_fast ≈ 2D·δ(t)), fitted
+/// with A_td(∞) over the band.
 #[derive(Debug, Clone)]
 pub struct StateSpace {
     /// A (order × order).
@@ -170,6 +187,8 @@ pub struct StateSpace {
     pub b: DVector<f64>,
     /// C (order).
     pub c: DVector<f64>,
+    /// D, instantaneous damping (N·s/m), ≥ 0.
+    pub d: f64,
 }
 
 impl StateSpace {
@@ -178,8 +197,13 @@ impl StateSpace {
         self.b.len()
     }
 
-    /// K̂(ω) = C (iωI − A)⁻¹ B.
+    /// K̂(ω) = C (iωI − A)⁻¹ B + D.
     pub fn frequency_response(&self, omega_rad_s: f64) -> Complex<f64> {
+        self.dynamic_response(omega_rad_s) + Complex::new(self.d, 0.0)
+    }
+
+    /// C (iωI − A)⁻¹ B, without D.
+    pub fn dynamic_response(&self, omega_rad_s: f64) -> Complex<f64> {
         let n = self.order();
         let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
             let diag = if i == j {
@@ -201,9 +225,9 @@ impl StateSpace {
         &self.a * z + &self.b * velocity
     }
 
-    /// The radiation memory force μ = C z (the force on the body is −μ).
-    pub fn output(&self, z: &DVector<f64>) -> f64 {
-        self.c.dot(z)
+    /// The radiation memory force μ = C z + D ẋ (the force on the body is −μ).
+    pub fn output(&self, z: &DVector<f64>, velocity: f64) -> f64 {
+        self.c.dot(z) + self.d * velocity
     }
 
     /// Poles (eigenvalues of A).
@@ -241,28 +265,45 @@ pub struct RadiationFit {
     pub kernel: Kernel,
     /// Share of ∫B dω in the extrapolated tail.
     pub tail_fraction: f64,
+    /// A(∞) the time-domain model uses with this state space (fitted over the band).
+    pub added_mass_inf_time_domain: f64,
+    /// A(∞) of the database.
+    pub added_mass_inf_bem: f64,
 }
 
-/// Misfit of a model against the table.
+/// Fits the instantaneous damping D (≥ 0) and the time-domain A(∞) of a model to the
+/// band by least squares, and returns the model's misfit and that A(∞).
 pub fn fit_error(
-    ss: &StateSpace,
+    ss: &mut StateSpace,
     omega_rad_s: &[f64],
     damping: &[f64],
     added_mass: &[f64],
     added_mass_inf: f64,
-) -> FitError {
-    let (mut eb, mut nb, mut ea, mut na) = (0.0, 0.0, 0.0, 0.0);
-    for ((&w, &b), &a) in omega_rad_s.iter().zip(damping).zip(added_mass) {
-        if w <= 0.0 {
-            continue;
+) -> (FitError, f64) {
+    let responses: Vec<Option<Complex<f64>>> = omega_rad_s
+        .iter()
+        .map(|&w| (w > 0.0).then(|| ss.dynamic_response(w)))
+        .collect();
+    let (mut sum_a, mut sum_d, mut count) = (0.0, 0.0, 0.0);
+    for (((k, &w), &a), &b) in responses.iter().zip(omega_rad_s).zip(added_mass).zip(damping) {
+        if let Some(k) = k {
+            sum_a += a - k.im / w;
+            sum_d += b - k.re;
+            count += 1.0;
         }
-        let k = ss.frequency_response(w);
-        let a_fit = k.im / w;
-        let a_ref = a - added_mass_inf;
-        eb += (k.re - b).powi(2);
+    }
+    let a_inf_td = if count > 0.0 { sum_a / count } else { added_mass_inf };
+    ss.d = if count > 0.0 { (sum_d / count).max(0.0) } else { 0.0 };
+    let (mut eb, mut nb, mut ea, mut na) = (0.0, 0.0, 0.0, 0.0);
+    for (((k, &w), &b), &a) in responses.iter().zip(omega_rad_s).zip(damping).zip(added_mass) {
+        let Some(k) = k else {
+            continue;
+        };
+        let a_fit = a_inf_td + k.im / w;
+        eb += (k.re + ss.d - b).powi(2);
         nb += b * b;
-        ea += (a_fit - a_ref).powi(2);
-        na += a_ref * a_ref;
+        ea += (a_fit - a).powi(2);
+        na += (a - added_mass_inf).powi(2);
     }
     let rel = |e: f64, n: f64| {
         if n > 0.0 {
@@ -277,18 +318,23 @@ pub fn fit_error(
         damping: rel(eb, nb),
         added_mass: rel(ea, na),
     };
-    if out.damping.is_nan() || out.added_mass.is_nan() {
-        FitError {
-            damping: f64::INFINITY,
-            added_mass: f64::INFINITY,
-        }
+    if out.damping.is_nan() || out.added_mass.is_nan() || !a_inf_td.is_finite() {
+        (
+            FitError {
+                damping: f64::INFINITY,
+                added_mass: f64::INFINITY,
+            },
+            added_mass_inf,
+        )
     } else {
-        out
+        (out, a_inf_td)
     }
 }
 
 /// Largest order tried.
-pub const MAX_ORDER: usize = 20;
+pub const MAX_ORDER: usize = 24;
+/// No pole of a state-space model may be faster than this multiple of the last frequency.
+pub const MAX_POLE_FACTOR: f64 = 20.0;
 /// Default tolerance on the relative RMS misfit.
 pub const DEFAULT_TOLERANCE: f64 = 0.02;
 /// Largest Hankel dimension (the kernel is resampled to fit).
@@ -332,65 +378,55 @@ pub fn fit(
     let hankel = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 1).copied().unwrap_or(0.0));
     let shifted = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 2).copied().unwrap_or(0.0));
     let svd = hankel.svd(true, true);
+    let finish = |mut ss: StateSpace, meets: bool, kernel: Kernel| {
+        let (error, a_td) = fit_error(&mut ss, omega_rad_s, damping, added_mass, added_mass_inf);
+        RadiationFit {
+            state_space: ss,
+            error,
+            meets_tolerance: meets && error.worst() <= tolerance,
+            kernel,
+            tail_fraction: tail,
+            added_mass_inf_time_domain: a_td,
+            added_mass_inf_bem: added_mass_inf,
+        }
+    };
     let empty = StateSpace {
         a: DMatrix::from_element(1, 1, -1.0),
         b: DVector::zeros(1),
         c: DVector::zeros(1),
+        d: 0.0,
     };
     let (Some(u), Some(v_t)) = (svd.u, svd.v_t) else {
-        return RadiationFit {
-            error: fit_error(&empty, omega_rad_s, damping, added_mass, added_mass_inf),
-            state_space: empty,
-            meets_tolerance: false,
-            kernel,
-            tail_fraction: tail,
-        };
+        return finish(empty, false, kernel);
     };
     let sigma = svd.singular_values;
-    let mut best: Option<(StateSpace, FitError)> = None;
+    let mut best: Option<(StateSpace, f64)> = None;
     let max_order = MAX_ORDER.min(n);
     for order in 1..=max_order {
         if sigma[order - 1] <= sigma[0] * 1e-13 {
             break;
         }
-        let Some(ss) = realise(&u, &v_t, &sigma, &shifted, order, dt) else {
+        let Some(mut ss) = realise(&u, &v_t, &sigma, &shifted, order, dt) else {
             continue;
         };
         let poles = ss.poles();
         let stable = poles
             .iter()
-            .all(|p| p.re < 0.0 && p.norm() < 10.0 * w_max && p.re.is_finite());
+            .all(|p| p.re < 0.0 && p.norm() < MAX_POLE_FACTOR * w_max && p.re.is_finite());
         if !stable {
             continue;
         }
-        let err = fit_error(&ss, omega_rad_s, damping, added_mass, added_mass_inf);
-        let better = best.as_ref().is_none_or(|(_, e)| err.worst() < e.worst());
+        let (err, _) = fit_error(&mut ss, omega_rad_s, damping, added_mass, added_mass_inf);
         if err.worst() <= tolerance {
-            return RadiationFit {
-                state_space: ss,
-                error: err,
-                meets_tolerance: true,
-                kernel,
-                tail_fraction: tail,
-            };
+            return finish(ss, true, kernel);
         }
-        if better {
-            best = Some((ss, err));
+        if best.as_ref().is_none_or(|(_, e)| err.worst() < *e) {
+            best = Some((ss, err.worst()));
         }
     }
-    let (state_space, error) = match best {
-        Some(b) => b,
-        None => {
-            let e = fit_error(&empty, omega_rad_s, damping, added_mass, added_mass_inf);
-            (empty, e)
-        }
-    };
-    RadiationFit {
-        state_space,
-        error,
-        meets_tolerance: false,
-        kernel,
-        tail_fraction: tail,
+    match best {
+        Some((ss, _)) => finish(ss, false, kernel),
+        None => finish(empty, false, kernel),
     }
 }
 
@@ -426,7 +462,7 @@ fn realise(
     {
         return None;
     }
-    Some(StateSpace { a, b, c })
+    Some(StateSpace { a, b, c, d: 0.0 })
 }
 
 /// Estimates A(∞) of one mode from Ogilvie's relation
@@ -518,18 +554,23 @@ pub fn kernel_added_mass(kernel: &Kernel, omega_rad_s: f64) -> f64 {
     -s / omega_rad_s
 }
 
-/// How well the table's A(ω) − A(∞) agrees with its own B(ω) through the kernel
-/// (Kramers–Kronig): the relative RMS difference over the band. No state-space model can
-/// fit A better than this, so it bounds what the fit error can reach.
+/// How well the table's A(ω) agrees with its own B(ω) through the sampled kernel
+/// (Kramers–Kronig): the relative RMS difference over the band between A(ω) and
+/// c + [A(ω) − A(∞) implied by K], with the constant c fitted, normalised like
+/// [`FitError::added_mass`]. A state-space model of this kernel cannot fit A much better.
 pub fn kernel_consistency(db: &HydroDatabase, dof: Dof, kernel: &Kernel) -> f64 {
     let i = dof as usize;
     let a = db.added_mass_of(dof);
+    let implied: Vec<f64> = db
+        .omega_rad_s
+        .iter()
+        .map(|&w| kernel_added_mass(kernel, w))
+        .collect();
+    let c = a.iter().zip(&implied).map(|(x, y)| x - y).sum::<f64>() / a.len().max(1) as f64;
     let (mut e, mut n) = (0.0, 0.0);
-    for (&w, &ak) in db.omega_rad_s.iter().zip(&a) {
-        let want = ak - db.added_mass_inf[(i, i)];
-        let got = kernel_added_mass(kernel, w);
-        e += (got - want).powi(2);
-        n += want * want;
+    for (ak, im) in a.iter().zip(&implied) {
+        e += (c + im - ak).powi(2);
+        n += (ak - db.added_mass_inf[(i, i)]).powi(2);
     }
     if n > 0.0 {
         (e / n).sqrt()

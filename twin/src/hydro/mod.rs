@@ -3,6 +3,7 @@
 
 pub mod database;
 pub mod error;
+pub mod force;
 pub mod hydrostatics;
 pub mod memory;
 pub mod wamit;

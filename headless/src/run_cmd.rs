@@ -1,0 +1,177 @@
+//! `wec run`: a scenario through a model, to `summary.json` and `timeseries.csv`.
+//!
+//! Outputs are written to temporary names and renamed into place only when the run has
+//! finished, summary last, so a folder never holds a half-written result presented as
+//! complete.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use twin::run::{self, RunError, RunOutput, SAMPLE_COLUMNS};
+use twin::scenario::Scenario;
+
+use crate::error::{CliError, CliResult};
+
+/// Which model runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ModelKind {
+    /// The study's lumped model.
+    Lumped,
+}
+
+impl From<RunError> for CliError {
+    fn from(e: RunError) -> Self {
+        if e.is_bad_input() {
+            CliError::BadInput(e.to_string())
+        } else {
+            CliError::Failed(e.to_string())
+        }
+    }
+}
+
+impl From<twin::scenario::ScenarioError> for CliError {
+    fn from(e: twin::scenario::ScenarioError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+fn io_err(path: &Path, e: std::io::Error) -> CliError {
+    CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let tmp = path.with_extension("partial");
+    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
+    f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))?;
+    Ok(())
+}
+
+/// The CSV text of a run's samples.
+pub fn timeseries_csv(out: &RunOutput) -> String {
+    let mut s = String::with_capacity(out.samples.len() * 200);
+    s.push_str(&SAMPLE_COLUMNS.join(","));
+    s.push('\n');
+    for row in &out.samples {
+        let vals = row.values();
+        for (i, v) in vals.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            // Shortest representation that round-trips.
+            s.push_str(&format!("{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The summary.json document: the summary, plus provenance.
+pub fn summary_json(out: &RunOutput, scenario: &Scenario) -> serde_json::Value {
+    let mut v = serde_json::to_value(&out.summary).unwrap_or(serde_json::Value::Null);
+    if let Some(obj) = v.as_object_mut() {
+        obj.insert(
+            "scenario".into(),
+            serde_json::json!(scenario
+                .source
+                .as_ref()
+                .map(|p| p.display().to_string())),
+        );
+        obj.insert("hydro_database".into(), serde_json::json!(out.hydro_source));
+        obj.insert(
+            "radiation".into(),
+            serde_json::to_value(&out.radiation).unwrap_or(serde_json::Value::Null),
+        );
+        obj.insert("wec_version".into(), serde_json::json!(env!("CARGO_PKG_VERSION")));
+    }
+    v
+}
+
+/// Prepares an output folder: creates it, and checks it can be written.
+pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
+    std::fs::create_dir_all(dir)
+        .map_err(|e| CliError::bad(format!("{}: cannot create the output folder: {e}", dir.display())))?;
+    let probe = dir.join(".wec-write-probe");
+    std::fs::write(&probe, b"").map_err(|e| {
+        CliError::bad(format!("{}: the output folder is not writable: {e}", dir.display()))
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// Runs a scenario and writes its outputs.
+pub fn run(scenario: &Path, model: ModelKind, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
+    let scn = Scenario::load(scenario, set)?;
+    let out_dir = out_dir.unwrap_or_else(|| {
+        let stem = scenario
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        PathBuf::from("out").join(stem)
+    });
+    prepare_out_dir(&out_dir)?;
+    // A previous complete result must not pass for this run's if this run fails.
+    let summary_path = out_dir.join("summary.json");
+    if summary_path.exists() {
+        std::fs::remove_file(&summary_path).map_err(|e| io_err(&summary_path, e))?;
+    }
+    let output = match model {
+        ModelKind::Lumped => run::run_lumped(&scn, &mut run::NoObserver)?,
+    };
+    let csv_path = out_dir.join("timeseries.csv");
+    write_atomic(&csv_path, timeseries_csv(&output).as_bytes())?;
+    let json = summary_json(&output, &scn);
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
+    write_atomic(&summary_path, text.as_bytes())?;
+    print_summary(&output, &out_dir);
+    Ok(())
+}
+
+fn pct(x: Option<f64>) -> String {
+    x.map(|v| format!("{:.1} %", v * 100.0)).unwrap_or_else(|| "—".into())
+}
+
+fn print_summary(out: &RunOutput, dir: &Path) {
+    let s = &out.summary;
+    println!(
+        "{} model: {:.1} s simulated in {:.3} s ({:.0}× real time), {} steps, {} events",
+        s.model,
+        s.sim_time_s,
+        s.wall_time_s,
+        s.sim_time_s / s.wall_time_s.max(1e-9),
+        s.steps,
+        s.events
+    );
+    println!("  window {:.1}–{:.1} s", s.window_start_s, s.window_end_s);
+    println!(
+        "  generated energy {:.2} J, mean power {:.3} W (absorbed {:.3} W, available {:.3} W)",
+        s.generated_energy_j, s.mean_generated_power_w, s.mean_absorbed_power_w, s.available_power_w
+    );
+    println!(
+        "  buoy amplitude {:.4} m, wave amplitude {:.4} m, ratio {}",
+        s.buoy_amplitude_m,
+        s.wave_amplitude_m,
+        pct(s.amplitude_ratio)
+    );
+    println!(
+        "  capture width ratio {}, PTO efficiency {}, overall {}, heave-mode {}",
+        pct(s.capture_width_ratio),
+        pct(s.pto_efficiency),
+        pct(s.overall_efficiency),
+        pct(s.heave_efficiency)
+    );
+    println!(
+        "  flywheel {:.2} rad/s mean, clutch engaged {:.1} % of the window",
+        s.flywheel_mean_speed_rad_s,
+        s.clutch_engaged_fraction * 100.0
+    );
+    let a = &s.energy_audit;
+    println!(
+        "  energy audit: excitation {:.2} J = brake {:.2} + friction {:.2} + radiated {:.2} + drag {:.2} + stored {:.2}; residual {:.2e} J ({:.2e})",
+        a.excitation_work_j, a.brake_j, a.friction_j, a.radiated_j, a.drag_j, a.stored_change_j, a.residual_j, a.residual_fraction
+    );
+    println!("  wrote {}/summary.json and timeseries.csv", dir.display());
+}

@@ -1,0 +1,372 @@
+//! The hydrodynamic force element on the buoy, in its own surge/heave axes (x along the
+//! waves, z up): linear wave excitation with phase, radiation (constant coefficients or
+//! Cummins memory as a state space), Morison drag and hydrostatics (linear or exact
+//! sphere cap). Both the lumped and the multibody model apply this same element.
+
+use nalgebra::Complex;
+
+use super::database::{Dof, HydroDatabase};
+use super::error::{HydroError, Result};
+use super::hydrostatics;
+use super::memory;
+use crate::waves::WaveField;
+
+/// Index of surge in the `[f64; 2]` arrays of this module.
+pub const SURGE: usize = 0;
+/// Index of heave in the `[f64; 2]` arrays of this module.
+pub const HEAVE: usize = 1;
+
+/// How the radiation force is modelled.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum RadiationChoice {
+    /// No radiation at all (for reference mechanisms and tests).
+    None,
+    /// The study's constant coefficients A(ω), B(ω) at one frequency.
+    Constant {
+        /// The frequency the coefficients are taken at.
+        omega_rad_s: f64,
+    },
+    /// Cummins' equation with a state-space memory fitted to the database.
+    Memory {
+        /// Relative fit tolerance.
+        tolerance: f64,
+    },
+}
+
+/// How the hydrostatic restoring force is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HydrostaticChoice {
+    /// F = −C33·z with the database's stiffness.
+    Linear,
+    /// F = ρ g V_cap(d₀ − z) − M g, the exact submerged cap of the hemisphere.
+    SphereCap,
+}
+
+/// Everything the force element needs besides the database and the wave.
+#[derive(Debug, Clone, Copy)]
+pub struct HydroConfig {
+    /// Buoy radius.
+    pub radius_m: f64,
+    /// Buoy mass (everything that moves with it along the shaft).
+    pub mass_kg: f64,
+    /// Water density.
+    pub density_kg_m3: f64,
+    /// Gravity.
+    pub gravity_m_s2: f64,
+    /// Radiation model.
+    pub radiation: RadiationChoice,
+    /// Hydrostatic model.
+    pub hydrostatics: HydrostaticChoice,
+    /// Morison drag coefficient C_d.
+    pub drag_coefficient: f64,
+}
+
+/// A state-space model stored flat for allocation-free evaluation.
+#[derive(Debug, Clone)]
+pub struct FlatStateSpace {
+    n: usize,
+    a: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
+    d: f64,
+    /// The fastest pole (rad/s), which bounds an explicit integrator's step.
+    pub fastest_pole_rad_s: f64,
+    /// Order.
+    pub order: usize,
+    /// Fit error of the model against the database.
+    pub fit_error: memory::FitError,
+}
+
+impl FlatStateSpace {
+    fn from(ss: &memory::StateSpace, fit_error: memory::FitError) -> Self {
+        let n = ss.order();
+        let fastest = ss.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+        Self {
+            n,
+            a: (0..n * n).map(|k| ss.a[(k / n, k % n)]).collect(),
+            b: ss.b.iter().copied().collect(),
+            c: ss.c.iter().copied().collect(),
+            d: ss.d,
+            fastest_pole_rad_s: fastest,
+            order: n,
+            fit_error,
+        }
+    }
+
+    /// μ = C z + D v.
+    pub fn output(&self, z: &[f64], velocity_m_s: f64) -> f64 {
+        let mut acc = self.d * velocity_m_s;
+        for (ci, zi) in self.c.iter().zip(z) {
+            acc += ci * zi;
+        }
+        acc
+    }
+
+    /// ż = A z + B v, written into `dz`.
+    pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
+        for (i, out) in dz.iter_mut().enumerate().take(self.n) {
+            let row = &self.a[i * self.n..(i + 1) * self.n];
+            let mut acc = self.b[i] * velocity_m_s;
+            for (aij, zj) in row.iter().zip(z) {
+                acc += aij * zj;
+            }
+            *out = acc;
+        }
+    }
+}
+
+/// The radiation model as built.
+#[derive(Debug, Clone)]
+pub enum Radiation {
+    /// None.
+    None,
+    /// Constant A and B per DOF.
+    Constant {
+        /// A_11, A_33.
+        added_mass_kg: [f64; 2],
+        /// B_11, B_33.
+        damping_n_s_m: [f64; 2],
+    },
+    /// A(∞) plus memory.
+    Memory {
+        /// A_td(∞) of surge and heave.
+        added_mass_kg: [f64; 2],
+        /// A(∞) of the database, for reference.
+        added_mass_bem_kg: [f64; 2],
+        /// Surge and heave memory.
+        models: [FlatStateSpace; 2],
+    },
+}
+
+/// One excitation component: its frequency and the complex force amplitudes
+/// X(ω)·a·e^{iφ} in surge and heave, so that F(t) = Re(c·e^{iωt}).
+#[derive(Debug, Clone, Copy)]
+struct ExcitationComponent {
+    omega_rad_s: f64,
+    force_n: [Complex<f64>; 2],
+}
+
+/// The hydrodynamic force element of the buoy.
+#[derive(Debug, Clone)]
+pub struct BuoyHydro {
+    config: HydroConfig,
+    /// Draft at rest.
+    pub draft_m: f64,
+    /// Radiation model.
+    pub radiation: Radiation,
+    excitation: Vec<ExcitationComponent>,
+    wave: WaveField,
+    /// Linear heave stiffness (database C33).
+    pub heave_stiffness_n_m: f64,
+    /// Drag reference areas: surge (submerged section), heave (waterplane).
+    pub drag_area_m2: [f64; 2],
+    /// Displaced volume at rest.
+    pub volume_m3: f64,
+}
+
+/// Area of the circular segment of height `d` cut from a circle of radius `a` (the
+/// submerged cap's silhouette seen along x).
+pub fn segment_area_m2(radius_m: f64, draft_m: f64) -> f64 {
+    let a = radius_m;
+    let d = draft_m.clamp(0.0, 2.0 * a);
+    let c = (a - d) / a;
+    a * a * c.clamp(-1.0, 1.0).acos() - (a - d) * (2.0 * a * d - d * d).max(0.0).sqrt()
+}
+
+impl BuoyHydro {
+    /// Builds the element for a buoy in a wave field.
+    pub fn new(db: &HydroDatabase, wave: &WaveField, config: HydroConfig) -> Result<Self> {
+        let draft_m =
+            hydrostatics::draft_for_mass_m(config.radius_m, config.mass_kg, config.density_kg_m3)?;
+        let volume_m3 = config.mass_kg / config.density_kg_m3;
+        let radiation = match config.radiation {
+            RadiationChoice::None => Radiation::None,
+            RadiationChoice::Constant { omega_rad_s } => {
+                let s = db.mode_at(Dof::Surge, omega_rad_s)?;
+                let h = db.mode_at(Dof::Heave, omega_rad_s)?;
+                Radiation::Constant {
+                    added_mass_kg: [s.added_mass, h.added_mass],
+                    damping_n_s_m: [s.damping, h.damping],
+                }
+            }
+            RadiationChoice::Memory { tolerance } => {
+                let fs = memory::fit_mode(db, Dof::Surge, tolerance);
+                let fh = memory::fit_mode(db, Dof::Heave, tolerance);
+                Radiation::Memory {
+                    added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
+                    added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],
+                    models: [
+                        FlatStateSpace::from(&fs.state_space, fs.error),
+                        FlatStateSpace::from(&fh.state_space, fh.error),
+                    ],
+                }
+            }
+        };
+        let mut excitation = Vec::with_capacity(wave.components.len());
+        let total_var: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
+        let mut dropped_var = 0.0;
+        for comp in &wave.components {
+            if comp.amplitude_m == 0.0 {
+                continue;
+            }
+            let (Ok(s), Ok(h)) = (
+                db.mode_at(Dof::Surge, comp.omega_rad_s),
+                db.mode_at(Dof::Heave, comp.omega_rad_s),
+            ) else {
+                dropped_var += comp.amplitude_m.powi(2);
+                continue;
+            };
+            let a = Complex::from_polar(comp.amplitude_m, comp.phase_rad);
+            excitation.push(ExcitationComponent {
+                omega_rad_s: comp.omega_rad_s,
+                force_n: [s.excitation * a, h.excitation * a],
+            });
+        }
+        if total_var > 0.0 && dropped_var > 0.01 * total_var {
+            return Err(HydroError::Parameter(format!(
+                "{:.1} % of the wave's variance lies outside the database band {:.3}–{:.3} rad/s of {}",
+                100.0 * dropped_var / total_var,
+                db.omega_min(),
+                db.omega_max(),
+                db.source
+            )));
+        }
+        let r_wl = hydrostatics::waterplane_radius_m(config.radius_m, draft_m);
+        Ok(Self {
+            config,
+            draft_m,
+            radiation,
+            excitation,
+            wave: wave.clone(),
+            heave_stiffness_n_m: db.hydrostatic_stiffness[(1, 1)],
+            drag_area_m2: [
+                segment_area_m2(config.radius_m, draft_m),
+                std::f64::consts::PI * r_wl * r_wl,
+            ],
+            volume_m3,
+        })
+    }
+
+    /// The configuration the element was built with.
+    pub fn config(&self) -> &HydroConfig {
+        &self.config
+    }
+
+    /// The wave field.
+    pub fn wave(&self) -> &WaveField {
+        &self.wave
+    }
+
+    /// The added mass carried by the body's inertia (A(∞) for memory, A(ω) for constant).
+    pub fn added_mass_kg(&self) -> [f64; 2] {
+        match &self.radiation {
+            Radiation::None => [0.0, 0.0],
+            Radiation::Constant { added_mass_kg, .. } | Radiation::Memory { added_mass_kg, .. } => {
+                *added_mass_kg
+            }
+        }
+    }
+
+    /// Excitation force (surge, heave) at time t, with the wave's ramp.
+    pub fn excitation_n(&self, t_s: f64) -> [f64; 2] {
+        let ramp = self.wave.ramp(t_s);
+        if ramp == 0.0 {
+            return [0.0, 0.0];
+        }
+        let mut f = [0.0, 0.0];
+        for c in &self.excitation {
+            let e = Complex::from_polar(1.0, c.omega_rad_s * t_s);
+            f[SURGE] += (c.force_n[SURGE] * e).re;
+            f[HEAVE] += (c.force_n[HEAVE] * e).re;
+        }
+        [f[SURGE] * ramp, f[HEAVE] * ramp]
+    }
+
+    /// Number of radiation states (surge first, then heave).
+    pub fn radiation_state_len(&self) -> usize {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => models[0].order + models[1].order,
+            _ => 0,
+        }
+    }
+
+    /// Radiation force (surge, heave) on the body, without the added-mass term:
+    /// −μ (memory) or −B·v (constant).
+    pub fn radiation_n(&self, states: &[f64], velocity_m_s: [f64; 2]) -> [f64; 2] {
+        match &self.radiation {
+            Radiation::None => [0.0, 0.0],
+            Radiation::Constant { damping_n_s_m, .. } => [
+                -damping_n_s_m[SURGE] * velocity_m_s[SURGE],
+                -damping_n_s_m[HEAVE] * velocity_m_s[HEAVE],
+            ],
+            Radiation::Memory { models, .. } => {
+                let n0 = models[0].order;
+                [
+                    -models[0].output(&states[..n0], velocity_m_s[SURGE]),
+                    -models[1].output(&states[n0..], velocity_m_s[HEAVE]),
+                ]
+            }
+        }
+    }
+
+    /// d/dt of the radiation states.
+    pub fn radiation_derivative(&self, states: &[f64], velocity_m_s: [f64; 2], out: &mut [f64]) {
+        if let Radiation::Memory { models, .. } = &self.radiation {
+            let n0 = models[0].order;
+            let (o0, o1) = out.split_at_mut(n0);
+            models[0].derivative(&states[..n0], velocity_m_s[SURGE], o0);
+            models[1].derivative(&states[n0..], velocity_m_s[HEAVE], o1);
+        }
+    }
+
+    /// The fastest radiation pole (rad/s), 0 without memory.
+    pub fn fastest_pole_rad_s(&self) -> f64 {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => {
+                models[0].fastest_pole_rad_s.max(models[1].fastest_pole_rad_s)
+            }
+            _ => 0.0,
+        }
+    }
+
+    /// Morison drag (surge, heave) on the body moving at `velocity_m_s` in still water:
+    /// −½ ρ C_d A v|v| per mode (the study's form, 3.10–3.11).
+    pub fn drag_n(&self, velocity_m_s: [f64; 2]) -> [f64; 2] {
+        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
+        [
+            -k * self.drag_area_m2[SURGE] * velocity_m_s[SURGE] * velocity_m_s[SURGE].abs(),
+            -k * self.drag_area_m2[HEAVE] * velocity_m_s[HEAVE] * velocity_m_s[HEAVE].abs(),
+        ]
+    }
+
+    /// Net vertical force of buoyancy and weight at heave displacement `z` from rest.
+    pub fn buoyancy_net_n(&self, heave_m: f64) -> f64 {
+        match self.config.hydrostatics {
+            HydrostaticChoice::Linear => -self.heave_stiffness_n_m * heave_m,
+            HydrostaticChoice::SphereCap => {
+                let rho_g = self.config.density_kg_m3 * self.config.gravity_m_s2;
+                let d = (self.draft_m - heave_m).clamp(0.0, self.config.radius_m);
+                rho_g * (hydrostatics::cap_volume_m3(self.config.radius_m, d) - self.volume_m3)
+            }
+        }
+    }
+
+    /// Potential energy of buoyancy and weight at heave `z` (0 at rest), so that
+    /// −dU/dz = [`Self::buoyancy_net_n`].
+    pub fn potential_energy_j(&self, heave_m: f64) -> f64 {
+        match self.config.hydrostatics {
+            HydrostaticChoice::Linear => 0.5 * self.heave_stiffness_n_m * heave_m * heave_m,
+            HydrostaticChoice::SphereCap => {
+                let a = self.config.radius_m;
+                let rho_g = self.config.density_kg_m3 * self.config.gravity_m_s2;
+                // W(d) = ∫₀^d V(s) ds = π(a d³/3 − d⁴/12) on [0, a]; linear in d outside.
+                let w = |d: f64| {
+                    let dc = d.clamp(0.0, a);
+                    let inside = std::f64::consts::PI * (a * dc.powi(3) / 3.0 - dc.powi(4) / 12.0);
+                    inside + (d - dc) * hydrostatics::cap_volume_m3(a, dc)
+                };
+                rho_g * (w(self.draft_m - heave_m) - w(self.draft_m) + self.volume_m3 * heave_m)
+            }
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! The mechanical power take-off: shaft friction (3.17), MR brake law (3.16), and the
+//! bidirectional rotary motion converter (rack, pinions, one-way clutches, gear, flywheel).
+//! The laws are written once here; the lumped and the multibody models both use them.
+
+/// Friction of the PTO mechanism on the thrust shaft (MODEL.md 3.17): Armstrong-type
+/// Coulomb + Stribeck + viscous, with true stiction at zero speed (see [`Self::breakaway_n`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShaftFriction {
+    /// F_br, the force the shaft needs to start moving.
+    pub breakaway_force_n: f64,
+    /// F_c, the sliding (Coulomb) force.
+    pub coulomb_force_n: f64,
+    /// c_vf, how fast the Stribeck term decays with speed.
+    pub velocity_coefficient_s_m: f64,
+    /// f_v, viscous coefficient.
+    pub viscous_coefficient_n_s_m: f64,
+}
+
+impl ShaftFriction {
+    /// No friction at all.
+    pub const NONE: ShaftFriction = ShaftFriction {
+        breakaway_force_n: 0.0,
+        coulomb_force_n: 0.0,
+        velocity_coefficient_s_m: 0.0,
+        viscous_coefficient_n_s_m: 0.0,
+    };
+
+    /// Friction force on the shaft while it slides at `velocity_m_s` (opposes the motion):
+    /// −[(F_c + (F_br − F_c)·e^(−c_vf|v|))·sign(v) + f_v·v]. Zero at v = 0: the static
+    /// case is handled by the caller's stick/slip logic.
+    pub fn sliding_force_n(&self, velocity_m_s: f64) -> f64 {
+        if velocity_m_s == 0.0 {
+            return 0.0;
+        }
+        let v = velocity_m_s;
+        let mag = self.coulomb_force_n
+            + (self.breakaway_force_n - self.coulomb_force_n)
+                * (-self.velocity_coefficient_s_m * v.abs()).exp();
+        -(mag * v.signum() + self.viscous_coefficient_n_s_m * v)
+    }
+
+    /// The force the net load must exceed for the shaft to leave rest.
+    pub fn breakaway_n(&self) -> f64 {
+        self.breakaway_force_n
+    }
+}
+
+/// The MR brake (MODEL.md 3.16) on the output shaft, which always turns one way
+/// (θ̇ ≥ 0): T_u = T_c + (T_br − T_c)·e^(−c_vt·θ̇) + R_u·θ̇ while turning.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BrakeLaw {
+    /// T_br, break-away torque.
+    pub breakaway_torque_n_m: f64,
+    /// T_c, Coulomb torque.
+    pub coulomb_torque_n_m: f64,
+    /// c_vt, Stribeck decay.
+    pub velocity_coefficient_s_rad: f64,
+    /// R_u, the resistive load coefficient the brake is controlled to follow.
+    pub load_coefficient_n_m_s_rad: f64,
+}
+
+impl BrakeLaw {
+    /// A lossless brake (no torque).
+    pub const NONE: BrakeLaw = BrakeLaw {
+        breakaway_torque_n_m: 0.0,
+        coulomb_torque_n_m: 0.0,
+        velocity_coefficient_s_rad: 0.0,
+        load_coefficient_n_m_s_rad: 0.0,
+    };
+
+    /// Resisting torque at output speed `omega_rad_s` > 0 (zero at rest: the shaft at rest
+    /// is held by the caller's stick logic up to [`Self::breakaway_n_m`]).
+    pub fn torque_n_m(&self, omega_rad_s: f64) -> f64 {
+        if omega_rad_s <= 0.0 {
+            return 0.0;
+        }
+        self.coulomb_torque_n_m
+            + (self.breakaway_torque_n_m - self.coulomb_torque_n_m)
+                * (-self.velocity_coefficient_s_rad * omega_rad_s).exp()
+            + self.load_coefficient_n_m_s_rad * omega_rad_s
+    }
+
+    /// The part of the torque that is the generator load R_u·θ̇ (the useful output).
+    pub fn load_torque_n_m(&self, omega_rad_s: f64) -> f64 {
+        if omega_rad_s <= 0.0 {
+            0.0
+        } else {
+            self.load_coefficient_n_m_s_rad * omega_rad_s
+        }
+    }
+
+    /// Torque the driving side must exceed to start the output shaft from rest.
+    pub fn breakaway_n_m(&self) -> f64 {
+        self.breakaway_torque_n_m
+    }
+}
+
+/// The bidirectional rotary motion converter with its flywheel and brake.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Brmc {
+    /// Pinion pitch radius r_p.
+    pub pinion_radius_m: f64,
+    /// Gear ratio k_g (output speed = k_g × input-shaft speed).
+    pub gear_ratio: f64,
+    /// Flywheel (plus output shaft and brake rotor) inertia I_fl.
+    pub flywheel_inertia_kg_m2: f64,
+    /// Brake law.
+    pub brake: BrakeLaw,
+    /// Shaft friction.
+    pub friction: ShaftFriction,
+}
+
+impl Brmc {
+    /// Output-shaft speed per unit rack speed: k_g / r_p (rad/m).
+    pub fn ratio_rad_per_m(&self) -> f64 {
+        self.gear_ratio / self.pinion_radius_m
+    }
+
+    /// Speed the input side imposes on the output shaft: n = k_g·|l̇|/r_p.
+    pub fn imposed_speed_rad_s(&self, rack_velocity_m_s: f64) -> f64 {
+        self.ratio_rad_per_m() * rack_velocity_m_s.abs()
+    }
+
+    /// The flywheel inertia reflected to the rack when a clutch is engaged:
+    /// I_fl·(k_g/r_p)².
+    pub fn reflected_inertia_kg(&self) -> f64 {
+        self.flywheel_inertia_kg_m2 * self.ratio_rad_per_m().powi(2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn thesis_friction() -> ShaftFriction {
+        ShaftFriction {
+            breakaway_force_n: 30.55,
+            coulomb_force_n: 22.51,
+            velocity_coefficient_s_m: 10.0,
+            viscous_coefficient_n_s_m: 0.01,
+        }
+    }
+
+    #[test]
+    fn friction_opposes_motion_and_tends_to_breakaway_at_rest() {
+        let f = thesis_friction();
+        assert!(f.sliding_force_n(0.1) < 0.0);
+        assert!(f.sliding_force_n(-0.1) > 0.0);
+        assert!((f.sliding_force_n(1e-12).abs() - 30.55).abs() < 1e-6);
+        // Fast: Coulomb + viscous.
+        let fast = f.sliding_force_n(10.0).abs();
+        assert!((fast - (22.51 + 0.1)).abs() < 1e-3);
+        assert_eq!(f.sliding_force_n(0.0), 0.0);
+    }
+
+    #[test]
+    fn brake_law_matches_3_16() {
+        let b = BrakeLaw {
+            breakaway_torque_n_m: 0.15,
+            coulomb_torque_n_m: 0.11,
+            velocity_coefficient_s_rad: 10.0,
+            load_coefficient_n_m_s_rad: 0.2,
+        };
+        let w = 0.1;
+        let expect = 0.11 + 0.04 * (-1.0f64).exp() + 0.02;
+        assert!((b.torque_n_m(w) - expect).abs() < 1e-12);
+        assert_eq!(b.load_torque_n_m(w), 0.2 * w);
+        assert_eq!(b.torque_n_m(0.0), 0.0);
+    }
+
+    #[test]
+    fn thesis_reflected_inertia() {
+        let m = Brmc {
+            pinion_radius_m: 0.05,
+            gear_ratio: 4.0,
+            flywheel_inertia_kg_m2: 0.0175,
+            brake: BrakeLaw::NONE,
+            friction: ShaftFriction::NONE,
+        };
+        // 0.0175 · 80² = 112 kg: more than the 78 kg buoy.
+        assert!((m.reflected_inertia_kg() - 112.0).abs() < 1e-9);
+    }
+}
