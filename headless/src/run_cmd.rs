@@ -74,35 +74,47 @@ pub fn summary_json(out: &RunOutput, scenario: &Scenario) -> serde_json::Value {
     if let Some(obj) = v.as_object_mut() {
         obj.insert(
             "scenario".into(),
-            serde_json::json!(scenario
-                .source
-                .as_ref()
-                .map(|p| p.display().to_string())),
+            serde_json::json!(scenario.source.as_ref().map(|p| p.display().to_string())),
         );
         obj.insert("hydro_database".into(), serde_json::json!(out.hydro_source));
         obj.insert(
             "radiation".into(),
             serde_json::to_value(&out.radiation).unwrap_or(serde_json::Value::Null),
         );
-        obj.insert("wec_version".into(), serde_json::json!(env!("CARGO_PKG_VERSION")));
+        obj.insert(
+            "wec_version".into(),
+            serde_json::json!(env!("CARGO_PKG_VERSION")),
+        );
     }
     v
 }
 
 /// Prepares an output folder: creates it, and checks it can be written.
 pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
-    std::fs::create_dir_all(dir)
-        .map_err(|e| CliError::bad(format!("{}: cannot create the output folder: {e}", dir.display())))?;
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CliError::bad(format!(
+            "{}: cannot create the output folder: {e}",
+            dir.display()
+        ))
+    })?;
     let probe = dir.join(".wec-write-probe");
     std::fs::write(&probe, b"").map_err(|e| {
-        CliError::bad(format!("{}: the output folder is not writable: {e}", dir.display()))
+        CliError::bad(format!(
+            "{}: the output folder is not writable: {e}",
+            dir.display()
+        ))
     })?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }
 
 /// Runs a scenario and writes its outputs.
-pub fn run(scenario: &Path, model: ModelKind, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
+pub fn run(
+    scenario: &Path,
+    model: ModelKind,
+    set: &[String],
+    out_dir: Option<PathBuf>,
+) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
     let out_dir = out_dir.unwrap_or_else(|| {
         let stem = scenario
@@ -131,7 +143,8 @@ pub fn run(scenario: &Path, model: ModelKind, set: &[String], out_dir: Option<Pa
 }
 
 fn pct(x: Option<f64>) -> String {
-    x.map(|v| format!("{:.1} %", v * 100.0)).unwrap_or_else(|| "—".into())
+    x.map(|v| format!("{:.1} %", v * 100.0))
+        .unwrap_or_else(|| "—".into())
 }
 
 fn print_summary(out: &RunOutput, dir: &Path) {
@@ -148,7 +161,10 @@ fn print_summary(out: &RunOutput, dir: &Path) {
     println!("  window {:.1}–{:.1} s", s.window_start_s, s.window_end_s);
     println!(
         "  generated energy {:.2} J, mean power {:.3} W (absorbed {:.3} W, available {:.3} W)",
-        s.generated_energy_j, s.mean_generated_power_w, s.mean_absorbed_power_w, s.available_power_w
+        s.generated_energy_j,
+        s.mean_generated_power_w,
+        s.mean_absorbed_power_w,
+        s.available_power_w
     );
     println!(
         "  buoy amplitude {:.4} m, wave amplitude {:.4} m, ratio {}",

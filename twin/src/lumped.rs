@@ -468,14 +468,17 @@ impl LumpedModel {
         let dir: i8 = if v > 0.0 { 1 } else { -1 };
         match s.mode.clutch {
             Clutch::Free => {
-                if n >= w * (1.0 - 1e-12) {
+                if n >= w - 1e-12 * (1.0 + w) {
                     // Speeds equal (or the input ahead): engage if the input would
                     // accelerate faster than the free flywheel.
                     let mut dy = vec![0.0; s.y.len()];
                     let free = self.derivative(s.t_s, &s.y, s.mode, &mut dy);
                     let input_accel = r * f64::from(dir) * free.acceleration_m_s2;
                     let fly_accel = dy[idx::FLYWHEEL_SPEED];
-                    if n > w * (1.0 + 1e-9) || input_accel >= fly_accel {
+                    // At a tie (as right after a release, where the two accelerations are
+                    // equal up to rounding) the clutch stays free.
+                    let margin = 1e-9 * (1.0 + fly_accel.abs());
+                    if n > w + 1e-9 * (1.0 + w) || input_accel > fly_accel + margin {
                         s.mode.clutch = Clutch::Engaged(dir);
                         s.y[idx::FLYWHEEL_SPEED] = n;
                     }
@@ -552,6 +555,7 @@ pub struct Integrator {
     /// Counters of the run.
     pub counters: Counters,
     velocity_sign: f64,
+    recent: [Option<(f64, Event)>; 6],
 }
 
 impl Integrator {
@@ -566,6 +570,7 @@ impl Integrator {
             ev1: Vec::new(),
             counters: Counters::default(),
             velocity_sign: 0.0,
+            recent: [None; 6],
         }
     }
 
@@ -591,6 +596,11 @@ impl Integrator {
         if mode.stuck {
             self.y_try[idx::VELOCITY] = 0.0;
         }
+        if let (Clutch::Engaged(d), Some(b)) = (mode.clutch, m.brmc()) {
+            // Engaged, the flywheel speed is the input's: keep them equal to the last bit.
+            self.y_try[idx::FLYWHEEL_SPEED] =
+                (b.ratio_rad_per_m() * f64::from(d) * self.y_try[idx::VELOCITY]).max(0.0);
+        }
         if let Clutch::Free = mode.clutch {
             if self.y_try[idx::FLYWHEEL_SPEED] < 0.0 && y[idx::FLYWHEEL_SPEED] <= 0.0 {
                 self.y_try[idx::FLYWHEEL_SPEED] = 0.0;
@@ -612,7 +622,11 @@ impl Integrator {
             if guard > 64 {
                 return Err(LumpedError::Unstable {
                     time_s: s.t_s,
-                    what: "more than 64 mode switches in one step (chattering)".into(),
+                    what: format!(
+                        "more than 64 mode switches in one step (chattering; last events {:?}, mode {:?})",
+                        self.recent.iter().flatten().collect::<Vec<_>>(),
+                        s.mode
+                    ),
                     dt_s: h,
                 });
             }
@@ -620,9 +634,22 @@ impl Integrator {
             let mode = s.mode;
             self.velocity_sign = y0[idx::VELOCITY].signum();
             m.event_values(s.t_s, &y0, mode, self.velocity_sign, &mut self.ev0);
+            // A mode already violated at the start of the sub-step (a tie resolved the
+            // wrong way by rounding at the previous event) switches at once.
+            if let Some(&(ev, _)) = self.ev0.iter().find(|(_, v)| *v > 0.0) {
+                self.apply(m, s, ev);
+                self.counters.events += 1;
+                continue;
+            }
             self.rk4(m, s.t_s, &y0, mode, remaining);
             let y1 = self.y_try.clone();
-            m.event_values(s.t_s + remaining, &y1, mode, self.velocity_sign, &mut self.ev1);
+            m.event_values(
+                s.t_s + remaining,
+                &y1,
+                mode,
+                self.velocity_sign,
+                &mut self.ev1,
+            );
             let fired = self
                 .ev0
                 .iter()
@@ -665,14 +692,25 @@ impl Integrator {
         if s.position_m().abs() > limit {
             return Err(LumpedError::Unstable {
                 time_s: s.t_s,
-                what: format!("the buoy left the shaft's range: l = {:.3} m", s.position_m()),
+                what: format!(
+                    "the buoy left the shaft's range: l = {:.3} m",
+                    s.position_m()
+                ),
                 dt_s: h,
             });
         }
         Ok(())
     }
 
-    fn event_value(&mut self, m: &LumpedModel, t: f64, y0: &[f64], mode: Mode, tau: f64, ev: Event) -> f64 {
+    fn event_value(
+        &mut self,
+        m: &LumpedModel,
+        t: f64,
+        y0: &[f64],
+        mode: Mode,
+        tau: f64,
+        ev: Event,
+    ) -> f64 {
         self.rk4(m, t, y0, mode, tau);
         let y = self.y_try.clone();
         m.event_values(t + tau, &y, mode, self.velocity_sign, &mut self.ev1);
@@ -684,7 +722,15 @@ impl Integrator {
     }
 
     /// Illinois regula falsi for the sub-step at which event `ev` fires.
-    fn locate(&mut self, m: &LumpedModel, t: f64, y0: &[f64], mode: Mode, h: f64, ev: Event) -> f64 {
+    fn locate(
+        &mut self,
+        m: &LumpedModel,
+        t: f64,
+        y0: &[f64],
+        mode: Mode,
+        h: f64,
+        ev: Event,
+    ) -> f64 {
         let (mut a, mut b) = (0.0, h);
         let mut fa = self
             .ev0
@@ -698,7 +744,11 @@ impl Integrator {
             if b - a <= EVENT_TIME_TOL_S {
                 break;
             }
-            let mut c = if fb != fa { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+            let mut c = if fb != fa {
+                b - fb * (b - a) / (fb - fa)
+            } else {
+                0.5 * (a + b)
+            };
             if !(c > a && c < b) {
                 c = 0.5 * (a + b);
             }
@@ -725,9 +775,11 @@ impl Integrator {
 
     /// Switches the mode at an event.
     fn apply(&mut self, m: &LumpedModel, s: &mut State, ev: Event) {
+        let before = s.mode;
+        self.recent.rotate_left(1);
+        self.recent[self.recent.len() - 1] = Some((s.t_s, ev));
         match ev {
             Event::Engage => {
-                self.counters.engagements += 1;
                 let v = s.velocity_m_s();
                 let dir: i8 = if v > 0.0 { 1 } else { -1 };
                 s.mode.clutch = Clutch::Engaged(dir);
@@ -755,5 +807,11 @@ impl Integrator {
             }
         }
         m.settle(s);
+        if before.clutch == Clutch::Free && matches!(s.mode.clutch, Clutch::Engaged(_)) {
+            self.counters.engagements += 1;
+        }
+        if !before.stuck && s.mode.stuck && ev != Event::VelocityZero {
+            self.counters.sticks += 1;
+        }
     }
 }

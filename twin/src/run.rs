@@ -287,7 +287,10 @@ fn read_elevation_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
             continue;
         }
         let mut it = line.split(',').map(str::trim);
-        let parse = |s: Option<&str>| s.and_then(|x| x.parse::<f64>().ok()).filter(|x| x.is_finite());
+        let parse = |s: Option<&str>| {
+            s.and_then(|x| x.parse::<f64>().ok())
+                .filter(|x| x.is_finite())
+        };
         match (parse(it.next()), parse(it.next())) {
             (Some(a), Some(b)) => {
                 t.push(a);
@@ -316,7 +319,9 @@ fn constant_frequency(scn: &Scenario, db: &HydroDatabase, field: &WaveField) -> 
         } => Ok(*frequency_rad_s),
         scenario::Wave::Still => {
             let s = db.hydrostatic_stiffness[(1, 1)];
-            let mut w = (s / scn.buoy.mass_kg).sqrt().clamp(db.omega_min(), db.omega_max());
+            let mut w = (s / scn.buoy.mass_kg)
+                .sqrt()
+                .clamp(db.omega_min(), db.omega_max());
             for _ in 0..50 {
                 let a = db.mode_at(Dof::Heave, w)?.added_mass;
                 w = (s / (scn.buoy.mass_kg + a))
@@ -383,7 +388,11 @@ pub struct Setup {
 /// Resolves the database and builds the wave and the force element of a scenario.
 pub fn setup(scn: &Scenario) -> Result<Setup> {
     let draft_m = scn.draft_m()?;
-    let db_path = scn.buoy.hydro_database.clone().unwrap_or_else(default_database);
+    let db_path = scn
+        .buoy
+        .hydro_database
+        .clone()
+        .unwrap_or_else(default_database);
     let query = BuoyQuery {
         radius_m: scn.buoy.radius_m,
         draft_m,
@@ -444,6 +453,25 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
     })
 }
 
+/// Steps in the steady-state window. For a regular wave the window is shortened to a
+/// whole number of wave periods (at least one), so that mean powers carry no part-cycle
+/// bias; otherwise it is `simulation.window_s`.
+pub fn window_steps(scn: &Scenario) -> u64 {
+    let dt = scn.simulation.dt_s;
+    let mut window = scn.simulation.window_s;
+    if let scenario::Wave::Regular {
+        frequency_rad_s, ..
+    } = scn.wave
+    {
+        let period = 2.0 * std::f64::consts::PI / frequency_rad_s;
+        let n = (window / period).floor().max(1.0);
+        if n * period <= scn.simulation.duration_s {
+            window = n * period;
+        }
+    }
+    (window / dt).round() as u64
+}
+
 /// Window accumulators.
 #[derive(Debug, Default)]
 struct Window {
@@ -480,7 +508,7 @@ pub fn run_lumped_setup(setup: &Setup, observer: &mut dyn Observer) -> Result<Ru
     let e0 = model.stored_energy_j(&state);
     let n_steps = (scn.simulation.duration_s / dt).round() as u64;
     let stride = ((scn.simulation.output_interval_s / dt).round() as u64).max(1);
-    let window_start_step = n_steps.saturating_sub((scn.simulation.window_s / dt).round() as u64);
+    let window_start_step = n_steps.saturating_sub(window_steps(scn));
     let mut samples = Vec::with_capacity((n_steps / stride + 1) as usize);
     let mut win = Window::default();
     let emit = |state: &State, model: &LumpedModel, samples: &mut Vec<Sample>| -> Sample {

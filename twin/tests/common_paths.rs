@@ -1,6 +1,5 @@
 //! Paths to the repository's data, shared by the integration tests of `twin`.
 #![allow(dead_code)]
-
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::PathBuf;

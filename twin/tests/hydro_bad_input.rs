@@ -114,7 +114,10 @@ fn out_of_unexpected_layout_is_rejected() {
     let p = dir.path().join("weird.out");
     std::fs::write(&p, "WAMIT something\n nothing that looks like a report\n").unwrap();
     let e = load(&p, Dimensions::default()).unwrap_err().to_string();
-    assert!(e.contains("weird.out") && e.contains("unexpected layout"), "{e}");
+    assert!(
+        e.contains("weird.out") && e.contains("unexpected layout"),
+        "{e}"
+    );
     std::fs::write(&p, "not even a banner\n").unwrap();
     let e = load(&p, Dimensions::default()).unwrap_err().to_string();
     assert!(e.contains("not a WAMIT .out report"), "{e}");
@@ -134,6 +137,9 @@ fn truncated_out_file_is_an_error_not_a_panic() {
     std::fs::write(&p, cut).unwrap();
     match load(&p, Dimensions::default()) {
         Err(e) => assert!(e.to_string().contains("cut.out"), "{e}"),
-        Ok(db) => panic!("a truncated report loaded {} frequencies", db.omega_rad_s.len()),
+        Ok(db) => panic!(
+            "a truncated report loaded {} frequencies",
+            db.omega_rad_s.len()
+        ),
     }
 }

@@ -1,7 +1,8 @@
 //! Known-answer tests of `twin::waves`: dispersion, group velocity, spectra, irregular and
 //! measured wave fields, particle kinematics, bad input, and (when python3 and MHKiT are
 //! installed) an independent cross-check against MHKiT.
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+// 3.142 rad/s is the tank's case 1 as MODEL.md prints it, not an approximation of π.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 use std::f64::consts::{PI, TAU};
 
@@ -989,11 +990,11 @@ fn cross_check_against_mhkit() {
             .collect()
     };
 
-    // Wave number (MHKiT: scipy fsolve, xtol 1.5e−8) and group velocity (IEC 62600-101 eq. 10).
+    // Wave number (MHKiT: scipy fsolve, xtol 1.5e−8; agrees to 2e−10) and group velocity (IEC 62600-101 eq. 10).
     for ((&w, k_mhkit), cg_mhkit) in omegas.iter().zip(list("k")).zip(list("cg")) {
         let k = wave_number(w, TANK_DEPTH_M, G).unwrap();
         let cg = group_velocity_m_s(w, TANK_DEPTH_M, G).unwrap();
-        assert!(rel(k, k_mhkit) < 1e-7, "ω = {w}: k = {k}, MHKiT {k_mhkit}");
+        assert!(rel(k, k_mhkit) < 1e-8, "ω = {w}: k = {k}, MHKiT {k_mhkit}");
         assert!(
             rel(cg, cg_mhkit) < 1e-7,
             "ω = {w}: c_g = {cg}, MHKiT {cg_mhkit}"

@@ -322,9 +322,9 @@ impl BuoyHydro {
     /// The fastest radiation pole (rad/s), 0 without memory.
     pub fn fastest_pole_rad_s(&self) -> f64 {
         match &self.radiation {
-            Radiation::Memory { models, .. } => {
-                models[0].fastest_pole_rad_s.max(models[1].fastest_pole_rad_s)
-            }
+            Radiation::Memory { models, .. } => models[0]
+                .fastest_pole_rad_s
+                .max(models[1].fastest_pole_rad_s),
             _ => 0.0,
         }
     }

@@ -285,17 +285,35 @@ pub fn fit_error(
         .map(|&w| (w > 0.0).then(|| ss.dynamic_response(w)))
         .collect();
     let (mut sum_a, mut sum_d, mut count) = (0.0, 0.0, 0.0);
-    for (((k, &w), &a), &b) in responses.iter().zip(omega_rad_s).zip(added_mass).zip(damping) {
+    for (((k, &w), &a), &b) in responses
+        .iter()
+        .zip(omega_rad_s)
+        .zip(added_mass)
+        .zip(damping)
+    {
         if let Some(k) = k {
             sum_a += a - k.im / w;
             sum_d += b - k.re;
             count += 1.0;
         }
     }
-    let a_inf_td = if count > 0.0 { sum_a / count } else { added_mass_inf };
-    ss.d = if count > 0.0 { (sum_d / count).max(0.0) } else { 0.0 };
+    let a_inf_td = if count > 0.0 {
+        sum_a / count
+    } else {
+        added_mass_inf
+    };
+    ss.d = if count > 0.0 {
+        (sum_d / count).max(0.0)
+    } else {
+        0.0
+    };
     let (mut eb, mut nb, mut ea, mut na) = (0.0, 0.0, 0.0, 0.0);
-    for (((k, &w), &b), &a) in responses.iter().zip(omega_rad_s).zip(damping).zip(added_mass) {
+    for (((k, &w), &b), &a) in responses
+        .iter()
+        .zip(omega_rad_s)
+        .zip(damping)
+        .zip(added_mass)
+    {
         let Some(k) = k else {
             continue;
         };
