@@ -80,7 +80,10 @@ fn inspect_interpolates_between_table_frequencies() {
     };
     let (a0, a1) = (get("1.0"), get("1.05"));
     let mid = get("1.025");
-    assert!((mid - 0.5 * (a0 + a1)).abs() < 1e-3 * mid.abs(), "{a0} {mid} {a1}");
+    assert!(
+        (mid - 0.5 * (a0 + a1)).abs() < 1e-3 * mid.abs(),
+        "{a0} {mid} {a1}"
+    );
 }
 
 #[test]

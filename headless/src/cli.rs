@@ -42,14 +42,15 @@ enum Command {
 enum HydroCommand {
     /// Print the coefficients of a database at one frequency as JSON.
     Inspect {
-        /// A WAMIT file root (ROOT.1, ROOT.3, ROOT.hst), a WAMIT .out report, or a folder of
-        /// generated databases (resolved by the buoy's draft).
+        /// A WAMIT file root (ROOT.1, ROOT.3, ROOT.hst), a WAMIT .out report, a folder of
+        /// generated databases (resolved by the buoy's draft), or a scenario file (the
+        /// database it resolves to, after the --set overrides).
         path: PathBuf,
-        /// Wave frequency in rad/s.
+        /// Wave frequency in rad/s (default: a scenario's regular-wave frequency).
         #[arg(long = "omega")]
         omega_rad_s: Option<f64>,
-        /// Override a parameter: buoy.radius_m, buoy.mass_kg, water.density_kg_m3,
-        /// water.depth_m (repeatable).
+        /// Override a scenario key (with a scenario), or for a bare database one of
+        /// buoy.radius_m, buoy.mass_kg, water.density_kg_m3, water.depth_m (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
     },

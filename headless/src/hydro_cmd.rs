@@ -119,13 +119,46 @@ fn mode_report(db: &HydroDatabase, dof: Dof, omega_rad_s: f64) -> CliResult<Valu
     }))
 }
 
+/// The database a scenario resolves to (after its overrides), and its wave frequency.
+fn open_scenario(path: &Path, set: &[String]) -> CliResult<(HydroDatabase, Option<f64>)> {
+    let scn = twin::scenario::Scenario::load(path, set)?;
+    let draft_m = scn.draft_m()?;
+    let db_path = scn
+        .buoy
+        .hydro_database
+        .clone()
+        .unwrap_or_else(twin::run::default_database);
+    let db = hydro::resolve(
+        &db_path,
+        &BuoyQuery {
+            radius_m: scn.buoy.radius_m,
+            draft_m,
+            depth_m: scn.water.depth_m.metres(),
+            density_kg_m3: scn.water.density_kg_m3,
+        },
+    )?;
+    let omega = match scn.wave {
+        twin::scenario::Wave::Regular {
+            frequency_rad_s, ..
+        } => Some(frequency_rad_s),
+        _ => None,
+    };
+    Ok((db, omega))
+}
+
 /// Builds the `wec hydro inspect` report.
 pub fn inspect(path: &Path, omega_rad_s: Option<f64>, set: &[String]) -> CliResult<Value> {
-    let q = parse_overrides(set)?;
-    let db = open(path, &q)?;
+    let is_scenario = path.extension().is_some_and(|e| e == "toml");
+    let (db, scenario_omega) = if is_scenario {
+        open_scenario(path, set)?
+    } else {
+        let q = parse_overrides(set)?;
+        (open(path, &q)?, None)
+    };
+    let omega_rad_s = omega_rad_s.or(scenario_omega);
     let Some(omega) = omega_rad_s else {
         return Err(CliError::bad(format!(
-            "{}: give the frequency with --omega W (rad/s); the table spans {:.4} to {:.4} rad/s",
+            "{}: give the frequency with --omega W (rad/s) (a scenario with a regular wave gives its own); the table spans {:.4} to {:.4} rad/s",
             path.display(),
             db.omega_min(),
             db.omega_max()

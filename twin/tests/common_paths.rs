@@ -27,3 +27,42 @@ pub fn hulme_rows() -> Vec<(String, f64, f64, f64)> {
         })
         .collect()
 }
+
+/// μ = A/(ρ·⅔πa³) and λ = B/(ρ·⅔πa³·ω) of one mode at ka, interpolated.
+pub fn mu_lambda_at(
+    db: &twin::hydro::HydroDatabase,
+    dof: twin::hydro::Dof,
+    radius_m: f64,
+    ka: f64,
+) -> (f64, f64) {
+    let omega = (ka * db.gravity_m_s2 / radius_m).sqrt();
+    let c = db.mode_at(dof, omega).unwrap();
+    let scale = db.density_kg_m3 * 2.0 / 3.0 * std::f64::consts::PI * radius_m.powi(3);
+    (c.added_mass / scale, c.damping / (scale * omega))
+}
+
+/// Compares a deep-water hemisphere database with Hulme's table: 3 % of the value, or
+/// 0.01 absolute where the value is near zero (λ → 0 at both ends of the range); the
+/// doubtful surge row ka = 0.7 (see the CSV header) 5 %. Returns the worst row.
+pub fn check_against_hulme(db: &twin::hydro::HydroDatabase, radius_m: f64) -> (f64, String) {
+    use twin::hydro::Dof;
+    let mut worst = (0.0, String::new());
+    for (mode, ka, mu, lambda) in hulme_rows() {
+        if ka == 0.0 {
+            continue;
+        }
+        let dof = if mode == "heave" { Dof::Heave } else { Dof::Surge };
+        let (m, l) = mu_lambda_at(db, dof, radius_m, ka);
+        let tol = if mode == "surge" && ka == 0.7 { 0.05 } else { 0.03 };
+        for (name, got, want) in [("mu", m, mu), ("lambda", l, lambda)] {
+            let err = (got - want).abs();
+            let ok = err <= tol * want.abs() || err <= 0.01;
+            assert!(ok, "{mode} ka={ka} {name}: {got:.4} vs Hulme {want:.4}");
+            let rel = err / want.abs().max(0.01);
+            if rel > worst.0 {
+                worst = (rel, format!("{mode} ka={ka} {name}: {got:.4} vs {want:.4}"));
+            }
+        }
+    }
+    worst
+}

@@ -5,7 +5,7 @@
 
 mod common_paths;
 
-use common_paths::{hulme_rows, reference};
+use common_paths::reference;
 use twin::hydro::{load, Dimensions, Dof};
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
@@ -86,48 +86,13 @@ fn hemisphere_h50_values_read_by_hand() {
     ));
 }
 
-/// Linear interpolation of one mode's μ, λ at ka.
-fn mu_lambda_at(db: &twin::hydro::HydroDatabase, dof: Dof, radius_m: f64, ka: f64) -> (f64, f64) {
-    let omega = (ka * db.gravity_m_s2 / radius_m).sqrt();
-    let c = db.mode_at(dof, omega).unwrap();
-    let scale = db.density_kg_m3 * 2.0 / 3.0 * std::f64::consts::PI * radius_m.powi(3);
-    (c.added_mass / scale, c.damping / (scale * omega))
-}
-
 /// The reader's non-dimensionalisation checked against the published solution: WAMIT's
 /// sphere (radius 5 m, half submerged, deep water) must match Hulme's hemisphere.
-/// Tolerance: 3 % of the value, or 0.01 absolute where the value is near zero (λ → 0 at
-/// both ends of the range); the doubtful surge row ka = 0.7 (see the CSV header) 5 %.
 #[test]
 fn sphere_deep_matches_hulme() {
     let db = load(&reference("wamit/sphere_deep.out"), Dimensions::default()).unwrap();
     let a = 5.0;
-    let mut worst = (0.0, String::new());
-    for (mode, ka, mu, lambda) in hulme_rows() {
-        if ka == 0.0 {
-            continue;
-        }
-        let dof = if mode == "heave" {
-            Dof::Heave
-        } else {
-            Dof::Surge
-        };
-        let (m, l) = mu_lambda_at(&db, dof, a, ka);
-        let tol = if mode == "surge" && ka == 0.7 {
-            0.05
-        } else {
-            0.03
-        };
-        for (name, got, want) in [("mu", m, mu), ("lambda", l, lambda)] {
-            let err = (got - want).abs();
-            let ok = err <= tol * want.abs() || err <= 0.01;
-            assert!(ok, "{mode} ka={ka} {name}: WAMIT {got:.4}, Hulme {want:.4}");
-            let rel = err / want.abs().max(0.01);
-            if rel > worst.0 {
-                worst = (rel, format!("{mode} ka={ka} {name}"));
-            }
-        }
-    }
+    let worst = common_paths::check_against_hulme(&db, a);
     eprintln!("worst row: {} ({:.2} %)", worst.1, worst.0 * 100.0);
     // Zero- and infinite-frequency limits: μ(0) = 0.8310, μ(∞) = 0.5 in heave.
     let scale = 1000.0 * 2.0 / 3.0 * std::f64::consts::PI * a.powi(3);
