@@ -117,7 +117,10 @@ fn assert_bad(args: &[&str], needle: &str, dir: &Path) {
     assert_eq!(code, 2, "{args:?}: {stderr}");
     assert!(stderr.contains(needle), "{args:?}: {stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
-    assert!(!dir.join("summary.json").exists(), "{args:?} left a summary.json");
+    assert!(
+        !dir.join("summary.json").exists(),
+        "{args:?} left a summary.json"
+    );
 }
 
 #[test]
@@ -131,18 +134,34 @@ fn bad_input_exits_2_and_leaves_no_complete_result() {
     // The stale file is removed only once the scenario is valid and the run starts;
     // these fail before, so they must not have produced one either.
     let cases: [(&[&str], &str); 5] = [
-        (&["run", s, "--set", "buoy.colour=red", "--out", d], "colour"),
+        (
+            &["run", s, "--set", "buoy.colour=red", "--out", d],
+            "colour",
+        ),
         (&["run", s, "--set", "buoy.mass=90", "--out", d], "mass_kg"),
-        (&["run", s, "--set", "buoy.mass_kg=500", "--out", d], "buoy.mass_kg"),
-        (&["run", s, "--set", "buoy.radius_m=0.5", "--out", d], "radius"),
-        (&["run", "no/such/scenario.toml", "--out", d], "no/such/scenario.toml"),
+        (
+            &["run", s, "--set", "buoy.mass_kg=500", "--out", d],
+            "buoy.mass_kg",
+        ),
+        (
+            &["run", s, "--set", "buoy.radius_m=0.5", "--out", d],
+            "radius",
+        ),
+        (
+            &["run", "no/such/scenario.toml", "--out", d],
+            "no/such/scenario.toml",
+        ),
     ];
     std::fs::remove_file(dir.join("summary.json")).unwrap();
     for (args, needle) in cases {
         assert_bad(args, needle, &dir);
     }
     // A step too large for the radiation memory's fastest pole.
-    assert_bad(&["run", s, "--set", "simulation.dt_s=0.05", "--out", d], "dt_s", &dir);
+    assert_bad(
+        &["run", s, "--set", "simulation.dt_s=0.05", "--out", d],
+        "dt_s",
+        &dir,
+    );
 }
 
 #[test]
@@ -182,5 +201,8 @@ fn hydro_inspect_of_a_scenario_follows_its_overrides() {
     let b = get("178");
     assert_eq!(a["omega_rad_s"].as_f64().unwrap(), 2.618);
     assert!(b["draft_m"].as_f64().unwrap() > a["draft_m"].as_f64().unwrap());
-    assert!(b["heave"]["added_mass_kg"].as_f64().unwrap() > a["heave"]["added_mass_kg"].as_f64().unwrap());
+    assert!(
+        b["heave"]["added_mass_kg"].as_f64().unwrap()
+            > a["heave"]["added_mass_kg"].as_f64().unwrap()
+    );
 }

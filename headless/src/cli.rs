@@ -1,5 +1,6 @@
 //! Argument parsing and dispatch.
 
+use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -94,7 +95,8 @@ fn run(cli: Cli) -> CliResult<()> {
             let json = crate::hydro_cmd::inspect(&path, omega_rad_s, &set)?;
             let text = serde_json::to_string_pretty(&json)
                 .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
-            println!("{text}");
+            let mut w = std::io::stdout().lock();
+            let _ = writeln!(w, "{text}");
             Ok(())
         }
     }

@@ -148,8 +148,11 @@ fn pct(x: Option<f64>) -> String {
 }
 
 fn print_summary(out: &RunOutput, dir: &Path) {
+    // A closed stdout (`| head`) must not turn a finished run into a failure.
+    let mut w = std::io::stdout().lock();
     let s = &out.summary;
-    println!(
+    let _ = writeln!(
+        w,
         "{} model: {:.1} s simulated in {:.3} s ({:.0}× real time), {} steps, {} events",
         s.model,
         s.sim_time_s,
@@ -158,36 +161,49 @@ fn print_summary(out: &RunOutput, dir: &Path) {
         s.steps,
         s.events
     );
-    println!("  window {:.1}–{:.1} s", s.window_start_s, s.window_end_s);
-    println!(
+    let _ = writeln!(
+        w,
+        "  window {:.1}–{:.1} s",
+        s.window_start_s, s.window_end_s
+    );
+    let _ = writeln!(
+        w,
         "  generated energy {:.2} J, mean power {:.3} W (absorbed {:.3} W, available {:.3} W)",
         s.generated_energy_j,
         s.mean_generated_power_w,
         s.mean_absorbed_power_w,
         s.available_power_w
     );
-    println!(
+    let _ = writeln!(
+        w,
         "  buoy amplitude {:.4} m, wave amplitude {:.4} m, ratio {}",
         s.buoy_amplitude_m,
         s.wave_amplitude_m,
         pct(s.amplitude_ratio)
     );
-    println!(
+    let _ = writeln!(
+        w,
         "  capture width ratio {}, PTO efficiency {}, overall {}, heave-mode {}",
         pct(s.capture_width_ratio),
         pct(s.pto_efficiency),
         pct(s.overall_efficiency),
         pct(s.heave_efficiency)
     );
-    println!(
+    let _ = writeln!(
+        w,
         "  flywheel {:.2} rad/s mean, clutch engaged {:.1} % of the window",
         s.flywheel_mean_speed_rad_s,
         s.clutch_engaged_fraction * 100.0
     );
     let a = &s.energy_audit;
-    println!(
+    let _ = writeln!(
+        w,
         "  energy audit: excitation {:.2} J = brake {:.2} + friction {:.2} + radiated {:.2} + drag {:.2} + stored {:.2}; residual {:.2e} J ({:.2e})",
         a.excitation_work_j, a.brake_j, a.friction_j, a.radiated_j, a.drag_j, a.stored_change_j, a.residual_j, a.residual_fraction
     );
-    println!("  wrote {}/summary.json and timeseries.csv", dir.display());
+    let _ = writeln!(
+        w,
+        "  wrote {}/summary.json and timeseries.csv",
+        dir.display()
+    );
 }

@@ -507,6 +507,7 @@ impl LumpedModel {
         y: &[f64],
         mode: Mode,
         v_sign0: f64,
+        scratch: &mut [f64],
         out: &mut Vec<(Event, f64)>,
     ) {
         out.clear();
@@ -525,8 +526,7 @@ impl LumpedModel {
         }
         match mode.clutch {
             Clutch::Engaged(d) => {
-                let mut dy = vec![0.0; y.len()];
-                let f = self.derivative(t_s, y, mode, &mut dy);
+                let f = self.derivative(t_s, y, mode, scratch);
                 out.push((Event::Release, -f.clutch_torque_n_m));
                 out.push((Event::VelocityZero, -f64::from(d) * v));
             }
@@ -550,6 +550,9 @@ pub struct Integrator {
     k: [Vec<f64>; 4],
     tmp: Vec<f64>,
     y_try: Vec<f64>,
+    y0: Vec<f64>,
+    y1: Vec<f64>,
+    scratch: Vec<f64>,
     ev0: Vec<(Event, f64)>,
     ev1: Vec<(Event, f64)>,
     /// Counters of the run.
@@ -566,6 +569,9 @@ impl Integrator {
             k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
             tmp: vec![0.0; n],
             y_try: vec![0.0; n],
+            y0: vec![0.0; n],
+            y1: vec![0.0; n],
+            scratch: vec![0.0; n],
             ev0: Vec::new(),
             ev1: Vec::new(),
             counters: Counters::default(),
@@ -630,52 +636,72 @@ impl Integrator {
                     dt_s: h,
                 });
             }
-            let y0 = s.y.clone();
+            let mut y0 = std::mem::take(&mut self.y0);
+            y0.copy_from_slice(&s.y);
             let mode = s.mode;
             self.velocity_sign = y0[idx::VELOCITY].signum();
-            m.event_values(s.t_s, &y0, mode, self.velocity_sign, &mut self.ev0);
+            m.event_values(
+                s.t_s,
+                &y0,
+                mode,
+                self.velocity_sign,
+                &mut self.scratch,
+                &mut self.ev0,
+            );
             // A mode already violated at the start of the sub-step (a tie resolved the
             // wrong way by rounding at the previous event) switches at once.
             if let Some(&(ev, _)) = self.ev0.iter().find(|(_, v)| *v > 0.0) {
                 self.apply(m, s, ev);
                 self.counters.events += 1;
+                self.y0 = y0;
                 continue;
             }
             self.rk4(m, s.t_s, &y0, mode, remaining);
-            let y1 = self.y_try.clone();
+            let mut y1 = std::mem::take(&mut self.y1);
+            y1.copy_from_slice(&self.y_try);
             m.event_values(
                 s.t_s + remaining,
                 &y1,
                 mode,
                 self.velocity_sign,
+                &mut self.scratch,
                 &mut self.ev1,
             );
-            let fired = self
-                .ev0
-                .iter()
-                .zip(self.ev1.iter())
-                .filter(|(a, b)| a.1 < 0.0 && b.1 >= 0.0)
-                .map(|(a, _)| a.0)
-                .collect::<Vec<_>>();
-            if fired.is_empty() {
+            let mut fired: [Option<Event>; 4] = [None; 4];
+            for (slot, (a, b)) in fired.iter_mut().zip(
+                self.ev0
+                    .iter()
+                    .zip(self.ev1.iter())
+                    .filter(|(a, b)| a.1 < 0.0 && b.1 >= 0.0),
+            ) {
+                *slot = Some(a.0);
+                debug_assert_eq!(a.0, b.0);
+            }
+            if fired[0].is_none() {
                 s.y.copy_from_slice(&y1);
                 s.t_s = t_end;
+                self.y0 = y0;
+                self.y1 = y1;
                 break;
             }
             // Locate the earliest event.
             let mut best: Option<(f64, Event)> = None;
-            for ev in fired {
+            for ev in fired.into_iter().flatten() {
                 let tau = self.locate(m, s.t_s, &y0, mode, remaining, ev);
                 if best.is_none_or(|(bt, _)| tau < bt) {
                     best = Some((tau, ev));
                 }
             }
             let Some((tau, ev)) = best else {
+                self.y0 = y0;
+                self.y1 = y1;
                 break;
             };
             self.rk4(m, s.t_s, &y0, mode, tau);
             s.y.copy_from_slice(&self.y_try);
             s.t_s += tau;
+            self.y0 = y0;
+            self.y1 = y1;
             self.apply(m, s, ev);
             self.counters.events += 1;
         }
@@ -712,8 +738,16 @@ impl Integrator {
         ev: Event,
     ) -> f64 {
         self.rk4(m, t, y0, mode, tau);
-        let y = self.y_try.clone();
-        m.event_values(t + tau, &y, mode, self.velocity_sign, &mut self.ev1);
+        let y = std::mem::take(&mut self.y_try);
+        m.event_values(
+            t + tau,
+            &y,
+            mode,
+            self.velocity_sign,
+            &mut self.scratch,
+            &mut self.ev1,
+        );
+        self.y_try = y;
         self.ev1
             .iter()
             .find(|(e, _)| *e == ev)

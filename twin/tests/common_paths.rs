@@ -51,9 +51,17 @@ pub fn check_against_hulme(db: &twin::hydro::HydroDatabase, radius_m: f64) -> (f
         if ka == 0.0 {
             continue;
         }
-        let dof = if mode == "heave" { Dof::Heave } else { Dof::Surge };
+        let dof = if mode == "heave" {
+            Dof::Heave
+        } else {
+            Dof::Surge
+        };
         let (m, l) = mu_lambda_at(db, dof, radius_m, ka);
-        let tol = if mode == "surge" && ka == 0.7 { 0.05 } else { 0.03 };
+        let tol = if mode == "surge" && ka == 0.7 {
+            0.05
+        } else {
+            0.03
+        };
         for (name, got, want) in [("mu", m, mu), ("lambda", l, lambda)] {
             let err = (got - want).abs();
             let ok = err <= tol * want.abs() || err <= 0.01;

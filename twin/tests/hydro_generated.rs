@@ -50,18 +50,37 @@ fn check_buoy(db: &HydroDatabase) {
     let r_wl = hydrostatics::waterplane_radius_m(0.6, draft);
     let c33 = 1000.0 * 9.81 * std::f64::consts::PI * r_wl * r_wl;
     let c = db.hydrostatic_stiffness[(1, 1)];
-    assert!((c - c33).abs() / c33 < 0.005, "{}: C33 {c} vs ρgπr² {c33}", db.source);
+    assert!(
+        (c - c33).abs() / c33 < 0.005,
+        "{}: C33 {c} vs ρgπr² {c33}",
+        db.source
+    );
     // Long waves: heave excitation → ρ g A_wp in phase, surge leads by 90°.
     let x = db.excitation[0];
-    assert!((x[1].norm() - c33).abs() / c33 < 0.01, "{}: |X3| {} vs {c33}", db.source, x[1].norm());
+    assert!(
+        (x[1].norm() - c33).abs() / c33 < 0.01,
+        "{}: |X3| {} vs {c33}",
+        db.source,
+        x[1].norm()
+    );
     assert!(x[1].arg().abs() < 0.01, "heave phase {}", x[1].arg());
-    assert!((x[0].arg() - std::f64::consts::FRAC_PI_2).abs() < 0.01, "surge phase {}", x[0].arg());
+    assert!(
+        (x[0].arg() - std::f64::consts::FRAC_PI_2).abs() < 0.01,
+        "surge phase {}",
+        x[0].arg()
+    );
     // The three test frequencies are in the table exactly.
     for w in [2.244, 2.618, 3.142] {
-        assert!(db.omega_rad_s.iter().any(|&o| (o - w).abs() < 1e-9), "ω = {w} missing");
+        assert!(
+            db.omega_rad_s.iter().any(|&o| (o - w).abs() < 1e-9),
+            "ω = {w} missing"
+        );
     }
     // Damping is non-negative; the band covers 0.1 to 15 rad/s.
-    assert!(db.damping.iter().all(|b| b[(1, 1)] >= 0.0 && b[(0, 0)] >= -1e-9));
+    assert!(db
+        .damping
+        .iter()
+        .all(|b| b[(1, 1)] >= 0.0 && b[(0, 0)] >= -1e-9));
     assert!(db.omega_min() <= 0.1 + 1e-9 && db.omega_max() >= 15.0 - 1e-9);
 }
 
@@ -124,7 +143,11 @@ fn a_folder_resolves_any_mass_by_draft() {
     let mid = 0.5 * (lo.0 + hi.0);
     let db = resolve(mid);
     assert!(db.source.contains("interpolated"), "{}", db.source);
-    let k = db.omega_rad_s.iter().position(|&w| (w - 2.618).abs() < 1e-9).unwrap();
+    let k = db
+        .omega_rad_s
+        .iter()
+        .position(|&w| (w - 2.618).abs() < 1e-9)
+        .unwrap();
     let a = |d: &HydroDatabase| d.added_mass[k][(1, 1)];
     assert!((a(&db) - 0.5 * (a(&lo.1) + a(&hi.1))).abs() < 1e-9 * a(&db));
     assert!((db.draft_m.unwrap() - mid).abs() < 1e-12);
@@ -146,14 +169,25 @@ fn a_draft_outside_the_folder_or_another_geometry_is_an_error() {
         depth_m,
         density_kg_m3: 1000.0,
     };
-    let e = hydro::resolve(&dir, &q(0.6, 0.05, 1.2)).unwrap_err().to_string();
-    assert!(e.contains("no database close enough to draft 0.0500"), "{e}");
-    let e = hydro::resolve(&dir, &q(0.5, 0.3, 1.2)).unwrap_err().to_string();
+    let e = hydro::resolve(&dir, &q(0.6, 0.05, 1.2))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("no database close enough to draft 0.0500"),
+        "{e}"
+    );
+    let e = hydro::resolve(&dir, &q(0.5, 0.3, 1.2))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no database for radius 0.5"), "{e}");
-    let e = hydro::resolve(&dir, &q(0.6, 0.3, 2.0)).unwrap_err().to_string();
+    let e = hydro::resolve(&dir, &q(0.6, 0.3, 2.0))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("depth 2"), "{e}");
     // A single database of another depth, named directly.
     let root = &buoy_roots()[0];
-    let e = hydro::resolve(root, &q(0.6, 0.2169, 3.0)).unwrap_err().to_string();
+    let e = hydro::resolve(root, &q(0.6, 0.2169, 3.0))
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("water depth"), "{e}");
 }
