@@ -1,7 +1,7 @@
 //! `wec hydro inspect` spawned as users run it: the JSON shape, interpolation, and exit
 //! code 2 with a clear message on bad input.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! `wec run` spawned as users run it: the documented outputs, and bad input that exits 2
 //! with a message naming the key and leaves no result that looks complete.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 use std::path::{Path, PathBuf};
 use std::process::Command;

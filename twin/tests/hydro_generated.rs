@@ -2,7 +2,7 @@
 //! databases against their own geometry and WAMIT's conventions, the state-space fits
 //! against the goal, and the resolution of a folder of drafts by a buoy's mass.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 mod common_paths;
 

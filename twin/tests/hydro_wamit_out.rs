@@ -6,7 +6,7 @@
 mod common_paths;
 
 use common_paths::reference;
-use twin::hydro::{load, Dimensions, Dof};
+use twin::hydro::{load, Dimensions};
 
 fn close(a: f64, b: f64, rel: f64) -> bool {
     (a - b).abs() <= rel * b.abs().max(1e-300)

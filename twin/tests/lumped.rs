@@ -3,7 +3,7 @@
 //! conserves energy, stiction that holds, Falnes' optimum load, step-size convergence,
 //! determinism, and the energy audit on every shipped scenario.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 use std::path::PathBuf;
 

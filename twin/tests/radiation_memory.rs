@@ -2,7 +2,7 @@
 //! state-space realisation of an exactly rational kernel, and the state-space force
 //! against the direct convolution and the frequency-domain coefficients.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)]
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 mod common_paths;
 

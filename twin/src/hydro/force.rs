@@ -134,7 +134,7 @@ pub enum Radiation {
         /// A(∞) of the database, for reference.
         added_mass_bem_kg: [f64; 2],
         /// Surge and heave memory.
-        models: [FlatStateSpace; 2],
+        models: Box<[FlatStateSpace; 2]>,
     },
 }
 
@@ -195,10 +195,10 @@ impl BuoyHydro {
                 Radiation::Memory {
                     added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
                     added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],
-                    models: [
+                    models: Box::new([
                         FlatStateSpace::from(&fs.state_space, fs.error),
                         FlatStateSpace::from(&fh.state_space, fh.error),
-                    ],
+                    ]),
                 }
             }
         };

@@ -30,7 +30,7 @@ pub fn draft_for_volume_m(radius_m: f64, volume_m3: f64) -> Result<f64> {
         )));
     }
     let v_max = hemisphere_volume_m3(radius_m);
-    if !(volume_m3 > 0.0) || volume_m3 > v_max {
+    if volume_m3.is_nan() || volume_m3 <= 0.0 || volume_m3 > v_max {
         return Err(HydroError::Parameter(format!(
             "a hemisphere of radius {radius_m} m displaces at most {v_max:.4} m³; \
              asked to displace {volume_m3:.4} m³"

@@ -215,8 +215,14 @@ fn require_surge_heave_rad(path: &Path, per: f64, blk: &RadBlock) -> Result<()> 
     Ok(())
 }
 
+/// Radiation blocks of a `.1` file: finite frequencies (period, block), ω = ∞, ω = 0.
+type Dot1 = (Vec<(f64, RadBlock)>, Option<RadBlock>, Option<RadBlock>);
+
+/// One finite-frequency row of coefficients: ω, Ā, B̄, X̄.
+type Row = (f64, Matrix3<f64>, Matrix3<f64>, Vector3<Complex<f64>>);
+
 /// Reads a WAMIT `.1` file: lines `PER I J Ā [B̄]`.
-fn read_dot1(path: &Path) -> Result<(Vec<(f64, RadBlock)>, Option<RadBlock>, Option<RadBlock>)> {
+fn read_dot1(path: &Path) -> Result<Dot1> {
     let text = read_text(path)?;
     let mut finite: Vec<(f64, RadBlock)> = Vec::new();
     let mut inf: Option<RadBlock> = None;
@@ -443,7 +449,7 @@ pub fn read_numeric(root: &Path) -> Result<WamitData> {
     }
 
     // Match excitation to radiation by period.
-    let mut rows: Vec<(f64, Matrix3<f64>, Matrix3<f64>, Vector3<Complex<f64>>)> = Vec::new();
+    let mut rows: Vec<Row> = Vec::new();
     for (per, blk) in &rad {
         let Some((_, x)) = exc.iter().find(|(pe, _)| ((pe - per) / per).abs() < 1e-6) else {
             return Err(HydroError::invalid(

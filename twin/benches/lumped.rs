@@ -1,0 +1,39 @@
+//! 60 s of the chapter-3 case 2 with the lumped model (the setup — database resolution
+//! and state-space fit — is timed separately). Real-time factor = 60 s / time per run.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use twin::run::{self, NoObserver};
+use twin::scenario::Scenario;
+
+fn scenario(set: &[&str]) -> Scenario {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    Scenario::load(&path, &set).unwrap()
+}
+
+fn bench(c: &mut Criterion) {
+    let scn = scenario(&[]);
+    let setup = run::setup(&scn).unwrap();
+    let mut g = c.benchmark_group("lumped");
+    g.sample_size(30);
+    g.bench_function("ch3-case2 60 s", |b| {
+        b.iter(|| run::run_lumped_setup(&setup, &mut NoObserver).unwrap())
+    });
+    let constant = run::setup(&scenario(&["hydro.radiation=constant"])).unwrap();
+    g.bench_function("ch3-case2 60 s constant radiation", |b| {
+        b.iter(|| run::run_lumped_setup(&constant, &mut NoObserver).unwrap())
+    });
+    g.sample_size(10);
+    g.bench_function("ch3-case2 setup (database + state-space fit)", |b| {
+        b.iter(|| run::setup(&scn).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
