@@ -4,7 +4,10 @@
 pub mod energy;
 pub mod hydro;
 pub mod lumped;
+pub mod mechanism;
+pub mod pose;
 pub mod pto;
 pub mod run;
 pub mod scenario;
+pub mod validation;
 pub mod waves;

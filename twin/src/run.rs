@@ -11,6 +11,7 @@ use crate::energy::{self, EnergyAudit, Summary};
 use crate::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, RadiationChoice};
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
 use crate::lumped::{idx, Clutch, Integrator, LumpedError, LumpedModel, PtoModel, State};
+use crate::pose::JointValues;
 use crate::pto::{BrakeLaw, Brmc, ShaftFriction};
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::waves::{self, WaveError, WaveField};
@@ -110,10 +111,12 @@ pub struct Sample {
     pub surge_m: f64,
     /// Generated energy since t = 0.
     pub generated_energy_j: f64,
+    /// Joint coordinates of the mechanism (link poses follow from them and the URDF).
+    pub joints: JointValues,
 }
 
 /// Column names of [`Sample`], in order.
-pub const SAMPLE_COLUMNS: [&str; 22] = [
+pub const SAMPLE_COLUMNS: [&str; 28] = [
     "time_s",
     "wave_elevation_m",
     "buoy_position_m",
@@ -136,11 +139,17 @@ pub const SAMPLE_COLUMNS: [&str; 22] = [
     "heave_m",
     "surge_m",
     "generated_energy_j",
+    "frame_tilt_rad",
+    "pinion_up_angle_rad",
+    "pinion_down_angle_rad",
+    "drive_gear_up_angle_rad",
+    "drive_gear_down_angle_rad",
+    "output_angle_rad",
 ];
 
 impl Sample {
     /// The values in [`SAMPLE_COLUMNS`] order.
-    pub fn values(&self) -> [f64; 22] {
+    pub fn values(&self) -> [f64; 28] {
         [
             self.time_s,
             self.wave_elevation_m,
@@ -164,7 +173,50 @@ impl Sample {
             self.heave_m,
             self.surge_m,
             self.generated_energy_j,
+            self.joints.tilt_rad,
+            self.joints.pinion_up_rad,
+            self.joints.pinion_down_rad,
+            self.joints.drive_gear_up_rad,
+            self.joints.drive_gear_down_rad,
+            self.joints.output_rad,
         ]
+    }
+
+    /// Rebuilds a sample from a row of values in [`SAMPLE_COLUMNS`] order.
+    pub fn from_values(v: &[f64; 28]) -> Self {
+        Sample {
+            time_s: v[0],
+            wave_elevation_m: v[1],
+            buoy_position_m: v[2],
+            buoy_velocity_m_s: v[3],
+            flywheel_speed_rad_s: v[4],
+            input_speed_rad_s: v[5],
+            clutch_engaged: u8::from(v[6] != 0.0),
+            brake_torque_n_m: v[7],
+            pto_force_n: v[8],
+            excitation_force_n: v[9],
+            radiation_force_n: v[10],
+            generated_power_w: v[11],
+            clutch_direction: v[12].signum() as i8 * i8::from(v[12] != 0.0),
+            hydrostatic_force_n: v[13],
+            drag_force_n: v[14],
+            friction_force_n: v[15],
+            clutch_torque_n_m: v[16],
+            flywheel_angle_rad: v[17],
+            shaft_stuck: u8::from(v[18] != 0.0),
+            heave_m: v[19],
+            surge_m: v[20],
+            generated_energy_j: v[21],
+            joints: JointValues {
+                tilt_rad: v[22],
+                shaft_m: v[2],
+                pinion_up_rad: v[23],
+                pinion_down_rad: v[24],
+                drive_gear_up_rad: v[25],
+                drive_gear_down_rad: v[26],
+                output_rad: v[27],
+            },
+        }
     }
 }
 
@@ -511,8 +563,9 @@ pub fn run_lumped_setup(setup: &Setup, observer: &mut dyn Observer) -> Result<Ru
     let window_start_step = n_steps.saturating_sub(window_steps(scn));
     let mut samples = Vec::with_capacity((n_steps / stride + 1) as usize);
     let mut win = Window::default();
+    let (r_p, k_g) = (scn.pto.pinion_radius_m, scn.pto.gear_ratio);
     let emit = |state: &State, model: &LumpedModel, samples: &mut Vec<Sample>| -> Sample {
-        let s = make_sample(model, state);
+        let s = make_sample(model, state, r_p, k_g);
         samples.push(s);
         s
     };
@@ -564,7 +617,12 @@ pub fn run_lumped_setup(setup: &Setup, observer: &mut dyn Observer) -> Result<Ru
     })
 }
 
-fn make_sample(model: &LumpedModel, state: &State) -> Sample {
+fn make_sample(
+    model: &LumpedModel,
+    state: &State,
+    pinion_radius_m: f64,
+    gear_ratio: f64,
+) -> Sample {
     let mut dy = vec![0.0; state.y.len()];
     let f = model.derivative(state.t_s, &state.y, state.mode, &mut dy);
     let (heave, surge) = model.heave_surge_m(state.position_m());
@@ -602,6 +660,13 @@ fn make_sample(model: &LumpedModel, state: &State) -> Sample {
         heave_m: heave,
         surge_m: surge,
         generated_energy_j: state.y[idx::E_BRAKE],
+        joints: JointValues::rigid(
+            model.tilt_rad,
+            state.position_m(),
+            state.flywheel_angle_rad(),
+            pinion_radius_m,
+            gear_ratio,
+        ),
     }
 }
 

@@ -252,6 +252,12 @@ impl BuoyHydro {
         &self.config
     }
 
+    /// Sets the Morison drag coefficient C_d (dimensionless, ≥ 0), so that a calibration
+    /// can reuse one element instead of rebuilding the database and radiation fit.
+    pub fn set_drag_coefficient(&mut self, drag_coefficient: f64) {
+        self.config.drag_coefficient = drag_coefficient;
+    }
+
     /// The wave field.
     pub fn wave(&self) -> &WaveField {
         &self.wave
