@@ -2,9 +2,10 @@
 <!--
   The wave energy converter of Dang Tri Dung's thesis (shared/thesis/MODEL.md §1) as a
   kinematic tree. Frames: x along the waves, y horizontal normal to them, z up. The
-  world origin is on the buoy axis at the still-water level; the tilt axis passes through
-  it, so tilting the frame leaves the buoy's equilibrium where it is (as the lumped
-  model assumes: heave z = l cos(beta), surge x = l sin(beta)).
+  world origin is on the buoy axis at the still-water level. The tilt axis passes
+  through the buoy's sphere centre at rest (a - d above the water), so tilting the frame
+  leaves the buoy's equilibrium where it is (as the lumped model assumes: heave
+  z = l cos(beta), surge x = l sin(beta)); frame-fixed parts are placed from that pivot.
 
   Kinematics of the rectifier (BRMC): the rack, on the buoy's shaft, drives pinion_up
   (on +x) and pinion_down (on -x); each pinion's input shaft carries a one-way bearing to
@@ -15,16 +16,17 @@
 
   Masses are the study's where it gives them: the buoy's (78 kg) is replaced by the
   scenario's buoy.mass_kg, the flywheel's inertia about its axis (0.0175 kg m2) by
-  pto.flywheel_inertia_kg_m2. The shaft joint's origin height (the buoy's sphere centre,
-  a - d above the water at rest) is set from the scenario's draft; the value here is for
-  78 kg (draft 0.2169 m). Visual meshes are in assets/meshes/.
+  pto.flywheel_inertia_kg_m2 (less the other output-side inertias). The tilt joint's
+  origin height (the buoy's sphere centre, a - d above the water at rest) is set from the
+  scenario's draft; the value here is for 78 kg (draft 0.2169 m). Visual meshes are in
+  assets/meshes/.
 -->
 <robot name="wec">
   <link name="world"/>
 
   <link name="tilt_frame">
     <inertial>
-      <origin xyz="0 0 1.0" rpy="0 0 0"/>
+      <origin xyz="0 0 0.6" rpy="0 0 0"/>
       <mass value="120.0"/>
       <inertia ixx="40.0" ixy="0" ixz="0" iyy="40.0" iyz="0" izz="10.0"/>
     </inertial>
@@ -153,7 +155,7 @@
   <joint name="tilt" type="revolute">
     <parent link="world"/>
     <child link="tilt_frame"/>
-    <origin xyz="0 0 0" rpy="0 0 0"/>
+    <origin xyz="0 0 0.3831" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
     <limit lower="-0.2618" upper="0.2618" effort="20000" velocity="0.2"/>
   </joint>
@@ -162,7 +164,7 @@
   <joint name="shaft" type="prismatic">
     <parent link="tilt_frame"/>
     <child link="buoy"/>
-    <origin xyz="0 0 0.3831" rpy="0 0 0"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
     <axis xyz="0 0 1"/>
     <limit lower="-0.5" upper="0.5" effort="10000" velocity="3.0"/>
   </joint>
@@ -172,14 +174,14 @@
   <joint name="pinion_up_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="pinion_up"/>
-    <origin xyz="0.058 0 1.25" rpy="0 0 0"/>
+    <origin xyz="0.058 0 0.8669" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 
   <joint name="pinion_down_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="pinion_down"/>
-    <origin xyz="-0.058 0 1.25" rpy="0 0 0"/>
+    <origin xyz="-0.058 0 0.8669" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 
@@ -188,14 +190,14 @@
   <joint name="drive_gear_up_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="drive_gear_up"/>
-    <origin xyz="0.058 0.12 1.25" rpy="0 0 0"/>
+    <origin xyz="0.058 0.12 0.8669" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 
   <joint name="drive_gear_down_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="drive_gear_down"/>
-    <origin xyz="-0.058 0.12 1.25" rpy="0 0 0"/>
+    <origin xyz="-0.058 0.12 0.8669" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 
@@ -204,7 +206,7 @@
   <joint name="output_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="output_shaft"/>
-    <origin xyz="0 0.12 1.3315" rpy="0 0 0"/>
+    <origin xyz="0 0.12 0.9484" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
   </joint>
 

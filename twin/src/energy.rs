@@ -16,6 +16,8 @@ pub struct EnergyAudit {
     pub radiated_j: f64,
     /// Energy lost to viscous drag.
     pub drag_j: f64,
+    /// Energy lost in the damping of gear meshes and clutches (multibody model).
+    pub coupling_j: f64,
     /// Change of stored energy: kinetic (buoy with added mass, flywheel) + hydrostatic.
     pub stored_change_j: f64,
     /// Work by control actuators (0 for the passive rig).
@@ -34,6 +36,7 @@ impl EnergyAudit {
                 + self.friction_j
                 + self.radiated_j
                 + self.drag_j
+                + self.coupling_j
                 + self.stored_change_j);
         let scale =
             self.excitation_work_j.abs() + self.control_work_j.abs() + initial_stored_j.abs();
@@ -109,6 +112,28 @@ pub struct Summary {
     pub stiction_events: u64,
     /// The energy audit of the whole run.
     pub energy_audit: EnergyAudit,
+    /// Figures only the multibody model has.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multibody: Option<MultibodyFigures>,
     /// Whether the run finished (false when it was interrupted).
     pub complete: bool,
+}
+
+/// Figures of the multibody model over the window.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct MultibodyFigures {
+    /// Largest rack–pinion mesh force.
+    pub peak_rack_mesh_force_n: f64,
+    /// Largest drive gear–driven gear mesh force.
+    pub peak_gear_mesh_force_n: f64,
+    /// Mesh contacts that closed after being open (backlash impacts).
+    pub mesh_impacts: u64,
+    /// Largest clutch torque.
+    pub peak_clutch_torque_n_m: f64,
+    /// Largest tilt actuator torque.
+    pub peak_actuator_torque_n_m: f64,
+    /// Energy lost in mesh and clutch damping over the window.
+    pub coupling_loss_j: f64,
+    /// Step of the multibody integration.
+    pub dt_s: f64,
 }

@@ -5,6 +5,7 @@ pub mod energy;
 pub mod hydro;
 pub mod lumped;
 pub mod mechanism;
+pub mod multibody;
 pub mod pose;
 pub mod pto;
 pub mod run;

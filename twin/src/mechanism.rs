@@ -306,12 +306,14 @@ impl Mechanism {
                     JointKind::Revolute
                 }
                 urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                ref other => return Err(err(
-                    format!("joint {}", j.name),
-                    format!(
+                ref other => {
+                    return Err(err(
+                        format!("joint {}", j.name),
+                        format!(
                         "type {other:?} is not supported (fixed, revolute, continuous, prismatic)"
                     ),
-                )),
+                    ))
+                }
             };
             let a = Vector3::from(j.axis.xyz.0);
             if kind != JointKind::Fixed && !(a.norm() > 1e-9 && a.norm().is_finite()) {
@@ -441,8 +443,8 @@ impl Mechanism {
     }
 
     /// Adapts the description to a scenario: the buoy's mass (its inertia scaled with
-    /// it), the flywheel's inertia about its axis, and the shaft joint's rest height
-    /// (the sphere centre a − d above the water).
+    /// it), the flywheel's inertia about its axis, and the tilt pivot's height (the
+    /// buoy's sphere centre at rest, a − d above the water).
     pub fn adapt(
         &mut self,
         buoy_mass_kg: f64,
@@ -461,7 +463,7 @@ impl Mechanism {
             f.inertia_kg_m2 *= s;
             f.mass_kg *= s;
         }
-        if let Some(j) = self.joint_mut("shaft") {
+        if let Some(j) = self.joint_mut("tilt") {
             j.parent_from_joint.translation.vector.z = radius_m - draft_m;
         }
     }
@@ -479,6 +481,9 @@ mod tests {
         assert_eq!(fk.len(), 9);
         let pinion = fk.iter().find(|(n, ..)| n == "pinion_up").unwrap();
         assert!((pinion.3.translation.vector - Vector3::new(0.058, 0.0, 1.25)).norm() < 1e-12);
+        // The buoy's sphere centre rests a − d = 0.3831 m above the water (78 kg).
+        let buoy = fk.iter().find(|(n, ..)| n == "buoy").unwrap();
+        assert!((buoy.3.translation.vector.z - 0.3831).abs() < 1e-12);
     }
 
     #[test]
@@ -491,15 +496,10 @@ mod tests {
             _ => 0.0,
         });
         let buoy = fk.iter().find(|(n, ..)| n == "buoy").unwrap().3;
-        // The buoy moves along the tilted frame axis: (sin β, 0, cos β)·(z0 + l).
-        let z0 = m
-            .joint("shaft")
-            .unwrap()
-            .parent_from_joint
-            .translation
-            .vector
-            .z;
-        let expect = Vector3::new(beta.sin(), 0.0, beta.cos()) * (z0 + 0.1);
+        // The buoy moves along the tilted frame axis from its rest point (the pivot).
+        let z0 = m.joint("tilt").unwrap().parent_from_joint.translation.vector.z;
+        let expect =
+            Vector3::new(0.0, 0.0, z0) + Vector3::new(beta.sin(), 0.0, beta.cos()) * 0.1;
         assert!((buoy.translation.vector - expect).norm() < 1e-12);
     }
 }

@@ -43,6 +43,9 @@ pub enum RunError {
         /// Its fraction.
         fraction: f64,
     },
+    /// The mechanism description or a multibody parameter is wrong.
+    #[error("{0}")]
+    Mechanism(String),
     /// The run was stopped by its observer.
     #[error("interrupted at t = {0:.3} s")]
     Interrupted(f64),
@@ -56,6 +59,7 @@ impl RunError {
             RunError::Scenario(_)
                 | RunError::Hydro(_)
                 | RunError::Wave(_)
+                | RunError::Mechanism(_)
                 | RunError::Integration(LumpedError::StepTooLarge(_))
         )
     }
@@ -243,6 +247,9 @@ pub struct RunOutput {
     pub hydro_source: String,
     /// Radiation model description (orders, fit errors).
     pub radiation: RadiationInfo,
+    /// Mesh forces, clutch torques, backlash gaps and actuator effort at each sample
+    /// (multibody model; empty for the lumped model).
+    pub mechanism: Vec<crate::multibody::MechanismState>,
 }
 
 /// What radiation model a run used.
@@ -614,6 +621,7 @@ pub fn run_lumped_setup(setup: &Setup, observer: &mut dyn Observer) -> Result<Ru
         samples,
         hydro_source: setup.database.source.clone(),
         radiation: setup.radiation.clone(),
+        mechanism: Vec::new(),
     })
 }
 
@@ -687,6 +695,7 @@ fn summarise(
         friction_j: y[idx::E_FRICTION],
         radiated_j: y[idx::E_RADIATED],
         drag_j: y[idx::E_DRAG],
+        coupling_j: 0.0,
         stored_change_j: model.stored_energy_j(state) - e0,
         control_work_j: 0.0,
         residual_j: 0.0,
@@ -739,6 +748,94 @@ fn summarise(
         clutch_engagements: integ.counters.engagements - win.engagements0,
         stiction_events: integ.counters.sticks - win.sticks0,
         energy_audit: audit,
+        multibody: None,
         complete: true,
     })
+}
+
+/// The figures of a run that stopped before its end (interrupted), from its output
+/// samples so far: the window is the scenario's window length ending at the last sample
+/// (or all of it, when shorter). Energies that the samples carry exactly (generated
+/// energy, flywheel angle) are exact; the absorbed power is the trapezoidal integral of
+/// (excitation + radiation force) × velocity over the samples, the load power that of
+/// R_u θ̇²; counts of engagements and
+/// sticks are of the sampled flags. The energy audit is not closed (all zero), and
+/// `complete` is false. `wall_time_s` is left 0 for the caller to fill.
+pub fn partial_summary(
+    scn: &Scenario,
+    wave: &WaveField,
+    model: &str,
+    samples: &[Sample],
+) -> Summary {
+    let mut summary = Summary {
+        model: model.into(),
+        complete: false,
+        ..Summary::default()
+    };
+    let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
+        return summary;
+    };
+    let window_s = window_steps(scn) as f64 * scn.simulation.dt_s;
+    let start_s = (last.time_s - window_s).max(first.time_s);
+    let i0 = samples.partition_point(|s| s.time_s < start_s - 1e-9);
+    let w = &samples[i0.min(samples.len() - 1)..];
+    let s0 = &w[0];
+    let t_w = (last.time_s - s0.time_s).max(f64::MIN_POSITIVE);
+    let absorbed_j: f64 = w
+        .windows(2)
+        .map(|p| {
+            let f = |s: &Sample| (s.excitation_force_n + s.radiation_force_n) * s.buoy_velocity_m_s;
+            0.5 * (f(&p[0]) + f(&p[1])) * (p[1].time_s - p[0].time_s)
+        })
+        .sum();
+    let r_u = scn.pto.load_coefficient;
+    let load_j: f64 = w
+        .windows(2)
+        .map(|p| {
+            let f = |s: &Sample| r_u * s.flywheel_speed_rad_s * s.flywheel_speed_rad_s;
+            0.5 * (f(&p[0]) + f(&p[1])) * (p[1].time_s - p[0].time_s)
+        })
+        .sum();
+    let (lo, hi) = w
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+            (lo.min(s.buoy_position_m), hi.max(s.buoy_position_m))
+        });
+    let rises = |flag: fn(&Sample) -> bool| {
+        w.windows(2).filter(|p| !flag(&p[0]) && flag(&p[1])).count() as u64
+    };
+    let generated = last.generated_energy_j - s0.generated_energy_j;
+    let p_g = generated / t_w;
+    let p_a = absorbed_j / t_w;
+    let p_w = wave.energy_flux_w_per_m(scn.water.density_kg_m3);
+    let p_c = p_w * 2.0 * scn.buoy.radius_m;
+    let wave_amp = match &scn.wave {
+        scenario::Wave::Regular { height_m, .. } => height_m / 2.0,
+        scenario::Wave::Still => 0.0,
+        _ => wave.significant_height_m() / 2.0,
+    };
+    let buoy_amp = 0.5 * (hi - lo);
+    let engaged = w.iter().filter(|s| s.clutch_engaged != 0).count() as f64;
+    summary.sim_time_s = last.time_s;
+    summary.steps = (last.time_s / scn.simulation.dt_s).round() as u64;
+    summary.window_start_s = s0.time_s;
+    summary.window_end_s = last.time_s;
+    summary.generated_energy_j = generated;
+    summary.mean_generated_power_w = p_g;
+    summary.mean_load_power_w = load_j / t_w;
+    summary.mean_absorbed_power_w = p_a;
+    summary.wave_power_w_per_m = p_w;
+    summary.available_power_w = p_c;
+    summary.capture_width_ratio = energy::ratio(p_a, p_c);
+    summary.pto_efficiency = energy::ratio(p_g, p_a);
+    summary.overall_efficiency = energy::ratio(p_g, p_c);
+    summary.heave_efficiency = energy::ratio(p_g, 0.5 * p_c);
+    summary.wave_amplitude_m = wave_amp;
+    summary.buoy_amplitude_m = buoy_amp;
+    summary.amplitude_ratio = energy::ratio(buoy_amp, wave_amp);
+    summary.flywheel_mean_speed_rad_s = (last.flywheel_angle_rad - s0.flywheel_angle_rad) / t_w;
+    summary.clutch_engaged_fraction = engaged / w.len() as f64;
+    summary.clutch_engagements = rises(|s| s.clutch_engaged != 0);
+    summary.stiction_events = rises(|s| s.shaft_stuck != 0);
+    summary
 }

@@ -359,8 +359,16 @@ impl Default for Friction {
 #[derive(Debug, Clone, PartialEq, Default, Serialize)]
 pub struct Frame {
     /// Tilt β of the shaft from the vertical, degrees (0 ≤ β < 90, default 0; the rig's
-    /// mechanical limit is 15°).
+    /// mechanical limit is 15°). With a profile, the tilt before the ramp.
     pub tilt_deg: f64,
+    /// Tilt after a linear actuator ramp (degrees); none for a constant tilt.
+    pub tilt_final_deg: Option<f64>,
+    /// Start of the ramp (s).
+    pub tilt_ramp_start_s: f64,
+    /// End of the ramp (s).
+    pub tilt_ramp_end_s: f64,
+    /// Mechanism description (URDF) of the multibody model; none for `urdf/wec.urdf`.
+    pub urdf: Option<PathBuf>,
 }
 
 // ---------------------------------------------------------------------------------------
@@ -509,7 +517,7 @@ impl Scenario {
             hydrostatics: hydro.hydrostatics.unwrap_or_default(),
         };
         let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
-        let frame = build_frame(&ctx, raw.frame.unwrap_or_default())?;
+        let frame = build_frame(&ctx, raw.frame.unwrap_or_default(), base_dir)?;
 
         let text = canonical_text(&ctx, &table)?;
         Ok(Scenario {
@@ -695,6 +703,10 @@ struct RawFriction {
 #[serde(deny_unknown_fields)]
 struct RawFrame {
     tilt_deg: Option<f64>,
+    tilt_final_deg: Option<f64>,
+    tilt_ramp_start_s: Option<f64>,
+    tilt_ramp_end_s: Option<f64>,
+    urdf: Option<String>,
 }
 
 /// The keys a table allows, as serde sees them (so the list cannot drift from the structs).
@@ -952,7 +964,7 @@ fn one_line(message: &str) -> String {
 
 /// Keys holding paths: a relative path given with `--set` is made absolute against the
 /// current directory.
-const PATH_KEYS: &[&str] = &["buoy.hydro_database", "wave.elevation_csv"];
+const PATH_KEYS: &[&str] = &["buoy.hydro_database", "wave.elevation_csv", "frame.urdf"];
 
 /// Keys of which at most one may be given: setting one with `--set` drops the others that
 /// the file gave.
@@ -1634,18 +1646,52 @@ fn build_pto(ctx: &Ctx, raw: RawPto) -> Result<Pto> {
     })
 }
 
-fn build_frame(ctx: &Ctx, raw: RawFrame) -> Result<Frame> {
+fn build_frame(ctx: &Ctx, raw: RawFrame, base_dir: Option<&Path>) -> Result<Frame> {
     let tilt_deg = raw.tilt_deg.unwrap_or(0.0);
-    if !(tilt_deg.is_finite() && (0.0..90.0).contains(&tilt_deg)) {
+    for (key, v) in [
+        ("frame.tilt_deg", Some(tilt_deg)),
+        ("frame.tilt_final_deg", raw.tilt_final_deg),
+    ] {
+        let Some(v) = v else { continue };
+        if !(v.is_finite() && (0.0..90.0).contains(&v)) {
+            return Err(ctx.err(
+                key,
+                format!(
+                    "expected the frame tilt from the vertical in degrees, 0 ≤ tilt < 90 \
+                     (the rig's mechanical limit is 15); got {v}"
+                ),
+            ));
+        }
+    }
+    let start = raw.tilt_ramp_start_s.unwrap_or(0.0);
+    let end = raw.tilt_ramp_end_s.unwrap_or(start);
+    if raw.tilt_final_deg.is_some()
+        && !(start.is_finite() && end.is_finite() && start >= 0.0 && end > start)
+    {
         return Err(ctx.err(
-            "frame.tilt_deg",
+            "frame.tilt_ramp_end_s",
             format!(
-                "expected the frame tilt from the vertical in degrees, 0 ≤ tilt_deg < 90 \
-                 (the rig's mechanical limit is 15); got {tilt_deg}"
+                "a tilt profile needs 0 ≤ frame.tilt_ramp_start_s < frame.tilt_ramp_end_s; got {start} and {end}"
             ),
         ));
     }
-    Ok(Frame { tilt_deg })
+    let urdf = match raw.urdf {
+        Some(p) if p.trim().is_empty() => {
+            return Err(ctx.err(
+                "frame.urdf",
+                "expected the path of a URDF file; got an empty string",
+            ))
+        }
+        Some(p) => Some(resolve_path(base_dir, &p)),
+        None => None,
+    };
+    Ok(Frame {
+        tilt_deg,
+        tilt_final_deg: raw.tilt_final_deg,
+        tilt_ramp_start_s: start,
+        tilt_ramp_end_s: end,
+        urdf,
+    })
 }
 
 #[cfg(test)]
@@ -1654,7 +1700,16 @@ mod tests {
 
     #[test]
     fn allowed_keys_come_from_the_structs() {
-        assert_eq!(allowed_keys("frame"), &["tilt_deg"]);
+        assert_eq!(
+            allowed_keys("frame"),
+            &[
+                "tilt_deg",
+                "tilt_final_deg",
+                "tilt_ramp_start_s",
+                "tilt_ramp_end_s",
+                "urdf"
+            ]
+        );
         assert!(allowed_keys("wave").contains(&"frequency_rad_s"));
         assert!(allowed_keys("pto").contains(&"brake"));
         assert_eq!(allowed_keys("").len(), 7);

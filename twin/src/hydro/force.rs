@@ -162,6 +162,7 @@ pub struct BuoyHydro {
     pub drag_area_m2: [f64; 2],
     /// Displaced volume at rest.
     pub volume_m3: f64,
+    state_spaces: Option<Box<[memory::StateSpace; 2]>>,
 }
 
 /// Area of the circular segment of height `d` cut from a circle of radius `a` (the
@@ -179,6 +180,7 @@ impl BuoyHydro {
         let draft_m =
             hydrostatics::draft_for_mass_m(config.radius_m, config.mass_kg, config.density_kg_m3)?;
         let volume_m3 = config.mass_kg / config.density_kg_m3;
+        let mut state_spaces = None;
         let radiation = match config.radiation {
             RadiationChoice::None => Radiation::None,
             RadiationChoice::Constant { omega_rad_s } => {
@@ -192,6 +194,7 @@ impl BuoyHydro {
             RadiationChoice::Memory { tolerance } => {
                 let fs = memory::fit_mode(db, Dof::Surge, tolerance);
                 let fh = memory::fit_mode(db, Dof::Heave, tolerance);
+                state_spaces = Some(Box::new([fs.state_space.clone(), fh.state_space.clone()]));
                 Radiation::Memory {
                     added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
                     added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],
@@ -244,7 +247,15 @@ impl BuoyHydro {
                 std::f64::consts::PI * r_wl * r_wl,
             ],
             volume_m3,
+            state_spaces,
         })
+    }
+
+    /// The surge and heave radiation state-space models (memory radiation only).
+    pub fn state_spaces(&self) -> Option<(memory::StateSpace, memory::StateSpace)> {
+        self.state_spaces
+            .as_ref()
+            .map(|s| (s[0].clone(), s[1].clone()))
     }
 
     /// The configuration the element was built with.
