@@ -1,3 +1,6 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! Side by side: the lumped and multibody models on one scenario (`cargo run --release -p twin --example mbcmp -- SCENARIO [key=value]...`).
+
 use twin::multibody::{run_multibody_setup, CouplingParams};
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
@@ -29,8 +32,8 @@ fn main() {
     .unwrap()
     .summary;
     let wall = t0.elapsed().as_secs_f64();
-    println!("E lumped {:.2} mb {:.2} ({:+.2}%) | amp {:.4} {:.4} ({:+.2}%) | fly {:.2} {:.2} | resid {:.2e} | rtf {:.0} | {:?}",
+    println!("E lumped {:.2} mb {:.2} ({:+.2}%) | amp {:.4} {:.4} ({:+.2}%) | fly {:.2} {:.2} | resid {:?} | rtf {:.0} | {:?}",
         l.generated_energy_j, m.generated_energy_j, 100.0*(m.generated_energy_j/l.generated_energy_j-1.0),
         l.buoy_amplitude_m, m.buoy_amplitude_m, 100.0*(m.buoy_amplitude_m/l.buoy_amplitude_m-1.0),
-        l.flywheel_mean_speed_rad_s, m.flywheel_mean_speed_rad_s, m.energy_audit.residual_fraction, scn.simulation.duration_s / wall, m.multibody);
+        l.flywheel_mean_speed_rad_s, m.flywheel_mean_speed_rad_s, m.energy_audit, scn.simulation.duration_s / wall, m.multibody);
 }

@@ -125,6 +125,10 @@ pub struct WaveCase {
     pub loads_tried_n_m_s_rad: Vec<f64>,
     /// The load of those that gave the most energy in the tank, N·m·s/rad.
     pub measured_best_load_n_m_s_rad: f64,
+    /// The physical reason believed when the twin's amplitude ratio is above the study's.
+    pub reason_if_twin_high: String,
+    /// The physical reason believed when it is below.
+    pub reason_if_twin_low: String,
 }
 
 /// The mass test: one wave, one load, three masses.
@@ -221,18 +225,55 @@ pub const TOLERANCE_BASIS: [(&str, &str); 5] = [
 impl Protocol {
     /// The study's protocol with the thesis scenarios in `dir` (`ch3-case1..3.toml`).
     pub fn thesis(dir: &Path) -> Self {
-        let case = |n: usize, ratio: f64, loads: &[f64], best: f64| WaveCase {
-            name: format!("case {n}"),
-            scenario: dir.join(format!("ch3-case{n}.toml")),
-            measured_amplitude_ratio: ratio,
-            loads_tried_n_m_s_rad: loads.to_vec(),
-            measured_best_load_n_m_s_rad: best,
-        };
+        let case =
+            |n: usize, ratio: f64, loads: &[f64], best: f64, high: &str, low: &str| WaveCase {
+                name: format!("case {n}"),
+                scenario: dir.join(format!("ch3-case{n}.toml")),
+                measured_amplitude_ratio: ratio,
+                loads_tried_n_m_s_rad: loads.to_vec(),
+                measured_best_load_n_m_s_rad: best,
+                reason_if_twin_high: high.to_string(),
+                reason_if_twin_low: low.to_string(),
+            };
+        let heights = "the study's chapter-3 and chapter-5 heights for the same three waves \
+                       differ by +14 %, −12 % and +3 %, so the wave at the buoy is known to \
+                       about ±10 %";
         Protocol {
             cases: vec![
-                case(1, 0.60, &[0.05, 0.1, 0.125], 0.1),
-                case(2, 1.00, &[0.05, 0.1, 0.2], 0.2),
-                case(3, 0.80, &[0.1, 0.15, 0.2], 0.2),
+                case(
+                    1,
+                    0.60,
+                    &[0.05, 0.1, 0.125],
+                    0.1,
+                    "Case 1 has the smallest wave force of the three (H = 0.084 m), so the \
+                     losses that do not scale with the motion weigh most here: Coulomb-like \
+                     mesh friction and backlash impacts in the hand-made gears, beyond the \
+                     shaft friction identified on its own.",
+                    "",
+                ),
+                case(
+                    2,
+                    1.00,
+                    &[0.05, 0.1, 0.2],
+                    0.2,
+                    "",
+                    &format!("Or the wave at the buoy was higher than the nominal one: {heights}."),
+                ),
+                case(
+                    3,
+                    0.80,
+                    &[0.1, 0.15, 0.2],
+                    0.2,
+                    &format!(
+                        "Far below its heave resonance (ω_n ≈ {{omega_n}} rad/s for M1) a buoy follows the \
+                         longest wave most closely, as the twin does (ratio near 1 without \
+                         drag); the study's 80 % in its longest wave points at the wave rather \
+                         than the buoy: {heights}, and the longest wave is the one a tank's \
+                         beach reflects most, so the height at the buoy need not be the \
+                         gauge's."
+                    ),
+                    "",
+                ),
             ],
             amplitude_load_n_m_s_rad: 0.1,
             record_s: 10.0,
@@ -247,8 +288,8 @@ impl Protocol {
                 measured_pto_efficiency: 0.804,
                 measured_capture_width_ratio: 0.416,
             },
-            drag_range: [0.0, 5.0],
-            drag_scan_points: 11,
+            drag_range: [0.0, 20.0],
+            drag_scan_points: 21,
             drag_tolerance: 1e-4,
             tolerances: Tolerances {
                 amplitude_ratio: 0.10,
@@ -407,12 +448,21 @@ impl AmplitudeObjective {
 
     /// S(C_d) = Σ (ratio_twin − ratio_measured)², ratios as fractions.
     pub fn residual(&self, c_d: f64) -> Result<f64> {
-        Ok(self
-            .ratios(c_d)?
-            .iter()
-            .zip(&self.measured)
-            .map(|(t, m)| (t - m).powi(2))
-            .sum())
+        Ok(self.evaluate(c_d)?.residual_sum_of_squares)
+    }
+
+    /// The ratios and S at `c_d`.
+    pub fn evaluate(&self, c_d: f64) -> Result<ScanPoint> {
+        let ratios = self.ratios(c_d)?;
+        Ok(ScanPoint {
+            drag_coefficient: c_d,
+            residual_sum_of_squares: ratios
+                .iter()
+                .zip(&self.measured)
+                .map(|(t, m)| (t - m).powi(2))
+                .sum(),
+            ratios_pct: ratios.iter().map(|r| pct(*r)).collect(),
+        })
     }
 
     /// Minimises [`Self::residual`] on `range`: a scan at `scan_points` equally spaced
@@ -422,68 +472,74 @@ impl AmplitudeObjective {
         let [lo, hi] = range;
         let n = scan_points.max(3);
         let mut evaluations = 0usize;
-        let mut eval = |x: f64| -> Result<f64> {
+        let mut eval = |x: f64| -> Result<ScanPoint> {
             evaluations += 1;
-            self.residual(x)
+            self.evaluate(x)
         };
         let mut scan = Vec::with_capacity(n);
         for i in 0..n {
             let x = lo + (hi - lo) * i as f64 / (n - 1) as f64;
-            scan.push([x, eval(x)?]);
+            scan.push(eval(x)?);
         }
-        let mut best = scan
+        let by_residual = |a: &&ScanPoint, b: &&ScanPoint| {
+            a.residual_sum_of_squares
+                .total_cmp(&b.residual_sum_of_squares)
+        };
+        let i = scan
             .iter()
-            .copied()
-            .min_by(|a, b| a[1].total_cmp(&b[1]))
-            .unwrap_or([lo, f64::INFINITY]);
-        let i = scan.iter().position(|p| p[0] == best[0]).unwrap_or(0);
-        let mut a = scan[i.saturating_sub(1)][0];
-        let mut b = scan[(i + 1).min(n - 1)][0];
+            .enumerate()
+            .min_by(|a, b| by_residual(&a.1, &b.1))
+            .map_or(0, |(i, _)| i);
+        let mut best = scan[i].clone();
+        let mut a = scan[i.saturating_sub(1)].drag_coefficient;
+        let mut b = scan[(i + 1).min(n - 1)].drag_coefficient;
         let inv_phi = (5f64.sqrt() - 1.0) / 2.0;
-        let mut c = b - inv_phi * (b - a);
-        let mut d = a + inv_phi * (b - a);
-        let mut fc = eval(c)?;
-        let mut fd = eval(d)?;
+        let mut pc = eval(b - inv_phi * (b - a))?;
+        let mut pd = eval(a + inv_phi * (b - a))?;
         while b - a > tolerance {
-            if fc < fd {
-                b = d;
-                d = c;
-                fd = fc;
-                c = b - inv_phi * (b - a);
-                fc = eval(c)?;
+            if pc.residual_sum_of_squares < pd.residual_sum_of_squares {
+                b = pd.drag_coefficient;
+                pd = pc;
+                pc = eval(b - inv_phi * (b - a))?;
             } else {
-                a = c;
-                c = d;
-                fc = fd;
-                d = a + inv_phi * (b - a);
-                fd = eval(d)?;
+                a = pc.drag_coefficient;
+                pc = pd;
+                pd = eval(a + inv_phi * (b - a))?;
             }
         }
-        for p in [[c, fc], [d, fd]] {
-            if p[1] < best[1] {
+        for p in [pc, pd] {
+            if p.residual_sum_of_squares < best.residual_sum_of_squares {
                 best = p;
             }
         }
         Ok(Fit {
-            drag_coefficient: best[0],
-            residual_sum_of_squares: best[1],
+            best,
             evaluations,
             scan,
         })
     }
 }
 
+/// The objective at one C_d.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScanPoint {
+    /// C_d.
+    pub drag_coefficient: f64,
+    /// S(C_d).
+    pub residual_sum_of_squares: f64,
+    /// The twin's ratios (%), in case order.
+    pub ratios_pct: Vec<f64>,
+}
+
 /// The result of [`AmplitudeObjective::fit`].
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Fit {
-    /// C_d*.
-    pub drag_coefficient: f64,
-    /// S(C_d*).
-    pub residual_sum_of_squares: f64,
+    /// C_d* and its residual.
+    pub best: ScanPoint,
     /// Objective evaluations (each runs the three cases).
     pub evaluations: usize,
-    /// The coarse scan, [C_d, S] pairs.
-    pub scan: Vec<[f64; 2]>,
+    /// The coarse scan.
+    pub scan: Vec<ScanPoint>,
 }
 
 /// The calibration as reported.
@@ -501,8 +557,8 @@ pub struct Calibration {
     pub range: [f64; 2],
     /// Objective evaluations.
     pub evaluations: usize,
-    /// The coarse scan, [C_d, S] pairs.
-    pub scan: Vec<[f64; 2]>,
+    /// The coarse scan.
+    pub scan: Vec<ScanPoint>,
     /// The load of the calibration runs, N·m·s/rad.
     pub load_n_m_s_rad: f64,
     /// Per case: name, measured and twin ratio (%) at C_d.
@@ -511,6 +567,21 @@ pub struct Calibration {
     pub drag_area: DragArea,
     /// C_d written in the scenario files (before any override), for comparison.
     pub scenario_files_drag_coefficient: f64,
+    /// The objective without drag (C_d = 0), for comparison.
+    pub without_drag: ScanPoint,
+    /// Whether the fit lies on an end of the search interval.
+    pub at_bound: bool,
+}
+
+/// A diagnostic run beside the protocol (not an observation): one parameter changed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Sensitivity {
+    /// What it is.
+    pub name: String,
+    /// What was changed from the protocol's run.
+    pub changed: String,
+    /// Its figures.
+    pub run: RunRecord,
 }
 
 /// One case of the calibration.
@@ -638,19 +709,20 @@ impl Observation {
 
     /// Attaches `cause` when the observation fails.
     fn cause_if_off(mut self, cause: &str) -> Self {
+        let cause = cause.trim();
         if !self.pass {
             self.cause = cause.to_string();
         }
         self
     }
 
-    /// How far outside its tolerance the twin is (|difference| / tolerance), infinite for
-    /// a failed qualitative observation, 0 for a passed one.
+    /// How far the twin is from the study in tolerances (|difference| / tolerance); 1 for
+    /// a failed exact or qualitative observation, 0 for a passed one of those.
     pub fn severity(&self) -> f64 {
         match (self.difference, self.tolerance.as_f64()) {
             (Some(d), Some(t)) if t > 0.0 => d.abs() / t,
             _ if self.pass => 0.0,
-            _ => f64::INFINITY,
+            _ => 1.0,
         }
     }
 }
@@ -746,6 +818,8 @@ pub struct Report {
     pub record_s: f64,
     /// Tolerances and their reasons.
     pub tolerance_basis: Vec<[String; 2]>,
+    /// Diagnostic runs behind the explanations of the disagreements.
+    pub sensitivity: Vec<Sensitivity>,
     /// Displacement/energy records per wave case, at the loads tried (for plots).
     #[serde(skip)]
     pub case_traces: Vec<TraceGroup>,
@@ -819,75 +893,46 @@ fn half_available_w(scn: &Scenario, height_m: f64, omega_rad_s: f64) -> Result<f
     Ok(0.5 * p_w * 2.0 * scn.buoy.radius_m)
 }
 
-/// Runs the whole protocol with `model`, the overrides applied to every scenario.
-/// C_d is fitted unless the overrides give `buoy.drag_coefficient`.
-pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Result<Report> {
-    let drag_given = check_overrides(overrides)?;
-    let files_drag = match protocol.cases.first() {
-        Some(c) => Scenario::load(&c.scenario, &[])?.buoy.drag_coefficient,
-        None => 0.0,
-    };
-    let objective = AmplitudeObjective::new(protocol, model, overrides)?;
+/// The wave cases run at every load of the protocol.
+struct LoadSweep {
+    loads: Vec<f64>,
+    /// energy[case][load], J per record.
+    energy: Vec<Vec<f64>>,
+    /// amplitude[case][load], m.
+    amplitude: Vec<Vec<f64>>,
+    /// Ratio (fraction) per case at the protocol's amplitude load.
+    ratio: Vec<f64>,
+    runs: Vec<RunRecord>,
+    traces: Vec<TraceGroup>,
+}
 
-    // --- Calibration -------------------------------------------------------------------
-    let (c_d, s_min, evaluations, scan) = if drag_given {
-        let c = objective
-            .setups
-            .first()
-            .map_or(0.0, |s| s.scenario.buoy.drag_coefficient);
-        (c, objective.residual(c)?, 1, Vec::new())
-    } else {
-        let fit = objective.fit(
-            protocol.drag_range,
-            protocol.drag_scan_points,
-            protocol.drag_tolerance,
-        )?;
-        (
-            fit.drag_coefficient,
-            fit.residual_sum_of_squares,
-            fit.evaluations,
-            fit.scan,
-        )
-    };
-    let n_cases = protocol.cases.len().max(1) as f64;
-    let drag_area = objective
-        .setups
-        .first()
-        .map(|s| DragArea {
-            heave_m2: s.hydro.drag_area_m2[1],
-            surge_m2: s.hydro.drag_area_m2[0],
-            draft_m: s.hydro.draft_m,
-            definition: DRAG_AREA_DEFINITION.into(),
-        })
-        .unwrap_or(DragArea {
-            heave_m2: 0.0,
-            surge_m2: 0.0,
-            draft_m: 0.0,
-            definition: DRAG_AREA_DEFINITION.into(),
-        });
+impl LoadSweep {
+    fn index(&self, r_u: f64) -> Option<usize> {
+        self.loads.iter().position(|&l| same_load(l, r_u))
+    }
+}
 
-    // --- Wave cases at every load ------------------------------------------------------
+fn load_sweep(protocol: &Protocol, model: Model, setups: &[Setup], c_d: f64) -> Result<LoadSweep> {
     let loads = protocol.all_loads_n_m_s_rad();
-    let tol = protocol.tolerances;
-    let mut runs = Vec::new();
-    let mut case_traces = Vec::new();
-    // energy[case][load index]
-    let mut energy: Vec<Vec<f64>> = Vec::new();
-    let mut amplitude: Vec<Vec<f64>> = Vec::new();
-    let mut ratio_at_amplitude_load = Vec::new();
-    for (case, setup) in protocol.cases.iter().zip(&objective.setups) {
+    let mut sweep = LoadSweep {
+        loads: loads.clone(),
+        energy: Vec::new(),
+        amplitude: Vec::new(),
+        ratio: Vec::new(),
+        runs: Vec::new(),
+        traces: Vec::new(),
+    };
+    for (case, setup) in protocol.cases.iter().zip(setups) {
         let base = with_drag(setup, c_d);
         let (h, w) = regular(&base.scenario)?;
         let mut group = TraceGroup {
             title: format!(
-                "{}: H = {h} m, ω = {w} rad/s, M = {} kg",
+                "{}: H = {h} m, ω = {w} rad/s, M = {} kg, C_d = {c_d:.3}",
                 case.name, base.scenario.buoy.mass_kg
             ),
             traces: Vec::new(),
         };
-        let mut e_row = Vec::new();
-        let mut a_row = Vec::new();
-        let mut ratio = f64::NAN;
+        let (mut e_row, mut a_row, mut ratio) = (Vec::new(), Vec::new(), f64::NAN);
         for &r_u in &loads {
             let s = with_load(&base, r_u);
             let out = model.run(&s)?;
@@ -908,18 +953,173 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             }
             e_row.push(rec.record_energy_j);
             a_row.push(rec.buoy_amplitude_m);
-            runs.push(rec);
+            sweep.runs.push(rec);
         }
-        ratio_at_amplitude_load.push(ratio);
-        energy.push(e_row);
-        amplitude.push(a_row);
-        case_traces.push(group);
+        sweep.ratio.push(ratio);
+        sweep.energy.push(e_row);
+        sweep.amplitude.push(a_row);
+        sweep.traces.push(group);
     }
-    let load_index = |r_u: f64| loads.iter().position(|&l| same_load(l, r_u));
+    Ok(sweep)
+}
 
+/// The mass test's runs.
+struct MassOutcome {
+    /// ("M1", record), …
+    records: Vec<(String, RunRecord)>,
+    traces: TraceGroup,
+    /// The heaviest buoy's setup (with C_d), for the diagnostic runs.
+    heaviest: Option<Setup>,
+    height_m: f64,
+    frequency_rad_s: f64,
+}
+
+fn mass_runs(
+    protocol: &Protocol,
+    model: Model,
+    overrides: &[String],
+    c_d: f64,
+    case: &WaveCase,
+) -> Result<MassOutcome> {
+    let mt = &protocol.mass;
+    let mut outcome = MassOutcome {
+        records: Vec::new(),
+        traces: TraceGroup {
+            title: String::new(),
+            traces: Vec::new(),
+        },
+        heaviest: None,
+        height_m: mt.height_m,
+        frequency_rad_s: f64::NAN,
+    };
+    for (mi, &m) in mt.masses_kg.iter().enumerate() {
+        let mut sets = overrides.to_vec();
+        sets.push(format!("buoy.mass_kg={m:?}"));
+        sets.push(format!("wave.height_m={:?}", mt.height_m));
+        sets.push(format!("pto.load_coefficient={:?}", mt.load_n_m_s_rad));
+        let scn = Scenario::load(&case.scenario, &sets)?;
+        (outcome.height_m, outcome.frequency_rad_s) = regular(&scn)?;
+        let setup = with_drag(&run::setup(&scn)?, c_d);
+        let out = model.run(&setup)?;
+        let name = format!("M{}", mi + 1);
+        let rec = record_of("mass", &case.name, &setup, &out, protocol.record_s)?;
+        outcome.traces.traces.push(Trace::from_samples(
+            format!("{name} = {m} kg"),
+            &out.samples,
+            protocol.record_s,
+        ));
+        outcome.records.push((name, rec));
+        outcome.heaviest = Some(setup);
+    }
+    outcome.traces.title = format!(
+        "mass test: {}, H = {} m, ω = {} rad/s, R_u = {}, C_d = {c_d:.3}",
+        case.name, outcome.height_m, outcome.frequency_rad_s, mt.load_n_m_s_rad
+    );
+    Ok(outcome)
+}
+
+/// Chapter 5's flywheel inertia (MODEL.md §4), for the mass test's diagnostic run.
+pub const CHAPTER5_FLYWHEEL_KG_M2: f64 = 0.175;
+
+/// Runs the whole protocol with `model`, the overrides applied to every scenario.
+/// C_d is fitted unless the overrides give `buoy.drag_coefficient`.
+pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Result<Report> {
+    let drag_given = check_overrides(overrides)?;
+    let files_drag = match protocol.cases.first() {
+        Some(c) => Scenario::load(&c.scenario, &[])?.buoy.drag_coefficient,
+        None => 0.0,
+    };
+    let objective = AmplitudeObjective::new(protocol, model, overrides)?;
+
+    // --- Calibration -------------------------------------------------------------------
+    let fit = if drag_given {
+        let c = objective
+            .setups
+            .first()
+            .map_or(0.0, |s| s.scenario.buoy.drag_coefficient);
+        Fit {
+            best: objective.evaluate(c)?,
+            evaluations: 1,
+            scan: Vec::new(),
+        }
+    } else {
+        objective.fit(
+            protocol.drag_range,
+            protocol.drag_scan_points,
+            protocol.drag_tolerance,
+        )?
+    };
+    let c_d = fit.best.drag_coefficient;
+    let without_drag = match fit.scan.first() {
+        Some(p) if p.drag_coefficient == 0.0 => p.clone(),
+        _ => objective.evaluate(0.0)?,
+    };
+    let [lo, hi] = protocol.drag_range;
+    let at_bound = !drag_given
+        && ((c_d - lo).abs() <= protocol.drag_tolerance
+            || (hi - c_d).abs() <= protocol.drag_tolerance);
+    let drag_area = match objective.setups.first() {
+        Some(s) => DragArea {
+            heave_m2: s.hydro.drag_area_m2[1],
+            surge_m2: s.hydro.drag_area_m2[0],
+            draft_m: s.hydro.draft_m,
+            definition: DRAG_AREA_DEFINITION.into(),
+        },
+        None => DragArea {
+            heave_m2: 0.0,
+            surge_m2: 0.0,
+            draft_m: 0.0,
+            definition: DRAG_AREA_DEFINITION.into(),
+        },
+    };
+
+    // --- Runs ---------------------------------------------------------------------------
+    let sweep = load_sweep(protocol, model, &objective.setups, c_d)?;
+    let mt = &protocol.mass;
+    let mass_case = protocol
+        .cases
+        .get(mt.case)
+        .ok_or_else(|| ValidationError::MissingFigure {
+            run: "mass test".into(),
+            figure: format!("wave case {}", mt.case + 1),
+        })?;
+    let mass = mass_runs(protocol, model, overrides, c_d, mass_case)?;
+
+    // Diagnostics behind the explanations: the heaviest buoy without drag, and with
+    // chapter 5's flywheel.
+    let mut sensitivity = Vec::new();
+    if let Some(heavy) = &mass.heaviest {
+        let name = |what: &str| format!("M3 = {} kg, {what}", heavy.scenario.buoy.mass_kg);
+        let s0 = with_drag(heavy, 0.0);
+        let out = model.run(&s0)?;
+        sensitivity.push(Sensitivity {
+            name: name("without drag"),
+            changed: format!("C_d = 0 instead of {c_d:.3}"),
+            run: record_of("mass", &mass_case.name, &s0, &out, protocol.record_s)?,
+        });
+        let mut sf = heavy.clone();
+        sf.scenario.pto.flywheel_inertia_kg_m2 = CHAPTER5_FLYWHEEL_KG_M2;
+        let out = model.run(&sf)?;
+        sensitivity.push(Sensitivity {
+            name: name("chapter 5's flywheel"),
+            changed: format!(
+                "I_fl = {CHAPTER5_FLYWHEEL_KG_M2} kg·m² instead of {} kg·m²",
+                heavy.scenario.pto.flywheel_inertia_kg_m2
+            ),
+            run: record_of("mass", &mass_case.name, &sf, &out, protocol.record_s)?,
+        });
+    }
+
+    // --- Observations --------------------------------------------------------------------
+    let tol = protocol.tolerances;
     let mut observations = Vec::new();
-    // Amplitude ratios.
-    for (case, &ratio) in protocol.cases.iter().zip(&ratio_at_amplitude_load) {
+    for (ci, case) in protocol.cases.iter().enumerate() {
+        let ratio = sweep.ratio[ci];
+        let r0 = without_drag.ratios_pct.get(ci).copied().unwrap_or(f64::NAN);
+        let omega_n = objective.setups.get(ci).map_or(f64::NAN, |s| {
+            let m = s.scenario.buoy.mass_kg + s.hydro.added_mass_kg()[1];
+            (s.hydro.heave_stiffness_n_m / m).sqrt()
+        });
         let o = Observation::numeric(
             &format!(
                 "M1 amplitude ratio, {} (R_u = {})",
@@ -930,27 +1130,34 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             pct(ratio),
             pct(tol.amplitude_ratio),
         )
-        .note(format!("calibration target; C_d = {c_d:.4}"));
+        .note(format!(
+            "calibration target; C_d = {c_d:.3}; without drag {r0:.1} %; undamped heave \
+             natural frequency √(C33/(M + A33(∞))) = {omega_n:.2} rad/s"
+        ));
         let cause = if ratio > case.measured_amplitude_ratio {
-            "the twin's buoy moves more than the rig's: one C_d cannot lower this case without \
-             lowering the others (the least-squares compromise), and the rig loses energy the \
-             model does not carry — backlash and impacts in the hand-made gears at every \
-             stroke reversal, guide friction that grows with side load — which matters most \
-             where the stroke is short and the reversals frequent (case 1, ω = 3.14 rad/s)"
+            format!(
+                "No C_d brings the three ratios within tolerance together: quadratic drag acts \
+                 most where the buoy is fastest, case 2, which needs it least, so the fit is a \
+                 compromise (without drag the twin gives {r0:.0} % here). {}",
+                case.reason_if_twin_high
+                    .replace("{omega_n}", &format!("{omega_n:.1}"))
+            )
         } else {
-            "the twin's buoy moves less than the rig's: the drag fitted to the other cases is \
-             too much for this one, or the wave at the buoy was higher than the nominal height \
-             (wave-maker reflections in the tank)"
+            format!(
+                "The fit's compromise: without drag the twin gives {r0:.0} % here; the drag \
+                 that the other cases ask for acts most in this case, where the buoy is \
+                 fastest. {}",
+                case.reason_if_twin_low
+            )
         };
-        observations.push(o.cause_if_off(cause));
+        observations.push(o.cause_if_off(cause.trim()));
     }
-    // Monotone amplitude with load, per case.
     for (ci, case) in protocol.cases.iter().enumerate() {
         let mut tried = case.loads_tried_n_m_s_rad.clone();
         tried.sort_by(f64::total_cmp);
         let amps: Vec<f64> = tried
             .iter()
-            .filter_map(|&l| load_index(l).map(|i| amplitude[ci][i]))
+            .filter_map(|&l| sweep.index(l).map(|i| sweep.amplitude[ci][i]))
             .collect();
         let falls = amps.windows(2).all(|p| p[1] < p[0]);
         let detail = tried
@@ -975,37 +1182,34 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             )
             .note(detail)
             .cause_if_off(
-                "at these light loads the brake torque is small beside the shaft friction \
-                 (F_c = 22.5 N), so the amplitude is set by the hydrodynamics and the clutch \
-                 engagement pattern rather than the load",
+                "At these light loads the brake force is small beside the shaft friction, so \
+                 the amplitude is set by the hydrodynamics and the clutch engagement pattern \
+                 more than by the load.",
             ),
         );
     }
-    // Case 2 most energy at every load.
-    let case2 = protocol.mass.case;
+    let case2 = mt.case;
     let mut losers = Vec::new();
-    for (li, &r_u) in loads.iter().enumerate() {
-        let best = (0..energy.len())
-            .max_by(|&a, &b| energy[a][li].total_cmp(&energy[b][li]))
+    for (li, &r_u) in sweep.loads.iter().enumerate() {
+        let best = (0..sweep.energy.len())
+            .max_by(|&a, &b| sweep.energy[a][li].total_cmp(&sweep.energy[b][li]))
             .unwrap_or(0);
         if best != case2 {
             losers.push(format!(
                 "R_u = {r_u}: {} gives more ({:.1} J vs {:.1} J)",
                 protocol.cases.get(best).map_or("?", |c| c.name.as_str()),
-                energy[best][li],
-                energy.get(case2).map_or(f64::NAN, |r| r[li])
+                sweep.energy[best][li],
+                sweep.energy.get(case2).map_or(f64::NAN, |r| r[li])
             ));
         }
     }
-    let case2_name = protocol
-        .cases
-        .get(case2)
-        .map_or("case 2".to_string(), |c| c.name.clone());
-    let energies_note = loads
+    let energies_note = sweep
+        .loads
         .iter()
         .enumerate()
         .map(|(li, r_u)| {
-            let row = energy
+            let row = sweep
+                .energy
                 .iter()
                 .map(|r| format!("{:.1}", r[li]))
                 .collect::<Vec<_>>()
@@ -1016,49 +1220,61 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
         .join("; ");
     observations.push(
         Observation::qualitative(
-            &format!("{case2_name} gives the most energy at every R_u"),
+            &format!("{} gives the most energy at every R_u", mass_case.name),
             json!(true),
             json!(losers.is_empty()),
-            "same (all loads tried in any case, each case run at each)",
+            "same (every load tried in any case, each case run at each)",
         )
         .note(if losers.is_empty() {
             format!(
-                "energy per {} s record, cases 1 / 2 / 3: {energies_note}",
+                "energy per {} s record, case 1 / 2 / 3: {energies_note}",
                 protocol.record_s
             )
         } else {
             losers.join("; ")
         })
         .cause_if_off(
-            "the twin's ranking follows the incident power ρ g H² c_g d / 8, which is highest \
-             in case 2 by far; a different ranking would point at the heights or the clutch model",
+            "The incident power ρ g H² c_g d / 8 is highest in case 2 by far; a different \
+             ranking points at the heights or at the clutch model.",
         ),
     );
-    // Best load per case.
     for (ci, case) in protocol.cases.iter().enumerate() {
-        let best = case
+        let tried: Vec<(f64, f64)> = case
             .loads_tried_n_m_s_rad
+            .iter()
+            .filter_map(|&l| sweep.index(l).map(|i| (l, sweep.energy[ci][i])))
+            .collect();
+        let (best_load, best_energy) = tried
             .iter()
             .copied()
-            .filter_map(|l| load_index(l).map(|i| (l, energy[ci][i])))
-            .max_by(|a, b| a.1.total_cmp(&b.1));
-        let (best_load, _) = best.unwrap_or((f64::NAN, f64::NAN));
-        let detail = case
-            .loads_tried_n_m_s_rad
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+            .unwrap_or((f64::NAN, f64::NAN));
+        let measured_best_energy = tried
             .iter()
-            .filter_map(|&l| load_index(l).map(|i| format!("{:.1} J at R_u = {l}", energy[ci][i])))
+            .find(|(l, _)| same_load(*l, case.measured_best_load_n_m_s_rad))
+            .map_or(f64::NAN, |p| p.1);
+        let margin = 100.0 * (best_energy / measured_best_energy - 1.0);
+        let detail = tried
+            .iter()
+            .map(|(l, e)| format!("{e:.1} J at R_u = {l}"))
             .collect::<Vec<_>>()
             .join(", ");
-        let cause = if best_load < case.measured_best_load_n_m_s_rad {
-            "the twin's optimum load is lower than the rig's: in the twin the generated power \
-             falls as R_u rises past the point where the brake torque stalls the clutch \
-             engagement; the rig's extra losses (backlash, the MR brake's own dynamics, \
-             friction identified once at one speed range) are not in the model, and the \
-             differences between loads are a few percent, within the rig's repeatability"
+        let cause = if best_load > case.measured_best_load_n_m_s_rad {
+            format!(
+                "In the twin R_u = {best_load} gives only {margin:.1} % more than the study's \
+                 best, R_u = {}. Losses that grow with the transmitted torque — mesh friction \
+                 and bearing loads in the hand-made gears, which the model lacks (its shaft \
+                 friction does not depend on the load) — penalise the heavier load on the rig \
+                 and move its optimum down.",
+                case.measured_best_load_n_m_s_rad
+            )
         } else {
-            "the twin's optimum load is higher than the rig's: the energy differences between \
-             the loads tried are small in the twin, and the rig's extra losses at high torque \
-             (backlash impacts, slipping of the one-way bearings) shift its optimum down"
+            format!(
+                "In the twin R_u = {best_load} gives {margin:.1} % more than the study's best, \
+                 R_u = {}: the twin's buoy stalls sooner under a heavy load; the rig's wave \
+                 at the buoy may have been larger than nominal.",
+                case.measured_best_load_n_m_s_rad
+            )
         };
         observations.push(
             Observation::numeric(
@@ -1069,52 +1285,12 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
                 0.0,
             )
             .note(detail)
-            .cause_if_off(cause),
+            .cause_if_off(&cause),
         );
     }
 
-    // --- Mass test ---------------------------------------------------------------------
-    let mt = &protocol.mass;
-    let mass_case = protocol
-        .cases
-        .get(mt.case)
-        .ok_or_else(|| ValidationError::MissingFigure {
-            run: "mass test".into(),
-            figure: format!("wave case {}", mt.case + 1),
-        })?;
-    let mut mass_records = Vec::new();
-    let mut mass_traces = TraceGroup {
-        title: String::new(),
-        traces: Vec::new(),
-    };
-    let mut mass_scn = None;
-    for (mi, &m) in mt.masses_kg.iter().enumerate() {
-        let mut sets = overrides.to_vec();
-        sets.push(format!("buoy.mass_kg={m:?}"));
-        sets.push(format!("wave.height_m={:?}", mt.height_m));
-        sets.push(format!("pto.load_coefficient={:?}", mt.load_n_m_s_rad));
-        let scn = Scenario::load(&mass_case.scenario, &sets)?;
-        let setup = with_drag(&run::setup(&scn)?, c_d);
-        let out = model.run(&setup)?;
-        let name = format!("M{}", mi + 1);
-        let rec = record_of("mass", &mass_case.name, &setup, &out, protocol.record_s)?;
-        mass_traces.traces.push(Trace::from_samples(
-            format!("{name} = {m} kg"),
-            &out.samples,
-            protocol.record_s,
-        ));
-        mass_records.push((name, rec));
-        mass_scn = Some(scn);
-    }
-    let (h_mass, w_mass) = match &mass_scn {
-        Some(s) => regular(s)?,
-        None => (mt.height_m, 0.0),
-    };
-    mass_traces.title = format!(
-        "mass test: {}, H = {h_mass} m, ω = {w_mass} rad/s, R_u = {}",
-        mass_case.name, mt.load_n_m_s_rad
-    );
-    let mut order: Vec<&(String, RunRecord)> = mass_records.iter().collect();
+    // Mass test.
+    let mut order: Vec<&(String, RunRecord)> = mass.records.iter().collect();
     order.sort_by(|a, b| b.1.record_energy_j.total_cmp(&a.1.record_energy_j));
     let twin_order = order
         .iter()
@@ -1137,26 +1313,39 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             "same order",
         )
         .note(
-            mass_records
+            mass.records
                 .iter()
-                .map(|(n, r)| format!("{n}: {:.1} J", r.record_energy_j))
+                .map(|(n, r)| format!("{n} ({} kg): {:.1} J", r.mass_kg, r.record_energy_j))
                 .collect::<Vec<_>>()
                 .join(", "),
         )
         .cause_if_off(
-            "the heavier buoys' natural frequency comes down towards the wave's in the twin \
-             too, but the added inertia also raises the force needed to keep the clutches \
-             engaged; a different order would point at the flywheel inertia of that test",
+            "A heavier buoy's heave resonance comes down towards the wave's frequency, but the \
+             added inertia also raises the force needed to keep the clutches engaged; a \
+             different order points at the flywheel inertia of that test.",
         ),
     );
-    if let Some((_, m3)) = mass_records.last() {
-        let scn = mass_scn
-            .as_ref()
-            .ok_or_else(|| ValidationError::MissingFigure {
-                run: "mass test".into(),
-                figure: "scenario".into(),
-            })?;
+    let sens = |i: usize| sensitivity.get(i).map(|s: &Sensitivity| s.run.clone());
+    let reflected_kg = mass.heaviest.as_ref().map_or(f64::NAN, |s| {
+        let ratio = s.scenario.pto.gear_ratio / s.scenario.pto.pinion_radius_m;
+        CHAPTER5_FLYWHEEL_KG_M2 * ratio * ratio
+    });
+    let (no_drag, big_flywheel) = (sens(0), sens(1));
+    if let Some((_, m3)) = mass.records.last() {
         let m3_name = format!("M3 = {} kg", m3.mass_kg);
+        let g0 = no_drag
+            .as_ref()
+            .map_or(f64::NAN, |r| r.mean_generated_power_w);
+        let gf = big_flywheel
+            .as_ref()
+            .map_or(f64::NAN, |r| r.mean_generated_power_w);
+        let af = big_flywheel
+            .as_ref()
+            .map_or(f64::NAN, |r| r.mean_absorbed_power_w);
+        let e0 = no_drag
+            .as_ref()
+            .and_then(|r| r.pto_efficiency_pct)
+            .unwrap_or(f64::NAN);
         observations.push(
             Observation::numeric(
                 &format!("generated power, {m3_name}"),
@@ -1167,13 +1356,21 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             )
             .note("mean T_u·θ̇ over the steady-state window (whole wave periods)".into())
             .cause_if_off(
-                if m3.mean_generated_power_w > mt.measured_generated_power_w {
-                    "the twin generates more than the rig: the rig's drivetrain loses energy the \
-                 model does not carry (backlash impacts at every reversal, the torque \
-                 disturbances at the peaks, MODEL.md §5), and its absorbed power is higher too"
+                &if m3.mean_generated_power_w < mt.measured_generated_power_w {
+                    format!(
+                        "Two effects, both run here (see Sensitivity): the drag fitted to the M1 \
+                     amplitudes dissipates power that the rig's PTO efficiency says was not \
+                     lost that way (without drag the twin generates {g0:.1} W); and the \
+                     flywheel — this test's height is the chapter-5 rig's, and with that rig's \
+                     flywheel (I_fl = {CHAPTER5_FLYWHEEL_KG_M2} kg·m², reflected at the \
+                     rack as {reflected_kg:.0} kg while a clutch is engaged, which lowers the \
+                     buoy's natural frequency towards the wave's) the twin generates \
+                     {gf:.1} W. The study does not say which flywheel this test had."
+                    )
                 } else {
-                    "the twin generates less than the rig: the twin absorbs less (see absorbed \
-                 power) — with M3 the drag calibrated on the light buoy may be too strong"
+                    "The rig's drivetrain loses energy the model does not carry (backlash impacts \
+                 at every reversal, the torque disturbances at the peaks, MODEL.md §5)."
+                        .to_string()
                 },
             ),
         );
@@ -1185,14 +1382,22 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
                 m3.mean_absorbed_power_w,
                 tol.power_fraction * mt.measured_absorbed_power_w,
             )
-            .note("twin: excitation work − radiated energy per second (3.24 in the time domain); study: estimated from 3.24".into())
-            .cause_if_off(if m3.mean_absorbed_power_w > mt.measured_absorbed_power_w {
-                "the twin absorbs more than the study estimated: the study's figure is itself a \
-                 model estimate (3.24 with WAMIT coefficients and the measured motion), and the \
-                 heavy buoy's deeper draft makes the drag area and the BEM coefficients differ"
+            .note(
+                "twin: excitation work − radiated energy per second (3.24 in the time domain); \
+                 study: 3.24 estimated from the measured motion"
+                    .into(),
+            )
+            .cause_if_off(&if m3.mean_absorbed_power_w < mt.measured_absorbed_power_w {
+                format!(
+                    "The study's 31.1 W is 3.24 evaluated on its measured motion with its BEM \
+                     coefficients — an estimate, not a measurement; the twin's M3 moves {:.0} % \
+                     of the wave amplitude. With chapter 5's flywheel the twin absorbs {af:.1} W.",
+                    m3.amplitude_ratio_pct
+                )
             } else {
-                "the twin absorbs less than the study estimated: the study's figure is a model \
-                 estimate from the measured motion, which was larger than the twin's"
+                "The study's figure is an estimate from 3.24 on the measured motion; the twin's \
+                 buoy moves more than the rig's did."
+                    .to_string()
             }),
         );
         let half_pc = 0.5 * m3.available_power_w;
@@ -1205,22 +1410,21 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
                 tol.half_available_fraction * mt.measured_half_available_power_w,
             )
             .note(format!(
-                "H = {h_mass} m, ρ = {} kg/m³, d = 2a = {} m",
-                scn.water.density_kg_m3,
-                2.0 * scn.buoy.radius_m
+                "H = {} m at ω = {} rad/s, d = 2a (see the mass test's wave height)",
+                mass.height_m, mass.frequency_rad_s
             ))
             .cause_if_off(
-                "the study's ½·P_c corresponds to a slightly different height or density \
-                 than the twin's (see the height check)",
+                "The study's ½·P_c corresponds to another height or density than the twin's \
+                 (see the height check).",
             ),
         );
-        let eff = |x: Option<f64>, what: &str| {
-            x.ok_or_else(|| ValidationError::MissingFigure {
-                run: m3_name.clone(),
-                figure: what.into(),
-            })
+        let missing = |what: &str| ValidationError::MissingFigure {
+            run: m3_name.clone(),
+            figure: what.into(),
         };
-        let eta_pto = eff(m3.pto_efficiency_pct, "PTO efficiency")?;
+        let eta_pto = m3
+            .pto_efficiency_pct
+            .ok_or_else(|| missing("PTO efficiency"))?;
         observations.push(
             Observation::numeric(
                 &format!("PTO efficiency P_g/P_a, {m3_name}"),
@@ -1229,16 +1433,24 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
                 eta_pto,
                 pct(tol.efficiency),
             )
-            .note("friction included".into())
-            .cause_if_off(if eta_pto > pct(mt.measured_pto_efficiency) {
-                "the twin's drivetrain is more efficient than the rig's: no backlash, no gear \
-                 mesh losses or bearing drag beyond the identified shaft friction"
+            .note("friction (and in the twin drag) included".into())
+            .cause_if_off(&if eta_pto < pct(mt.measured_pto_efficiency) {
+                format!(
+                    "In the twin P_a − P_g is shaft friction plus drag, and the drag fitted to \
+                     the M1 amplitudes takes its share of P_a before the PTO (without drag \
+                     η_pto = {e0:.1} %). The measured 80.4 % leaves at most a fifth of P_a for \
+                     friction and drag together, so the damping missing from the amplitude \
+                     ratios is probably not viscous drag on the buoy."
+                )
             } else {
-                "the twin's drivetrain is less efficient than the rig's: the shaft friction \
-                 identified separately (F_c = 22.5 N) takes a larger share at the twin's motion"
+                "The twin's drivetrain has no backlash, mesh losses or bearing drag beyond the \
+                 identified shaft friction."
+                    .to_string()
             }),
         );
-        let cwr = eff(m3.capture_width_ratio_pct, "capture width ratio")?;
+        let cwr = m3
+            .capture_width_ratio_pct
+            .ok_or_else(|| missing("capture width ratio"))?;
         observations.push(
             Observation::numeric(
                 &format!("capture width ratio P_a/P_c, {m3_name}"),
@@ -1248,72 +1460,61 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
                 pct(tol.efficiency),
             )
             .note(format!("P_c = {:.2} W", m3.available_power_w))
-            .cause_if_off(
-                "follows the absorbed power (P_c is the same in both): see absorbed power",
-            ),
+            .cause_if_off("It follows the absorbed power (P_c is the same in both): see there."),
         );
     }
 
-    // --- Height check of the mass test ------------------------------------------------
-    let first_scn = &objective
+    // --- Height check of the mass test ---------------------------------------------------
+    let case_scn = &objective
         .setups
         .get(mt.case)
-        .map(|s| s.scenario.clone())
         .ok_or_else(|| ValidationError::MissingFigure {
             run: "mass test".into(),
             figure: "scenario".into(),
-        })?;
-    let (h_case, _) = regular(first_scn)?;
-    let unit = half_available_w(first_scn, 1.0, w_mass)?; // ½P_c per m² of H²
+        })?
+        .scenario;
+    let (h_case, w_case) = regular(case_scn)?;
+    let unit = half_available_w(case_scn, 1.0, w_case)?; // ½P_c per m² of H²
     let h_half = (mt.measured_half_available_power_w / unit).sqrt();
-    let h_cwr =
-        (0.5 * mt.measured_absorbed_power_w / mt.measured_capture_width_ratio / unit).sqrt();
+    let p_c_from_cwr = mt.measured_absorbed_power_w / mt.measured_capture_width_ratio;
+    let h_cwr = (0.5 * p_c_from_cwr / unit).sqrt();
     let mut heights = vec![h_case, mt.height_m, h_half];
     heights.sort_by(f64::total_cmp);
     heights.dedup();
-    let height_check: Vec<HeightCheck> = heights
-        .into_iter()
-        .map(|h| HeightCheck {
-            height_m: h,
-            half_available_power_w: unit * h * h,
-        })
-        .collect();
     let mass_test = MassTestRecord {
-        height_m: h_mass,
-        frequency_rad_s: w_mass,
+        height_m: mass.height_m,
+        frequency_rad_s: mass.frequency_rad_s,
         load_n_m_s_rad: mt.load_n_m_s_rad,
-        height_check,
+        height_check: heights
+            .into_iter()
+            .map(|h| HeightCheck {
+                height_m: h,
+                half_available_power_w: unit * h * h,
+            })
+            .collect(),
         height_for_measured_half_available_m: h_half,
         height_for_measured_capture_width_m: h_cwr,
         reason: format!(
-            "½·P_c = {:.1} W (MODEL.md §5) needs H = {h_half:.4} m at ω = {w_mass} rad/s with \
-             ρ = {} kg/m³ (and P_a/η_a = {:.1} W needs H = {h_cwr:.4} m); the chapter-3 case-2 \
-             height {h_case} m would give {:.1} W, {:.0} % more, so the mass test was not \
-             run at it. The twin uses {} m, the case-2 height the study measured in \
-             its chapter-5 re-run of the rig — a recorded height rather than one fitted to \
-             the 37.5 W",
+            "½·P_c = {:.1} W (MODEL.md §5) needs H = {h_half:.4} m at ω = {w_case} rad/s with \
+             ρ = {} kg/m³, and P_c = P_a/η_a = {p_c_from_cwr:.1} W needs H = {h_cwr:.4} m; the \
+             chapter-3 case-2 height {h_case} m would give {:.1} W, {:.0} % more, so the mass \
+             test was not run at it. The twin uses H = {} m, the case-2 height the study \
+             measured in its chapter-5 re-run of the rig: a recorded height rather than one \
+             fitted to the 37.5 W, and within 1 % of both inversions. The test keeps \
+             chapter 3's flywheel (I_fl = {} kg·m²); chapter 5's is run as a sensitivity",
             mt.measured_half_available_power_w,
-            first_scn.water.density_kg_m3,
-            mt.measured_absorbed_power_w / mt.measured_capture_width_ratio,
+            case_scn.water.density_kg_m3,
             unit * h_case * h_case,
             100.0 * (unit * h_case * h_case / mt.measured_half_available_power_w - 1.0),
-            mt.height_m
+            mt.height_m,
+            case_scn.pto.flywheel_inertia_kg_m2,
         ),
     };
-    for (_, rec) in mass_records {
-        runs.push(rec);
-    }
 
-    let calibration_cases = protocol
-        .cases
-        .iter()
-        .zip(&ratio_at_amplitude_load)
-        .map(|(c, &r)| CalibrationCase {
-            name: c.name.clone(),
-            measured_amplitude_ratio_pct: pct(c.measured_amplitude_ratio),
-            twin_amplitude_ratio_pct: pct(r),
-        })
-        .collect();
+    let mut runs = sweep.runs;
+    runs.extend(mass.records.into_iter().map(|(_, r)| r));
+    let n_cases = protocol.cases.len().max(1) as f64;
+    let s_min = fit.best.residual_sum_of_squares;
     Ok(Report {
         drag_coefficient: c_d,
         observations,
@@ -1324,12 +1525,23 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             residual_sum_of_squares: s_min,
             residual_rms_percentage_points: pct((s_min / n_cases).sqrt()),
             range: protocol.drag_range,
-            evaluations,
-            scan,
+            evaluations: fit.evaluations,
+            scan: fit.scan,
             load_n_m_s_rad: protocol.amplitude_load_n_m_s_rad,
-            cases: calibration_cases,
+            cases: protocol
+                .cases
+                .iter()
+                .zip(&sweep.ratio)
+                .map(|(c, &r)| CalibrationCase {
+                    name: c.name.clone(),
+                    measured_amplitude_ratio_pct: pct(c.measured_amplitude_ratio),
+                    twin_amplitude_ratio_pct: pct(r),
+                })
+                .collect(),
             drag_area,
             scenario_files_drag_coefficient: files_drag,
+            without_drag,
+            at_bound,
         },
         mass_test,
         runs,
@@ -1338,7 +1550,8 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             .iter()
             .map(|(k, v)| [k.to_string(), v.to_string()])
             .collect(),
-        case_traces,
-        mass_traces,
+        sensitivity,
+        case_traces: sweep.traces,
+        mass_traces: mass.traces,
     })
 }

@@ -77,6 +77,7 @@ fn memory_radiation_reproduces_frequency_domain_response() {
             &[
                 "pto.enabled=false",
                 "hydro.hydrostatics=linear",
+                "buoy.drag_coefficient=0", // the linear response has no drag
                 &format!("wave.frequency_rad_s={omega}"),
                 "wave.height_m=0.02",
                 "simulation.duration_s=80",
@@ -217,6 +218,7 @@ fn linear_damper_optimum_matches_falnes() {
     let base = [
         "hydro.radiation=constant",
         "hydro.hydrostatics=linear",
+        "buoy.drag_coefficient=0", // the closed form has no drag
         "simulation.duration_s=50",
         "simulation.window_s=20",
         "simulation.dt_s=0.005",

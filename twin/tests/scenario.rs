@@ -137,7 +137,8 @@ fn chapter3_cases_match_the_table() {
         );
         assert_eq!(s.buoy.mass_kg, 78.0);
         assert_eq!(s.buoy.radius_m, 0.6);
-        assert_eq!(s.buoy.drag_coefficient, 0.0);
+        // Calibrated by `wec validate` on the M1 amplitude ratios (issue 7).
+        assert_eq!(s.buoy.drag_coefficient, 7.977);
         assert_eq!(s.pto.flywheel_inertia_kg_m2, 0.0175);
         assert_eq!(s.pto.load_coefficient, 0.1);
         assert!(s.pto.enabled);

@@ -933,10 +933,27 @@ js = first(r.jonswap_spectrum(fs.copy(), inp["tp_s"], inp["hs_m"], gamma=inp["ga
 fb = np.array(inp["bin_omega_rad_s"]) / (2 * np.pi)
 pmb = first(r.pierson_moskowitz_spectrum(fb.copy(), inp["tp_s"], inp["hs_m"], to_pandas=False))
 flux = r.energy_flux(pmb, h, deep=False, rho=rho, g=g, ratio=1e9, to_pandas=False)
+jsb = first(r.jonswap_spectrum(fb.copy(), inp["tp_s"], inp["hs_m"], gamma=inp["gamma"], to_pandas=False))
+flux_js = r.energy_flux(jsb, h, deep=False, rho=rho, g=g, ratio=1e9, to_pandas=False)
+# A regular wave of height H as a one-bin spectrum: S(f0)·Δf = H²/8.
+regular = []
+for H, w in inp["regular"]:
+    f0, df = w / (2 * np.pi), 1e-3
+    S = pd.Series([H * H / 8 / df, 0.0], index=pd.Index([f0, f0 + df], name="f"))
+    regular.append(float(np.asarray(r.energy_flux(S, h, deep=False, rho=rho, g=g, ratio=1e9, to_pandas=False))))
 print(json.dumps({"k": k.tolist(), "cg": np.asarray(cg.values).tolist(),
                   "pm": np.asarray(pm.values).tolist(), "jonswap": np.asarray(js.values).tolist(),
-                  "flux": float(np.asarray(flux))}))
+                  "flux": float(np.asarray(flux)), "flux_jonswap": float(np.asarray(flux_js)),
+                  "regular": regular}))
 "#;
+
+/// (H, ω) of the regular waves cross-checked: chapter 3's three cases and the mass test.
+const REGULAR_WAVES: [(f64, f64); 4] = [
+    (0.084, 3.142),
+    (0.170, 2.618),
+    (0.151, 2.244),
+    (0.150, 2.618),
+];
 
 #[test]
 fn cross_check_against_mhkit() {
@@ -955,6 +972,7 @@ fn cross_check_against_mhkit() {
         "depth_m": TANK_DEPTH_M, "gravity_m_s2": G, "density_kg_m3": rho,
         "omega_rad_s": omegas, "spectrum_omega_rad_s": spectrum_omegas,
         "bin_omega_rad_s": bins, "hs_m": hs, "tp_s": tp, "gamma": gamma,
+        "regular": REGULAR_WAVES,
     });
     let output = match std::process::Command::new("python3")
         .arg("-c")
@@ -1033,5 +1051,23 @@ fn cross_check_against_mhkit() {
         rel(flux, flux_mhkit) < 1e-6,
         "J = {flux}, MHKiT {flux_mhkit}"
     );
+    // JONSWAP flux: MHKiT normalises with IEC's (1 − 0.287 ln γ), the twin exactly; the
+    // densities differ by that constant factor, and so do the fluxes.
+    let field = WaveField::from_spectrum(&js, band, TANK_DEPTH_M, G, 0.0, 9).unwrap();
+    let flux_js = field.energy_flux_w_per_m(rho) * iec_factor;
+    let flux_js_mhkit = v["flux_jonswap"].as_f64().unwrap();
+    assert!(
+        rel(flux_js, flux_js_mhkit) < 1e-6,
+        "JONSWAP J = {flux_js}, MHKiT {flux_js_mhkit}"
+    );
+    // Regular waves (the tank's, MODEL.md §4, and the mass test's H = 0.150 m): the P_w
+    // behind P_c and ½·P_c of the validation.
+    for ((h, w), j_mhkit) in REGULAR_WAVES.iter().zip(list("regular")) {
+        let j = regular_energy_flux_w_per_m(*h, *w, TANK_DEPTH_M, rho, G).unwrap();
+        assert!(
+            rel(j, j_mhkit) < 1e-7,
+            "H = {h}, ω = {w}: P_w = {j}, MHKiT {j_mhkit}"
+        );
+    }
     eprintln!("cross_check_against_mhkit: agreed (J = {flux:.4} W/m, IEC/exact JONSWAP factor {iec_factor:.5})");
 }

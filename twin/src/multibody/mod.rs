@@ -300,7 +300,7 @@ pub struct MultibodyModel {
     frame: RigidBodyHandle,
     buoy: RigidBodyHandle,
     gears: [RigidBodyHandle; 5],
-    tilt_joint: ImpulseJointHandle,
+    tilt_joint: Option<ImpulseJointHandle>,
     hydro: BuoyHydro,
     brmc: Brmc,
     params: CouplingParams,
@@ -462,8 +462,16 @@ impl MultibodyModel {
         let frame_link = link(&mechanism, "tilt_frame")?;
         let tilt_j = joint(&mechanism, "tilt")?;
         let frame_world = world_of("tilt_frame");
-        let frame = world.bodies.insert(
+        // A constant tilt holds the frame exactly (a fixed body); a profile drives it with a
+        // position servo on the tilt joint, whose impulse is the actuator's effort.
+        let constant_tilt = tilt.start_rad == tilt.end_rad || tilt.ramp_end_s <= tilt.ramp_start_s;
+        let frame_builder = if constant_tilt {
+            RigidBodyBuilder::fixed()
+        } else {
             RigidBodyBuilder::dynamic()
+        };
+        let frame = world.bodies.insert(
+            frame_builder
                 .pose(pose_of(&frame_world))
                 .additional_mass_properties(mass_props(&frame_link))
                 .can_sleep(false)
@@ -476,9 +484,11 @@ impl MultibodyModel {
             .local_anchor2(Vector::ZERO)
             .motor_position(beta0, ks, cs)
             .motor_max_force(1e9);
-        let tilt_joint = world
-            .impulse_joints
-            .insert(ground, frame, tilt_builder, true);
+        let tilt_joint = (!constant_tilt).then(|| {
+            world
+                .impulse_joints
+                .insert(ground, frame, tilt_builder, true)
+        });
 
         // Buoy on the prismatic shaft joint.
         let mut buoy_link = link(&mechanism, "buoy")?;
@@ -705,6 +715,11 @@ impl MultibodyModel {
         }
         self.q[L] = position_m;
         self.rotations_prev = self.relative_rotations();
+        // The clutches start free: their springs rest at the initial relative angles.
+        let q = self.q;
+        for c in self.couplings.iter_mut().filter(|c| c.one_way) {
+            c.rest = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0];
+        }
     }
 
     /// Joint coordinates and their rates from the bodies (angles unwrapped).
@@ -929,7 +944,10 @@ impl MultibodyModel {
         let lambda = self.solve_couplings(&q, &u_star);
         // Tilt servo target.
         let target = self.tilt.at(self.t_s + h);
-        if let Some(j) = self.world.impulse_joints.get_mut(self.tilt_joint, true) {
+        if let Some(j) = self
+            .tilt_joint
+            .and_then(|h| self.world.impulse_joints.get_mut(h, true))
+        {
             let (ks, cs) = self.params.tilt_servo;
             j.data.set_motor_position(JointAxis::AngX, target, ks, cs);
         }
@@ -964,9 +982,8 @@ impl MultibodyModel {
         }
         // Actuator: motor impulse × frame angular velocity.
         let motor_impulse = self
-            .world
-            .impulse_joints
-            .get(self.tilt_joint)
+            .tilt_joint
+            .and_then(|h| self.world.impulse_joints.get(h))
             .map(|j| j.data.motors[3].impulse)
             .unwrap_or(0.0);
         let fw = n3(self.world.bodies[self.frame].angvel());
