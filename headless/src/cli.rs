@@ -18,7 +18,7 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run a scenario: writes DIR/summary.json and DIR/timeseries.csv.
+    /// Run a scenario: writes DIR/summary.json, DIR/timeseries.csv and DIR/run.mcap.
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
@@ -31,11 +31,55 @@ enum Command {
         /// Output folder (default out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Do not write the MCAP recording (DIR/run.mcap).
+        #[arg(long)]
+        no_record: bool,
     },
+    /// Run a scenario through both models: writes DIR/compare.json (both summaries and the
+    /// relative differences) and each run in DIR/lumped/, DIR/multibody/.
+    Compare {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default out/<scenario name>-compare).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print what an MCAP recording holds: channels, schemas, message counts, time range,
+    /// metadata. A file cut short is read up to its last complete chunk (exit code 2).
+    Inspect {
+        /// The recording (e.g. out/ch3-case2/run.mcap).
+        file: PathBuf,
+    },
+    /// Render a run offscreen to an H.264 MP4 (optionally PNG frames, a HUD, two runs
+    /// side by side).
+    Render(crate::render_cmd::RenderArgs),
+    /// The demo: chapter-3 case 2 run, its plots and a 20 s video into demo-output/.
+    Demo(crate::render_cmd::DemoArgs),
+    /// Regenerate the mechanism's visual meshes (assets/meshes/*.obj).
+    #[command(hide = true)]
+    Meshes(crate::render_cmd::MeshesArgs),
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
         command: HydroCommand,
+    },
+    /// Reproduce the study's tank tests (MODEL.md §5) with C_d calibrated on the M1
+    /// amplitude ratios: writes DIR/validation.md, DIR/validation.json and SVG plots.
+    Validate {
+        /// Which model.
+        #[arg(long, value_enum, default_value = "lumped")]
+        model: crate::validate_cmd::ValidateModel,
+        /// Override a key of every protocol scenario, e.g. --set simulation.dt_s=0.0025
+        /// (repeatable); --set buoy.drag_coefficient=C uses C instead of fitting it. The
+        /// keys the protocol sets (loads, masses, waves) cannot be overridden.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default out/validation).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
 }
 
@@ -83,7 +127,16 @@ fn run(cli: Cli) -> CliResult<()> {
             model,
             set,
             out,
-        } => crate::run_cmd::run(&scenario, model, &set, out),
+            no_record,
+        } => crate::run_cmd::run_recorded(&scenario, model, &set, out, !no_record),
+        Command::Compare { scenario, set, out } => {
+            crate::compare_cmd::compare(&scenario, &set, out)
+        }
+        Command::Inspect { file } => crate::inspect_cmd::run(&file),
+        Command::Validate { model, set, out } => crate::validate_cmd::run(model, &set, out),
+        Command::Render(args) => args.run(),
+        Command::Demo(args) => args.run(),
+        Command::Meshes(args) => args.run(),
         Command::Hydro {
             command:
                 HydroCommand::Inspect {

@@ -9,6 +9,14 @@ pub enum CliError {
     BadInput(String),
     /// Something failed that the input does not explain. Exit code 1.
     Failed(String),
+    /// The run was stopped by a signal and finished its files (exit code 130 for
+    /// SIGINT, 143 for SIGTERM).
+    Interrupted {
+        /// What was stopped and what was kept.
+        message: String,
+        /// The exit code.
+        code: u8,
+    },
 }
 
 impl CliError {
@@ -17,6 +25,7 @@ impl CliError {
         match self {
             CliError::BadInput(_) => 2,
             CliError::Failed(_) => 1,
+            CliError::Interrupted { code, .. } => *code,
         }
     }
 
@@ -30,6 +39,7 @@ impl fmt::Display for CliError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             CliError::BadInput(m) | CliError::Failed(m) => f.write_str(m),
+            CliError::Interrupted { message, .. } => f.write_str(message),
         }
     }
 }

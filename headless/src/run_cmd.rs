@@ -17,6 +17,22 @@ use crate::error::{CliError, CliResult};
 pub enum ModelKind {
     /// The study's lumped model.
     Lumped,
+    /// The mechanism as rigid bodies in Rapier, with compliant meshes and clutches.
+    Multibody,
+}
+
+impl ModelKind {
+    /// Runs a scenario through this model.
+    pub fn run(
+        self,
+        scn: &Scenario,
+        observer: &mut dyn run::Observer,
+    ) -> Result<RunOutput, RunError> {
+        match self {
+            ModelKind::Lumped => run::run_lumped(scn, observer),
+            ModelKind::Multibody => twin::multibody::run_multibody(scn, observer),
+        }
+    }
 }
 
 impl From<RunError> for CliError {
@@ -108,12 +124,25 @@ pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
     Ok(())
 }
 
-/// Runs a scenario and writes its outputs.
+/// Runs a scenario and writes its outputs, with the MCAP recording.
 pub fn run(
     scenario: &Path,
     model: ModelKind,
     set: &[String],
     out_dir: Option<PathBuf>,
+) -> CliResult<()> {
+    run_recorded(scenario, model, set, out_dir, true)
+}
+
+/// Runs a scenario and writes its outputs; with `record`, also `DIR/run.mcap` (streamed
+/// as the run goes, see [`crate::record`]). Ctrl-C stops the run and keeps its data
+/// (exit code 130).
+pub fn run_recorded(
+    scenario: &Path,
+    model: ModelKind,
+    set: &[String],
+    out_dir: Option<PathBuf>,
+    record: bool,
 ) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
     let out_dir = out_dir.unwrap_or_else(|| {
@@ -129,16 +158,31 @@ pub fn run(
     if summary_path.exists() {
         std::fs::remove_file(&summary_path).map_err(|e| io_err(&summary_path, e))?;
     }
-    let output = match model {
-        ModelKind::Lumped => run::run_lumped(&scn, &mut run::NoObserver)?,
+    crate::record::remove_stale(&out_dir)?;
+    let interrupt = crate::interrupt::Interrupt::install().unwrap_or_else(|e| {
+        eprintln!("warning: {e}; Ctrl-C will not keep the run's data");
+        crate::interrupt::Interrupt::never()
+    });
+    let model_name = clap::ValueEnum::to_possible_value(&model)
+        .map(|v| v.get_name().to_string())
+        .unwrap_or_default();
+    let mut observer =
+        crate::record::RunObserver::start(&scn, &model_name, &out_dir, record, interrupt)?;
+    let output = match model.run(&scn, &mut observer) {
+        Ok(output) => output,
+        Err(e) => return Err(observer.abandon(&out_dir, e)),
     };
     let csv_path = out_dir.join("timeseries.csv");
     write_atomic(&csv_path, timeseries_csv(&output).as_bytes())?;
     let json = summary_json(&output, &scn);
+    let recording = observer.finish(&json)?;
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
     write_atomic(&summary_path, text.as_bytes())?;
     print_summary(&output, &out_dir);
+    if let Some(p) = recording {
+        let _ = writeln!(std::io::stdout().lock(), "  recorded {}", p.display());
+    }
     Ok(())
 }
 

@@ -231,7 +231,8 @@ impl Mechanism {
                 let triangle = e0 + e1 >= e2 * (1.0 - 1e-9)
                     && e1 + e2 >= e0 * (1.0 - 1e-9)
                     && e0 + e2 >= e1 * (1.0 - 1e-9);
-                if !(e0 > 0.0 && e1 > 0.0 && e2 > 0.0) || !triangle {
+                let positive = e0 > 0.0 && e1 > 0.0 && e2 > 0.0;
+                if !(positive && triangle) {
                     return Err(err(
                         format!("link {}", l.name),
                         format!(

@@ -235,9 +235,9 @@ impl Protocol {
                 reason_if_twin_high: high.to_string(),
                 reason_if_twin_low: low.to_string(),
             };
-        let heights = "the study's chapter-3 and chapter-5 heights for the same three waves \
-                       differ by +14 %, −12 % and +3 %, so the wave at the buoy is known to \
-                       about ±10 %";
+        let heights = "the study's chapter-3 and chapter-5 heights at the same three \
+                       frequencies differ by +14 %, −12 % and +3 %, so the tank's heights \
+                       are reproducible to about ±10 % at best";
         Protocol {
             cases: vec![
                 case(
@@ -265,9 +265,9 @@ impl Protocol {
                     &[0.1, 0.15, 0.2],
                     0.2,
                     &format!(
-                        "Far below its heave resonance (ω_n ≈ {{omega_n}} rad/s for M1) a buoy follows the \
-                         longest wave most closely, as the twin does (ratio near 1 without \
-                         drag); the study's 80 % in its longest wave points at the wave rather \
+                        "Far below its heave resonance (ω_n ≈ {{omega_n}} rad/s for M1) a \
+                         buoy follows the longest wave most closely, as the twin does (ratio \
+                         near 1 without drag); the study's 80 % in its longest wave points at the wave rather \
                          than the buoy: {heights}, and the longest wave is the one a tank's \
                          beach reflects most, so the height at the buoy need not be the \
                          gauge's."
@@ -607,6 +607,12 @@ pub struct DragArea {
     /// The definition in words.
     pub definition: String,
 }
+
+/// Why C_d is searched on [0, 20] (shown in the report).
+pub const DRAG_RANGE_REASON: &str =
+    "The interval is [0, 20] rather than the [0, 5] first planned: on [0, 5] S falls all the \
+     way to 5, so a fit there would only return the bound; 20 lies well past the minimum \
+     (the scan below rises again beyond it)";
 
 /// The drag-area definition, as the report states it.
 pub const DRAG_AREA_DEFINITION: &str =
@@ -1108,6 +1114,13 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             ),
             run: record_of("mass", &mass_case.name, &sf, &out, protocol.record_s)?,
         });
+        let sb = with_drag(&sf, 0.0);
+        let out = model.run(&sb)?;
+        sensitivity.push(Sensitivity {
+            name: name("chapter 5's flywheel, without drag"),
+            changed: "both of the above".into(),
+            run: record_of("mass", &mass_case.name, &sb, &out, protocol.record_s)?,
+        });
     }
 
     // --- Observations --------------------------------------------------------------------
@@ -1330,7 +1343,7 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
         let ratio = s.scenario.pto.gear_ratio / s.scenario.pto.pinion_radius_m;
         CHAPTER5_FLYWHEEL_KG_M2 * ratio * ratio
     });
-    let (no_drag, big_flywheel) = (sens(0), sens(1));
+    let (no_drag, big_flywheel, both) = (sens(0), sens(1), sens(2));
     if let Some((_, m3)) = mass.records.last() {
         let m3_name = format!("M3 = {} kg", m3.mass_kg);
         let g0 = no_drag
@@ -1342,6 +1355,7 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
         let af = big_flywheel
             .as_ref()
             .map_or(f64::NAN, |r| r.mean_absorbed_power_w);
+        let gb = both.as_ref().map_or(f64::NAN, |r| r.mean_generated_power_w);
         let e0 = no_drag
             .as_ref()
             .and_then(|r| r.pto_efficiency_pct)
@@ -1358,14 +1372,16 @@ pub fn validate(protocol: &Protocol, model: Model, overrides: &[String]) -> Resu
             .cause_if_off(
                 &if m3.mean_generated_power_w < mt.measured_generated_power_w {
                     format!(
-                        "Two effects, both run here (see Sensitivity): the drag fitted to the M1 \
-                     amplitudes dissipates power that the rig's PTO efficiency says was not \
-                     lost that way (without drag the twin generates {g0:.1} W); and the \
-                     flywheel — this test's height is the chapter-5 rig's, and with that rig's \
-                     flywheel (I_fl = {CHAPTER5_FLYWHEEL_KG_M2} kg·m², reflected at the \
-                     rack as {reflected_kg:.0} kg while a clutch is engaged, which lowers the \
-                     buoy's natural frequency towards the wave's) the twin generates \
-                     {gf:.1} W. The study does not say which flywheel this test had."
+                        "Two effects, both run here (see Sensitivity): the drag fitted to \
+                         the M1 amplitudes dissipates power that the rig's PTO efficiency \
+                         says was not lost that way (without drag the twin generates \
+                         {g0:.1} W); and the flywheel — this test's height is the chapter-5 \
+                         rig's, and with that rig's flywheel (I_fl = \
+                         {CHAPTER5_FLYWHEEL_KG_M2} kg·m², reflected at the rack as \
+                         {reflected_kg:.0} kg while a clutch is engaged, which lowers the \
+                         buoy's natural frequency towards the wave's) the twin generates \
+                         {gf:.1} W; with both, {gb:.1} W. The study does not say which \
+                         flywheel this test had."
                     )
                 } else {
                     "The rig's drivetrain loses energy the model does not carry (backlash impacts \

@@ -136,6 +136,16 @@ fn report_runs_cover_the_protocol_and_plots_have_records() {
         }
     }
     assert_eq!(r.mass_traces.traces.len(), 3);
+    // The diagnostic runs: M3 without drag, with chapter 5's flywheel, with both.
+    assert_eq!(r.sensitivity.len(), 3);
+    let m3 = r.runs.last().unwrap();
+    let no_drag = &r.sensitivity[0].run;
+    assert_eq!(no_drag.mass_kg, 278.0);
+    // Drag takes power between absorption and the PTO: without it η_pto is higher, and the
+    // buoy moves more.
+    assert!(no_drag.pto_efficiency_pct.unwrap() > m3.pto_efficiency_pct.unwrap());
+    assert!(no_drag.amplitude_ratio_pct > m3.amplitude_ratio_pct);
+    assert!(r.sensitivity[1].changed.contains("0.175"));
 }
 
 #[test]

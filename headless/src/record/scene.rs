@@ -1,0 +1,656 @@
+//! Foxglove message bodies: transforms, and the scene entities of the mechanism (each
+//! frame-locked to its URDF link, so `/tf` moves it) and of the water surface.
+//!
+//! The mechanism is drawn with primitives sized from the scenario and the adapted URDF:
+//! the buoy a hemisphere of the buoy's radius (flat face up), the rack and thrust shaft,
+//! pinions of the scenario's pitch radius, drive and driven gears of the radii the gear
+//! ratio and the URDF's centre distance give, the flywheel of the radius its inertia and
+//! mass give, the brake rotor, and the frame. Every turning part carries a pale spoke from
+//! its axis to its rim so that its rotation reads.
+
+use nalgebra::{Isometry3, Vector3};
+use serde::Serialize;
+use twin::mechanism::Mechanism;
+use twin::scenario::Scenario;
+use twin::waves::WaveField;
+
+/// `time` / `duration` of Foxglove's JSON schemas.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Stamp {
+    /// Whole seconds.
+    pub sec: u64,
+    /// Nanoseconds (0..1e9).
+    pub nsec: u32,
+}
+
+impl Stamp {
+    /// From MCAP nanoseconds.
+    pub fn from_ns(ns: u64) -> Self {
+        Self {
+            sec: ns / 1_000_000_000,
+            nsec: (ns % 1_000_000_000) as u32,
+        }
+    }
+
+    /// Zero (for lifetimes: forever).
+    pub const ZERO: Stamp = Stamp { sec: 0, nsec: 0 };
+}
+
+/// A vector or point.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct V3 {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+}
+
+/// A quaternion.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Quat {
+    /// x.
+    pub x: f64,
+    /// y.
+    pub y: f64,
+    /// z.
+    pub z: f64,
+    /// w.
+    pub w: f64,
+}
+
+/// A pose.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Pose {
+    /// Position.
+    pub position: V3,
+    /// Orientation.
+    pub orientation: Quat,
+}
+
+/// An RGBA colour.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Color {
+    /// Red.
+    pub r: f64,
+    /// Green.
+    pub g: f64,
+    /// Blue.
+    pub b: f64,
+    /// Alpha.
+    pub a: f64,
+}
+
+const IDENTITY: Quat = Quat {
+    x: 0.0,
+    y: 0.0,
+    z: 0.0,
+    w: 1.0,
+};
+/// Turns a primitive's z axis onto +y (a quarter turn about x).
+const Z_TO_Y: Quat = Quat {
+    x: -std::f64::consts::FRAC_1_SQRT_2,
+    y: 0.0,
+    z: 0.0,
+    w: std::f64::consts::FRAC_1_SQRT_2,
+};
+const SPOKE: Color = Color {
+    r: 0.96,
+    g: 0.96,
+    b: 0.92,
+    a: 1.0,
+};
+
+fn v3(x: f64, y: f64, z: f64) -> V3 {
+    V3 { x, y, z }
+}
+
+fn at(x: f64, y: f64, z: f64, orientation: Quat) -> Pose {
+    Pose {
+        position: v3(x, y, z),
+        orientation,
+    }
+}
+
+impl Pose {
+    /// The pose of a link transform, rounded for the view: positions to 0.1 µm,
+    /// quaternion components to 1e-10 (short JSON; the signals keep the exact values).
+    pub fn of_transform(iso: &Isometry3<f64>) -> Self {
+        let t = iso.translation.vector;
+        let q = iso.rotation;
+        let p = |x: f64| (x * 1e7).round() / 1e7;
+        let r = |x: f64| (x * 1e10).round() / 1e10;
+        Pose {
+            position: v3(p(t.x), p(t.y), p(t.z)),
+            orientation: Quat {
+                x: r(q.i),
+                y: r(q.j),
+                z: r(q.k),
+                w: r(q.w),
+            },
+        }
+    }
+}
+
+/// `foxglove.FrameTransform`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameTransform<'a> {
+    /// Time of the transform.
+    pub timestamp: Stamp,
+    /// Parent frame (link).
+    pub parent_frame_id: &'a str,
+    /// Child frame (link).
+    pub child_frame_id: &'a str,
+    /// Child origin in the parent.
+    pub translation: V3,
+    /// Child orientation in the parent.
+    pub rotation: Quat,
+}
+
+/// `foxglove.FrameTransforms`.
+#[derive(Debug, Clone, Serialize)]
+pub struct FrameTransforms<'a> {
+    /// The transforms.
+    pub transforms: Vec<FrameTransform<'a>>,
+}
+
+/// `foxglove.CubePrimitive` / `foxglove.SpherePrimitive`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cube {
+    pose: Pose,
+    size: V3,
+    color: Color,
+}
+
+/// `foxglove.CylinderPrimitive`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Cylinder {
+    pose: Pose,
+    size: V3,
+    bottom_scale: f64,
+    top_scale: f64,
+    color: Color,
+}
+
+/// `foxglove.LinePrimitive`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Line {
+    #[serde(rename = "type")]
+    kind: u8,
+    pose: Pose,
+    thickness: f64,
+    scale_invariant: bool,
+    points: Vec<V3>,
+    color: Color,
+    colors: Vec<Color>,
+    indices: Vec<u32>,
+}
+
+/// `foxglove.TriangleListPrimitive`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Triangles {
+    pose: Pose,
+    points: Vec<V3>,
+    color: Color,
+    colors: Vec<Color>,
+    indices: Vec<u32>,
+}
+
+/// `foxglove.KeyValuePair`.
+#[derive(Debug, Clone, Serialize)]
+pub struct KeyValue {
+    key: String,
+    value: String,
+}
+
+/// A primitive kind the twin does not use (always an empty list).
+#[derive(Debug, Clone, Serialize)]
+pub enum Unused {}
+
+/// `foxglove.SceneEntity`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Entity {
+    timestamp: Stamp,
+    frame_id: String,
+    id: String,
+    lifetime: Stamp,
+    frame_locked: bool,
+    metadata: Vec<KeyValue>,
+    arrows: Vec<Unused>,
+    cubes: Vec<Cube>,
+    spheres: Vec<Cube>,
+    cylinders: Vec<Cylinder>,
+    lines: Vec<Line>,
+    triangles: Vec<Triangles>,
+    texts: Vec<Unused>,
+    models: Vec<Unused>,
+}
+
+impl Entity {
+    fn new(id: &str, frame: &str, timestamp: Stamp) -> Self {
+        Self {
+            timestamp,
+            frame_id: frame.into(),
+            id: id.into(),
+            lifetime: Stamp::ZERO,
+            frame_locked: true,
+            metadata: vec![KeyValue {
+                key: "link".into(),
+                value: frame.into(),
+            }],
+            arrows: Vec::new(),
+            cubes: Vec::new(),
+            spheres: Vec::new(),
+            cylinders: Vec::new(),
+            lines: Vec::new(),
+            triangles: Vec::new(),
+            texts: Vec::new(),
+            models: Vec::new(),
+        }
+    }
+
+    fn cube(&mut self, pose: Pose, size: V3, color: Color) {
+        self.cubes.push(Cube { pose, size, color });
+    }
+
+    /// A cylinder of `radius` and `length` along the pose's z axis.
+    fn cylinder(&mut self, pose: Pose, radius: f64, length: f64, color: Color) {
+        self.cylinders.push(Cylinder {
+            pose,
+            size: v3(2.0 * radius, 2.0 * radius, length),
+            bottom_scale: 1.0,
+            top_scale: 1.0,
+            color,
+        });
+    }
+
+    /// A disk turning about the link's y axis, centred at y = `y`, with a spoke.
+    fn wheel(&mut self, y: f64, radius: f64, thickness: f64, color: Color) {
+        self.cylinder(at(0.0, y, 0.0, Z_TO_Y), radius, thickness, color);
+        let w = (0.15 * radius).clamp(0.004, 0.02);
+        self.cube(
+            at(0.45 * radius, y, 0.0, IDENTITY),
+            v3(0.9 * radius, thickness * 1.15, w),
+            SPOKE,
+        );
+    }
+}
+
+/// `foxglove.SceneUpdate`.
+#[derive(Debug, Clone, Serialize)]
+pub struct SceneUpdate {
+    deletions: Vec<Unused>,
+    entities: Vec<Entity>,
+}
+
+fn color_of(mech: &Mechanism, link: &str, fallback: [f64; 4]) -> Color {
+    let c = mech
+        .link(link)
+        .and_then(|l| l.visuals.first())
+        .map(|v| v.rgba)
+        .unwrap_or(fallback);
+    Color {
+        r: c[0],
+        g: c[1],
+        b: c[2],
+        a: c[3],
+    }
+}
+
+fn joint_origin(mech: &Mechanism, joint: &str) -> Vector3<f64> {
+    mech.joint(joint)
+        .map(|j| j.parent_from_joint.translation.vector)
+        .unwrap_or_else(Vector3::zeros)
+}
+
+/// A hemisphere of radius `r` below z = 0 with its flat face up (closed by a disk).
+fn hemisphere(r: f64, color: Color) -> Triangles {
+    const RINGS: usize = 10;
+    const SEGMENTS: usize = 36;
+    let mut points = Vec::with_capacity(RINGS * SEGMENTS + 2);
+    // Rings from the equator (z = 0) down; the pole last.
+    for i in 0..RINGS {
+        let polar = std::f64::consts::FRAC_PI_2 * i as f64 / RINGS as f64;
+        let (z, rho) = (-r * polar.sin(), r * polar.cos());
+        for j in 0..SEGMENTS {
+            let phi = std::f64::consts::TAU * j as f64 / SEGMENTS as f64;
+            points.push(v3(round(rho * phi.cos()), round(rho * phi.sin()), round(z)));
+        }
+    }
+    let pole = points.len() as u32;
+    points.push(v3(0.0, 0.0, -r));
+    let centre = points.len() as u32;
+    points.push(v3(0.0, 0.0, 0.0));
+    let idx = |i: usize, j: usize| (i * SEGMENTS + j % SEGMENTS) as u32;
+    let mut indices = Vec::new();
+    for i in 0..RINGS - 1 {
+        for j in 0..SEGMENTS {
+            // Counter-clockwise seen from outside (below).
+            let (a, b, c, d) = (idx(i, j), idx(i, j + 1), idx(i + 1, j + 1), idx(i + 1, j));
+            indices.extend_from_slice(&[a, c, b, a, d, c]);
+        }
+    }
+    for j in 0..SEGMENTS {
+        indices.extend_from_slice(&[idx(RINGS - 1, j), pole, idx(RINGS - 1, j + 1)]);
+        // The flat face, seen from above.
+        indices.extend_from_slice(&[centre, idx(0, j), idx(0, j + 1)]);
+    }
+    Triangles {
+        pose: at(0.0, 0.0, 0.0, IDENTITY),
+        points,
+        color,
+        colors: Vec::new(),
+        indices,
+    }
+}
+
+/// Rounds a coordinate to 0.01 mm (keeps the JSON short; far below what a view shows).
+fn round(x: f64) -> f64 {
+    (x * 1e5).round() / 1e5
+}
+
+/// The mechanism's entities, each frame-locked to its link.
+pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
+    let a = scn.buoy.radius_m;
+    let r_p = scn.pto.pinion_radius_m;
+    let k_g = scn.pto.gear_ratio.max(1e-6);
+    let depth = scn.water.depth_m.metres();
+    let depth = if depth.is_finite() { depth } else { 3.0 };
+    let steel = color_of(mech, "output_shaft", [0.70, 0.72, 0.75, 1.0]);
+    let h0 = joint_origin(mech, "shaft").z;
+    let pinion = joint_origin(mech, "pinion_up_joint");
+    let drive = joint_origin(mech, "drive_gear_up_joint");
+    let output = joint_origin(mech, "output_joint");
+    let centre_distance = ((output.x - drive.x).powi(2) + (output.z - drive.z).powi(2)).sqrt();
+    let (r_drive, r_driven) = if centre_distance > 0.0 {
+        (
+            centre_distance * k_g / (1.0 + k_g),
+            centre_distance / (1.0 + k_g),
+        )
+    } else {
+        (0.08, 0.02)
+    };
+    let brake_y = joint_origin(mech, "brake_joint").y;
+    let r_flywheel = mech
+        .link("flywheel")
+        .map(|l| (2.0 * l.inertia_kg_m2[(1, 1)] / l.mass_kg).sqrt())
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .unwrap_or(0.13);
+    let mut entities = Vec::new();
+
+    // The tilting frame: a deck, the shaft guide, gearbox plates; and the stand.
+    let mut frame = Entity::new("frame", "tilt_frame", t);
+    let frame_colour = color_of(mech, "tilt_frame", [0.45, 0.47, 0.50, 1.0]);
+    let deck_z = pinion.z - 0.2;
+    let span = (a + 0.35).max(0.9);
+    // The stand does not tilt: legs from the tank floor to the deck at rest, in the
+    // world (the frame's origin is the tilt pivot, this high above the water).
+    let mut stand = Entity::new("stand", "world", t);
+    stand.frame_locked = false;
+    let deck_world_z = joint_origin(mech, "tilt").z + deck_z - 0.03;
+    for (x, y) in [(-span, -0.25), (-span, 0.25), (span, -0.25), (span, 0.25)] {
+        stand.cube(
+            at(x, y, 0.5 * (deck_world_z - depth), IDENTITY),
+            v3(0.06, 0.06, deck_world_z + depth),
+            frame_colour,
+        );
+    }
+    entities.push(stand);
+    frame.cube(
+        at(0.0, 0.0, deck_z, IDENTITY),
+        v3(2.0 * span + 0.06, 0.56, 0.03),
+        frame_colour,
+    );
+    frame.cylinder(
+        at(0.0, 0.0, deck_z + 0.1, IDENTITY),
+        0.03,
+        0.2,
+        Color {
+            a: 0.5,
+            ..frame_colour
+        },
+    );
+    for y in [-0.04, drive.y + 0.04] {
+        frame.cube(
+            at(0.0, y, pinion.z + 0.05, IDENTITY),
+            v3(2.0 * pinion.x.abs() + 0.25, 0.015, 0.3),
+            Color {
+                a: 0.6,
+                ..frame_colour
+            },
+        );
+    }
+    entities.push(frame);
+
+    // Buoy, thrust shaft and rack (one link; origin at the sphere centre).
+    let mut buoy = Entity::new("buoy", "buoy", t);
+    buoy.triangles.push(hemisphere(
+        a,
+        color_of(mech, "buoy", [0.95, 0.55, 0.10, 1.0]),
+    ));
+    let rack_mid = pinion.z - h0;
+    let shaft_top = rack_mid + 0.6;
+    buoy.cylinder(
+        at(0.0, 0.0, 0.5 * shaft_top, IDENTITY),
+        0.012,
+        shaft_top,
+        steel,
+    );
+    let pitch_x = (pinion.x.abs() - r_p).max(0.004);
+    let rack_len = 1.0;
+    buoy.cube(
+        at(0.0, 0.0, rack_mid, IDENTITY),
+        v3(2.0 * pitch_x, 0.03, rack_len),
+        steel,
+    );
+    // Teeth marks every 2 cm on both faces, so the rack's travel reads.
+    let mut ticks = Vec::new();
+    let n = (rack_len / 0.02).round() as i32;
+    for i in 0..=n {
+        let z = round(rack_mid - 0.5 * rack_len + f64::from(i) * 0.02);
+        for s in [-1.0, 1.0] {
+            ticks.push(v3(s * pitch_x, -0.016, z));
+            ticks.push(v3(s * (pitch_x + 0.004), -0.016, z));
+        }
+    }
+    buoy.lines.push(Line {
+        kind: 2,
+        pose: at(0.0, 0.0, 0.0, IDENTITY),
+        thickness: 0.002,
+        scale_invariant: false,
+        points: ticks,
+        color: Color {
+            r: 0.2,
+            g: 0.2,
+            b: 0.22,
+            a: 1.0,
+        },
+        colors: Vec::new(),
+        indices: Vec::new(),
+    });
+    entities.push(buoy);
+
+    // Pinions with their input shafts, drive gears.
+    for side in ["up", "down"] {
+        let link = format!("pinion_{side}");
+        let mut e = Entity::new(&link, &link, t);
+        e.wheel(
+            0.0,
+            r_p,
+            0.03,
+            color_of(mech, &link, [0.25, 0.45, 0.85, 1.0]),
+        );
+        e.cylinder(at(0.0, 0.5 * drive.y, 0.0, Z_TO_Y), 0.01, drive.y, steel);
+        entities.push(e);
+        let link = format!("drive_gear_{side}");
+        let mut e = Entity::new(&link, &link, t);
+        e.wheel(
+            0.0,
+            r_drive,
+            0.02,
+            color_of(mech, &link, [0.55, 0.55, 0.60, 1.0]),
+        );
+        entities.push(e);
+    }
+
+    // Output shaft with the driven gear, flywheel, brake rotor.
+    let mut e = Entity::new("output_shaft", "output_shaft", t);
+    let shaft_end = brake_y + 0.04;
+    e.cylinder(
+        at(0.0, 0.5 * (shaft_end - 0.02), 0.0, Z_TO_Y),
+        0.012,
+        shaft_end + 0.02,
+        steel,
+    );
+    e.wheel(
+        0.0,
+        r_driven,
+        0.02,
+        color_of(mech, "drive_gear_up", [0.55, 0.55, 0.60, 1.0]),
+    );
+    entities.push(e);
+    let mut e = Entity::new("flywheel", "flywheel", t);
+    e.wheel(
+        0.0,
+        r_flywheel,
+        0.03,
+        color_of(mech, "flywheel", [0.20, 0.65, 0.35, 1.0]),
+    );
+    e.spheres.push(Cube {
+        pose: at(0.85 * r_flywheel, -0.02, 0.0, IDENTITY),
+        size: v3(0.02, 0.02, 0.02),
+        color: Color {
+            r: 0.9,
+            g: 0.1,
+            b: 0.1,
+            a: 1.0,
+        },
+    });
+    entities.push(e);
+    let mut e = Entity::new("brake_rotor", "brake_rotor", t);
+    e.wheel(
+        0.0,
+        0.06,
+        0.04,
+        color_of(mech, "brake_rotor", [0.60, 0.15, 0.15, 1.0]),
+    );
+    entities.push(e);
+
+    // The tank floor, in the world.
+    let mut floor = Entity::new("tank_floor", "world", t);
+    floor.frame_locked = false;
+    let half = water_half_length_m(a);
+    floor.cube(
+        at(0.0, 0.0, -depth - 0.01, IDENTITY),
+        v3(2.0 * half, 2.0 * WATER_HALF_WIDTH_M, 0.02),
+        Color {
+            r: 0.76,
+            g: 0.70,
+            b: 0.55,
+            a: 1.0,
+        },
+    );
+    entities.push(floor);
+
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
+}
+
+/// Half-width (along y) of the water patch drawn.
+pub const WATER_HALF_WIDTH_M: f64 = 1.5;
+
+/// Half-length (along x, the wave direction) of the water patch drawn around the buoy.
+pub fn water_half_length_m(radius_m: f64) -> f64 {
+    (5.0 * radius_m).max(3.0)
+}
+
+/// The water surface: a strip of triangles along x (the waves are long-crested, so the
+/// elevation does not change along y), following the wave field.
+#[derive(Debug, Clone)]
+pub struct Water {
+    wave: WaveField,
+    x_m: Vec<f64>,
+    indices: Vec<u32>,
+}
+
+/// Components of a sea state drawn at most (the strongest, holding ≥ 99.9 % of its
+/// variance); the signals carry the exact elevation.
+pub const WATER_MAX_COMPONENTS: usize = 256;
+
+impl Water {
+    /// The surface of `wave` around a buoy of radius `radius_m`.
+    pub fn new(wave: &WaveField, radius_m: f64) -> Self {
+        let mut wave = wave.clone();
+        if wave.components.len() > 1 {
+            wave.components
+                .sort_by(|a, b| b.amplitude_m.abs().total_cmp(&a.amplitude_m.abs()));
+            let total: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
+            let mut acc = 0.0;
+            let mut keep = 0;
+            for c in &wave.components {
+                if keep >= WATER_MAX_COMPONENTS || (total > 0.0 && acc >= 0.999 * total) {
+                    break;
+                }
+                acc += c.amplitude_m.powi(2);
+                keep += 1;
+            }
+            wave.components.truncate(keep.max(1));
+        }
+        let k_max = wave
+            .components
+            .iter()
+            .map(|c| c.wave_number_rad_m)
+            .filter(|k| k.is_finite() && *k > 0.0)
+            .fold(0.0, f64::max);
+        let half = water_half_length_m(radius_m);
+        let dx_from_waves = if k_max > 0.0 {
+            std::f64::consts::TAU / k_max / 24.0
+        } else {
+            f64::INFINITY
+        };
+        let dx = dx_from_waves.min(0.1).max(2.0 * half / 400.0);
+        let n = (2.0 * half / dx).ceil() as usize;
+        let x_m: Vec<f64> = (0..=n)
+            .map(|i| round(-half + 2.0 * half * i as f64 / n as f64))
+            .collect();
+        let mut indices = Vec::with_capacity(6 * n);
+        for i in 0..n as u32 {
+            // Points 2i (y < 0) and 2i + 1 (y > 0); counter-clockwise seen from above.
+            let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
+            indices.extend_from_slice(&[a, b, c, a, c, d]);
+        }
+        Self { wave, x_m, indices }
+    }
+
+    /// The water entity at time `t_s`.
+    pub fn update(&self, t_s: f64, stamp: Stamp) -> SceneUpdate {
+        let mut points = Vec::with_capacity(2 * self.x_m.len());
+        for &x in &self.x_m {
+            let z = round(self.wave.elevation_m(x, t_s));
+            points.push(v3(x, -WATER_HALF_WIDTH_M, z));
+            points.push(v3(x, WATER_HALF_WIDTH_M, z));
+        }
+        let mut e = Entity::new("water", "world", stamp);
+        e.frame_locked = false;
+        e.metadata.clear();
+        e.triangles.push(Triangles {
+            pose: at(0.0, 0.0, 0.0, IDENTITY),
+            points,
+            color: Color {
+                r: 0.15,
+                g: 0.45,
+                b: 0.75,
+                a: 0.55,
+            },
+            colors: Vec::new(),
+            indices: self.indices.clone(),
+        });
+        SceneUpdate {
+            deletions: Vec::new(),
+            entities: vec![e],
+        }
+    }
+}

@@ -1,0 +1,211 @@
+//! A run's observer in `wec run`: keeps the samples, streams them into the recording, and
+//! stops the run on Ctrl-C; then finishes the outputs however the run ended.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use twin::hydro::{self, BuoyQuery};
+use twin::mechanism::{self, Mechanism};
+use twin::run::{self, Observer, RunError, RunOutput, Sample};
+use twin::scenario::Scenario;
+use twin::waves::WaveField;
+
+use crate::error::CliError;
+use crate::interrupt::Interrupt;
+
+use super::identity::DatabaseIdentity;
+use super::writer::{Recorder, RecordingInfo, RunStatus};
+use super::{FILE_NAME, PARTIAL_FILE_NAME};
+
+/// Observer of a `wec run`: the samples so far, the recorder (unless `--no-record`), the
+/// interrupt flag.
+#[derive(Debug)]
+pub struct RunObserver {
+    samples: Vec<Sample>,
+    recorder: Option<Recorder>,
+    interrupt: Interrupt,
+    model: String,
+    started: Instant,
+    scenario: Scenario,
+    wave: WaveField,
+    hydro_source: String,
+}
+
+/// The mechanism adapted to a scenario.
+pub fn mechanism_for(scn: &Scenario) -> Result<Mechanism, CliError> {
+    let mut mech =
+        Mechanism::load(&mechanism::default_urdf()).map_err(|e| CliError::Failed(e.to_string()))?;
+    let draft = scn
+        .draft_m()
+        .map_err(|e| CliError::BadInput(e.to_string()))?;
+    mech.adapt(
+        scn.buoy.mass_kg,
+        scn.pto.flywheel_inertia_kg_m2,
+        scn.buoy.radius_m,
+        draft,
+    );
+    Ok(mech)
+}
+
+/// Removes a previous run's recording from `dir`, so that it cannot pass for this run's.
+pub fn remove_stale(dir: &Path) -> Result<(), CliError> {
+    for name in [FILE_NAME, PARTIAL_FILE_NAME] {
+        let p = dir.join(name);
+        if p.exists() {
+            std::fs::remove_file(&p)
+                .map_err(|e| CliError::BadInput(format!("{}: cannot remove: {e}", p.display())))?;
+        }
+    }
+    Ok(())
+}
+
+impl RunObserver {
+    /// Starts observing a run of `model` on `scn`, recording into `dir` when `record`.
+    /// Builds the scenario's wave field and resolves its database (for the recording's
+    /// water and metadata); their errors are the scenario's, as the run would report.
+    pub fn start(
+        scn: &Scenario,
+        model: &str,
+        dir: &Path,
+        record: bool,
+        interrupt: Interrupt,
+    ) -> Result<Self, CliError> {
+        let wave = run::wave_field(scn)?;
+        let db_path = scn
+            .buoy
+            .hydro_database
+            .clone()
+            .unwrap_or_else(run::default_database);
+        let query = BuoyQuery {
+            radius_m: scn.buoy.radius_m,
+            draft_m: scn.draft_m()?,
+            depth_m: scn.water.depth_m.metres(),
+            density_kg_m3: scn.water.density_kg_m3,
+        };
+        let hydro_source = hydro::resolve(&db_path, &query)?.source;
+        let recorder = if record {
+            let mech = mechanism_for(scn)?;
+            let database = DatabaseIdentity::of(&hydro_source, &db_path);
+            let info = RecordingInfo {
+                scenario: scn,
+                model,
+                database: &database,
+                wave: &wave,
+                mechanism: &mech,
+            };
+            Some(Recorder::create(dir, &info).map_err(|e| CliError::BadInput(e.to_string()))?)
+        } else {
+            None
+        };
+        Ok(Self {
+            samples: Vec::new(),
+            recorder,
+            interrupt,
+            model: model.into(),
+            started: Instant::now(),
+            scenario: scn.clone(),
+            wave,
+            hydro_source,
+        })
+    }
+
+    /// Finishes the recording of a complete run (`summary` is the summary.json document);
+    /// returns the recording's path.
+    pub fn finish(&mut self, summary: &serde_json::Value) -> Result<Option<PathBuf>, CliError> {
+        match self.recorder.take() {
+            Some(r) => r
+                .finish(Some(summary), &RunStatus::Complete)
+                .map(Some)
+                .map_err(|e| CliError::BadInput(e.to_string())),
+            None => Ok(None),
+        }
+    }
+
+    /// Ends a run that returned an error. An interruption (Ctrl-C, SIGTERM) keeps its
+    /// data: timeseries.csv of the samples so far, the recording finished with the
+    /// partial summary, and summary.json with `"complete": false`; the returned error
+    /// carries exit code 130 (143 for SIGTERM). A recording that failed to write is
+    /// reported as such; any other error finishes the recording with its message.
+    pub fn abandon(mut self, dir: &Path, error: RunError) -> CliError {
+        if let Some(e) = self.recorder.as_ref().and_then(|r| r.error()) {
+            return CliError::BadInput(e.to_string());
+        }
+        let (at_s, code) = match (&error, self.interrupt.received()) {
+            (RunError::Interrupted(t), Some(code)) => (*t, code),
+            _ => {
+                if let Some(r) = self.recorder.take() {
+                    let status = RunStatus::Failed {
+                        message: error.to_string(),
+                    };
+                    let _ = r.finish(None, &status);
+                }
+                return error.into();
+            }
+        };
+        let reason = self.interrupt.name().to_string();
+        match self.write_partial(dir, at_s, &reason) {
+            Ok(()) => CliError::Interrupted {
+                message: format!(
+                    "interrupted by {reason} at t = {at_s:.3} s; wrote the samples so far to {} \
+                     (timeseries.csv, {FILE_NAME}, summary.json with \"complete\": false)",
+                    dir.display()
+                ),
+                code,
+            },
+            Err(e) => e,
+        }
+    }
+
+    fn write_partial(&mut self, dir: &Path, at_s: f64, reason: &str) -> Result<(), CliError> {
+        let mut summary =
+            run::partial_summary(&self.scenario, &self.wave, &self.model, &self.samples);
+        summary.wall_time_s = self.started.elapsed().as_secs_f64();
+        let output = RunOutput {
+            summary,
+            samples: std::mem::take(&mut self.samples),
+            hydro_source: self.hydro_source.clone(),
+            radiation: Default::default(),
+            mechanism: Vec::new(),
+        };
+        let csv_path = dir.join("timeseries.csv");
+        crate::run_cmd::write_atomic(
+            &csv_path,
+            crate::run_cmd::timeseries_csv(&output).as_bytes(),
+        )?;
+        let mut json = crate::run_cmd::summary_json(&output, &self.scenario);
+        if let Some(obj) = json.as_object_mut() {
+            obj.insert("energy_audit".into(), serde_json::Value::Null);
+            obj.insert("radiation".into(), serde_json::Value::Null);
+            obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
+            obj.insert(
+                "note".into(),
+                serde_json::json!(format!(
+                    "interrupted by {reason}: figures from the output samples up to the interruption; the energy audit was not closed"
+                )),
+            );
+        }
+        if let Some(r) = self.recorder.take() {
+            let status = RunStatus::Interrupted {
+                at_s,
+                reason: reason.into(),
+            };
+            r.finish(Some(&json), &status)
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+        }
+        let text = serde_json::to_string_pretty(&json)
+            .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
+        crate::run_cmd::write_atomic(&dir.join("summary.json"), text.as_bytes())
+    }
+}
+
+impl Observer for RunObserver {
+    fn sample(&mut self, sample: &Sample) -> bool {
+        self.samples.push(*sample);
+        if let Some(r) = &mut self.recorder {
+            if !r.sample(sample) {
+                return false;
+            }
+        }
+        self.interrupt.received().is_none()
+    }
+}

@@ -1,0 +1,462 @@
+//! The recorder: an [`Observer`] that streams a run into an MCAP file as its samples come.
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+use mcap::{Compression, WriteOptions, Writer};
+use serde::ser::{SerializeMap, Serializer};
+use twin::mechanism::Mechanism;
+use twin::run::{Observer, Sample, SAMPLE_COLUMNS};
+use twin::scenario::Scenario;
+use twin::waves::WaveField;
+
+use super::identity::DatabaseIdentity;
+use super::scene::{self, FrameTransform, FrameTransforms, Stamp, Water};
+use super::schema::{self, INTEGER_SIGNALS};
+use super::{
+    time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, PARTIAL_FILE_NAME,
+    SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA,
+    SUMMARY_TOPIC, TF_RATE_HZ, TF_TOPIC, WATER_TOPIC,
+};
+
+/// Uncompressed size at which a chunk is closed even within its second (bytes).
+const CHUNK_SIZE_CAP: u64 = 4 << 20;
+
+/// A recording that cannot be written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordError {
+    /// The file.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub message: String,
+}
+
+impl fmt::Display for RecordError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}: cannot write the recording: {}",
+            self.path.display(),
+            self.message
+        )
+    }
+}
+
+impl std::error::Error for RecordError {}
+
+/// What a recording describes, besides its samples.
+#[derive(Debug, Clone, Copy)]
+pub struct RecordingInfo<'a> {
+    /// The scenario as run.
+    pub scenario: &'a Scenario,
+    /// `lumped` or `multibody`.
+    pub model: &'a str,
+    /// The hydrodynamic database.
+    pub database: &'a DatabaseIdentity,
+    /// The wave field (drawn as the water surface).
+    pub wave: &'a WaveField,
+    /// The mechanism, adapted to the scenario (`Mechanism::adapt`).
+    pub mechanism: &'a Mechanism,
+}
+
+/// How a recorded run ended.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunStatus {
+    /// The run finished.
+    Complete,
+    /// The run was stopped (Ctrl-C, SIGTERM) at a simulation time.
+    Interrupted {
+        /// Simulation time of the last sample.
+        at_s: f64,
+        /// Why.
+        reason: String,
+    },
+    /// The run failed.
+    Failed {
+        /// The error.
+        message: String,
+    },
+}
+
+/// Channels of a recording.
+#[derive(Debug, Clone, Copy)]
+struct Channels {
+    signals: u16,
+    tf: u16,
+    scene: u16,
+    water: u16,
+    summary: u16,
+}
+
+/// Streams a run into `run.partial.mcap`; [`Recorder::finish`] completes the file and
+/// renames it `run.mcap`. As an [`Observer`] it records every sample it is given and stops
+/// the run (returns `false`) when the file cannot be written; the error is kept for
+/// [`Recorder::error`].
+pub struct Recorder {
+    writer: Writer<BufWriter<File>>,
+    partial_path: PathBuf,
+    final_path: PathBuf,
+    mechanism: Mechanism,
+    water: Water,
+    channels: Channels,
+    sequence: [u32; 5],
+    chunk_slot: Option<i64>,
+    tf_slot: Option<i64>,
+    water_slot: Option<i64>,
+    last_ns: u64,
+    buf: Vec<u8>,
+    error: Option<RecordError>,
+    samples: u64,
+    scene_written: bool,
+    scenario: Scenario,
+}
+
+impl fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Recorder")
+            .field("path", &self.partial_path)
+            .field("samples", &self.samples)
+            .finish_non_exhaustive()
+    }
+}
+
+fn metadata(name: &str, pairs: &[(&str, String)]) -> Metadata {
+    Metadata {
+        name: name.into(),
+        metadata: pairs
+            .iter()
+            .map(|(k, v)| ((*k).to_string(), v.clone()))
+            .collect(),
+    }
+}
+
+/// The slot of `t_s` on a grid of `rate_hz` (a tolerance keeps grid times in their slot).
+fn slot(t_s: f64, rate_hz: f64) -> i64 {
+    (t_s * rate_hz + 1e-6).floor() as i64
+}
+
+impl Recorder {
+    /// Starts a recording in folder `dir` (as `run.partial.mcap`): the header, schemas,
+    /// channels and the metadata records are written at once.
+    pub fn create(dir: &Path, info: &RecordingInfo<'_>) -> Result<Self, RecordError> {
+        let partial_path = dir.join(PARTIAL_FILE_NAME);
+        let final_path = dir.join(FILE_NAME);
+        let err = |e: &dyn fmt::Display| RecordError {
+            path: partial_path.clone(),
+            message: e.to_string(),
+        };
+        let file = File::create(&partial_path).map_err(|e| err(&e))?;
+        let options = WriteOptions::new()
+            .compression(Some(Compression::Zstd))
+            .compression_level(1)
+            .compression_threads(0)
+            .chunk_size(Some(CHUNK_SIZE_CAP))
+            .disable_seeking(true)
+            .library(format!(
+                "wec-twin {} (mcap-rs {})",
+                env!("CARGO_PKG_VERSION"),
+                mcap::VERSION
+            ));
+        let mut writer = options
+            .create(BufWriter::with_capacity(1 << 16, file))
+            .map_err(|e| err(&e))?;
+        let mut add =
+            |name: &str, value: serde_json::Value, topic: &str| -> Result<u16, RecordError> {
+                let data = serde_json::to_vec(&value).map_err(|e| err(&e))?;
+                let schema = writer
+                    .add_schema(name, "jsonschema", &data)
+                    .map_err(|e| err(&e))?;
+                writer
+                    .add_channel(schema, topic, "json", &BTreeMap::new())
+                    .map_err(|e| err(&e))
+            };
+        let transforms = schema::frame_transforms();
+        let scene_update = schema::scene_update();
+        let channels = Channels {
+            signals: add(SIGNALS_SCHEMA, schema::signals(), SIGNALS_TOPIC)?,
+            tf: add(FRAME_TRANSFORMS_SCHEMA, transforms, TF_TOPIC)?,
+            scene: add(SCENE_UPDATE_SCHEMA, scene_update.clone(), SCENE_TOPIC)?,
+            water: add(SCENE_UPDATE_SCHEMA, scene_update, WATER_TOPIC)?,
+            summary: add(SUMMARY_SCHEMA, schema::summary(), SUMMARY_TOPIC)?,
+        };
+        let scn = info.scenario;
+        let source = scn
+            .source
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        let db = info.database;
+        let records = [
+            metadata(
+                "scenario",
+                &[("source", source), ("text", scn.text.clone())],
+            ),
+            metadata(
+                "wec",
+                &[
+                    ("version", env!("CARGO_PKG_VERSION").to_string()),
+                    ("model", info.model.to_string()),
+                    ("mechanism", info.mechanism.source.display().to_string()),
+                ],
+            ),
+            metadata(
+                "hydro_database",
+                &[
+                    ("source", db.source.clone()),
+                    (
+                        "files",
+                        db.files
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join("\n"),
+                    ),
+                    (
+                        "sha256",
+                        db.sha256.clone().unwrap_or_else(|| "unknown".into()),
+                    ),
+                ],
+            ),
+            metadata(
+                "recording",
+                &[
+                    (
+                        "signals",
+                        format!(
+                            "{SIGNALS_TOPIC}: every output sample ({} s)",
+                            scn.simulation.output_interval_s
+                        ),
+                    ),
+                    (
+                        "output_interval_s",
+                        format!("{}", scn.simulation.output_interval_s),
+                    ),
+                    (
+                        "tf_rate_hz",
+                        format!("{TF_RATE_HZ} (at most; every sample below)"),
+                    ),
+                    ("scene_rate_hz", format!("{SCENE_RATE_HZ} ({WATER_TOPIC})")),
+                    ("chunk_duration_s", format!("{CHUNK_DURATION_S}")),
+                    (
+                        "time",
+                        "simulation time from t = 0 (log and publish time)".into(),
+                    ),
+                ],
+            ),
+        ];
+        for m in &records {
+            writer.write_metadata(m).map_err(|e| err(&e))?;
+        }
+        writer.flush().map_err(|e| err(&e))?;
+        Ok(Self {
+            writer,
+            partial_path,
+            final_path,
+            mechanism: info.mechanism.clone(),
+            water: Water::new(info.wave, scn.buoy.radius_m),
+            channels,
+            sequence: [0; 5],
+            chunk_slot: None,
+            tf_slot: None,
+            water_slot: None,
+            last_ns: 0,
+            buf: Vec::with_capacity(1 << 14),
+            error: None,
+            samples: 0,
+            scene_written: false,
+            scenario: scn.clone(),
+        })
+    }
+
+    /// The path being written (until [`Recorder::finish`] renames it).
+    pub fn partial_path(&self) -> &Path {
+        &self.partial_path
+    }
+
+    /// The error that stopped the recording, if any.
+    pub fn error(&self) -> Option<&RecordError> {
+        self.error.as_ref()
+    }
+
+    /// Samples recorded.
+    pub fn samples(&self) -> u64 {
+        self.samples
+    }
+
+    fn err(&self, e: &dyn fmt::Display) -> RecordError {
+        RecordError {
+            path: self.partial_path.clone(),
+            message: e.to_string(),
+        }
+    }
+
+    fn put(&mut self, which: usize, channel: u16, ns: u64) -> Result<(), RecordError> {
+        let header = MessageHeader {
+            channel_id: channel,
+            sequence: self.sequence[which],
+            log_time: ns,
+            publish_time: ns,
+        };
+        self.sequence[which] = self.sequence[which].wrapping_add(1);
+        let r = self.writer.write_to_known_channel(&header, &self.buf);
+        r.map_err(|e| self.err(&e))
+    }
+
+    /// Records one sample: its signals, and (at their rates) the transforms and the water.
+    pub fn record(&mut self, sample: &Sample) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        let t = sample.time_s;
+        let ns = time_ns(t).max(self.last_ns);
+        self.last_ns = ns;
+        // Close the chunk at each whole CHUNK_DURATION_S, and flush it to the file.
+        let chunk = slot(t, 1.0 / CHUNK_DURATION_S);
+        if self.chunk_slot.is_some_and(|c| chunk > c) {
+            let r = self.writer.flush();
+            r.map_err(|e| self.err(&e))?;
+        }
+        self.chunk_slot = Some(chunk);
+        let stamp = Stamp::from_ns(ns);
+        if !self.scene_written {
+            self.scene_written = true;
+            let update = scene::mechanism(&self.mechanism, &self.scenario, stamp);
+            self.encode(&update)?;
+            self.put(2, self.channels.scene, ns)?;
+        }
+
+        self.buf.clear();
+        write_signals(&mut self.buf, sample).map_err(|e| self.err(&e))?;
+        self.put(0, self.channels.signals, ns)?;
+
+        let tf = slot(t, TF_RATE_HZ);
+        if self.tf_slot.is_none_or(|s| tf > s) {
+            self.tf_slot = Some(tf);
+            let frame = sample
+                .joints
+                .frame(&self.mechanism, t, sample.clutch_direction);
+            let transforms = FrameTransforms {
+                transforms: frame
+                    .links
+                    .iter()
+                    .map(|l| {
+                        let p = scene::Pose::of_transform(&l.parent_from_link);
+                        FrameTransform {
+                            timestamp: stamp,
+                            parent_frame_id: &l.parent,
+                            child_frame_id: &l.name,
+                            translation: p.position,
+                            rotation: p.orientation,
+                        }
+                    })
+                    .collect(),
+            };
+            self.buf.clear();
+            serde_json::to_writer(&mut self.buf, &transforms).map_err(|e| self.err(&e))?;
+            self.put(1, self.channels.tf, ns)?;
+        }
+
+        let w = slot(t, SCENE_RATE_HZ);
+        if self.water_slot.is_none_or(|s| w > s) {
+            self.water_slot = Some(w);
+            let update = self.water.update(t, stamp);
+            self.encode(&update)?;
+            self.put(3, self.channels.water, ns)?;
+        }
+        self.samples += 1;
+        Ok(())
+    }
+
+    fn encode<T: serde::Serialize>(&mut self, value: &T) -> Result<(), RecordError> {
+        self.buf.clear();
+        let r = serde_json::to_writer(&mut self.buf, value);
+        r.map_err(|e| self.err(&e))
+    }
+
+    /// Finishes the file: the summary message (when given), the `run_status` metadata, the
+    /// summary section; then renames it `run.mcap`. Returns the final path.
+    pub fn finish(
+        mut self,
+        summary: Option<&serde_json::Value>,
+        status: &RunStatus,
+    ) -> Result<PathBuf, RecordError> {
+        if let Some(s) = summary {
+            let mut s = s.clone();
+            // The wall time would make the file differ between identical runs.
+            if let Some(obj) = s.as_object_mut() {
+                obj.remove("wall_time_s");
+            }
+            self.encode(&s)?;
+            let ns = self.last_ns;
+            self.put(4, self.channels.summary, ns)?;
+        }
+        let pairs = match status {
+            RunStatus::Complete => vec![("complete", "true".to_string())],
+            RunStatus::Interrupted { at_s, reason } => vec![
+                ("complete", "false".to_string()),
+                ("interrupted_at_s", format!("{at_s}")),
+                ("reason", reason.clone()),
+            ],
+            RunStatus::Failed { message } => vec![
+                ("complete", "false".to_string()),
+                ("failed", message.clone()),
+            ],
+        };
+        let mut pairs = pairs;
+        pairs.push(("samples", self.samples.to_string()));
+        let r = self.writer.write_metadata(&metadata("run_status", &pairs));
+        r.map_err(|e| self.err(&e))?;
+        let r = self.writer.finish();
+        r.map_err(|e| self.err(&e))?;
+        let partial = self.partial_path.clone();
+        let final_path = self.final_path.clone();
+        let file = self.writer.into_inner();
+        let file = file.into_inner().map_err(|e| RecordError {
+            path: partial.clone(),
+            message: e.error().to_string(),
+        })?;
+        file.sync_all().map_err(|e| RecordError {
+            path: partial.clone(),
+            message: e.to_string(),
+        })?;
+        drop(file);
+        std::fs::rename(&partial, &final_path).map_err(|e| RecordError {
+            path: final_path.clone(),
+            message: e.to_string(),
+        })?;
+        Ok(final_path)
+    }
+}
+
+impl Observer for Recorder {
+    fn sample(&mut self, sample: &Sample) -> bool {
+        match self.record(sample) {
+            Ok(()) => true,
+            Err(e) => {
+                self.error = Some(e);
+                false
+            }
+        }
+    }
+}
+
+/// Writes a sample as the `/wec/signals` JSON object: the columns of timeseries.csv in
+/// order, floats in their shortest round-trip form, flags as integers.
+pub fn write_signals(out: &mut Vec<u8>, sample: &Sample) -> serde_json::Result<()> {
+    let values = sample.values();
+    let mut ser = serde_json::Serializer::new(out);
+    let mut map = ser.serialize_map(Some(values.len()))?;
+    for (name, v) in SAMPLE_COLUMNS.iter().zip(values.iter()) {
+        if INTEGER_SIGNALS.contains(name) && v.fract() == 0.0 && v.abs() < 1e15 {
+            map.serialize_entry(name, &(*v as i64))?;
+        } else {
+            map.serialize_entry(name, v)?;
+        }
+    }
+    map.end()?;
+    Ok(())
+}

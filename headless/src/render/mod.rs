@@ -1,0 +1,670 @@
+//! Offscreen rendering of the mechanism with wgpu and no window (issue 6).
+//!
+//! The scene: the run's wave field as an animated, translucent water surface (the same
+//! `twin::waves::WaveField` the physics used, long-crested along x, so the surface is a
+//! ruled strip; the sky shows through it, no tank floor: one full-screen layer less for a
+//! CPU rasteriser), and every visual of `urdf/wec.urdf` posed by the sample's joint
+//! values through the mechanism's forward kinematics. The buoy's hull is painted dark
+//! below its rest waterline with a white band at it, so the instantaneous waterline
+//! (where the water cuts the hull) reads against the rest one; the drive gears turn gold
+//! while their one-way clutch is engaged; one flywheel spoke is magenta. Lit by a
+//! directional light and ambient, depth-tested, 4× MSAA on a GPU (on the CPU adapter
+//! only with `WEC_MSAA=4`: see `gpu.rs`). An optional HUD (built-in bitmap font) prints
+//! time, wave elevation, buoy position, generated power and the clutch states.
+//!
+//! Visual-only phase offsets make the teeth mesh: the pinions are turned half a pitch,
+//! the rack is shifted along its axis by less than one pitch to suit the scenario's rest
+//! height, and the drive and driven gears are phased to their contacts. They are constant
+//! for a run and do not change any kinematics.
+
+pub mod font;
+pub mod gpu;
+pub mod video;
+
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+use nalgebra::{Isometry3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
+use twin::mechanism::{Mechanism, VisualShape};
+use twin::run::Sample;
+use twin::waves::WaveField;
+
+use crate::meshes::{self, Tint};
+use gpu::{Draw, Globals, MeshRange, Vertex, ViewDraws};
+
+/// Background colour (linear).
+pub const SKY: wgpu::Color = wgpu::Color {
+    r: 0.60,
+    g: 0.70,
+    b: 0.80,
+    a: 1.0,
+};
+
+/// Colour of a drive gear whose clutch is engaged (linear RGBA).
+pub const ENGAGED_RGBA: [f32; 4] = [1.0, 0.62, 0.05, 1.0];
+/// Colour of the flywheel's marker spoke (linear RGB): a hue found nowhere else in the
+/// scene, so the spoke can be located in a frame.
+pub const FLYWHEEL_MARKER_RGBA: [f32; 4] = [0.85, 0.05, 0.75, 1.0];
+/// Colour of the water (linear RGBA; alpha is its opacity).
+pub const WATER_RGBA: [f32; 4] = [0.02, 0.16, 0.36, 0.60];
+
+/// Why rendering failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RenderError {
+    /// The user's input (a size, a backend choice, a file): exit code 2.
+    BadInput(String),
+    /// Anything else: exit code 1.
+    Failed(String),
+}
+
+impl std::fmt::Display for RenderError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RenderError::BadInput(m) | RenderError::Failed(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for RenderError {}
+
+impl From<RenderError> for crate::error::CliError {
+    fn from(e: RenderError) -> Self {
+        match e {
+            RenderError::BadInput(m) => crate::error::CliError::BadInput(m),
+            RenderError::Failed(m) => crate::error::CliError::Failed(m),
+        }
+    }
+}
+
+/// Camera presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum CameraPreset {
+    /// The whole device, the water and the frame, from the front quarter.
+    Overview,
+    /// Close-up of rack, pinions, drive gears (clutches) and driven gear; follows the tilt.
+    Pto,
+    /// From the side, normal to the waves: heave, surge and tilt in profile.
+    Side,
+    /// Along the output shaft from the brake's side: flywheel spokes and brake rotor.
+    Flywheel,
+}
+
+/// A camera: eye, target and up in the world, vertical field of view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Camera {
+    /// Eye position (m, world).
+    pub eye_m: Point3<f64>,
+    /// Point looked at (m, world).
+    pub target_m: Point3<f64>,
+    /// Up direction (world).
+    pub up: Vector3<f64>,
+    /// Vertical field of view.
+    pub fov_y_rad: f64,
+}
+
+impl CameraPreset {
+    /// The preset's camera for a pose of the mechanism: the overview and side views are
+    /// fixed in the world; the close-ups follow the tilt frame and are placed from the
+    /// pinions' and the flywheel's poses.
+    pub fn camera(self, pose: &twin::pose::PoseFrame) -> Camera {
+        let at = |name: &str| {
+            pose.link(name)
+                .map(|l| l.world_from_link)
+                .unwrap_or_else(Isometry3::identity)
+        };
+        let frame = at("tilt_frame");
+        let world = |e: [f64; 3], t: [f64; 3], fov_deg: f64| Camera {
+            eye_m: Point3::from(e),
+            target_m: Point3::from(t),
+            up: Vector3::z(),
+            fov_y_rad: fov_deg.to_radians(),
+        };
+        let from = |centre: Vector3<f64>, eye: [f64; 3], target: [f64; 3], fov_deg: f64| Camera {
+            eye_m: Point3::from(centre + frame.rotation * Vector3::from(eye)),
+            target_m: Point3::from(centre + frame.rotation * Vector3::from(target)),
+            up: frame.rotation * Vector3::z(),
+            fov_y_rad: fov_deg.to_radians(),
+        };
+        match self {
+            CameraPreset::Overview => world([2.0, -2.7, 1.75], [0.0, 0.12, 0.78], 40.0),
+            CameraPreset::Pto => {
+                let p = 0.5
+                    * (at("pinion_up").translation.vector + at("pinion_down").translation.vector);
+                from(p, [0.34, -0.64, 0.25], [0.0, 0.10, 0.01], 36.0)
+            }
+            CameraPreset::Side => world([0.0, -5.2, 0.8], [0.0, 0.0, 0.72], 36.0),
+            CameraPreset::Flywheel => {
+                let f = at("flywheel").translation.vector;
+                from(f, [0.0, 0.93, 0.0], [0.0, 0.0, 0.0], 24.0)
+            }
+        }
+    }
+}
+
+impl Camera {
+    /// Clip from world for an aspect ratio (wgpu clip space: depth 0..1).
+    pub fn view_proj(&self, aspect: f64) -> Matrix4<f64> {
+        let view = Isometry3::look_at_rh(&self.eye_m, &self.target_m, &self.up).to_homogeneous();
+        let (near, far) = (0.05, 60.0);
+        let f = 1.0 / (0.5 * self.fov_y_rad).tan();
+        #[rustfmt::skip]
+        let proj = Matrix4::new(
+            f / aspect, 0.0, 0.0, 0.0,
+            0.0, f, 0.0, 0.0,
+            0.0, 0.0, far / (near - far), near * far / (near - far),
+            0.0, 0.0, -1.0, 0.0,
+        );
+        proj * view
+    }
+}
+
+fn mat4(m: &Matrix4<f64>) -> [[f32; 4]; 4] {
+    let mut out = [[0f32; 4]; 4];
+    for (c, col) in out.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = m[(r, c)] as f32;
+        }
+    }
+    out
+}
+
+/// One run as the renderer needs it: its mechanism (adapted to the scenario), its wave,
+/// the rest waterline and a label.
+#[derive(Debug, Clone)]
+pub struct RunScene {
+    /// The mechanism, adapted to the scenario (`Mechanism::adapt`).
+    pub mechanism: Mechanism,
+    /// The run's wave field.
+    pub wave: WaveField,
+    /// Rest waterline in the buoy frame (m): draft − radius.
+    pub waterline_z_link_m: f64,
+    /// Shown in the HUD (side-by-side).
+    pub label: String,
+    offsets: HashMap<String, Isometry3<f64>>,
+}
+
+fn wrap(x: f64, period: f64) -> f64 {
+    x - period * (x / period).round()
+}
+
+impl RunScene {
+    /// A scene for a mechanism adapted to a run, its wave and the buoy's rest draft.
+    pub fn new(
+        mechanism: Mechanism,
+        wave: WaveField,
+        draft_m: f64,
+        radius_m: f64,
+        label: &str,
+    ) -> Self {
+        let offsets = mesh_phases(&mechanism);
+        Self {
+            mechanism,
+            wave,
+            waterline_z_link_m: draft_m - radius_m,
+            label: label.to_string(),
+            offsets,
+        }
+    }
+}
+
+/// Visual phase offsets that make the teeth of the meshes mesh at joint values zero (see
+/// the module's doc). A gear mesh has a tooth centred on +x; turning a visual by α about
+/// +y moves a feature at profile angle φ to φ − α.
+fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
+    let mut out = HashMap::new();
+    let origin = |j: &str| {
+        m.joint(j)
+            .map(|j| j.parent_from_joint.translation.vector)
+            .unwrap_or_else(Vector3::zeros)
+    };
+    let rot_y = |a: f64| {
+        Isometry3::from_parts(
+            Translation3::identity(),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), a),
+        )
+    };
+    let pitch = |r: f64| 2.0 * PI / (2.0 * r / meshes::MODULE_M).round();
+    // Pinions: a gap (half a pitch off a tooth) towards the rack on both sides.
+    let pp = pitch(meshes::PINION_RADIUS_M);
+    out.insert("pinion_up".to_string(), rot_y(0.5 * pp));
+    out.insert("pinion_down".to_string(), rot_y(0.5 * pp));
+    // Rack: a tooth at the pinions' height in the buoy frame.
+    let p = PI * meshes::MODULE_M;
+    let contact = origin("pinion_up_joint").z - origin("shaft").z;
+    let first = meshes::RACK_Z_M.0 + 0.5 * p;
+    let shift = wrap(contact - first, p);
+    out.insert(
+        "buoy#rack".to_string(),
+        Isometry3::translation(0.0, 0.0, shift),
+    );
+    // Driven gear: a gap towards drive_gear_up; drive gears: teeth matching the gaps.
+    let o = origin("output_joint");
+    let angle = |from: Vector3<f64>, to: Vector3<f64>| (to.z - from.z).atan2(to.x - from.x);
+    let (up, down) = (
+        origin("drive_gear_up_joint"),
+        origin("drive_gear_down_joint"),
+    );
+    let pd = pitch(meshes::DRIVEN_GEAR_RADIUS_M);
+    let pg = pitch(meshes::DRIVE_GEAR_RADIUS_M);
+    // Gap of the driven gear at φ: (φ + α)/pd ≡ ½.
+    let alpha_d = 0.5 * pd - angle(o, up);
+    out.insert("output_shaft".to_string(), rot_y(alpha_d));
+    for (name, centre) in [("drive_gear_up", up), ("drive_gear_down", down)] {
+        let phi_c = angle(centre, o);
+        let phi_b = angle(o, centre);
+        // Offset of the driven gear's nearest gap from the contact (pitches).
+        let e_b = wrap((phi_b + alpha_d) / pd - 0.5, 1.0);
+        // A tooth of the drive gear at −e_b from the contact in its own direction.
+        let alpha = -e_b * pg - phi_c;
+        out.insert(name.to_string(), rot_y(alpha));
+    }
+    out
+}
+
+#[derive(Debug, Clone)]
+enum ItemKind {
+    Plain,
+    Hull,
+    DriveGear { up: bool },
+}
+
+#[derive(Debug, Clone)]
+struct Item {
+    link: String,
+    offset_key: String,
+    range: MeshRange,
+    rgba: [f32; 4],
+    link_from_visual: Isometry3<f64>,
+    kind: ItemKind,
+    specular: f32,
+}
+
+/// The water strip: columns along x, two rows at ±y.
+const WATER_HALF_X_M: f64 = 10.0;
+const WATER_HALF_Y_M: f64 = 8.0;
+const WATER_COLUMNS: usize = 301;
+
+/// What one view of a frame shows.
+#[derive(Debug, Clone, Copy)]
+pub struct View<'a> {
+    /// The run.
+    pub scene: &'a RunScene,
+    /// The instant (time, joints, clutch, signals for the HUD).
+    pub sample: &'a Sample,
+    /// The camera.
+    pub camera: CameraPreset,
+}
+
+/// The renderer: a device, the mechanism's meshes, pipelines and targets, made once.
+pub struct Renderer {
+    gpu: gpu::Gpu,
+    items: Vec<Item>,
+    width: u32,
+    height: u32,
+    views: usize,
+}
+
+fn to_vertices(mesh: &meshes::Mesh) -> (Vec<Vertex>, Vec<u32>) {
+    let vertices = mesh
+        .positions
+        .iter()
+        .zip(&mesh.normals)
+        .map(|(p, n)| Vertex {
+            pos: *p,
+            normal: *n,
+            tint: 0.0,
+        })
+        .collect::<Vec<_>>();
+    let mut vertices = vertices;
+    let mut indices = Vec::with_capacity(mesh.triangles.len() * 3);
+    for (t, tint) in &mesh.triangles {
+        let v = match tint {
+            Tint::Base => 0.0,
+            Tint::Marker => 1.0,
+            Tint::Dark => 2.0,
+        };
+        for &i in t {
+            if let Some(vx) = vertices.get_mut(i as usize) {
+                vx.tint = v;
+            }
+            indices.push(i);
+        }
+    }
+    (vertices, indices)
+}
+
+impl Renderer {
+    /// Loads the mechanism's meshes and creates the GPU resources for `views` views side
+    /// by side in `width`×`height` frames.
+    pub fn new(
+        mechanism: &Mechanism,
+        width: u32,
+        height: u32,
+        views: usize,
+    ) -> Result<Self, RenderError> {
+        if width == 0 || height == 0 {
+            return Err(RenderError::BadInput(format!(
+                "--width/--height {width}×{height}: the frame size must be at least 1×1 pixels"
+            )));
+        }
+        let mut vertices: Vec<Vertex> = Vec::new();
+        let mut indices: Vec<u32> = Vec::new();
+        let mut ranges: HashMap<std::path::PathBuf, MeshRange> = HashMap::new();
+        let push = |mesh: &meshes::Mesh, vertices: &mut Vec<Vertex>, indices: &mut Vec<u32>| {
+            let (v, i) = to_vertices(mesh);
+            let r = MeshRange {
+                first_index: indices.len() as u32,
+                index_count: i.len() as u32,
+                base_vertex: vertices.len() as i32,
+            };
+            vertices.extend(v);
+            indices.extend(i);
+            r
+        };
+        let mut items = Vec::new();
+        for link in &mechanism.links {
+            for (k, vis) in link.visuals.iter().enumerate() {
+                let VisualShape::Mesh { path, scale } = &vis.shape else {
+                    continue;
+                };
+                let range = match ranges.get(path) {
+                    Some(r) => *r,
+                    None => {
+                        let text = std::fs::read_to_string(path).map_err(|e| {
+                            RenderError::Failed(format!(
+                                "{}: cannot read the mesh named by {} (link {}): {e}; \
+                                 regenerate the meshes with `wec meshes --out assets/meshes`",
+                                path.display(),
+                                mechanism.source.display(),
+                                link.name
+                            ))
+                        })?;
+                        let mut mesh = meshes::parse_obj(&text)
+                            .map_err(|e| RenderError::Failed(format!("{}: {e}", path.display())))?;
+                        for p in &mut mesh.positions {
+                            for a in 0..3 {
+                                p[a] *= scale[a] as f32;
+                            }
+                        }
+                        let r = push(&mesh, &mut vertices, &mut indices);
+                        ranges.insert(path.clone(), r);
+                        r
+                    }
+                };
+                let file = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let kind = match (link.name.as_str(), file.as_str()) {
+                    ("buoy", "buoy") => ItemKind::Hull,
+                    ("drive_gear_up", _) => ItemKind::DriveGear { up: true },
+                    ("drive_gear_down", _) => ItemKind::DriveGear { up: false },
+                    _ => ItemKind::Plain,
+                };
+                let offset_key = if link.name == "buoy" && file == "rack" {
+                    "buoy#rack".to_string()
+                } else if k == 0 || link.name != "buoy" {
+                    link.name.clone()
+                } else {
+                    format!("{}#{k}", link.name)
+                };
+                let metal = !matches!(kind, ItemKind::Hull);
+                items.push(Item {
+                    link: link.name.clone(),
+                    offset_key,
+                    range,
+                    rgba: vis.rgba.map(|c| c as f32),
+                    link_from_visual: vis.link_from_visual,
+                    kind,
+                    specular: if metal { 0.35 } else { 0.15 },
+                });
+            }
+        }
+        let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * 6);
+        for c in 0..WATER_COLUMNS as u32 - 1 {
+            let (a, b) = (2 * c, 2 * c + 2);
+            water_idx.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+        }
+        let gpu = gpu::Gpu::new(
+            width,
+            height,
+            views.max(1),
+            items.len(),
+            &vertices,
+            &indices,
+            2 * WATER_COLUMNS,
+            &water_idx,
+        )?;
+        Ok(Self {
+            gpu,
+            items,
+            width,
+            height,
+            views: views.max(1),
+        })
+    }
+
+    /// The adapter in use, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu), 4× MSAA`.
+    pub fn adapter(&self) -> String {
+        let i = &self.gpu.adapter_info;
+        format!(
+            "{} ({:?}, {:?}), {}× MSAA",
+            i.name, i.backend, i.device_type, self.gpu.samples
+        )
+    }
+
+    /// Frame size in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.width, self.height)
+    }
+
+    /// Renders one frame of `views` side by side (left to right) into `out` (RGBA, top
+    /// row first), with the HUD if asked.
+    pub fn render(
+        &mut self,
+        views: &[View<'_>],
+        hud: bool,
+        out: &mut Vec<u8>,
+    ) -> Result<(), RenderError> {
+        if views.is_empty() || views.len() > self.views {
+            return Err(RenderError::Failed(format!(
+                "{} views for a renderer made for {}",
+                views.len(),
+                self.views
+            )));
+        }
+        let n = views.len() as u32;
+        let mut draws = Vec::with_capacity(views.len());
+        for (v, view) in views.iter().enumerate() {
+            let x0 = self.width * v as u32 / n;
+            let x1 = self.width * (v as u32 + 1) / n;
+            let viewport = [x0, 0, x1 - x0, self.height];
+            draws.push(self.view_draws(view, viewport));
+        }
+        self.gpu.render(&draws, out)?;
+        if hud {
+            for (v, view) in views.iter().enumerate() {
+                let x0 = self.width as usize * v / views.len();
+                let label = (views.len() > 1).then_some(view.scene.label.as_str());
+                draw_hud(
+                    out,
+                    self.width as usize,
+                    self.height as usize,
+                    x0,
+                    view.sample,
+                    label,
+                );
+            }
+        }
+        Ok(())
+    }
+
+    fn view_draws(&self, view: &View<'_>, viewport: [u32; 4]) -> ViewDraws {
+        let scene = view.scene;
+        let s = view.sample;
+        let pose = s
+            .joints
+            .frame(&scene.mechanism, s.time_s, s.clutch_direction);
+        let camera = view.camera.camera(&pose);
+        let aspect = f64::from(viewport[2]) / f64::from(viewport[3].max(1));
+        let globals = Globals {
+            view_proj: mat4(&camera.view_proj(aspect)),
+            eye: [
+                camera.eye_m.x as f32,
+                camera.eye_m.y as f32,
+                camera.eye_m.z as f32,
+                1.0,
+            ],
+            light_dir: {
+                let l = Vector3::new(-0.35, 0.55, -0.76).normalize();
+                [l.x as f32, l.y as f32, l.z as f32, 0.0]
+            },
+            params: [0.38, 0.72, 0.0, 0.0],
+        };
+        let mut opaque = Vec::with_capacity(self.items.len() + 1);
+        for item in &self.items {
+            let Some(link) = pose.link(&item.link) else {
+                continue;
+            };
+            let offset = scene
+                .offsets
+                .get(&item.offset_key)
+                .copied()
+                .unwrap_or_else(Isometry3::identity);
+            let world = link.world_from_link * offset * item.link_from_visual;
+            let mut rgba = item.rgba;
+            let mut paint = [0.0, 0.0, 0.0, item.specular];
+            match item.kind {
+                ItemKind::Hull => {
+                    paint[0] = 1.0;
+                    paint[1] = scene.waterline_z_link_m as f32;
+                    paint[2] = 0.008;
+                }
+                ItemKind::DriveGear { up } => {
+                    let engaged = if up {
+                        pose.clutch_up_engaged
+                    } else {
+                        pose.clutch_down_engaged
+                    };
+                    if engaged {
+                        rgba = ENGAGED_RGBA;
+                    }
+                }
+                ItemKind::Plain => {}
+            }
+            let marker = if item.link == "flywheel" {
+                FLYWHEEL_MARKER_RGBA
+            } else {
+                [0.0; 4]
+            };
+            opaque.push((
+                item.range,
+                Draw {
+                    model: mat4(&world.to_homogeneous()),
+                    color: rgba,
+                    paint,
+                    marker,
+                },
+            ));
+        }
+        let water = water_vertices(&scene.wave, s.time_s);
+        ViewDraws {
+            viewport,
+            globals,
+            opaque,
+            water: Some((
+                water,
+                Draw {
+                    model: mat4(&Matrix4::identity()),
+                    color: WATER_RGBA,
+                    paint: [0.0, 0.0, 0.0, 0.6],
+                    marker: [0.0; 4],
+                },
+            )),
+        }
+    }
+}
+
+/// The water strip's vertices at time `t_s`: elevation from the wave field, normals from
+/// its slope.
+fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
+    let mut out = Vec::with_capacity(2 * WATER_COLUMNS);
+    let dx = 2.0 * WATER_HALF_X_M / (WATER_COLUMNS - 1) as f64;
+    let eta: Vec<f64> = (0..WATER_COLUMNS + 2)
+        .map(|c| wave.elevation_m(-WATER_HALF_X_M + (c as f64 - 1.0) * dx, t_s))
+        .collect();
+    for c in 0..WATER_COLUMNS {
+        let x = -WATER_HALF_X_M + c as f64 * dx;
+        let slope = (eta[c + 2] - eta[c]) / (2.0 * dx);
+        let n = Vector3::new(-slope, 0.0, 1.0).normalize();
+        let normal = [n.x as f32, n.y as f32, n.z as f32];
+        for y in [-WATER_HALF_Y_M, WATER_HALF_Y_M] {
+            out.push(Vertex {
+                pos: [x as f32, y as f32, eta[c + 1] as f32],
+                normal,
+                tint: 0.0,
+            });
+        }
+    }
+    out
+}
+
+/// Draws the HUD of one view at its left edge `x0`.
+fn draw_hud(
+    rgba: &mut [u8],
+    width: usize,
+    height: usize,
+    x0: usize,
+    s: &Sample,
+    label: Option<&str>,
+) {
+    let scale = (height / 360).max(1);
+    let clutch = |engaged: bool| if engaged { "ENGAGED" } else { "FREE" };
+    let mut lines: Vec<(String, [u8; 3])> = Vec::new();
+    if let Some(l) = label {
+        lines.push((l.to_uppercase(), [255, 255, 255]));
+    }
+    lines.push((format!("T {:7.2} S", s.time_s), [255, 255, 255]));
+    lines.push((
+        format!("WAVE {:+.3} M", s.wave_elevation_m),
+        [170, 210, 255],
+    ));
+    lines.push((format!("BUOY {:+.3} M", s.buoy_position_m), [255, 200, 140]));
+    lines.push((
+        format!("POWER {:.2} W", s.generated_power_w),
+        [200, 255, 200],
+    ));
+    let gold = [255, 190, 40];
+    let grey = [200, 200, 200];
+    lines.push((
+        format!("CLUTCH UP {}", clutch(s.clutch_direction > 0)),
+        if s.clutch_direction > 0 { gold } else { grey },
+    ));
+    lines.push((
+        format!("CLUTCH DOWN {}", clutch(s.clutch_direction < 0)),
+        if s.clutch_direction < 0 { gold } else { grey },
+    ));
+    let line_h = (font::GLYPH_H + 3) * scale;
+    let pad = 4 * scale;
+    let w = lines
+        .iter()
+        .map(|(t, _)| font::text_width(t, scale))
+        .max()
+        .unwrap_or(0)
+        + 2 * pad;
+    let h = lines.len() * line_h + 2 * pad;
+    let (bx, by) = (x0 + 2 * pad, 2 * pad);
+    font::shade_rect(rgba, width, height, [bx, by, w, h]);
+    for (i, (t, c)) in lines.iter().enumerate() {
+        font::draw_text(
+            rgba,
+            width,
+            height,
+            bx + pad,
+            by + pad + i * line_h,
+            scale,
+            *c,
+            t,
+        );
+    }
+}

@@ -1,0 +1,45 @@
+//! `wec compare` spawned as users run it.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+use std::process::Command;
+
+#[test]
+fn compare_writes_both_summaries_and_their_differences() {
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let t = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args([
+            "compare",
+            "assets/scenarios/thesis/ch3-case2.toml",
+            "--set",
+            "simulation.duration_s=20",
+            "--set",
+            "simulation.window_s=8",
+            "--out",
+        ])
+        .arg(t.path())
+        .current_dir(&repo)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.path().join("compare.json")).unwrap()).unwrap();
+    assert_eq!(v["lumped"]["model"], "lumped");
+    assert_eq!(v["multibody"]["model"], "multibody");
+    let de = v["generated_energy_rel_diff"].as_f64().unwrap();
+    let da = v["buoy_amplitude_rel_diff"].as_f64().unwrap();
+    assert!(de.abs() < 0.02 && da.abs() < 0.02, "{de} {da}");
+    assert!(v["multibody"]["multibody"]["peak_rack_mesh_force_n"].as_f64().unwrap() > 0.0);
+    assert!(t.path().join("multibody/timeseries.csv").exists());
+    // A negative backlash is bad input.
+    let out = Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args(["compare", "assets/scenarios/thesis/ch3-case2.toml", "--set", "pto.backlash_m=-1", "--out"])
+        .arg(t.path().join("bad"))
+        .current_dir(&repo)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("pto.backlash_m"));
+}

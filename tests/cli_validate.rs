@@ -1,0 +1,129 @@
+//! `wec validate` spawned as users run it: both reports and the plots are written and
+//! the command exits 0; overrides of unknown keys or of keys the protocol sets exit 2
+//! and leave no report behind.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn wec(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args(args)
+        .current_dir(repo())
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn path_str(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn validate_writes_both_reports_and_the_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let (code, stdout, stderr) = wec(&["validate", "--out", path_str(&out)]);
+    assert_eq!(code, 0, "stdout:\n{stdout}\nstderr:\n{stderr}");
+    for f in [
+        "validation.json",
+        "validation.md",
+        "displacement.svg",
+        "energy.svg",
+        "mass.svg",
+    ] {
+        let p = out.join(f);
+        assert!(p.is_file(), "{f} is missing");
+        assert!(
+            stdout.contains(path_str(&p)),
+            "stdout does not say where {f} is"
+        );
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap())
+            .unwrap();
+    let c_d = v["drag_coefficient"].as_f64().unwrap();
+    let obs = v["observations"].as_array().unwrap();
+    assert_eq!(obs.len(), 16);
+    for o in obs {
+        for key in ["name", "measured", "twin", "tolerance", "pass"] {
+            assert!(o.get(key).is_some(), "{key} missing in {o}");
+        }
+        assert!(o["pass"].is_boolean());
+    }
+    // The markdown carries the same table and C_d.
+    let md = std::fs::read_to_string(out.join("validation.md")).unwrap();
+    assert!(md.contains("| # | observation | measured | twin | difference | tolerance | pass |"));
+    assert!(md.contains(&format!("C_d = **{c_d:.4}**")), "{md}");
+    let rows = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && l.contains(" | "))
+        .count();
+    assert!(rows > 16);
+    // The plots are SVG documents with one panel per wave case.
+    let svg = std::fs::read_to_string(out.join("displacement.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+    for case in ["case 1:", "case 2:", "case 3:"] {
+        assert!(svg.contains(case), "displacement.svg has no panel {case}");
+    }
+    // No temporary files are left.
+    for e in std::fs::read_dir(&out).unwrap() {
+        let name = e.unwrap().file_name().into_string().unwrap();
+        assert!(!name.ends_with(".partial"), "{name}");
+    }
+}
+
+#[test]
+fn unknown_key_exits_2_and_names_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let (code, _, stderr) = wec(&[
+        "validate",
+        "--out",
+        path_str(&out),
+        "--set",
+        "buoy.colour_m=3",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("buoy.colour_m"), "{stderr}");
+    assert!(!out.join("validation.json").exists());
+    assert!(!out.join("validation.md").exists());
+}
+
+#[test]
+fn protocol_keys_exit_2() {
+    for set in [
+        "pto.load_coefficient=0.3",
+        "buoy.mass_kg=100",
+        "wave.height_m=0.2",
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let (code, _, stderr) = wec(&["validate", "--out", path_str(dir.path()), "--set", set]);
+        assert_eq!(code, 2, "{set}: {stderr}");
+        let key = set.split('=').next().unwrap();
+        assert!(stderr.contains(key), "{set}: {stderr}");
+    }
+}
+
+#[test]
+fn only_the_lumped_model_is_accepted_for_now() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, _, stderr) = wec(&[
+        "validate",
+        "--model",
+        "multibody",
+        "--out",
+        path_str(dir.path()),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("lumped"), "{stderr}");
+}

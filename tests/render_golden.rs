@@ -1,0 +1,184 @@
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
+//! Golden images of the renderer on the CPU adapter (Mesa's llvmpipe through GL/EGL):
+//! a few fixed frames of chapter-3 case 2 at 320×180, compared with `tests/golden/*.png`
+//! within a tolerance. Regenerate with `WEC_BLESS=1 cargo test -p wec --test
+//! render_golden` (see tests/golden/README.md) after a deliberate change to the scene.
+
+use std::path::{Path, PathBuf};
+
+use wec::render::video::{read_png, write_png};
+use wec::render::{CameraPreset, Renderer, View};
+use wec::render_cmd::{sample_at, scene_of, LoadedRun};
+
+const W: u32 = 320;
+const H: u32 = 180;
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/golden")
+}
+
+/// The CPU adapter: GL through EGL, Mesa's software rasteriser.
+fn force_cpu_adapter() {
+    std::env::set_var("WGPU_BACKEND", "gl");
+    std::env::set_var("LIBGL_ALWAYS_SOFTWARE", "1");
+}
+
+fn short_run() -> LoadedRun {
+    let path = wec::render_cmd::demo_scenario();
+    let scenario = twin::scenario::Scenario::load(
+        &path,
+        &[
+            "simulation.duration_s=13".to_string(),
+            "simulation.window_s=2".to_string(),
+        ],
+    )
+    .unwrap();
+    let out = twin::run::run_lumped(&scenario, &mut twin::run::NoObserver).unwrap();
+    LoadedRun {
+        samples: out.samples,
+        scenario,
+        label: "lumped".into(),
+    }
+}
+
+/// Mean absolute channel difference, and the fraction of pixels whose largest channel
+/// difference exceeds 40.
+fn compare(a: &[u8], b: &[u8]) -> (f64, f64) {
+    let mut sum = 0u64;
+    let mut bad = 0usize;
+    for (p, q) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        let mut worst = 0u8;
+        for c in 0..3 {
+            let d = p[c].abs_diff(q[c]);
+            sum += u64::from(d);
+            worst = worst.max(d);
+        }
+        if worst > 40 {
+            bad += 1;
+        }
+    }
+    let n = (a.len() / 4).max(1);
+    (sum as f64 / (3 * n) as f64, bad as f64 / n as f64)
+}
+
+#[test]
+fn golden_frames_on_the_cpu_adapter() {
+    force_cpu_adapter();
+    let run = short_run();
+    let scene = scene_of(&run).unwrap();
+    let mech = twin::mechanism::Mechanism::load(&twin::mechanism::default_urdf()).unwrap();
+    let mut renderer = Renderer::new(&mech, W, H, 1).unwrap();
+    let adapter = renderer.adapter();
+    if !adapter.to_lowercase().contains("llvmpipe") {
+        eprintln!("SKIPPED: golden images are for Mesa's llvmpipe; this adapter is {adapter}");
+        return;
+    }
+    let bless = std::env::var_os("WEC_BLESS").is_some();
+    let cases = [
+        ("overview_t11.0_hud", CameraPreset::Overview, 11.0, true),
+        ("pto_t11.5", CameraPreset::Pto, 11.5, false),
+        ("side_t12.0", CameraPreset::Side, 12.0, false),
+        ("flywheel_t12.5", CameraPreset::Flywheel, 12.5, false),
+    ];
+    let mut failures = Vec::new();
+    let out_dir = std::env::temp_dir().join("wec-golden-actual");
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let mut first: Option<Vec<u8>> = None;
+    for (name, camera, t, hud) in cases {
+        let sample = sample_at(&run.samples, t);
+        let mut rgba = Vec::new();
+        renderer
+            .render(
+                &[View {
+                    scene: &scene,
+                    sample: &sample,
+                    camera,
+                }],
+                hud,
+                &mut rgba,
+            )
+            .unwrap();
+        // Same inputs, same adapter: the same frame.
+        if first.is_none() {
+            let mut again = Vec::new();
+            renderer
+                .render(
+                    &[View {
+                        scene: &scene,
+                        sample: &sample,
+                        camera,
+                    }],
+                    hud,
+                    &mut again,
+                )
+                .unwrap();
+            assert!(
+                again == rgba,
+                "rendering the same frame twice gave different pixels"
+            );
+            first = Some(rgba.clone());
+        }
+        let golden = golden_dir().join(format!("{name}.png"));
+        if bless {
+            std::fs::create_dir_all(golden_dir()).unwrap();
+            write_png(&golden, W, H, &rgba).unwrap();
+            continue;
+        }
+        let (gw, gh, expected) = read_png(&golden).unwrap_or_else(|e| {
+            panic!("{e}; regenerate the goldens with WEC_BLESS=1 (tests/golden/README.md)")
+        });
+        assert_eq!((gw, gh), (W, H), "{}", golden.display());
+        let (mean, frac) = compare(&rgba, &expected);
+        let actual = out_dir.join(format!("{name}.png"));
+        write_png(&actual, W, H, &rgba).unwrap();
+        if mean > 2.0 || frac > 0.01 {
+            failures.push(format!(
+                "{name}: mean difference {mean:.2}, {:.2} % of pixels off by > 40 (actual in {})",
+                frac * 100.0,
+                actual.display()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "golden images differ:\n{}",
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn views_side_by_side_fill_their_halves() {
+    force_cpu_adapter();
+    let run = short_run();
+    let scene = scene_of(&run).unwrap();
+    let mech = twin::mechanism::Mechanism::load(&twin::mechanism::default_urdf()).unwrap();
+    let mut one = Renderer::new(&mech, W / 2, H, 1).unwrap();
+    let mut two = Renderer::new(&mech, W, H, 2).unwrap();
+    let (a, b) = (sample_at(&run.samples, 11.0), sample_at(&run.samples, 12.0));
+    let view = |s| View {
+        scene: &scene,
+        sample: s,
+        camera: CameraPreset::Side,
+    };
+    let mut left = Vec::new();
+    let mut right = Vec::new();
+    let mut both = Vec::new();
+    one.render(&[view(&a)], false, &mut left).unwrap();
+    one.render(&[view(&b)], false, &mut right).unwrap();
+    two.render(&[view(&a), view(&b)], false, &mut both).unwrap();
+    let half = (W / 2 * 4) as usize;
+    let mut l2 = Vec::new();
+    let mut r2 = Vec::new();
+    for row in both.chunks_exact((W * 4) as usize) {
+        l2.extend_from_slice(&row[..half]);
+        r2.extend_from_slice(&row[half..]);
+    }
+    let (ml, _) = compare(&left, &l2);
+    let (mr, _) = compare(&right, &r2);
+    assert!(
+        ml < 1.0 && mr < 1.0,
+        "halves differ from single views: {ml:.2}, {mr:.2}"
+    );
+    let (mab, _) = compare(&left, &right);
+    assert!(mab > 0.2, "the two instants look the same ({mab:.3})");
+}
