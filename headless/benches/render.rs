@@ -73,7 +73,25 @@ fn bench(c: &mut Criterion) {
     let Ok(mut enc) = Mp4Encoder::create(&tmp.join("encode.mp4"), W, H, 30) else {
         return;
     };
-    group.bench_function("encode", |b| b.iter(|| enc.push(&rgba)));
+    // Two different frames alternately, so the P-frames carry real motion.
+    let other = {
+        let s = sample_at(&run.samples, 11.5);
+        let view = View {
+            scene: &scene,
+            sample: &s,
+            camera: CameraPreset::Overview,
+        };
+        let mut o = Vec::new();
+        let _ = renderer.render(&[view], true, &mut o);
+        o
+    };
+    let mut flip = false;
+    group.bench_function("encode", |b| {
+        b.iter(|| {
+            flip = !flip;
+            enc.push(if flip { &rgba } else { &other })
+        })
+    });
     let Ok(mut enc2) = Mp4Encoder::create(&tmp.join("e2e.mp4"), W, H, 30) else {
         return;
     };

@@ -1657,8 +1657,9 @@ fn build_frame(ctx: &Ctx, raw: RawFrame, base_dir: Option<&Path>) -> Result<Fram
             return Err(ctx.err(
                 key,
                 format!(
-                    "expected the frame tilt from the vertical in degrees, 0 ≤ tilt < 90 \
-                     (the rig's mechanical limit is 15); got {v}"
+                    "expected the frame tilt from the vertical in degrees, 0 ≤ {} < 90 \
+                     (the rig's mechanical limit is 15); got {v}",
+                    key.trim_start_matches("frame.")
                 ),
             ));
         }

@@ -550,8 +550,9 @@ pub fn resolve(path: &Path, query: &BuoyQuery) -> Result<HydroDatabase> {
         )));
     }
     let k = entries.partition_point(|e| e.0 <= d);
-    if k == 0 || k == entries.len() || (entries[k - 1].0 - d).abs() < 1e-6 {
-        let i = if k == 0 { 0 } else { k - 1 };
+    let exact = entries.iter().position(|e| (e.0 - d).abs() < 1e-6);
+    if k == 0 || k == entries.len() || exact.is_some() {
+        let i = exact.unwrap_or(if k == 0 { 0 } else { k - 1 });
         let mut db = load(&entries[i].1, dims)?;
         db.source = entries[i].1.display().to_string();
         return Ok(db);
