@@ -23,19 +23,35 @@ fn compare_writes_both_summaries_and_their_differences() {
         .current_dir(&repo)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(t.path().join("compare.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(t.path().join("compare.json")).unwrap())
+            .unwrap();
     assert_eq!(v["lumped"]["model"], "lumped");
     assert_eq!(v["multibody"]["model"], "multibody");
     let de = v["generated_energy_rel_diff"].as_f64().unwrap();
     let da = v["buoy_amplitude_rel_diff"].as_f64().unwrap();
     assert!(de.abs() < 0.02 && da.abs() < 0.02, "{de} {da}");
-    assert!(v["multibody"]["multibody"]["peak_rack_mesh_force_n"].as_f64().unwrap() > 0.0);
+    assert!(
+        v["multibody"]["multibody"]["peak_rack_mesh_force_n"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
     assert!(t.path().join("multibody/timeseries.csv").exists());
     // A negative backlash is bad input.
     let out = Command::new(env!("CARGO_BIN_EXE_wec"))
-        .args(["compare", "assets/scenarios/thesis/ch3-case2.toml", "--set", "pto.backlash_m=-1", "--out"])
+        .args([
+            "compare",
+            "assets/scenarios/thesis/ch3-case2.toml",
+            "--set",
+            "pto.backlash_m=-1",
+            "--out",
+        ])
         .arg(t.path().join("bad"))
         .current_dir(&repo)
         .output()

@@ -15,7 +15,11 @@ fn rel_diff(multibody: f64, lumped: f64) -> Option<f64> {
 }
 
 /// The comparison document.
-pub fn compare_json(scn: &Scenario, lumped: &RunOutput, multibody: &RunOutput) -> serde_json::Value {
+pub fn compare_json(
+    scn: &Scenario,
+    lumped: &RunOutput,
+    multibody: &RunOutput,
+) -> serde_json::Value {
     serde_json::json!({
         "scenario": scn.source.as_ref().map(|p| p.display().to_string()),
         "lumped": summary_json(lumped, scn),
@@ -57,8 +61,9 @@ pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> Cli
     prepare_out_dir(&out_dir)?;
     let compare_path = out_dir.join("compare.json");
     if compare_path.exists() {
-        std::fs::remove_file(&compare_path)
-            .map_err(|e| CliError::bad(format!("{}: cannot replace: {e}", compare_path.display())))?;
+        std::fs::remove_file(&compare_path).map_err(|e| {
+            CliError::bad(format!("{}: cannot replace: {e}", compare_path.display()))
+        })?;
     }
     let setup = run::setup(&scn)?;
     let lumped = run::run_lumped_setup(&setup, &mut run::NoObserver)?;
@@ -78,23 +83,66 @@ pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> Cli
 }
 
 fn opt(x: Option<f64>, scale: f64) -> String {
-    x.map(|v| format!("{:.2}", v * scale)).unwrap_or_else(|| "—".into())
+    x.map(|v| format!("{:.2}", v * scale))
+        .unwrap_or_else(|| "—".into())
 }
 
 fn print_table(l: &RunOutput, m: &RunOutput, path: &Path) {
     let mut w = std::io::stdout().lock();
     let (a, b) = (&l.summary, &m.summary);
     let row = |w: &mut std::io::StdoutLock, name: &str, x: f64, y: f64, unit: &str| {
-        let d = rel_diff(y, x).map(|d| format!("{:+.2} %", d * 100.0)).unwrap_or_else(|| "—".into());
+        let d = rel_diff(y, x)
+            .map(|d| format!("{:+.2} %", d * 100.0))
+            .unwrap_or_else(|| "—".into());
         let _ = writeln!(w, "  {name:<28} {x:>12.4} {y:>12.4}  {d:>9}  {unit}");
     };
-    let _ = writeln!(w, "  {:<28} {:>12} {:>12}  {:>9}", "", "lumped", "multibody", "diff");
-    row(&mut w, "generated energy", a.generated_energy_j, b.generated_energy_j, "J");
-    row(&mut w, "mean generated power", a.mean_generated_power_w, b.mean_generated_power_w, "W");
-    row(&mut w, "mean absorbed power", a.mean_absorbed_power_w, b.mean_absorbed_power_w, "W");
-    row(&mut w, "buoy amplitude", a.buoy_amplitude_m, b.buoy_amplitude_m, "m");
-    row(&mut w, "flywheel mean speed", a.flywheel_mean_speed_rad_s, b.flywheel_mean_speed_rad_s, "rad/s");
-    row(&mut w, "clutch engaged fraction", a.clutch_engaged_fraction, b.clutch_engaged_fraction, "");
+    let _ = writeln!(
+        w,
+        "  {:<28} {:>12} {:>12}  {:>9}",
+        "", "lumped", "multibody", "diff"
+    );
+    row(
+        &mut w,
+        "generated energy",
+        a.generated_energy_j,
+        b.generated_energy_j,
+        "J",
+    );
+    row(
+        &mut w,
+        "mean generated power",
+        a.mean_generated_power_w,
+        b.mean_generated_power_w,
+        "W",
+    );
+    row(
+        &mut w,
+        "mean absorbed power",
+        a.mean_absorbed_power_w,
+        b.mean_absorbed_power_w,
+        "W",
+    );
+    row(
+        &mut w,
+        "buoy amplitude",
+        a.buoy_amplitude_m,
+        b.buoy_amplitude_m,
+        "m",
+    );
+    row(
+        &mut w,
+        "flywheel mean speed",
+        a.flywheel_mean_speed_rad_s,
+        b.flywheel_mean_speed_rad_s,
+        "rad/s",
+    );
+    row(
+        &mut w,
+        "clutch engaged fraction",
+        a.clutch_engaged_fraction,
+        b.clutch_engaged_fraction,
+        "",
+    );
     let _ = writeln!(
         w,
         "  {:<28} {:>12} {:>12}",

@@ -11,8 +11,8 @@ use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 
 fn bench(c: &mut Criterion) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios/thesis/ch3-case2.toml");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
     let scn = Scenario::load(&path, &[]).unwrap();
     let setup = run::setup(&scn).unwrap();
     let mut g = c.benchmark_group("multibody");

@@ -498,9 +498,14 @@ mod tests {
         });
         let buoy = fk.iter().find(|(n, ..)| n == "buoy").unwrap().3;
         // The buoy moves along the tilted frame axis from its rest point (the pivot).
-        let z0 = m.joint("tilt").unwrap().parent_from_joint.translation.vector.z;
-        let expect =
-            Vector3::new(0.0, 0.0, z0) + Vector3::new(beta.sin(), 0.0, beta.cos()) * 0.1;
+        let z0 = m
+            .joint("tilt")
+            .unwrap()
+            .parent_from_joint
+            .translation
+            .vector
+            .z;
+        let expect = Vector3::new(0.0, 0.0, z0) + Vector3::new(beta.sin(), 0.0, beta.cos()) * 0.1;
         assert!((buoy.translation.vector - expect).norm() < 1e-12);
     }
 }
