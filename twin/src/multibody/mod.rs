@@ -777,25 +777,11 @@ impl MultibodyModel {
         let drag = self.hydro.drag_n(vel2);
         let hs = self.hydro.buoyancy_net_n(heave);
         // Shaft friction, regularised below friction_speed_m_s.
-        let fr = &self.brmc.friction;
         let ul = u[L];
-        let eps = self.params.friction_speed_m_s;
-        let friction = if ul.abs() >= eps {
-            fr.sliding_force_n(ul)
-        } else {
-            -fr.breakaway_force_n * ul / eps - fr.viscous_coefficient_n_s_m * ul
-        };
+        let friction = self.shaft_friction_n(ul);
         // Brake on the output shaft.
         let w = u[TH];
-        let epsb = self.params.brake_speed_rad_s;
-        let brake = if w >= epsb {
-            self.brmc.brake.torque_n_m(w)
-        } else if w <= -epsb {
-            -self.brmc.brake.torque_n_m(-w)
-        } else {
-            self.brmc.brake.breakaway_torque_n_m * w / epsb
-                + self.brmc.brake.load_coefficient_n_m_s_rad * w
-        };
+        let brake = self.brake_torque_n_m(w);
         let f_hydro = Vector3::new(
             exc[SURGE] + rad[SURGE] + drag[SURGE],
             0.0,
@@ -1068,24 +1054,10 @@ impl MultibodyModel {
             None => self.hydro.radiation_n(&[], vel2),
         };
         let drag = self.hydro.drag_n(vel2);
-        let fr = &self.brmc.friction;
         let ul = u[L];
-        let eps = self.params.friction_speed_m_s;
-        let friction = if ul.abs() >= eps {
-            fr.sliding_force_n(ul)
-        } else {
-            -fr.breakaway_force_n * ul / eps - fr.viscous_coefficient_n_s_m * ul
-        };
+        let friction = self.shaft_friction_n(ul);
         let w = u[TH];
-        let epsb = self.params.brake_speed_rad_s;
-        let brake = if w >= epsb {
-            self.brmc.brake.torque_n_m(w)
-        } else if w <= -epsb {
-            -self.brmc.brake.torque_n_m(-w)
-        } else {
-            self.brmc.brake.breakaway_torque_n_m * w / epsb
-                + self.brmc.brake.load_coefficient_n_m_s_rad * w
-        };
+        let brake = self.brake_torque_n_m(w);
         [
             exc[SURGE] * vel.x + exc[HEAVE] * vel.z,
             brake * w,
@@ -1094,6 +1066,32 @@ impl MultibodyModel {
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
             self.brmc.brake.load_coefficient_n_m_s_rad * w * w,
         ]
+    }
+
+    /// Shaft friction (3.17), a steep viscous law below `friction_speed_m_s` standing in
+    /// for stiction.
+    fn shaft_friction_n(&self, ul: f64) -> f64 {
+        let fr = &self.brmc.friction;
+        let eps = self.params.friction_speed_m_s;
+        if ul.abs() >= eps {
+            fr.sliding_force_n(ul)
+        } else {
+            -fr.breakaway_force_n * ul / eps - fr.viscous_coefficient_n_s_m * ul
+        }
+    }
+
+    /// Brake torque (3.16) resisting the output speed, a steep viscous law below
+    /// `brake_speed_rad_s`.
+    fn brake_torque_n_m(&self, w: f64) -> f64 {
+        let b = &self.brmc.brake;
+        let eps = self.params.brake_speed_rad_s;
+        if w >= eps {
+            b.torque_n_m(w)
+        } else if w <= -eps {
+            -b.torque_n_m(-w)
+        } else {
+            b.breakaway_torque_n_m * w / eps + b.load_coefficient_n_m_s_rad * w
+        }
     }
 
     /// Current frame tilt.
