@@ -43,6 +43,10 @@ fn compare_writes_both_summaries_and_their_differences() {
             > 0.0
     );
     assert!(t.path().join("multibody/timeseries.csv").exists());
+    let mech = std::fs::read_to_string(t.path().join("multibody/mechanism.csv")).unwrap();
+    assert!(mech.starts_with("time_s,rack_mesh_up_force_n"));
+    assert_eq!(mech.lines().count(), 1 + 2001);
+    assert!(!t.path().join("lumped/mechanism.csv").exists());
     // A negative backlash is bad input.
     let out = Command::new(env!("CARGO_BIN_EXE_wec"))
         .args([

@@ -42,6 +42,12 @@ pub fn compare_json(
 fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
     prepare_out_dir(dir)?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(out).as_bytes())?;
+    if !out.mechanism.is_empty() {
+        write_atomic(
+            &dir.join("mechanism.csv"),
+            crate::run_cmd::mechanism_csv(out).as_bytes(),
+        )?;
+    }
     let text = serde_json::to_string_pretty(&summary_json(out, scn))
         .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
     write_atomic(&dir.join("summary.json"), text.as_bytes())

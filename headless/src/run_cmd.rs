@@ -65,6 +65,34 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
     Ok(())
 }
 
+/// The multibody model's mechanism signals at each sample (mechanism.csv).
+pub fn mechanism_csv(out: &RunOutput) -> String {
+    let mut s = String::from(
+        "time_s,rack_mesh_up_force_n,rack_mesh_down_force_n,gear_mesh_up_force_n,\
+         gear_mesh_down_force_n,backlash_gap_up_m,backlash_gap_down_m,clutch_up_torque_n_m,\
+         clutch_down_torque_n_m,actuator_torque_n_m,frame_tilt_rad\n",
+    );
+    for (sample, m) in out.samples.iter().zip(&out.mechanism) {
+        let row = [
+            sample.time_s,
+            m.mesh_force_n[0],
+            m.mesh_force_n[1],
+            m.mesh_force_n[2],
+            m.mesh_force_n[3],
+            m.backlash_gap_m[0],
+            m.backlash_gap_m[1],
+            m.clutch_torque_n_m[0],
+            m.clutch_torque_n_m[1],
+            m.actuator_torque_n_m,
+            m.tilt_rad,
+        ];
+        let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
 /// The CSV text of a run's samples.
 pub fn timeseries_csv(out: &RunOutput) -> String {
     let mut s = String::with_capacity(out.samples.len() * 200);
@@ -174,6 +202,12 @@ pub fn run_recorded(
     };
     let csv_path = out_dir.join("timeseries.csv");
     write_atomic(&csv_path, timeseries_csv(&output).as_bytes())?;
+    if !output.mechanism.is_empty() {
+        write_atomic(
+            &out_dir.join("mechanism.csv"),
+            mechanism_csv(&output).as_bytes(),
+        )?;
+    }
     let json = summary_json(&output, &scn);
     let recording = observer.finish(&json)?;
     let text = serde_json::to_string_pretty(&json)
