@@ -26,7 +26,7 @@ fn scenario() -> Scenario {
 fn bench(c: &mut Criterion) {
     let scn = scenario();
     let setup = run::setup(&scn).unwrap();
-    let samples = run::run_lumped_setup(&setup, &mut run::NoObserver)
+    let samples = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut run::NoObserver)
         .unwrap()
         .samples;
     let mech = mechanism_for(&scn).unwrap();
@@ -42,7 +42,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("ch3-case2 20 s");
     g.sample_size(10);
     g.bench_function("run, no recording", |b| {
-        b.iter(|| run::run_lumped_setup(&setup, &mut run::NoObserver).unwrap())
+        b.iter(|| run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut run::NoObserver).unwrap())
     });
     g.bench_function("record 2001 samples", |b| {
         b.iter(|| {
@@ -56,7 +56,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("run while recording", |b| {
         b.iter(|| {
             let mut r = Recorder::create(dir.path(), &info).unwrap();
-            run::run_lumped_setup(&setup, &mut r).unwrap();
+            run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut r).unwrap();
             r.finish(None, &RunStatus::Complete).unwrap()
         })
     });

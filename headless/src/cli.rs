@@ -16,15 +16,20 @@ pub struct Cli {
     command: Command,
 }
 
+/// `--model` values: the names of [`twin::ModelKind`].
+pub fn model_kind(value: &str) -> Result<twin::ModelKind, String> {
+    value.parse()
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run a scenario: writes DIR/summary.json, DIR/timeseries.csv and DIR/run.mcap.
     Run {
         /// Scenario file (TOML).
         scenario: PathBuf,
-        /// Which model.
-        #[arg(long, value_enum, default_value = "lumped")]
-        model: crate::run_cmd::ModelKind,
+        /// Which model: lumped or multibody.
+        #[arg(long, default_value = "lumped", value_parser = model_kind)]
+        model: twin::ModelKind,
         /// Override a scenario key, e.g. --set pto.load_coefficient=0.2 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -69,9 +74,9 @@ enum Command {
     /// Reproduce the study's tank tests (MODEL.md §5) with C_d calibrated on the M1
     /// amplitude ratios: writes DIR/validation.md, DIR/validation.json and SVG plots.
     Validate {
-        /// Which model.
-        #[arg(long, value_enum, default_value = "lumped")]
-        model: crate::validate_cmd::ValidateModel,
+        /// Which model: lumped or multibody.
+        #[arg(long, default_value = "lumped", value_parser = model_kind)]
+        model: twin::ModelKind,
         /// Override a key of every protocol scenario, e.g. --set simulation.dt_s=0.0025
         /// (repeatable); --set buoy.drag_coefficient=C uses C instead of fitting it. The
         /// keys the protocol sets (loads, masses, waves) cannot be overridden.

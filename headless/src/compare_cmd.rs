@@ -72,12 +72,10 @@ pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> Cli
         })?;
     }
     let setup = run::setup(&scn)?;
-    let lumped = run::run_lumped_setup(&setup, &mut run::NoObserver)?;
-    let multibody = twin::multibody::run_multibody_setup(
-        &setup,
-        twin::multibody::CouplingParams::default(),
-        &mut run::NoObserver,
-    )?;
+    let [lumped, multibody] = twin::ModelKind::ALL.map(|kind| {
+        run::run_setup(kind, &setup, &mut twin::model::NoHooks, &mut run::NoObserver)
+    });
+    let (lumped, multibody) = (lumped?, multibody?);
     write_run(&out_dir.join("lumped"), &lumped, &scn)?;
     write_run(&out_dir.join("multibody"), &multibody, &scn)?;
     let json = compare_json(&scn, &lumped, &multibody);

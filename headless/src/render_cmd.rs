@@ -12,12 +12,13 @@ use std::time::Instant;
 
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::run::{self, Sample, SAMPLE_COLUMNS};
+use twin::signals::{SignalKind, SIGNALS, SIGNAL_COUNT};
 use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
 use crate::render::video::{self, Mp4Encoder};
 use crate::render::{CameraPreset, RenderError, Renderer, RunScene, View};
-use crate::run_cmd::ModelKind;
+use twin::ModelKind;
 
 /// A run to render: its samples and the scenario they came from.
 #[derive(Debug, Clone)]
@@ -55,28 +56,14 @@ pub struct RenderOptions {
 
 /// Parses a `--model` value: the models `wec run` knows; a clear error for others.
 pub fn parse_model(flag: &str, value: &str) -> CliResult<ModelKind> {
-    <ModelKind as clap::ValueEnum>::from_str(value, true).map_err(|_| {
-        let known: Vec<String> = <ModelKind as clap::ValueEnum>::value_variants()
-            .iter()
-            .filter_map(|v| clap::ValueEnum::to_possible_value(v).map(|p| p.get_name().to_string()))
-            .collect();
-        if value.eq_ignore_ascii_case("multibody") {
-            CliError::bad(format!(
-                "{flag} multibody: the multibody model is not available yet; models: {}",
-                known.join(", ")
-            ))
-        } else {
-            CliError::bad(format!(
-                "{flag} {value}: unknown model; models: {}",
-                known.join(", ")
-            ))
-        }
-    })
+    value
+        .parse()
+        .map_err(|e: String| CliError::bad(format!("{flag} {value}: {e}")))
 }
 
-/// Runs a scenario through a model (`ModelKind::run`, shared with `wec run`).
+/// Runs a scenario through a model (the driver `wec run` uses).
 fn simulate(scn: &Scenario, model: ModelKind) -> CliResult<Vec<Sample>> {
-    Ok(model.run(scn, &mut run::NoObserver)?.samples)
+    Ok(run::run(model, scn, &mut run::NoObserver)?.samples)
 }
 
 /// Reads a run folder's samples: `DIR/run.mcap` through the recording's reader when the
@@ -312,11 +299,11 @@ pub fn sample_at(samples: &[Sample], t_s: f64) -> Sample {
     };
     let (va, vb) = (a.values(), b.values());
     let near = if w < 0.5 { &va } else { &vb };
-    let mut v = [0.0; 28];
-    for i in 0..28 {
-        v[i] = match SAMPLE_COLUMNS[i] {
-            "clutch_engaged" | "clutch_direction" | "shaft_stuck" => near[i],
-            _ => va[i] + w * (vb[i] - va[i]),
+    let mut v = [0.0; SIGNAL_COUNT];
+    for (i, sig) in SIGNALS.iter().enumerate() {
+        v[i] = match sig.kind {
+            SignalKind::Discrete => near[i],
+            SignalKind::Continuous => va[i] + w * (vb[i] - va[i]),
         };
     }
     v[0] = t_s;

@@ -7,33 +7,12 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use twin::run::{self, RunError, RunOutput, SAMPLE_COLUMNS};
+use twin::run::{self, RunError, RunOutput};
+use twin::signals::{MECHANISM_SIGNALS, SAMPLE_COLUMNS};
+use twin::ModelKind;
 use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
-
-/// Which model runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ModelKind {
-    /// The study's lumped model.
-    Lumped,
-    /// The mechanism as rigid bodies in Rapier, with compliant meshes and clutches.
-    Multibody,
-}
-
-impl ModelKind {
-    /// Runs a scenario through this model.
-    pub fn run(
-        self,
-        scn: &Scenario,
-        observer: &mut dyn run::Observer,
-    ) -> Result<RunOutput, RunError> {
-        match self {
-            ModelKind::Lumped => run::run_lumped(scn, observer),
-            ModelKind::Multibody => twin::multibody::run_multibody(scn, observer),
-        }
-    }
-}
 
 impl From<RunError> for CliError {
     fn from(e: RunError) -> Self {
@@ -42,6 +21,12 @@ impl From<RunError> for CliError {
         } else {
             CliError::Failed(e.to_string())
         }
+    }
+}
+
+impl From<twin::setup::SetupError> for CliError {
+    fn from(e: twin::setup::SetupError) -> Self {
+        CliError::BadInput(e.to_string())
     }
 }
 
@@ -65,29 +50,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
     Ok(())
 }
 
-/// The multibody model's mechanism signals at each sample (mechanism.csv).
+/// The multibody model's mechanism signals at each sample (mechanism.csv), columns
+/// `time_s` and [`MECHANISM_SIGNALS`].
 pub fn mechanism_csv(out: &RunOutput) -> String {
-    let mut s = String::from(
-        "time_s,rack_mesh_up_force_n,rack_mesh_down_force_n,gear_mesh_up_force_n,\
-         gear_mesh_down_force_n,backlash_gap_up_m,backlash_gap_down_m,clutch_up_torque_n_m,\
-         clutch_down_torque_n_m,actuator_torque_n_m,frame_tilt_rad\n",
-    );
+    let mut s = String::from("time_s");
+    for sig in &MECHANISM_SIGNALS {
+        s.push(',');
+        s.push_str(sig.name);
+    }
+    s.push('\n');
     for (sample, m) in out.samples.iter().zip(&out.mechanism) {
-        let row = [
-            sample.time_s,
-            m.mesh_force_n[0],
-            m.mesh_force_n[1],
-            m.mesh_force_n[2],
-            m.mesh_force_n[3],
-            m.backlash_gap_m[0],
-            m.backlash_gap_m[1],
-            m.clutch_torque_n_m[0],
-            m.clutch_torque_n_m[1],
-            m.actuator_torque_n_m,
-            m.tilt_rad,
-        ];
-        let line: Vec<String> = row.iter().map(|v| format!("{v}")).collect();
-        s.push_str(&line.join(","));
+        s.push_str(&format!("{}", sample.time_s));
+        for v in m.values() {
+            s.push_str(&format!(",{v}"));
+        }
         s.push('\n');
     }
     s
@@ -191,12 +167,9 @@ pub fn run_recorded(
         eprintln!("warning: {e}; Ctrl-C will not keep the run's data");
         crate::interrupt::Interrupt::never()
     });
-    let model_name = clap::ValueEnum::to_possible_value(&model)
-        .map(|v| v.get_name().to_string())
-        .unwrap_or_default();
     let mut observer =
-        crate::record::RunObserver::start(&scn, &model_name, &out_dir, record, interrupt)?;
-    let output = match model.run(&scn, &mut observer) {
+        crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt)?;
+    let output = match run::run(model, &scn, &mut observer) {
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
     };

@@ -13,21 +13,6 @@ use crate::error::{CliError, CliResult};
 use crate::plots::{self, Quantity};
 use crate::run_cmd::{prepare_out_dir, write_atomic};
 
-/// Which model the protocol runs (`multibody` joins when it lands).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum ValidateModel {
-    /// The study's lumped model.
-    Lumped,
-}
-
-impl From<ValidateModel> for Model {
-    fn from(m: ValidateModel) -> Self {
-        match m {
-            ValidateModel::Lumped => Model::Lumped,
-        }
-    }
-}
-
 impl From<ValidationError> for CliError {
     fn from(e: ValidationError) -> Self {
         if e.is_bad_input() {
@@ -45,7 +30,7 @@ type Panel<'a> = (&'a TraceGroup, Quantity);
 pub const PLOT_FILES: [&str; 3] = ["displacement.svg", "energy.svg", "mass.svg"];
 
 /// Runs the protocol and writes its outputs into `out_dir` (default `out/validation`).
-pub fn run(model: ValidateModel, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
+pub fn run(model: twin::ModelKind, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
     let out_dir = out_dir.unwrap_or_else(|| PathBuf::from("out").join("validation"));
     prepare_out_dir(&out_dir)?;
     let json_path = out_dir.join("validation.json");
@@ -63,7 +48,15 @@ pub fn run(model: ValidateModel, set: &[String], out_dir: Option<PathBuf>) -> Cl
     }
     let wall = Instant::now();
     let protocol = Protocol::thesis(&validation::default_scenario_dir());
-    let report = validation::validate(&protocol, model.into(), set)?;
+    let model = match model {
+        twin::ModelKind::Lumped => Model::Lumped,
+        twin::ModelKind::Multibody => {
+            return Err(CliError::bad(
+                "--model multibody: the validation protocol runs the lumped model".to_string(),
+            ))
+        }
+    };
+    let report = validation::validate(&protocol, model, set)?;
     let elapsed_s = wall.elapsed().as_secs_f64();
 
     let mut written = Vec::new();

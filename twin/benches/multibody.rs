@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use twin::multibody::{run_multibody_setup, CouplingParams};
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 
@@ -18,7 +17,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("multibody");
     g.sample_size(10);
     g.bench_function("ch3-case2 60 s", |b| {
-        b.iter(|| run_multibody_setup(&setup, CouplingParams::default(), &mut NoObserver).unwrap())
+        b.iter(|| run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap())
     });
     g.finish();
 }

@@ -3,6 +3,10 @@
 
 use serde::Serialize;
 
+use crate::scenario;
+use crate::setup::Setup;
+use crate::signals::MechanismState;
+
 /// Work and energy terms of a run (J), all integrated with the motion.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct EnergyAudit {
@@ -136,4 +140,181 @@ pub struct MultibodyFigures {
     pub coupling_loss_j: f64,
     /// Step of the multibody integration.
     pub dt_s: f64,
+}
+
+/// The energy ledger of a model at one instant: the cumulative work of every force
+/// element and every loss since t = 0, and the stored energy. Differences of two ledgers
+/// give a window's figures ([`Summary::from_window`]) and the run's audit
+/// ([`Ledger::audit`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct Ledger {
+    /// The model's time.
+    pub time_s: f64,
+    /// Work of wave excitation on the buoy.
+    pub excitation_j: f64,
+    /// Energy taken by the brake (generated).
+    pub brake_j: f64,
+    /// Its R_u·θ̇² part (the controlled load).
+    pub load_j: f64,
+    /// Shaft friction.
+    pub friction_j: f64,
+    /// Radiated (memory or damping part of the radiation force).
+    pub radiated_j: f64,
+    /// Viscous drag.
+    pub drag_j: f64,
+    /// Damping of gear meshes and clutches (multibody).
+    pub coupling_j: f64,
+    /// Work of actuators on the mechanism (tilt servo, control inputs).
+    pub control_j: f64,
+    /// Stored energy: kinetic, hydrostatic, weights, springs of the couplings.
+    pub stored_j: f64,
+    /// Flywheel angle (for the window's mean speed).
+    pub flywheel_angle_rad: f64,
+}
+
+impl Ledger {
+    /// The energy audit from `initial` (the ledger at t = 0) to this one.
+    pub fn audit(&self, initial: &Ledger) -> EnergyAudit {
+        EnergyAudit {
+            excitation_work_j: self.excitation_j - initial.excitation_j,
+            brake_j: self.brake_j - initial.brake_j,
+            friction_j: self.friction_j - initial.friction_j,
+            radiated_j: self.radiated_j - initial.radiated_j,
+            drag_j: self.drag_j - initial.drag_j,
+            coupling_j: self.coupling_j - initial.coupling_j,
+            stored_change_j: self.stored_j - initial.stored_j,
+            control_work_j: self.control_j - initial.control_j,
+            residual_j: 0.0,
+            residual_fraction: 0.0,
+        }
+        .close(initial.stored_j)
+    }
+}
+
+/// What the driver accumulates over a window besides the ledger: extremes of the shaft
+/// coordinate, engaged steps, counts, and the mechanism's peaks.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WindowStats {
+    /// Lowest shaft displacement.
+    pub min_position_m: f64,
+    /// Highest shaft displacement.
+    pub max_position_m: f64,
+    /// Steps that ended with a clutch engaged.
+    pub engaged_steps: u64,
+    /// The model's step.
+    pub dt_s: f64,
+    /// Clutch engagements in the window.
+    pub engagements: u64,
+    /// Stiction onsets in the window.
+    pub sticks: u64,
+    /// Mesh impacts in the window.
+    pub impacts: u64,
+    /// Peaks of the mechanism's forces (models with a mechanism).
+    pub mechanism: Option<MultibodyFigures>,
+}
+
+impl WindowStats {
+    /// A window that starts at shaft position `position_m`.
+    pub fn start(position_m: f64, dt_s: f64, has_mechanism: bool) -> Self {
+        Self {
+            min_position_m: position_m,
+            max_position_m: position_m,
+            engaged_steps: 0,
+            dt_s,
+            engagements: 0,
+            sticks: 0,
+            impacts: 0,
+            mechanism: has_mechanism.then(|| MultibodyFigures {
+                dt_s,
+                ..Default::default()
+            }),
+        }
+    }
+
+    /// Takes in the state after a step.
+    pub fn after_step(&mut self, position_m: f64, engaged: bool, mech: Option<&MechanismState>) {
+        self.min_position_m = self.min_position_m.min(position_m);
+        self.max_position_m = self.max_position_m.max(position_m);
+        if engaged {
+            self.engaged_steps += 1;
+        }
+        if let (Some(f), Some(st)) = (self.mechanism.as_mut(), mech) {
+            f.peak_rack_mesh_force_n = f
+                .peak_rack_mesh_force_n
+                .max(st.mesh_force_n[0].abs())
+                .max(st.mesh_force_n[1].abs());
+            f.peak_gear_mesh_force_n = f
+                .peak_gear_mesh_force_n
+                .max(st.mesh_force_n[2].abs())
+                .max(st.mesh_force_n[3].abs());
+            f.peak_clutch_torque_n_m = f
+                .peak_clutch_torque_n_m
+                .max(st.clutch_torque_n_m[0])
+                .max(st.clutch_torque_n_m[1]);
+            f.peak_actuator_torque_n_m = f
+                .peak_actuator_torque_n_m
+                .max(st.actuator_torque_n_m.abs());
+        }
+    }
+}
+
+/// The wave amplitude the figures refer to: H/2 of a regular wave, Hs/2 of a sea.
+pub fn wave_amplitude_m(setup: &Setup) -> f64 {
+    match &setup.scenario.wave {
+        scenario::Wave::Regular { height_m, .. } => height_m / 2.0,
+        scenario::Wave::Still => 0.0,
+        _ => setup.wave.significant_height_m() / 2.0,
+    }
+}
+
+impl Summary {
+    /// The figures of MODEL.md §3 over the window from ledger `start` to ledger `end`.
+    /// The energy audit is left empty (the driver closes it over the whole run), and
+    /// `steps`/`events`/`wall_time_s` are the caller's.
+    pub fn from_window(start: &Ledger, end: &Ledger, stats: &WindowStats, setup: &Setup) -> Self {
+        let scn = &setup.scenario;
+        let t_w = (end.time_s - start.time_s).max(f64::MIN_POSITIVE);
+        let generated = end.brake_j - start.brake_j;
+        let p_g = generated / t_w;
+        let p_a = ((end.excitation_j - start.excitation_j) - (end.radiated_j - start.radiated_j))
+            / t_w;
+        let p_w = setup.wave.energy_flux_w_per_m(scn.water.density_kg_m3);
+        let p_c = p_w * 2.0 * scn.buoy.radius_m;
+        let wave_amp = wave_amplitude_m(setup);
+        let buoy_amp = 0.5 * (stats.max_position_m - stats.min_position_m).max(0.0);
+        let mechanism = stats.mechanism.map(|mut f| {
+            f.mesh_impacts = stats.impacts;
+            f.coupling_loss_j = end.coupling_j - start.coupling_j;
+            f
+        });
+        Summary {
+            model: String::new(),
+            sim_time_s: end.time_s,
+            wall_time_s: 0.0,
+            steps: 0,
+            events: 0,
+            window_start_s: start.time_s,
+            window_end_s: end.time_s,
+            generated_energy_j: generated,
+            mean_generated_power_w: p_g,
+            mean_load_power_w: (end.load_j - start.load_j) / t_w,
+            mean_absorbed_power_w: p_a,
+            wave_power_w_per_m: p_w,
+            available_power_w: p_c,
+            capture_width_ratio: ratio(p_a, p_c),
+            pto_efficiency: ratio(p_g, p_a),
+            overall_efficiency: ratio(p_g, p_c),
+            heave_efficiency: ratio(p_g, 0.5 * p_c),
+            wave_amplitude_m: wave_amp,
+            buoy_amplitude_m: buoy_amp,
+            amplitude_ratio: ratio(buoy_amp, wave_amp),
+            flywheel_mean_speed_rad_s: (end.flywheel_angle_rad - start.flywheel_angle_rad) / t_w,
+            clutch_engaged_fraction: stats.engaged_steps as f64 * stats.dt_s / t_w,
+            clutch_engagements: stats.engagements,
+            stiction_events: stats.sticks,
+            energy_audit: EnergyAudit::default(),
+            multibody: mechanism,
+            complete: true,
+        }
+    }
 }

@@ -1,14 +1,27 @@
 //! wec-twin core: the physics of a heaving-buoy wave energy converter with a mechanical
 //! power take-off. No rendering, no video, no command line here.
+//!
+//! Layers, each using only those above it:
+//! - leaves: [`signals`] (the signal table), [`scenario`], [`waves`], [`hydro`], [`pto`],
+//!   [`mechanism`], [`pose`];
+//! - [`setup`] (a scenario prepared for a model), [`energy`] (ledger, window figures,
+//!   audit), [`model`] (the `Model` and `Hooks` contract);
+//! - the models: [`lumped`], [`multibody`] (neither knows the other);
+//! - [`run`] (the one driver), then [`validation`].
 
 pub mod energy;
 pub mod hydro;
 pub mod lumped;
 pub mod mechanism;
+pub mod model;
 pub mod multibody;
 pub mod pose;
 pub mod pto;
 pub mod run;
 pub mod scenario;
+pub mod setup;
+pub mod signals;
 pub mod validation;
 pub mod waves;
+
+pub use model::{Hooks, Model, ModelKind};

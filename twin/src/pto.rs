@@ -126,6 +126,32 @@ impl Brmc {
     pub fn reflected_inertia_kg(&self) -> f64 {
         self.flywheel_inertia_kg_m2 * self.ratio_rad_per_m().powi(2)
     }
+
+    /// The force a resting shaft must exceed to move: the break-away friction, plus the
+    /// brake's break-away torque reflected to the rack when the flywheel rests too
+    /// (starting the shaft then starts the flywheel).
+    pub fn holding_force_n(&self, flywheel_at_rest: bool) -> f64 {
+        self.friction.breakaway_n()
+            + if flywheel_at_rest {
+                self.ratio_rad_per_m() * self.brake.breakaway_n_m()
+            } else {
+                0.0
+            }
+    }
+}
+
+/// The power take-off a scenario describes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PtoModel {
+    /// No PTO: the buoy is free on its shaft (no friction either).
+    None,
+    /// An ideal linear damper on the shaft, F = −c·l̇.
+    LinearDamper {
+        /// c.
+        damping_n_s_m: f64,
+    },
+    /// The rig's rack, pinions, one-way clutches, flywheel and brake.
+    Brmc(Brmc),
 }
 
 #[cfg(test)]

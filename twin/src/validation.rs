@@ -107,7 +107,12 @@ impl Model {
     /// Runs a prepared setup with this model.
     pub fn run(self, setup: &Setup) -> std::result::Result<RunOutput, RunError> {
         match self {
-            Model::Lumped => run::run_lumped_setup(setup, &mut run::NoObserver),
+            Model::Lumped => run::run_setup(
+                crate::ModelKind::Lumped,
+                setup,
+                &mut crate::model::NoHooks,
+                &mut run::NoObserver,
+            ),
         }
     }
 }

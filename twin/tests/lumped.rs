@@ -9,7 +9,7 @@ use std::path::PathBuf;
 
 use twin::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, Radiation, RadiationChoice};
 use twin::hydro::{hydrostatics, Dof};
-use twin::lumped::{Integrator, LumpedModel, PtoModel};
+use twin::lumped::{Integrator, LumpedEquations, PtoModel};
 use twin::pto::{BrakeLaw, Brmc, ShaftFriction};
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
@@ -50,7 +50,7 @@ fn free_decay_matches_closed_form() {
     let zeta = b / (2.0 * (s * m).sqrt());
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let z0 = scn.buoy.initial_position_m;
-    let out = run::run_lumped_setup(&setup, &mut NoObserver).unwrap();
+    let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
     let mut worst = 0.0f64;
     for smp in &out.samples {
         let t = smp.time_s;
@@ -85,7 +85,7 @@ fn memory_radiation_reproduces_frequency_domain_response() {
             ],
         );
         let setup = run::setup(&scn).unwrap();
-        let out = run::run_lumped_setup(&setup, &mut NoObserver).unwrap();
+        let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
         let c = setup.database.mode_at(Dof::Heave, omega).unwrap();
         let s = setup.hydro.heave_stiffness_n_m;
         let z = num_complex_abs(
@@ -106,7 +106,7 @@ fn num_complex_abs(re: f64, im: f64) -> f64 {
     (re * re + im * im).sqrt()
 }
 
-fn lossless_model(wave: &WaveField) -> (LumpedModel, f64) {
+fn lossless_model(wave: &WaveField) -> (LumpedEquations, f64) {
     let scn = scenario("thesis/free-decay.toml", &["hydro.hydrostatics=sphere-cap"]);
     let setup = run::setup(&scn).unwrap();
     let config = HydroConfig {
@@ -124,7 +124,7 @@ fn lossless_model(wave: &WaveField) -> (LumpedModel, f64) {
         friction: ShaftFriction::NONE,
     };
     (
-        LumpedModel::new(hydro, PtoModel::Brmc(brmc), scn.buoy.mass_kg, 0.0),
+        LumpedEquations::new(hydro, PtoModel::Brmc(brmc), scn.buoy.mass_kg, 0.0),
         scn.buoy.mass_kg,
     )
 }
@@ -191,7 +191,7 @@ fn stiction_holds_the_buoy_in_a_small_wave() {
     // The excitation amplitude is well below F_br + reflected brake break-away.
     let c = setup.database.mode_at(Dof::Heave, 2.618).unwrap();
     assert!(c.excitation.norm() * 0.002 < 30.55);
-    let out = run::run_lumped_setup(&setup, &mut NoObserver).unwrap();
+    let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
     assert!(out
         .samples
         .iter()
@@ -206,7 +206,7 @@ fn stiction_holds_the_buoy_in_a_small_wave() {
             "simulation.window_s=10",
         ],
     );
-    let out = run::run_lumped(&scn, &mut NoObserver).unwrap();
+    let out = run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
     assert!(out.summary.buoy_amplitude_m > 0.001);
 }
 
@@ -239,7 +239,7 @@ fn linear_damper_optimum_matches_falnes() {
         let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
             .join("../assets/scenarios/thesis/ch3-case2.toml");
         let scn = Scenario::load(&path, &set).unwrap();
-        let out = run::run_lumped(&scn, &mut NoObserver).unwrap();
+        let out = run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
         let p = out.summary.mean_generated_power_w;
         // And the power itself is the closed form ½ R |F|² / |Z|².
         let f = c.excitation.norm() * 0.085;
@@ -267,9 +267,9 @@ fn linear_damper_optimum_matches_falnes() {
 fn halving_the_step_converges() {
     for case in ["ch3-case1", "ch3-case2", "ch3-case3", "ch5-case2"] {
         let file = format!("thesis/{case}.toml");
-        let a = run::run_lumped(&scenario(&file, &[]), &mut NoObserver).unwrap();
+        let a = run::run(twin::ModelKind::Lumped, &scenario(&file, &[]), &mut NoObserver).unwrap();
         let dt = scenario(&file, &[]).simulation.dt_s;
-        let b = run::run_lumped(
+        let b = run::run(twin::ModelKind::Lumped, 
             &scenario(&file, &[&format!("simulation.dt_s={}", dt / 2.0)]),
             &mut NoObserver,
         )
@@ -290,8 +290,8 @@ fn runs_are_deterministic() {
         "thesis/ch3-case2.toml",
         &["simulation.duration_s=30", "simulation.window_s=10"],
     );
-    let a = run::run_lumped(&scn, &mut NoObserver).unwrap();
-    let b = run::run_lumped(&scn, &mut NoObserver).unwrap();
+    let a = run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
+    let b = run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
     assert_eq!(a.samples, b.samples);
     let mut sa = a.summary.clone();
     let mut sb = b.summary.clone();
@@ -314,7 +314,7 @@ fn energy_audit_closes_on_every_shipped_scenario() {
     assert!(files.len() >= 8);
     for f in files {
         let scn = Scenario::load(&f, &[]).unwrap();
-        let out = run::run_lumped(&scn, &mut NoObserver).unwrap();
+        let out = run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
         let a = out.summary.energy_audit;
         assert!(a.residual_fraction < 0.005, "{}: {a:?}", f.display());
     }

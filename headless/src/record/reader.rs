@@ -473,8 +473,7 @@ mod tests {
             shaft_stuck: 1,
             ..Sample::default()
         };
-        s.joints.tilt_rad = 0.261_799_387_799_149_4;
-        s.joints.shaft_m = s.buoy_position_m;
+        s.frame_tilt_rad = 0.261_799_387_799_149_4;
         let mut buf = Vec::new();
         crate::record::writer::write_signals(&mut buf, &s).unwrap();
         let back = parse_signals(&buf).unwrap();

@@ -3,123 +3,23 @@
 //! here from their published field lists so Foxglove recognises them by name.
 
 use serde_json::{json, Value};
-use twin::run::SAMPLE_COLUMNS;
-
-/// The signals: every column of timeseries.csv, same name, its unit and meaning.
-pub const SIGNALS: [(&str, &str, &str); 28] = [
-    ("time_s", "s", "simulation time"),
-    (
-        "wave_elevation_m",
-        "m",
-        "wave elevation at the buoy's mean position",
-    ),
-    (
-        "buoy_position_m",
-        "m",
-        "buoy displacement along the shaft from static equilibrium",
-    ),
-    ("buoy_velocity_m_s", "m/s", "buoy velocity along the shaft"),
-    (
-        "flywheel_speed_rad_s",
-        "rad/s",
-        "flywheel (output shaft) speed",
-    ),
-    (
-        "input_speed_rad_s",
-        "rad/s",
-        "speed the input side imposes on the output shaft, k_g·|l̇|/r_p",
-    ),
-    ("clutch_engaged", "1", "1 when a clutch is engaged, else 0"),
-    ("brake_torque_n_m", "N·m", "MR brake torque"),
-    (
-        "pto_force_n",
-        "N",
-        "PTO force on the shaft (load + friction)",
-    ),
-    (
-        "excitation_force_n",
-        "N",
-        "wave excitation force along the shaft",
-    ),
-    (
-        "radiation_force_n",
-        "N",
-        "radiation force along the shaft (without the added-mass term)",
-    ),
-    ("generated_power_w", "W", "generated power T_u·θ̇"),
-    (
-        "clutch_direction",
-        "1",
-        "+1 up-stroke clutch engaged, −1 down-stroke clutch, 0 free",
-    ),
-    (
-        "hydrostatic_force_n",
-        "N",
-        "hydrostatic force (buoyancy − weight) along the shaft",
-    ),
-    ("drag_force_n", "N", "viscous drag along the shaft"),
-    ("friction_force_n", "N", "shaft friction"),
-    (
-        "clutch_torque_n_m",
-        "N·m",
-        "torque through the engaged clutch",
-    ),
-    ("flywheel_angle_rad", "rad", "flywheel angle"),
-    (
-        "shaft_stuck",
-        "1",
-        "1 while stiction holds the shaft, else 0",
-    ),
-    ("heave_m", "m", "heave displacement"),
-    ("surge_m", "m", "surge displacement"),
-    ("generated_energy_j", "J", "generated energy since t = 0"),
-    (
-        "frame_tilt_rad",
-        "rad",
-        "frame tilt β about +y (joint tilt)",
-    ),
-    (
-        "pinion_up_angle_rad",
-        "rad",
-        "up-stroke pinion angle (joint pinion_up_joint)",
-    ),
-    (
-        "pinion_down_angle_rad",
-        "rad",
-        "down-stroke pinion angle (joint pinion_down_joint)",
-    ),
-    (
-        "drive_gear_up_angle_rad",
-        "rad",
-        "up-stroke drive gear angle (joint drive_gear_up_joint)",
-    ),
-    (
-        "drive_gear_down_angle_rad",
-        "rad",
-        "down-stroke drive gear angle (joint drive_gear_down_joint)",
-    ),
-    (
-        "output_angle_rad",
-        "rad",
-        "output shaft angle (joint output_joint)",
-    ),
-];
-
-/// Columns written as JSON integers (flags and directions); the others are numbers.
-pub const INTEGER_SIGNALS: [&str; 3] = ["clutch_engaged", "clutch_direction", "shaft_stuck"];
+use twin::signals::{SignalKind, SAMPLE_COLUMNS, SIGNALS};
 
 /// The schema of `/wec/signals`.
 pub fn signals() -> Value {
     let mut props = serde_json::Map::new();
-    for (name, unit, what) in SIGNALS {
-        let ty = if INTEGER_SIGNALS.contains(&name) {
-            "integer"
-        } else {
-            "number"
+    for sig in &SIGNALS {
+        let ty = match sig.kind {
+            SignalKind::Discrete => "integer",
+            SignalKind::Continuous => "number",
         };
         props.insert(
-            name.into(),
-            json!({ "type": ty, "description": format!("{what} ({unit})"), "unit": unit }),
+            sig.name.into(),
+            json!({
+                "type": ty,
+                "description": format!("{} ({})", sig.description, sig.unit),
+                "unit": sig.unit,
+            }),
         );
     }
     json!({
@@ -404,9 +304,15 @@ mod tests {
     use super::*;
 
     #[test]
-    fn signal_table_names_every_csv_column_in_order() {
-        let names: Vec<&str> = SIGNALS.iter().map(|s| s.0).collect();
-        assert_eq!(names, SAMPLE_COLUMNS.to_vec());
+    fn signals_schema_has_every_csv_column_with_its_type() {
+        let v = signals();
+        for sig in &SIGNALS {
+            let p = &v["properties"][sig.name];
+            let want = if sig.kind == SignalKind::Discrete { "integer" } else { "number" };
+            assert_eq!(p["type"], want, "{}", sig.name);
+            assert_eq!(p["unit"], sig.unit);
+        }
+        assert_eq!(v["required"].as_array().map(Vec::len), Some(SAMPLE_COLUMNS.len()));
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! A run's observer in `wec run`: keeps the samples, streams them into the recording, and
+//! A run's observer in `wec run`: streams the samples into the recording, and
 //! stops the run on Ctrl-C; then finishes the outputs however the run ended.
 
 use std::path::{Path, PathBuf};
@@ -8,7 +8,6 @@ use twin::hydro::{self, BuoyQuery};
 use twin::mechanism::{self, Mechanism};
 use twin::run::{self, Observer, RunError, RunOutput, Sample};
 use twin::scenario::Scenario;
-use twin::waves::WaveField;
 
 use crate::error::CliError;
 use crate::interrupt::Interrupt;
@@ -17,18 +16,13 @@ use super::identity::DatabaseIdentity;
 use super::writer::{Recorder, RecordingInfo, RunStatus};
 use super::{FILE_NAME, PARTIAL_FILE_NAME};
 
-/// Observer of a `wec run`: the samples so far, the recorder (unless `--no-record`), the
-/// interrupt flag.
+/// Observer of a `wec run`: the recorder (unless `--no-record`), the interrupt flag.
 #[derive(Debug)]
 pub struct RunObserver {
-    samples: Vec<Sample>,
     recorder: Option<Recorder>,
     interrupt: Interrupt,
-    model: String,
     started: Instant,
     scenario: Scenario,
-    wave: WaveField,
-    hydro_source: String,
 }
 
 /// The mechanism adapted to a scenario.
@@ -98,14 +92,10 @@ impl RunObserver {
             None
         };
         Ok(Self {
-            samples: Vec::new(),
             recorder,
             interrupt,
-            model: model.into(),
             started: Instant::now(),
             scenario: scn.clone(),
-            wave,
-            hydro_source,
         })
     }
 
@@ -130,9 +120,9 @@ impl RunObserver {
         if let Some(e) = self.recorder.as_ref().and_then(|r| r.error()) {
             return CliError::BadInput(e.to_string());
         }
-        let (at_s, code) = match (&error, self.interrupt.received()) {
-            (RunError::Interrupted(t), Some(code)) => (*t, code),
-            _ => {
+        let (at_s, output, code) = match (error, self.interrupt.received()) {
+            (RunError::Interrupted { time_s, output }, Some(code)) => (time_s, output, code),
+            (error, _) => {
                 if let Some(r) = self.recorder.take() {
                     let status = RunStatus::Failed {
                         message: error.to_string(),
@@ -143,7 +133,7 @@ impl RunObserver {
             }
         };
         let reason = self.interrupt.name().to_string();
-        match self.write_partial(dir, at_s, &reason) {
+        match self.write_partial(dir, at_s, *output, &reason) {
             Ok(()) => CliError::Interrupted {
                 message: format!(
                     "interrupted by {reason} at t = {at_s:.3} s; wrote the samples so far to {} \
@@ -156,17 +146,14 @@ impl RunObserver {
         }
     }
 
-    fn write_partial(&mut self, dir: &Path, at_s: f64, reason: &str) -> Result<(), CliError> {
-        let mut summary =
-            run::partial_summary(&self.scenario, &self.wave, &self.model, &self.samples);
-        summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        let output = RunOutput {
-            summary,
-            samples: std::mem::take(&mut self.samples),
-            hydro_source: self.hydro_source.clone(),
-            radiation: Default::default(),
-            mechanism: Vec::new(),
-        };
+    fn write_partial(
+        &mut self,
+        dir: &Path,
+        at_s: f64,
+        mut output: RunOutput,
+        reason: &str,
+    ) -> Result<(), CliError> {
+        output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
         let csv_path = dir.join("timeseries.csv");
         crate::run_cmd::write_atomic(
             &csv_path,
@@ -174,13 +161,13 @@ impl RunObserver {
         )?;
         let mut json = crate::run_cmd::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
-            obj.insert("energy_audit".into(), serde_json::Value::Null);
-            obj.insert("radiation".into(), serde_json::Value::Null);
             obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
             obj.insert(
                 "note".into(),
                 serde_json::json!(format!(
-                    "interrupted by {reason}: figures from the output samples up to the interruption; the energy audit was not closed"
+                    "interrupted by {reason}: figures over the steady-state window up to the \
+                     interruption (over the whole run when the window had not begun); the \
+                     energy audit is closed up to the interruption"
                 )),
             );
         }
@@ -200,7 +187,6 @@ impl RunObserver {
 
 impl Observer for RunObserver {
     fn sample(&mut self, sample: &Sample) -> bool {
-        self.samples.push(*sample);
         if let Some(r) = &mut self.recorder {
             if !r.sample(sample) {
                 return false;

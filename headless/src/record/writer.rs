@@ -10,13 +10,14 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 use serde::ser::{SerializeMap, Serializer};
 use twin::mechanism::Mechanism;
-use twin::run::{Observer, Sample, SAMPLE_COLUMNS};
+use twin::run::{Observer, Sample};
+use twin::signals::{SignalKind, SIGNALS};
 use twin::scenario::Scenario;
 use twin::waves::WaveField;
 
 use super::identity::DatabaseIdentity;
 use super::scene::{self, FrameTransform, FrameTransforms, Stamp, Water};
-use super::schema::{self, INTEGER_SIGNALS};
+use super::schema;
 use super::{
     time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, PARTIAL_FILE_NAME,
     SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA,
@@ -337,7 +338,7 @@ impl Recorder {
         if self.tf_slot.is_none_or(|s| tf > s) {
             self.tf_slot = Some(tf);
             let frame = sample
-                .joints
+                .joints()
                 .frame(&self.mechanism, t, sample.clutch_direction);
             let transforms = FrameTransforms {
                 transforms: frame
@@ -450,11 +451,11 @@ pub fn write_signals(out: &mut Vec<u8>, sample: &Sample) -> serde_json::Result<(
     let values = sample.values();
     let mut ser = serde_json::Serializer::new(out);
     let mut map = ser.serialize_map(Some(values.len()))?;
-    for (name, v) in SAMPLE_COLUMNS.iter().zip(values.iter()) {
-        if INTEGER_SIGNALS.contains(name) && v.fract() == 0.0 && v.abs() < 1e15 {
-            map.serialize_entry(name, &(*v as i64))?;
+    for (sig, v) in SIGNALS.iter().zip(values.iter()) {
+        if sig.kind == SignalKind::Discrete && v.fract() == 0.0 && v.abs() < 1e15 {
+            map.serialize_entry(sig.name, &(*v as i64))?;
         } else {
-            map.serialize_entry(name, v)?;
+            map.serialize_entry(sig.name, v)?;
         }
     }
     map.end()?;

@@ -503,7 +503,7 @@ impl Renderer {
         let scene = view.scene;
         let s = view.sample;
         let pose = s
-            .joints
+            .joints()
             .frame(&scene.mechanism, s.time_s, s.clutch_direction);
         let camera = view.camera.camera(&pose);
         let aspect = f64::from(viewport[2]) / f64::from(viewport[3].max(1));

@@ -1,0 +1,149 @@
+//! Mode switching of the lumped model: the events of each mode, the consistent mode
+//! after an event (settling), and the static balance that decides stiction.
+
+use super::model::{idx, Clutch, Forces, LumpedEquations, Mode, State};
+
+/// Event kinds, located within a step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Event {
+    Engage,
+    Release,
+    FlywheelStops,
+    VelocityZero,
+    BreakAway,
+}
+
+impl LumpedEquations {
+    /// The net force on a resting shaft and the force it must exceed to move.
+    pub(crate) fn static_balance(&self, t_s: f64, y: &[f64]) -> (f64, f64) {
+        let mut f = Forces::default();
+        let mut yy = y.to_vec();
+        yy[idx::VELOCITY] = 0.0;
+        self.external(t_s, &yy, &mut f);
+        let net = Self::external_sum(&f);
+        let threshold = match self.brmc() {
+            Some(b) => b.holding_force_n(y[idx::FLYWHEEL_SPEED] <= 0.0),
+            None => 0.0,
+        };
+        (net, threshold)
+    }
+
+    /// Makes the discrete mode consistent with the continuous state (after an event, at
+    /// the start): engages a clutch whose input has caught up, frees one that would pull.
+    pub(crate) fn settle(&self, s: &mut State) {
+        let Some(b) = self.brmc().copied() else {
+            s.mode = Mode {
+                clutch: Clutch::Free,
+                stuck: false,
+            };
+            return;
+        };
+        let r = b.ratio_rad_per_m();
+        if s.y[idx::FLYWHEEL_SPEED] < 0.0 {
+            s.y[idx::FLYWHEEL_SPEED] = 0.0;
+        }
+        let v = s.y[idx::VELOCITY];
+        if s.mode.stuck {
+            s.mode.clutch = Clutch::Free;
+            return;
+        }
+        if v == 0.0 {
+            // At rest: stick unless the load beats break-away.
+            let (net, threshold) = self.static_balance(s.t_s, &s.y);
+            if net.abs() <= threshold {
+                s.mode = Mode {
+                    clutch: Clutch::Free,
+                    stuck: true,
+                };
+                return;
+            }
+            // Leaves rest in the direction of the net force.
+            let dir: i8 = if net > 0.0 { 1 } else { -1 };
+            s.mode.clutch = if s.y[idx::FLYWHEEL_SPEED] <= 0.0 {
+                Clutch::Engaged(dir)
+            } else {
+                Clutch::Free
+            };
+            return;
+        }
+        let n = r * v.abs();
+        let w = s.y[idx::FLYWHEEL_SPEED];
+        let dir: i8 = if v > 0.0 { 1 } else { -1 };
+        match s.mode.clutch {
+            Clutch::Free => {
+                if n >= w - 1e-12 * (1.0 + w) {
+                    // Speeds equal (or the input ahead): engage if the input would
+                    // accelerate faster than the free flywheel.
+                    let mut dy = vec![0.0; s.y.len()];
+                    let free = self.derivative(s.t_s, &s.y, s.mode, &mut dy);
+                    let input_accel = r * f64::from(dir) * free.acceleration_m_s2;
+                    let fly_accel = dy[idx::FLYWHEEL_SPEED];
+                    // At a tie (as right after a release, where the two accelerations are
+                    // equal up to rounding) the clutch stays free.
+                    let margin = 1e-9 * (1.0 + fly_accel.abs());
+                    if n > w + 1e-9 * (1.0 + w) || input_accel > fly_accel + margin {
+                        s.mode.clutch = Clutch::Engaged(dir);
+                        s.y[idx::FLYWHEEL_SPEED] = n;
+                    }
+                }
+            }
+            Clutch::Engaged(d) => {
+                if d != dir {
+                    s.mode.clutch = Clutch::Free;
+                } else {
+                    s.y[idx::FLYWHEEL_SPEED] = n;
+                    let mut dy = vec![0.0; s.y.len()];
+                    let f = self.derivative(s.t_s, &s.y, s.mode, &mut dy);
+                    if f.clutch_torque_n_m < 0.0 {
+                        s.mode.clutch = Clutch::Free;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Event functions of the current mode: (event, value). Each event fires when its
+    /// value crosses zero from negative to non-negative.
+    pub(crate) fn event_values(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        v_sign0: f64,
+        scratch: &mut [f64],
+        out: &mut Vec<(Event, f64)>,
+    ) {
+        out.clear();
+        let Some(b) = self.brmc() else {
+            return;
+        };
+        let r = b.ratio_rad_per_m();
+        let v = y[idx::VELOCITY];
+        if mode.stuck {
+            let (net, threshold) = self.static_balance(t_s, y);
+            out.push((Event::BreakAway, net.abs() - threshold));
+            if y[idx::FLYWHEEL_SPEED] > 0.0 {
+                out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
+            }
+            return;
+        }
+        match mode.clutch {
+            Clutch::Engaged(d) => {
+                let f = self.derivative(t_s, y, mode, scratch);
+                out.push((Event::Release, -f.clutch_torque_n_m));
+                out.push((Event::VelocityZero, -f64::from(d) * v));
+            }
+            Clutch::Free => {
+                let w = y[idx::FLYWHEEL_SPEED];
+                if w > 0.0 {
+                    out.push((Event::Engage, r * v.abs() - w));
+                    out.push((Event::FlywheelStops, -w));
+                }
+                if v_sign0 != 0.0 {
+                    out.push((Event::VelocityZero, -v_sign0 * v));
+                }
+            }
+        }
+    }
+}
+

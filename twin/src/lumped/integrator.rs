@@ -1,0 +1,314 @@
+//! The fixed-step RK4 integrator of the lumped model, with events located inside a step
+//! by Illinois regula falsi and the step resumed from each event in the new mode.
+
+use super::events::Event;
+use super::model::{idx, Clutch, LumpedEquations, Mode, Result, State};
+use crate::model::{Counters, ModelError};
+
+const EVENT_TIME_TOL_S: f64 = 1e-12;
+
+/// Scratch buffers of the integrator.
+#[derive(Debug, Clone)]
+pub struct Integrator {
+    k: [Vec<f64>; 4],
+    tmp: Vec<f64>,
+    y_try: Vec<f64>,
+    y0: Vec<f64>,
+    y1: Vec<f64>,
+    scratch: Vec<f64>,
+    ev0: Vec<(Event, f64)>,
+    ev1: Vec<(Event, f64)>,
+    /// Counters of the run.
+    pub counters: Counters,
+    velocity_sign: f64,
+    recent: [Option<(f64, Event)>; 6],
+}
+
+impl Integrator {
+    /// Buffers for a model.
+    pub fn new(model: &LumpedEquations) -> Self {
+        let n = model.state_len();
+        Self {
+            k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            tmp: vec![0.0; n],
+            y_try: vec![0.0; n],
+            y0: vec![0.0; n],
+            y1: vec![0.0; n],
+            scratch: vec![0.0; n],
+            ev0: Vec::new(),
+            ev1: Vec::new(),
+            counters: Counters::default(),
+            velocity_sign: 0.0,
+            recent: [None; 6],
+        }
+    }
+
+    fn rk4(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
+        let n = y.len();
+        let [k1, k2, k3, k4] = &mut self.k;
+        m.derivative(t, y, mode, k1);
+        for i in 0..n {
+            self.tmp[i] = y[i] + 0.5 * h * k1[i];
+        }
+        m.derivative(t + 0.5 * h, &self.tmp, mode, k2);
+        for i in 0..n {
+            self.tmp[i] = y[i] + 0.5 * h * k2[i];
+        }
+        m.derivative(t + 0.5 * h, &self.tmp, mode, k3);
+        for i in 0..n {
+            self.tmp[i] = y[i] + h * k3[i];
+        }
+        m.derivative(t + h, &self.tmp, mode, k4);
+        for i in 0..n {
+            self.y_try[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        if mode.stuck {
+            self.y_try[idx::VELOCITY] = 0.0;
+        }
+        if let (Clutch::Engaged(d), Some(b)) = (mode.clutch, m.brmc()) {
+            // Engaged, the flywheel speed is the input's: keep them equal to the last bit.
+            self.y_try[idx::FLYWHEEL_SPEED] =
+                (b.ratio_rad_per_m() * f64::from(d) * self.y_try[idx::VELOCITY]).max(0.0);
+        }
+        if let Clutch::Free = mode.clutch {
+            if self.y_try[idx::FLYWHEEL_SPEED] < 0.0 && y[idx::FLYWHEEL_SPEED] <= 0.0 {
+                self.y_try[idx::FLYWHEEL_SPEED] = 0.0;
+            }
+        }
+    }
+
+    /// Advances the state by one fixed step `h`, locating and handling every event in it.
+    pub fn step(&mut self, m: &LumpedEquations, s: &mut State, h: f64) -> Result<()> {
+        let t_end = s.t_s + h;
+        let mut guard = 0;
+        loop {
+            let remaining = t_end - s.t_s;
+            if remaining <= EVENT_TIME_TOL_S {
+                s.t_s = t_end;
+                break;
+            }
+            guard += 1;
+            if guard > 64 {
+                return Err(ModelError::Unstable {
+                    time_s: s.t_s,
+                    what: format!(
+                        "more than 64 mode switches in one step (chattering; last events {:?}, mode {:?})",
+                        self.recent.iter().flatten().collect::<Vec<_>>(),
+                        s.mode
+                    ),
+                    dt_s: h,
+                });
+            }
+            let mut y0 = std::mem::take(&mut self.y0);
+            y0.copy_from_slice(&s.y);
+            let mode = s.mode;
+            self.velocity_sign = y0[idx::VELOCITY].signum();
+            m.event_values(
+                s.t_s,
+                &y0,
+                mode,
+                self.velocity_sign,
+                &mut self.scratch,
+                &mut self.ev0,
+            );
+            // A mode already violated at the start of the sub-step (a tie resolved the
+            // wrong way by rounding at the previous event) switches at once.
+            if let Some(&(ev, _)) = self.ev0.iter().find(|(_, v)| *v > 0.0) {
+                self.apply(m, s, ev);
+                self.counters.events += 1;
+                self.y0 = y0;
+                continue;
+            }
+            self.rk4(m, s.t_s, &y0, mode, remaining);
+            let mut y1 = std::mem::take(&mut self.y1);
+            y1.copy_from_slice(&self.y_try);
+            m.event_values(
+                s.t_s + remaining,
+                &y1,
+                mode,
+                self.velocity_sign,
+                &mut self.scratch,
+                &mut self.ev1,
+            );
+            let mut fired: [Option<Event>; 4] = [None; 4];
+            for (slot, (a, b)) in fired.iter_mut().zip(
+                self.ev0
+                    .iter()
+                    .zip(self.ev1.iter())
+                    .filter(|(a, b)| a.1 < 0.0 && b.1 >= 0.0),
+            ) {
+                *slot = Some(a.0);
+                debug_assert_eq!(a.0, b.0);
+            }
+            if fired[0].is_none() {
+                s.y.copy_from_slice(&y1);
+                s.t_s = t_end;
+                self.y0 = y0;
+                self.y1 = y1;
+                break;
+            }
+            // Locate the earliest event.
+            let mut best: Option<(f64, Event)> = None;
+            for ev in fired.into_iter().flatten() {
+                let tau = self.locate(m, s.t_s, &y0, mode, remaining, ev);
+                if best.is_none_or(|(bt, _)| tau < bt) {
+                    best = Some((tau, ev));
+                }
+            }
+            let Some((tau, ev)) = best else {
+                self.y0 = y0;
+                self.y1 = y1;
+                break;
+            };
+            self.rk4(m, s.t_s, &y0, mode, tau);
+            s.y.copy_from_slice(&self.y_try);
+            s.t_s += tau;
+            self.y0 = y0;
+            self.y1 = y1;
+            self.apply(m, s, ev);
+            self.counters.events += 1;
+        }
+        self.counters.steps += 1;
+        let bad = s.y.iter().position(|v| !v.is_finite());
+        if let Some(i) = bad {
+            return Err(ModelError::Unstable {
+                time_s: s.t_s,
+                what: format!("state {i} is not finite"),
+                dt_s: h,
+            });
+        }
+        let limit = 50.0 * m.hydro.config().radius_m.max(1.0);
+        if s.position_m().abs() > limit {
+            return Err(ModelError::Unstable {
+                time_s: s.t_s,
+                what: format!(
+                    "the buoy left the shaft's range: l = {:.3} m",
+                    s.position_m()
+                ),
+                dt_s: h,
+            });
+        }
+        Ok(())
+    }
+
+    fn event_value(
+        &mut self,
+        m: &LumpedEquations,
+        t: f64,
+        y0: &[f64],
+        mode: Mode,
+        tau: f64,
+        ev: Event,
+    ) -> f64 {
+        self.rk4(m, t, y0, mode, tau);
+        let y = std::mem::take(&mut self.y_try);
+        m.event_values(
+            t + tau,
+            &y,
+            mode,
+            self.velocity_sign,
+            &mut self.scratch,
+            &mut self.ev1,
+        );
+        self.y_try = y;
+        self.ev1
+            .iter()
+            .find(|(e, _)| *e == ev)
+            .map(|(_, v)| *v)
+            .unwrap_or(0.0)
+    }
+
+    /// Illinois regula falsi for the sub-step at which event `ev` fires.
+    fn locate(
+        &mut self,
+        m: &LumpedEquations,
+        t: f64,
+        y0: &[f64],
+        mode: Mode,
+        h: f64,
+        ev: Event,
+    ) -> f64 {
+        let (mut a, mut b) = (0.0, h);
+        let mut fa = self
+            .ev0
+            .iter()
+            .find(|(e, _)| *e == ev)
+            .map(|(_, v)| *v)
+            .unwrap_or(-1.0);
+        let mut fb = self.event_value(m, t, y0, mode, h, ev);
+        let mut side = 0;
+        for _ in 0..100 {
+            if b - a <= EVENT_TIME_TOL_S {
+                break;
+            }
+            let mut c = if fb != fa {
+                b - fb * (b - a) / (fb - fa)
+            } else {
+                0.5 * (a + b)
+            };
+            if !(c > a && c < b) {
+                c = 0.5 * (a + b);
+            }
+            let fc = self.event_value(m, t, y0, mode, c, ev);
+            if fc >= 0.0 {
+                b = c;
+                fb = fc;
+                if side == 1 {
+                    fa *= 0.5;
+                }
+                side = 1;
+            } else {
+                a = c;
+                fa = fc;
+                if side == -1 {
+                    fb *= 0.5;
+                }
+                side = -1;
+            }
+        }
+        // The event state is taken at the right end, where the event has fired.
+        b
+    }
+
+    /// Switches the mode at an event.
+    fn apply(&mut self, m: &LumpedEquations, s: &mut State, ev: Event) {
+        let before = s.mode;
+        self.recent.rotate_left(1);
+        self.recent[self.recent.len() - 1] = Some((s.t_s, ev));
+        match ev {
+            Event::Engage => {
+                let v = s.velocity_m_s();
+                let dir: i8 = if v > 0.0 { 1 } else { -1 };
+                s.mode.clutch = Clutch::Engaged(dir);
+                if let Some(b) = m.brmc() {
+                    s.y[idx::FLYWHEEL_SPEED] = b.imposed_speed_rad_s(v);
+                }
+            }
+            Event::Release => {
+                s.mode.clutch = Clutch::Free;
+            }
+            Event::FlywheelStops => {
+                s.y[idx::FLYWHEEL_SPEED] = 0.0;
+            }
+            Event::VelocityZero => {
+                s.y[idx::VELOCITY] = 0.0;
+                s.mode.clutch = Clutch::Free;
+                let (net, threshold) = m.static_balance(s.t_s, &s.y);
+                if net.abs() <= threshold {
+                    s.mode.stuck = true;
+                    self.counters.sticks += 1;
+                }
+            }
+            Event::BreakAway => {
+                s.mode.stuck = false;
+            }
+        }
+        m.settle(s);
+        if before.clutch == Clutch::Free && matches!(s.mode.clutch, Clutch::Engaged(_)) {
+            self.counters.engagements += 1;
+        }
+        if !before.stuck && s.mode.stuck && ev != Event::VelocityZero {
+            self.counters.sticks += 1;
+        }
+    }
+}

@@ -1,0 +1,561 @@
+//! The equations of the lumped model: states, forces, derivative and stored energy in a
+//! given mode, and [`Lumped`], the model that owns its state and implements the
+//! [`Model`](crate::model::Model) contract.
+
+use super::integrator::Integrator;
+use crate::energy::Ledger;
+use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
+use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
+use crate::pose::JointValues;
+use crate::pto::{Brmc, PtoModel};
+use crate::setup::{self, Setup};
+use crate::signals::Sample;
+
+/// Result of the lumped module.
+pub type Result<T> = std::result::Result<T, ModelError>;
+
+/// Clutch mode of the BRMC.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Clutch {
+    /// Free-wheeling: the flywheel turns faster than the input imposes (or both rest).
+    Free,
+    /// Engaged on the up-stroke (+1) or the down-stroke (−1).
+    Engaged(i8),
+}
+
+/// The discrete part of the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Mode {
+    /// Clutch state.
+    pub clutch: Clutch,
+    /// Whether stiction holds the shaft.
+    pub stuck: bool,
+}
+
+/// Index of each continuous state.
+pub mod idx {
+    /// Displacement along the shaft l (m) from static equilibrium.
+    pub const POSITION: usize = 0;
+    /// l̇ (m/s).
+    pub const VELOCITY: usize = 1;
+    /// Flywheel speed θ̇ (rad/s), ≥ 0.
+    pub const FLYWHEEL_SPEED: usize = 2;
+    /// Flywheel angle θ (rad).
+    pub const FLYWHEEL_ANGLE: usize = 3;
+    /// ∫ F_exc·l̇ dt.
+    pub const W_EXCITATION: usize = 4;
+    /// ∫ T_u·θ̇ dt (or c·l̇² for the linear damper): generated energy.
+    pub const E_BRAKE: usize = 5;
+    /// ∫ −F_f·l̇ dt.
+    pub const E_FRICTION: usize = 6;
+    /// ∫ −F_rad·l̇ dt (radiated, without the added-mass term).
+    pub const E_RADIATED: usize = 7;
+    /// ∫ −F_drag·l̇ dt.
+    pub const E_DRAG: usize = 8;
+    /// ∫ R_u·θ̇² dt: the part of the brake energy that is the controlled load.
+    pub const E_LOAD: usize = 9;
+    /// ∫ F_control·l̇ dt: work of the extra force on the buoy (an actuator input).
+    pub const W_CONTROL: usize = 10;
+    /// First radiation state.
+    pub const RADIATION: usize = 11;
+}
+
+/// Forces and torques at one instant, for outputs and events.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Forces {
+    /// Excitation along the shaft.
+    pub excitation_n: f64,
+    /// Excitation in surge and heave.
+    pub excitation_dof_n: [f64; 2],
+    /// Radiation along the shaft (without the added-mass term).
+    pub radiation_n: f64,
+    /// Drag along the shaft.
+    pub drag_n: f64,
+    /// Buoyancy and weight along the shaft.
+    pub hydrostatic_n: f64,
+    /// Shaft friction.
+    pub friction_n: f64,
+    /// Force of the PTO load on the shaft (brake through the BRMC, or damper).
+    pub load_n: f64,
+    /// Brake torque.
+    pub brake_torque_n_m: f64,
+    /// Torque through the engaged clutch (0 when free).
+    pub clutch_torque_n_m: f64,
+    /// l̈.
+    pub acceleration_m_s2: f64,
+    /// The extra force on the buoy along the shaft (actuator input).
+    pub control_n: f64,
+}
+
+impl Forces {
+    /// Total PTO force on the shaft (load + friction), F_pto of (3.14).
+    pub fn pto_n(&self) -> f64 {
+        self.load_n + self.friction_n
+    }
+}
+
+/// The lumped model: the force element, the PTO, the frame tilt, the buoy mass.
+#[derive(Debug, Clone)]
+pub struct LumpedEquations {
+    /// Hydrodynamics of the buoy.
+    pub hydro: BuoyHydro,
+    /// PTO.
+    pub pto: PtoModel,
+    /// Buoy mass (with shaft and rack).
+    pub mass_kg: f64,
+    /// Frame tilt β from the vertical.
+    pub tilt_rad: f64,
+    /// An extra force on the buoy along the shaft (an actuator input; 0 when absent).
+    pub control_force_n: f64,
+    pub(crate) sin_b: f64,
+    pub(crate) cos_b: f64,
+    pub(crate) mass_eff_kg: f64,
+}
+
+/// Continuous and discrete state of a run.
+#[derive(Debug, Clone)]
+pub struct State {
+    /// Time.
+    pub t_s: f64,
+    /// Continuous states (see [`idx`]).
+    pub y: Vec<f64>,
+    /// Discrete mode.
+    pub mode: Mode,
+}
+
+impl State {
+    /// Shaft displacement.
+    pub fn position_m(&self) -> f64 {
+        self.y[idx::POSITION]
+    }
+    /// Shaft velocity.
+    pub fn velocity_m_s(&self) -> f64 {
+        self.y[idx::VELOCITY]
+    }
+    /// Flywheel speed.
+    pub fn flywheel_speed_rad_s(&self) -> f64 {
+        self.y[idx::FLYWHEEL_SPEED]
+    }
+    /// Flywheel angle.
+    pub fn flywheel_angle_rad(&self) -> f64 {
+        self.y[idx::FLYWHEEL_ANGLE]
+    }
+}
+
+impl LumpedEquations {
+    /// A model; errors if `dt_s` is too large for the fastest radiation pole.
+    pub fn new(hydro: BuoyHydro, pto: PtoModel, mass_kg: f64, tilt_rad: f64) -> Self {
+        let (sin_b, cos_b) = tilt_rad.sin_cos();
+        let a = hydro.added_mass_kg();
+        let mass_eff_kg = mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
+        Self {
+            hydro,
+            pto,
+            mass_kg,
+            tilt_rad,
+            control_force_n: 0.0,
+            sin_b,
+            cos_b,
+            mass_eff_kg,
+        }
+    }
+
+    /// Largest step RK4 stays stable at for the fastest radiation pole (|λ·dt| ≤ 2.5).
+    pub fn max_stable_dt_s(&self) -> f64 {
+        let p = self.hydro.fastest_pole_rad_s();
+        if p > 0.0 {
+            2.5 / p
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Checks a time step against [`Self::max_stable_dt_s`].
+    pub fn check_dt(&self, dt_s: f64) -> Result<()> {
+        let max = self.max_stable_dt_s();
+        if dt_s > max {
+            return Err(ModelError::StepTooLarge(format!(
+                "simulation.dt_s = {dt_s} s is too large for stability: the radiation memory's \
+                 fastest pole is {:.1} rad/s, so the step must be at most {max:.5} s",
+                self.hydro.fastest_pole_rad_s()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Mass along the shaft including the added mass carried as inertia.
+    pub fn effective_mass_kg(&self) -> f64 {
+        self.mass_eff_kg
+    }
+
+    /// Number of continuous states.
+    pub fn state_len(&self) -> usize {
+        idx::RADIATION + self.hydro.radiation_state_len()
+    }
+
+    /// The initial state at rest in equilibrium, displaced by `position_m` and moving at
+    /// `velocity_m_s` along the shaft.
+    pub fn initial_state(&self, position_m: f64, velocity_m_s: f64) -> State {
+        let mut y = vec![0.0; self.state_len()];
+        y[idx::POSITION] = position_m;
+        y[idx::VELOCITY] = velocity_m_s;
+        let mut s = State {
+            t_s: 0.0,
+            y,
+            mode: Mode {
+                clutch: Clutch::Free,
+                stuck: false,
+            },
+        };
+        self.settle(&mut s);
+        s
+    }
+
+    /// Heave and surge displacement of the buoy for shaft position l.
+    pub fn heave_surge_m(&self, position_m: f64) -> (f64, f64) {
+        (position_m * self.cos_b, position_m * self.sin_b)
+    }
+
+    pub(crate) fn brmc(&self) -> Option<&Brmc> {
+        match &self.pto {
+            PtoModel::Brmc(b) => Some(b),
+            _ => None,
+        }
+    }
+
+    /// Forces acting on the shaft other than the PTO, at time t with state y.
+    pub(crate) fn external(&self, t_s: f64, y: &[f64], f: &mut Forces) {
+        let v = y[idx::VELOCITY];
+        let vel = [v * self.sin_b, v * self.cos_b];
+        let exc = self.hydro.excitation_n(t_s);
+        let rad = self.hydro.radiation_n(&y[idx::RADIATION..], vel);
+        let drag = self.hydro.drag_n(vel);
+        let z = y[idx::POSITION] * self.cos_b;
+        f.excitation_dof_n = exc;
+        f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
+        f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
+        f.drag_n = drag[SURGE] * self.sin_b + drag[HEAVE] * self.cos_b;
+        f.hydrostatic_n = self.hydro.buoyancy_net_n(z) * self.cos_b;
+        f.control_n = self.control_force_n;
+    }
+
+    pub(crate) fn external_sum(f: &Forces) -> f64 {
+        let passive = f.excitation_n + f.radiation_n + f.drag_n + f.hydrostatic_n;
+        if f.control_n != 0.0 {
+            passive + f.control_n
+        } else {
+            passive
+        }
+    }
+
+    /// Evaluates forces and the state derivative in a given mode.
+    pub fn derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
+        let mut f = Forces::default();
+        self.external(t_s, y, &mut f);
+        let v = y[idx::VELOCITY];
+        let mut w_fly = y[idx::FLYWHEEL_SPEED].max(0.0);
+        let f_ext = Self::external_sum(&f);
+        let mut load_power = 0.0;
+        let mut load_only_power = 0.0;
+        let mut accel: f64;
+        let mut w_dot = 0.0;
+        match &self.pto {
+            PtoModel::None => {
+                accel = f_ext / self.mass_eff_kg;
+            }
+            PtoModel::LinearDamper { damping_n_s_m } => {
+                f.load_n = -damping_n_s_m * v;
+                accel = (f_ext + f.load_n) / self.mass_eff_kg;
+                load_power = damping_n_s_m * v * v;
+                load_only_power = load_power;
+            }
+            PtoModel::Brmc(b) => {
+                let r = b.ratio_rad_per_m();
+                if !mode.stuck {
+                    f.friction_n = b.friction.sliding_force_n(v);
+                }
+                match mode.clutch {
+                    Clutch::Engaged(s) => {
+                        let s = f64::from(s);
+                        w_fly = (r * s * v).max(0.0);
+                        let tu = b.brake.torque_n_m(w_fly);
+                        f.brake_torque_n_m = tu;
+                        f.load_n = -s * r * tu;
+                        let m = self.mass_eff_kg + b.reflected_inertia_kg();
+                        accel = if mode.stuck {
+                            0.0
+                        } else {
+                            (f_ext + f.friction_n + f.load_n) / m
+                        };
+                        w_dot = r * s * accel;
+                        f.clutch_torque_n_m = b.flywheel_inertia_kg_m2 * w_dot + tu;
+                        load_power = tu * w_fly;
+                        load_only_power = b.brake.load_torque_n_m(w_fly) * w_fly;
+                    }
+                    Clutch::Free => {
+                        let tu = b.brake.torque_n_m(w_fly);
+                        f.brake_torque_n_m = tu;
+                        w_dot = if w_fly > 0.0 {
+                            -tu / b.flywheel_inertia_kg_m2
+                        } else {
+                            0.0
+                        };
+                        accel = if mode.stuck {
+                            0.0
+                        } else {
+                            (f_ext + f.friction_n) / self.mass_eff_kg
+                        };
+                        load_power = tu * w_fly;
+                        load_only_power = b.brake.load_torque_n_m(w_fly) * w_fly;
+                    }
+                }
+            }
+        }
+        if mode.stuck {
+            accel = 0.0;
+        }
+        f.acceleration_m_s2 = accel;
+        dy[idx::POSITION] = if mode.stuck { 0.0 } else { v };
+        dy[idx::VELOCITY] = accel;
+        dy[idx::FLYWHEEL_SPEED] = w_dot;
+        dy[idx::FLYWHEEL_ANGLE] = w_fly;
+        dy[idx::W_EXCITATION] = f.excitation_n * v;
+        dy[idx::E_BRAKE] = load_power;
+        dy[idx::E_FRICTION] = -f.friction_n * v;
+        dy[idx::E_RADIATED] = -f.radiation_n * v;
+        dy[idx::E_DRAG] = -f.drag_n * v;
+        dy[idx::E_LOAD] = load_only_power;
+        dy[idx::W_CONTROL] = f.control_n * v;
+        let vel = [v * self.sin_b, v * self.cos_b];
+        self.hydro
+            .radiation_derivative(&y[idx::RADIATION..], vel, &mut dy[idx::RADIATION..]);
+        f
+    }
+
+    /// Mechanical energy stored in the buoy, flywheel and hydrostatic spring.
+    pub fn stored_energy_j(&self, s: &State) -> f64 {
+        let v = s.velocity_m_s();
+        let mut e = 0.5 * self.mass_eff_kg * v * v
+            + self.hydro.potential_energy_j(s.position_m() * self.cos_b);
+        if let Some(b) = self.brmc() {
+            let w = s.flywheel_speed_rad_s();
+            e += 0.5 * b.flywheel_inertia_kg_m2 * w * w;
+        }
+        e
+    }
+}
+
+/// The lumped model of a scenario with its state: what the driver steps.
+#[derive(Debug, Clone)]
+pub struct Lumped {
+    /// The equations.
+    pub equations: LumpedEquations,
+    /// The state.
+    pub state: State,
+    integrator: Integrator,
+    dt_s: f64,
+    steps: u64,
+    /// Work done by changing the flywheel inertia (booked as control work).
+    inertia_work_j: f64,
+    /// Pinion radius and gear ratio of the mechanism's kinematics (the joint signals),
+    /// whether or not the PTO takes part.
+    kinematics: (f64, f64),
+}
+
+impl Lumped {
+    /// The lumped model of a prepared scenario, at rest in equilibrium displaced by the
+    /// scenario's initial position and velocity.
+    pub fn new(setup: &Setup) -> Result<Self> {
+        let scn = &setup.scenario;
+        let equations = LumpedEquations::new(
+            setup.hydro.clone(),
+            setup::pto_model(scn),
+            scn.buoy.mass_kg,
+            scn.frame.tilt_deg.to_radians(),
+        );
+        let dt_s = scn.simulation.dt_s;
+        equations.check_dt(dt_s)?;
+        let integrator = Integrator::new(&equations);
+        let state =
+            equations.initial_state(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
+        Ok(Self {
+            equations,
+            state,
+            integrator,
+            dt_s,
+            steps: 0,
+            inertia_work_j: 0.0,
+            kinematics: (scn.pto.pinion_radius_m, scn.pto.gear_ratio),
+        })
+    }
+
+    /// A changed flywheel inertia at constant angular momentum of what turns with it: the
+    /// free flywheel alone, or, engaged, buoy and flywheel together through the clutch.
+    /// Returns the change of kinetic energy (the actuator's work).
+    fn change_inertia(&mut self, inertia_kg_m2: f64) -> f64 {
+        let e0 = self.equations.stored_energy_j(&self.state);
+        let PtoModel::Brmc(b) = &mut self.equations.pto else {
+            return 0.0;
+        };
+        let old = *b;
+        b.flywheel_inertia_kg_m2 = inertia_kg_m2;
+        let y = &mut self.state.y;
+        match self.state.mode.clutch {
+            Clutch::Free => {
+                y[idx::FLYWHEEL_SPEED] *= old.flywheel_inertia_kg_m2 / inertia_kg_m2;
+            }
+            Clutch::Engaged(d) => {
+                let m = self.equations.mass_eff_kg;
+                let v = y[idx::VELOCITY] * (m + old.reflected_inertia_kg())
+                    / (m + b.reflected_inertia_kg());
+                y[idx::VELOCITY] = v;
+                y[idx::FLYWHEEL_SPEED] = (b.ratio_rad_per_m() * f64::from(d) * v).max(0.0);
+            }
+        }
+        self.equations.stored_energy_j(&self.state) - e0
+    }
+}
+
+impl Model for Lumped {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Lumped
+    }
+
+    fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    fn time_s(&self) -> f64 {
+        self.state.t_s
+    }
+
+    fn step(&mut self) -> Result<StepReport> {
+        let before = self.integrator.counters.events;
+        self.integrator
+            .step(&self.equations, &mut self.state, self.dt_s)?;
+        self.steps += 1;
+        // Keep the clock on the grid.
+        self.state.t_s = self.steps as f64 * self.dt_s;
+        Ok(StepReport {
+            events: self.integrator.counters.events - before,
+        })
+    }
+
+    fn sample(&mut self) -> Sample {
+        let (m, state) = (&self.equations, &self.state);
+        let mut dy = vec![0.0; state.y.len()];
+        let f = m.derivative(state.t_s, &state.y, state.mode, &mut dy);
+        let (heave, surge) = m.heave_surge_m(state.position_m());
+        let (input, dir) = match &m.pto {
+            PtoModel::Brmc(b) => (
+                b.imposed_speed_rad_s(state.velocity_m_s()),
+                match state.mode.clutch {
+                    Clutch::Engaged(d) => d,
+                    Clutch::Free => 0,
+                },
+            ),
+            _ => (0.0, 0),
+        };
+        let (r_p, k_g) = self.kinematics;
+        let mut s = Sample {
+            time_s: state.t_s,
+            wave_elevation_m: m.hydro.wave().elevation_m(0.0, state.t_s),
+            buoy_position_m: state.position_m(),
+            buoy_velocity_m_s: state.velocity_m_s(),
+            flywheel_speed_rad_s: state.flywheel_speed_rad_s(),
+            input_speed_rad_s: input,
+            clutch_engaged: u8::from(dir != 0),
+            clutch_direction: dir,
+            brake_torque_n_m: f.brake_torque_n_m,
+            pto_force_n: f.pto_n(),
+            excitation_force_n: f.excitation_n,
+            radiation_force_n: f.radiation_n,
+            generated_power_w: dy[idx::E_BRAKE],
+            hydrostatic_force_n: f.hydrostatic_n,
+            drag_force_n: f.drag_n,
+            friction_force_n: f.friction_n,
+            clutch_torque_n_m: f.clutch_torque_n_m,
+            flywheel_angle_rad: state.flywheel_angle_rad(),
+            shaft_stuck: u8::from(state.mode.stuck),
+            heave_m: heave,
+            surge_m: surge,
+            generated_energy_j: state.y[idx::E_BRAKE],
+            ..Sample::default()
+        };
+        s.set_joints(&JointValues::rigid(
+            m.tilt_rad,
+            state.position_m(),
+            state.flywheel_angle_rad(),
+            r_p,
+            k_g,
+        ));
+        s
+    }
+
+    fn ledger(&mut self) -> Ledger {
+        let y = &self.state.y;
+        Ledger {
+            time_s: self.state.t_s,
+            excitation_j: y[idx::W_EXCITATION],
+            brake_j: y[idx::E_BRAKE],
+            load_j: y[idx::E_LOAD],
+            friction_j: y[idx::E_FRICTION],
+            radiated_j: y[idx::E_RADIATED],
+            drag_j: y[idx::E_DRAG],
+            coupling_j: 0.0,
+            control_j: y[idx::W_CONTROL] + self.inertia_work_j,
+            stored_j: self.equations.stored_energy_j(&self.state),
+            flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],
+        }
+    }
+
+    fn counters(&self) -> Counters {
+        self.integrator.counters
+    }
+
+    fn shaft_position_m(&self) -> f64 {
+        self.state.position_m()
+    }
+
+    fn clutch_engaged(&self) -> bool {
+        matches!(self.state.mode.clutch, Clutch::Engaged(_))
+    }
+
+    fn declared_actuators(&self) -> ActuatorSet {
+        let brmc = matches!(self.equations.pto, PtoModel::Brmc(_));
+        ActuatorSet {
+            load_coefficient: brmc,
+            flywheel_inertia: brmc,
+            buoy_force: true,
+        }
+    }
+
+    fn actuators(&self) -> Actuators {
+        let (load, inertia) = match &self.equations.pto {
+            PtoModel::Brmc(b) => (
+                b.brake.load_coefficient_n_m_s_rad,
+                b.flywheel_inertia_kg_m2,
+            ),
+            _ => (0.0, 0.0),
+        };
+        Actuators {
+            load_coefficient_n_m_s_rad: load,
+            flywheel_inertia_kg_m2: inertia,
+            buoy_force_n: self.equations.control_force_n,
+        }
+    }
+
+    fn set_actuators(&mut self, next: &Actuators) -> Result<()> {
+        let now = self.actuators();
+        now.check_change(next)?;
+        if let PtoModel::Brmc(b) = &mut self.equations.pto {
+            b.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
+        }
+        if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
+            self.inertia_work_j += self.change_inertia(next.flywheel_inertia_kg_m2);
+        }
+        self.equations.control_force_n = next.buoy_force_n;
+        self.equations.settle(&mut self.state);
+        Ok(())
+    }
+}

@@ -1,0 +1,251 @@
+//! The model contract. A model is "how the mechanism between buoy and brake is
+//! represented"; the driver ([`crate::run::drive`]) owns the loop, as with Rapier's
+//! pipeline or diffsol's solvers: it asks the model to advance one fixed step, reads its
+//! time, its current [`Sample`] and its energy [`Ledger`], and between steps lets the
+//! [`Hooks`] (controllers) write the actuator inputs the model declares.
+
+use std::fmt;
+use std::str::FromStr;
+
+use crate::energy::Ledger;
+use crate::scenario::ScenarioError;
+use crate::signals::{MechanismState, Sample};
+
+/// Which model represents the mechanism.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ModelKind {
+    /// The study's lumped hybrid model (MODEL.md §2).
+    Lumped,
+    /// The mechanism as rigid bodies in Rapier, with compliant meshes and clutches.
+    Multibody,
+}
+
+impl ModelKind {
+    /// Every model, in a stable order.
+    pub const ALL: [ModelKind; 2] = [ModelKind::Lumped, ModelKind::Multibody];
+
+    /// The model's name as the command line and the outputs spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            ModelKind::Lumped => "lumped",
+            ModelKind::Multibody => "multibody",
+        }
+    }
+}
+
+impl fmt::Display for ModelKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for ModelKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ModelKind::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| {
+                let known: Vec<&str> = ModelKind::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown model {s:?}: expected one of {}", known.join(", "))
+            })
+    }
+}
+
+/// Why a model could not be built or could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The state blew up.
+    #[error(
+        "the simulation went unstable at t = {time_s:.4} s ({what}); reduce simulation.dt_s \
+         (now {dt_s} s) or check the scenario's parameters"
+    )]
+    Unstable {
+        /// When.
+        time_s: f64,
+        /// What diverged.
+        what: String,
+        /// The step that was used.
+        dt_s: f64,
+    },
+    /// The step is too large for the integrator.
+    #[error("{0}")]
+    StepTooLarge(String),
+    /// The mechanism description or a model parameter is wrong.
+    #[error("{0}")]
+    Mechanism(String),
+    /// A hook wrote an actuator input the model does not have, or an impossible value.
+    #[error("{0}")]
+    Actuator(String),
+    /// The scenario does not fit the model.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+}
+
+impl ModelError {
+    /// Whether the error is the user's input (exit code 2) rather than a failed run.
+    pub fn is_bad_input(&self) -> bool {
+        !matches!(self, ModelError::Unstable { .. })
+    }
+}
+
+/// What happened in one step.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepReport {
+    /// Mode-switch events in the step (located events of the lumped model; clutch
+    /// engagements and releases, mesh impacts and stiction onsets of the multibody one).
+    pub events: u64,
+}
+
+/// Running counts of a model since t = 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Counters {
+    /// Fixed steps taken.
+    pub steps: u64,
+    /// Mode-switch events.
+    pub events: u64,
+    /// Clutch engagements.
+    pub engagements: u64,
+    /// Times the shaft stuck.
+    pub sticks: u64,
+    /// Mesh impacts (teeth closing after separating across the backlash).
+    pub impacts: u64,
+}
+
+/// Actuator inputs: what a controller may change between steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Actuators {
+    /// R_u of the brake law (3.16).
+    pub load_coefficient_n_m_s_rad: f64,
+    /// Flywheel inertia on the output shaft.
+    pub flywheel_inertia_kg_m2: f64,
+    /// An extra force on the buoy along the shaft (an actuator between frame and shaft).
+    pub buoy_force_n: f64,
+}
+
+impl Actuators {
+    /// Actuator values a model can take: finite, a non-negative load, a positive inertia
+    /// (checked where they change from `self`).
+    pub fn check_change(&self, a: &Actuators) -> Result<(), ModelError> {
+        if !(a.load_coefficient_n_m_s_rad.is_finite() && a.load_coefficient_n_m_s_rad >= 0.0) {
+            return Err(ModelError::Actuator(format!(
+                "load coefficient must be finite and ≥ 0 N·m·s/rad, got {}",
+                a.load_coefficient_n_m_s_rad
+            )));
+        }
+        let inertia_changed = a.flywheel_inertia_kg_m2 != self.flywheel_inertia_kg_m2;
+        if inertia_changed && !(a.flywheel_inertia_kg_m2.is_finite() && a.flywheel_inertia_kg_m2 > 0.0)
+        {
+            return Err(ModelError::Actuator(format!(
+                "flywheel inertia must be finite and > 0 kg·m², got {}",
+                a.flywheel_inertia_kg_m2
+            )));
+        }
+        if !a.buoy_force_n.is_finite() {
+            return Err(ModelError::Actuator(format!(
+                "the force on the buoy must be finite, got {} N",
+                a.buoy_force_n
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Which actuator inputs a model has.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ActuatorSet {
+    /// The brake's load coefficient.
+    pub load_coefficient: bool,
+    /// The flywheel inertia.
+    pub flywheel_inertia: bool,
+    /// An extra force on the buoy.
+    pub buoy_force: bool,
+}
+
+impl ActuatorSet {
+    /// Names the first input that `next` changes from `now` but the set does not have.
+    pub fn undeclared_change(&self, now: &Actuators, next: &Actuators) -> Option<&'static str> {
+        if !self.load_coefficient
+            && next.load_coefficient_n_m_s_rad != now.load_coefficient_n_m_s_rad
+        {
+            return Some("load_coefficient_n_m_s_rad");
+        }
+        if !self.flywheel_inertia && next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
+            return Some("flywheel_inertia_kg_m2");
+        }
+        if !self.buoy_force && next.buoy_force_n != now.buoy_force_n {
+            return Some("buoy_force_n");
+        }
+        None
+    }
+}
+
+/// The contract every model implements. The caller owns the loop.
+pub trait Model {
+    /// Which model this is.
+    fn kind(&self) -> ModelKind;
+    /// The fixed step the model advances by.
+    fn dt_s(&self) -> f64;
+    /// The model's clock (steps × dt, on the grid).
+    fn time_s(&self) -> f64;
+    /// Advances one step; `Err` when the state went unstable (the error names the step).
+    fn step(&mut self) -> Result<StepReport, ModelError>;
+    /// The output sample at the current time.
+    fn sample(&mut self) -> Sample;
+    /// Cumulative work of every force element and loss, and the stored energy, now.
+    fn ledger(&mut self) -> Ledger;
+    /// Running counts since t = 0.
+    fn counters(&self) -> Counters;
+    /// Shaft displacement now (the window's amplitude is taken from it).
+    fn shaft_position_m(&self) -> f64;
+    /// Whether a clutch is engaged now.
+    fn clutch_engaged(&self) -> bool;
+    /// The mechanism's internal forces now (models that have them).
+    fn mechanism_state(&self) -> Option<MechanismState> {
+        None
+    }
+    /// The actuator inputs the model has.
+    fn declared_actuators(&self) -> ActuatorSet;
+    /// The actuator inputs now.
+    fn actuators(&self) -> Actuators;
+    /// Sets actuator inputs (only those the model declares may differ from
+    /// [`Model::actuators`]; the driver checks). Work an actuator does on the mechanism
+    /// is booked in the ledger's control work.
+    fn set_actuators(&mut self, next: &Actuators) -> Result<(), ModelError>;
+}
+
+/// Called by the driver between steps: read the latest sample, write the actuator
+/// inputs. The defaults do nothing.
+pub trait Hooks {
+    /// Before the step that starts at `time_s`. `sample` is the latest output sample
+    /// (or, when [`Hooks::samples_every_step`] is true, the sample at `time_s`).
+    fn before_step(&mut self, _time_s: f64, _sample: &Sample, _actuators: &mut Actuators) {}
+    /// Whether [`Hooks::before_step`] needs a fresh sample at every step (costs a sample
+    /// evaluation per step); otherwise it sees the latest output sample.
+    fn samples_every_step(&self) -> bool {
+        false
+    }
+}
+
+/// Hooks that do nothing: the passive rig.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoHooks;
+impl Hooks for NoHooks {}
+
+/// A load coefficient that steps to a new value at a given time (a scheduled change of
+/// the brake's set point).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoadStep {
+    /// When the load changes.
+    pub at_s: f64,
+    /// R_u from then on.
+    pub load_coefficient_n_m_s_rad: f64,
+}
+
+impl Hooks for LoadStep {
+    fn before_step(&mut self, time_s: f64, _sample: &Sample, actuators: &mut Actuators) {
+        if time_s >= self.at_s {
+            actuators.load_coefficient_n_m_s_rad = self.load_coefficient_n_m_s_rad;
+        }
+    }
+}

@@ -1,0 +1,453 @@
+//! Building the multibody model: URDF links and joints as Rapier bodies and joints, the
+//! output-side inertias made consistent with the lumped model's, the couplings, the
+//! initial state; and the model of a prepared scenario ([`build`]).
+
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
+use rapier3d_f64::math::{Pose, Vector};
+use rapier3d_f64::prelude::{
+    GenericJointBuilder, JointAxesMask, MassProperties, PhysicsWorld, PrismaticJointBuilder,
+    RevoluteJointBuilder, RigidBodyBuilder, RigidBodyHandle,
+};
+
+use super::coupling;
+use super::radiation::memories;
+use super::{
+    iso_of, n3, pose_of, v, CouplingParams, Energies, MultibodyError, MultibodyModel, Result,
+    TiltProfile, GEAR_JOINTS, GEAR_LINKS, L, NQ,
+};
+use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
+use crate::mechanism::{default_urdf, Joint, Link, Mechanism, MechanismError};
+use crate::model::ModelError;
+use crate::pto::{Brmc, PtoModel};
+use crate::setup::{self, Setup};
+use crate::signals::MechanismState;
+
+fn mass_props(link: &Link) -> MassProperties {
+    let i = link.inertia_kg_m2;
+    MassProperties::with_inertia_matrix(
+        v(&link.com_m),
+        link.mass_kg,
+        rapier3d_f64::math::Matrix::from_cols_array(&[
+            i[(0, 0)],
+            i[(1, 0)],
+            i[(2, 0)],
+            i[(0, 1)],
+            i[(1, 1)],
+            i[(2, 1)],
+            i[(0, 2)],
+            i[(1, 2)],
+            i[(2, 2)],
+        ]),
+    )
+}
+
+
+fn link_of(m: &Mechanism, n: &str) -> Result<Link> {
+    m.link(n).cloned().ok_or_else(|| {
+        MultibodyError::Mechanism(MechanismError::Element {
+            path: m.source.clone(),
+            element: format!("link {n}"),
+            message: "missing".into(),
+        })
+    })
+}
+
+fn joint_of(m: &Mechanism, n: &str) -> Result<Joint> {
+    m.joint(n).cloned().ok_or_else(|| {
+        MultibodyError::Mechanism(MechanismError::Element {
+            path: m.source.clone(),
+            element: format!("joint {n}"),
+            message: "missing".into(),
+        })
+    })
+}
+impl MultibodyModel {
+    /// Builds the model. `mechanism` must already be adapted to the scenario
+    /// ([`Mechanism::adapt`]); `mass_kg` is the buoy's (the hydrostatic weight).
+    pub fn new(
+        mut mechanism: Mechanism,
+        hydro: BuoyHydro,
+        brmc: Brmc,
+        mass_kg: f64,
+        tilt: TiltProfile,
+        params: CouplingParams,
+    ) -> Result<Self> {
+        if params.backlash_m.is_nan() || params.backlash_m < 0.0 {
+            return Err(MultibodyError::Parameter(format!(
+                "pto.backlash_m must be ≥ 0, found {} m",
+                params.backlash_m
+            )));
+        }
+        let r_p = brmc.pinion_radius_m;
+        let k_g = brmc.gear_ratio;
+        let r_d = params.drive_gear_radius_m;
+        let r_n = r_d / k_g;
+        let beta0 = tilt.at(0.0);
+        let buoy_body_mass = adapt_inertias(&mut mechanism, &hydro, &brmc, mass_kg, beta0)?;
+
+        let fk = mechanism.forward_kinematics(|j| if j == "tilt" { beta0 } else { 0.0 });
+        let world_of = |name: &str| {
+            fk.iter()
+                .find(|(n, ..)| n == name)
+                .map(|(.., w)| *w)
+                .unwrap_or_else(Isometry3::identity)
+        };
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = params.dt_s;
+        world.integration_parameters.num_solver_iterations = params.solver_iterations;
+        let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
+
+        // Frame on the tilt joint.
+        let frame_link = link_of(&mechanism, "tilt_frame")?;
+        let tilt_j = joint_of(&mechanism, "tilt")?;
+        let frame_world = world_of("tilt_frame");
+        // A constant tilt holds the frame exactly (a fixed body); a profile drives it with a
+        // position servo on the tilt joint, whose impulse is the actuator's effort.
+        let constant_tilt = tilt.start_rad == tilt.end_rad || tilt.ramp_end_s <= tilt.ramp_start_s;
+        let frame_builder = if constant_tilt {
+            RigidBodyBuilder::fixed()
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let frame = world.bodies.insert(
+            frame_builder
+                .pose(pose_of(&frame_world))
+                .additional_mass_properties(mass_props(&frame_link))
+                .can_sleep(false)
+                .build(),
+        );
+        let (ks, cs) = params.tilt_servo;
+        let tilt_axis = v(&tilt_j.axis.into_inner());
+        let tilt_builder = RevoluteJointBuilder::new(tilt_axis)
+            .local_anchor1(v(&tilt_j.parent_from_joint.translation.vector))
+            .local_anchor2(Vector::ZERO)
+            .motor_position(beta0, ks, cs)
+            .motor_max_force(1e9);
+        let tilt_joint = (!constant_tilt).then(|| {
+            world
+                .impulse_joints
+                .insert(ground, frame, tilt_builder, true)
+        });
+
+        // Buoy on the prismatic shaft joint.
+        let mut buoy_link = link_of(&mechanism, "buoy")?;
+        let shaft_j = joint_of(&mechanism, "shaft")?;
+        let inertia_scale = buoy_body_mass / buoy_link.mass_kg;
+        buoy_link.mass_kg = buoy_body_mass;
+        buoy_link.inertia_kg_m2 *= inertia_scale;
+        let buoy = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(pose_of(&world_of("buoy")))
+                .additional_mass_properties(mass_props(&buoy_link))
+                .can_sleep(false)
+                .build(),
+        );
+        let axis = v(&(shaft_j.parent_from_joint.rotation * shaft_j.axis.into_inner()));
+        let prism = PrismaticJointBuilder::new(axis)
+            .local_anchor1(v(&shaft_j.parent_from_joint.translation.vector))
+            .local_anchor2(Vector::ZERO);
+        world.impulse_joints.insert(frame, buoy, prism, true);
+
+        // Gears. The output shaft carries the flywheel and brake rotor (fixed joints).
+        let (gears, gear_inertia, fixed_offsets) =
+            insert_gears(&mut world, frame, ground, &mechanism, &world_of)?;
+        let mut inertia = [0.0; NQ];
+        inertia[L] = buoy_body_mass;
+        inertia[1..].copy_from_slice(&gear_inertia);
+        // The output joint turns about −y: its coordinate θ is the angle about that axis.
+        let weights = {
+            let mut w = vec![(frame, frame_link.mass_kg)];
+            for (k, ln) in GEAR_LINKS.iter().enumerate() {
+                let m = mechanism.link(ln).map(|l| l.mass_kg).unwrap_or(0.0);
+                w.push((gears[k], m));
+            }
+            w
+        };
+        let couplings = coupling::mechanism_couplings(&params, r_p, r_d, r_n);
+        let r_sphere = shaft_j.parent_from_joint.translation.vector.z;
+        let frame_pivot_z_m = tilt_j.parent_from_joint.translation.vector.z;
+        let memory = memories(&hydro, params.dt_s);
+        let rotations_prev = [UnitQuaternion::identity(); 5];
+        let mut model = Self {
+            world,
+            frame,
+            buoy,
+            gears,
+            tilt_joint,
+            hydro,
+            brmc,
+            params,
+            tilt,
+            memory,
+            mass_kg,
+            sphere_rest_z_m: frame_pivot_z_m + r_sphere,
+            couplings,
+            q: [0.0; NQ],
+            inertia,
+            rotations_prev,
+            t_s: 0.0,
+            energies: Energies::default(),
+            last: MechanismState {
+                tilt_rad: beta0,
+                ..Default::default()
+            },
+            impacts: 0,
+            open: [false; 4],
+            weights,
+            frame_pivot_z_m,
+            mechanism,
+            fixed_offsets,
+            steps: 0,
+            counters: Default::default(),
+            sprag_engaged: [false; 2],
+            stuck: false,
+            net_shaft_force_n: 0.0,
+            control_force_n: 0.0,
+            end_state: ([0.0; NQ], [0.0; NQ]),
+        };
+        // A step of zero length makes Rapier compute the bodies' mass properties and
+        // world centres of mass before anything reads them.
+        model.world.integration_parameters.dt = 0.0;
+        model.world.step();
+        model.world.integration_parameters.dt = model.params.dt_s;
+        model.rotations_prev = model.relative_rotations();
+        model.end_state = model.peek_coordinates();
+        Ok(model)
+    }
+
+    pub(super) fn relative_rotations(&self) -> [UnitQuaternion<f64>; 5] {
+        let f = iso_of(self.world.bodies[self.frame].position());
+        let mut out = [UnitQuaternion::identity(); 5];
+        for (k, h) in self.gears.iter().enumerate() {
+            let b = iso_of(self.world.bodies[*h].position());
+            out[k] = f.rotation.inverse() * b.rotation;
+        }
+        out
+    }
+
+    /// Sets the buoy's initial displacement and velocity along the shaft.
+    pub fn set_initial(&mut self, position_m: f64, velocity_m_s: f64) {
+        let f = iso_of(self.world.bodies[self.frame].position());
+        let e = f.rotation * Vector3::z();
+        if let Some(b) = self.world.bodies.get_mut(self.buoy) {
+            let p = n3(b.translation()) + e * position_m;
+            let rot = *b.rotation();
+            b.set_position(Pose::from_parts(v(&p), rot), true);
+            b.set_linvel(v(&(e * velocity_m_s)), true);
+        }
+        let r_p = self.brmc.pinion_radius_m;
+        // Pinions follow the rack kinematically at the start.
+        for (k, sign) in [(0usize, 1.0), (1, -1.0)] {
+            let phi = sign * position_m / r_p;
+            let w = sign * velocity_m_s / r_p;
+            let fpose = iso_of(self.world.bodies[self.frame].position());
+            if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
+                let cur = iso_of(b.position());
+                let rot = fpose.rotation * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), phi);
+                let p = Isometry3::from_parts(cur.translation, rot);
+                b.set_position(pose_of(&p), true);
+                b.set_angvel(v(&(fpose.rotation * Vector3::y() * w)), true);
+            }
+            self.q[k + 1] = phi;
+        }
+        self.q[L] = position_m;
+        self.rotations_prev = self.relative_rotations();
+        // The clutches start free: their springs rest at the initial relative angles.
+        let q = self.q;
+        for c in self.couplings.iter_mut().filter(|c| c.one_way) {
+            c.rest = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0];
+        }
+        self.end_state = self.peek_coordinates();
+    }
+}
+
+/// Inserts the pinions, drive gears and the output shaft (merged with the flywheel and
+/// brake rotor it carries) on revolute joints to the frame. Returns their bodies, their
+/// inertias about their axes, and the flywheel's and brake rotor's offsets on the
+/// output shaft.
+#[allow(clippy::type_complexity)]
+fn insert_gears(
+    world: &mut PhysicsWorld,
+    frame: RigidBodyHandle,
+    ground: RigidBodyHandle,
+    mechanism: &Mechanism,
+    world_of: &dyn Fn(&str) -> Isometry3<f64>,
+) -> Result<([RigidBodyHandle; 5], [f64; 5], [Isometry3<f64>; 2])> {
+    let mut gears = [ground; 5];
+    let mut inertia = [0.0; 5];
+    let mut fixed_offsets = [Isometry3::identity(); 2];
+    for (k, (ln, jn)) in GEAR_LINKS.iter().zip(GEAR_JOINTS).enumerate() {
+        let mut l = link_of(mechanism, ln)?;
+        let j = joint_of(mechanism, jn)?;
+        if *ln == "output_shaft" {
+            // Merge the fixed children into one body.
+            let mut total_m = l.mass_kg;
+            let mut mom = l.com_m * l.mass_kg;
+            let mut parts = vec![(l.mass_kg, l.com_m, l.inertia_kg_m2)];
+            for (i, (child, cj)) in [
+                ("flywheel", "flywheel_joint"),
+                ("brake_rotor", "brake_joint"),
+            ]
+            .iter()
+            .enumerate()
+            {
+                let c = link_of(mechanism, child)?;
+                let fj = joint_of(mechanism, cj)?;
+                fixed_offsets[i] = fj.parent_from_joint;
+                let com = fj.parent_from_joint * nalgebra::Point3::from(c.com_m);
+                let rot = fj.parent_from_joint.rotation.to_rotation_matrix();
+                let ic = rot.matrix() * c.inertia_kg_m2 * rot.matrix().transpose();
+                total_m += c.mass_kg;
+                mom += com.coords * c.mass_kg;
+                parts.push((c.mass_kg, com.coords, ic));
+            }
+            let com = mom / total_m;
+            let mut itot = nalgebra::Matrix3::zeros();
+            for (m, c, i) in parts {
+                let d = c - com;
+                itot += i + m * (nalgebra::Matrix3::identity() * d.dot(&d) - d * d.transpose());
+            }
+            l.mass_kg = total_m;
+            l.com_m = com;
+            l.inertia_kg_m2 = itot;
+        }
+        let axis_local = j.parent_from_joint.rotation * j.axis.into_inner();
+        // Inertia about the joint axis (through the anchor).
+        let d = l.com_m - l.com_m.dot(&j.axis) * j.axis.into_inner();
+        inertia[k] = (j.axis.transpose() * l.inertia_kg_m2 * j.axis.into_inner())[(0, 0)]
+            + l.mass_kg * d.norm_squared();
+        let body = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(pose_of(&world_of(ln)))
+                .additional_mass_properties(mass_props(&l))
+                .can_sleep(false)
+                .build(),
+        );
+        // The joint axis: in the frame's coordinates, and the URDF axis in the body's.
+        let rev = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_axis1(v(&axis_local))
+            .local_axis2(v(&j.axis.into_inner()))
+            .local_anchor1(v(&j.parent_from_joint.translation.vector))
+            .local_anchor2(Vector::ZERO);
+        world.impulse_joints.insert(frame, body, rev, true);
+        gears[k] = body;
+    }
+    Ok((gears, inertia, fixed_offsets))
+}
+
+/// Makes the output-side inertia consistent with the lumped I_fl (the flywheel carries
+/// what the output shaft, brake rotor and both drive gears, through k_g, do not) and
+/// returns the buoy body's mass: the buoy's, less the pinions' equivalent mass (they turn
+/// with the rack and are part of the lumped model's M_b), plus the added mass along the
+/// shaft at the initial tilt `beta0`.
+fn adapt_inertias(
+    mechanism: &mut Mechanism,
+    hydro: &BuoyHydro,
+    brmc: &Brmc,
+    mass_kg: f64,
+    beta0: f64,
+) -> Result<f64> {
+    let (r_p, k_g) = (brmc.pinion_radius_m, brmc.gear_ratio);
+        let link_iyy =
+        |m: &Mechanism, n: &str| m.link(n).map(|l| l.inertia_kg_m2[(1, 1)]).unwrap_or(0.0);
+    let others = link_iyy(mechanism, "output_shaft")
+        + link_iyy(mechanism, "brake_rotor")
+        + 2.0 * link_iyy(mechanism, "drive_gear_up") / (k_g * k_g);
+    let fly_iyy = brmc.flywheel_inertia_kg_m2 - others;
+    if fly_iyy <= 0.0 {
+        return Err(MultibodyError::Parameter(format!(
+            "pto.flywheel_inertia_kg_m2 = {} kg·m² is less than the inertia of the output \
+             shaft, brake rotor and drive gears ({others:.5} kg·m²) in {}",
+            brmc.flywheel_inertia_kg_m2,
+            mechanism.source.display()
+        )));
+    }
+    if let Some(f) = mechanism.link_mut("flywheel") {
+        let s = fly_iyy / f.inertia_kg_m2[(1, 1)];
+        f.inertia_kg_m2 *= s;
+    }
+    // The pinions turn with the rack: their inertia is part of the moving mass the
+    // lumped model calls M_b, so the buoy body carries the rest.
+    let pinion_equiv = 2.0 * link_iyy(mechanism, "pinion_up") / (r_p * r_p);
+    let added = hydro.added_mass_kg();
+    let added_along = added[SURGE] * beta0.sin().powi(2) + added[HEAVE] * beta0.cos().powi(2);
+    let buoy_body_mass = mass_kg - pinion_equiv + added_along;
+    if buoy_body_mass <= 0.0 {
+        return Err(MultibodyError::Parameter(format!(
+            "buoy.mass_kg = {mass_kg} kg is less than the pinions' equivalent mass {pinion_equiv:.3} kg"
+        )));
+    }
+    Ok(buoy_body_mass)
+}
+
+impl From<MultibodyError> for ModelError {
+    fn from(e: MultibodyError) -> Self {
+        match e {
+            MultibodyError::Mechanism(m) => ModelError::Mechanism(m.to_string()),
+            MultibodyError::Parameter(p) => ModelError::Mechanism(p),
+            MultibodyError::Unstable { time_s, what, dt_s } => {
+                ModelError::Unstable { time_s, what, dt_s }
+            }
+        }
+    }
+}
+
+/// The tilt profile of a scenario.
+pub fn tilt_profile(scn: &crate::scenario::Scenario) -> TiltProfile {
+    let f = &scn.frame;
+    match f.tilt_final_deg {
+        Some(end) => TiltProfile {
+            start_rad: f.tilt_deg.to_radians(),
+            end_rad: end.to_radians(),
+            ramp_start_s: f.tilt_ramp_start_s,
+            ramp_end_s: f.tilt_ramp_end_s,
+        },
+        None => TiltProfile::constant(f.tilt_deg.to_radians()),
+    }
+}
+
+/// The multibody model of a prepared scenario, with coupling parameters `params` (the
+/// scenario's backlash replaces theirs).
+pub fn build(setup: &Setup, params: CouplingParams) -> std::result::Result<MultibodyModel, ModelError> {
+    let scn = &setup.scenario;
+    let brmc = match setup::pto_model(scn) {
+        PtoModel::Brmc(b) => b,
+        PtoModel::None => {
+            return Err(ModelError::Mechanism(
+                "pto.enabled = false: the multibody model is the mechanism; run the lumped model \
+                 for a buoy without its power take-off"
+                    .into(),
+            ))
+        }
+        PtoModel::LinearDamper { .. } => {
+            return Err(ModelError::Mechanism(
+                "pto.linear_damping_n_s_m: the multibody model has the rack, clutches and \
+                 flywheel, not an ideal damper; run the lumped model"
+                    .into(),
+            ))
+        }
+    };
+    let path = scn.frame.urdf.clone().unwrap_or_else(default_urdf);
+    let mut mech = Mechanism::load(&path).map_err(|e| ModelError::Mechanism(e.to_string()))?;
+    mech.adapt(
+        scn.buoy.mass_kg,
+        scn.pto.flywheel_inertia_kg_m2,
+        scn.buoy.radius_m,
+        scn.draft_m()?,
+    );
+    let params = CouplingParams {
+        backlash_m: scn.pto.backlash_m,
+        ..params
+    };
+    let mut model = MultibodyModel::new(
+        mech,
+        setup.hydro.clone(),
+        brmc,
+        scn.buoy.mass_kg,
+        tilt_profile(scn),
+        params,
+    )?;
+    model.set_initial(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
+    Ok(model)
+}

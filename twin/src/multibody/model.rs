@@ -1,0 +1,636 @@
+//! The multibody model's step: explicit force elements, implicit couplings, Rapier's
+//! step, the energy integrals and the mechanism's state; and the [`Model`] contract.
+
+use nalgebra::{Isometry3, Vector3};
+use rapier3d_f64::math::Vector;
+use rapier3d_f64::prelude::JointAxis;
+
+use super::coupling;
+use super::{
+    iso_of, n3, v, CouplingParams, MultibodyError, MultibodyModel, Result, GEAR_LINKS, L, NQ, TH,
+};
+use crate::energy::Ledger;
+use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
+use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
+use crate::signals::{MechanismState, Sample};
+
+impl MultibodyModel {
+    /// Joint coordinates and their rates from the bodies (angles unwrapped).
+    pub(super) fn coordinates(&mut self) -> ([f64; NQ], [f64; NQ]) {
+        let fb = &self.world.bodies[self.frame];
+        let f = iso_of(fb.position());
+        let fw = n3(fb.angvel());
+        let fv = n3(fb.linvel());
+        let fc = n3(fb.center_of_mass());
+        let e = f.rotation * Vector3::z();
+        let y = f.rotation * Vector3::y();
+        let bb = &self.world.bodies[self.buoy];
+        let p = n3(bb.translation());
+        let local = f.inverse_transform_point(&nalgebra::Point3::from(p));
+        let mut q = self.q;
+        let mut u = [0.0; NQ];
+        let rest = self.sphere_rest_z_m - self.frame_pivot_z_m;
+        q[L] = local.z - rest;
+        let frame_vel_at = fv + fw.cross(&(p - fc));
+        u[L] = (n3(bb.linvel()) - frame_vel_at).dot(&e);
+        let rots = self.relative_rotations();
+        for k in 0..5 {
+            let delta = self.rotations_prev[k].inverse() * rots[k];
+            // Angle of the incremental rotation about the body's axis (local y; the output
+            // shaft's coordinate is about −y).
+            let sa = delta.scaled_axis();
+            let inc = sa.y;
+            let sign = if k == 4 { -1.0 } else { 1.0 };
+            q[k + 1] += sign * inc;
+            let w = n3(self.world.bodies[self.gears[k]].angvel());
+            u[k + 1] = sign * (w - fw).dot(&y);
+        }
+        self.rotations_prev = rots;
+        self.q = q;
+        (q, u)
+    }
+
+    /// The generalized explicit forces on each coordinate, and the world forces to apply.
+    pub(super) fn apply_explicit(&mut self, q: &[f64; NQ], u: &[f64; NQ]) -> ([f64; NQ], [f64; 7]) {
+        let t = self.t_s;
+        let fb = &self.world.bodies[self.frame];
+        let f = iso_of(fb.position());
+        let e = f.rotation * Vector3::z();
+        let y = f.rotation * Vector3::y();
+        let bb = &self.world.bodies[self.buoy];
+        let p = n3(bb.translation());
+        let vel = n3(bb.linvel());
+        let heave = p.z - self.sphere_rest_z_m;
+        let vel2 = [vel.x, vel.z];
+        let exc = self.hydro.excitation_n(t);
+        let rad = match &self.memory {
+            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
+            None => self.hydro.radiation_n(&[], vel2),
+        };
+        let drag = self.hydro.drag_n(vel2);
+        let hs = self.hydro.buoyancy_net_n(heave);
+        // Shaft friction, regularised below friction_speed_m_s.
+        let ul = u[L];
+        let friction = self.shaft_friction_n(ul);
+        // Brake on the output shaft.
+        let w = u[TH];
+        let brake = self.brake_torque_n_m(w);
+        let f_hydro = Vector3::new(
+            exc[SURGE] + rad[SURGE] + drag[SURGE],
+            0.0,
+            exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + hs,
+        );
+        let f_fric = e * friction;
+        // Apply.
+        for h in std::iter::once(self.buoy)
+            .chain(std::iter::once(self.frame))
+            .chain(self.gears)
+        {
+            if let Some(b) = self.world.bodies.get_mut(h) {
+                b.reset_forces(true);
+                b.reset_torques(true);
+            }
+        }
+        let p_contact = p;
+        if let Some(b) = self.world.bodies.get_mut(self.buoy) {
+            b.add_force(v(&(f_hydro + f_fric)), true);
+        }
+        let control = self.control_force_n;
+        if control != 0.0 {
+            // An actuator between frame and shaft: the reaction is on the frame.
+            let f_ctrl = e * control;
+            if let Some(b) = self.world.bodies.get_mut(self.buoy) {
+                b.add_force(v(&f_ctrl), true);
+            }
+            if let Some(b) = self.world.bodies.get_mut(self.frame) {
+                b.add_force_at_point(v(&(-f_ctrl)), v(&p_contact), true);
+            }
+        }
+        if let Some(b) = self.world.bodies.get_mut(self.frame) {
+            // Friction and brake react on the frame.
+            b.add_force_at_point(v(&(-f_fric)), v(&p_contact), true);
+            b.add_torque(v(&(-y * brake)), true);
+        }
+        if let Some(b) = self.world.bodies.get_mut(self.gears[4]) {
+            // θ is about −y: a resisting brake torque is +y·brake.
+            b.add_torque(v(&(y * brake)), true);
+        }
+        for (h, m) in &self.weights {
+            if let Some(b) = self.world.bodies.get_mut(*h) {
+                b.add_force(
+                    Vector::new(0.0, 0.0, -m * self.hydro.config().gravity_m_s2),
+                    true,
+                );
+            }
+        }
+        let mut gen = [0.0; NQ];
+        gen[L] = (f_hydro + f_fric).dot(&e);
+        gen[TH] = -brake;
+        let _ = q;
+        self.net_shaft_force_n = f_hydro.dot(&e);
+        if control != 0.0 {
+            gen[L] += control;
+            self.net_shaft_force_n += control;
+        }
+        // Powers at the start of the step (for the energy integrals, midpoint later).
+        let powers = [
+            (exc[SURGE] * vel.x + exc[HEAVE] * vel.z),
+            brake * w,
+            -friction * ul,
+            -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
+            -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
+            self.brmc.brake.load_coefficient_n_m_s_rad * w * w,
+            control * ul,
+        ];
+        (gen, powers)
+    }
+
+    /// Applies the couplings' impulses to the bodies: each coordinate's impulse
+    /// Σ λ_c J_cj acts along that coordinate's axis, with the linear reaction of the
+    /// rack–pinion contact on the pinion body (its bearing passes it to the frame).
+    fn apply_coupling_impulses(&mut self, lambda: &[f64; 6]) {
+        let gen = coupling::generalized(&self.couplings, lambda);
+        let f = iso_of(self.world.bodies[self.frame].position());
+        let e = f.rotation * Vector3::z();
+        let y = f.rotation * Vector3::y();
+        if let Some(b) = self.world.bodies.get_mut(self.buoy) {
+            b.apply_impulse(v(&(e * gen[L])), true);
+        }
+        let rack_linear = [-(lambda[0]), -(lambda[1])];
+        for k in 0..5 {
+            let sign = if k == 4 { -1.0 } else { 1.0 };
+            if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
+                b.apply_torque_impulse(v(&(y * (sign * gen[k + 1]))), true);
+                if k < 2 {
+                    b.apply_impulse(v(&(e * rack_linear[k])), true);
+                }
+            }
+        }
+    }
+
+    /// Advances one step of `params.dt_s`; returns the events of the step.
+    pub fn step(&mut self) -> Result<u64> {
+        let h = self.params.dt_s;
+        let impacts_before = self.impacts;
+        let (q, u) = self.coordinates();
+        let (gen_f, p0) = self.apply_explicit(&q, &u);
+        let mut u_star = u;
+        for j in 0..NQ {
+            u_star[j] += h * gen_f[j] / self.inertia[j];
+        }
+        let lambda = coupling::solve(&mut self.couplings, &self.inertia, &q, &u_star, h);
+        self.apply_coupling_impulses(&lambda);
+        // Tilt servo target.
+        let target = self.tilt.at(self.t_s + h);
+        if let Some(j) = self
+            .tilt_joint
+            .and_then(|h| self.world.impulse_joints.get_mut(h, true))
+        {
+            let (ks, cs) = self.params.tilt_servo;
+            j.data.set_motor_position(JointAxis::AngX, target, ks, cs);
+        }
+        let vel_before = n3(self.world.bodies[self.buoy].linvel());
+        self.world.step();
+        self.t_s += h;
+        // Radiation memory with the mean velocity of the step.
+        let vel_after = n3(self.world.bodies[self.buoy].linvel());
+        if let Some(m) = &mut self.memory {
+            let vm = 0.5 * (vel_before + vel_after);
+            m[0].advance(vm.x);
+            m[1].advance(vm.z);
+        }
+        // Energy integrals: trapezoid on the powers, using the end-of-step state.
+        let (q1, u1) = self.peek_coordinates();
+        let p1 = self.powers_now(&u1);
+        let en = &mut self.energies;
+        en.excitation_j += 0.5 * h * (p0[0] + p1[0]);
+        en.brake_j += 0.5 * h * (p0[1] + p1[1]);
+        en.friction_j += 0.5 * h * (p0[2] + p1[2]);
+        en.radiated_j += 0.5 * h * (p0[3] + p1[3]);
+        en.drag_j += 0.5 * h * (p0[4] + p1[4]);
+        en.load_j += 0.5 * h * (p0[5] + p1[5]);
+        if p0[6] != 0.0 || p1[6] != 0.0 {
+            en.actuator_j += 0.5 * h * (p0[6] + p1[6]);
+        }
+        // Coupling damping: c·(J u)² over the step.
+        for (i, c) in self.couplings.iter().enumerate() {
+            if lambda[i] != 0.0 {
+                let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
+                let k = c.stiffness;
+                let _ = k;
+                en.coupling_damping_j += h * c.damping * ju * ju;
+            }
+        }
+        // Actuator: motor impulse × frame angular velocity.
+        let motor_impulse = self
+            .tilt_joint
+            .and_then(|h| self.world.impulse_joints.get(h))
+            .map(|j| j.data.motors[3].impulse)
+            .unwrap_or(0.0);
+        let fw = n3(self.world.bodies[self.frame].angvel());
+        let fr = iso_of(self.world.bodies[self.frame].position());
+        let wy = fw.dot(&(fr.rotation * Vector3::y()));
+        en.actuator_j += motor_impulse * wy;
+        // State of the mechanism.
+        let mut st = MechanismState {
+            tilt_rad: self.tilt_angle(),
+            actuator_torque_n_m: motor_impulse / h,
+            ..Default::default()
+        };
+        for (i, c) in self.couplings.iter().enumerate() {
+            let delta = c.terms[0].1 * q1[c.terms[0].0] + c.terms[1].1 * q1[c.terms[1].0] - c.rest;
+            let force = -lambda[i] / h;
+            match i {
+                0 | 1 => {
+                    st.mesh_force_n[i] = force;
+                    st.backlash_gap_m[i] = delta;
+                    st.mesh_deflection_m[i] = if delta > c.half_gap {
+                        delta - c.half_gap
+                    } else if delta < -c.half_gap {
+                        delta + c.half_gap
+                    } else {
+                        0.0
+                    };
+                }
+                2 | 3 => st.clutch_torque_n_m[i - 2] = force,
+                _ => {
+                    st.mesh_force_n[i - 2] = force;
+                    st.mesh_deflection_m[i - 2] = delta;
+                }
+            }
+        }
+        // An impact: a mesh closes after its teeth had separated by at least a tenth of
+        // the backlash (with no backlash there are none: the teeth never part).
+        for m in 0..4 {
+            let c = &self.couplings[if m < 2 { m } else { m + 2 }];
+            let delta = c.terms[0].1 * q1[c.terms[0].0] + c.terms[1].1 * q1[c.terms[1].0] - c.rest;
+            let closed = st.mesh_force_n[m] != 0.0;
+            if c.half_gap > 0.0 {
+                if closed && self.open[m] {
+                    self.impacts += 1;
+                    self.open[m] = false;
+                } else if !closed && delta.abs() < 0.9 * c.half_gap {
+                    self.open[m] = true;
+                }
+            }
+        }
+        self.last = st;
+        let bad = !q1.iter().chain(u1.iter()).all(|x| x.is_finite()) || q1[L].abs() > 10.0;
+        if bad {
+            return Err(MultibodyError::Unstable {
+                time_s: self.t_s,
+                what: format!("shaft displacement {} m", q1[L]),
+                dt_s: h,
+            });
+        }
+        let events = self.count_events(impacts_before, &u1);
+        self.end_state = (q1, u1);
+        self.steps += 1;
+        // Keep the clock on the grid.
+        self.t_s = self.steps as f64 * h;
+        Ok(events)
+    }
+
+    /// Clutch engagements and releases (a sprag that starts or stops carrying torque),
+    /// mesh impacts and stiction onsets of the step just taken. The shaft counts as held
+    /// when its speed is inside the friction law's stiction band and the net force on it
+    /// (as at the step's start) does not exceed the holding force — the lumped model's
+    /// criterion for sticking.
+    fn count_events(&mut self, impacts_before: u64, u1: &[f64; NQ]) -> u64 {
+        let mut events = self.impacts - impacts_before;
+        self.counters.impacts = self.impacts;
+        for (k, engaged) in self.sprag_engaged.iter_mut().enumerate() {
+            let now = self.last.clutch_torque_n_m[k] > 0.0;
+            if now != *engaged {
+                events += 1;
+                if now {
+                    self.counters.engagements += 1;
+                }
+            }
+            *engaged = now;
+        }
+        let in_band = u1[L].abs() < self.params.friction_speed_m_s;
+        let fly_rest = u1[TH].abs() < self.params.brake_speed_rad_s;
+        let stuck = in_band && self.net_shaft_force_n.abs() <= self.brmc.holding_force_n(fly_rest);
+        if stuck && !self.stuck {
+            self.counters.sticks += 1;
+            events += 1;
+        }
+        self.stuck = stuck;
+        self.counters.events += events;
+        self.counters.steps += 1;
+        events
+    }
+
+    /// Coordinates without advancing the unwrapping state.
+    pub(super) fn peek_coordinates(&mut self) -> ([f64; NQ], [f64; NQ]) {
+        let save_q = self.q;
+        let save_r = self.rotations_prev;
+        let out = self.coordinates();
+        self.q = save_q;
+        self.rotations_prev = save_r;
+        out
+    }
+
+    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 7] {
+        let bb = &self.world.bodies[self.buoy];
+        let vel = n3(bb.linvel());
+        let vel2 = [vel.x, vel.z];
+        let exc = self.hydro.excitation_n(self.t_s);
+        let rad = match &self.memory {
+            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
+            None => self.hydro.radiation_n(&[], vel2),
+        };
+        let drag = self.hydro.drag_n(vel2);
+        let ul = u[L];
+        let friction = self.shaft_friction_n(ul);
+        let w = u[TH];
+        let brake = self.brake_torque_n_m(w);
+        [
+            exc[SURGE] * vel.x + exc[HEAVE] * vel.z,
+            brake * w,
+            -friction * ul,
+            -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
+            -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
+            self.brmc.brake.load_coefficient_n_m_s_rad * w * w,
+            self.control_force_n * ul,
+        ]
+    }
+
+    /// Shaft friction (3.17), a steep viscous law below `friction_speed_m_s` standing in
+    /// for stiction.
+    fn shaft_friction_n(&self, ul: f64) -> f64 {
+        let fr = &self.brmc.friction;
+        let eps = self.params.friction_speed_m_s;
+        if ul.abs() >= eps {
+            fr.sliding_force_n(ul)
+        } else {
+            -fr.breakaway_force_n * ul / eps - fr.viscous_coefficient_n_s_m * ul
+        }
+    }
+
+    /// Brake torque (3.16) resisting the output speed, a steep viscous law below
+    /// `brake_speed_rad_s`.
+    fn brake_torque_n_m(&self, w: f64) -> f64 {
+        let b = &self.brmc.brake;
+        let eps = self.params.brake_speed_rad_s;
+        if w >= eps {
+            b.torque_n_m(w)
+        } else if w <= -eps {
+            -b.torque_n_m(-w)
+        } else {
+            b.breakaway_torque_n_m * w / eps + b.load_coefficient_n_m_s_rad * w
+        }
+    }
+
+    /// Current frame tilt.
+    pub fn tilt_angle(&self) -> f64 {
+        let f = iso_of(self.world.bodies[self.frame].position());
+        let z = f.rotation * Vector3::z();
+        z.x.atan2(z.z)
+    }
+
+    /// Joint coordinates (l, pinion angles, drive gear angles, θ) and rates.
+    pub fn joint_state(&mut self) -> ([f64; NQ], [f64; NQ]) {
+        self.peek_coordinates()
+    }
+
+    /// Stored energy: kinetic energy of every body (the buoy with its added mass),
+    /// hydrostatic potential, weights, and the couplings' springs.
+    pub fn stored_energy_j(&mut self) -> f64 {
+        let mut e = 0.0;
+        for h in std::iter::once(self.buoy)
+            .chain(std::iter::once(self.frame))
+            .chain(self.gears)
+        {
+            let b = &self.world.bodies[h];
+            let vlin = n3(b.linvel());
+            let w = n3(b.angvel());
+            let r = iso_of(b.position()).rotation.to_rotation_matrix();
+            let ilocal = b
+                .mass_properties()
+                .local_mprops
+                .reconstruct_inertia_matrix();
+            let il = nalgebra::Matrix3::from_column_slice(&ilocal.to_cols_array());
+            let iw = r.matrix() * il * r.matrix().transpose();
+            e += 0.5 * b.mass() * vlin.norm_squared() + 0.5 * w.dot(&(iw * w));
+        }
+        let heave = n3(self.world.bodies[self.buoy].translation()).z - self.sphere_rest_z_m;
+        e += self.hydro.potential_energy_j(heave);
+        let g = self.hydro.config().gravity_m_s2;
+        for (h, m) in &self.weights {
+            e += m * g * n3(self.world.bodies[*h].center_of_mass()).z;
+        }
+        let (q, _) = self.peek_coordinates();
+        for c in &self.couplings {
+            let delta = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0] - c.rest;
+            let x = if delta > c.half_gap {
+                delta - c.half_gap
+            } else if delta < -c.half_gap && !c.one_way {
+                delta + c.half_gap
+            } else {
+                0.0
+            };
+            e += 0.5 * c.stiffness * x * x;
+        }
+        e
+    }
+
+    /// World poses of every link (flywheel and brake rotor from the output shaft).
+    pub fn link_poses(&self) -> Vec<(String, Isometry3<f64>)> {
+        let mut out = vec![
+            (
+                "tilt_frame".to_string(),
+                iso_of(self.world.bodies[self.frame].position()),
+            ),
+            (
+                "buoy".to_string(),
+                iso_of(self.world.bodies[self.buoy].position()),
+            ),
+        ];
+        for (k, n) in GEAR_LINKS.iter().enumerate() {
+            out.push((
+                n.to_string(),
+                iso_of(self.world.bodies[self.gears[k]].position()),
+            ));
+        }
+        let out_pose = iso_of(self.world.bodies[self.gears[4]].position());
+        out.push(("flywheel".into(), out_pose * self.fixed_offsets[0]));
+        out.push(("brake_rotor".into(), out_pose * self.fixed_offsets[1]));
+        out
+    }
+
+    /// Buoy velocity in the world.
+    pub fn buoy_velocity(&self) -> Vector3<f64> {
+        n3(self.world.bodies[self.buoy].linvel())
+    }
+
+    /// Buoy position (sphere centre) relative to its rest point, in the world.
+    pub fn buoy_displacement(&self) -> Vector3<f64> {
+        let p = n3(self.world.bodies[self.buoy].translation());
+        p - Vector3::new(0.0, 0.0, self.sphere_rest_z_m)
+    }
+
+    /// The force element.
+    pub fn hydro(&self) -> &BuoyHydro {
+        &self.hydro
+    }
+
+    /// The coupling parameters.
+    pub fn params(&self) -> &CouplingParams {
+        &self.params
+    }
+
+    /// Buoy mass.
+    pub fn mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+
+    /// Fills the force columns of a sample (along the shaft) from the current state.
+    pub fn fill_forces(&mut self, s: &mut Sample) {
+        let (_, u) = self.peek_coordinates();
+        let f = iso_of(self.world.bodies[self.frame].position());
+        let e = f.rotation * Vector3::z();
+        let bb = &self.world.bodies[self.buoy];
+        let p = n3(bb.translation());
+        let vel = n3(bb.linvel());
+        let vel2 = [vel.x, vel.z];
+        let exc = self.hydro.excitation_n(self.t_s);
+        let rad = match &self.memory {
+            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
+            None => self.hydro.radiation_n(&[], vel2),
+        };
+        let drag = self.hydro.drag_n(vel2);
+        let hs = self.hydro.buoyancy_net_n(p.z - self.sphere_rest_z_m);
+        let along = |a: [f64; 2]| a[SURGE] * e.x + a[HEAVE] * e.z;
+        s.excitation_force_n = along(exc);
+        s.radiation_force_n = along(rad);
+        s.drag_force_n = along(drag);
+        s.hydrostatic_force_n = hs * e.z;
+        let p_now = self.powers_now(&u);
+        s.generated_power_w = p_now[1];
+        let w = u[TH];
+        s.brake_torque_n_m = if w.abs() > 1e-12 { p_now[1] / w } else { 0.0 };
+        s.friction_force_n = if u[L].abs() > 1e-12 {
+            -p_now[2] / u[L]
+        } else {
+            0.0
+        };
+        s.pto_force_n += s.friction_force_n;
+    }
+}
+
+impl Model for MultibodyModel {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Multibody
+    }
+
+    fn dt_s(&self) -> f64 {
+        self.params.dt_s
+    }
+
+    fn time_s(&self) -> f64 {
+        self.t_s
+    }
+
+    fn step(&mut self) -> std::result::Result<StepReport, ModelError> {
+        let events = MultibodyModel::step(self)?;
+        Ok(StepReport { events })
+    }
+
+    fn sample(&mut self) -> Sample {
+        let (q, u) = self.joint_state();
+        let st = self.last;
+        let ratio = self.brmc.ratio_rad_per_m();
+        let disp = self.buoy_displacement();
+        let clutch = if st.clutch_torque_n_m[0] > 0.0 {
+            1
+        } else if st.clutch_torque_n_m[1] > 0.0 {
+            -1
+        } else {
+            0
+        };
+        let mut s = Sample {
+            time_s: self.t_s,
+            wave_elevation_m: self.hydro().wave().elevation_m(0.0, self.t_s),
+            buoy_position_m: q[L],
+            buoy_velocity_m_s: u[L],
+            flywheel_speed_rad_s: u[TH],
+            input_speed_rad_s: ratio * u[L].abs(),
+            clutch_engaged: u8::from(clutch != 0),
+            pto_force_n: -(st.mesh_force_n[0] + st.mesh_force_n[1]),
+            clutch_direction: clutch,
+            clutch_torque_n_m: st.clutch_torque_n_m[0] + st.clutch_torque_n_m[1],
+            flywheel_angle_rad: q[TH],
+            shaft_stuck: u8::from(self.stuck),
+            heave_m: disp.z,
+            surge_m: disp.x,
+            generated_energy_j: self.energies.brake_j,
+            frame_tilt_rad: st.tilt_rad,
+            pinion_up_angle_rad: q[1],
+            pinion_down_angle_rad: q[2],
+            drive_gear_up_angle_rad: q[3],
+            drive_gear_down_angle_rad: q[4],
+            output_angle_rad: q[TH],
+            ..Sample::default()
+        };
+        self.fill_forces(&mut s);
+        s
+    }
+
+    fn ledger(&mut self) -> Ledger {
+        let en = self.energies;
+        Ledger {
+            time_s: self.t_s,
+            excitation_j: en.excitation_j,
+            brake_j: en.brake_j,
+            load_j: en.load_j,
+            friction_j: en.friction_j,
+            radiated_j: en.radiated_j,
+            drag_j: en.drag_j,
+            coupling_j: en.coupling_damping_j,
+            control_j: en.actuator_j,
+            stored_j: self.stored_energy_j(),
+            flywheel_angle_rad: self.end_state.0[TH],
+        }
+    }
+
+    fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    fn shaft_position_m(&self) -> f64 {
+        self.end_state.0[L]
+    }
+
+    fn clutch_engaged(&self) -> bool {
+        self.last.clutch_torque_n_m.iter().any(|t| *t > 0.0)
+    }
+
+    fn mechanism_state(&self) -> Option<MechanismState> {
+        Some(self.last)
+    }
+
+    fn declared_actuators(&self) -> ActuatorSet {
+        ActuatorSet {
+            load_coefficient: true,
+            flywheel_inertia: false,
+            buoy_force: true,
+        }
+    }
+
+    fn actuators(&self) -> Actuators {
+        Actuators {
+            load_coefficient_n_m_s_rad: self.brmc.brake.load_coefficient_n_m_s_rad,
+            flywheel_inertia_kg_m2: self.brmc.flywheel_inertia_kg_m2,
+            buoy_force_n: self.control_force_n,
+        }
+    }
+
+    fn set_actuators(&mut self, next: &Actuators) -> std::result::Result<(), ModelError> {
+        self.actuators().check_change(next)?;
+        self.brmc.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
+        self.control_force_n = next.buoy_force_n;
+        Ok(())
+    }
+}

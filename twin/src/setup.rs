@@ -1,0 +1,309 @@
+//! A scenario prepared for a model: the hydrodynamic database resolved by draft, the wave
+//! field, the force element and the PTO laws. Both models are built from a [`Setup`].
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, RadiationChoice};
+use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
+use crate::pto::{BrakeLaw, Brmc, PtoModel, ShaftFriction};
+use crate::scenario::{self, Scenario, ScenarioError};
+use crate::waves::{self, WaveError, WaveField};
+
+/// Why a scenario could not be prepared.
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    /// The scenario is wrong.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// The hydrodynamic database is wrong or does not fit the scenario.
+    #[error(transparent)]
+    Hydro(#[from] HydroError),
+    /// The wave is wrong.
+    #[error(transparent)]
+    Wave(#[from] WaveError),
+}
+
+/// Result of this module.
+pub type Result<T> = std::result::Result<T, SetupError>;
+
+/// What radiation model a run used.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct RadiationInfo {
+    /// `memory`, `constant` or `none`.
+    pub kind: String,
+    /// Heave state-space order (memory).
+    pub heave_order: usize,
+    /// Surge state-space order (memory).
+    pub surge_order: usize,
+    /// Worst fit error of the heave model.
+    pub heave_fit_error: f64,
+    /// Worst fit error of the surge model.
+    pub surge_fit_error: f64,
+    /// Frequency of constant coefficients.
+    pub constant_omega_rad_s: Option<f64>,
+}
+
+/// The default database folder, used when a scenario names none.
+pub fn default_database() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/hydro/buoy_r0.6_h1.2")
+}
+
+/// The wave field a scenario describes.
+pub fn wave_field(scn: &Scenario) -> Result<WaveField> {
+    let depth = scn.water.depth_m.metres();
+    let g = scn.water.gravity_m_s2;
+    let ramp = scn.simulation.ramp_s;
+    Ok(match &scn.wave {
+        scenario::Wave::Still => WaveField::still(depth, g),
+        scenario::Wave::Regular {
+            height_m,
+            frequency_rad_s,
+        } => WaveField::regular(*height_m, *frequency_rad_s, depth, g, ramp)?,
+        scenario::Wave::Irregular {
+            spectrum,
+            omega_min_rad_s,
+            omega_max_rad_s,
+            components,
+            seed,
+        } => {
+            let spec = match *spectrum {
+                scenario::SpectrumSpec::PiersonMoskowitzWind { wind_speed_m_s } => {
+                    waves::Spectrum::PiersonMoskowitzWind { wind_speed_m_s }
+                }
+                scenario::SpectrumSpec::PiersonMoskowitz {
+                    significant_height_m,
+                    peak_period_s,
+                } => waves::Spectrum::PiersonMoskowitz {
+                    significant_height_m,
+                    peak_period_s,
+                },
+                scenario::SpectrumSpec::Jonswap {
+                    significant_height_m,
+                    peak_period_s,
+                    gamma,
+                } => waves::Spectrum::Jonswap {
+                    significant_height_m,
+                    peak_period_s,
+                    gamma,
+                },
+            };
+            let band = waves::Band {
+                omega_min_rad_s: *omega_min_rad_s,
+                omega_max_rad_s: *omega_max_rad_s,
+                components: *components,
+            };
+            WaveField::from_spectrum(&spec, band, depth, g, ramp, *seed)?
+        }
+        scenario::Wave::Measured { elevation_csv } => {
+            let (t, eta) = read_elevation_csv(elevation_csv)?;
+            WaveField::from_measured(&t, &eta, depth, g, ramp)?
+        }
+    })
+}
+
+/// Reads a measured elevation record: a header line, then `time_s,elevation_m` rows.
+fn read_elevation_csv(path: &Path) -> Result<(Vec<f64>, Vec<f64>)> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        SetupError::Scenario(ScenarioError::Invalid {
+            origin: path.display().to_string(),
+            line: None,
+            key: "wave.elevation_csv".into(),
+            set: None,
+            message: format!("cannot read the elevation record: {e}"),
+        })
+    })?;
+    let mut t = Vec::new();
+    let mut eta = Vec::new();
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') || (n == 0 && line.contains("time")) {
+            continue;
+        }
+        let mut it = line.split(',').map(str::trim);
+        let parse = |s: Option<&str>| {
+            s.and_then(|x| x.parse::<f64>().ok())
+                .filter(|x| x.is_finite())
+        };
+        match (parse(it.next()), parse(it.next())) {
+            (Some(a), Some(b)) => {
+                t.push(a);
+                eta.push(b);
+            }
+            _ => {
+                return Err(SetupError::Scenario(ScenarioError::Invalid {
+                    origin: path.display().to_string(),
+                    line: Some(n + 1),
+                    key: "wave.elevation_csv".into(),
+                    set: None,
+                    message: format!("expected `time_s,elevation_m` numbers, found {line:?}"),
+                }))
+            }
+        }
+    }
+    Ok((t, eta))
+}
+
+/// The frequency constant radiation coefficients are taken at: the regular wave's, the
+/// spectrum's peak, or (still water) the buoy's undamped natural frequency in heave.
+fn constant_frequency(scn: &Scenario, db: &HydroDatabase, field: &WaveField) -> Result<f64> {
+    match &scn.wave {
+        scenario::Wave::Regular {
+            frequency_rad_s, ..
+        } => Ok(*frequency_rad_s),
+        scenario::Wave::Still => {
+            let s = db.hydrostatic_stiffness[(1, 1)];
+            let mut w = (s / scn.buoy.mass_kg)
+                .sqrt()
+                .clamp(db.omega_min(), db.omega_max());
+            for _ in 0..50 {
+                let a = db.mode_at(Dof::Heave, w)?.added_mass;
+                w = (s / (scn.buoy.mass_kg + a))
+                    .sqrt()
+                    .clamp(db.omega_min(), db.omega_max());
+            }
+            Ok(w)
+        }
+        _ => {
+            let peak = field
+                .components
+                .iter()
+                .max_by(|a, b| a.amplitude_m.total_cmp(&b.amplitude_m))
+                .map(|c| c.omega_rad_s)
+                .unwrap_or(1.0);
+            Ok(peak)
+        }
+    }
+}
+
+/// The PTO a scenario describes.
+pub fn pto_model(scn: &Scenario) -> PtoModel {
+    let p = &scn.pto;
+    if !p.enabled {
+        return PtoModel::None;
+    }
+    if let Some(c) = p.linear_damping_n_s_m {
+        return PtoModel::LinearDamper { damping_n_s_m: c };
+    }
+    PtoModel::Brmc(Brmc {
+        pinion_radius_m: p.pinion_radius_m,
+        gear_ratio: p.gear_ratio,
+        flywheel_inertia_kg_m2: p.flywheel_inertia_kg_m2,
+        brake: BrakeLaw {
+            breakaway_torque_n_m: p.brake.breakaway_torque_n_m,
+            coulomb_torque_n_m: p.brake.coulomb_torque_n_m,
+            velocity_coefficient_s_rad: p.brake.velocity_coefficient_s_rad,
+            load_coefficient_n_m_s_rad: p.load_coefficient,
+        },
+        friction: ShaftFriction {
+            breakaway_force_n: p.friction.breakaway_force_n,
+            coulomb_force_n: p.friction.coulomb_force_n,
+            velocity_coefficient_s_m: p.friction.velocity_coefficient_s_m,
+            viscous_coefficient_n_s_m: p.friction.viscous_coefficient_n_s_m,
+        },
+    })
+}
+
+/// Everything a model needs, built from a scenario.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// The database (resolved by draft).
+    pub database: HydroDatabase,
+    /// The wave.
+    pub wave: WaveField,
+    /// The force element.
+    pub hydro: BuoyHydro,
+    /// Radiation description.
+    pub radiation: RadiationInfo,
+}
+
+/// Resolves the database and builds the wave and the force element of a scenario.
+pub fn setup(scn: &Scenario) -> Result<Setup> {
+    let draft_m = scn.draft_m()?;
+    let db_path = scn
+        .buoy
+        .hydro_database
+        .clone()
+        .unwrap_or_else(default_database);
+    let query = BuoyQuery {
+        radius_m: scn.buoy.radius_m,
+        draft_m,
+        depth_m: scn.water.depth_m.metres(),
+        density_kg_m3: scn.water.density_kg_m3,
+    };
+    let database = hydro::resolve(&db_path, &query)?;
+    let wave = wave_field(scn)?;
+    let radiation_choice = match scn.hydro.radiation {
+        scenario::Radiation::Memory => RadiationChoice::Memory {
+            tolerance: memory::DEFAULT_TOLERANCE,
+        },
+        scenario::Radiation::Constant => RadiationChoice::Constant {
+            omega_rad_s: constant_frequency(scn, &database, &wave)?,
+        },
+    };
+    let config = HydroConfig {
+        radius_m: scn.buoy.radius_m,
+        mass_kg: scn.buoy.mass_kg,
+        density_kg_m3: scn.water.density_kg_m3,
+        gravity_m_s2: scn.water.gravity_m_s2,
+        radiation: radiation_choice,
+        hydrostatics: match scn.hydro.hydrostatics {
+            scenario::Hydrostatics::Linear => HydrostaticChoice::Linear,
+            scenario::Hydrostatics::SphereCap => HydrostaticChoice::SphereCap,
+        },
+        drag_coefficient: scn.buoy.drag_coefficient,
+    };
+    let hydro = BuoyHydro::new(&database, &wave, config)?;
+    let radiation = match &hydro.radiation {
+        hydro::force::Radiation::None => RadiationInfo {
+            kind: "none".into(),
+            ..Default::default()
+        },
+        hydro::force::Radiation::Constant { .. } => RadiationInfo {
+            kind: "constant".into(),
+            constant_omega_rad_s: match radiation_choice {
+                RadiationChoice::Constant { omega_rad_s } => Some(omega_rad_s),
+                _ => None,
+            },
+            ..Default::default()
+        },
+        hydro::force::Radiation::Memory { models, .. } => RadiationInfo {
+            kind: "memory".into(),
+            surge_order: models[0].order,
+            heave_order: models[1].order,
+            surge_fit_error: models[0].fit_error.worst(),
+            heave_fit_error: models[1].fit_error.worst(),
+            constant_omega_rad_s: None,
+        },
+    };
+    Ok(Setup {
+        scenario: scn.clone(),
+        database,
+        wave,
+        hydro,
+        radiation,
+    })
+}
+
+/// Steps in the steady-state window. For a regular wave the window is shortened to a
+/// whole number of wave periods (at least one), so that mean powers carry no part-cycle
+/// bias; otherwise it is `simulation.window_s`.
+pub fn window_steps(scn: &Scenario) -> u64 {
+    let dt = scn.simulation.dt_s;
+    let mut window = scn.simulation.window_s;
+    if let scenario::Wave::Regular {
+        frequency_rad_s, ..
+    } = scn.wave
+    {
+        let period = 2.0 * std::f64::consts::PI / frequency_rad_s;
+        let n = (window / period).floor().max(1.0);
+        if n * period <= scn.simulation.duration_s {
+            window = n * period;
+        }
+    }
+    (window / dt).round() as u64
+}
+
