@@ -33,7 +33,12 @@ fn short_run() -> LoadedRun {
         ],
     )
     .unwrap();
-    let out = twin::run::run(twin::ModelKind::Lumped, &scenario, &mut twin::run::NoObserver).unwrap();
+    let out = twin::run::run(
+        twin::ModelKind::Lumped,
+        &scenario,
+        &mut twin::run::NoObserver,
+    )
+    .unwrap();
     LoadedRun {
         samples: out.samples,
         scenario,

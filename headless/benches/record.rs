@@ -26,9 +26,14 @@ fn scenario() -> Scenario {
 fn bench(c: &mut Criterion) {
     let scn = scenario();
     let setup = run::setup(&scn).unwrap();
-    let samples = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut run::NoObserver)
-        .unwrap()
-        .samples;
+    let samples = run::run_setup(
+        twin::ModelKind::Lumped,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut run::NoObserver,
+    )
+    .unwrap()
+    .samples;
     let mech = mechanism_for(&scn).unwrap();
     let db = DatabaseIdentity::of(&setup.database.source, &run::default_database());
     let info = RecordingInfo {
@@ -42,7 +47,15 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("ch3-case2 20 s");
     g.sample_size(10);
     g.bench_function("run, no recording", |b| {
-        b.iter(|| run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut run::NoObserver).unwrap())
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut run::NoObserver,
+            )
+            .unwrap()
+        })
     });
     g.bench_function("record 2001 samples", |b| {
         b.iter(|| {
@@ -56,7 +69,13 @@ fn bench(c: &mut Criterion) {
     g.bench_function("run while recording", |b| {
         b.iter(|| {
             let mut r = Recorder::create(dir.path(), &info).unwrap();
-            run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut r).unwrap();
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut r,
+            )
+            .unwrap();
             r.finish(None, &RunStatus::Complete).unwrap()
         })
     });

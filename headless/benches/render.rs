@@ -23,7 +23,12 @@ fn run() -> Option<LoadedRun> {
         ],
     )
     .ok()?;
-    let out = twin::run::run(twin::ModelKind::Lumped, &scenario, &mut twin::run::NoObserver).ok()?;
+    let out = twin::run::run(
+        twin::ModelKind::Lumped,
+        &scenario,
+        &mut twin::run::NoObserver,
+    )
+    .ok()?;
     Some(LoadedRun {
         samples: out.samples,
         scenario,

@@ -12,8 +12,8 @@ use std::time::Instant;
 
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::run::{self, Sample, SAMPLE_COLUMNS};
-use twin::signals::{SignalKind, SIGNALS, SIGNAL_COUNT};
 use twin::scenario::Scenario;
+use twin::signals::{SignalKind, SIGNALS, SIGNAL_COUNT};
 
 use crate::error::{CliError, CliResult};
 use crate::render::video::{self, Mp4Encoder};

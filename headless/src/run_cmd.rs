@@ -8,9 +8,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use twin::run::{self, RunError, RunOutput};
+use twin::scenario::Scenario;
 use twin::signals::{MECHANISM_SIGNALS, SAMPLE_COLUMNS};
 use twin::ModelKind;
-use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
 

@@ -22,11 +22,27 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("lumped");
     g.sample_size(30);
     g.bench_function("ch3-case2 60 s", |b| {
-        b.iter(|| run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap())
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
     });
     let constant = run::setup(&scenario(&["hydro.radiation=constant"])).unwrap();
     g.bench_function("ch3-case2 60 s constant radiation", |b| {
-        b.iter(|| run::run_setup(twin::ModelKind::Lumped, &constant, &mut twin::model::NoHooks, &mut NoObserver).unwrap())
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &constant,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
     });
     g.sample_size(10);
     g.bench_function("ch3-case2 setup (database + state-space fit)", |b| {

@@ -17,7 +17,15 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("multibody");
     g.sample_size(10);
     g.bench_function("ch3-case2 60 s", |b| {
-        b.iter(|| run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap())
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Multibody,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
     });
     g.finish();
 }

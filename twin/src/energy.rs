@@ -251,9 +251,8 @@ impl WindowStats {
                 .peak_clutch_torque_n_m
                 .max(st.clutch_torque_n_m[0])
                 .max(st.clutch_torque_n_m[1]);
-            f.peak_actuator_torque_n_m = f
-                .peak_actuator_torque_n_m
-                .max(st.actuator_torque_n_m.abs());
+            f.peak_actuator_torque_n_m =
+                f.peak_actuator_torque_n_m.max(st.actuator_torque_n_m.abs());
         }
     }
 }
@@ -276,8 +275,8 @@ impl Summary {
         let t_w = (end.time_s - start.time_s).max(f64::MIN_POSITIVE);
         let generated = end.brake_j - start.brake_j;
         let p_g = generated / t_w;
-        let p_a = ((end.excitation_j - start.excitation_j) - (end.radiated_j - start.radiated_j))
-            / t_w;
+        let p_a =
+            ((end.excitation_j - start.excitation_j) - (end.radiated_j - start.radiated_j)) / t_w;
         let p_w = setup.wave.energy_flux_w_per_m(scn.water.density_kg_m3);
         let p_c = p_w * 2.0 * scn.buoy.radius_m;
         let wave_amp = wave_amplitude_m(setup);

@@ -134,7 +134,8 @@ impl Actuators {
             )));
         }
         let inertia_changed = a.flywheel_inertia_kg_m2 != self.flywheel_inertia_kg_m2;
-        if inertia_changed && !(a.flywheel_inertia_kg_m2.is_finite() && a.flywheel_inertia_kg_m2 > 0.0)
+        if inertia_changed
+            && !(a.flywheel_inertia_kg_m2.is_finite() && a.flywheel_inertia_kg_m2 > 0.0)
         {
             return Err(ModelError::Actuator(format!(
                 "flywheel inertia must be finite and > 0 kg·m², got {}",

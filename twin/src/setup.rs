@@ -306,4 +306,3 @@ pub fn window_steps(scn: &Scenario) -> u64 {
     }
     (window / dt).round() as u64
 }
-

@@ -210,15 +210,51 @@ pub const MECHANISM_SIGNALS: [Signal; 10] = {
         }
     }
     [
-        s("rack_mesh_up_force_n", "N", "up-stroke rack–pinion mesh force"),
-        s("rack_mesh_down_force_n", "N", "down-stroke rack–pinion mesh force"),
-        s("gear_mesh_up_force_n", "N", "up-stroke drive gear–driven gear mesh force"),
-        s("gear_mesh_down_force_n", "N", "down-stroke drive gear–driven gear mesh force"),
-        s("backlash_gap_up_m", "m", "position in the up-stroke rack mesh's backlash (±b/2 at contact)"),
-        s("backlash_gap_down_m", "m", "position in the down-stroke rack mesh's backlash"),
-        s("clutch_up_torque_n_m", "N·m", "up-stroke one-way clutch torque"),
-        s("clutch_down_torque_n_m", "N·m", "down-stroke one-way clutch torque"),
-        s("actuator_torque_n_m", "N·m", "tilt actuator torque about the tilt axis"),
+        s(
+            "rack_mesh_up_force_n",
+            "N",
+            "up-stroke rack–pinion mesh force",
+        ),
+        s(
+            "rack_mesh_down_force_n",
+            "N",
+            "down-stroke rack–pinion mesh force",
+        ),
+        s(
+            "gear_mesh_up_force_n",
+            "N",
+            "up-stroke drive gear–driven gear mesh force",
+        ),
+        s(
+            "gear_mesh_down_force_n",
+            "N",
+            "down-stroke drive gear–driven gear mesh force",
+        ),
+        s(
+            "backlash_gap_up_m",
+            "m",
+            "position in the up-stroke rack mesh's backlash (±b/2 at contact)",
+        ),
+        s(
+            "backlash_gap_down_m",
+            "m",
+            "position in the down-stroke rack mesh's backlash",
+        ),
+        s(
+            "clutch_up_torque_n_m",
+            "N·m",
+            "up-stroke one-way clutch torque",
+        ),
+        s(
+            "clutch_down_torque_n_m",
+            "N·m",
+            "down-stroke one-way clutch torque",
+        ),
+        s(
+            "actuator_torque_n_m",
+            "N·m",
+            "tilt actuator torque about the tilt axis",
+        ),
         s("frame_tilt_rad", "rad", "frame tilt"),
     ]
 };
@@ -252,9 +288,11 @@ mod tests {
         names.dedup();
         assert_eq!(names.len(), SIGNAL_COUNT);
         for s in &SIGNALS {
-            let suffixed = ["_s", "_m", "_m_s", "_rad_s", "_n_m", "_n", "_w", "_j", "_rad"]
-                .iter()
-                .any(|u| s.name.ends_with(u));
+            let suffixed = [
+                "_s", "_m", "_m_s", "_rad_s", "_n_m", "_n", "_w", "_j", "_rad",
+            ]
+            .iter()
+            .any(|u| s.name.ends_with(u));
             assert!(
                 suffixed || s.kind == SignalKind::Discrete,
                 "{} has no unit suffix",

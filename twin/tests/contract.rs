@@ -75,8 +75,14 @@ fn load_step_hook_reaches_both_models_identically() {
             reference.summary.mean_generated_power_w,
             unchanged.summary.mean_generated_power_w,
         );
-        assert!(rel(p, p_ref) < 0.01, "{kind}: {p} W after the step, {p_ref} W at 0.2");
-        assert!(rel(p, p0) > 0.05, "{kind}: the step changed nothing ({p} vs {p0} W)");
+        assert!(
+            rel(p, p_ref) < 0.01,
+            "{kind}: {p} W after the step, {p_ref} W at 0.2"
+        );
+        assert!(
+            rel(p, p0) > 0.05,
+            "{kind}: the step changed nothing ({p} vs {p0} W)"
+        );
         assert!(out.summary.energy_audit.residual_fraction < 5e-3);
     }
 }
@@ -98,10 +104,7 @@ fn buoy_force_work_is_booked_in_both_models() {
         let audit = out.summary.energy_audit;
         assert!(audit.control_work_j > 1.0, "{kind}: {audit:?}");
         assert_eq!(audit.excitation_work_j, 0.0);
-        assert!(
-            audit.residual_fraction < 5e-3,
-            "{kind}: residual {audit:?}"
-        );
+        assert!(audit.residual_fraction < 5e-3, "{kind}: residual {audit:?}");
         assert!(out.summary.buoy_amplitude_m > 5e-3, "{kind}: did not move");
     }
 }
@@ -136,10 +139,11 @@ fn undeclared_actuator_is_an_error() {
         }
     }
     let setup = run::setup(&scenario(&["simulation.duration_s=1"])).unwrap();
-    let err = run::run_setup(ModelKind::Multibody, &setup, &mut Inertia, &mut NoObserver)
-        .unwrap_err();
+    let err =
+        run::run_setup(ModelKind::Multibody, &setup, &mut Inertia, &mut NoObserver).unwrap_err();
     assert!(
-        err.to_string().contains("no actuator input flywheel_inertia_kg_m2"),
+        err.to_string()
+            .contains("no actuator input flywheel_inertia_kg_m2"),
         "{err}"
     );
 }

@@ -50,7 +50,13 @@ fn free_decay_matches_closed_form() {
     let zeta = b / (2.0 * (s * m).sqrt());
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let z0 = scn.buoy.initial_position_m;
-    let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
+    let out = run::run_setup(
+        twin::ModelKind::Lumped,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap();
     let mut worst = 0.0f64;
     for smp in &out.samples {
         let t = smp.time_s;
@@ -85,7 +91,13 @@ fn memory_radiation_reproduces_frequency_domain_response() {
             ],
         );
         let setup = run::setup(&scn).unwrap();
-        let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
+        let out = run::run_setup(
+            twin::ModelKind::Lumped,
+            &setup,
+            &mut twin::model::NoHooks,
+            &mut NoObserver,
+        )
+        .unwrap();
         let c = setup.database.mode_at(Dof::Heave, omega).unwrap();
         let s = setup.hydro.heave_stiffness_n_m;
         let z = num_complex_abs(
@@ -191,7 +203,13 @@ fn stiction_holds_the_buoy_in_a_small_wave() {
     // The excitation amplitude is well below F_br + reflected brake break-away.
     let c = setup.database.mode_at(Dof::Heave, 2.618).unwrap();
     assert!(c.excitation.norm() * 0.002 < 30.55);
-    let out = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
+    let out = run::run_setup(
+        twin::ModelKind::Lumped,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap();
     assert!(out
         .samples
         .iter()
@@ -267,9 +285,15 @@ fn linear_damper_optimum_matches_falnes() {
 fn halving_the_step_converges() {
     for case in ["ch3-case1", "ch3-case2", "ch3-case3", "ch5-case2"] {
         let file = format!("thesis/{case}.toml");
-        let a = run::run(twin::ModelKind::Lumped, &scenario(&file, &[]), &mut NoObserver).unwrap();
+        let a = run::run(
+            twin::ModelKind::Lumped,
+            &scenario(&file, &[]),
+            &mut NoObserver,
+        )
+        .unwrap();
         let dt = scenario(&file, &[]).simulation.dt_s;
-        let b = run::run(twin::ModelKind::Lumped, 
+        let b = run::run(
+            twin::ModelKind::Lumped,
             &scenario(&file, &[&format!("simulation.dt_s={}", dt / 2.0)]),
             &mut NoObserver,
         )

@@ -25,12 +25,22 @@ fn scenario(name: &str, set: &[&str]) -> Scenario {
 
 fn both(scn: &Scenario) -> (twin::energy::Summary, twin::energy::Summary) {
     let setup = run::setup(scn).unwrap();
-    let l = run::run_setup(twin::ModelKind::Lumped, &setup, &mut twin::model::NoHooks, &mut NoObserver)
-        .unwrap()
-        .summary;
-    let m = run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver)
-        .unwrap()
-        .summary;
+    let l = run::run_setup(
+        twin::ModelKind::Lumped,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap()
+    .summary;
+    let m = run::run_setup(
+        twin::ModelKind::Multibody,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap()
+    .summary;
     (l, m)
 }
 
@@ -172,7 +182,13 @@ fn tilt_ramp_is_followed_and_its_effort_recorded() {
         ],
     );
     let setup = run::setup(&scn).unwrap();
-    let out = run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
+    let out = run::run_setup(
+        twin::ModelKind::Multibody,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap();
     let last = out.mechanism.last().unwrap();
     assert!(
         (last.tilt_rad - 15f64.to_radians()).abs() < 1e-3,
@@ -205,8 +221,20 @@ fn multibody_runs_are_deterministic() {
         ],
     );
     let setup = run::setup(&scn).unwrap();
-    let a = run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
-    let b = run::run_setup(twin::ModelKind::Multibody, &setup, &mut twin::model::NoHooks, &mut NoObserver).unwrap();
+    let a = run::run_setup(
+        twin::ModelKind::Multibody,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap();
+    let b = run::run_setup(
+        twin::ModelKind::Multibody,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap();
     assert_eq!(a.samples, b.samples);
     assert_eq!(a.mechanism, b.mechanism);
 }

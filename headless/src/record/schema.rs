@@ -308,11 +308,18 @@ mod tests {
         let v = signals();
         for sig in &SIGNALS {
             let p = &v["properties"][sig.name];
-            let want = if sig.kind == SignalKind::Discrete { "integer" } else { "number" };
+            let want = if sig.kind == SignalKind::Discrete {
+                "integer"
+            } else {
+                "number"
+            };
             assert_eq!(p["type"], want, "{}", sig.name);
             assert_eq!(p["unit"], sig.unit);
         }
-        assert_eq!(v["required"].as_array().map(Vec::len), Some(SAMPLE_COLUMNS.len()));
+        assert_eq!(
+            v["required"].as_array().map(Vec::len),
+            Some(SAMPLE_COLUMNS.len())
+        );
     }
 
     #[test]

@@ -11,8 +11,8 @@ use mcap::{Compression, WriteOptions, Writer};
 use serde::ser::{SerializeMap, Serializer};
 use twin::mechanism::Mechanism;
 use twin::run::{Observer, Sample};
-use twin::signals::{SignalKind, SIGNALS};
 use twin::scenario::Scenario;
+use twin::signals::{SignalKind, SIGNALS};
 use twin::waves::WaveField;
 
 use super::identity::DatabaseIdentity;

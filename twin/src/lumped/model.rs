@@ -532,10 +532,7 @@ impl Model for Lumped {
 
     fn actuators(&self) -> Actuators {
         let (load, inertia) = match &self.equations.pto {
-            PtoModel::Brmc(b) => (
-                b.brake.load_coefficient_n_m_s_rad,
-                b.flywheel_inertia_kg_m2,
-            ),
+            PtoModel::Brmc(b) => (b.brake.load_coefficient_n_m_s_rad, b.flywheel_inertia_kg_m2),
             _ => (0.0, 0.0),
         };
         Actuators {

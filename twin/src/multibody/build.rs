@@ -41,7 +41,6 @@ fn mass_props(link: &Link) -> MassProperties {
     )
 }
 
-
 fn link_of(m: &Mechanism, n: &str) -> Result<Link> {
     m.link(n).cloned().ok_or_else(|| {
         MultibodyError::Mechanism(MechanismError::Element {
@@ -349,7 +348,7 @@ fn adapt_inertias(
     beta0: f64,
 ) -> Result<f64> {
     let (r_p, k_g) = (brmc.pinion_radius_m, brmc.gear_ratio);
-        let link_iyy =
+    let link_iyy =
         |m: &Mechanism, n: &str| m.link(n).map(|l| l.inertia_kg_m2[(1, 1)]).unwrap_or(0.0);
     let others = link_iyy(mechanism, "output_shaft")
         + link_iyy(mechanism, "brake_rotor")
@@ -409,25 +408,27 @@ pub fn tilt_profile(scn: &crate::scenario::Scenario) -> TiltProfile {
 
 /// The multibody model of a prepared scenario, with coupling parameters `params` (the
 /// scenario's backlash replaces theirs).
-pub fn build(setup: &Setup, params: CouplingParams) -> std::result::Result<MultibodyModel, ModelError> {
+pub fn build(
+    setup: &Setup,
+    params: CouplingParams,
+) -> std::result::Result<MultibodyModel, ModelError> {
     let scn = &setup.scenario;
-    let brmc = match setup::pto_model(scn) {
-        PtoModel::Brmc(b) => b,
-        PtoModel::None => {
-            return Err(ModelError::Mechanism(
+    let brmc =
+        match setup::pto_model(scn) {
+            PtoModel::Brmc(b) => b,
+            PtoModel::None => return Err(ModelError::Mechanism(
                 "pto.enabled = false: the multibody model is the mechanism; run the lumped model \
                  for a buoy without its power take-off"
                     .into(),
-            ))
-        }
-        PtoModel::LinearDamper { .. } => {
-            return Err(ModelError::Mechanism(
-                "pto.linear_damping_n_s_m: the multibody model has the rack, clutches and \
+            )),
+            PtoModel::LinearDamper { .. } => {
+                return Err(ModelError::Mechanism(
+                    "pto.linear_damping_n_s_m: the multibody model has the rack, clutches and \
                  flywheel, not an ideal damper; run the lumped model"
-                    .into(),
-            ))
-        }
-    };
+                        .into(),
+                ))
+            }
+        };
     let path = scn.frame.urdf.clone().unwrap_or_else(default_urdf);
     let mut mech = Mechanism::load(&path).map_err(|e| ModelError::Mechanism(e.to_string()))?;
     mech.adapt(

@@ -22,11 +22,11 @@ pub(super) struct Coupling {
 /// Solves the couplings implicitly for a step of `h` from coordinates `q` and the
 /// velocities `u_star` the explicit forces give; returns each coupling's impulse λ.
 pub(super) fn solve(
-couplings: &mut [Coupling; 6],
-inertia: &[f64; NQ],
-q: &[f64; NQ],
-u_star: &[f64; NQ],
-h: f64,
+    couplings: &mut [Coupling; 6],
+    inertia: &[f64; NQ],
+    q: &[f64; NQ],
+    u_star: &[f64; NQ],
+    h: f64,
 ) -> [f64; 6] {
     // Sprag ratchets: the rest angle follows a slipping clutch.
     for c in couplings.iter_mut().filter(|c| c.one_way) {
@@ -40,8 +40,7 @@ h: f64,
     for _ in 0..12 {
         let mut change = 0.0f64;
         for (i, c) in couplings.iter().enumerate() {
-            let delta =
-                c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0] - c.rest;
+            let delta = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0] - c.rest;
             let ju = c.terms[0].1 * (u_star[c.terms[0].0] + du[c.terms[0].0])
                 + c.terms[1].1 * (u_star[c.terms[1].0] + du[c.terms[1].0]);
             let w = c.terms[0].1.powi(2) / inertia[c.terms[0].0]

@@ -287,4 +287,3 @@ pub(crate) const GEAR_JOINTS: [&str; 5] = [
     "drive_gear_down_joint",
     "output_joint",
 ];
-

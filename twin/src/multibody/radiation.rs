@@ -52,4 +52,3 @@ pub(super) fn memories(hydro: &BuoyHydro, dt: f64) -> Option<[DiscreteMemory; 2]
         _ => None,
     }
 }
-
