@@ -1,0 +1,98 @@
+//! The buoy (`[buoy]`) and the heaviest mass it can float.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::ctx::{finite, non_negative, positive, required, resolve_path, Ctx};
+use super::raw::RawBuoy;
+use super::water::Water;
+use super::Result;
+
+/// The buoy (`[buoy]`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Buoy {
+    /// Hemisphere radius, m (> 0, default 0.6).
+    pub radius_m: f64,
+    /// Total moving mass, kg (required; > 0 and no more than the water the hemisphere
+    /// displaces).
+    pub mass_kg: f64,
+    /// Initial displacement along the shaft from static equilibrium, m (default 0).
+    pub initial_position_m: f64,
+    /// Initial velocity along the shaft, m/s (default 0).
+    pub initial_velocity_m_s: f64,
+    /// Morison drag coefficient C_d (a calibration parameter, ≥ 0, default 0).
+    pub drag_coefficient: f64,
+    /// Hydrodynamic database (a folder of databases, a WAMIT root, or a `.out` file),
+    /// resolved; `None` means "the built-in default", which the caller resolves.
+    pub hydro_database: Option<PathBuf>,
+}
+
+/// Relative tolerance on the floating limit (a mass equal to ρ·⅔πr³ is allowed).
+pub(super) const LIMIT_TOLERANCE: f64 = 1e-9;
+
+/// The heaviest buoy a hemisphere of `radius_m` can float in water of `density_kg_m3`, kg.
+pub(super) fn floating_limit_kg(radius_m: f64, density_kg_m3: f64) -> f64 {
+    density_kg_m3 * 2.0 / 3.0 * PI * radius_m.powi(3)
+}
+
+pub(super) fn build_buoy(
+    ctx: &Ctx,
+    raw: RawBuoy,
+    water: &Water,
+    base_dir: Option<&Path>,
+) -> Result<Buoy> {
+    const M: &str = "buoy.mass_kg";
+    let radius_m = positive(
+        ctx,
+        "buoy.radius_m",
+        raw.radius_m.unwrap_or(0.6),
+        "the buoy radius in m",
+    )?;
+    let mass_kg = required(ctx, M, raw.mass_kg, "the buoy mass in kg, a number > 0")?;
+    let mass_kg = positive(ctx, M, mass_kg, "the buoy mass in kg")?;
+    let rho = water.density_kg_m3;
+    let limit = floating_limit_kg(radius_m, rho);
+    if mass_kg > limit * (1.0 + LIMIT_TOLERANCE) {
+        return Err(ctx.err(
+            M,
+            format!(
+                "{mass_kg} kg would sink the buoy: a hemisphere of radius {radius_m} m displaces \
+                 at most {limit:.2} kg of water at {rho} kg/m³; expected 0 < mass_kg ≤ {limit:.2}"
+            ),
+        ));
+    }
+    Ok(Buoy {
+        radius_m,
+        mass_kg,
+        initial_position_m: finite(
+            ctx,
+            "buoy.initial_position_m",
+            raw.initial_position_m.unwrap_or(0.0),
+            "the initial displacement from equilibrium in m",
+        )?,
+        initial_velocity_m_s: finite(
+            ctx,
+            "buoy.initial_velocity_m_s",
+            raw.initial_velocity_m_s.unwrap_or(0.0),
+            "the initial velocity in m/s",
+        )?,
+        drag_coefficient: non_negative(
+            ctx,
+            "buoy.drag_coefficient",
+            raw.drag_coefficient.unwrap_or(0.0),
+            "the Morison drag coefficient",
+        )?,
+        hydro_database: match raw.hydro_database {
+            Some(p) if p.trim().is_empty() => {
+                return Err(ctx.err(
+                    "buoy.hydro_database",
+                    "expected the path of the hydrodynamic database; got an empty string",
+                ))
+            }
+            Some(p) => Some(resolve_path(base_dir, &p)),
+            None => None,
+        },
+    })
+}

@@ -1,0 +1,198 @@
+//! Scenario files: the typed input of a simulation run.
+//!
+//! A scenario is a TOML file (see `assets/scenarios/thesis/` for the shipped ones) with the
+//! tables `[simulation]`, `[water]`, `[wave]`, `[buoy]`, `[hydro]`, `[pto]` (with
+//! `[pto.brake]` and `[pto.friction]`) and `[frame]`. Key names carry their SI unit
+//! (`height_m`, `mass_kg`, …) and are a public interface. Every key has the source study's
+//! value as its default except `simulation.duration_s`, `simulation.dt_s`,
+//! `simulation.window_s`, `wave.kind` and `buoy.mass_kg`, which are required.
+//!
+//! [`Scenario::load`] reads a file, applies `--set dotted.key=value` overrides, checks every
+//! value and returns a [`Scenario`]. Every error names the file (or `<scenario>` for text
+//! without a file), the line in the file where there is one, the dotted key, and what was
+//! expected; an error caused by an override names the `--set` instead of a line.
+//!
+//! Relative paths (`buoy.hydro_database`, `wave.elevation_csv`) written in the file are
+//! resolved against the folder of the scenario file; relative paths given with `--set` are
+//! resolved against the current directory (and written absolute into [`Scenario::text`]).
+//!
+//! The code is split by concept. The error type (`error`) and the table types, one file per
+//! table (`simulation`, `water`, `wave`, `buoy`, `hydro`, `pto`, `frame`, each with the
+//! function that validates it), are re-exported here. Internal: `raw` (the file-shaped
+//! serde structures), `keys` (allowed keys, unknown-key suggestions, key lines), `ctx`
+//! (error context and the value checks) and `overrides` (`--set` and the canonical text).
+
+mod buoy;
+mod ctx;
+mod error;
+mod frame;
+mod hydro;
+mod keys;
+mod overrides;
+mod pto;
+mod raw;
+mod simulation;
+mod water;
+mod wave;
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+pub use buoy::Buoy;
+pub use error::ScenarioError;
+pub use frame::Frame;
+pub use hydro::{HydroOptions, Hydrostatics, Radiation};
+pub use pto::{Brake, Friction, Pto};
+pub use simulation::Simulation;
+pub use water::{Depth, Water};
+pub use wave::{SpectrumSpec, Wave};
+
+use buoy::{build_buoy, floating_limit_kg, LIMIT_TOLERANCE};
+use ctx::Ctx;
+use error::one_line;
+use frame::build_frame;
+use hydro::build_hydro;
+use keys::{key_lines, line_of_offset};
+use overrides::{apply_override, canonical_text, parse_override};
+use pto::build_pto;
+use raw::RawScenario;
+use simulation::build_simulation;
+use water::build_water;
+use wave::build_wave;
+
+/// Result of the scenario functions.
+pub type Result<T> = std::result::Result<T, ScenarioError>;
+
+/// The largest time step the explicit parts of the model stay stable with, in s.
+pub const MAX_DT_S: f64 = 0.05;
+
+/// What `<origin>` is called in messages when the text did not come from a file.
+pub const NO_FILE: &str = "<scenario>";
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scenario {
+    /// Time grid of the run.
+    pub simulation: Simulation,
+    /// The water the buoy floats in.
+    pub water: Water,
+    /// The incident wave.
+    pub wave: Wave,
+    /// The buoy.
+    pub buoy: Buoy,
+    /// Choice of hydrodynamic sub-models.
+    pub hydro: HydroOptions,
+    /// The mechanical power take-off.
+    pub pto: Pto,
+    /// The tilting frame.
+    pub frame: Frame,
+    /// The file the scenario was read from (`None` when it came from a string).
+    pub source: Option<PathBuf>,
+    /// The scenario as run: the TOML after the overrides, re-serialised in a canonical
+    /// order (comments dropped) under a short header naming the source and the overrides.
+    /// The same input always gives the same text.
+    pub text: String,
+}
+
+impl Scenario {
+    /// Reads a file, applies `--set` overrides (`"dotted.key=value"`, the value parsed as a
+    /// TOML value — a number, a bool, a quoted string — or else taken as a bare string, so
+    /// `memory`, `inf`, `regular` work), and validates.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_str(&text, Some(path), overrides)
+    }
+
+    /// Parses scenario text. `origin` is the file it came from (used in messages and to
+    /// resolve relative paths); without it messages say `<scenario>` and relative paths are
+    /// taken relative to the current directory.
+    pub fn from_str(text: &str, origin: Option<&Path>, overrides: &[String]) -> Result<Scenario> {
+        let origin_name = origin
+            .map(|p| p.display().to_string())
+            .unwrap_or_else(|| NO_FILE.to_string());
+
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| ScenarioError::Syntax {
+            origin: origin_name.clone(),
+            line: e.span().map(|s| line_of_offset(text, s.start)),
+            message: one_line(e.message()),
+        })?;
+
+        let mut ctx = Ctx {
+            origin: origin_name,
+            lines: key_lines(text),
+            overrides: Vec::new(),
+        };
+        for raw in overrides {
+            let ov = parse_override(&ctx.origin, raw)?;
+            apply_override(&ctx, &mut table, &ov)?;
+            ctx.overrides.push(ov);
+        }
+
+        let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
+            .map_err(|e| {
+                let key = e.path().to_string();
+                ctx.serde_error(&key, e.inner().message())
+            })?;
+
+        let wave_keys: BTreeSet<String> = table
+            .get("wave")
+            .and_then(toml::Value::as_table)
+            .map(|t| t.keys().cloned().collect())
+            .unwrap_or_default();
+        let base_dir = origin.map(|p| p.parent().unwrap_or_else(|| Path::new("")));
+
+        let simulation = build_simulation(&ctx, raw.simulation.unwrap_or_default())?;
+        let water = build_water(&ctx, raw.water.unwrap_or_default())?;
+        let wave = build_wave(&ctx, raw.wave.unwrap_or_default(), &wave_keys, base_dir)?;
+        let buoy = build_buoy(&ctx, raw.buoy.unwrap_or_default(), &water, base_dir)?;
+        let hydro = build_hydro(raw.hydro.unwrap_or_default());
+        let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
+        let frame = build_frame(&ctx, raw.frame.unwrap_or_default(), base_dir)?;
+
+        let text = canonical_text(&ctx, &table)?;
+        Ok(Scenario {
+            simulation,
+            water,
+            wave,
+            buoy,
+            hydro,
+            pto,
+            frame,
+            source: origin.map(Path::to_path_buf),
+            text,
+        })
+    }
+
+    /// Static-equilibrium draft of the buoy, m, from its mass, radius and the water
+    /// density (sphere-cap hydrostatics). A mass at the hemisphere's limit floats at
+    /// draft = radius.
+    pub fn draft_m(&self) -> Result<f64> {
+        let (r, m, rho) = (
+            self.buoy.radius_m,
+            self.buoy.mass_kg,
+            self.water.density_kg_m3,
+        );
+        let limit = floating_limit_kg(r, rho);
+        if m >= limit && m <= limit * (1.0 + LIMIT_TOLERANCE) {
+            return Ok(r);
+        }
+        crate::hydro::hydrostatics::draft_for_mass_m(r, m, rho).map_err(|e| {
+            ScenarioError::Invalid {
+                origin: self
+                    .source
+                    .as_ref()
+                    .map(|p| p.display().to_string())
+                    .unwrap_or_else(|| NO_FILE.to_string()),
+                line: None,
+                key: "buoy.mass_kg".to_string(),
+                set: None,
+                message: e.to_string(),
+            }
+        })
+    }
+}

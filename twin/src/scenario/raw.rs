@@ -1,0 +1,144 @@
+//! The file-shaped structures serde reads a scenario table into: every key optional, no
+//! unknown key allowed. Their field lists are the allowed keys (see `keys`), and the
+//! `Raw` prefix of their names is relied on when deserialisation messages are reworded.
+
+use serde::Deserialize;
+
+use super::hydro::{Hydrostatics, Radiation};
+use super::water::Depth;
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawScenario {
+    pub(super) simulation: Option<RawSimulation>,
+    pub(super) water: Option<RawWater>,
+    pub(super) wave: Option<RawWave>,
+    pub(super) buoy: Option<RawBuoy>,
+    pub(super) hydro: Option<RawHydro>,
+    pub(super) pto: Option<RawPto>,
+    pub(super) frame: Option<RawFrame>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSimulation {
+    pub(super) duration_s: Option<f64>,
+    pub(super) dt_s: Option<f64>,
+    pub(super) window_s: Option<f64>,
+    pub(super) ramp_s: Option<f64>,
+    pub(super) output_interval_s: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWater {
+    pub(super) depth_m: Option<Depth>,
+    pub(super) density_kg_m3: Option<f64>,
+    pub(super) gravity_m_s2: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum WaveKind {
+    Still,
+    Regular,
+    Irregular,
+    Measured,
+}
+
+impl WaveKind {
+    /// The value as written in a file.
+    pub(super) fn name(self) -> &'static str {
+        match self {
+            WaveKind::Still => "still",
+            WaveKind::Regular => "regular",
+            WaveKind::Irregular => "irregular",
+            WaveKind::Measured => "measured",
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub(super) enum SpectrumKind {
+    PiersonMoskowitz,
+    Jonswap,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWave {
+    pub(super) kind: Option<WaveKind>,
+    pub(super) height_m: Option<f64>,
+    pub(super) period_s: Option<f64>,
+    pub(super) frequency_rad_s: Option<f64>,
+    pub(super) spectrum: Option<SpectrumKind>,
+    pub(super) wind_speed_m_s: Option<f64>,
+    pub(super) significant_height_m: Option<f64>,
+    pub(super) peak_period_s: Option<f64>,
+    pub(super) gamma: Option<f64>,
+    pub(super) omega_min_rad_s: Option<f64>,
+    pub(super) omega_max_rad_s: Option<f64>,
+    pub(super) components: Option<usize>,
+    pub(super) seed: Option<u64>,
+    pub(super) elevation_csv: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBuoy {
+    pub(super) radius_m: Option<f64>,
+    pub(super) mass_kg: Option<f64>,
+    pub(super) initial_position_m: Option<f64>,
+    pub(super) initial_velocity_m_s: Option<f64>,
+    pub(super) drag_coefficient: Option<f64>,
+    pub(super) hydro_database: Option<String>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawHydro {
+    pub(super) radiation: Option<Radiation>,
+    pub(super) hydrostatics: Option<Hydrostatics>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawPto {
+    pub(super) enabled: Option<bool>,
+    pub(super) pinion_radius_m: Option<f64>,
+    pub(super) gear_ratio: Option<f64>,
+    pub(super) flywheel_inertia_kg_m2: Option<f64>,
+    pub(super) load_coefficient: Option<f64>,
+    pub(super) backlash_m: Option<f64>,
+    pub(super) linear_damping_n_s_m: Option<f64>,
+    pub(super) brake: Option<RawBrake>,
+    pub(super) friction: Option<RawFriction>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawBrake {
+    pub(super) breakaway_torque_n_m: Option<f64>,
+    pub(super) coulomb_torque_n_m: Option<f64>,
+    pub(super) velocity_coefficient_s_rad: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawFriction {
+    pub(super) breakaway_force_n: Option<f64>,
+    pub(super) coulomb_force_n: Option<f64>,
+    pub(super) velocity_coefficient_s_m: Option<f64>,
+    pub(super) viscous_coefficient_n_s_m: Option<f64>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawFrame {
+    pub(super) tilt_deg: Option<f64>,
+    pub(super) tilt_final_deg: Option<f64>,
+    pub(super) tilt_ramp_start_s: Option<f64>,
+    pub(super) tilt_ramp_end_s: Option<f64>,
+    pub(super) urdf: Option<String>,
+}
