@@ -67,12 +67,9 @@ impl HydroError {
             message: message.into(),
         }
     }
-}
 
-/// Reads a whole text file, mapping the error to [`HydroError::Io`].
-pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| HydroError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
+    /// Whether this is the error of a file that does not exist.
+    pub(crate) fn is_not_found(&self) -> bool {
+        matches!(self, Self::Io { source, .. } if source.kind() == std::io::ErrorKind::NotFound)
+    }
 }

@@ -5,10 +5,11 @@
 
 use nalgebra::Complex;
 
-use super::database::{Dof, HydroDatabase};
+use super::database::HydroDatabase;
+use super::dof::Dof;
 use super::error::{HydroError, Result};
 use super::hydrostatics;
-use super::memory;
+use super::memory::{self, DiscreteStateSpace, StateSpace};
 use crate::waves::WaveField;
 
 /// Index of surge in the `[f64; 2]` arrays of this module.
@@ -61,14 +62,14 @@ pub struct HydroConfig {
     pub drag_coefficient: f64,
 }
 
-/// A state-space model stored flat for allocation-free evaluation.
+/// The radiation memory of one mode as the force element uses it: the fitted state space
+/// and what a time-domain model needs to know about it.
 #[derive(Debug, Clone)]
-pub struct FlatStateSpace {
-    n: usize,
-    a: Vec<f64>,
-    b: Vec<f64>,
-    c: Vec<f64>,
-    d: f64,
+pub struct RadiationMemory {
+    /// The continuous-time model (μ = C z + D v); the lumped model integrates its
+    /// [`StateSpace::derivative_slice`], the multibody model steps its
+    /// [`DiscreteStateSpace`].
+    pub state_space: StateSpace,
     /// The fastest pole (rad/s), which bounds an explicit integrator's step.
     pub fastest_pole_rad_s: f64,
     /// Order.
@@ -77,41 +78,24 @@ pub struct FlatStateSpace {
     pub fit_error: memory::FitError,
 }
 
-impl FlatStateSpace {
-    fn from(ss: &memory::StateSpace, fit_error: memory::FitError) -> Self {
-        let n = ss.order();
-        let fastest = ss.poles().iter().map(|p| p.norm()).fold(0.0, f64::max);
+impl RadiationMemory {
+    fn from(ss: &StateSpace, fit_error: memory::FitError) -> Self {
         Self {
-            n,
-            a: (0..n * n).map(|k| ss.a[(k / n, k % n)]).collect(),
-            b: ss.b.iter().copied().collect(),
-            c: ss.c.iter().copied().collect(),
-            d: ss.d,
-            fastest_pole_rad_s: fastest,
-            order: n,
+            state_space: ss.clone(),
+            fastest_pole_rad_s: ss.fastest_pole_rad_s(),
+            order: ss.order(),
             fit_error,
         }
     }
 
-    /// μ = C z + D v.
+    /// μ = C z + D v (see [`StateSpace::output_slice`]).
     pub fn output(&self, z: &[f64], velocity_m_s: f64) -> f64 {
-        let mut acc = self.d * velocity_m_s;
-        for (ci, zi) in self.c.iter().zip(z) {
-            acc += ci * zi;
-        }
-        acc
+        self.state_space.output_slice(z, velocity_m_s)
     }
 
-    /// ż = A z + B v, written into `dz`.
+    /// ż = A z + B v, written into `dz` (see [`StateSpace::derivative_slice`]).
     pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
-        for (i, out) in dz.iter_mut().enumerate().take(self.n) {
-            let row = &self.a[i * self.n..(i + 1) * self.n];
-            let mut acc = self.b[i] * velocity_m_s;
-            for (aij, zj) in row.iter().zip(z) {
-                acc += aij * zj;
-            }
-            *out = acc;
-        }
+        self.state_space.derivative_slice(z, velocity_m_s, dz);
     }
 }
 
@@ -134,7 +118,7 @@ pub enum Radiation {
         /// A(∞) of the database, for reference.
         added_mass_bem_kg: [f64; 2],
         /// Surge and heave memory.
-        models: Box<[FlatStateSpace; 2]>,
+        models: Box<[RadiationMemory; 2]>,
     },
 }
 
@@ -162,7 +146,6 @@ pub struct BuoyHydro {
     pub drag_area_m2: [f64; 2],
     /// Displaced volume at rest.
     pub volume_m3: f64,
-    state_spaces: Option<Box<[memory::StateSpace; 2]>>,
 }
 
 /// Area of the circular segment of height `d` cut from a circle of radius `a` (the
@@ -180,7 +163,6 @@ impl BuoyHydro {
         let draft_m =
             hydrostatics::draft_for_mass_m(config.radius_m, config.mass_kg, config.density_kg_m3)?;
         let volume_m3 = config.mass_kg / config.density_kg_m3;
-        let mut state_spaces = None;
         let radiation = match config.radiation {
             RadiationChoice::None => Radiation::None,
             RadiationChoice::Constant { omega_rad_s } => {
@@ -194,13 +176,12 @@ impl BuoyHydro {
             RadiationChoice::Memory { tolerance } => {
                 let fs = memory::fit_mode(db, Dof::Surge, tolerance);
                 let fh = memory::fit_mode(db, Dof::Heave, tolerance);
-                state_spaces = Some(Box::new([fs.state_space.clone(), fh.state_space.clone()]));
                 Radiation::Memory {
                     added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
                     added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],
                     models: Box::new([
-                        FlatStateSpace::from(&fs.state_space, fs.error),
-                        FlatStateSpace::from(&fh.state_space, fh.error),
+                        RadiationMemory::from(&fs.state_space, fs.error),
+                        RadiationMemory::from(&fh.state_space, fh.error),
                     ]),
                 }
             }
@@ -247,15 +228,30 @@ impl BuoyHydro {
                 std::f64::consts::PI * r_wl * r_wl,
             ],
             volume_m3,
-            state_spaces,
         })
     }
 
     /// The surge and heave radiation state-space models (memory radiation only).
-    pub fn state_spaces(&self) -> Option<(memory::StateSpace, memory::StateSpace)> {
-        self.state_spaces
-            .as_ref()
-            .map(|s| (s[0].clone(), s[1].clone()))
+    pub fn state_spaces(&self) -> Option<(StateSpace, StateSpace)> {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => Some((
+                models[SURGE].state_space.clone(),
+                models[HEAVE].state_space.clone(),
+            )),
+            _ => None,
+        }
+    }
+
+    /// The surge and heave radiation memories discretised exactly for the step `dt_s`,
+    /// at rest (memory radiation only).
+    pub fn discrete_radiation(&self, dt_s: f64) -> Option<[DiscreteStateSpace; 2]> {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => Some([
+                DiscreteStateSpace::new(&models[SURGE].state_space, dt_s),
+                DiscreteStateSpace::new(&models[HEAVE].state_space, dt_s),
+            ]),
+            _ => None,
+        }
     }
 
     /// The configuration the element was built with.

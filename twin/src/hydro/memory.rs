@@ -26,10 +26,39 @@
 //! both B(ω) and A(ω) over the band below the tolerance (misfits are normalised by the
 //! RMS of B and of A(ω) − A_BEM(∞)), among stable realisations with no pole faster than
 //! 10·ω_N.
+//!
+//! **Inputs.** Everything here works on plain tables: frequencies and one mode's
+//! coefficients ([`ModeTable`]). The database hands them out through [`RadiationTable`],
+//! so that `fit_mode(&db, dof, …)` reads naturally without this module knowing the
+//! database.
+//!
+//! **Time stepping.** [`StateSpace`] is the one model both time-domain models use: the
+//! lumped model integrates its derivative ([`StateSpace::derivative_slice`]) with its own
+//! states, the multibody model steps its exact zero-order-hold discretisation
+//! ([`DiscreteStateSpace`]).
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use super::database::{Dof, HydroDatabase};
+use super::dof::Dof;
+
+/// One mode's radiation coefficients over a table of frequencies.
+#[derive(Debug, Clone)]
+pub struct ModeTable<'a> {
+    /// Wave frequencies, strictly increasing.
+    pub omega_rad_s: &'a [f64],
+    /// B_ii(ω) at those frequencies.
+    pub damping: Vec<f64>,
+    /// A_ii(ω) at those frequencies.
+    pub added_mass: Vec<f64>,
+    /// A_ii(∞).
+    pub added_mass_inf: f64,
+}
+
+/// Anything that gives the radiation table of a mode (the hydrodynamic database does).
+pub trait RadiationTable {
+    /// The table of one mode.
+    fn mode_table(&self, dof: Dof) -> ModeTable<'_>;
+}
 
 /// Exponent of the high-frequency tail B ∝ ω^(−p) when the table does not give one.
 pub const DEFAULT_TAIL_EXPONENT: f64 = 4.0;
@@ -222,17 +251,111 @@ impl StateSpace {
 
     /// dz/dt for the state z and the body velocity.
     pub fn derivative(&self, z: &DVector<f64>, velocity: f64) -> DVector<f64> {
-        &self.a * z + &self.b * velocity
+        let mut dz = DVector::zeros(self.order());
+        self.derivative_slice(z.as_slice(), velocity, dz.as_mut_slice());
+        dz
     }
 
     /// The radiation memory force μ = C z + D ẋ (the force on the body is −μ).
     pub fn output(&self, z: &DVector<f64>, velocity: f64) -> f64 {
-        self.c.dot(z) + self.d * velocity
+        self.output_slice(z.as_slice(), velocity)
+    }
+
+    /// ż = A z + B v written into `dz`, allocation-free, for a model that keeps the
+    /// states in its own vector. Row i is summed as B_i v + Σ_j A_ij z_j, j ascending.
+    pub fn derivative_slice(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
+        for (i, out) in dz.iter_mut().enumerate().take(self.order()) {
+            let mut acc = self.b[i] * velocity_m_s;
+            for (aij, zj) in self.a.row(i).iter().zip(z) {
+                acc += aij * zj;
+            }
+            *out = acc;
+        }
+    }
+
+    /// μ = C z + D v from a slice of states, allocation-free, summed as
+    /// D v + Σ_i C_i z_i, i ascending.
+    pub fn output_slice(&self, z: &[f64], velocity_m_s: f64) -> f64 {
+        let mut acc = self.d * velocity_m_s;
+        for (ci, zi) in self.c.iter().zip(z) {
+            acc += ci * zi;
+        }
+        acc
     }
 
     /// Poles (eigenvalues of A).
     pub fn poles(&self) -> Vec<Complex<f64>> {
         self.a.complex_eigenvalues().iter().copied().collect()
+    }
+
+    /// The modulus of the fastest pole (rad/s), which bounds an explicit integrator's step.
+    pub fn fastest_pole_rad_s(&self) -> f64 {
+        self.poles().iter().map(|p| p.norm()).fold(0.0, f64::max)
+    }
+}
+
+/// A [`StateSpace`] discretised exactly for a fixed step with the velocity held constant
+/// over the step (zero-order hold): z ← Φ z + Γ v, μ = C z + D v, where Φ and Γ come
+/// together from the augmented matrix exponential exp([[A, B], [0, 0]]·Δt). It carries
+/// its state, which starts at rest.
+#[derive(Debug, Clone)]
+pub struct DiscreteStateSpace {
+    phi: DMatrix<f64>,
+    gamma: DVector<f64>,
+    c: DVector<f64>,
+    d: f64,
+    dt_s: f64,
+    z: DVector<f64>,
+}
+
+impl DiscreteStateSpace {
+    /// Discretises `ss` for the step `dt_s`, with the state at rest.
+    pub fn new(ss: &StateSpace, dt_s: f64) -> Self {
+        let n = ss.order();
+        // Augmented exponential [[A, B], [0, 0]]·dt gives Φ and Γ together.
+        let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * dt_s));
+        m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * dt_s));
+        let e = m.exp();
+        Self {
+            phi: e.view((0, 0), (n, n)).into_owned(),
+            gamma: e.view((0, n), (n, 1)).column(0).into_owned(),
+            c: ss.c.clone(),
+            d: ss.d,
+            dt_s,
+            z: DVector::zeros(n),
+        }
+    }
+
+    /// The radiation memory force μ = C z + D v at the current state (the force on the
+    /// body is −μ).
+    pub fn output(&self, velocity: f64) -> f64 {
+        self.c.dot(&self.z) + self.d * velocity
+    }
+
+    /// Advances the state by one step with the velocity held at `velocity`.
+    pub fn advance(&mut self, velocity: f64) {
+        self.z = &self.phi * &self.z + &self.gamma * velocity;
+    }
+
+    /// The state z.
+    pub fn state(&self) -> &DVector<f64> {
+        &self.z
+    }
+
+    /// Sets the state z (its length must be the order).
+    pub fn set_state(&mut self, z: DVector<f64>) {
+        self.z = z;
+    }
+
+    /// The step the model was discretised for.
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Model order.
+    pub fn order(&self) -> usize {
+        self.z.len()
     }
 }
 
@@ -358,18 +481,82 @@ pub const DEFAULT_TOLERANCE: f64 = 0.02;
 /// Largest Hankel dimension (the kernel is resampled to fit).
 const MAX_HANKEL: usize = 300;
 
-/// Fits a state-space model to one mode of a database.
-pub fn fit_mode(db: &HydroDatabase, dof: Dof, tolerance: f64) -> RadiationFit {
-    let i = dof as usize;
-    let b = db.damping_of(dof);
-    let a = db.added_mass_of(dof);
-    fit(
-        &db.omega_rad_s,
-        &b,
-        &a,
-        db.added_mass_inf[(i, i)],
-        tolerance,
-    )
+/// Fits a state-space model to one mode of a database (or any other table).
+pub fn fit_mode<T: RadiationTable + ?Sized>(table: &T, dof: Dof, tolerance: f64) -> RadiationFit {
+    table.mode_table(dof).fit(tolerance)
+}
+
+impl ModeTable<'_> {
+    /// Fits a state-space model to the table (see [`fit`]).
+    pub fn fit(&self, tolerance: f64) -> RadiationFit {
+        fit(
+            self.omega_rad_s,
+            &self.damping,
+            &self.added_mass,
+            self.added_mass_inf,
+            tolerance,
+        )
+    }
+
+    /// Estimates A(∞) from Ogilvie's relation (see [`estimate_added_mass_inf`]); the
+    /// table's own `added_mass_inf` is not used.
+    pub fn estimate_added_mass_inf(&self) -> f64 {
+        let b = &self.damping;
+        let a = &self.added_mass;
+        let w = self.omega_rad_s;
+        let dt = 0.2 / w.last().copied().unwrap_or(0.0).max(1e-3);
+        let kernel = kernel_for(w, b, dt);
+        let start = w.len() / 2;
+        let mut acc = 0.0;
+        let mut count = 0.0;
+        for k in start..w.len() {
+            let om = w[k];
+            let s: f64 = kernel
+                .values
+                .iter()
+                .enumerate()
+                .map(|(j, kv)| {
+                    let t = j as f64 * dt;
+                    let wt = if j == 0 || j + 1 == kernel.values.len() {
+                        0.5
+                    } else {
+                        1.0
+                    };
+                    wt * kv * (om * t).sin()
+                })
+                .sum::<f64>()
+                * dt;
+            acc += a[k] + s / om;
+            count += 1.0;
+        }
+        if count > 0.0 {
+            acc / count
+        } else {
+            a.last().copied().unwrap_or(0.0)
+        }
+    }
+
+    /// How well A(ω) agrees with B(ω) through a sampled kernel (see
+    /// [`kernel_consistency`]).
+    pub fn kernel_consistency(&self, kernel: &Kernel) -> f64 {
+        let a = &self.added_mass;
+        let implied: Vec<f64> = self
+            .omega_rad_s
+            .iter()
+            .map(|&w| kernel_added_mass(kernel, w))
+            .collect();
+        let c = a.iter().zip(&implied).map(|(x, y)| x - y).sum::<f64>() / a.len().max(1) as f64;
+        let (mut e, mut n) = (0.0, 0.0);
+        for (ak, im) in a.iter().zip(&implied) {
+            e += (c + im - ak).powi(2);
+            n += (ak - self.added_mass_inf).powi(2);
+        }
+        if n > 0.0 {
+            (e / n).sqrt()
+        } else {
+            0.0
+        }
+    }
 }
 
 /// Fits a state-space model to a damping / added-mass table.
@@ -485,40 +672,8 @@ fn realise(
 
 /// Estimates A(∞) of one mode from Ogilvie's relation
 /// A(∞) = A(ω) + (1/ω)∫₀^∞ K(t) sin(ωt) dt, averaged over the upper half of the table.
-pub fn estimate_added_mass_inf(db: &HydroDatabase, dof: Dof) -> f64 {
-    let b = db.damping_of(dof);
-    let a = db.added_mass_of(dof);
-    let w = &db.omega_rad_s;
-    let dt = 0.2 / db.omega_max().max(1e-3);
-    let kernel = kernel_for(w, &b, dt);
-    let start = w.len() / 2;
-    let mut acc = 0.0;
-    let mut count = 0.0;
-    for k in start..w.len() {
-        let om = w[k];
-        let s: f64 = kernel
-            .values
-            .iter()
-            .enumerate()
-            .map(|(j, kv)| {
-                let t = j as f64 * dt;
-                let wt = if j == 0 || j + 1 == kernel.values.len() {
-                    0.5
-                } else {
-                    1.0
-                };
-                wt * kv * (om * t).sin()
-            })
-            .sum::<f64>()
-            * dt;
-        acc += a[k] + s / om;
-        count += 1.0;
-    }
-    if count > 0.0 {
-        acc / count
-    } else {
-        a.last().copied().unwrap_or(0.0)
-    }
+pub fn estimate_added_mass_inf<T: RadiationTable + ?Sized>(table: &T, dof: Dof) -> f64 {
+    table.mode_table(dof).estimate_added_mass_inf()
 }
 
 /// The radiation memory integral by direct convolution of the sampled kernel with the
@@ -576,23 +731,124 @@ pub fn kernel_added_mass(kernel: &Kernel, omega_rad_s: f64) -> f64 {
 /// (Kramers–Kronig): the relative RMS difference over the band between A(ω) and
 /// c + [A(ω) − A(∞) implied by K], with the constant c fitted, normalised like
 /// [`FitError::added_mass`]. A state-space model of this kernel cannot fit A much better.
-pub fn kernel_consistency(db: &HydroDatabase, dof: Dof, kernel: &Kernel) -> f64 {
-    let i = dof as usize;
-    let a = db.added_mass_of(dof);
-    let implied: Vec<f64> = db
-        .omega_rad_s
-        .iter()
-        .map(|&w| kernel_added_mass(kernel, w))
-        .collect();
-    let c = a.iter().zip(&implied).map(|(x, y)| x - y).sum::<f64>() / a.len().max(1) as f64;
-    let (mut e, mut n) = (0.0, 0.0);
-    for (ak, im) in a.iter().zip(&implied) {
-        e += (c + im - ak).powi(2);
-        n += (ak - db.added_mass_inf[(i, i)]).powi(2);
+pub fn kernel_consistency<T: RadiationTable + ?Sized>(table: &T, dof: Dof, kernel: &Kernel) -> f64 {
+    table.mode_table(dof).kernel_consistency(kernel)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A damped oscillator (ω₀ = 3 rad/s, ζ = 0.2) beside a real pole at −1.5 rad/s, with a
+    /// direct term.
+    fn test_system() -> StateSpace {
+        let (w0, zeta) = (3.0, 0.2);
+        StateSpace {
+            a: DMatrix::from_row_slice(
+                3,
+                3,
+                &[
+                    0.0,
+                    1.0,
+                    0.0,
+                    -w0 * w0,
+                    -2.0 * zeta * w0,
+                    0.0,
+                    0.0,
+                    0.0,
+                    -1.5,
+                ],
+            ),
+            b: DVector::from_vec(vec![0.0, 1.0, 2.0]),
+            c: DVector::from_vec(vec![4.0, 0.5, -1.0]),
+            d: 0.3,
+        }
     }
-    if n > 0.0 {
-        (e / n).sqrt()
-    } else {
-        0.0
+
+    /// One RK4 step of ż = A z + B v with v constant.
+    fn rk4_step(ss: &StateSpace, z: &DVector<f64>, v: f64, h: f64) -> DVector<f64> {
+        let k1 = ss.derivative(z, v);
+        let k2 = ss.derivative(&(z + &k1 * (h / 2.0)), v);
+        let k3 = ss.derivative(&(z + &k2 * (h / 2.0)), v);
+        let k4 = ss.derivative(&(z + &k3 * h), v);
+        z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    }
+
+    #[test]
+    fn discrete_step_response_matches_fine_rk4_of_the_continuous_model() {
+        let ss = test_system();
+        let dt = 0.05;
+        let substeps = 200;
+        let mut discrete = DiscreteStateSpace::new(&ss, dt);
+        assert_eq!(discrete.order(), 3);
+        assert_eq!(discrete.dt_s(), dt);
+        let mut z = DVector::zeros(3);
+        let velocity = 1.0;
+        let mut worst: f64 = 0.0;
+        let mut peak: f64 = 0.0;
+        for _ in 0..200 {
+            // The hold is exact for a step input: both must agree at every sample.
+            let mu_discrete = discrete.output(velocity);
+            let mu_continuous = ss.output(&z, velocity);
+            worst = worst.max((mu_discrete - mu_continuous).abs());
+            peak = peak.max(mu_continuous.abs());
+            discrete.advance(velocity);
+            for _ in 0..substeps {
+                z = rk4_step(&ss, &z, velocity, dt / substeps as f64);
+            }
+            let dz = (discrete.state() - &z).norm();
+            assert!(dz <= 1e-10 * z.norm().max(1.0), "state off by {dz}");
+        }
+        assert!(worst <= 1e-10 * peak, "output off by {worst} (peak {peak})");
+        // After 10 s the step response has settled to the DC gain D − C A⁻¹ B.
+        let a_inv = ss.a.clone().try_inverse().unwrap();
+        let dc = ss.d - ss.c.dot(&(a_inv * &ss.b));
+        assert!((discrete.output(velocity) - dc).abs() < 1e-3 * dc.abs());
+    }
+
+    #[test]
+    fn discrete_state_can_be_reset() {
+        let ss = test_system();
+        let mut discrete = DiscreteStateSpace::new(&ss, 0.01);
+        discrete.advance(2.0);
+        assert!(discrete.state().norm() > 0.0);
+        discrete.set_state(DVector::zeros(3));
+        assert_eq!(discrete.output(1.0), ss.d);
+    }
+
+    #[test]
+    fn slice_forms_agree_with_the_matrix_forms() {
+        let ss = test_system();
+        let z = DVector::from_vec(vec![0.3, -1.2, 0.7]);
+        let v = 0.8;
+        let mut dz = [0.0; 3];
+        ss.derivative_slice(z.as_slice(), v, &mut dz);
+        let reference = &ss.a * &z + &ss.b * v;
+        for (x, y) in dz.iter().zip(reference.iter()) {
+            assert!((x - y).abs() < 1e-12, "{x} vs {y}");
+        }
+        let mu = ss.output_slice(z.as_slice(), v);
+        assert!((mu - (ss.c.dot(&z) + ss.d * v)).abs() < 1e-12);
+        assert!((ss.fastest_pole_rad_s() - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn mode_table_fit_matches_the_free_function() {
+        let omega: Vec<f64> = (1..=40).map(|k| 0.25 * k as f64).collect();
+        let damping: Vec<f64> = omega
+            .iter()
+            .map(|w| 50.0 * w * w * (-0.5 * w * w).exp())
+            .collect();
+        let added_mass: Vec<f64> = omega.iter().map(|w| 100.0 + 20.0 / (1.0 + w * w)).collect();
+        let table = ModeTable {
+            omega_rad_s: &omega,
+            damping: damping.clone(),
+            added_mass: added_mass.clone(),
+            added_mass_inf: 100.0,
+        };
+        let a = table.fit(0.05);
+        let b = fit(&omega, &damping, &added_mass, 100.0, 0.05);
+        assert_eq!(a.state_space.order(), b.state_space.order());
+        assert_eq!(a.error.worst(), b.error.worst());
     }
 }

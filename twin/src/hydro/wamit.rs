@@ -24,8 +24,9 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Complex, Matrix3, Vector3};
 
-use super::database::Dof;
-use super::error::{read_text, HydroError, Result};
+use super::dof::Dof;
+use super::error::{HydroError, Result};
+use super::files::{read_text, read_text_if_present};
 
 /// Non-dimensional WAMIT coefficients as read from the files, before ρ and g are applied.
 #[derive(Debug, Clone)]
@@ -391,9 +392,8 @@ fn read_dot3(path: &Path) -> Result<Vec<(f64, ExcBlock)>> {
     Ok(blocks)
 }
 
-/// Reads a WAMIT `.hst` file: lines `I J C̄`.
-fn read_hst(path: &Path) -> Result<Matrix3<f64>> {
-    let text = read_text(path)?;
+/// Parses the text of a WAMIT `.hst` file (read from `path`): lines `I J C̄`.
+fn parse_hst(path: &Path, text: &str) -> Result<Matrix3<f64>> {
     let mut c = Matrix3::zeros();
     let mut heave_seen = false;
     for (n, raw) in text.lines().enumerate() {
@@ -438,10 +438,9 @@ pub fn read_numeric(root: &Path) -> Result<WamitData> {
     let phst = with_ext(root, "hst");
     let (rad, inf, zero) = read_dot1(&p1)?;
     let exc = read_dot3(&p3)?;
-    let hst = if phst.exists() {
-        Some(read_hst(&phst)?)
-    } else {
-        None
+    let hst = match read_text_if_present(&phst)? {
+        Some(text) => Some(parse_hst(&phst, &text)?),
+        None => None,
     };
     let mut files = vec![p1.clone(), p3.clone()];
     if hst.is_some() {
@@ -511,6 +510,28 @@ struct OutBlock {
     haskind: ExcBlock,
 }
 
+impl OutBlock {
+    /// An empty block starting at `line`.
+    fn new(period: Period, line: usize) -> Self {
+        Self {
+            period,
+            line,
+            rad: RadBlock {
+                first_line: line,
+                ..Default::default()
+            },
+            diffraction: ExcBlock {
+                first_line: line,
+                ..Default::default()
+            },
+            haskind: ExcBlock {
+                first_line: line,
+                ..Default::default()
+            },
+        }
+    }
+}
+
 /// Reads a WAMIT `.out` report (versions 6 and 7, low- or higher-order).
 pub fn read_out(path: &Path) -> Result<WamitData> {
     let text = read_text(path)?;
@@ -520,22 +541,80 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
             "not a WAMIT .out report (no 'WAMIT' banner)",
         ));
     }
-    let mut ulen: Option<f64> = None;
-    let mut gravity: Option<f64> = None;
-    let mut depth: Option<f64> = None;
-    let mut volume: Option<f64> = None;
-    let mut c = Matrix3::<f64>::zeros();
-    let mut c_seen = false;
-    let mut blocks: Vec<OutBlock> = Vec::new();
-    let mut section = OutSection::None;
-    let mut heading_zero = false;
-
+    let mut report = OutReport::new(path);
     for (n, raw) in text.lines().enumerate() {
-        let line = n + 1;
+        report.line(n + 1, raw)?;
+    }
+    report.finish()
+}
+
+/// What has been read of a `.out` report so far, line by line.
+struct OutReport<'a> {
+    path: &'a Path,
+    ulen: Option<f64>,
+    gravity: Option<f64>,
+    depth: Option<f64>,
+    volume: Option<f64>,
+    c: Matrix3<f64>,
+    c_seen: bool,
+    blocks: Vec<OutBlock>,
+    section: OutSection,
+    heading_zero: bool,
+}
+
+impl<'a> OutReport<'a> {
+    fn new(path: &'a Path) -> Self {
+        Self {
+            path,
+            ulen: None,
+            gravity: None,
+            depth: None,
+            volume: None,
+            c: Matrix3::zeros(),
+            c_seen: false,
+            blocks: Vec::new(),
+            section: OutSection::None,
+            heading_zero: false,
+        }
+    }
+
+    /// Takes the line numbered `line` (1-based).
+    fn line(&mut self, line: usize, raw: &str) -> Result<()> {
         let t = raw.trim();
+        if self.header_line(line, raw, t)? {
+            return Ok(());
+        }
+        if t.starts_with("Wave period") {
+            let period = self.period(line, raw, t)?;
+            self.blocks.push(OutBlock::new(period, line));
+            self.section = OutSection::None;
+            return Ok(());
+        }
+        if self.section_line(line, raw, t)? {
+            return Ok(());
+        }
+        let first_is_int = t
+            .split_whitespace()
+            .next()
+            .is_some_and(|s| s.chars().all(|ch| ch.is_ascii_digit()));
+        if !first_is_int {
+            // A header, a banner or another section (RAOs, drift forces, …) ends the current
+            // table; a blank line inside a table is skipped.
+            if !t.is_empty() && !t.starts_with("I ") && !t.starts_with("I  ") {
+                self.section = OutSection::None;
+            }
+            return Ok(());
+        }
+        self.table_row(line, raw, t)
+    }
+
+    /// The header's gravity, length scale, depth, volume and hydrostatics lines; whether
+    /// `t` was one of them.
+    fn header_line(&mut self, line: usize, raw: &str, t: &str) -> Result<bool> {
+        let path = self.path;
         if t.starts_with("Gravity:") {
             let toks: Vec<&str> = t.split_whitespace().collect();
-            gravity = Some(number(
+            self.gravity = Some(number(
                 toks.get(1).copied(),
                 path,
                 line,
@@ -543,7 +622,7 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
                 raw,
             )?);
             if let Some(pos) = toks.iter().position(|s| *s == "scale:") {
-                ulen = Some(number(
+                self.ulen = Some(number(
                     toks.get(pos + 1).copied(),
                     path,
                     line,
@@ -551,20 +630,20 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
                     raw,
                 )?);
             }
-            continue;
+            return Ok(true);
         }
         if t.starts_with("Water depth:") {
             let toks = after_colon(t);
-            depth = Some(match toks.first() {
+            self.depth = Some(match toks.first() {
                 Some(s) if s.eq_ignore_ascii_case("infinite") => f64::INFINITY,
                 other => number(other.copied(), path, line, "the water depth", raw)?,
             });
-            continue;
+            return Ok(true);
         }
         if t.starts_with("Volumes (VOLX,VOLY,VOLZ):") {
             let toks = after_colon(t);
-            volume = Some(number(toks.get(2).copied(), path, line, "VOLZ", raw)?);
-            continue;
+            self.volume = Some(number(toks.get(2).copied(), path, line, "VOLZ", raw)?);
+            return Ok(true);
         }
         for (prefix, row) in [
             ("C(3,3),C(3,4),C(3,5):", [(3, 3), (3, 4), (3, 5)]),
@@ -575,117 +654,98 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
                 for (k, (i, j)) in row.iter().enumerate() {
                     let v = number(toks.get(k).copied(), path, line, prefix, raw)?;
                     if let (Some(di), Some(dj)) = (Dof::from_wamit(*i), Dof::from_wamit(*j)) {
-                        c[(di as usize, dj as usize)] = v;
-                        c[(dj as usize, di as usize)] = v;
+                        self.c[(di as usize, dj as usize)] = v;
+                        self.c[(dj as usize, di as usize)] = v;
                     }
                 }
-                c_seen |= row == [(3, 3), (3, 4), (3, 5)];
+                self.c_seen |= row == [(3, 3), (3, 4), (3, 5)];
+                // Like any other line that is not a table row, it ends the current table.
+                self.section = OutSection::None;
+                return Ok(true);
             }
         }
         if t.starts_with("C(5,5),C(5,6):") {
             let toks = after_colon(t);
-            c[(2, 2)] = number(toks.first().copied(), path, line, "C(5,5)", raw)?;
-            continue;
+            self.c[(2, 2)] = number(toks.first().copied(), path, line, "C(5,5)", raw)?;
+            return Ok(true);
         }
-        if t.starts_with("Wave period") {
-            let period = if t.starts_with("Wave period = infinite") {
-                Period::Zero
-            } else if t.starts_with("Wave period = zero") {
-                Period::Infinite
-            } else if let Some(rest) = t.strip_prefix("Wave period (sec) =") {
-                let v = number(
-                    rest.split_whitespace().next(),
-                    path,
-                    line,
-                    "the period",
-                    raw,
-                )?;
-                if v <= 0.0 {
-                    return Err(HydroError::parse(
-                        path,
-                        line,
-                        "a positive period",
-                        raw.trim(),
-                    ));
-                }
-                Period::Seconds(v)
-            } else {
+        Ok(false)
+    }
+
+    /// The period of a `Wave period …` line.
+    fn period(&self, line: usize, raw: &str, t: &str) -> Result<Period> {
+        let path = self.path;
+        if t.starts_with("Wave period = infinite") {
+            Ok(Period::Zero)
+        } else if t.starts_with("Wave period = zero") {
+            Ok(Period::Infinite)
+        } else if let Some(rest) = t.strip_prefix("Wave period (sec) =") {
+            let v = number(
+                rest.split_whitespace().next(),
+                path,
+                line,
+                "the period",
+                raw,
+            )?;
+            if v <= 0.0 {
                 return Err(HydroError::parse(
                     path,
                     line,
-                    "'Wave period (sec) = …', 'Wave period = infinite' or 'Wave period = zero'",
+                    "a positive period",
                     raw.trim(),
                 ));
-            };
-            blocks.push(OutBlock {
-                period,
+            }
+            Ok(Period::Seconds(v))
+        } else {
+            Err(HydroError::parse(
+                path,
                 line,
-                rad: RadBlock {
-                    first_line: line,
-                    ..Default::default()
-                },
-                diffraction: ExcBlock {
-                    first_line: line,
-                    ..Default::default()
-                },
-                haskind: ExcBlock {
-                    first_line: line,
-                    ..Default::default()
-                },
-            });
-            section = OutSection::None;
-            continue;
+                "'Wave period (sec) = …', 'Wave period = infinite' or 'Wave period = zero'",
+                raw.trim(),
+            ))
         }
+    }
+
+    /// The headers that open a table, and the wave heading of an excitation table;
+    /// whether `t` was one of them.
+    fn section_line(&mut self, line: usize, raw: &str, t: &str) -> Result<bool> {
         if t.starts_with("ADDED-MASS AND DAMPING COEFFICIENTS") {
-            section = OutSection::Radiation { with_damping: true };
-            continue;
-        }
-        if t.starts_with("ADDED-MASS COEFFICIENTS") {
-            section = OutSection::Radiation {
+            self.section = OutSection::Radiation { with_damping: true };
+        } else if t.starts_with("ADDED-MASS COEFFICIENTS") {
+            self.section = OutSection::Radiation {
                 with_damping: false,
             };
-            continue;
-        }
-        if t.starts_with("DIFFRACTION EXCITING FORCES AND MOMENTS") {
-            section = OutSection::Excitation { diffraction: true };
-            heading_zero = false;
-            continue;
-        }
-        if t.starts_with("HASKIND EXCITING FORCES AND MOMENTS") {
-            section = OutSection::Excitation { diffraction: false };
-            heading_zero = false;
-            continue;
-        }
-        if t.starts_with("Wave Heading (deg) :") {
+        } else if t.starts_with("DIFFRACTION EXCITING FORCES AND MOMENTS") {
+            self.section = OutSection::Excitation { diffraction: true };
+            self.heading_zero = false;
+        } else if t.starts_with("HASKIND EXCITING FORCES AND MOMENTS") {
+            self.section = OutSection::Excitation { diffraction: false };
+            self.heading_zero = false;
+        } else if t.starts_with("Wave Heading (deg) :") {
             let v = number(
                 t.split(':')
                     .nth(1)
                     .and_then(|s| s.split_whitespace().next()),
-                path,
+                self.path,
                 line,
                 "the wave heading",
                 raw,
             )?;
-            heading_zero = v.abs() < 1e-9;
-            continue;
+            self.heading_zero = v.abs() < 1e-9;
+        } else {
+            return Ok(false);
         }
-        let first_is_int = t
-            .split_whitespace()
-            .next()
-            .is_some_and(|s| s.chars().all(|ch| ch.is_ascii_digit()));
-        if !first_is_int {
-            // A header, a banner or another section (RAOs, drift forces, …) ends the current
-            // table; a blank line inside a table is skipped.
-            if !t.is_empty() && !t.starts_with("I ") && !t.starts_with("I  ") {
-                section = OutSection::None;
-            }
-            continue;
-        }
-        let Some(blk) = blocks.last_mut() else {
-            continue;
+        Ok(true)
+    }
+
+    /// A row of the current table (one starting with an integer).
+    fn table_row(&mut self, line: usize, raw: &str, t: &str) -> Result<()> {
+        let path = self.path;
+        let Some(blk) = self.blocks.last_mut() else {
+            return Ok(());
         };
-        match section {
-            OutSection::None => {}
+        match self.section {
+            OutSection::None => Ok(()),
             OutSection::Radiation { with_damping } => {
                 let mut it = t.split_whitespace();
                 let i = index(it.next(), path, line, "the mode index I", raw)?;
@@ -699,10 +759,11 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
                 if let (Some(di), Some(dj)) = (Dof::from_wamit(i), Dof::from_wamit(j)) {
                     blk.rad.set(di, dj, a, b);
                 }
+                Ok(())
             }
             OutSection::Excitation { diffraction } => {
-                if !heading_zero {
-                    continue;
+                if !self.heading_zero {
+                    return Ok(());
                 }
                 let mut it = t.split_whitespace();
                 let i = index(it.next(), path, line, "the mode index I", raw)?;
@@ -718,32 +779,59 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
                     target.x[d as usize] = x;
                     target.seen[d as usize] = true;
                 }
+                Ok(())
             }
         }
     }
 
-    let (Some(ulen_m), Some(_)) = (ulen, gravity) else {
-        return Err(HydroError::invalid(
-            path,
-            "unexpected layout: no 'Gravity: … Length scale: …' line in the header",
-        ));
-    };
-    if ulen_m <= 0.0 {
-        return Err(HydroError::invalid(
-            path,
-            format!("the length scale ULEN must be positive, found {ulen_m}"),
-        ));
-    }
-    let mut inf = None;
-    let mut zero = None;
-    let mut finite: Vec<&OutBlock> = Vec::new();
-    for b in &blocks {
-        match b.period {
-            Period::Infinite => inf = Some(b.rad.a),
-            Period::Zero => zero = Some(b.rad.a),
-            Period::Seconds(_) => finite.push(b),
+    /// Checks what was read and orders it by frequency.
+    fn finish(self) -> Result<WamitData> {
+        let path = self.path;
+        let (Some(ulen_m), Some(_)) = (self.ulen, self.gravity) else {
+            return Err(HydroError::invalid(
+                path,
+                "unexpected layout: no 'Gravity: … Length scale: …' line in the header",
+            ));
+        };
+        if ulen_m <= 0.0 {
+            return Err(HydroError::invalid(
+                path,
+                format!("the length scale ULEN must be positive, found {ulen_m}"),
+            ));
         }
+        let mut inf = None;
+        let mut zero = None;
+        let mut finite: Vec<&OutBlock> = Vec::new();
+        for b in &self.blocks {
+            match b.period {
+                Period::Infinite => inf = Some(b.rad.a),
+                Period::Zero => zero = Some(b.rad.a),
+                Period::Seconds(_) => finite.push(b),
+            }
+        }
+        let mut rows = out_rows(path, &finite)?;
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        Ok(WamitData {
+            files: vec![path.to_path_buf()],
+            omega_rad_s: rows.iter().map(|r| r.0).collect(),
+            added_mass_bar: rows.iter().map(|r| r.1).collect(),
+            damping_bar: rows.iter().map(|r| r.2).collect(),
+            excitation_bar: rows.iter().map(|r| r.3).collect(),
+            added_mass_inf_bar: inf,
+            added_mass_zero_bar: zero,
+            hydrostatic_bar: self.c_seen.then_some(self.c),
+            ulen_m,
+            gravity_m_s2: self.gravity,
+            depth_m: self.depth,
+            volume_bar: self.volume,
+        })
     }
+}
+
+/// The rows of the finite-frequency blocks of a `.out` report, in file order, after
+/// checking that the periods are monotone and surge and heave are present in each block.
+/// The diffraction excitation is taken when the block has it, Haskind's otherwise.
+fn out_rows(path: &Path, finite: &[&OutBlock]) -> Result<Vec<Row>> {
     if finite.is_empty() {
         return Err(HydroError::invalid(
             path,
@@ -780,19 +868,5 @@ pub fn read_out(path: &Path) -> Result<WamitData> {
         }
         rows.push((omega_of_period(*per), b.rad.a, b.rad.b, exc.x));
     }
-    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-    Ok(WamitData {
-        files: vec![path.to_path_buf()],
-        omega_rad_s: rows.iter().map(|r| r.0).collect(),
-        added_mass_bar: rows.iter().map(|r| r.1).collect(),
-        damping_bar: rows.iter().map(|r| r.2).collect(),
-        excitation_bar: rows.iter().map(|r| r.3).collect(),
-        added_mass_inf_bar: inf,
-        added_mass_zero_bar: zero,
-        hydrostatic_bar: c_seen.then_some(c),
-        ulen_m,
-        gravity_m_s2: gravity,
-        depth_m: depth,
-        volume_bar: volume,
-    })
+    Ok(rows)
 }
