@@ -10,7 +10,6 @@ use rapier3d_f64::prelude::{
 };
 
 use super::coupling;
-use super::radiation::memories;
 use super::{
     iso_of, n3, pose_of, v, CouplingParams, Energies, MultibodyError, MultibodyModel, Result,
     TiltProfile, GEAR_JOINTS, GEAR_LINKS, L, NQ,
@@ -166,7 +165,7 @@ impl MultibodyModel {
         let couplings = coupling::mechanism_couplings(&params, r_p, r_d, r_n);
         let r_sphere = shaft_j.parent_from_joint.translation.vector.z;
         let frame_pivot_z_m = tilt_j.parent_from_joint.translation.vector.z;
-        let memory = memories(&hydro, params.dt_s);
+        let memory = hydro.discrete_radiation(params.dt_s);
         let rotations_prev = [UnitQuaternion::identity(); 5];
         let mut model = Self {
             world,

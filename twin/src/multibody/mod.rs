@@ -36,11 +36,10 @@ pub use crate::signals::MechanismState;
 mod build;
 mod coupling;
 mod model;
-mod radiation;
 
 pub use build::{build, tilt_profile};
 use coupling::Coupling;
-use radiation::DiscreteMemory;
+use crate::hydro::memory::DiscreteStateSpace;
 
 /// Stiffness and damping of the couplings, and the integration step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -228,7 +227,8 @@ pub struct MultibodyModel {
     brmc: Brmc,
     params: CouplingParams,
     tilt: TiltProfile,
-    memory: Option<[DiscreteMemory; 2]>,
+    /// The radiation memory of surge and heave, discretised exactly for the step.
+    memory: Option<[DiscreteStateSpace; 2]>,
     mass_kg: f64,
     sphere_rest_z_m: f64,
     couplings: [Coupling; 6],
