@@ -138,7 +138,11 @@ fn undeclared_actuator_is_an_error() {
             a.flywheel_inertia_kg_m2 = 0.05;
         }
     }
-    let setup = run::setup(&scenario(&["simulation.duration_s=1", "simulation.window_s=0.5"])).unwrap();
+    let setup = run::setup(&scenario(&[
+        "simulation.duration_s=1",
+        "simulation.window_s=0.5",
+    ]))
+    .unwrap();
     let err =
         run::run_setup(ModelKind::Multibody, &setup, &mut Inertia, &mut NoObserver).unwrap_err();
     assert!(

@@ -11,9 +11,10 @@ use rapier3d_f64::prelude::{
 
 use super::coupling;
 use super::{
-    iso_of, n3, pose_of, v, CouplingParams, Energies, MultibodyError, MultibodyModel, Result,
-    TiltProfile, GEAR_JOINTS, GEAR_LINKS, L, NQ,
+    iso_of, n3, pose_of, v, CouplingParams, MultibodyError, MultibodyModel, Result, TiltProfile,
+    GEAR_JOINTS, GEAR_LINKS, L, NQ,
 };
+use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::mechanism::{default_urdf, Joint, Link, Mechanism, MechanismError};
 use crate::model::ModelError;
@@ -185,7 +186,7 @@ impl MultibodyModel {
             inertia,
             rotations_prev,
             t_s: 0.0,
-            energies: Energies::default(),
+            energies: Ledger::default(),
             last: MechanismState {
                 tilt_rad: beta0,
                 ..Default::default()

@@ -93,6 +93,32 @@ pub(super) fn generalized(couplings: &[Coupling; 6], lambda: &[f64; 6]) -> [f64;
     gen
 }
 
+impl Coupling {
+    /// A mesh: two-sided contact across a dead zone of half width `half_gap`.
+    fn mesh(terms: [(usize, f64); 2], stiffness: f64, damping: f64, half_gap: f64) -> Self {
+        Self {
+            terms,
+            stiffness,
+            damping,
+            half_gap,
+            one_way: false,
+            rest: 0.0,
+        }
+    }
+
+    /// A one-way clutch: carries torque only while it drives the gear forward.
+    fn sprag(terms: [(usize, f64); 2], stiffness: f64, damping: f64) -> Self {
+        Self {
+            terms,
+            stiffness,
+            damping,
+            half_gap: 0.0,
+            one_way: true,
+            rest: 0.0,
+        }
+    }
+}
+
 /// The six couplings of the mechanism: two rack–pinion meshes, two sprags, two gear
 /// meshes, for pinion radius `r_p`, drive-gear radius `r_d` and driven-gear radius `r_n`.
 pub(super) fn mechanism_couplings(
@@ -102,58 +128,21 @@ pub(super) fn mechanism_couplings(
     r_n: f64,
 ) -> [Coupling; 6] {
     let half = 0.5 * params.backlash_m;
+    let (k_rack, c_rack) = (params.rack_stiffness_n_m, params.rack_damping_n_s_m);
+    let (k_sprag, c_sprag) = (
+        params.sprag_stiffness_n_m_rad,
+        params.sprag_damping_n_m_s_rad,
+    );
+    let (k_gear, c_gear) = (params.gear_stiffness_n_m, params.gear_damping_n_s_m);
     [
-        // δ = l − r_p φ_up
-        Coupling {
-            terms: [(L, 1.0), (PU, -r_p)],
-            stiffness: params.rack_stiffness_n_m,
-            damping: params.rack_damping_n_s_m,
-            half_gap: half,
-            one_way: false,
-            rest: 0.0,
-        },
-        // δ = l + r_p φ_down
-        Coupling {
-            terms: [(L, 1.0), (PD, r_p)],
-            stiffness: params.rack_stiffness_n_m,
-            damping: params.rack_damping_n_s_m,
-            half_gap: half,
-            one_way: false,
-            rest: 0.0,
-        },
+        // Rack meshes: δ = l − r_p φ_up, δ = l + r_p φ_down.
+        Coupling::mesh([(L, 1.0), (PU, -r_p)], k_rack, c_rack, half),
+        Coupling::mesh([(L, 1.0), (PD, r_p)], k_rack, c_rack, half),
         // Sprags: ψ = φ_pinion − φ_drive (drive gear turns +y when driven).
-        Coupling {
-            terms: [(PU, 1.0), (DU, -1.0)],
-            stiffness: params.sprag_stiffness_n_m_rad,
-            damping: params.sprag_damping_n_m_s_rad,
-            half_gap: 0.0,
-            one_way: true,
-            rest: 0.0,
-        },
-        Coupling {
-            terms: [(PD, 1.0), (DD, -1.0)],
-            stiffness: params.sprag_stiffness_n_m_rad,
-            damping: params.sprag_damping_n_m_s_rad,
-            half_gap: 0.0,
-            one_way: true,
-            rest: 0.0,
-        },
+        Coupling::sprag([(PU, 1.0), (DU, -1.0)], k_sprag, c_sprag),
+        Coupling::sprag([(PD, 1.0), (DD, -1.0)], k_sprag, c_sprag),
         // Gear meshes: δ = R_d φ_drive − R_n θ.
-        Coupling {
-            terms: [(DU, r_d), (TH, -r_n)],
-            stiffness: params.gear_stiffness_n_m,
-            damping: params.gear_damping_n_s_m,
-            half_gap: half,
-            one_way: false,
-            rest: 0.0,
-        },
-        Coupling {
-            terms: [(DD, r_d), (TH, -r_n)],
-            stiffness: params.gear_stiffness_n_m,
-            damping: params.gear_damping_n_s_m,
-            half_gap: half,
-            one_way: false,
-            rest: 0.0,
-        },
+        Coupling::mesh([(DU, r_d), (TH, -r_n)], k_gear, c_gear, half),
+        Coupling::mesh([(DD, r_d), (TH, -r_n)], k_gear, c_gear, half),
     ]
 }

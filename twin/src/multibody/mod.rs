@@ -37,9 +37,9 @@ mod build;
 mod coupling;
 mod model;
 
+use crate::hydro::memory::DiscreteStateSpace;
 pub use build::{build, tilt_profile};
 use coupling::Coupling;
-use crate::hydro::memory::DiscreteStateSpace;
 
 /// Stiffness and damping of the couplings, and the integration step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -195,27 +195,6 @@ const DU: usize = 3;
 const DD: usize = 4;
 const TH: usize = 5;
 
-/// Energy terms integrated by the multibody model (J).
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Energies {
-    /// Work of excitation.
-    pub excitation_j: f64,
-    /// Brake energy.
-    pub brake_j: f64,
-    /// R_u part of it.
-    pub load_j: f64,
-    /// Shaft friction.
-    pub friction_j: f64,
-    /// Radiated.
-    pub radiated_j: f64,
-    /// Drag.
-    pub drag_j: f64,
-    /// Mesh and clutch damping.
-    pub coupling_damping_j: f64,
-    /// Work of the tilt actuator.
-    pub actuator_j: f64,
-}
-
 /// The multibody model of one scenario.
 pub struct MultibodyModel {
     world: PhysicsWorld,
@@ -237,8 +216,9 @@ pub struct MultibodyModel {
     rotations_prev: [UnitQuaternion<f64>; 5],
     /// Time.
     pub t_s: f64,
-    /// Energy terms so far.
-    pub energies: Energies,
+    /// Work of every force element and loss so far (the ledger's integrals; its time,
+    /// stored energy and flywheel angle are filled when it is read).
+    pub energies: crate::energy::Ledger,
     /// The mechanism after the last step.
     pub last: MechanismState,
     /// Impacts: times a mesh came into contact after being open.

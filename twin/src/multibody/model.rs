@@ -14,6 +14,14 @@ use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::signals::{MechanismState, Sample};
 
+/// The velocity-dependent forces of the force element on the buoy at one instant.
+struct BuoyForces {
+    velocity: Vector3<f64>,
+    excitation_n: [f64; 2],
+    radiation_n: [f64; 2],
+    drag_n: [f64; 2],
+}
+
 impl MultibodyModel {
     /// Joint coordinates and their rates from the bodies (angles unwrapped).
     pub(super) fn coordinates(&mut self) -> ([f64; NQ], [f64; NQ]) {
@@ -57,17 +65,14 @@ impl MultibodyModel {
         let f = iso_of(fb.position());
         let e = f.rotation * Vector3::z();
         let y = f.rotation * Vector3::y();
-        let bb = &self.world.bodies[self.buoy];
-        let p = n3(bb.translation());
-        let vel = n3(bb.linvel());
+        let p = n3(self.world.bodies[self.buoy].translation());
         let heave = p.z - self.sphere_rest_z_m;
-        let vel2 = [vel.x, vel.z];
-        let exc = self.hydro.excitation_n(t);
-        let rad = match &self.memory {
-            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
-            None => self.hydro.radiation_n(&[], vel2),
-        };
-        let drag = self.hydro.drag_n(vel2);
+        let BuoyForces {
+            velocity: vel,
+            excitation_n: exc,
+            radiation_n: rad,
+            drag_n: drag,
+        } = self.buoy_forces(t);
         let hs = self.hydro.buoyancy_net_n(heave);
         // Shaft friction, regularised below friction_speed_m_s.
         let ul = u[L];
@@ -210,7 +215,7 @@ impl MultibodyModel {
         en.drag_j += 0.5 * h * (p0[4] + p1[4]);
         en.load_j += 0.5 * h * (p0[5] + p1[5]);
         if p0[6] != 0.0 || p1[6] != 0.0 {
-            en.actuator_j += 0.5 * h * (p0[6] + p1[6]);
+            en.control_j += 0.5 * h * (p0[6] + p1[6]);
         }
         // Coupling damping: c·(J u)² over the step.
         for (i, c) in self.couplings.iter().enumerate() {
@@ -218,7 +223,7 @@ impl MultibodyModel {
                 let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
                 let k = c.stiffness;
                 let _ = k;
-                en.coupling_damping_j += h * c.damping * ju * ju;
+                en.coupling_j += h * c.damping * ju * ju;
             }
         }
         // Actuator: motor impulse × frame angular velocity.
@@ -230,7 +235,7 @@ impl MultibodyModel {
         let fw = n3(self.world.bodies[self.frame].angvel());
         let fr = iso_of(self.world.bodies[self.frame].position());
         let wy = fw.dot(&(fr.rotation * Vector3::y()));
-        en.actuator_j += motor_impulse * wy;
+        en.control_j += motor_impulse * wy;
         // State of the mechanism.
         let mut st = MechanismState {
             tilt_rad: self.tilt_angle(),
@@ -332,16 +337,29 @@ impl MultibodyModel {
         out
     }
 
-    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 7] {
-        let bb = &self.world.bodies[self.buoy];
-        let vel = n3(bb.linvel());
+    /// The buoy's velocity and the wave, radiation and drag forces on it at time `t_s`
+    /// (surge, heave).
+    fn buoy_forces(&self, t_s: f64) -> BuoyForces {
+        let vel = n3(self.world.bodies[self.buoy].linvel());
         let vel2 = [vel.x, vel.z];
-        let exc = self.hydro.excitation_n(self.t_s);
-        let rad = match &self.memory {
-            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
-            None => self.hydro.radiation_n(&[], vel2),
-        };
-        let drag = self.hydro.drag_n(vel2);
+        BuoyForces {
+            velocity: vel,
+            excitation_n: self.hydro.excitation_n(t_s),
+            radiation_n: match &self.memory {
+                Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
+                None => self.hydro.radiation_n(&[], vel2),
+            },
+            drag_n: self.hydro.drag_n(vel2),
+        }
+    }
+
+    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 7] {
+        let BuoyForces {
+            velocity: vel,
+            excitation_n: exc,
+            radiation_n: rad,
+            drag_n: drag,
+        } = self.buoy_forces(self.t_s);
         let ul = u[L];
         let friction = self.shaft_friction_n(ul);
         let w = u[TH];
@@ -491,16 +509,13 @@ impl MultibodyModel {
         let (_, u) = self.peek_coordinates();
         let f = iso_of(self.world.bodies[self.frame].position());
         let e = f.rotation * Vector3::z();
-        let bb = &self.world.bodies[self.buoy];
-        let p = n3(bb.translation());
-        let vel = n3(bb.linvel());
-        let vel2 = [vel.x, vel.z];
-        let exc = self.hydro.excitation_n(self.t_s);
-        let rad = match &self.memory {
-            Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
-            None => self.hydro.radiation_n(&[], vel2),
-        };
-        let drag = self.hydro.drag_n(vel2);
+        let p = n3(self.world.bodies[self.buoy].translation());
+        let BuoyForces {
+            excitation_n: exc,
+            radiation_n: rad,
+            drag_n: drag,
+            ..
+        } = self.buoy_forces(self.t_s);
         let hs = self.hydro.buoyancy_net_n(p.z - self.sphere_rest_z_m);
         let along = |a: [f64; 2]| a[SURGE] * e.x + a[HEAVE] * e.z;
         s.excitation_force_n = along(exc);
@@ -579,19 +594,11 @@ impl Model for MultibodyModel {
     }
 
     fn ledger(&mut self) -> Ledger {
-        let en = self.energies;
         Ledger {
             time_s: self.t_s,
-            excitation_j: en.excitation_j,
-            brake_j: en.brake_j,
-            load_j: en.load_j,
-            friction_j: en.friction_j,
-            radiated_j: en.radiated_j,
-            drag_j: en.drag_j,
-            coupling_j: en.coupling_damping_j,
-            control_j: en.actuator_j,
             stored_j: self.stored_energy_j(),
             flywheel_angle_rad: self.end_state.0[TH],
+            ..self.energies
         }
     }
 
