@@ -28,7 +28,7 @@
 //!
 //! Parts: `protocol` (the test protocol and its tolerances), `calibration` (the C_d fit
 //! and the runs of the protocol), `observations` (the checks of MODEL.md §5), `report`
-//! (the records and `validation.json`); [`validate`] runs them in turn.
+//! (the records, `validation.json` and `validation.md`); [`validate`] runs them in turn.
 
 mod calibration;
 mod error;
@@ -49,7 +49,7 @@ pub use observations::Observation;
 pub use protocol::{
     default_scenario_dir, MassTest, Protocol, Tolerances, WaveCase, TOLERANCE_BASIS,
 };
-pub use report::{HeightCheck, MassTestRecord, Report, RunRecord, Trace, TraceGroup};
+pub use report::{value_text, HeightCheck, MassTestRecord, Report, RunRecord, Trace, TraceGroup};
 
 use calibration::Calibrated;
 use observations::Evidence;
