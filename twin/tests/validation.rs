@@ -6,8 +6,9 @@
 use std::sync::OnceLock;
 
 use twin::validation::{
-    default_scenario_dir, validate, AmplitudeObjective, Model, Protocol, Report, ValidationError,
+    default_scenario_dir, validate, AmplitudeObjective, Protocol, Report, ValidationError,
 };
+use twin::ModelKind;
 
 fn protocol() -> Protocol {
     Protocol::thesis(&default_scenario_dir())
@@ -16,7 +17,7 @@ fn protocol() -> Protocol {
 /// One full validation shared by the tests of this file.
 fn report() -> &'static Report {
     static REPORT: OnceLock<Report> = OnceLock::new();
-    REPORT.get_or_init(|| validate(&protocol(), Model::Lumped, &[]).unwrap())
+    REPORT.get_or_init(|| validate(&protocol(), ModelKind::Lumped, &[]).unwrap())
 }
 
 /// The observations MODEL.md §5 lists, by a word each of their names.
@@ -188,7 +189,7 @@ fn calibration_objective_is_minimised_at_the_fit() {
         c > p.drag_range[0] && c < p.drag_range[1],
         "C_d* = {c} should be inside the interval"
     );
-    let objective = AmplitudeObjective::new(&p, Model::Lumped, &[]).unwrap();
+    let objective = AmplitudeObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
     let s = objective.residual(c).unwrap();
     assert_eq!(s, cal.residual_sum_of_squares, "runs are deterministic");
     for f in [0.9, 1.1] {
@@ -216,7 +217,7 @@ fn calibration_objective_is_minimised_at_the_fit() {
 #[test]
 fn drag_lowers_every_amplitude_ratio() {
     let p = protocol();
-    let objective = AmplitudeObjective::new(&p, Model::Lumped, &[]).unwrap();
+    let objective = AmplitudeObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
     let free = objective.ratios(0.0).unwrap();
     let damped = objective.ratios(2.0).unwrap();
     for (i, (a, b)) in free.iter().zip(&damped).enumerate() {
@@ -234,7 +235,7 @@ fn protocol_keys_and_unknown_keys_are_bad_input() {
         "buoy.mass_kg=100",
         "wave.height_m=0.1",
     ] {
-        let e = validate(&p, Model::Lumped, &[key.to_string()]).unwrap_err();
+        let e = validate(&p, ModelKind::Lumped, &[key.to_string()]).unwrap_err();
         assert!(
             matches!(e, ValidationError::ReservedKey { .. }),
             "{key}: {e}"
@@ -245,7 +246,7 @@ fn protocol_keys_and_unknown_keys_are_bad_input() {
             "{e}"
         );
     }
-    let e = validate(&p, Model::Lumped, &["buoy.colour_m=1".into()]).unwrap_err();
+    let e = validate(&p, ModelKind::Lumped, &["buoy.colour_m=1".into()]).unwrap_err();
     assert!(e.is_bad_input(), "{e}");
     assert!(e.to_string().contains("buoy.colour_m"), "{e}");
 }
