@@ -12,7 +12,10 @@
   its drive gear; both drive gears (radius 0.08 m) mesh with the one driven gear (radius
   0.02 m, k_g = 4) on the output shaft, which also carries the flywheel and the brake
   rotor. Up-stroke: pinion_up turns +y and drives; down-stroke: pinion_down turns +y and
-  drives; the output shaft always turns about its axis (0 -1 0).
+  drives; the output shaft always turns about its axis (0 -1 0). The pitch radii are the
+  radii of the collision cylinders named pitch_circle of the pinions, drive gears and output
+  shaft; the rack's pitch lines are the x faces of the buoy's collision box
+  rack_pitch_lines (twin::mechanism::Mechanism reads them from there).
 
   Masses are the study's where it gives them: the buoy's (78 kg) is replaced by the
   scenario's buoy.mass_kg, the flywheel's inertia about its axis (0.0175 kg m2) by
@@ -55,6 +58,12 @@
       <geometry><mesh filename="../assets/meshes/rack.obj"/></geometry>
       <material name="steel"><color rgba="0.70 0.72 0.75 1"/></material>
     </visual>
+    <!-- The rack's teeth between its pitch lines: x from -0.008 to 0.008 m (the pitch
+         lines, where the pinions roll), z from 0.4 to 1.3 m along the shaft. -->
+    <collision name="rack_pitch_lines">
+      <origin xyz="0 0 0.85" rpy="0 0 0"/>
+      <geometry><box size="0.016 0.024 0.9"/></geometry>
+    </collision>
   </link>
 
   <link name="pinion_up">
@@ -68,6 +77,11 @@
       <geometry><mesh filename="../assets/meshes/pinion.obj"/></geometry>
       <material name="pinion"><color rgba="0.25 0.45 0.85 1"/></material>
     </visual>
+    <!-- Pitch cylinder: pitch radius 0.05 m (20 teeth of module 5 mm), face width. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.024"/></geometry>
+    </collision>
   </link>
 
   <link name="pinion_down">
@@ -81,6 +95,11 @@
       <geometry><mesh filename="../assets/meshes/pinion.obj"/></geometry>
       <material name="pinion"><color rgba="0.25 0.45 0.85 1"/></material>
     </visual>
+    <!-- Pitch cylinder: pitch radius 0.05 m (20 teeth of module 5 mm), face width. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.024"/></geometry>
+    </collision>
   </link>
 
   <link name="drive_gear_up">
@@ -94,6 +113,11 @@
       <geometry><mesh filename="../assets/meshes/drive_gear.obj"/></geometry>
       <material name="gear"><color rgba="0.55 0.55 0.60 1"/></material>
     </visual>
+    <!-- Pitch cylinder: pitch radius 0.08 m (32 teeth of module 5 mm), face width. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.02"/></geometry>
+    </collision>
   </link>
 
   <link name="drive_gear_down">
@@ -107,6 +131,11 @@
       <geometry><mesh filename="../assets/meshes/drive_gear.obj"/></geometry>
       <material name="gear"><color rgba="0.55 0.55 0.60 1"/></material>
     </visual>
+    <!-- Pitch cylinder: pitch radius 0.08 m (32 teeth of module 5 mm), face width. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.02"/></geometry>
+    </collision>
   </link>
 
   <link name="output_shaft">
@@ -121,6 +150,11 @@
       <geometry><mesh filename="../assets/meshes/output_shaft.obj"/></geometry>
       <material name="steel"><color rgba="0.70 0.72 0.75 1"/></material>
     </visual>
+    <!-- Pitch cylinder of the driven gear: pitch radius 0.02 m (8 teeth of module 5 mm). -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.028"/></geometry>
+    </collision>
   </link>
 
   <link name="flywheel">

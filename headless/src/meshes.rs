@@ -1,6 +1,8 @@
 //! The mechanism's visual meshes (`assets/meshes/*.obj`, referenced by `urdf/wec.urdf`):
-//! generated here from the geometry of MODEL.md §1 and the URDF's frames, written as
-//! Wavefront OBJ, and read back by the renderer.
+//! generated here from the geometry of MODEL.md §1 and the URDF (pitch radii, rack pitch
+//! lines, joint origins: [`Geometry`]), written as Wavefront OBJ, and read back by the
+//! renderer. The committed files are built into the binary ([`EMBEDDED`]): the built-in
+//! URDF names them `builtin:meshes/NAME.obj`.
 //!
 //! Every mesh is in its link's frame (metres). Gears turn about +y: a gear's profile lies
 //! in the x–z plane, teeth of module 5 mm with a straight-flank profile (addendum m,
@@ -16,24 +18,67 @@ use std::f64::consts::PI;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// Gear module (m).
+use twin::mechanism::{Mechanism, MechanismError};
+
+/// Gear module (m): the teeth count of a gear is its pitch diameter over the module.
 pub const MODULE_M: f64 = 0.005;
-/// Pinion pitch radius (m): 20 teeth.
-pub const PINION_RADIUS_M: f64 = 0.05;
-/// Drive gear pitch radius (m): 32 teeth.
-pub const DRIVE_GEAR_RADIUS_M: f64 = 0.08;
-/// Driven gear pitch radius (m): 8 teeth.
-pub const DRIVEN_GEAR_RADIUS_M: f64 = 0.02;
-/// Rack teeth span in the buoy frame (m).
-pub const RACK_Z_M: (f64, f64) = (0.4, 1.3);
-/// Distance of the rack's pitch lines from the shaft axis (m).
-pub const RACK_PITCH_LINE_M: f64 = 0.008;
 /// Hemisphere radius (m).
 pub const BUOY_RADIUS_M: f64 = 0.6;
 /// Number of spokes of the flywheel (one carries the `marker` material).
 pub const FLYWHEEL_SPOKES: usize = 6;
 /// Outer radius of the flywheel rim (m).
 pub const FLYWHEEL_RADIUS_M: f64 = 0.15;
+
+/// The numbers the meshes take from the mechanism description (metres).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Geometry {
+    /// Pinion pitch radius (20 teeth in the URDF).
+    pub pinion_radius_m: f64,
+    /// Drive gear pitch radius (32 teeth).
+    pub drive_gear_radius_m: f64,
+    /// Driven gear pitch radius (8 teeth).
+    pub driven_gear_radius_m: f64,
+    /// Distance of the rack's pitch lines from the shaft axis.
+    pub rack_pitch_line_m: f64,
+    /// Rack teeth span in the buoy frame (lower, upper z).
+    pub rack_span_m: (f64, f64),
+    /// Height of the tilt pivot above the still water (the buoy's sphere centre at rest
+    /// for the URDF's 78 kg buoy): the frame is laid out in heights above the water at
+    /// that rest and shifted down by this into the frame's own coordinates.
+    pub pivot_z_m: f64,
+    /// |x| of the pinions' axes in the tilt frame.
+    pub pinion_x_m: f64,
+    /// Height of the pinions' axes above the pivot.
+    pub pinion_z_m: f64,
+    /// y of the drive gears along the input shafts (from the pinions).
+    pub drive_gear_y_m: f64,
+    /// Height of the output shaft's axis above the pivot.
+    pub output_z_m: f64,
+}
+
+impl Geometry {
+    /// The geometry of a mechanism (from its accessors: pitch radii, rack, joint origins).
+    pub fn of(m: &Mechanism) -> Result<Self, MechanismError> {
+        let [pinion, _] = m.pinion_offsets_m()?;
+        Ok(Self {
+            pinion_radius_m: m.pinion_radius_m()?,
+            drive_gear_radius_m: m.drive_gear_radius_m()?,
+            driven_gear_radius_m: m.driven_gear_radius_m()?,
+            rack_pitch_line_m: m.rack_pitch_line_m()?,
+            rack_span_m: m.rack_span_m()?,
+            pivot_z_m: m.pivot_height_m()?,
+            pinion_x_m: pinion.x.abs(),
+            pinion_z_m: pinion.z,
+            drive_gear_y_m: m.joint_origin_m("drive_gear_up_joint")?.y,
+            output_z_m: m.joint_origin_m("output_joint")?.z,
+        })
+    }
+
+    /// The geometry of the built-in mechanism (`builtin:urdf/wec.urdf`).
+    pub fn builtin() -> Result<Self, MechanismError> {
+        Self::of(&Mechanism::load(&twin::mechanism::default_urdf())?)
+    }
+}
 
 /// Material group of a face.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -299,7 +344,7 @@ impl Builder {
 
 /// Hemisphere (curved side down, flat deck at z = 0) and thrust shaft, around the
 /// sphere centre; the rack's span has no round shaft (the rack is the shaft there).
-pub fn buoy() -> Mesh {
+pub fn buoy(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
     let a = BUOY_RADIUS_M;
     let (rings, segs) = (16usize, 48usize);
@@ -340,8 +385,8 @@ pub fn buoy() -> Mesh {
     b.tint = Tint::Dark;
     b.cylinder([0., 0., -0.01], [0., 0., 0.04], 0.07, 24);
     b.tint = Tint::Base;
-    b.cylinder([0., 0., 0.04], [0., 0., RACK_Z_M.0], 0.02, 16);
-    b.cylinder([0., 0., RACK_Z_M.1], [0., 0., 1.5], 0.02, 16);
+    b.cylinder([0., 0., 0.04], [0., 0., g.rack_span_m.0], 0.02, 16);
+    b.cylinder([0., 0., g.rack_span_m.1], [0., 0., 1.5], 0.02, 16);
     b.tint = Tint::Dark;
     b.cylinder([0., 0., 1.5], [0., 0., 1.53], 0.035, 16);
     b.finish()
@@ -349,11 +394,11 @@ pub fn buoy() -> Mesh {
 
 /// The double-sided rack on the shaft: a thin core with teeth towards ±x, pitch lines
 /// ±8 mm off the axis, tooth centres at z = 0.4 + (k + ½)·π·m.
-pub fn rack() -> Mesh {
+pub fn rack(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    let (z0, z1) = RACK_Z_M;
-    let root = RACK_PITCH_LINE_M - 1.25 * MODULE_M;
-    let tip = RACK_PITCH_LINE_M + MODULE_M;
+    let (z0, z1) = g.rack_span_m;
+    let root = g.rack_pitch_line_m - 1.25 * MODULE_M;
+    let tip = g.rack_pitch_line_m + MODULE_M;
     let half_y = 0.012;
     b.aabb([-root, -half_y, z0], [root, half_y, z1]);
     // Backing plates in y beside the teeth stiffen the thin core visually.
@@ -405,19 +450,24 @@ pub fn rack() -> Mesh {
     b.finish()
 }
 
-/// Pinion (20 teeth) with its input shaft along +y to the drive gear (y = 0.12).
-pub fn pinion() -> Mesh {
+/// Pinion (20 teeth) with its input shaft along +y to past the drive gear.
+pub fn pinion(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], PINION_RADIUS_M, -0.012, 0.012);
+    b.gear([0., 0., 0.], g.pinion_radius_m, -0.012, 0.012);
     b.tint = Tint::Dark;
-    b.cylinder([0., -0.03, 0.], [0., 0.145, 0.], 0.01, 16);
+    b.cylinder(
+        [0., -0.03, 0.],
+        [0., g.drive_gear_y_m + 0.025, 0.],
+        0.01,
+        16,
+    );
     b.finish()
 }
 
 /// Drive gear (32 teeth) with the one-way clutch's housing as its hub.
-pub fn drive_gear() -> Mesh {
+pub fn drive_gear(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], DRIVE_GEAR_RADIUS_M, -0.01, 0.01);
+    b.gear([0., 0., 0.], g.drive_gear_radius_m, -0.01, 0.01);
     b.tint = Tint::Dark;
     b.cylinder([0., -0.022, 0.], [0., 0.022, 0.], 0.03, 24);
     // Lightening holes show the gear's rotation.
@@ -437,9 +487,9 @@ pub fn drive_gear() -> Mesh {
 
 /// Output shaft along y (from −0.03 to 0.44, past the brake) with the driven gear
 /// (8 teeth) at y = 0.
-pub fn output_shaft() -> Mesh {
+pub fn output_shaft(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], DRIVEN_GEAR_RADIUS_M, -0.014, 0.014);
+    b.gear([0., 0., 0.], g.driven_gear_radius_m, -0.014, 0.014);
     b.tint = Tint::Dark;
     b.cylinder([0., -0.03, 0.], [0., 0.44, 0.], 0.012, 16);
     b.finish()
@@ -532,16 +582,12 @@ pub fn brake() -> Mesh {
     b.finish()
 }
 
-/// Height of the tilt pivot (the buoy's sphere centre at rest) above the still water
-/// for the URDF's 78 kg buoy: the frame below is laid out in heights above the water at
-/// that rest and shifted down by this into the frame's own coordinates.
-pub const PIVOT_Z_M: f64 = 0.3831;
-
 /// The tilting frame in its own frame (origin on the tilt axis at the buoy's sphere
 /// centre at rest, the shaft axis along z): the gearbox plate with a hole for the rack,
 /// four posts, top beams and the upper shaft guide, bearing pedestals of the input and
-/// output shafts, and the brake's caliper.
-pub fn tilt_frame() -> Mesh {
+/// output shafts, and the brake's caliper. Laid out in heights above the water at the
+/// URDF's rest ([`Geometry::pivot_z_m`]) and shifted down by the pivot's height.
+pub fn tilt_frame(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
     let (x0, x1, y0, y1) = (-0.26, 0.26, -0.12, 0.62);
     let (zp0, zp1) = (1.06, 1.08);
@@ -575,15 +621,17 @@ pub fn tilt_frame() -> Mesh {
     b.aabb([-0.045, -0.03, zp1], [-0.03, 0.03, zp1 + 0.05]);
     b.aabb([0.03, -0.03, zp1], [0.045, 0.03, zp1 + 0.05]);
     b.tint = Tint::Base;
-    // Bearing pedestals of the input shafts between pinion and drive gear (y = 0.06).
-    for x in [0.058, -0.058] {
-        b.aabb([x - 0.018, 0.05, zp1], [x + 0.018, 0.07, 1.25]);
+    // Bearing pedestals of the input shafts halfway between pinion and drive gear.
+    let zi = g.pinion_z_m + g.pivot_z_m;
+    let yi = 0.5 * g.drive_gear_y_m;
+    for x in [g.pinion_x_m, -g.pinion_x_m] {
+        b.aabb([x - 0.018, yi - 0.01, zp1], [x + 0.018, yi + 0.01, zi]);
         b.tint = Tint::Dark;
-        b.cylinder([x, 0.048, 1.25], [x, 0.072, 1.25], 0.02, 16);
+        b.cylinder([x, yi - 0.012, zi], [x, yi + 0.012, zi], 0.02, 16);
         b.tint = Tint::Base;
     }
-    // Output shaft pedestals (y = 0.22 and 0.56), at the shaft's height 1.3315.
-    let zo = 1.3315;
+    // Output shaft pedestals (y = 0.22 and 0.56), at the shaft's height.
+    let zo = g.output_z_m + g.pivot_z_m;
     for y in [0.22, 0.56] {
         b.aabb([-0.02, y - 0.012, zp1], [0.02, y + 0.012, zo]);
         b.tint = Tint::Dark;
@@ -598,28 +646,75 @@ pub fn tilt_frame() -> Mesh {
     b.aabb([-0.035, 0.48, zo + 0.10], [0.035, 0.52, zo + 0.115]);
     let mut mesh = b.finish();
     for p in &mut mesh.positions {
-        p[2] -= PIVOT_Z_M as f32;
+        p[2] -= g.pivot_z_m as f32;
     }
     mesh
 }
 
-/// Every mesh, by its file name in `assets/meshes/`.
-pub fn all() -> Vec<(&'static str, Mesh)> {
+/// Every mesh of a geometry, by its file name in `assets/meshes/`.
+pub fn all(g: &Geometry) -> Vec<(&'static str, Mesh)> {
     vec![
-        ("tilt_frame.obj", tilt_frame()),
-        ("buoy.obj", buoy()),
-        ("rack.obj", rack()),
-        ("pinion.obj", pinion()),
-        ("drive_gear.obj", drive_gear()),
-        ("output_shaft.obj", output_shaft()),
+        ("tilt_frame.obj", tilt_frame(g)),
+        ("buoy.obj", buoy(g)),
+        ("rack.obj", rack(g)),
+        ("pinion.obj", pinion(g)),
+        ("drive_gear.obj", drive_gear(g)),
+        ("output_shaft.obj", output_shaft(g)),
         ("flywheel.obj", flywheel()),
         ("brake.obj", brake()),
     ]
 }
 
-/// The committed meshes' folder.
-pub fn default_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/meshes")
+/// The committed meshes (`assets/meshes/*.obj`), built into the binary: (file name, OBJ
+/// text).
+pub static EMBEDDED: [(&str, &str); 8] = [
+    (
+        "tilt_frame.obj",
+        include_str!("../../assets/meshes/tilt_frame.obj"),
+    ),
+    ("buoy.obj", include_str!("../../assets/meshes/buoy.obj")),
+    ("rack.obj", include_str!("../../assets/meshes/rack.obj")),
+    ("pinion.obj", include_str!("../../assets/meshes/pinion.obj")),
+    (
+        "drive_gear.obj",
+        include_str!("../../assets/meshes/drive_gear.obj"),
+    ),
+    (
+        "output_shaft.obj",
+        include_str!("../../assets/meshes/output_shaft.obj"),
+    ),
+    (
+        "flywheel.obj",
+        include_str!("../../assets/meshes/flywheel.obj"),
+    ),
+    ("brake.obj", include_str!("../../assets/meshes/brake.obj")),
+];
+
+/// The built-in mesh a path names (`builtin:meshes/NAME.obj`), if any.
+pub fn embedded(path: &Path) -> Option<&'static str> {
+    let name = twin::builtin::name_of(path)?;
+    let file = name.strip_prefix("meshes/")?;
+    EMBEDDED.iter().find(|(n, _)| *n == file).map(|(_, t)| *t)
+}
+
+/// The OBJ text of a mesh a URDF names: a built-in mesh ([`embedded`]) or a file.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    if twin::builtin::is_builtin(path) {
+        return embedded(path).map(str::to_string).ok_or_else(|| {
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!(
+                    "not a built-in mesh (built in: {})",
+                    EMBEDDED
+                        .iter()
+                        .map(|(n, _)| format!("builtin:meshes/{n}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )
+        });
+    }
+    std::fs::read_to_string(path)
 }
 
 /// OBJ text of a mesh (positions to 10 µm, normals to 1e-4).
@@ -649,11 +744,13 @@ pub fn to_obj(name: &str, mesh: &Mesh) -> String {
     s
 }
 
-/// Writes every mesh into `dir`; returns the paths written.
+/// Writes every mesh of the built-in mechanism's geometry into `dir`; returns the paths
+/// written.
 pub fn write_all(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
+    let g = Geometry::builtin().map_err(std::io::Error::other)?;
     std::fs::create_dir_all(dir)?;
     let mut out = Vec::new();
-    for (name, mesh) in all() {
+    for (name, mesh) in all(&g) {
         let path = dir.join(name);
         std::fs::write(&path, to_obj(name, &mesh))?;
         out.push(path);
@@ -745,10 +842,11 @@ mod tests {
 
     #[test]
     fn tooth_counts_follow_the_module() {
+        let g = Geometry::builtin().unwrap();
         for (r, n) in [
-            (PINION_RADIUS_M, 20),
-            (DRIVE_GEAR_RADIUS_M, 32),
-            (DRIVEN_GEAR_RADIUS_M, 8),
+            (g.pinion_radius_m, 20),
+            (g.drive_gear_radius_m, 32),
+            (g.driven_gear_radius_m, 8),
         ] {
             assert_eq!((2.0 * r / MODULE_M).round() as usize, n);
         }
@@ -756,7 +854,7 @@ mod tests {
 
     #[test]
     fn obj_round_trips() {
-        let m = pinion();
+        let m = pinion(&Geometry::builtin().unwrap());
         let back = parse_obj(&to_obj("pinion.obj", &m)).unwrap();
         assert_eq!(back.triangles.len(), m.triangles.len());
         assert_eq!(
@@ -767,8 +865,9 @@ mod tests {
 
     #[test]
     fn committed_meshes_equal_the_generator() {
-        let dir = default_dir();
-        for (name, mesh) in all() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/meshes");
+        let g = Geometry::builtin().unwrap();
+        for (name, mesh) in all(&g) {
             let path = dir.join(name);
             let committed = std::fs::read_to_string(&path).unwrap_or_default();
             assert!(
@@ -776,12 +875,17 @@ mod tests {
                 "{} differs from the generator: run `cargo run -p wec -- meshes --out assets/meshes`",
                 path.display()
             );
+            // The built-in copy is the committed file.
+            let builtin = PathBuf::from(format!("builtin:meshes/{name}"));
+            assert!(read_text(&builtin).unwrap() == committed, "{name}");
         }
+        assert_eq!(EMBEDDED.len(), all(&g).len());
+        assert!(read_text(Path::new("builtin:meshes/none.obj")).is_err());
     }
 
     #[test]
     fn buoy_spans_the_hemisphere_and_shaft() {
-        let m = buoy();
+        let m = buoy(&Geometry::builtin().unwrap());
         let zmin = m.positions.iter().map(|p| p[2]).fold(f32::MAX, f32::min);
         let zmax = m.positions.iter().map(|p| p[2]).fold(f32::MIN, f32::max);
         assert!((zmin + 0.6).abs() < 1e-4);

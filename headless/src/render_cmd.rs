@@ -192,7 +192,7 @@ fn run_dir_scenario(dir: &Path) -> CliResult<Scenario> {
     }
     let found = candidates
         .into_iter()
-        .find(|p| p.is_file())
+        .find(|p| twin::builtin::is_file(p))
         .ok_or_else(|| {
             CliError::bad(format!(
             "{}: the scenario {} it names cannot be found; render from the folder it was run in",
@@ -627,9 +627,9 @@ pub fn run(
     Ok(())
 }
 
-/// The demo's scenario.
+/// The demo's scenario: the built-in `builtin:scenarios/thesis/ch3-case2.toml`.
 pub fn demo_scenario() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml")
+    twin::builtin::path("scenarios/thesis/ch3-case2.toml")
 }
 
 /// SVG plots of a run with the validation engineer's plotting (displacement with the

@@ -110,6 +110,25 @@ pub struct Visual {
     pub rgba: [f64; 4],
 }
 
+/// One collision shape of a link. The twin reads the gears' pitch circles and the rack's
+/// pitch lines from these (see [`PITCH_CIRCLE`], [`RACK_PITCH_LINES`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Collision {
+    /// The element's `name` attribute (empty when it has none).
+    pub name: String,
+    /// Pose of the shape in the link frame.
+    pub link_from_collision: Isometry3<f64>,
+    /// Shape.
+    pub shape: VisualShape,
+}
+
+/// Name of the collision cylinder whose radius is a gear's pitch radius (on the pinions,
+/// the drive gears and the output shaft, whose gear is the driven gear).
+pub const PITCH_CIRCLE: &str = "pitch_circle";
+/// Name of the buoy's collision box whose x faces are the rack's pitch lines and whose z
+/// extent is the rack's toothed span.
+pub const RACK_PITCH_LINES: &str = "rack_pitch_lines";
+
 /// A rigid link.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Link {
@@ -123,6 +142,8 @@ pub struct Link {
     pub inertia_kg_m2: Matrix3<f64>,
     /// Visuals.
     pub visuals: Vec<Visual>,
+    /// Collision shapes.
+    pub collisions: Vec<Collision>,
 }
 
 /// A joint between two links.
@@ -165,7 +186,7 @@ impl Joint {
 /// The checked mechanism.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mechanism {
-    /// The file it was read from.
+    /// The file it was read from (a `builtin:` name for the built-in one).
     pub source: PathBuf,
     /// Links, in file order.
     pub links: Vec<Link>,
@@ -182,15 +203,250 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-/// The repository's mechanism file.
+/// The mechanism file built into the library, `builtin:urdf/wec.urdf` (the repository's
+/// `urdf/wec.urdf`; see [`crate::builtin`]).
 pub fn default_urdf() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../urdf/wec.urdf")
+    PathBuf::from(crate::builtin::URDF)
+}
+
+/// Builds the error of an element of the file at `path`.
+fn element_error(path: &Path, element: String, message: String) -> MechanismError {
+    MechanismError::Element {
+        path: path.to_path_buf(),
+        element,
+        message,
+    }
+}
+
+/// The inertia tensor of a link in link axes; checks mass and inertia (not for `world`).
+fn inertia_of(l: &urdf_rs::Link, path: &Path) -> Result<(Isometry3<f64>, Matrix3<f64>)> {
+    let i = &l.inertial.inertia;
+    let local = Matrix3::new(
+        i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
+    );
+    let frame = pose(&l.inertial.origin);
+    let rot = frame.rotation.to_rotation_matrix();
+    let inertia = rot.matrix() * local * rot.matrix().transpose();
+    let mass = l.inertial.mass.value;
+    if l.name == "world" {
+        return Ok((frame, inertia));
+    }
+    let err = |message: String| element_error(path, format!("link {}", l.name), message);
+    if !(mass > 0.0 && mass.is_finite()) {
+        return Err(err(format!("mass must be positive, found {mass} kg")));
+    }
+    let eig = inertia.symmetric_eigenvalues();
+    let (e0, e1, e2) = (eig[0], eig[1], eig[2]);
+    let triangle = e0 + e1 >= e2 * (1.0 - 1e-9)
+        && e1 + e2 >= e0 * (1.0 - 1e-9)
+        && e0 + e2 >= e1 * (1.0 - 1e-9);
+    let positive = e0 > 0.0 && e1 > 0.0 && e2 > 0.0;
+    if !(positive && triangle) {
+        return Err(err(format!(
+            "inertia must be positive definite (and satisfy the triangle \
+             inequality), principal moments {e0:e}, {e1:e}, {e2:e} kg·m²"
+        )));
+    }
+    Ok((frame, inertia))
+}
+
+/// A URDF geometry as a shape; mesh file names are resolved against `base` (and a
+/// `builtin:` result normalised, see [`crate::builtin::normalise`]).
+fn shape_of(g: &urdf_rs::Geometry, base: &Path) -> VisualShape {
+    match g {
+        urdf_rs::Geometry::Mesh { filename, scale } => {
+            let joined = base.join(filename.trim_start_matches("file://"));
+            VisualShape::Mesh {
+                path: if crate::builtin::is_builtin(&joined) {
+                    crate::builtin::normalise(&joined)
+                } else {
+                    joined
+                },
+                scale: scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]),
+            }
+        }
+        urdf_rs::Geometry::Box { size } => VisualShape::Box { size_m: size.0 },
+        urdf_rs::Geometry::Cylinder { radius, length }
+        | urdf_rs::Geometry::Capsule { radius, length } => VisualShape::Cylinder {
+            radius_m: *radius,
+            length_m: *length,
+        },
+        urdf_rs::Geometry::Sphere { radius } => VisualShape::Sphere { radius_m: *radius },
+    }
+}
+
+/// The colour of a visual: its own material's, else the named material's of the robot,
+/// else grey.
+fn rgba_of(v: &urdf_rs::Visual, robot: &urdf_rs::Robot) -> [f64; 4] {
+    v.material
+        .as_ref()
+        .and_then(|m| m.color.as_ref())
+        .map(|c| c.rgba.0)
+        .or_else(|| {
+            let name = v.material.as_ref().map(|m| m.name.clone())?;
+            robot
+                .materials
+                .iter()
+                .find(|m| m.name == name)
+                .and_then(|m| m.color.as_ref())
+                .map(|c| c.rgba.0)
+        })
+        .unwrap_or([0.7, 0.7, 0.7, 1.0])
+}
+
+/// The checked links of a robot, in file order; every link of [`LINKS`] present.
+fn links_of(robot: &urdf_rs::Robot, path: &Path) -> Result<Vec<Link>> {
+    let base = path.parent().unwrap_or(Path::new("."));
+    let mut links = Vec::new();
+    for l in &robot.links {
+        let (frame, inertia) = inertia_of(l, path)?;
+        let visuals = l
+            .visual
+            .iter()
+            .map(|v| Visual {
+                link_from_visual: pose(&v.origin),
+                shape: shape_of(&v.geometry, base),
+                rgba: rgba_of(v, robot),
+            })
+            .collect();
+        let collisions = l
+            .collision
+            .iter()
+            .map(|c| Collision {
+                name: c.name.clone().unwrap_or_default(),
+                link_from_collision: pose(&c.origin),
+                shape: shape_of(&c.geometry, base),
+            })
+            .collect();
+        links.push(Link {
+            name: l.name.clone(),
+            mass_kg: l.inertial.mass.value,
+            com_m: frame.translation.vector,
+            inertia_kg_m2: inertia,
+            visuals,
+            collisions,
+        });
+    }
+    for name in LINKS {
+        if !links.iter().any(|l| l.name == name) {
+            return Err(element_error(
+                path,
+                format!("link {name}"),
+                format!(
+                    "missing; the mechanism needs the links {}",
+                    LINKS.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(links)
+}
+
+/// One checked joint (its links must be among `links`).
+fn joint_of(j: &urdf_rs::Joint, links: &[Link], path: &Path) -> Result<Joint> {
+    let err = |message: String| element_error(path, format!("joint {}", j.name), message);
+    let kind = match j.joint_type {
+        urdf_rs::JointType::Fixed => JointKind::Fixed,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => JointKind::Revolute,
+        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+        ref other => {
+            return Err(err(format!(
+                "type {other:?} is not supported (fixed, revolute, continuous, prismatic)"
+            )))
+        }
+    };
+    let a = Vector3::from(j.axis.xyz.0);
+    if kind != JointKind::Fixed && !(a.norm() > 1e-9 && a.norm().is_finite()) {
+        return Err(err(
+            "axis has zero length; expected a direction such as 0 1 0".into(),
+        ));
+    }
+    let axis = Unit::new_normalize(if a.norm() > 1e-9 { a } else { Vector3::z() });
+    let limits = match j.joint_type {
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
+            Some((j.limit.lower, j.limit.upper))
+        }
+        _ => None,
+    };
+    for l in [&j.parent.link, &j.child.link] {
+        if !links.iter().any(|k| &k.name == l) {
+            return Err(err(format!(
+                "names link {l}, which the file does not define"
+            )));
+        }
+    }
+    Ok(Joint {
+        name: j.name.clone(),
+        kind,
+        parent: j.parent.link.clone(),
+        child: j.child.link.clone(),
+        parent_from_joint: pose(&j.origin),
+        axis,
+        limits,
+    })
+}
+
+/// Checks that every joint of [`JOINTS`] is there with its kind.
+fn check_joints(joints: &[Joint], path: &Path) -> Result<()> {
+    for (name, kind) in JOINTS {
+        match joints.iter().find(|j| j.name == name) {
+            None => {
+                return Err(element_error(
+                    path,
+                    format!("joint {name}"),
+                    format!(
+                        "missing; the mechanism needs the joints {}",
+                        JOINTS.map(|j| j.0).join(", ")
+                    ),
+                ))
+            }
+            Some(j) if j.kind != kind => {
+                return Err(element_error(
+                    path,
+                    format!("joint {name}"),
+                    format!("is {:?}, expected {kind:?}", j.kind),
+                ))
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
+/// The joints in tree order from the root `world`; an error for joints not connected to
+/// it.
+fn tree_order(joints: &[Joint], path: &Path) -> Result<Vec<Joint>> {
+    let mut ordered: Vec<Joint> = Vec::with_capacity(joints.len());
+    let mut known = vec!["world".to_string()];
+    while ordered.len() < joints.len() {
+        let before = ordered.len();
+        for j in joints {
+            if !ordered.iter().any(|o| o.name == j.name) && known.contains(&j.parent) {
+                known.push(j.child.clone());
+                ordered.push(j.clone());
+            }
+        }
+        if ordered.len() == before {
+            let stray: Vec<&str> = joints
+                .iter()
+                .filter(|j| !ordered.iter().any(|o| o.name == j.name))
+                .map(|j| j.name.as_str())
+                .collect();
+            return Err(element_error(
+                path,
+                format!("joint {}", stray.join(", ")),
+                "not connected to the root link world (or part of a loop)".into(),
+            ));
+        }
+    }
+    Ok(ordered)
 }
 
 impl Mechanism {
-    /// Reads and checks a URDF file.
+    /// Reads and checks a URDF file (a file, or a `builtin:` name such as
+    /// [`default_urdf`]).
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| MechanismError::Read {
+        let text = crate::builtin::read_to_string(path).map_err(|e| MechanismError::Read {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
@@ -203,198 +459,18 @@ impl Mechanism {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        let base = path.parent().unwrap_or(Path::new("."));
-        let err = |element: String, message: String| MechanismError::Element {
-            path: path.to_path_buf(),
-            element,
-            message,
-        };
-        let mut links = Vec::new();
-        for l in &robot.links {
-            let i = &l.inertial.inertia;
-            let local = Matrix3::new(
-                i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz,
-            );
-            let frame = pose(&l.inertial.origin);
-            let rot = frame.rotation.to_rotation_matrix();
-            let inertia = rot.matrix() * local * rot.matrix().transpose();
-            let mass = l.inertial.mass.value;
-            if l.name != "world" {
-                if !(mass > 0.0 && mass.is_finite()) {
-                    return Err(err(
-                        format!("link {}", l.name),
-                        format!("mass must be positive, found {mass} kg"),
-                    ));
-                }
-                let eig = inertia.symmetric_eigenvalues();
-                let (e0, e1, e2) = (eig[0], eig[1], eig[2]);
-                let triangle = e0 + e1 >= e2 * (1.0 - 1e-9)
-                    && e1 + e2 >= e0 * (1.0 - 1e-9)
-                    && e0 + e2 >= e1 * (1.0 - 1e-9);
-                let positive = e0 > 0.0 && e1 > 0.0 && e2 > 0.0;
-                if !(positive && triangle) {
-                    return Err(err(
-                        format!("link {}", l.name),
-                        format!(
-                            "inertia must be positive definite (and satisfy the triangle \
-                             inequality), principal moments {e0:e}, {e1:e}, {e2:e} kg·m²"
-                        ),
-                    ));
-                }
-            }
-            let mut visuals = Vec::new();
-            for v in &l.visual {
-                let shape = match &v.geometry {
-                    urdf_rs::Geometry::Mesh { filename, scale } => VisualShape::Mesh {
-                        path: base.join(filename.trim_start_matches("file://")),
-                        scale: scale.as_ref().map(|s| s.0).unwrap_or([1.0; 3]),
-                    },
-                    urdf_rs::Geometry::Box { size } => VisualShape::Box { size_m: size.0 },
-                    urdf_rs::Geometry::Cylinder { radius, length }
-                    | urdf_rs::Geometry::Capsule { radius, length } => VisualShape::Cylinder {
-                        radius_m: *radius,
-                        length_m: *length,
-                    },
-                    urdf_rs::Geometry::Sphere { radius } => {
-                        VisualShape::Sphere { radius_m: *radius }
-                    }
-                };
-                let rgba = v
-                    .material
-                    .as_ref()
-                    .and_then(|m| m.color.as_ref())
-                    .map(|c| c.rgba.0)
-                    .or_else(|| {
-                        let name = v.material.as_ref().map(|m| m.name.clone())?;
-                        robot
-                            .materials
-                            .iter()
-                            .find(|m| m.name == name)
-                            .and_then(|m| m.color.as_ref())
-                            .map(|c| c.rgba.0)
-                    })
-                    .unwrap_or([0.7, 0.7, 0.7, 1.0]);
-                visuals.push(Visual {
-                    link_from_visual: pose(&v.origin),
-                    shape,
-                    rgba,
-                });
-            }
-            links.push(Link {
-                name: l.name.clone(),
-                mass_kg: mass,
-                com_m: frame.translation.vector,
-                inertia_kg_m2: inertia,
-                visuals,
-            });
-        }
-        for name in LINKS {
-            if !links.iter().any(|l| l.name == name) {
-                return Err(err(
-                    format!("link {name}"),
-                    format!(
-                        "missing; the mechanism needs the links {}",
-                        LINKS.join(", ")
-                    ),
-                ));
-            }
-        }
-        let mut joints = Vec::new();
-        for j in &robot.joints {
-            let kind = match j.joint_type {
-                urdf_rs::JointType::Fixed => JointKind::Fixed,
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => {
-                    JointKind::Revolute
-                }
-                urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                ref other => {
-                    return Err(err(
-                        format!("joint {}", j.name),
-                        format!(
-                        "type {other:?} is not supported (fixed, revolute, continuous, prismatic)"
-                    ),
-                    ))
-                }
-            };
-            let a = Vector3::from(j.axis.xyz.0);
-            if kind != JointKind::Fixed && !(a.norm() > 1e-9 && a.norm().is_finite()) {
-                return Err(err(
-                    format!("joint {}", j.name),
-                    "axis has zero length; expected a direction such as 0 1 0".into(),
-                ));
-            }
-            let axis = Unit::new_normalize(if a.norm() > 1e-9 { a } else { Vector3::z() });
-            let limits = match j.joint_type {
-                urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic => {
-                    Some((j.limit.lower, j.limit.upper))
-                }
-                _ => None,
-            };
-            for l in [&j.parent.link, &j.child.link] {
-                if !links.iter().any(|k| &k.name == l) {
-                    return Err(err(
-                        format!("joint {}", j.name),
-                        format!("names link {l}, which the file does not define"),
-                    ));
-                }
-            }
-            joints.push(Joint {
-                name: j.name.clone(),
-                kind,
-                parent: j.parent.link.clone(),
-                child: j.child.link.clone(),
-                parent_from_joint: pose(&j.origin),
-                axis,
-                limits,
-            });
-        }
-        for (name, kind) in JOINTS {
-            match joints.iter().find(|j| j.name == name) {
-                None => {
-                    return Err(err(
-                        format!("joint {name}"),
-                        format!(
-                            "missing; the mechanism needs the joints {}",
-                            JOINTS.map(|j| j.0).join(", ")
-                        ),
-                    ))
-                }
-                Some(j) if j.kind != kind => {
-                    return Err(err(
-                        format!("joint {name}"),
-                        format!("is {:?}, expected {kind:?}", j.kind),
-                    ))
-                }
-                Some(_) => {}
-            }
-        }
-        // Tree order from the root "world".
-        let mut ordered: Vec<Joint> = Vec::with_capacity(joints.len());
-        let mut known = vec!["world".to_string()];
-        while ordered.len() < joints.len() {
-            let before = ordered.len();
-            for j in &joints {
-                if !ordered.iter().any(|o| o.name == j.name) && known.contains(&j.parent) {
-                    known.push(j.child.clone());
-                    ordered.push(j.clone());
-                }
-            }
-            if ordered.len() == before {
-                let stray: Vec<&str> = joints
-                    .iter()
-                    .filter(|j| !ordered.iter().any(|o| o.name == j.name))
-                    .map(|j| j.name.as_str())
-                    .collect();
-                return Err(err(
-                    format!("joint {}", stray.join(", ")),
-                    "not connected to the root link world (or part of a loop)".into(),
-                ));
-            }
-        }
+        let links = links_of(&robot, path)?;
+        let joints = robot
+            .joints
+            .iter()
+            .map(|j| joint_of(j, &links, path))
+            .collect::<Result<Vec<_>>>()?;
+        check_joints(&joints, path)?;
+        let joints = tree_order(&joints, path)?;
         Ok(Self {
             source: path.to_path_buf(),
             links,
-            joints: ordered,
+            joints,
         })
     }
 
@@ -416,6 +492,169 @@ impl Mechanism {
     /// A mutable joint by name.
     pub fn joint_mut(&mut self, name: &str) -> Option<&mut Joint> {
         self.joints.iter_mut().find(|j| j.name == name)
+    }
+
+    /// The pitch radius of the gear on `link`: the radius of its collision cylinder named
+    /// [`PITCH_CIRCLE`].
+    pub fn pitch_radius_m(&self, link: &str) -> Result<f64> {
+        let err = |message: String| element_error(&self.source, format!("link {link}"), message);
+        let l = self
+            .link(link)
+            .ok_or_else(|| err("missing; the mechanism needs it for its gear".into()))?;
+        let c = l.collisions.iter().find(|c| c.name == PITCH_CIRCLE);
+        match c.map(|c| &c.shape) {
+            Some(VisualShape::Cylinder { radius_m, .. })
+                if *radius_m > 0.0 && radius_m.is_finite() =>
+            {
+                Ok(*radius_m)
+            }
+            Some(other) => Err(err(format!(
+                "collision {PITCH_CIRCLE} must be a cylinder of positive radius (the gear's \
+                 pitch circle), found {other:?}"
+            ))),
+            None => Err(err(format!(
+                "no collision named {PITCH_CIRCLE}; the gear's pitch radius is given as \
+                 <collision name=\"{PITCH_CIRCLE}\"><geometry><cylinder radius=\"…\" \
+                 length=\"…\"/></geometry></collision>"
+            ))),
+        }
+    }
+
+    /// The common pitch radius of two gears that must be equal (`a`, `b`).
+    fn pair_radius_m(&self, a: &str, b: &str) -> Result<f64> {
+        let (ra, rb) = (self.pitch_radius_m(a)?, self.pitch_radius_m(b)?);
+        if (ra - rb).abs() > 1e-9 * ra.max(rb) {
+            return Err(element_error(
+                &self.source,
+                format!("links {a}, {b}"),
+                format!("pitch radii {ra} m and {rb} m differ; the two must be equal"),
+            ));
+        }
+        Ok(ra)
+    }
+
+    /// The pinions' pitch radius (`pinion_up`, `pinion_down`; they must be equal).
+    pub fn pinion_radius_m(&self) -> Result<f64> {
+        self.pair_radius_m("pinion_up", "pinion_down")
+    }
+
+    /// The drive gears' pitch radius (`drive_gear_up`, `drive_gear_down`; equal).
+    pub fn drive_gear_radius_m(&self) -> Result<f64> {
+        self.pair_radius_m("drive_gear_up", "drive_gear_down")
+    }
+
+    /// The driven gear's pitch radius (on `output_shaft`).
+    pub fn driven_gear_radius_m(&self) -> Result<f64> {
+        self.pitch_radius_m("output_shaft")
+    }
+
+    /// The gear ratio k_g: drive gear over driven gear pitch radius.
+    pub fn gear_ratio(&self) -> Result<f64> {
+        Ok(self.drive_gear_radius_m()? / self.driven_gear_radius_m()?)
+    }
+
+    /// The buoy's collision box [`RACK_PITCH_LINES`]: its centre and half extents.
+    fn rack_box(&self) -> Result<(Vector3<f64>, Vector3<f64>)> {
+        let err = |message: String| element_error(&self.source, "link buoy".into(), message);
+        let l = self
+            .link("buoy")
+            .ok_or_else(|| err("missing; the mechanism needs it for the rack".into()))?;
+        let c = l
+            .collisions
+            .iter()
+            .find(|c| c.name == RACK_PITCH_LINES)
+            .ok_or_else(|| {
+                err(format!(
+                    "no collision named {RACK_PITCH_LINES}; the rack's pitch lines are given as \
+                     <collision name=\"{RACK_PITCH_LINES}\"><geometry><box size=\"2×OFFSET WIDTH \
+                     SPAN\"/></geometry></collision>, centred on the shaft axis"
+                ))
+            })?;
+        match c.shape {
+            VisualShape::Box { size_m }
+                if size_m.iter().all(|s| *s > 0.0 && s.is_finite())
+                    && c.link_from_collision.rotation.angle() == 0.0 =>
+            {
+                Ok((
+                    c.link_from_collision.translation.vector,
+                    Vector3::from(size_m) * 0.5,
+                ))
+            }
+            ref other => Err(err(format!(
+                "collision {RACK_PITCH_LINES} must be an unrotated box of positive size, found \
+                 {other:?}"
+            ))),
+        }
+    }
+
+    /// Distance of the rack's pitch lines from the shaft axis (half the x size of the
+    /// buoy's collision box [`RACK_PITCH_LINES`]).
+    pub fn rack_pitch_line_m(&self) -> Result<f64> {
+        Ok(self.rack_box()?.1.x)
+    }
+
+    /// The rack's toothed span along the shaft, (lower, upper) z in the buoy frame (the z
+    /// extent of the collision box [`RACK_PITCH_LINES`]).
+    pub fn rack_span_m(&self) -> Result<(f64, f64)> {
+        let (c, h) = self.rack_box()?;
+        Ok((c.z - h.z, c.z + h.z))
+    }
+
+    /// The origin of a joint in its parent's frame.
+    pub fn joint_origin_m(&self, joint: &str) -> Result<Vector3<f64>> {
+        self.joint(joint)
+            .map(|j| j.parent_from_joint.translation.vector)
+            .ok_or_else(|| element_error(&self.source, format!("joint {joint}"), "missing".into()))
+    }
+
+    /// Height of the tilt pivot above the still water (the `tilt` joint's origin; the
+    /// buoy's sphere centre at rest once [`Mechanism::adapt`]ed).
+    pub fn pivot_height_m(&self) -> Result<f64> {
+        Ok(self.joint_origin_m("tilt")?.z)
+    }
+
+    /// The pinions' axes in the tilt frame: `pinion_up_joint`'s and `pinion_down_joint`'s
+    /// origins (x = ± (rack pitch line + pinion radius), z the height of the mesh above
+    /// the pivot).
+    pub fn pinion_offsets_m(&self) -> Result<[Vector3<f64>; 2]> {
+        Ok([
+            self.joint_origin_m("pinion_up_joint")?,
+            self.joint_origin_m("pinion_down_joint")?,
+        ])
+    }
+
+    /// Checks a scenario's transmission (`pto.pinion_radius_m`, `pto.gear_ratio`) against
+    /// the URDF's pitch radii: they must agree within 1e-6 relative. The error names the
+    /// URDF file, the links and the scenario key.
+    pub fn check_transmission(&self, pinion_radius_m: f64, gear_ratio: f64) -> Result<()> {
+        const REL: f64 = 1e-6;
+        let agree = |a: f64, b: f64| (a - b).abs() <= REL * a.abs().max(b.abs());
+        let r_p = self.pinion_radius_m()?;
+        if !agree(r_p, pinion_radius_m) {
+            return Err(element_error(
+                &self.source,
+                "links pinion_up, pinion_down".into(),
+                format!(
+                    "pitch radius {r_p} m (collision {PITCH_CIRCLE}), but the scenario's \
+                     pto.pinion_radius_m is {pinion_radius_m} m; they must agree within \
+                     {REL:e} relative"
+                ),
+            ));
+        }
+        let (r_d, r_o) = (self.drive_gear_radius_m()?, self.driven_gear_radius_m()?);
+        let k_g = r_d / r_o;
+        if !agree(k_g, gear_ratio) {
+            return Err(element_error(
+                &self.source,
+                "links drive_gear_up, drive_gear_down, output_shaft".into(),
+                format!(
+                    "pitch radii {r_d} m and {r_o} m give a gear ratio of {k_g}, but the \
+                     scenario's pto.gear_ratio is {gear_ratio}; they must agree within \
+                     {REL:e} relative"
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Pose of every link in the world for the given joint values (missing joints at 0),
@@ -507,5 +746,72 @@ mod tests {
             .z;
         let expect = Vector3::new(0.0, 0.0, z0) + Vector3::new(beta.sin(), 0.0, beta.cos()) * 0.1;
         assert!((buoy.translation.vector - expect).norm() < 1e-12);
+    }
+
+    #[test]
+    fn geometry_comes_from_the_urdf() {
+        let m = Mechanism::load(&default_urdf()).unwrap();
+        assert_eq!(m.source, Path::new("builtin:urdf/wec.urdf"));
+        assert_eq!(m.pinion_radius_m().unwrap(), 0.05);
+        assert_eq!(m.drive_gear_radius_m().unwrap(), 0.08);
+        assert_eq!(m.driven_gear_radius_m().unwrap(), 0.02);
+        assert_eq!(m.gear_ratio().unwrap(), 4.0);
+        assert_eq!(m.rack_pitch_line_m().unwrap(), 0.008);
+        let (z0, z1) = m.rack_span_m().unwrap();
+        assert!((z0 - 0.4).abs() < 1e-12 && (z1 - 1.3).abs() < 1e-12);
+        assert_eq!(m.pivot_height_m().unwrap(), 0.3831);
+        let [up, down] = m.pinion_offsets_m().unwrap();
+        assert_eq!((up.x, up.z, down.x), (0.058, 0.8669, -0.058));
+        // The pinion rolls on the rack's pitch line.
+        let rolls = m.rack_pitch_line_m().unwrap() + m.pinion_radius_m().unwrap();
+        assert!((rolls - up.x).abs() < 1e-12);
+        // Mesh files resolve to the command line's built-in meshes.
+        let buoy = m.link("buoy").unwrap();
+        assert_eq!(
+            buoy.visuals[0].shape,
+            VisualShape::Mesh {
+                path: PathBuf::from("builtin:meshes/buoy.obj"),
+                scale: [1.0; 3]
+            }
+        );
+    }
+
+    #[test]
+    fn transmission_check_names_file_links_and_key() {
+        let m = Mechanism::load(&default_urdf()).unwrap();
+        m.check_transmission(0.05, 4.0).unwrap();
+        m.check_transmission(0.05 * (1.0 + 5e-7), 4.0).unwrap();
+        let e = m.check_transmission(0.06, 4.0).unwrap_err().to_string();
+        assert!(
+            e.contains("builtin:urdf/wec.urdf")
+                && e.contains("pinion_up")
+                && e.contains("pto.pinion_radius_m"),
+            "{e}"
+        );
+        let e = m.check_transmission(0.05, 5.0).unwrap_err().to_string();
+        assert!(
+            e.contains("drive_gear_up")
+                && e.contains("output_shaft")
+                && e.contains("pto.gear_ratio"),
+            "{e}"
+        );
+        let text = crate::builtin::read_to_string(&default_urdf()).unwrap();
+        let bad = Mechanism::from_str(
+            &text.replacen("<cylinder radius=\"0.05\"", "<cylinder radius=\"0.051\"", 1),
+            Path::new("x.urdf"),
+        )
+        .unwrap();
+        let e = bad.pinion_radius_m().unwrap_err().to_string();
+        assert!(e.contains("x.urdf") && e.contains("differ"), "{e}");
+        let none = Mechanism::from_str(
+            &text.replace("name=\"pitch_circle\"", "name=\"other\""),
+            Path::new("x.urdf"),
+        )
+        .unwrap();
+        let e = none.driven_gear_radius_m().unwrap_err().to_string();
+        assert!(
+            e.contains("link output_shaft") && e.contains("pitch_circle"),
+            "{e}"
+        );
     }
 }

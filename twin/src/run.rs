@@ -271,7 +271,7 @@ pub struct RadiationInfo {
 
 /// The default database folder, used when a scenario names none.
 pub fn default_database() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/hydro/buoy_r0.6_h1.2")
+    PathBuf::from(crate::builtin::HYDRO_DATABASE)
 }
 
 /// The wave field a scenario describes.

@@ -462,7 +462,7 @@ impl Scenario {
     /// TOML value — a number, a bool, a quoted string — or else taken as a bare string, so
     /// `memory`, `inf`, `regular` work), and validates.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io {
+        let text = crate::builtin::read_to_string(path).map_err(|source| ScenarioError::Io {
             path: path.to_path_buf(),
             source,
         })?;

@@ -190,7 +190,7 @@ pub struct Protocol {
 
 /// The folder of the thesis scenarios in this repository.
 pub fn default_scenario_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis")
+    PathBuf::from(crate::builtin::THESIS_SCENARIOS)
 }
 
 /// Why each tolerance is what it is (shown in the report).

@@ -212,7 +212,7 @@ fn multibody_runs_are_deterministic() {
 }
 
 fn urdf_error(edit: impl Fn(String) -> String) -> String {
-    let text = std::fs::read_to_string(default_urdf()).unwrap();
+    let text = twin::builtin::read_to_string(&default_urdf()).unwrap();
     Mechanism::from_str(&edit(text), &default_urdf())
         .unwrap_err()
         .to_string()
@@ -264,7 +264,7 @@ fn urdf_passes_an_independent_parser() {
     let code = "import sys, yourdfpy\nr = yourdfpy.URDF.load(sys.argv[1], load_meshes=False, build_scene_graph=False)\nassert r.validate(), 'invalid'\nprint(len(r.robot.links), len(r.robot.joints))";
     let out = std::process::Command::new("python3")
         .args(["-c", code])
-        .arg(default_urdf())
+        .arg(PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../urdf/wec.urdf"))
         .output();
     let Ok(out) = out else {
         eprintln!("SKIPPED: python3 is not installed");

@@ -1,5 +1,6 @@
 //! The identity of the hydrodynamic database a run used: its source description and a
-//! SHA-256 over the files it was read from.
+//! SHA-256 over the files it was read from. A built-in database (`builtin:hydro/…`, the
+//! default) is identified by its `builtin:` names and the bytes built into the binary.
 
 use std::path::{Path, PathBuf};
 
@@ -24,7 +25,8 @@ pub struct DatabaseIdentity {
 
 impl DatabaseIdentity {
     /// The identity of the database described by `source`, found from `database_path`
-    /// (the scenario's `buoy.hydro_database`: a folder, a WAMIT root or a `.out` file).
+    /// (the scenario's `buoy.hydro_database`: a folder, a WAMIT root or a `.out` file, or
+    /// a `builtin:` one).
     pub fn of(source: &str, database_path: &Path) -> Self {
         let files = database_files(source, database_path);
         let sha256 = sha256_of_files(&files);
@@ -38,9 +40,10 @@ impl DatabaseIdentity {
 
 /// The database files a source description names: files in the database's folder (or
 /// beside its root) whose path without extension appears in `source` as a whole word, with
-/// an extension the twin reads. Sorted; empty when none is found.
+/// an extension the twin reads. Sorted; empty when none is found. Built-in folders are
+/// listed like folders of the file system.
 pub fn database_files(source: &str, database_path: &Path) -> Vec<PathBuf> {
-    let dir = if database_path.is_dir() {
+    let dir = if twin::builtin::is_dir(database_path) {
         database_path.to_path_buf()
     } else {
         database_path
@@ -48,13 +51,12 @@ pub fn database_files(source: &str, database_path: &Path) -> Vec<PathBuf> {
             .map(Path::to_path_buf)
             .unwrap_or_else(|| PathBuf::from("."))
     };
-    let Ok(listing) = std::fs::read_dir(&dir) else {
+    let Ok(listing) = twin::builtin::read_dir(&dir) else {
         return Vec::new();
     };
     let mut files: Vec<PathBuf> = listing
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_file())
+        .into_iter()
+        .filter(|p| twin::builtin::is_file(p))
         .filter(|p| {
             p.extension()
                 .and_then(|e| e.to_str())
@@ -84,14 +86,15 @@ fn names(text: &str, word: &str) -> bool {
 }
 
 /// SHA-256 (hex) over the files: for each, its file name, its length and its bytes.
-/// `None` when the list is empty or a file cannot be read.
+/// `None` when the list is empty or a file cannot be read. Built-in files are hashed
+/// from the bytes built into the binary.
 pub fn sha256_of_files(files: &[PathBuf]) -> Option<String> {
     if files.is_empty() {
         return None;
     }
     let mut h = Sha256::new();
     for f in files {
-        let bytes = std::fs::read(f).ok()?;
+        let bytes = twin::builtin::read(f).ok()?;
         let name = f.file_name()?.to_string_lossy().into_owned();
         h.update((name.len() as u64).to_le_bytes());
         h.update(name.as_bytes());
@@ -106,9 +109,48 @@ pub fn sha256_of_files(files: &[PathBuf]) -> Option<String> {
     )
 }
 
+/// SHA-256 (hex) of one file's bytes (a built-in file's from the binary), as
+/// `sha256sum` prints it; `None` when it cannot be read.
+pub fn sha256_of_file(path: &Path) -> Option<String> {
+    let bytes = twin::builtin::read(path).ok()?;
+    Some(
+        Sha256::digest(&bytes)
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect::<String>(),
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn builtin_database_is_identified_by_builtin_names() {
+        let dir = Path::new(twin::builtin::HYDRO_DATABASE);
+        let src = format!(
+            "{} (draft 0.2 m interpolated between {}/cap_d0.1956 and {}/cap_d0.2169)",
+            dir.display(),
+            dir.display(),
+            dir.display()
+        );
+        let files = database_files(&src, dir);
+        let names: Vec<String> = files.iter().map(|p| p.display().to_string()).collect();
+        assert_eq!(names.len(), 8, "{names:?}");
+        assert!(names
+            .iter()
+            .all(|n| n.starts_with("builtin:hydro/buoy_r0.6_h1.2/cap_d0.")));
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/hydro/buoy_r0.6_h1.2");
+        let on_disk: Vec<PathBuf> = files
+            .iter()
+            .map(|p| repo.join(p.file_name().unwrap()))
+            .collect();
+        assert_eq!(sha256_of_files(&files), sha256_of_files(&on_disk));
+        assert_eq!(
+            sha256_of_file(Path::new(twin::builtin::URDF)),
+            sha256_of_file(&repo.join("../../../urdf/wec.urdf"))
+        );
+    }
 
     #[test]
     fn whole_word_match_only() {

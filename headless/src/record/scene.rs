@@ -3,9 +3,8 @@
 //!
 //! The mechanism is drawn with primitives sized from the scenario and the adapted URDF:
 //! the buoy a hemisphere of the buoy's radius (flat face up), the rack and thrust shaft,
-//! pinions of the scenario's pitch radius, drive and driven gears of the radii the gear
-//! ratio and the URDF's centre distance give, the flywheel of the radius its inertia and
-//! mass give, the brake rotor, and the frame. Every turning part carries a pale spoke from
+//! pinions, drive and driven gears of the URDF's pitch radii (`Mechanism`'s accessors),
+//! the flywheel of the radius its inertia and mass give, the brake rotor, and the frame. Every turning part carries a pale spoke from
 //! its axis to its rim so that its rotation reads.
 
 use nalgebra::{Isometry3, Vector3};
@@ -350,53 +349,96 @@ fn round(x: f64) -> f64 {
     (x * 1e5).round() / 1e5
 }
 
-/// The mechanism's entities, each frame-locked to its link.
-pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
-    let a = scn.buoy.radius_m;
-    let r_p = scn.pto.pinion_radius_m;
-    let k_g = scn.pto.gear_ratio.max(1e-6);
-    let depth = scn.water.depth_m.metres();
-    let depth = if depth.is_finite() { depth } else { 3.0 };
-    let steel = color_of(mech, "output_shaft", [0.70, 0.72, 0.75, 1.0]);
-    let h0 = joint_origin(mech, "shaft").z;
-    let pinion = joint_origin(mech, "pinion_up_joint");
-    let drive = joint_origin(mech, "drive_gear_up_joint");
-    let output = joint_origin(mech, "output_joint");
-    let centre_distance = ((output.x - drive.x).powi(2) + (output.z - drive.z).powi(2)).sqrt();
-    let (r_drive, r_driven) = if centre_distance > 0.0 {
-        (
-            centre_distance * k_g / (1.0 + k_g),
-            centre_distance / (1.0 + k_g),
-        )
-    } else {
-        (0.08, 0.02)
-    };
-    let brake_y = joint_origin(mech, "brake_joint").y;
-    let r_flywheel = mech
-        .link("flywheel")
-        .map(|l| (2.0 * l.inertia_kg_m2[(1, 1)] / l.mass_kg).sqrt())
-        .filter(|r| r.is_finite() && *r > 0.0)
-        .unwrap_or(0.13);
-    let mut entities = Vec::new();
+/// The sizes the mechanism's entities are drawn with (metres).
+#[derive(Debug, Clone, Copy)]
+struct Dims {
+    /// Buoy radius.
+    a: f64,
+    /// Water depth (3 m drawn for deep water).
+    depth: f64,
+    /// Pitch radii of the pinions, the drive gears, the driven gear.
+    r_p: f64,
+    r_drive: f64,
+    r_driven: f64,
+    /// Distance of the rack's pitch lines from the shaft axis.
+    pitch_x: f64,
+    /// Flywheel radius (from its inertia and mass).
+    r_flywheel: f64,
+    /// Joint origins: the shaft's height, the up pinion's and drive gear's axes, the brake
+    /// rotor along the output shaft, the tilt pivot's height.
+    h0: f64,
+    pinion: Vector3<f64>,
+    drive: Vector3<f64>,
+    brake_y: f64,
+    pivot_z: f64,
+}
 
-    // The tilting frame: a deck, the shaft guide, gearbox plates; and the stand.
+impl Dims {
+    /// The pitch radii and the rack's pitch lines are the URDF's ([`Mechanism`]'s
+    /// accessors); a description without them falls back on the scenario's pinion radius
+    /// and on the gear ratio splitting the URDF's centre distance.
+    fn of(mech: &Mechanism, scn: &Scenario) -> Self {
+        let k_g = scn.pto.gear_ratio.max(1e-6);
+        let depth = scn.water.depth_m.metres();
+        let pinion = joint_origin(mech, "pinion_up_joint");
+        let drive = joint_origin(mech, "drive_gear_up_joint");
+        let output = joint_origin(mech, "output_joint");
+        let centre_distance = ((output.x - drive.x).powi(2) + (output.z - drive.z).powi(2)).sqrt();
+        let split = |share: f64, fallback: f64| {
+            if centre_distance > 0.0 {
+                centre_distance * share
+            } else {
+                fallback
+            }
+        };
+        let r_p = mech.pinion_radius_m().unwrap_or(scn.pto.pinion_radius_m);
+        let pitch_x = mech
+            .rack_pitch_line_m()
+            .unwrap_or_else(|_| (pinion.x.abs() - r_p).max(0.004));
+        Self {
+            a: scn.buoy.radius_m,
+            depth: if depth.is_finite() { depth } else { 3.0 },
+            r_p,
+            r_drive: mech
+                .drive_gear_radius_m()
+                .unwrap_or_else(|_| split(k_g / (1.0 + k_g), 0.08)),
+            r_driven: mech
+                .driven_gear_radius_m()
+                .unwrap_or_else(|_| split(1.0 / (1.0 + k_g), 0.02)),
+            pitch_x,
+            r_flywheel: mech
+                .link("flywheel")
+                .map(|l| (2.0 * l.inertia_kg_m2[(1, 1)] / l.mass_kg).sqrt())
+                .filter(|r| r.is_finite() && *r > 0.0)
+                .unwrap_or(0.13),
+            h0: joint_origin(mech, "shaft").z,
+            pinion,
+            drive,
+            brake_y: joint_origin(mech, "brake_joint").y,
+            pivot_z: mech.pivot_height_m().unwrap_or(0.0),
+        }
+    }
+}
+
+/// The stand (in the world: legs from the tank floor to the deck at rest) and the
+/// tilting frame (a deck, the shaft guide, gearbox plates).
+fn frame_entities(mech: &Mechanism, d: &Dims, t: Stamp) -> [Entity; 2] {
     let mut frame = Entity::new("frame", "tilt_frame", t);
     let frame_colour = color_of(mech, "tilt_frame", [0.45, 0.47, 0.50, 1.0]);
-    let deck_z = pinion.z - 0.2;
-    let span = (a + 0.35).max(0.9);
-    // The stand does not tilt: legs from the tank floor to the deck at rest, in the
-    // world (the frame's origin is the tilt pivot, this high above the water).
+    let deck_z = d.pinion.z - 0.2;
+    let span = (d.a + 0.35).max(0.9);
+    // The stand does not tilt: the frame's origin is the tilt pivot, this high above the
+    // water.
     let mut stand = Entity::new("stand", "world", t);
     stand.frame_locked = false;
-    let deck_world_z = joint_origin(mech, "tilt").z + deck_z - 0.03;
+    let deck_world_z = d.pivot_z + deck_z - 0.03;
     for (x, y) in [(-span, -0.25), (-span, 0.25), (span, -0.25), (span, 0.25)] {
         stand.cube(
-            at(x, y, 0.5 * (deck_world_z - depth), IDENTITY),
-            v3(0.06, 0.06, deck_world_z + depth),
+            at(x, y, 0.5 * (deck_world_z - d.depth), IDENTITY),
+            v3(0.06, 0.06, deck_world_z + d.depth),
             frame_colour,
         );
     }
-    entities.push(stand);
     frame.cube(
         at(0.0, 0.0, deck_z, IDENTITY),
         v3(2.0 * span + 0.06, 0.56, 0.03),
@@ -411,25 +453,28 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
             ..frame_colour
         },
     );
-    for y in [-0.04, drive.y + 0.04] {
+    for y in [-0.04, d.drive.y + 0.04] {
         frame.cube(
-            at(0.0, y, pinion.z + 0.05, IDENTITY),
-            v3(2.0 * pinion.x.abs() + 0.25, 0.015, 0.3),
+            at(0.0, y, d.pinion.z + 0.05, IDENTITY),
+            v3(2.0 * d.pinion.x.abs() + 0.25, 0.015, 0.3),
             Color {
                 a: 0.6,
                 ..frame_colour
             },
         );
     }
-    entities.push(frame);
+    [stand, frame]
+}
 
-    // Buoy, thrust shaft and rack (one link; origin at the sphere centre).
+/// Buoy, thrust shaft and rack (one link; origin at the sphere centre).
+fn buoy_entity(mech: &Mechanism, d: &Dims, t: Stamp) -> Entity {
+    let steel = color_of(mech, "output_shaft", [0.70, 0.72, 0.75, 1.0]);
     let mut buoy = Entity::new("buoy", "buoy", t);
     buoy.triangles.push(hemisphere(
-        a,
+        d.a,
         color_of(mech, "buoy", [0.95, 0.55, 0.10, 1.0]),
     ));
-    let rack_mid = pinion.z - h0;
+    let rack_mid = d.pinion.z - d.h0;
     let shaft_top = rack_mid + 0.6;
     buoy.cylinder(
         at(0.0, 0.0, 0.5 * shaft_top, IDENTITY),
@@ -437,11 +482,10 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
         shaft_top,
         steel,
     );
-    let pitch_x = (pinion.x.abs() - r_p).max(0.004);
     let rack_len = 1.0;
     buoy.cube(
         at(0.0, 0.0, rack_mid, IDENTITY),
-        v3(2.0 * pitch_x, 0.03, rack_len),
+        v3(2.0 * d.pitch_x, 0.03, rack_len),
         steel,
     );
     // Teeth marks every 2 cm on both faces, so the rack's travel reads.
@@ -450,8 +494,8 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
     for i in 0..=n {
         let z = round(rack_mid - 0.5 * rack_len + f64::from(i) * 0.02);
         for s in [-1.0, 1.0] {
-            ticks.push(v3(s * pitch_x, -0.016, z));
-            ticks.push(v3(s * (pitch_x + 0.004), -0.016, z));
+            ticks.push(v3(s * d.pitch_x, -0.016, z));
+            ticks.push(v3(s * (d.pitch_x + 0.004), -0.016, z));
         }
     }
     buoy.lines.push(Line {
@@ -469,34 +513,42 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
         colors: Vec::new(),
         indices: Vec::new(),
     });
-    entities.push(buoy);
+    buoy
+}
 
-    // Pinions with their input shafts, drive gears.
+/// Pinions with their input shafts, drive gears, the output shaft with the driven gear,
+/// the flywheel and the brake rotor.
+fn gear_entities(mech: &Mechanism, d: &Dims, t: Stamp) -> Vec<Entity> {
+    let steel = color_of(mech, "output_shaft", [0.70, 0.72, 0.75, 1.0]);
+    let mut entities = Vec::new();
     for side in ["up", "down"] {
         let link = format!("pinion_{side}");
         let mut e = Entity::new(&link, &link, t);
         e.wheel(
             0.0,
-            r_p,
+            d.r_p,
             0.03,
             color_of(mech, &link, [0.25, 0.45, 0.85, 1.0]),
         );
-        e.cylinder(at(0.0, 0.5 * drive.y, 0.0, Z_TO_Y), 0.01, drive.y, steel);
+        e.cylinder(
+            at(0.0, 0.5 * d.drive.y, 0.0, Z_TO_Y),
+            0.01,
+            d.drive.y,
+            steel,
+        );
         entities.push(e);
         let link = format!("drive_gear_{side}");
         let mut e = Entity::new(&link, &link, t);
         e.wheel(
             0.0,
-            r_drive,
+            d.r_drive,
             0.02,
             color_of(mech, &link, [0.55, 0.55, 0.60, 1.0]),
         );
         entities.push(e);
     }
-
-    // Output shaft with the driven gear, flywheel, brake rotor.
     let mut e = Entity::new("output_shaft", "output_shaft", t);
-    let shaft_end = brake_y + 0.04;
+    let shaft_end = d.brake_y + 0.04;
     e.cylinder(
         at(0.0, 0.5 * (shaft_end - 0.02), 0.0, Z_TO_Y),
         0.012,
@@ -505,7 +557,7 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
     );
     e.wheel(
         0.0,
-        r_driven,
+        d.r_driven,
         0.02,
         color_of(mech, "drive_gear_up", [0.55, 0.55, 0.60, 1.0]),
     );
@@ -513,12 +565,12 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
     let mut e = Entity::new("flywheel", "flywheel", t);
     e.wheel(
         0.0,
-        r_flywheel,
+        d.r_flywheel,
         0.03,
         color_of(mech, "flywheel", [0.20, 0.65, 0.35, 1.0]),
     );
     e.spheres.push(Cube {
-        pose: at(0.85 * r_flywheel, -0.02, 0.0, IDENTITY),
+        pose: at(0.85 * d.r_flywheel, -0.02, 0.0, IDENTITY),
         size: v3(0.02, 0.02, 0.02),
         color: Color {
             r: 0.9,
@@ -536,13 +588,22 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
         color_of(mech, "brake_rotor", [0.60, 0.15, 0.15, 1.0]),
     );
     entities.push(e);
+    entities
+}
 
+/// The mechanism's entities, each frame-locked to its link, and the tank floor.
+pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
+    let d = Dims::of(mech, scn);
+    let mut entities = Vec::new();
+    entities.extend(frame_entities(mech, &d, t));
+    entities.push(buoy_entity(mech, &d, t));
+    entities.extend(gear_entities(mech, &d, t));
     // The tank floor, in the world.
     let mut floor = Entity::new("tank_floor", "world", t);
     floor.frame_locked = false;
-    let half = water_half_length_m(a);
+    let half = water_half_length_m(d.a);
     floor.cube(
-        at(0.0, 0.0, -depth - 0.01, IDENTITY),
+        at(0.0, 0.0, -d.depth - 0.01, IDENTITY),
         v3(2.0 * half, 2.0 * WATER_HALF_WIDTH_M, 0.02),
         Color {
             r: 0.76,
@@ -552,7 +613,6 @@ pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
         },
     );
     entities.push(floor);
-
     SceneUpdate {
         deletions: Vec::new(),
         entities,

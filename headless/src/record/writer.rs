@@ -201,6 +201,11 @@ impl Recorder {
                     ("version", env!("CARGO_PKG_VERSION").to_string()),
                     ("model", info.model.to_string()),
                     ("mechanism", info.mechanism.source.display().to_string()),
+                    (
+                        "mechanism_sha256",
+                        super::identity::sha256_of_file(&info.mechanism.source)
+                            .unwrap_or_else(|| "unknown".into()),
+                    ),
                 ],
             ),
             metadata(

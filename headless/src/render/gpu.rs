@@ -152,6 +152,264 @@ pub fn pick_adapter() -> Result<(wgpu::Instance, wgpu::Adapter), RenderError> {
     }
 }
 
+/// The device and what was chosen with it.
+struct Device {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    info: wgpu::AdapterInfo,
+    samples: u32,
+}
+
+/// Opens the device on the adapter of [`pick_adapter`] for `width`×`height` frames and
+/// chooses the MSAA sample count.
+fn open_device(width: u32, height: u32) -> Result<Device, RenderError> {
+    let (_instance, adapter) = pick_adapter()?;
+    let info = adapter.get_info();
+    let limits = adapter.limits();
+    let max = limits.max_texture_dimension_2d;
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::BadInput(format!(
+            "--width/--height {width}×{height}: each must be from 1 to {max} pixels, the \
+             adapter's ({}) largest texture",
+            info.name
+        )));
+    }
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        label: Some("wec-render"),
+        required_features: wgpu::Features::empty(),
+        required_limits: limits.clone(),
+        experimental_features: wgpu::ExperimentalFeatures::disabled(),
+        memory_hints: wgpu::MemoryHints::Performance,
+        trace: wgpu::Trace::Off,
+    }))
+    .map_err(|e| failed("cannot open the graphics device", e))?;
+    let fmt_features = adapter.get_texture_format_features(COLOR_FORMAT);
+    // 4× MSAA on a GPU; a CPU rasteriser (llvmpipe) pays about 2.5× per frame for it,
+    // which would break the 15 frames/s floor at 720p, so there it is off unless
+    // WEC_MSAA=4 asks for it (WEC_MSAA=1 turns it off anywhere).
+    let want_msaa = match std::env::var("WEC_MSAA").ok().as_deref().map(str::trim) {
+        Some("4") => true,
+        Some("1") => false,
+        _ => info.device_type != wgpu::DeviceType::Cpu,
+    };
+    let samples = if want_msaa
+        && fmt_features.flags.sample_count_supported(4)
+        && adapter
+            .get_texture_format_features(DEPTH_FORMAT)
+            .flags
+            .sample_count_supported(4)
+    {
+        4
+    } else {
+        1
+    };
+    Ok(Device {
+        device,
+        queue,
+        info,
+        samples,
+    })
+}
+
+/// The render targets.
+struct Targets {
+    msaa_view: Option<wgpu::TextureView>,
+    resolve_tex: wgpu::Texture,
+    resolve_view: wgpu::TextureView,
+    depth_view: wgpu::TextureView,
+}
+
+/// The colour (MSAA when `samples` > 1), resolve and depth targets.
+fn targets(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Targets {
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let tex = |label, format, samples, usage| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(label),
+            size,
+            mip_level_count: 1,
+            sample_count: samples,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage,
+            view_formats: &[],
+        })
+    };
+    let resolve_tex = tex(
+        "resolve",
+        COLOR_FORMAT,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let resolve_view = resolve_tex.create_view(&wgpu::TextureViewDescriptor::default());
+    let msaa_view = (samples > 1).then(|| {
+        tex(
+            "msaa",
+            COLOR_FORMAT,
+            samples,
+            wgpu::TextureUsages::RENDER_ATTACHMENT,
+        )
+        .create_view(&wgpu::TextureViewDescriptor::default())
+    });
+    let depth_view = tex(
+        "depth",
+        DEPTH_FORMAT,
+        samples,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    )
+    .create_view(&wgpu::TextureViewDescriptor::default());
+    Targets {
+        msaa_view,
+        resolve_tex,
+        resolve_view,
+        depth_view,
+    }
+}
+
+/// The two pipelines and the bind group layouts of their uniforms.
+struct Pipelines {
+    opaque: wgpu::RenderPipeline,
+    water: wgpu::RenderPipeline,
+    globals_bgl: wgpu::BindGroupLayout,
+    draw_bgl: wgpu::BindGroupLayout,
+}
+
+/// A uniform bind group layout with a dynamic offset.
+fn uniform_layout(device: &wgpu::Device, label: &str, size: u64) -> wgpu::BindGroupLayout {
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: true,
+                min_binding_size: wgpu::BufferSize::new(size),
+            },
+            count: None,
+        }],
+    })
+}
+
+/// The opaque pipeline and the alpha-blended water pipeline (no depth writes).
+fn pipelines(device: &wgpu::Device, samples: u32) -> Pipelines {
+    let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("wec shader"),
+        source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
+    });
+    let globals_bgl = uniform_layout(device, "globals", std::mem::size_of::<Globals>() as u64);
+    let draw_bgl = uniform_layout(device, "draw", std::mem::size_of::<Draw>() as u64);
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("layout"),
+        bind_group_layouts: &[Some(&globals_bgl), Some(&draw_bgl)],
+        immediate_size: 0,
+    });
+    let vertex_layout = wgpu::VertexBufferLayout {
+        array_stride: std::mem::size_of::<Vertex>() as u64,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32],
+    };
+    let pipeline = |label, blend: Option<wgpu::BlendState>, depth_write: bool| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some(label),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &shader,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(vertex_layout.clone())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(depth_write),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: wgpu::StencilState::default(),
+                bias: wgpu::DepthBiasState::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &shader,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: COLOR_FORMAT,
+                    blend,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    Pipelines {
+        opaque: pipeline("opaque", None, true),
+        water: pipeline("water", Some(wgpu::BlendState::ALPHA_BLENDING), false),
+        globals_bgl,
+        draw_bgl,
+    }
+}
+
+/// The uniform buffer (one slot per view's globals, opaque draws and water) and the two
+/// bind groups over it.
+struct Uniforms {
+    buf: wgpu::Buffer,
+    stride: usize,
+    slots: usize,
+    globals_bg: wgpu::BindGroup,
+    draw_bg: wgpu::BindGroup,
+}
+
+fn uniforms(device: &wgpu::Device, p: &Pipelines, views: usize, draws: usize) -> Uniforms {
+    let globals_size = std::mem::size_of::<Globals>() as u64;
+    let draw_size = std::mem::size_of::<Draw>() as u64;
+    let align = device.limits().min_uniform_buffer_offset_alignment as usize;
+    let stride =
+        (std::mem::size_of::<Globals>().max(std::mem::size_of::<Draw>())).div_ceil(align) * align;
+    // Per view: the globals, the opaque draws and the water.
+    let slots = views * (draws + 2);
+    let buf = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("uniforms"),
+        size: (slots * stride) as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let bind = |layout: &wgpu::BindGroupLayout, size: u64| {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buf,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size),
+                }),
+            }],
+        })
+    };
+    let globals_bg = bind(&p.globals_bgl, globals_size);
+    let draw_bg = bind(&p.draw_bgl, draw_size);
+    Uniforms {
+        buf,
+        stride,
+        slots,
+        globals_bg,
+        draw_bg,
+    }
+}
+
 impl Gpu {
     /// Creates the device and every resource for `width`×`height` frames of up to
     /// `views` views, with the given meshes (vertices, indices) and a water grid.
@@ -166,192 +424,15 @@ impl Gpu {
         water_vertices: usize,
         water_indices: &[u32],
     ) -> Result<Self, RenderError> {
-        let (_instance, adapter) = pick_adapter()?;
-        let info = adapter.get_info();
-        let limits = adapter.limits();
-        let max = limits.max_texture_dimension_2d;
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RenderError::BadInput(format!(
-                "--width/--height {width}×{height}: each must be from 1 to {max} pixels, the \
-                 adapter's ({}) largest texture",
-                info.name
-            )));
-        }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("wec-render"),
-            required_features: wgpu::Features::empty(),
-            required_limits: limits.clone(),
-            experimental_features: wgpu::ExperimentalFeatures::disabled(),
-            memory_hints: wgpu::MemoryHints::Performance,
-            trace: wgpu::Trace::Off,
-        }))
-        .map_err(|e| failed("cannot open the graphics device", e))?;
-        let fmt_features = adapter.get_texture_format_features(COLOR_FORMAT);
-        // 4× MSAA on a GPU; a CPU rasteriser (llvmpipe) pays about 2.5× per frame for it,
-        // which would break the 15 frames/s floor at 720p, so there it is off unless
-        // WEC_MSAA=4 asks for it (WEC_MSAA=1 turns it off anywhere).
-        let want_msaa = match std::env::var("WEC_MSAA").ok().as_deref().map(str::trim) {
-            Some("4") => true,
-            Some("1") => false,
-            _ => info.device_type != wgpu::DeviceType::Cpu,
-        };
-        let samples = if want_msaa
-            && fmt_features.flags.sample_count_supported(4)
-            && adapter
-                .get_texture_format_features(DEPTH_FORMAT)
-                .flags
-                .sample_count_supported(4)
-        {
-            4
-        } else {
-            1
-        };
-        let size = wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        };
-        let tex = |label, format, samples, usage| {
-            device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size,
-                mip_level_count: 1,
-                sample_count: samples,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage,
-                view_formats: &[],
-            })
-        };
-        let resolve_tex = tex(
-            "resolve",
-            COLOR_FORMAT,
-            1,
-            wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        );
-        let resolve_view = resolve_tex.create_view(&wgpu::TextureViewDescriptor::default());
-        let msaa_view = (samples > 1).then(|| {
-            tex(
-                "msaa",
-                COLOR_FORMAT,
-                samples,
-                wgpu::TextureUsages::RENDER_ATTACHMENT,
-            )
-            .create_view(&wgpu::TextureViewDescriptor::default())
-        });
-        let depth_view = tex(
-            "depth",
-            DEPTH_FORMAT,
+        let Device {
+            device,
+            queue,
+            info,
             samples,
-            wgpu::TextureUsages::RENDER_ATTACHMENT,
-        )
-        .create_view(&wgpu::TextureViewDescriptor::default());
-
-        let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("wec shader"),
-            source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
-        });
-        let bgl = |label, size: u64| {
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries: &[wgpu::BindGroupLayoutEntry {
-                    binding: 0,
-                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                    ty: wgpu::BindingType::Buffer {
-                        ty: wgpu::BufferBindingType::Uniform,
-                        has_dynamic_offset: true,
-                        min_binding_size: wgpu::BufferSize::new(size),
-                    },
-                    count: None,
-                }],
-            })
-        };
-        let globals_size = std::mem::size_of::<Globals>() as u64;
-        let draw_size = std::mem::size_of::<Draw>() as u64;
-        let globals_bgl = bgl("globals", globals_size);
-        let draw_bgl = bgl("draw", draw_size);
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("layout"),
-            bind_group_layouts: &[Some(&globals_bgl), Some(&draw_bgl)],
-            immediate_size: 0,
-        });
-        let vertex_layout = wgpu::VertexBufferLayout {
-            array_stride: std::mem::size_of::<Vertex>() as u64,
-            step_mode: wgpu::VertexStepMode::Vertex,
-            attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32],
-        };
-        let pipeline = |label, blend: Option<wgpu::BlendState>, depth_write: bool| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout.clone())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(depth_write),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: wgpu::StencilState::default(),
-                    bias: wgpu::DepthBiasState::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let opaque_pipeline = pipeline("opaque", None, true);
-        let water_pipeline = pipeline("water", Some(wgpu::BlendState::ALPHA_BLENDING), false);
-
-        let align = device.limits().min_uniform_buffer_offset_alignment as usize;
-        let uniform_stride = (std::mem::size_of::<Globals>().max(std::mem::size_of::<Draw>()))
-            .div_ceil(align)
-            * align;
-        // Per view: the globals, the opaque draws and the water.
-        let uniform_slots = views * (draws_per_view + 2);
-        let uniform_buf = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("uniforms"),
-            size: (uniform_slots * uniform_stride) as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let bind = |layout: &wgpu::BindGroupLayout, size: u64| {
-            device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: None,
-                layout,
-                entries: &[wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                        buffer: &uniform_buf,
-                        offset: 0,
-                        size: wgpu::BufferSize::new(size),
-                    }),
-                }],
-            })
-        };
-        let globals_bg = bind(&globals_bgl, globals_size);
-        let draw_bg = bind(&draw_bgl, draw_size);
+        } = open_device(width, height)?;
+        let t = targets(&device, width, height, samples);
+        let p = pipelines(&device, samples);
+        let u = uniforms(&device, &p, views, draws_per_view);
         let buffer = |label, bytes: &[u8], usage: wgpu::BufferUsages| {
             let b = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -398,18 +479,18 @@ impl Gpu {
             width,
             height,
             samples,
-            msaa_view,
-            resolve_tex,
-            resolve_view,
-            depth_view,
-            opaque_pipeline,
-            water_pipeline,
-            globals_bg,
-            draw_bg,
-            uniform_buf,
-            uniform_stride,
-            uniform_slots,
-            uniform_staging: vec![0; uniform_slots * uniform_stride],
+            msaa_view: t.msaa_view,
+            resolve_tex: t.resolve_tex,
+            resolve_view: t.resolve_view,
+            depth_view: t.depth_view,
+            opaque_pipeline: p.opaque,
+            water_pipeline: p.water,
+            globals_bg: u.globals_bg,
+            draw_bg: u.draw_bg,
+            uniform_buf: u.buf,
+            uniform_stride: u.stride,
+            uniform_slots: u.slots,
+            uniform_staging: vec![0; u.slots * u.stride],
             mesh_vbuf,
             mesh_ibuf,
             water_vbuf,

@@ -209,9 +209,14 @@ impl RunScene {
 
 /// Visual phase offsets that make the teeth of the meshes mesh at joint values zero (see
 /// the module's doc). A gear mesh has a tooth centred on +x; turning a visual by α about
-/// +y moves a feature at profile angle φ to φ − α.
+/// +y moves a feature at profile angle φ to φ − α. The pitch radii and the rack's span
+/// are the URDF's ([`meshes::Geometry`]); a description without them gets no offsets
+/// (the visuals are drawn as they are).
 fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     let mut out = HashMap::new();
+    let Ok(g) = meshes::Geometry::of(m) else {
+        return out;
+    };
     let origin = |j: &str| {
         m.joint(j)
             .map(|j| j.parent_from_joint.translation.vector)
@@ -225,13 +230,13 @@ fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     };
     let pitch = |r: f64| 2.0 * PI / (2.0 * r / meshes::MODULE_M).round();
     // Pinions: a gap (half a pitch off a tooth) towards the rack on both sides.
-    let pp = pitch(meshes::PINION_RADIUS_M);
+    let pp = pitch(g.pinion_radius_m);
     out.insert("pinion_up".to_string(), rot_y(0.5 * pp));
     out.insert("pinion_down".to_string(), rot_y(0.5 * pp));
     // Rack: a tooth at the pinions' height in the buoy frame.
     let p = PI * meshes::MODULE_M;
     let contact = origin("pinion_up_joint").z - origin("shaft").z;
-    let first = meshes::RACK_Z_M.0 + 0.5 * p;
+    let first = g.rack_span_m.0 + 0.5 * p;
     let shift = wrap(contact - first, p);
     out.insert(
         "buoy#rack".to_string(),
@@ -244,8 +249,8 @@ fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
         origin("drive_gear_up_joint"),
         origin("drive_gear_down_joint"),
     );
-    let pd = pitch(meshes::DRIVEN_GEAR_RADIUS_M);
-    let pg = pitch(meshes::DRIVE_GEAR_RADIUS_M);
+    let pd = pitch(g.driven_gear_radius_m);
+    let pg = pitch(g.drive_gear_radius_m);
     // Gap of the driven gear at φ: (φ + α)/pd ≡ ½.
     let alpha_d = 0.5 * pd - angle(o, up);
     out.insert("output_shaft".to_string(), rot_y(alpha_d));
@@ -370,7 +375,7 @@ impl Renderer {
                 let range = match ranges.get(path) {
                     Some(r) => *r,
                     None => {
-                        let text = std::fs::read_to_string(path).map_err(|e| {
+                        let text = meshes::read_text(path).map_err(|e| {
                             RenderError::Failed(format!(
                                 "{}: cannot read the mesh named by {} (link {}): {e}; \
                                  regenerate the meshes with `wec meshes --out assets/meshes`",

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Complex, Matrix3, Vector3};
 use serde::Deserialize;
 
-use super::error::{read_text, HydroError, Result};
+use super::error::{is_dir, is_file, list_dir, read_text, HydroError, Result};
 use super::wamit::{
     self, excitation_exponent, hydrostatic_exponent, radiation_exponent, WamitData,
 };
@@ -397,12 +397,12 @@ pub fn load(path: &Path, dims: Dimensions) -> Result<HydroDatabase> {
 
 fn load_root(root: &Path, dims: Dimensions) -> Result<HydroDatabase> {
     let meta_path = wamit::with_ext(root, "json");
-    let meta = if meta_path.exists() {
+    let meta = if is_file(&meta_path) {
         Some(read_metadata(&meta_path)?)
     } else {
         None
     };
-    if !wamit::with_ext(root, "1").exists() {
+    if !is_file(&wamit::with_ext(root, "1")) {
         return Err(HydroError::Resolve(format!(
             "{}: no WAMIT database there (expected {} and {}, or a .out file, or a folder of databases)",
             root.display(),
@@ -494,19 +494,14 @@ pub fn resolve(path: &Path, query: &BuoyQuery) -> Result<HydroDatabase> {
         density_kg_m3: query.density_kg_m3,
         gravity_m_s2: None,
     };
-    if !path.is_dir() {
+    if !is_dir(path) {
         let db = load(path, dims)?;
         check_geometry(&db, query)?;
         return Ok(db);
     }
     let mut entries: Vec<(f64, PathBuf)> = Vec::new();
     let mut rejected: Vec<String> = Vec::new();
-    let listing = std::fs::read_dir(path).map_err(|source| HydroError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    for entry in listing.flatten() {
-        let p = entry.path();
+    for p in list_dir(path)? {
         if p.extension().and_then(|e| e.to_str()) != Some("json") {
             continue;
         }

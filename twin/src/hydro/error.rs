@@ -69,10 +69,30 @@ impl HydroError {
     }
 }
 
-/// Reads a whole text file, mapping the error to [`HydroError::Io`].
+/// Reads a whole text file (a file, or a `builtin:` name: see [`crate::builtin`]), mapping
+/// the error to [`HydroError::Io`].
 pub(crate) fn read_text(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| HydroError::Io {
+    crate::builtin::read_to_string(path).map_err(|source| HydroError::Io {
         path: path.to_path_buf(),
         source,
     })
+}
+
+/// The entries of a folder (a folder, or a `builtin:` folder), each as `path` joined with
+/// its name, mapping the error to [`HydroError::Io`].
+pub(crate) fn list_dir(path: &std::path::Path) -> Result<Vec<PathBuf>> {
+    crate::builtin::read_dir(path).map_err(|source| HydroError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Whether `path` is a file (or a `builtin:` file).
+pub(crate) fn is_file(path: &std::path::Path) -> bool {
+    crate::builtin::is_file(path)
+}
+
+/// Whether `path` is a folder (or a `builtin:` folder).
+pub(crate) fn is_dir(path: &std::path::Path) -> bool {
+    crate::builtin::is_dir(path)
 }

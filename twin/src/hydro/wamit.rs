@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 use nalgebra::{Complex, Matrix3, Vector3};
 
 use super::database::Dof;
-use super::error::{read_text, HydroError, Result};
+use super::error::{is_file, read_text, HydroError, Result};
 
 /// Non-dimensional WAMIT coefficients as read from the files, before ρ and g are applied.
 #[derive(Debug, Clone)]
@@ -438,7 +438,7 @@ pub fn read_numeric(root: &Path) -> Result<WamitData> {
     let phst = with_ext(root, "hst");
     let (rad, inf, zero) = read_dot1(&p1)?;
     let exc = read_dot3(&p3)?;
-    let hst = if phst.exists() {
+    let hst = if is_file(&phst) {
         Some(read_hst(&phst)?)
     } else {
         None

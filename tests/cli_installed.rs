@@ -1,0 +1,193 @@
+//! An installed `wec` works outside the source tree: the built binary, copied into a
+//! temporary folder, runs from another temporary working directory a scenario written
+//! outside the repository that names no database (so the built-in default database and
+//! mechanism are used), in both models, with and without a recording, and renders two
+//! frames when Mesa's CPU rasteriser is present.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The study's ch3-case2 without its database line, shortened (compile-time path to the
+/// repository's copy: test data only).
+fn scenario_text() -> String {
+    let repo_case =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
+    let text = std::fs::read_to_string(repo_case).unwrap();
+    let kept: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("hydro_database"))
+        .collect();
+    assert_eq!(kept.len() + 1, text.lines().count(), "one database line");
+    kept.join("\n")
+        .replace("duration_s = 60.0", "duration_s = 12.0")
+        .replace("window_s = 25.0 ", "window_s = 2.0 ")
+}
+
+/// A copied `wec`, a working directory and the scenario, all in one temporary folder
+/// outside the repository.
+struct Installed {
+    _root: tempfile::TempDir,
+    wec: PathBuf,
+    work: PathBuf,
+    scenario: PathBuf,
+}
+
+fn install() -> Installed {
+    let root = tempfile::tempdir().unwrap();
+    let bin = root.path().join("bin");
+    let work = root.path().join("work");
+    let scenarios = root.path().join("scenarios");
+    for d in [&bin, &work, &scenarios] {
+        std::fs::create_dir_all(d).unwrap();
+    }
+    let wec = bin.join("wec");
+    std::fs::copy(env!("CARGO_BIN_EXE_wec"), &wec).unwrap();
+    let scenario = scenarios.join("case.toml");
+    std::fs::write(&scenario, scenario_text()).unwrap();
+    Installed {
+        _root: root,
+        wec,
+        work,
+        scenario,
+    }
+}
+
+impl Installed {
+    fn run(&self, args: &[&str], env: &[(&str, &str)]) -> Output {
+        let mut c = Command::new(&self.wec);
+        c.args(args).current_dir(&self.work);
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        c.output().unwrap()
+    }
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "status {:?}\nstdout:\n{}\nstderr:\n{}",
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// summary.json of a run folder: complete, with the headline figures, on the built-in
+/// database.
+fn check_summary(dir: &Path, model: &str) {
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["complete"], true, "{summary}");
+    assert_eq!(summary["model"], model, "{summary}");
+    for key in [
+        "generated_energy_j",
+        "mean_generated_power_w",
+        "overall_efficiency",
+        "buoy_amplitude_m",
+        "energy_audit",
+    ] {
+        assert!(!summary[key].is_null(), "{key} missing: {summary}");
+    }
+    let source = summary["hydro_database"].to_string();
+    assert!(source.contains("builtin:hydro/buoy_r0.6_h1.2"), "{source}");
+    let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert!(rows > 1000, "{rows} timeseries rows");
+}
+
+#[test]
+fn copied_binary_runs_both_models_outside_the_source_tree() {
+    let inst = install();
+    let scn = inst.scenario.to_str().unwrap();
+    for model in ["lumped", "multibody"] {
+        let out = format!("out-{model}");
+        let o = inst.run(
+            &["run", scn, "--model", model, "--no-record", "--out", &out],
+            &[],
+        );
+        assert!(o.status.success(), "{model}: {}", text(&o));
+        let dir = inst.work.join(&out);
+        check_summary(&dir, model);
+        assert!(!dir.join("run.mcap").exists());
+        assert_eq!(dir.join("mechanism.csv").exists(), model == "multibody");
+    }
+    // A built-in scenario by name.
+    let o = inst.run(
+        &[
+            "run",
+            "builtin:scenarios/thesis/ch3-case2.toml",
+            "--no-record",
+            "--set",
+            "simulation.duration_s=12",
+            "--set",
+            "simulation.window_s=2",
+            "--out",
+            "out-builtin",
+        ],
+        &[],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    check_summary(&inst.work.join("out-builtin"), "lumped");
+}
+
+#[test]
+fn copied_binary_records_builtin_names_and_their_hashes() {
+    let inst = install();
+    let scn = inst.scenario.to_str().unwrap();
+    let o = inst.run(&["run", scn, "--out", "rec"], &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let dir = inst.work.join("rec");
+    check_summary(&dir, "lumped");
+    let mcap = dir.join("run.mcap");
+    assert!(mcap.is_file());
+    let o = inst.run(&["inspect", mcap.to_str().unwrap()], &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    let listing = String::from_utf8_lossy(&o.stdout);
+    assert!(listing.contains("builtin:urdf/wec.urdf"), "{listing}");
+    assert!(
+        listing.contains("builtin:hydro/buoy_r0.6_h1.2/cap_d0.2169.1"),
+        "{listing}"
+    );
+    assert!(!listing.contains("unknown"), "{listing}");
+    let repo = std::fs::canonicalize(Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap();
+    assert!(
+        !listing.contains(repo.to_str().unwrap()),
+        "a source-tree path in the metadata: {listing}"
+    );
+}
+
+#[test]
+fn copied_binary_renders_two_frames() {
+    let inst = install();
+    let scn = inst.scenario.to_str().unwrap();
+    let env = [("WGPU_BACKEND", "gl"), ("LIBGL_ALWAYS_SOFTWARE", "1")];
+    let o = inst.run(
+        &[
+            "render", scn, "--out", "two.mp4", "--width", "160", "--height", "96", "--fps", "2",
+            "--from", "11", "--to", "11.5", "--frames", "frames",
+        ],
+        &env,
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    if o.status.code() == Some(2) && err.contains("no graphics adapter") {
+        eprintln!("SKIPPED: no graphics adapter (install Mesa's EGL: libegl1 libgl1-mesa-dri)");
+        return;
+    }
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(inst.work.join("two.mp4").is_file());
+    let pngs = std::fs::read_dir(inst.work.join("frames"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
+    assert_eq!(pngs, 2);
+}
