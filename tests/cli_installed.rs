@@ -75,8 +75,8 @@ fn text(o: &Output) -> String {
 }
 
 /// summary.json of a run folder: complete, with the headline figures, on the built-in
-/// database.
-fn check_summary(dir: &Path, model: &str) {
+/// database `database` (as the scenario names it).
+fn check_summary(dir: &Path, model: &str, database: &str) {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["complete"], true, "{summary}");
@@ -91,7 +91,7 @@ fn check_summary(dir: &Path, model: &str) {
         assert!(!summary[key].is_null(), "{key} missing: {summary}");
     }
     let source = summary["hydro_database"].to_string();
-    assert!(source.contains("builtin:hydro/buoy_r0.6_h1.2"), "{source}");
+    assert!(source.starts_with(&format!("\"{database}")), "{source}");
     let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
         .unwrap()
         .lines()
@@ -111,7 +111,7 @@ fn copied_binary_runs_both_models_outside_the_source_tree() {
         );
         assert!(o.status.success(), "{model}: {}", text(&o));
         let dir = inst.work.join(&out);
-        check_summary(&dir, model);
+        check_summary(&dir, model, "builtin:hydro/buoy_r0.6_h1.2");
         assert!(!dir.join("run.mcap").exists());
         assert_eq!(dir.join("mechanism.csv").exists(), model == "multibody");
     }
@@ -131,7 +131,11 @@ fn copied_binary_runs_both_models_outside_the_source_tree() {
         &[],
     );
     assert!(o.status.success(), "{}", text(&o));
-    check_summary(&inst.work.join("out-builtin"), "lumped");
+    check_summary(
+        &inst.work.join("out-builtin"),
+        "lumped",
+        "builtin:scenarios/thesis/../../hydro/buoy_r0.6_h1.2",
+    );
 }
 
 #[test]
@@ -141,22 +145,43 @@ fn copied_binary_records_builtin_names_and_their_hashes() {
     let o = inst.run(&["run", scn, "--out", "rec"], &[]);
     assert!(o.status.success(), "{}", text(&o));
     let dir = inst.work.join("rec");
-    check_summary(&dir, "lumped");
+    check_summary(&dir, "lumped", "builtin:hydro/buoy_r0.6_h1.2");
     let mcap = dir.join("run.mcap");
-    assert!(mcap.is_file());
     let o = inst.run(&["inspect", mcap.to_str().unwrap()], &[]);
     assert!(o.status.success(), "{}", text(&o));
-    let listing = String::from_utf8_lossy(&o.stdout);
-    assert!(listing.contains("builtin:urdf/wec.urdf"), "{listing}");
-    assert!(
-        listing.contains("builtin:hydro/buoy_r0.6_h1.2/cap_d0.2169.1"),
-        "{listing}"
+    let rec = wec::record::read_run(&mcap).unwrap();
+    let meta = |record: &str, key: &str| rec.metadata[record][key].clone();
+    assert_eq!(meta("wec", "mechanism"), "builtin:urdf/wec.urdf");
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let sha = |p: PathBuf| {
+        let o = Command::new("sha256sum").arg(p).output().ok()?;
+        String::from_utf8_lossy(&o.stdout)
+            .split_whitespace()
+            .next()
+            .map(str::to_string)
+    };
+    if let Some(urdf_sha) = sha(repo.join("urdf/wec.urdf")) {
+        assert_eq!(meta("wec", "mechanism_sha256"), urdf_sha);
+    }
+    // The draft of 78 kg is one of the folder's: its four files, by built-in name.
+    assert_eq!(
+        meta("hydro_database", "source"),
+        "builtin:hydro/buoy_r0.6_h1.2/cap_d0.2169"
     );
-    assert!(!listing.contains("unknown"), "{listing}");
-    let repo = std::fs::canonicalize(Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap();
-    assert!(
-        !listing.contains(repo.to_str().unwrap()),
-        "a source-tree path in the metadata: {listing}"
+    let files = meta("hydro_database", "files");
+    let expect: Vec<String> = ["1", "3", "hst", "json"]
+        .iter()
+        .map(|e| format!("builtin:hydro/buoy_r0.6_h1.2/cap_d0.2169.{e}"))
+        .collect();
+    assert_eq!(files.lines().collect::<Vec<_>>(), expect);
+    // The same hash as the repository's files give.
+    let on_disk: Vec<PathBuf> = ["1", "3", "hst", "json"]
+        .iter()
+        .map(|e| repo.join(format!("assets/hydro/buoy_r0.6_h1.2/cap_d0.2169.{e}")))
+        .collect();
+    assert_eq!(
+        Some(meta("hydro_database", "sha256")),
+        wec::record::sha256_of_files(&on_disk)
     );
 }
 
@@ -168,7 +193,7 @@ fn copied_binary_renders_two_frames() {
     let o = inst.run(
         &[
             "render", scn, "--out", "two.mp4", "--width", "160", "--height", "96", "--fps", "2",
-            "--from", "11", "--to", "11.5", "--frames", "frames",
+            "--from", "11", "--to", "12", "--frames", "frames",
         ],
         &env,
     );

@@ -410,6 +410,24 @@ fn uniforms(device: &wgpu::Device, p: &Pipelines, views: usize, draws: usize) ->
     }
 }
 
+/// A buffer of `usage` (and copy destination) holding `bytes` (padded to 4 bytes).
+fn upload(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    label: &str,
+    bytes: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    let b = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: (bytes.len().max(4) as u64).div_ceil(4) * 4,
+        usage: usage | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    queue.write_buffer(&b, 0, bytes);
+    b
+}
+
 impl Gpu {
     /// Creates the device and every resource for `width`×`height` frames of up to
     /// `views` views, with the given meshes (vertices, indices) and a water grid.
@@ -433,16 +451,7 @@ impl Gpu {
         let t = targets(&device, width, height, samples);
         let p = pipelines(&device, samples);
         let u = uniforms(&device, &p, views, draws_per_view);
-        let buffer = |label, bytes: &[u8], usage: wgpu::BufferUsages| {
-            let b = device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: (bytes.len().max(4) as u64).div_ceil(4) * 4,
-                usage: usage | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            });
-            queue.write_buffer(&b, 0, bytes);
-            b
-        };
+        let buffer = |label, bytes: &[u8], usage| upload(&device, &queue, label, bytes, usage);
         let mesh_vbuf = buffer(
             "mesh vertices",
             bytemuck::cast_slice(vertices),
