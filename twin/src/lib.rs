@@ -9,6 +9,7 @@
 //! - the models: [`lumped`], [`multibody`] (neither knows the other);
 //! - [`run`] (the one driver), then [`validation`].
 
+pub mod builtin;
 pub mod energy;
 pub mod hydro;
 pub mod lumped;

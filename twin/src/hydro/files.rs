@@ -1,6 +1,6 @@
-//! The only file-system access of the hydro readers: one function reads a text file,
-//! one lists a directory. Serving databases from elsewhere (built into the binary, say)
-//! means changing these two functions and nothing else.
+//! The only file access of the hydro readers: one function reads a text file, one lists
+//! a directory, each serving files of the file system and the databases built into the
+//! binary (`builtin:` names, [`crate::builtin`]).
 
 use std::path::{Path, PathBuf};
 
@@ -10,7 +10,7 @@ use super::error::{HydroError, Result};
 /// be reported with [`std::io::ErrorKind::NotFound`]: optional files
 /// ([`read_text_if_present`]) rely on it.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| HydroError::Io {
+    crate::builtin::read_to_string(path).map_err(|source| HydroError::Io {
         path: path.to_path_buf(),
         source,
     })
@@ -19,14 +19,14 @@ pub(crate) fn read_text(path: &Path) -> Result<String> {
 /// The entries of a directory (their full paths, in the order the system lists them), or
 /// `None` when `path` is not a directory.
 pub(crate) fn list_dir(path: &Path) -> Result<Option<Vec<PathBuf>>> {
-    if !path.is_dir() {
+    if !crate::builtin::is_dir(path) {
         return Ok(None);
     }
-    let listing = std::fs::read_dir(path).map_err(|source| HydroError::Io {
+    let listing = crate::builtin::read_dir(path).map_err(|source| HydroError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    Ok(Some(listing.flatten().map(|entry| entry.path()).collect()))
+    Ok(Some(listing))
 }
 
 /// Reads an optional text file through [`read_text`]: `None` when it does not exist.

@@ -124,8 +124,10 @@ pub(super) fn finite(ctx: &Ctx, key: &str, v: f64, what: &str) -> Result<f64> {
 /// there is one).
 pub(super) fn resolve_path(base_dir: Option<&Path>, p: &str) -> PathBuf {
     let p = Path::new(p);
-    match base_dir {
+    let joined = match base_dir {
         Some(dir) if p.is_relative() => dir.join(p),
         _ => p.to_path_buf(),
-    }
+    };
+    // A path relative to a built-in scenario names a built-in file: in its canonical form.
+    crate::builtin::normalise(&joined)
 }

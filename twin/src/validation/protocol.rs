@@ -83,9 +83,9 @@ pub struct Protocol {
     pub tolerances: Tolerances,
 }
 
-/// The folder of the thesis scenarios in this repository.
+/// The folder of the thesis scenarios (built into the binary).
 pub fn default_scenario_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis")
+    PathBuf::from(crate::builtin::THESIS_SCENARIOS)
 }
 
 /// Why each tolerance is what it is (shown in the report).
