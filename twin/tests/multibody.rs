@@ -306,3 +306,21 @@ fn urdf_passes_an_independent_parser() {
     assert!(out.status.success(), "{stderr}");
     assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "10 9");
 }
+
+/// The transmission's geometry is the URDF's: a scenario whose gear ratio disagrees with
+/// the URDF's pitch radii is bad input that names the key and the URDF.
+#[test]
+fn gear_ratio_must_match_the_urdf() {
+    let scn = scenario("thesis/ch3-case2.toml", &["pto.gear_ratio=5"]);
+    let setup = run::setup(&scn).unwrap();
+    let err = run::run_setup(
+        twin::ModelKind::Multibody,
+        &setup,
+        &mut twin::model::NoHooks,
+        &mut NoObserver,
+    )
+    .unwrap_err();
+    assert!(err.is_bad_input(), "{err}");
+    let msg = err.to_string();
+    assert!(msg.contains("pto.gear_ratio") && msg.contains("wec.urdf"), "{msg}");
+}

@@ -77,10 +77,11 @@ impl MultibodyModel {
                 params.backlash_m
             )));
         }
+        // The transmission's geometry is the URDF's; the laws' r_p and k_g must agree.
+        mechanism.check_transmission(brmc.pinion_radius_m, brmc.gear_ratio)?;
         let r_p = brmc.pinion_radius_m;
-        let k_g = brmc.gear_ratio;
-        let r_d = params.drive_gear_radius_m;
-        let r_n = r_d / k_g;
+        let r_d = mechanism.drive_gear_radius_m()?;
+        let r_n = mechanism.driven_gear_radius_m()?;
         let beta0 = tilt.at(0.0);
         let buoy_body_mass = adapt_inertias(&mut mechanism, &hydro, &brmc, mass_kg, beta0)?;
 

@@ -58,8 +58,6 @@ pub struct CouplingParams {
     pub sprag_damping_n_m_s_rad: f64,
     /// Total backlash of each mesh (m at the pitch line).
     pub backlash_m: f64,
-    /// Pitch radius of the drive gears (m); the driven gear's is this / k_g.
-    pub drive_gear_radius_m: f64,
     /// Speed under which shaft friction is a steep viscous law (regularised stiction).
     pub friction_speed_m_s: f64,
     /// Speed under which the brake torque is a steep viscous law.
@@ -82,7 +80,6 @@ impl Default for CouplingParams {
             sprag_stiffness_n_m_rad: 2.0e4,
             sprag_damping_n_m_s_rad: 2.0,
             backlash_m: 0.0,
-            drive_gear_radius_m: 0.08,
             friction_speed_m_s: 1e-3,
             brake_speed_rad_s: 0.05,
             dt_s: 2e-3,
