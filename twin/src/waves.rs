@@ -12,13 +12,17 @@
 //! - Spectra are one-sided in angular frequency: S(ω) in m²·s, m0 = ∫₀^∞ S(ω) dω and the
 //!   spectral significant height is Hs = 4 √m0.
 //!
-//! Determinism: the random phases of an irregular sea come from a SplitMix64 generator of
-//! this module (integer arithmetic only), so the same seed gives bit-identical phases on
-//! every machine. Amplitudes and elevations also go through `exp`, `cos`, … of the
+//! Determinism: the random phases of an irregular sea come from a SplitMix64 generator
+//! (`rand_xoshiro`, integer arithmetic only), so the same seed gives bit-identical phases on
+//! every machine. Measured records are decomposed by `rustfft`'s scalar code (no run-time
+//! choice of SIMD paths). Amplitudes and elevations also go through `exp`, `cos`, … of the
 //! platform's maths library: bit-identical for one target and libm (e.g. x86_64 glibc), and
 //! equal to the last bit or so elsewhere.
 
 use nalgebra::Complex;
+use rand_xoshiro::rand_core::{Rng, SeedableRng};
+use rand_xoshiro::SplitMix64;
+use rustfft::FftPlannerScalar;
 use std::f64::consts::{PI, TAU};
 
 /// Standard gravity used by the twin (m/s²). (MHKiT and IEC use 9.80665.)
@@ -274,38 +278,26 @@ pub fn regular_energy_flux_w_per_m(
 // Deterministic random numbers
 // ---------------------------------------------------------------------------------------
 
-/// SplitMix64 (Steele, Lea & Flood 2014): 64-bit state, integer-only, so the sequence for a
-/// seed is the same on every machine.
-struct SplitMix64 {
-    state: u64,
+/// The generator of the random phases: SplitMix64 (Steele, Lea & Flood 2014) as
+/// `rand_xoshiro` implements it (Vigna's reference `splitmix64.c`), 64-bit state and
+/// integer-only, so the sequence for a seed is the same on every machine. It is seeded
+/// with [`SeedableRng::seed_from_u64`], which takes the seed as the state itself.
+fn phase_rng(seed: u64) -> SplitMix64 {
+    SplitMix64::seed_from_u64(seed)
 }
 
-impl SplitMix64 {
-    fn new(seed: u64) -> Self {
-        Self { state: seed }
-    }
+/// Uniform in [0, 1) from the 53 high bits of the generator's next output.
+fn next_unit(rng: &mut SplitMix64) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
 
-    fn next_u64(&mut self) -> u64 {
-        self.state = self.state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.state;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [0, 1), 53 random bits.
-    fn next_unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Uniform in [0, 2π).
-    fn next_phase_rad(&mut self) -> f64 {
-        let phase = self.next_unit() * TAU;
-        if phase < TAU {
-            phase
-        } else {
-            0.0
-        }
+/// Uniform in [0, 2π).
+fn next_phase_rad(rng: &mut SplitMix64) -> f64 {
+    let phase = next_unit(rng) * TAU;
+    if phase < TAU {
+        phase
+    } else {
+        0.0
     }
 }
 
@@ -711,7 +703,7 @@ impl WaveField {
         check_positive("gravity_m_s2", gravity_m_s2)?;
         check_non_negative("ramp_s", ramp_s)?;
         let d_omega = band.omega_step_rad_s();
-        let mut rng = SplitMix64::new(seed);
+        let mut rng = phase_rng(seed);
         let mut components = Vec::with_capacity(band.components);
         for i in 0..band.components {
             let omega = band.bin_centre_rad_s(i);
@@ -720,7 +712,7 @@ impl WaveField {
                 amplitude_m: (2.0 * s * d_omega).sqrt(),
                 omega_rad_s: omega,
                 wave_number_rad_m: wave_number(omega, depth_m, gravity_m_s2)?,
-                phase_rad: rng.next_phase_rad(),
+                phase_rad: next_phase_rad(&mut rng),
             });
         }
         Ok(Self {
@@ -732,8 +724,7 @@ impl WaveField {
     }
 
     /// Decomposes a record of elevation measured at x = 0 into linear components by a
-    /// discrete Fourier transform (radix-2 FFT, Bluestein's algorithm for other lengths:
-    /// O(N log N)).
+    /// discrete Fourier transform (`rustfft`, any length in O(N log N)).
     ///
     /// With N samples of step Δt (the record's mean step), component m = 1 … ⌊N/2⌋ has
     /// ω_m = 2π m / (N Δt), amplitude 2|X_m|/N (|X_m|/N for the Nyquist term of an even N)
@@ -929,91 +920,17 @@ impl WaveField {
 // Discrete Fourier transform
 // ---------------------------------------------------------------------------------------
 
-/// In-place iterative radix-2 FFT, X_m = Σ x_n e^{−2πi mn/N}; `a.len()` a power of two.
-fn fft_pow2(a: &mut [Complex<f64>]) {
-    let n = a.len();
-    if n < 2 {
-        return;
-    }
-    let bits = n.trailing_zeros();
-    for i in 0..n {
-        let j = i.reverse_bits() >> (usize::BITS - bits);
-        if j > i {
-            a.swap(i, j);
-        }
-    }
-    // Twiddles e^{−2πi j/n}, j < n/2, each computed directly (no recurrence drift).
-    let twiddles: Vec<Complex<f64>> = (0..n / 2)
-        .map(|j| {
-            let (s, c) = (-TAU * j as f64 / n as f64).sin_cos();
-            Complex::new(c, s)
-        })
-        .collect();
-    let mut len = 2;
-    while len <= n {
-        let half = len / 2;
-        let stride = n / len;
-        for start in (0..n).step_by(len) {
-            for j in 0..half {
-                let w = twiddles[j * stride];
-                let even = a[start + j];
-                let odd = a[start + j + half] * w;
-                a[start + j] = even + odd;
-                a[start + j + half] = even - odd;
-            }
-        }
-        len *= 2;
-    }
-}
-
-/// Inverse of [`fft_pow2`] including the 1/N factor.
-fn ifft_pow2(a: &mut [Complex<f64>]) {
-    for v in a.iter_mut() {
-        *v = v.conj();
-    }
-    fft_pow2(a);
-    let scale = 1.0 / a.len() as f64;
-    for v in a.iter_mut() {
-        *v = v.conj() * scale;
-    }
-}
-
-/// Forward DFT of a real sequence of any length: radix-2 when N is a power of two, else
-/// Bluestein's chirp-z algorithm on a power-of-two length ≥ 2N − 1.
+/// Forward DFT of a real sequence of any length, X_m = Σ x_n e^{−2πi mn/N} (no scaling),
+/// by `rustfft`'s scalar planner (mixed radix, Rader or Bluestein as the length needs:
+/// O(N log N) for every N).
 fn dft(x: &[f64]) -> Vec<Complex<f64>> {
-    let n = x.len();
-    if n.is_power_of_two() {
-        let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
-        fft_pow2(&mut a);
-        return a;
+    let mut a: Vec<Complex<f64>> = x.iter().map(|&v| Complex::new(v, 0.0)).collect();
+    if a.len() > 1 {
+        FftPlannerScalar::<f64>::new()
+            .plan_fft_forward(a.len())
+            .process(&mut a);
     }
-    // Chirp w_j = e^{−iπ j²/N}, with j² reduced mod 2N exactly so that the angle stays small.
-    let two_n = 2 * n as u128;
-    let chirp: Vec<Complex<f64>> = (0..n)
-        .map(|j| {
-            let q = ((j as u128 * j as u128) % two_n) as f64;
-            let (s, c) = (-PI * q / n as f64).sin_cos();
-            Complex::new(c, s)
-        })
-        .collect();
-    let m = (2 * n - 1).next_power_of_two();
-    let mut a = vec![Complex::new(0.0, 0.0); m];
-    for (j, (&v, w)) in x.iter().zip(&chirp).enumerate() {
-        a[j] = w * v;
-    }
-    let mut b = vec![Complex::new(0.0, 0.0); m];
-    b[0] = chirp[0].conj();
-    for j in 1..n {
-        b[j] = chirp[j].conj();
-        b[m - j] = chirp[j].conj();
-    }
-    fft_pow2(&mut a);
-    fft_pow2(&mut b);
-    for (av, bv) in a.iter_mut().zip(&b) {
-        *av *= bv;
-    }
-    ifft_pow2(&mut a);
-    (0..n).map(|k| chirp[k] * a[k]).collect()
+    a
 }
 
 #[cfg(test)]
@@ -1038,8 +955,8 @@ mod tests {
     #[test]
     fn fft_matches_naive_dft_for_several_lengths() {
         for n in [1usize, 2, 3, 5, 8, 12, 64, 100, 127, 256, 1000] {
-            let mut rng = SplitMix64::new(n as u64);
-            let x: Vec<f64> = (0..n).map(|_| rng.next_unit() - 0.5).collect();
+            let mut rng = phase_rng(n as u64);
+            let x: Vec<f64> = (0..n).map(|_| next_unit(&mut rng) - 0.5).collect();
             let fast = dft(&x);
             let slow = naive_dft(&x);
             for (f, s) in fast.iter().zip(&slow) {
@@ -1051,7 +968,7 @@ mod tests {
     #[test]
     fn splitmix64_reference_values() {
         // First outputs for seed 1234567 of the reference implementation (Vigna's splitmix64.c).
-        let mut rng = SplitMix64::new(1_234_567);
+        let mut rng = phase_rng(1_234_567);
         assert_eq!(rng.next_u64(), 6_457_827_717_110_365_317);
         assert_eq!(rng.next_u64(), 3_203_168_211_198_807_973);
     }

@@ -390,6 +390,61 @@ fn irregular_same_seed_is_bit_identical_and_seeds_differ() {
 }
 
 #[test]
+fn irregular_phases_of_a_seeded_sea_are_pinned() {
+    // The first phases of the study's sea for three seeds, as bit patterns, computed with
+    // the SplitMix64 the twin used before `rand_xoshiro` (state = seed, 53 high bits of
+    // each output scaled to [0, 2π)): a seed names the same sea in every version.
+    let s = Spectrum::PiersonMoskowitzWind {
+        wind_speed_m_s: 3.0,
+    };
+    let pinned: [(u64, [u64; 4]); 3] = [
+        (
+            0,
+            [
+                0x4016_3334_a3c0_4ed8,
+                0x4005_b0e2_f2eb_b7f5,
+                0x3fc5_4261_84c5_8a7d,
+                0x4018_66a3_0e0e_f6d9,
+            ],
+        ),
+        (
+            42,
+            [
+                0x4012_a337_03ac_f0aa,
+                0x3ff0_1371_340d_dce0,
+                0x3ffc_020e_f061_c2db,
+                0x4001_4d08_98b9_9927,
+            ],
+        ),
+        (
+            u64::MAX,
+            [
+                0x4016_779c_c8c8_927e,
+                0x4016_efa2_3de9_2169,
+                0x3ff6_1092_6019_ddfc,
+                0x4005_6cc4_f395_46ec,
+            ],
+        ),
+    ];
+    for (seed, bits) in pinned {
+        let field =
+            WaveField::from_spectrum(&s, study_band(200), TANK_DEPTH_M, G, 0.0, seed).unwrap();
+        for (i, (c, &b)) in field.components.iter().zip(&bits).enumerate() {
+            assert_eq!(
+                c.phase_rad.to_bits(),
+                b,
+                "seed {seed}, component {i}: φ = {} vs {}",
+                c.phase_rad,
+                f64::from_bits(b)
+            );
+        }
+    }
+    // Seed 42's first phase in decimal, as a reader would check it.
+    let field = WaveField::from_spectrum(&s, study_band(200), TANK_DEPTH_M, G, 0.0, 42).unwrap();
+    assert_eq!(field.components[0].phase_rad, 4.659389550619531);
+}
+
+#[test]
 fn irregular_record_variance_equals_sum_of_half_squared_amplitudes() {
     // Band 1.5–4.0 rad/s in 200 bins: Δω = 0.0125 rad/s and ω_min = 120 Δω, so the bin
     // centres are odd multiples of Δω/2: η is periodic with 2T, T = 2π/Δω, and η² (whose
