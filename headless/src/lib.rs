@@ -9,6 +9,7 @@ pub mod inspect_cmd;
 pub mod interrupt;
 pub mod meshes;
 pub mod plots;
+pub mod progress;
 pub mod record;
 pub mod render;
 pub mod render_cmd;

@@ -5,7 +5,7 @@
 //! The frame loop renders on this thread while a second thread converts, encodes and
 //! muxes (and writes PNGs), so the CPU rasteriser and the encoder overlap.
 
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 use std::time::Instant;
@@ -15,6 +15,7 @@ use twin::run::{self, Sample, SAMPLE_COLUMNS};
 use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
+use crate::progress::Progress;
 use crate::render::video::{self, Mp4Encoder};
 use crate::render::{CameraPreset, RenderError, Renderer, RunScene, View};
 use crate::run_cmd::ModelKind;
@@ -329,56 +330,6 @@ pub fn frame_times(from_s: f64, to_s: f64, fps: u32) -> Vec<f64> {
     (0..n).map(|k| from_s + k as f64 / f64::from(fps)).collect()
 }
 
-struct Progress {
-    total: usize,
-    start: Instant,
-    tty: bool,
-    last_decile: usize,
-}
-
-impl Progress {
-    fn new(total: usize) -> Self {
-        Self {
-            total,
-            start: Instant::now(),
-            tty: std::io::stderr().is_terminal(),
-            last_decile: usize::MAX,
-        }
-    }
-
-    fn update(&mut self, done: usize) {
-        let el = self.start.elapsed().as_secs_f64();
-        let fps = done as f64 / el.max(1e-9);
-        let mut err = std::io::stderr().lock();
-        if self.tty {
-            let width = 30;
-            let filled = width * done / self.total.max(1);
-            let eta = (self.total - done) as f64 / fps.max(1e-9);
-            let _ = write!(
-                err,
-                "\rrendering [{}{}] {done}/{} frames, {fps:.1} frames/s, {eta:.0} s left ",
-                "#".repeat(filled),
-                "-".repeat(width - filled),
-                self.total
-            );
-            if done == self.total {
-                let _ = writeln!(err);
-            }
-        } else {
-            let decile = 10 * done / self.total.max(1);
-            if decile != self.last_decile {
-                self.last_decile = decile;
-                let _ = writeln!(
-                    err,
-                    "rendering: {done}/{} frames ({}%), {fps:.1} frames/s",
-                    self.total,
-                    decile * 10
-                );
-            }
-        }
-    }
-}
-
 /// What a finished render reports.
 #[derive(Debug, Clone)]
 pub struct RenderReport {
@@ -524,7 +475,7 @@ pub fn render_runs_with(
         Ok((encoder, n, encode_s))
     });
     let mut render_s = 0.0;
-    let mut progress = Progress::new(times.len());
+    let mut progress = Progress::new(times.len(), "rendering").with_unit("frames");
     let mut spare: Vec<Vec<u8>> = Vec::new();
     let mut failure: Option<CliError> = None;
     for (k, &t) in times.iter().enumerate() {
@@ -551,8 +502,9 @@ pub fn render_runs_with(
         if tx.send((k, buf)).is_err() {
             break;
         }
-        progress.update(k + 1);
+        progress.set_position(k + 1);
     }
+    progress.finish();
     drop(tx);
     let outcome = worker
         .join()
