@@ -8,10 +8,11 @@
 use std::io::{IsTerminal, Write};
 use std::time::Instant;
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{ProgressBar, ProgressState, ProgressStyle};
 
-/// Template of the terminal bar: label, bar, count and unit, rate, time left.
-const BAR_TEMPLATE: &str = "{prefix} [{bar:30}] {pos}/{len} {msg}, {per_sec}, {eta} left";
+/// Template of the terminal bar: label, bar, count and unit, rate, time left (`msg` is the
+/// unit, `rate` the units per second to one decimal).
+const BAR_TEMPLATE: &str = "{prefix} [{bar:30}] {pos}/{len} {msg}, {rate} {msg}/s, {eta} left";
 
 /// Progress of `total` units of work, reported on stderr.
 ///
@@ -81,6 +82,12 @@ impl Progress {
         let output = if std::io::stderr().is_terminal() {
             let style = ProgressStyle::with_template(BAR_TEMPLATE)
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .with_key(
+                    "rate",
+                    |state: &ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.1}", state.per_sec());
+                    },
+                )
                 .progress_chars("#>-");
             let bar = ProgressBar::new(to_u64(total))
                 .with_style(style)
