@@ -7,8 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+use wec::playback::sample_at;
 use wec::render::video::read_png;
-use wec::render_cmd::{read_run_samples, sample_at};
+use wec::run_source::read_run_samples;
 
 fn wec() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_wec"));

@@ -6,9 +6,10 @@
 
 use std::path::{Path, PathBuf};
 
+use wec::playback::sample_at;
 use wec::render::video::{read_png, write_png};
 use wec::render::{CameraPreset, Renderer, View};
-use wec::render_cmd::{sample_at, scene_of, LoadedRun};
+use wec::run_source::{scene_of, LoadedRun};
 
 const W: u32 = 320;
 const H: u32 = 180;
@@ -24,7 +25,7 @@ fn force_cpu_adapter() {
 }
 
 fn short_run() -> LoadedRun {
-    let path = wec::render_cmd::demo_scenario();
+    let path = wec::commands::demo::demo_scenario();
     let scenario = twin::scenario::Scenario::load(
         &path,
         &[

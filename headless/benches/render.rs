@@ -6,15 +6,16 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 
+use wec::playback::sample_at;
 use wec::render::video::Mp4Encoder;
 use wec::render::{CameraPreset, Renderer, View};
-use wec::render_cmd::{sample_at, scene_of, LoadedRun};
+use wec::run_source::{scene_of, LoadedRun};
 
 const W: u32 = 1280;
 const H: u32 = 720;
 
 fn run() -> Option<LoadedRun> {
-    let path = wec::render_cmd::demo_scenario();
+    let path = wec::commands::demo::demo_scenario();
     let scenario = twin::scenario::Scenario::load(
         &path,
         &[

@@ -60,12 +60,12 @@ enum Command {
     },
     /// Render a run offscreen to an H.264 MP4 (optionally PNG frames, a HUD, two runs
     /// side by side).
-    Render(crate::render_cmd::RenderArgs),
+    Render(crate::commands::render::RenderArgs),
     /// The demo: chapter-3 case 2 run, its plots and a 20 s video into demo-output/.
-    Demo(crate::render_cmd::DemoArgs),
+    Demo(crate::commands::demo::DemoArgs),
     /// Regenerate the mechanism's visual meshes (assets/meshes/*.obj).
     #[command(hide = true)]
-    Meshes(crate::render_cmd::MeshesArgs),
+    Meshes(crate::commands::meshes::MeshesArgs),
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
@@ -133,12 +133,12 @@ fn run(cli: Cli) -> CliResult<()> {
             set,
             out,
             no_record,
-        } => crate::run_cmd::run_recorded(&scenario, model, &set, out, !no_record),
+        } => crate::commands::run::run_recorded(&scenario, model, &set, out, !no_record),
         Command::Compare { scenario, set, out } => {
-            crate::compare_cmd::compare(&scenario, &set, out)
+            crate::commands::compare::compare(&scenario, &set, out)
         }
-        Command::Inspect { file } => crate::inspect_cmd::run(&file),
-        Command::Validate { model, set, out } => crate::validate_cmd::run(model, &set, out),
+        Command::Inspect { file } => crate::commands::inspect::run(&file),
+        Command::Validate { model, set, out } => crate::commands::validate::run(model, &set, out),
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
         Command::Meshes(args) => args.run(),
@@ -150,7 +150,7 @@ fn run(cli: Cli) -> CliResult<()> {
                     set,
                 },
         } => {
-            let json = crate::hydro_cmd::inspect(&path, omega_rad_s, &set)?;
+            let json = crate::commands::hydro::inspect(&path, omega_rad_s, &set)?;
             let text = serde_json::to_string_pretty(&json)
                 .map_err(|e| CliError::Failed(format!("cannot format JSON: {e}")))?;
             let mut w = std::io::stdout().lock();

@@ -50,5 +50,37 @@ impl From<twin::hydro::HydroError> for CliError {
     }
 }
 
+impl From<twin::run::RunError> for CliError {
+    fn from(e: twin::run::RunError) -> Self {
+        if e.is_bad_input() {
+            CliError::BadInput(e.to_string())
+        } else {
+            CliError::Failed(e.to_string())
+        }
+    }
+}
+
+impl From<twin::setup::SetupError> for CliError {
+    fn from(e: twin::setup::SetupError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+impl From<twin::scenario::ScenarioError> for CliError {
+    fn from(e: twin::scenario::ScenarioError) -> Self {
+        CliError::BadInput(e.to_string())
+    }
+}
+
+impl From<twin::validation::ValidationError> for CliError {
+    fn from(e: twin::validation::ValidationError) -> Self {
+        if e.is_bad_input() {
+            CliError::BadInput(e.to_string())
+        } else {
+            CliError::Failed(e.to_string())
+        }
+    }
+}
+
 /// Result of a command.
 pub type CliResult<T> = Result<T, CliError>;

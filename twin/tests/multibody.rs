@@ -322,5 +322,8 @@ fn gear_ratio_must_match_the_urdf() {
     .unwrap_err();
     assert!(err.is_bad_input(), "{err}");
     let msg = err.to_string();
-    assert!(msg.contains("pto.gear_ratio") && msg.contains("wec.urdf"), "{msg}");
+    assert!(
+        msg.contains("pto.gear_ratio") && msg.contains("wec.urdf"),
+        "{msg}"
+    );
 }

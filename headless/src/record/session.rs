@@ -155,11 +155,11 @@ impl RunObserver {
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
         let csv_path = dir.join("timeseries.csv");
-        crate::run_cmd::write_atomic(
+        crate::outputs::write_atomic(
             &csv_path,
-            crate::run_cmd::timeseries_csv(&output).as_bytes(),
+            crate::outputs::timeseries_csv(&output).as_bytes(),
         )?;
-        let mut json = crate::run_cmd::summary_json(&output, &self.scenario);
+        let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
             obj.insert(
@@ -181,7 +181,7 @@ impl RunObserver {
         }
         let text = serde_json::to_string_pretty(&json)
             .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
-        crate::run_cmd::write_atomic(&dir.join("summary.json"), text.as_bytes())
+        crate::outputs::write_atomic(&dir.join("summary.json"), text.as_bytes())
     }
 }
 

@@ -7,21 +7,11 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde_json::Value;
-use twin::validation::{self, value_text, Protocol, Report, TraceGroup, ValidationError};
+use twin::validation::{self, value_text, Protocol, Report, TraceGroup};
 
 use crate::error::{CliError, CliResult};
+use crate::outputs::{prepare_out_dir, write_atomic};
 use crate::plots::{self, Quantity};
-use crate::run_cmd::{prepare_out_dir, write_atomic};
-
-impl From<ValidationError> for CliError {
-    fn from(e: ValidationError) -> Self {
-        if e.is_bad_input() {
-            CliError::BadInput(e.to_string())
-        } else {
-            CliError::Failed(e.to_string())
-        }
-    }
-}
 
 /// One panel of a plot: a group of traces and what to show of them.
 type Panel<'a> = (&'a TraceGroup, Quantity);

@@ -7,7 +7,7 @@ use twin::run::{self, RunOutput};
 use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
-use crate::run_cmd::{prepare_out_dir, summary_json, timeseries_csv, write_atomic};
+use crate::outputs::{prepare_out_dir, summary_json, timeseries_csv, write_atomic};
 
 fn rel_diff(multibody: f64, lumped: f64) -> Option<f64> {
     (lumped != 0.0 && lumped.is_finite() && multibody.is_finite())
@@ -45,7 +45,7 @@ fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
     if !out.mechanism.is_empty() {
         write_atomic(
             &dir.join("mechanism.csv"),
-            crate::run_cmd::mechanism_csv(out).as_bytes(),
+            crate::outputs::mechanism_csv(out).as_bytes(),
         )?;
     }
     let text = serde_json::to_string_pretty(&summary_json(out, scn))

@@ -1,0 +1,10 @@
+//! The commands of `wec`, one file each.
+
+pub mod compare;
+pub mod demo;
+pub mod hydro;
+pub mod inspect;
+pub mod meshes;
+pub mod render;
+pub mod run;
+pub mod validate;

@@ -1,0 +1,368 @@
+//! `wec render` and `wec demo`: a run (simulated from a scenario, or read back from a run
+//! folder) rendered offscreen to an H.264 MP4, optionally with PNG frames, one view or two
+//! side by side.
+//!
+//! The frame loop renders on this thread while a second thread converts, encodes and
+//! muxes (and writes PNGs), so the CPU rasteriser and the encoder overlap.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::mpsc;
+use std::time::Instant;
+
+use twin::mechanism::{default_urdf, Mechanism};
+use twin::run::Sample;
+
+use crate::error::{CliError, CliResult};
+use crate::playback::{frame_times, sample_at};
+use crate::progress::Progress;
+use crate::render::video::{self, Mp4Encoder};
+use crate::render::{CameraPreset, RenderError, Renderer, RunScene, View};
+use crate::run_source::{load_source, parse_model, scene_of, LoadedRun};
+
+/// Options of `wec render`.
+#[derive(Debug, Clone)]
+pub struct RenderOptions {
+    /// Output MP4.
+    pub out: PathBuf,
+    /// Camera preset.
+    pub camera: CameraPreset,
+    /// Frame width (px).
+    pub width: u32,
+    /// Frame height (px).
+    pub height: u32,
+    /// Frames per second.
+    pub fps: u32,
+    /// First instant (s); default the run's start.
+    pub from_s: Option<f64>,
+    /// Last instant (s); default the run's end.
+    pub to_s: Option<f64>,
+    /// Also write PNG frames here.
+    pub frames_dir: Option<PathBuf>,
+    /// Draw the HUD.
+    pub hud: bool,
+}
+
+/// What a finished render reports.
+#[derive(Debug, Clone)]
+pub struct RenderReport {
+    /// The MP4 written.
+    pub video: PathBuf,
+    /// Frames encoded.
+    pub frames: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// Time spent rendering and reading back (s).
+    pub render_s: f64,
+    /// Time spent converting, encoding and muxing (s, on the encoder thread).
+    pub encode_s: f64,
+    /// The adapter used.
+    pub adapter: String,
+}
+
+impl RenderOptions {
+    /// Checks what can be checked before any work: rate, size, output folders.
+    pub fn validate(&self) -> CliResult<()> {
+        if self.fps == 0 || self.fps > 240 {
+            return Err(CliError::bad(format!(
+                "--fps {}: expected 1 to 240",
+                self.fps
+            )));
+        }
+        if self.width < 2
+            || self.height < 2
+            || !self.width.is_multiple_of(2)
+            || !self.height.is_multiple_of(2)
+        {
+            return Err(CliError::bad(format!(
+                "--width/--height {}×{}: the frame size must be even (H.264 4:2:0) and at least 2×2 pixels",
+                self.width, self.height
+            )));
+        }
+        if self.out.is_dir() {
+            return Err(CliError::bad(format!(
+                "--out {}: is a folder; name the video file, e.g. {}/run.mp4",
+                self.out.display(),
+                self.out.display()
+            )));
+        }
+        if let Some(parent) = self.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+            if !parent.is_dir() {
+                return Err(CliError::bad(format!(
+                    "--out {}: the folder {} does not exist (or is not a folder); create it first",
+                    self.out.display(),
+                    parent.display()
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A renderer for `views` views with the repository's mechanism (the meshes do not
+/// depend on the scenario), made before any simulation so adapter and size errors come
+/// first.
+pub fn make_renderer(opts: &RenderOptions, views: usize) -> CliResult<Renderer> {
+    let mech = Mechanism::load(&default_urdf())
+        .map_err(|e| CliError::Failed(format!("the mechanism description: {e}")))?;
+    Ok(Renderer::new(&mech, opts.width, opts.height, views)?)
+}
+
+/// Renders runs (one, or two side by side) to an MP4.
+pub fn render_runs(runs: &[LoadedRun], opts: &RenderOptions) -> CliResult<RenderReport> {
+    opts.validate()?;
+    let renderer = make_renderer(opts, runs.len())?;
+    render_runs_with(renderer, runs, opts)
+}
+
+/// Renders runs with a renderer made for as many views.
+pub fn render_runs_with(
+    mut renderer: Renderer,
+    runs: &[LoadedRun],
+    opts: &RenderOptions,
+) -> CliResult<RenderReport> {
+    opts.validate()?;
+    // The common time span of the runs.
+    let start = runs
+        .iter()
+        .filter_map(|r| r.samples.first().map(|s| s.time_s))
+        .fold(f64::MIN, f64::max);
+    let end = runs
+        .iter()
+        .filter_map(|r| r.samples.last().map(|s| s.time_s))
+        .fold(f64::MAX, f64::min);
+    let from = opts.from_s.unwrap_or(start);
+    let to = opts.to_s.unwrap_or(end);
+    if !(from.is_finite() && from >= start - 1e-9 && from < end) {
+        return Err(CliError::bad(format!(
+            "--from {from}: expected a time in the run, {start} to {end} s"
+        )));
+    }
+    if !(to.is_finite() && to > from && to <= end + 1e-9) {
+        return Err(CliError::bad(format!(
+            "--to {to}: expected a time after --from ({from} s) and at most the run's end ({end} s)"
+        )));
+    }
+    let times = frame_times(from, to, opts.fps);
+    if times.is_empty() {
+        return Err(CliError::bad(format!(
+            "--from {from} --to {to} at --fps {}: no frame in that span",
+            opts.fps
+        )));
+    }
+    if let Some(dir) = &opts.frames_dir {
+        crate::outputs::prepare_out_dir(dir)
+            .map_err(|e| CliError::bad(format!("--frames: {e}")))?;
+    }
+    let scenes: Vec<RunScene> = runs.iter().map(scene_of).collect::<CliResult<_>>()?;
+    let encoder = Mp4Encoder::create(&opts.out, opts.width, opts.height, opts.fps)?;
+    let adapter = renderer.adapter();
+    eprintln!(
+        "rendering {} frames ({:.2}–{:.2} s at {} frames/s, {}×{}, camera {:?}) on {adapter}",
+        times.len(),
+        from,
+        times.last().copied().unwrap_or(from),
+        opts.fps,
+        opts.width,
+        opts.height,
+        opts.camera
+    );
+    let started = Instant::now();
+    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<u8>)>(2);
+    let (back_tx, back_rx) = mpsc::channel::<Vec<u8>>();
+    let frames_dir = opts.frames_dir.clone();
+    let (w, h) = (opts.width, opts.height);
+    let worker = std::thread::spawn(move || -> Result<(Mp4Encoder, u64, f64), RenderError> {
+        let mut encoder = encoder;
+        let mut encode_s = 0.0;
+        for (k, frame) in rx {
+            let t0 = Instant::now();
+            encoder.push(&frame)?;
+            encode_s += t0.elapsed().as_secs_f64();
+            if let Some(dir) = &frames_dir {
+                video::write_png(&dir.join(format!("frame_{k:05}.png")), w, h, &frame)?;
+            }
+            let _ = back_tx.send(frame);
+        }
+        let n = encoder.frames();
+        Ok((encoder, n, encode_s))
+    });
+    let mut render_s = 0.0;
+    let mut progress = Progress::new(times.len(), "rendering").with_unit("frames");
+    let mut spare: Vec<Vec<u8>> = Vec::new();
+    let mut failure: Option<CliError> = None;
+    for (k, &t) in times.iter().enumerate() {
+        while let Ok(b) = back_rx.try_recv() {
+            spare.push(b);
+        }
+        let mut buf = spare.pop().unwrap_or_default();
+        let samples: Vec<Sample> = runs.iter().map(|r| sample_at(&r.samples, t)).collect();
+        let views: Vec<View<'_>> = scenes
+            .iter()
+            .zip(&samples)
+            .map(|(scene, sample)| View {
+                scene,
+                sample,
+                camera: opts.camera,
+            })
+            .collect();
+        let t0 = Instant::now();
+        if let Err(e) = renderer.render(&views, opts.hud, &mut buf) {
+            failure = Some(e.into());
+            break;
+        }
+        render_s += t0.elapsed().as_secs_f64();
+        if tx.send((k, buf)).is_err() {
+            break;
+        }
+        progress.set_position(k + 1);
+    }
+    progress.finish();
+    drop(tx);
+    let outcome = worker
+        .join()
+        .map_err(|_| CliError::Failed("the encoder thread panicked".into()))?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let (encoder, n, encode_s) = outcome?;
+    let video = encoder.finish()?;
+    Ok(RenderReport {
+        video,
+        frames: n as usize,
+        wall_s: started.elapsed().as_secs_f64(),
+        render_s,
+        encode_s,
+        adapter,
+    })
+}
+
+/// `wec render`.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    source: &Path,
+    model: &str,
+    set: &[String],
+    side_by_side: Option<&Path>,
+    model_b: Option<&str>,
+    set_b: &[String],
+    opts: &RenderOptions,
+) -> CliResult<()> {
+    let model_a = parse_model("--model", model)?;
+    let model_b = parse_model("--model-b", model_b.unwrap_or(model))?;
+    if side_by_side.is_none() && (!set_b.is_empty() || model_b != model_a) {
+        return Err(CliError::bad(
+            "--set-b and --model-b describe the second run of --side-by-side SOURCE",
+        ));
+    }
+    opts.validate()?;
+    let renderer = make_renderer(opts, 1 + usize::from(side_by_side.is_some()))?;
+    let mut runs = vec![load_source(source, model_a, set)?];
+    if let Some(b) = side_by_side {
+        runs.push(load_source(b, model_b, set_b)?);
+    }
+    let report = render_runs_with(renderer, &runs, opts)?;
+    let mut out = std::io::stdout().lock();
+    let _ = writeln!(
+        out,
+        "wrote {} ({} frames, {}×{} at {} frames/s) in {:.1} s ({:.1} frames/s) on {}",
+        report.video.display(),
+        report.frames,
+        opts.width,
+        opts.height,
+        opts.fps,
+        report.wall_s,
+        report.frames as f64 / report.wall_s.max(1e-9),
+        report.adapter
+    );
+    let _ = writeln!(
+        out,
+        "  render {:.1} frames/s, encode {:.1} frames/s (on two threads)",
+        report.frames as f64 / report.render_s.max(1e-9),
+        report.frames as f64 / report.encode_s.max(1e-9)
+    );
+    if let Some(d) = &opts.frames_dir {
+        let _ = writeln!(
+            out,
+            "wrote {} PNG frames into {}",
+            report.frames,
+            d.display()
+        );
+    }
+    Ok(())
+}
+
+/// Arguments of `wec render`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct RenderArgs {
+    /// A scenario file (simulated now) or a run folder written by `wec run` (read back).
+    pub source: PathBuf,
+    /// Output video (H.264 in MP4).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Camera preset.
+    #[arg(long, value_enum, default_value = "overview")]
+    pub camera: CameraPreset,
+    /// Frame width in pixels (even).
+    #[arg(long, default_value_t = 1280)]
+    pub width: u32,
+    /// Frame height in pixels (even).
+    #[arg(long, default_value_t = 720)]
+    pub height: u32,
+    /// Frames per second.
+    #[arg(long, default_value_t = 30)]
+    pub fps: u32,
+    /// First instant, s (default: the run's start).
+    #[arg(long = "from", value_name = "SECONDS")]
+    pub from_s: Option<f64>,
+    /// Last instant, s (default: the run's end).
+    #[arg(long = "to", value_name = "SECONDS")]
+    pub to_s: Option<f64>,
+    /// Which model simulates a scenario (lumped; multibody once it exists).
+    #[arg(long, default_value = "lumped")]
+    pub model: String,
+    /// Override a scenario key (repeatable), as for `wec run`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Also write every frame as PNG into this folder.
+    #[arg(long = "frames", value_name = "DIR")]
+    pub frames: Option<PathBuf>,
+    /// Overlay time, wave elevation, buoy position, generated power and clutch states.
+    #[arg(long)]
+    pub hud: bool,
+    /// A second run (scenario or run folder) shown on the right, over the common time span.
+    #[arg(long = "side-by-side", value_name = "SOURCE")]
+    pub side_by_side: Option<PathBuf>,
+    /// Model of the second run (default: --model).
+    #[arg(long = "model-b")]
+    pub model_b: Option<String>,
+    /// Override a key of the second run's scenario (repeatable).
+    #[arg(long = "set-b", value_name = "KEY=VALUE")]
+    pub set_b: Vec<String>,
+}
+
+impl RenderArgs {
+    /// Runs `wec render`.
+    pub fn run(&self) -> CliResult<()> {
+        let opts = RenderOptions {
+            out: self.out.clone(),
+            camera: self.camera,
+            width: self.width,
+            height: self.height,
+            fps: self.fps,
+            from_s: self.from_s,
+            to_s: self.to_s,
+            frames_dir: self.frames.clone(),
+            hud: self.hud,
+        };
+        run(
+            &self.source,
+            &self.model,
+            &self.set,
+            self.side_by_side.as_deref(),
+            self.model_b.as_deref(),
+            &self.set_b,
+            &opts,
+        )
+    }
+}

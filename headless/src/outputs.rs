@@ -1,0 +1,103 @@
+//! The files a run leaves: summary.json, timeseries.csv, mechanism.csv, written to
+//! temporary names and renamed into place when complete.
+
+use std::io::Write;
+use std::path::Path;
+
+use twin::run::RunOutput;
+use twin::scenario::Scenario;
+use twin::signals::{MECHANISM_SIGNALS, SAMPLE_COLUMNS};
+
+use crate::error::{CliError, CliResult};
+
+pub(crate) fn io_err(path: &Path, e: std::io::Error) -> CliError {
+    CliError::BadInput(format!("{}: cannot write: {e}", path.display()))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let tmp = path.with_extension("partial");
+    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
+    f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))?;
+    Ok(())
+}
+
+/// The multibody model's mechanism signals at each sample (mechanism.csv), columns
+/// `time_s` and [`MECHANISM_SIGNALS`].
+pub fn mechanism_csv(out: &RunOutput) -> String {
+    let mut s = String::from("time_s");
+    for sig in &MECHANISM_SIGNALS {
+        s.push(',');
+        s.push_str(sig.name);
+    }
+    s.push('\n');
+    for (sample, m) in out.samples.iter().zip(&out.mechanism) {
+        s.push_str(&format!("{}", sample.time_s));
+        for v in m.values() {
+            s.push_str(&format!(",{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The CSV text of a run's samples.
+pub fn timeseries_csv(out: &RunOutput) -> String {
+    let mut s = String::with_capacity(out.samples.len() * 200);
+    s.push_str(&SAMPLE_COLUMNS.join(","));
+    s.push('\n');
+    for row in &out.samples {
+        let vals = row.values();
+        for (i, v) in vals.iter().enumerate() {
+            if i > 0 {
+                s.push(',');
+            }
+            // Shortest representation that round-trips.
+            s.push_str(&format!("{v}"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The summary.json document: the summary, plus provenance.
+pub fn summary_json(out: &RunOutput, scenario: &Scenario) -> serde_json::Value {
+    let mut v = serde_json::to_value(&out.summary).unwrap_or(serde_json::Value::Null);
+    if let Some(obj) = v.as_object_mut() {
+        obj.insert(
+            "scenario".into(),
+            serde_json::json!(scenario.source.as_ref().map(|p| p.display().to_string())),
+        );
+        obj.insert("hydro_database".into(), serde_json::json!(out.hydro_source));
+        obj.insert(
+            "radiation".into(),
+            serde_json::to_value(&out.radiation).unwrap_or(serde_json::Value::Null),
+        );
+        obj.insert(
+            "wec_version".into(),
+            serde_json::json!(env!("CARGO_PKG_VERSION")),
+        );
+    }
+    v
+}
+
+/// Prepares an output folder: creates it, and checks it can be written.
+pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
+    std::fs::create_dir_all(dir).map_err(|e| {
+        CliError::bad(format!(
+            "{}: cannot create the output folder: {e}",
+            dir.display()
+        ))
+    })?;
+    let probe = dir.join(".wec-write-probe");
+    std::fs::write(&probe, b"").map_err(|e| {
+        CliError::bad(format!(
+            "{}: the output folder is not writable: {e}",
+            dir.display()
+        ))
+    })?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}

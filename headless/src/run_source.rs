@@ -1,0 +1,246 @@
+//! Where a run to render or play back comes from: a scenario simulated now, a run folder
+//! read back (its MCAP recording, else its timeseries.csv), with the scene it is drawn in.
+
+use std::path::{Path, PathBuf};
+
+use twin::mechanism::{default_urdf, Mechanism};
+use twin::run::{self, Sample, SAMPLE_COLUMNS};
+use twin::scenario::Scenario;
+use twin::ModelKind;
+
+use crate::error::{CliError, CliResult};
+use crate::render::RunScene;
+
+/// A run to render: its samples and the scenario they came from.
+#[derive(Debug, Clone)]
+pub struct LoadedRun {
+    /// Samples in time order.
+    pub samples: Vec<Sample>,
+    /// The scenario (waves, buoy, tilt).
+    pub scenario: Scenario,
+    /// Label (HUD, side by side).
+    pub label: String,
+}
+
+/// Parses a `--model` value: the models `wec run` knows; a clear error for others.
+pub fn parse_model(flag: &str, value: &str) -> CliResult<ModelKind> {
+    value
+        .parse()
+        .map_err(|e: String| CliError::bad(format!("{flag} {value}: {e}")))
+}
+
+/// Runs a scenario through a model (the driver `wec run` uses).
+fn simulate(scn: &Scenario, model: ModelKind) -> CliResult<Vec<Sample>> {
+    Ok(run::run(model, scn, &mut run::NoObserver)?.samples)
+}
+
+/// Reads a run folder's samples: `DIR/run.mcap` through the recording's reader when the
+/// folder has one, else `DIR/timeseries.csv` (header = `twin::run::SAMPLE_COLUMNS`). The
+/// one function that knows the recording's formats.
+pub fn read_run_samples(dir: &Path) -> CliResult<Vec<Sample>> {
+    let mcap = dir.join("run.mcap");
+    if mcap.is_file() {
+        let rec = crate::record::read_run(&mcap).map_err(|e| {
+            CliError::bad(format!(
+                "{e}; re-run `wec run SCENARIO.toml --out {}`",
+                dir.display()
+            ))
+        })?;
+        if rec.samples.len() >= 2 {
+            return Ok(rec.samples);
+        }
+    }
+    read_csv_samples(dir)
+}
+
+/// Reads `DIR/timeseries.csv`.
+fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
+    let csv = dir.join("timeseries.csv");
+    let no_poses = |why: &str| {
+        CliError::bad(format!(
+            "{}: {why}; the run folder has no poses to render — run `wec run SCENARIO.toml --out {}` \
+             (it writes timeseries.csv with the joint coordinates), or render the scenario itself",
+            dir.display(),
+            dir.display()
+        ))
+    };
+    let text = std::fs::read_to_string(&csv).map_err(|_| no_poses("no readable timeseries.csv"))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let missing: Vec<&str> = SAMPLE_COLUMNS
+        .iter()
+        .copied()
+        .filter(|c| !header.contains(c))
+        .collect();
+    if !missing.is_empty() {
+        return Err(no_poses(&format!(
+            "timeseries.csv lacks the columns {}",
+            missing.join(", ")
+        )));
+    }
+    let mut index = [0usize; 28];
+    for (k, col) in SAMPLE_COLUMNS.iter().enumerate() {
+        index[k] = header.iter().position(|h| h == col).unwrap_or(0);
+    }
+    let mut samples = Vec::new();
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        let mut v = [0.0f64; 28];
+        for (k, &i) in index.iter().enumerate() {
+            v[k] = fields
+                .get(i)
+                .and_then(|s| s.trim().parse::<f64>().ok())
+                .ok_or_else(|| {
+                    CliError::bad(format!(
+                        "{}: line {}: column {} is not a number",
+                        csv.display(),
+                        n + 2,
+                        SAMPLE_COLUMNS[k]
+                    ))
+                })?;
+        }
+        samples.push(Sample::from_values(&v));
+    }
+    if samples.len() < 2 {
+        return Err(no_poses("timeseries.csv has fewer than two samples"));
+    }
+    Ok(samples)
+}
+
+/// The scenario a run folder was made from (`summary.json`'s `scenario`, as given to
+/// `wec run`, tried as is and against the folder's parents).
+fn run_dir_scenario(dir: &Path) -> CliResult<Scenario> {
+    let path = dir.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        CliError::bad(format!(
+            "{}: cannot read: {e}; a run folder is what `wec run SCENARIO.toml --out DIR` writes",
+            path.display()
+        ))
+    })?;
+    let json: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| CliError::bad(format!("{}: not JSON: {e}", path.display())))?;
+    let named = json
+        .get("scenario")
+        .and_then(|s| s.as_str())
+        .ok_or_else(|| {
+            CliError::bad(format!(
+                "{}: no \"scenario\" path; render the scenario file instead",
+                path.display()
+            ))
+        })?;
+    let named = PathBuf::from(named);
+    let mut candidates = vec![named.clone()];
+    if named.is_relative() {
+        let mut d = Some(dir);
+        while let Some(p) = d {
+            candidates.push(p.join(&named));
+            d = p.parent();
+        }
+    }
+    let found = candidates
+        .into_iter()
+        .find(|p| twin::builtin::is_file(p))
+        .ok_or_else(|| {
+            CliError::bad(format!(
+            "{}: the scenario {} it names cannot be found; render from the folder it was run in",
+            path.display(),
+            named.display()
+        ))
+        })?;
+    Ok(Scenario::load(&found, &[])?)
+}
+
+/// Loads what to render from a scenario file (simulated now) or a run folder (read back).
+pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult<LoadedRun> {
+    if source.is_dir() {
+        if !set.is_empty() {
+            return Err(CliError::bad(format!(
+                "--set applies to a scenario, not to the run folder {}",
+                source.display()
+            )));
+        }
+        let samples = read_run_samples(source)?;
+        let scenario = run_dir_scenario(source)?;
+        let label = source
+            .file_name()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        check_wave(&scenario, &samples, source)?;
+        Ok(LoadedRun {
+            samples,
+            scenario,
+            label,
+        })
+    } else if source.is_file() {
+        let scenario = Scenario::load(source, set)?;
+        let samples = simulate(&scenario, model)?;
+        let stem = source
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        let label = if set.is_empty() {
+            format!("{stem} {model:?}")
+        } else {
+            format!("{stem} {}", set.join(" "))
+        };
+        Ok(LoadedRun {
+            samples,
+            scenario,
+            label,
+        })
+    } else {
+        Err(CliError::bad(format!(
+            "{}: no such scenario file or run folder",
+            source.display()
+        )))
+    }
+}
+
+/// The scenario read back must describe the recorded wave (the `--set` overrides of the
+/// original run are not recorded).
+fn check_wave(scn: &Scenario, samples: &[Sample], dir: &Path) -> CliResult<()> {
+    let wave = run::wave_field(scn)?;
+    let worst = samples
+        .iter()
+        .step_by(7)
+        .map(|s| (wave.elevation_m(0.0, s.time_s) - s.wave_elevation_m).abs())
+        .fold(0.0, f64::max);
+    if worst > 1e-6 {
+        return Err(CliError::bad(format!(
+            "{}: the recorded wave elevation differs from its scenario's by up to {worst:.4} m \
+             (was it run with --set overrides?); render the scenario with the same --set instead",
+            dir.display()
+        )));
+    }
+    Ok(())
+}
+
+/// The scene of a run: the URDF adapted to the scenario, its wave, the rest waterline.
+pub fn scene_of(run: &LoadedRun) -> CliResult<RunScene> {
+    let scn = &run.scenario;
+    let mut mech = Mechanism::load(&default_urdf())
+        .map_err(|e| CliError::Failed(format!("the mechanism description: {e}")))?;
+    let draft = scn.draft_m()?;
+    mech.adapt(
+        scn.buoy.mass_kg,
+        scn.pto.flywheel_inertia_kg_m2,
+        scn.buoy.radius_m,
+        draft,
+    );
+    let wave = run::wave_field(scn)?;
+    Ok(RunScene::new(
+        mech,
+        wave,
+        draft,
+        scn.buoy.radius_m,
+        &run.label,
+    ))
+}
