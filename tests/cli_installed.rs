@@ -134,7 +134,7 @@ fn copied_binary_runs_both_models_outside_the_source_tree() {
     check_summary(
         &inst.work.join("out-builtin"),
         "lumped",
-        "builtin:scenarios/thesis/../../hydro/buoy_r0.6_h1.2",
+        "builtin:hydro/buoy_r0.6_h1.2",
     );
 }
 

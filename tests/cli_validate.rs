@@ -101,15 +101,18 @@ fn protocol_keys_exit_2() {
 }
 
 #[test]
-fn only_the_lumped_model_is_accepted_for_now() {
+fn an_unknown_model_is_bad_input_naming_the_models() {
     let dir = tempfile::tempdir().unwrap();
     let (code, _, stderr) = wec(&[
         "validate",
         "--model",
-        "multibody",
+        "rigid",
         "--out",
         path_str(dir.path()),
     ]);
     assert_eq!(code, 2, "{stderr}");
-    assert!(stderr.contains("lumped"), "{stderr}");
+    assert!(
+        stderr.contains("lumped") && stderr.contains("multibody"),
+        "{stderr}"
+    );
 }

@@ -2,13 +2,22 @@
 //! temporary names and renamed into place when complete.
 
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use twin::run::RunOutput;
 use twin::scenario::Scenario;
 use twin::signals::{MECHANISM_SIGNALS, SAMPLE_COLUMNS};
 
 use crate::error::{CliError, CliResult};
+
+/// The default output folder of a command on `scenario`: `out/<scenario name><suffix>`.
+pub fn default_out_dir(scenario: &Path, suffix: &str) -> PathBuf {
+    let stem = scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("out").join(format!("{stem}{suffix}"))
+}
 
 pub(crate) fn io_err(path: &Path, e: std::io::Error) -> CliError {
     CliError::BadInput(format!("{}: cannot write: {e}", path.display()))

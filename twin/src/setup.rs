@@ -68,27 +68,7 @@ pub fn wave_field(scn: &Scenario) -> Result<WaveField> {
             components,
             seed,
         } => {
-            let spec = match *spectrum {
-                scenario::SpectrumSpec::PiersonMoskowitzWind { wind_speed_m_s } => {
-                    waves::Spectrum::PiersonMoskowitzWind { wind_speed_m_s }
-                }
-                scenario::SpectrumSpec::PiersonMoskowitz {
-                    significant_height_m,
-                    peak_period_s,
-                } => waves::Spectrum::PiersonMoskowitz {
-                    significant_height_m,
-                    peak_period_s,
-                },
-                scenario::SpectrumSpec::Jonswap {
-                    significant_height_m,
-                    peak_period_s,
-                    gamma,
-                } => waves::Spectrum::Jonswap {
-                    significant_height_m,
-                    peak_period_s,
-                    gamma,
-                },
-            };
+            let spec = *spectrum;
             let band = waves::Band {
                 omega_min_rad_s: *omega_min_rad_s,
                 omega_max_rad_s: *omega_max_rad_s,

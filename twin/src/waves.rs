@@ -362,7 +362,8 @@ impl Band {
 }
 
 /// A wave spectrum S(ω) (m²·s), one-sided in angular frequency.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
 pub enum Spectrum {
     /// Fully developed sea of Pierson & Moskowitz (1964) given by the wind:
     /// S(ω) = A g² ω⁻⁵ exp(−B ω⁻⁴), A = 8.1·10⁻³, B = 0.74 (g/V)⁴, V the wind speed at

@@ -57,13 +57,7 @@ fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
 /// `DIR/lumped/`, `DIR/multibody/`).
 pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
-    let out_dir = out_dir.unwrap_or_else(|| {
-        let stem = scenario
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "run".into());
-        PathBuf::from("out").join(format!("{stem}-compare"))
-    });
+    let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, "-compare"));
     prepare_out_dir(&out_dir)?;
     let compare_path = out_dir.join("compare.json");
     if compare_path.exists() {

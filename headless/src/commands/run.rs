@@ -37,13 +37,7 @@ pub fn run_recorded(
     record: bool,
 ) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
-    let out_dir = out_dir.unwrap_or_else(|| {
-        let stem = scenario
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "run".into());
-        PathBuf::from("out").join(stem)
-    });
+    let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, ""));
     prepare_out_dir(&out_dir)?;
     // A previous complete result must not pass for this run's if this run fails.
     let summary_path = out_dir.join("summary.json");

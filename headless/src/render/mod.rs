@@ -614,6 +614,41 @@ fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
     out
 }
 
+/// How the HUD prints a number.
+#[derive(Debug, Clone, Copy)]
+enum HudNumber {
+    /// Seven wide, two decimals (the clock).
+    Clock,
+    /// Signed, three decimals.
+    Signed,
+    /// Two decimals.
+    Plain,
+}
+
+/// The HUD's numeric lines: label, signal (value and unit from the signal table), number
+/// format, colour.
+const HUD_SIGNALS: [(&str, &str, HudNumber, [u8; 3]); 4] = [
+    ("T", "time_s", HudNumber::Clock, [255, 255, 255]),
+    (
+        "WAVE",
+        "wave_elevation_m",
+        HudNumber::Signed,
+        [170, 210, 255],
+    ),
+    (
+        "BUOY",
+        "buoy_position_m",
+        HudNumber::Signed,
+        [255, 200, 140],
+    ),
+    (
+        "POWER",
+        "generated_power_w",
+        HudNumber::Plain,
+        [200, 255, 200],
+    ),
+];
+
 /// Draws the HUD of one view at its left edge `x0`.
 fn draw_hud(
     rgba: &mut [u8],
@@ -629,16 +664,16 @@ fn draw_hud(
     if let Some(l) = label {
         lines.push((l.to_uppercase(), [255, 255, 255]));
     }
-    lines.push((format!("T {:7.2} S", s.time_s), [255, 255, 255]));
-    lines.push((
-        format!("WAVE {:+.3} M", s.wave_elevation_m),
-        [170, 210, 255],
-    ));
-    lines.push((format!("BUOY {:+.3} M", s.buoy_position_m), [255, 200, 140]));
-    lines.push((
-        format!("POWER {:.2} W", s.generated_power_w),
-        [200, 255, 200],
-    ));
+    for (label, name, format, colour) in HUD_SIGNALS {
+        let value = s.get(name).unwrap_or(f64::NAN);
+        let unit = twin::signals::signal(name).map_or("", |g| g.unit);
+        let number = match format {
+            HudNumber::Clock => format!("{value:7.2}"),
+            HudNumber::Signed => format!("{value:+.3}"),
+            HudNumber::Plain => format!("{value:.2}"),
+        };
+        lines.push((format!("{label} {number} {}", unit.to_uppercase()), colour));
+    }
     let gold = [255, 190, 40];
     let grey = [200, 200, 200];
     lines.push((
@@ -671,5 +706,17 @@ fn draw_hud(
             *c,
             t,
         );
+    }
+}
+
+#[cfg(test)]
+mod hud_tests {
+    use super::HUD_SIGNALS;
+
+    #[test]
+    fn hud_signals_are_rows_of_the_signal_table() {
+        for (_, name, _, _) in HUD_SIGNALS {
+            assert!(twin::signals::signal(name).is_some(), "{name}");
+        }
     }
 }

@@ -44,33 +44,8 @@ pub enum Wave {
     },
 }
 
-/// A wave spectrum (`wave.spectrum` with its parameters).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-#[serde(tag = "kind", rename_all = "kebab-case")]
-pub enum SpectrumSpec {
-    /// Pierson–Moskowitz from the wind speed at 19.4 m (MODEL.md §6; the study used 3 m/s,
-    /// the default when the spectrum has no parameters).
-    PiersonMoskowitzWind {
-        /// Wind speed V₁₉.₄, m/s (> 0).
-        wind_speed_m_s: f64,
-    },
-    /// Pierson–Moskowitz from its significant height and peak period.
-    PiersonMoskowitz {
-        /// Significant wave height H_s, m (> 0).
-        significant_height_m: f64,
-        /// Peak period T_p, s (> 0).
-        peak_period_s: f64,
-    },
-    /// JONSWAP.
-    Jonswap {
-        /// Significant wave height H_s, m (> 0).
-        significant_height_m: f64,
-        /// Peak period T_p, s (> 0).
-        peak_period_s: f64,
-        /// Peak enhancement factor γ (≥ 1, default 3.3).
-        gamma: f64,
-    },
-}
+/// A wave spectrum (`wave.spectrum` with its parameters): the physics' own type.
+pub use crate::waves::Spectrum as SpectrumSpec;
 
 /// Keys that a wave of each kind uses (besides `kind`).
 fn wave_keys_for(kind: WaveKind, spectrum: Option<SpectrumKind>) -> &'static [&'static str] {
