@@ -63,12 +63,14 @@ pub struct HydroConfig {
 }
 
 /// The radiation memory of one mode as the force element uses it: the fitted state space
-/// and what a time-domain model needs to know about it.
+/// and what a time-domain model needs to know about it, with A, B, C also kept row-major
+/// in flat arrays (the layout the lumped model's RK4 stages read without strides or
+/// bounds checks; the same numbers as the state space, summed in the same order as
+/// [`StateSpace::derivative_slice`]).
 #[derive(Debug, Clone)]
 pub struct RadiationMemory {
     /// The continuous-time model (μ = C z + D v); the lumped model integrates its
-    /// [`StateSpace::derivative_slice`], the multibody model steps its
-    /// [`DiscreteStateSpace`].
+    /// derivative, the multibody model steps its [`DiscreteStateSpace`].
     pub state_space: StateSpace,
     /// The fastest pole (rad/s), which bounds an explicit integrator's step.
     pub fastest_pole_rad_s: f64,
@@ -76,26 +78,47 @@ pub struct RadiationMemory {
     pub order: usize,
     /// Fit error of the model against the database.
     pub fit_error: memory::FitError,
+    a_rows: Vec<f64>,
+    b: Vec<f64>,
+    c: Vec<f64>,
 }
 
 impl RadiationMemory {
     fn from(ss: &StateSpace, fit_error: memory::FitError) -> Self {
+        let n = ss.order();
         Self {
             state_space: ss.clone(),
             fastest_pole_rad_s: ss.fastest_pole_rad_s(),
-            order: ss.order(),
+            order: n,
             fit_error,
+            a_rows: (0..n * n).map(|k| ss.a[(k / n, k % n)]).collect(),
+            b: ss.b.iter().copied().collect(),
+            c: ss.c.iter().copied().collect(),
         }
     }
 
-    /// μ = C z + D v (see [`StateSpace::output_slice`]).
+    /// μ = C z + D v, summed as D v + Σ_i C_i z_i, i ascending.
     pub fn output(&self, z: &[f64], velocity_m_s: f64) -> f64 {
-        self.state_space.output_slice(z, velocity_m_s)
+        let mut acc = self.state_space.d * velocity_m_s;
+        for (ci, zi) in self.c.iter().zip(z) {
+            acc += ci * zi;
+        }
+        acc
     }
 
-    /// ż = A z + B v, written into `dz` (see [`StateSpace::derivative_slice`]).
+    /// ż = A z + B v, written into `dz`; row i summed as B_i v + Σ_j A_ij z_j.
     pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
-        self.state_space.derivative_slice(z, velocity_m_s, dz);
+        let n = self.order;
+        if n == 0 {
+            return;
+        }
+        for ((out, row), bi) in dz.iter_mut().zip(self.a_rows.chunks_exact(n)).zip(&self.b) {
+            let mut acc = bi * velocity_m_s;
+            for (aij, zj) in row.iter().zip(z) {
+                acc += aij * zj;
+            }
+            *out = acc;
+        }
     }
 }
 
