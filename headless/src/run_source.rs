@@ -179,7 +179,7 @@ pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult
             scenario,
             label,
         })
-    } else if source.is_file() {
+    } else if twin::builtin::is_file(source) {
         let scenario = Scenario::load(source, set)?;
         let samples = simulate(&scenario, model)?;
         let stem = source

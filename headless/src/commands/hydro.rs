@@ -61,7 +61,7 @@ fn parse_overrides(set: &[String]) -> CliResult<BareQuery> {
 
 /// Loads the database a path names, resolving a folder by the buoy's draft.
 fn open(path: &Path, q: &BareQuery) -> CliResult<HydroDatabase> {
-    if path.is_dir() {
+    if twin::builtin::is_dir(path) {
         let Some(mass_kg) = q.mass_kg else {
             return Err(CliError::bad(format!(
                 "{}: a folder of databases is resolved by draft: give --set buoy.mass_kg=… \
