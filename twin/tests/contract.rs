@@ -109,11 +109,12 @@ fn buoy_force_work_is_booked_in_both_models() {
     }
 }
 
-/// The lumped model declares the flywheel inertia: a step of it conserves the angular
-/// momentum of what turns with the flywheel, and the energy it takes or gives is control
-/// work, so the audit closes.
+/// Both models declare the flywheel inertia: a step of it at 30 s keeps the angular
+/// momentum of what turns with the flywheel, the energy it takes or gives is control
+/// work (so the audit closes), and the window's figures are those of a run with the new
+/// inertia from the start.
 #[test]
-fn flywheel_inertia_step_closes_the_lumped_audit() {
+fn flywheel_inertia_step_reaches_both_models_and_closes_the_audit() {
     struct Heavier;
     impl Hooks for Heavier {
         fn before_step(&mut self, t: f64, _s: &Sample, a: &mut Actuators) {
@@ -123,31 +124,44 @@ fn flywheel_inertia_step_closes_the_lumped_audit() {
         }
     }
     let setup = run::setup(&scenario(&[])).unwrap();
-    let out = run_with(ModelKind::Lumped, &setup, &mut Heavier);
-    let audit = out.summary.energy_audit;
-    assert!(audit.control_work_j.abs() > 1e-3, "{audit:?}");
-    assert!(audit.residual_fraction < 1e-6, "{audit:?}");
+    let heavy = run::setup(&scenario(&["pto.flywheel_inertia_kg_m2=0.05"])).unwrap();
+    for (kind, tol) in [(ModelKind::Lumped, 1e-6), (ModelKind::Multibody, 5e-3)] {
+        let out = run_with(kind, &setup, &mut Heavier);
+        let audit = out.summary.energy_audit;
+        assert!(audit.control_work_j.abs() > 1e-3, "{kind}: {audit:?}");
+        assert!(audit.residual_fraction < tol, "{kind}: {audit:?}");
+        let reference = run_with(kind, &heavy, &mut NoHooks).summary;
+        let (p, p_ref) = (
+            out.summary.mean_generated_power_w,
+            reference.mean_generated_power_w,
+        );
+        assert!(
+            rel(p, p_ref) < 0.02,
+            "{kind}: {p} W after the step, {p_ref} W heavy"
+        );
+    }
 }
 
-/// A hook that writes an input the model does not declare is refused with a clear error.
+/// A hook that writes an input the model does not declare is refused with a clear error
+/// (the lumped model without its PTO has no brake to load).
 #[test]
 fn undeclared_actuator_is_an_error() {
-    struct Inertia;
-    impl Hooks for Inertia {
+    struct Load;
+    impl Hooks for Load {
         fn before_step(&mut self, _t: f64, _s: &Sample, a: &mut Actuators) {
-            a.flywheel_inertia_kg_m2 = 0.05;
+            a.load_coefficient_n_m_s_rad = 0.3;
         }
     }
-    let setup = run::setup(&scenario(&[
+    let scn = scenario(&[
         "simulation.duration_s=1",
         "simulation.window_s=0.5",
-    ]))
-    .unwrap();
-    let err =
-        run::run_setup(ModelKind::Multibody, &setup, &mut Inertia, &mut NoObserver).unwrap_err();
+        "pto.enabled=false",
+    ]);
+    let setup = run::setup(&scn).unwrap();
+    let err = run::run_setup(ModelKind::Lumped, &setup, &mut Load, &mut NoObserver).unwrap_err();
     assert!(
         err.to_string()
-            .contains("no actuator input flywheel_inertia_kg_m2"),
+            .contains("no actuator input load_coefficient_n_m_s_rad"),
         "{err}"
     );
 }

@@ -22,7 +22,7 @@ use crate::pto::{Brmc, PtoModel};
 use crate::setup::{self, Setup};
 use crate::signals::MechanismState;
 
-fn mass_props(link: &Link) -> MassProperties {
+pub(super) fn mass_props(link: &Link) -> MassProperties {
     let i = link.inertia_kg_m2;
     MassProperties::with_inertia_matrix(
         v(&link.com_m),
@@ -150,7 +150,7 @@ impl MultibodyModel {
         world.impulse_joints.insert(frame, buoy, prism, true);
 
         // Gears. The output shaft carries the flywheel and brake rotor (fixed joints).
-        let (gears, gear_inertia, fixed_offsets) =
+        let (gears, gear_inertia, fixed_offsets, output_body) =
             insert_gears(&mut world, frame, ground, &mechanism, &world_of)?;
         let mut inertia = [0.0; NQ];
         inertia[L] = buoy_body_mass;
@@ -198,6 +198,7 @@ impl MultibodyModel {
             frame_pivot_z_m,
             mechanism,
             fixed_offsets,
+            output_body,
             steps: 0,
             counters: Default::default(),
             sprag_engaged: [false; 2],
@@ -273,8 +274,14 @@ fn insert_gears(
     ground: RigidBodyHandle,
     mechanism: &Mechanism,
     world_of: &dyn Fn(&str) -> Isometry3<f64>,
-) -> Result<([RigidBodyHandle; 5], [f64; 5], [Isometry3<f64>; 2])> {
+) -> Result<(
+    [RigidBodyHandle; 5],
+    [f64; 5],
+    [Isometry3<f64>; 2],
+    (Link, Vector3<f64>),
+)> {
     let mut gears = [ground; 5];
+    let mut output_body = (link_of(mechanism, "output_shaft")?, Vector3::y());
     let mut inertia = [0.0; 5];
     let mut fixed_offsets = [Isometry3::identity(); 2];
     for (k, (ln, jn)) in GEAR_LINKS.iter().zip(GEAR_JOINTS).enumerate() {
@@ -332,8 +339,11 @@ fn insert_gears(
             .local_anchor2(Vector::ZERO);
         world.impulse_joints.insert(frame, body, rev, true);
         gears[k] = body;
+        if *ln == "output_shaft" {
+            output_body = (l, j.axis.into_inner());
+        }
     }
-    Ok((gears, inertia, fixed_offsets))
+    Ok((gears, inertia, fixed_offsets, output_body))
 }
 
 /// Makes the output-side inertia consistent with the lumped I_fl (the flywheel carries

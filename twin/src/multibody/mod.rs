@@ -226,6 +226,9 @@ pub struct MultibodyModel {
     /// The mechanism description (poses are taken through it).
     pub mechanism: Mechanism,
     fixed_offsets: [Isometry3<f64>; 2],
+    /// The output shaft's merged link (with flywheel and brake rotor) and its axis in the
+    /// body's frame: the mass properties a change of flywheel inertia rewrites.
+    output_body: (crate::mechanism::Link, Vector3<f64>),
     /// Steps taken (the clock is steps × dt).
     steps: u64,
     counters: crate::model::Counters,

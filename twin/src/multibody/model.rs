@@ -14,6 +14,38 @@ use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::signals::{MechanismState, Sample};
 
+impl MultibodyModel {
+    /// Changes the flywheel's inertia about the output axis to `inertia_kg_m2` (the
+    /// output body's total, as `pto.flywheel_inertia_kg_m2`), keeping the output body's
+    /// angular momentum about its axis relative to the frame: its speed scales by
+    /// I_old / I_new, the clutches and meshes then carry the change to the rest of the
+    /// mechanism. Returns the change of stored energy (the actuator's work).
+    fn change_flywheel_inertia(&mut self, inertia_kg_m2: f64) -> f64 {
+        let e0 = self.stored_energy_j();
+        let delta = inertia_kg_m2 - self.brmc.flywheel_inertia_kg_m2;
+        let old_axial = self.inertia[TH];
+        let new_axial = old_axial + delta;
+        let (link, axis) = &mut self.output_body;
+        link.inertia_kg_m2 += *axis * axis.transpose() * delta;
+        let props = super::build::mass_props(link);
+        let frame = &self.world.bodies[self.frame];
+        let fw = n3(frame.angvel());
+        let y = iso_of(frame.position()).rotation * Vector3::y();
+        if let Some(b) = self.world.bodies.get_mut(self.gears[4]) {
+            b.set_additional_mass_properties(props, true);
+            b.recompute_mass_properties_from_colliders(&self.world.colliders);
+            let w = n3(b.angvel());
+            let spin = (w - fw).dot(&y);
+            let w_new = w + y * (spin * old_axial / new_axial - spin);
+            b.set_angvel(v(&w_new), true);
+        }
+        self.inertia[TH] = new_axial;
+        self.brmc.flywheel_inertia_kg_m2 = inertia_kg_m2;
+        self.end_state = self.peek_coordinates();
+        self.stored_energy_j() - e0
+    }
+}
+
 /// The velocity-dependent forces of the force element on the buoy at one instant.
 struct BuoyForces {
     velocity: Vector3<f64>,
@@ -621,7 +653,7 @@ impl Model for MultibodyModel {
     fn declared_actuators(&self) -> ActuatorSet {
         ActuatorSet {
             load_coefficient: true,
-            flywheel_inertia: false,
+            flywheel_inertia: true,
             buoy_force: true,
         }
     }
@@ -635,9 +667,14 @@ impl Model for MultibodyModel {
     }
 
     fn set_actuators(&mut self, next: &Actuators) -> std::result::Result<(), ModelError> {
-        self.actuators().check_change(next)?;
+        let now = self.actuators();
+        now.check_change(next)?;
         self.brmc.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
         self.control_force_n = next.buoy_force_n;
+        if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
+            let work = self.change_flywheel_inertia(next.flywheel_inertia_kg_m2);
+            self.energies.control_j += work;
+        }
         Ok(())
     }
 }
