@@ -91,7 +91,7 @@ impl MultibodyModel {
     }
 
     /// The generalized explicit forces on each coordinate, and the world forces to apply.
-    pub(super) fn apply_explicit(&mut self, q: &[f64; NQ], u: &[f64; NQ]) -> ([f64; NQ], [f64; 7]) {
+    pub(super) fn apply_explicit(&mut self, u: &[f64; NQ]) -> ([f64; NQ], [f64; 7]) {
         let t = self.t_s;
         let fb = &self.world.bodies[self.frame];
         let f = iso_of(fb.position());
@@ -163,7 +163,6 @@ impl MultibodyModel {
         let mut gen = [0.0; NQ];
         gen[L] = (f_hydro + f_fric).dot(&e);
         gen[TH] = -brake;
-        let _ = q;
         self.net_shaft_force_n = f_hydro.dot(&e);
         if control != 0.0 {
             gen[L] += control;
@@ -210,7 +209,7 @@ impl MultibodyModel {
         let h = self.params.dt_s;
         let impacts_before = self.impacts;
         let (q, u) = self.coordinates();
-        let (gen_f, p0) = self.apply_explicit(&q, &u);
+        let (gen_f, p0) = self.apply_explicit(&u);
         let mut u_star = u;
         for j in 0..NQ {
             u_star[j] += h * gen_f[j] / self.inertia[j];
@@ -253,8 +252,6 @@ impl MultibodyModel {
         for (i, c) in self.couplings.iter().enumerate() {
             if lambda[i] != 0.0 {
                 let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
-                let k = c.stiffness;
-                let _ = k;
                 en.coupling_j += h * c.damping * ju * ju;
             }
         }
