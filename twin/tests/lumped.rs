@@ -15,6 +15,11 @@ use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 use twin::waves::WaveField;
 
+/// Runs a prepared setup through a model with the one driver, no hooks.
+fn run_model(kind: twin::ModelKind, setup: &run::Setup) -> Result<run::RunOutput, run::RunError> {
+    run::run_setup(kind, setup, &mut twin::model::NoHooks, &mut NoObserver)
+}
+
 fn scenario(name: &str, set: &[&str]) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/scenarios")
@@ -50,13 +55,7 @@ fn free_decay_matches_closed_form() {
     let zeta = b / (2.0 * (s * m).sqrt());
     let wd = wn * (1.0 - zeta * zeta).sqrt();
     let z0 = scn.buoy.initial_position_m;
-    let out = run::run_setup(
-        twin::ModelKind::Lumped,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let out = run_model(twin::ModelKind::Lumped, &setup).unwrap();
     let mut worst = 0.0f64;
     for smp in &out.samples {
         let t = smp.time_s;
@@ -91,13 +90,7 @@ fn memory_radiation_reproduces_frequency_domain_response() {
             ],
         );
         let setup = run::setup(&scn).unwrap();
-        let out = run::run_setup(
-            twin::ModelKind::Lumped,
-            &setup,
-            &mut twin::model::NoHooks,
-            &mut NoObserver,
-        )
-        .unwrap();
+        let out = run_model(twin::ModelKind::Lumped, &setup).unwrap();
         let c = setup.database.mode_at(Dof::Heave, omega).unwrap();
         let s = setup.hydro.heave_stiffness_n_m;
         let z = num_complex_abs(
@@ -203,13 +196,7 @@ fn stiction_holds_the_buoy_in_a_small_wave() {
     // The excitation amplitude is well below F_br + reflected brake break-away.
     let c = setup.database.mode_at(Dof::Heave, 2.618).unwrap();
     assert!(c.excitation.norm() * 0.002 < 30.55);
-    let out = run::run_setup(
-        twin::ModelKind::Lumped,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let out = run_model(twin::ModelKind::Lumped, &setup).unwrap();
     assert!(out
         .samples
         .iter()

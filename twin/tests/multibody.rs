@@ -15,6 +15,11 @@ use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 use twin::waves::WaveField;
 
+/// Runs a prepared setup through a model with the one driver, no hooks.
+fn run_model(kind: twin::ModelKind, setup: &run::Setup) -> Result<run::RunOutput, run::RunError> {
+    run::run_setup(kind, setup, &mut twin::model::NoHooks, &mut NoObserver)
+}
+
 fn scenario(name: &str, set: &[&str]) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/scenarios")
@@ -25,22 +30,10 @@ fn scenario(name: &str, set: &[&str]) -> Scenario {
 
 fn both(scn: &Scenario) -> (twin::energy::Summary, twin::energy::Summary) {
     let setup = run::setup(scn).unwrap();
-    let l = run::run_setup(
-        twin::ModelKind::Lumped,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap()
-    .summary;
-    let m = run::run_setup(
-        twin::ModelKind::Multibody,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap()
-    .summary;
+    let l = run_model(twin::ModelKind::Lumped, &setup).unwrap().summary;
+    let m = run_model(twin::ModelKind::Multibody, &setup)
+        .unwrap()
+        .summary;
     (l, m)
 }
 
@@ -182,13 +175,7 @@ fn tilt_ramp_is_followed_and_its_effort_recorded() {
         ],
     );
     let setup = run::setup(&scn).unwrap();
-    let out = run::run_setup(
-        twin::ModelKind::Multibody,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let out = run_model(twin::ModelKind::Multibody, &setup).unwrap();
     let last = out.mechanism.last().unwrap();
     assert!(
         (last.tilt_rad - 15f64.to_radians()).abs() < 1e-3,
@@ -221,20 +208,8 @@ fn multibody_runs_are_deterministic() {
         ],
     );
     let setup = run::setup(&scn).unwrap();
-    let a = run::run_setup(
-        twin::ModelKind::Multibody,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap();
-    let b = run::run_setup(
-        twin::ModelKind::Multibody,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap();
+    let a = run_model(twin::ModelKind::Multibody, &setup).unwrap();
+    let b = run_model(twin::ModelKind::Multibody, &setup).unwrap();
     assert_eq!(a.samples, b.samples);
     assert_eq!(a.mechanism, b.mechanism);
 }
@@ -313,13 +288,7 @@ fn urdf_passes_an_independent_parser() {
 fn gear_ratio_must_match_the_urdf() {
     let scn = scenario("thesis/ch3-case2.toml", &["pto.gear_ratio=5"]);
     let setup = run::setup(&scn).unwrap();
-    let err = run::run_setup(
-        twin::ModelKind::Multibody,
-        &setup,
-        &mut twin::model::NoHooks,
-        &mut NoObserver,
-    )
-    .unwrap_err();
+    let err = run_model(twin::ModelKind::Multibody, &setup).unwrap_err();
     assert!(err.is_bad_input(), "{err}");
     let msg = err.to_string();
     assert!(
