@@ -6,6 +6,8 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -65,15 +67,6 @@ impl Installed {
     }
 }
 
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
 /// summary.json of a run folder: complete, with the headline figures, on the built-in
 /// database `database` (as the scenario names it).
 fn check_summary(dir: &Path, model: &str, database: &str) {
@@ -109,7 +102,7 @@ fn copied_binary_runs_both_models_outside_the_source_tree() {
             &["run", scn, "--model", model, "--no-record", "--out", &out],
             &[],
         );
-        assert!(o.status.success(), "{model}: {}", text(&o));
+        assert!(o.status.success(), "{model}: {}", common::text(&o));
         let dir = inst.work.join(&out);
         check_summary(&dir, model, "builtin:hydro/buoy_r0.6_h1.2");
         assert!(!dir.join("run.mcap").exists());
@@ -130,7 +123,7 @@ fn copied_binary_runs_both_models_outside_the_source_tree() {
         ],
         &[],
     );
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     check_summary(
         &inst.work.join("out-builtin"),
         "lumped",
@@ -143,12 +136,12 @@ fn copied_binary_records_builtin_names_and_their_hashes() {
     let inst = install();
     let scn = inst.scenario.to_str().unwrap();
     let o = inst.run(&["run", scn, "--out", "rec"], &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     let dir = inst.work.join("rec");
     check_summary(&dir, "lumped", "builtin:hydro/buoy_r0.6_h1.2");
     let mcap = dir.join("run.mcap");
     let o = inst.run(&["inspect", mcap.to_str().unwrap()], &[]);
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     let rec = wec::record::read_run(&mcap).unwrap();
     let meta = |record: &str, key: &str| rec.metadata[record][key].clone();
     assert_eq!(meta("wec", "mechanism"), "builtin:urdf/wec.urdf");
@@ -202,7 +195,7 @@ fn copied_binary_renders_two_frames() {
         eprintln!("SKIPPED: no graphics adapter (install Mesa's EGL: libegl1 libgl1-mesa-dri)");
         return;
     }
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     assert!(inst.work.join("two.mp4").is_file());
     let pngs = std::fs::read_dir(inst.work.join("frames"))
         .unwrap()

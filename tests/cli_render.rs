@@ -4,8 +4,10 @@
 //! frames that differ where the mechanism moves, the flywheel's angle in the image
 //! against the simulated angle, and the bad-input errors (exit 2).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 use wec::playback::sample_at;
 use wec::render::video::read_png;
@@ -29,15 +31,6 @@ const SHORT: [&str; 4] = [
     "simulation.window_s=2",
 ];
 
-fn text(o: &Output) -> String {
-    format!(
-        "status {:?}\nstdout:\n{}\nstderr:\n{}",
-        o.status.code(),
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
 fn have(tool: &str) -> bool {
     Command::new(tool).arg("-version").output().is_ok()
 }
@@ -53,7 +46,7 @@ fn run_dir(root: &Path) -> PathBuf {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     dir
 }
 
@@ -76,7 +69,7 @@ fn mp4_is_h264_with_the_asked_size_frames_and_duration() {
         .arg(&frames)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     assert!(out.is_file());
     assert!(!tmp.path().join("a.mp4.partial").exists());
     let n_png = std::fs::read_dir(&frames).unwrap().count();
@@ -117,7 +110,7 @@ fn mp4_is_h264_with_the_asked_size_frames_and_duration() {
         .arg(&out)
         .output()
         .unwrap();
-    assert!(probe.status.success(), "{}", text(&probe));
+    assert!(probe.status.success(), "{}", common::text(&probe));
     let j: serde_json::Value = serde_json::from_slice(&probe.stdout).unwrap();
     let s = &j["streams"][0];
     assert_eq!(s["codec_name"], "h264", "{j}");
@@ -136,7 +129,7 @@ fn mp4_is_h264_with_the_asked_size_frames_and_duration() {
             .args(["-f", "rawvideo", "-pix_fmt", "rgba", "-"])
             .output()
             .unwrap();
-        assert!(dec.status.success(), "{}", text(&dec));
+        assert!(dec.status.success(), "{}", common::text(&dec));
         let frame = 320 * 180 * 4;
         assert_eq!(dec.stdout.len(), 60 * frame);
         let decoded = &dec.stdout[30 * frame..31 * frame];
@@ -175,7 +168,7 @@ fn flywheel_angle_in_the_image_follows_the_simulated_angle() {
         .arg(&frames)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     let samples = read_run_samples(&dir).unwrap();
     let mut checked = 0;
     let mut moved = 0.0f64;
@@ -244,7 +237,7 @@ fn two_run_folders_side_by_side() {
         .arg(&b)
         .output()
         .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     let out = tmp.path().join("sbs.mp4");
     let o = wec()
         .arg("render")
@@ -260,7 +253,7 @@ fn two_run_folders_side_by_side() {
         .unwrap();
     // The second run was made with --set: its scenario file alone does not describe it,
     // unless the override leaves the wave alone (it does: only the load changes).
-    assert!(o.status.success(), "{}", text(&o));
+    assert!(o.status.success(), "{}", common::text(&o));
     assert!(out.is_file());
 }
 
@@ -270,7 +263,7 @@ fn bad(args: &[&str], env: Option<(&str, &str)>) -> String {
         c.env(k, v);
     }
     let o = c.args(args).output().unwrap();
-    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(o.status.code(), Some(2), "{}", common::text(&o));
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
