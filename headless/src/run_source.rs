@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::run::{self, Sample, SAMPLE_COLUMNS};
 use twin::scenario::Scenario;
+use twin::signals::SIGNAL_COUNT;
 use twin::ModelKind;
 
 use crate::error::{CliError, CliResult};
@@ -83,7 +84,7 @@ fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
             missing.join(", ")
         )));
     }
-    let mut index = [0usize; 28];
+    let mut index = [0usize; SIGNAL_COUNT];
     for (k, col) in SAMPLE_COLUMNS.iter().enumerate() {
         index[k] = header.iter().position(|h| h == col).unwrap_or(0);
     }
@@ -93,7 +94,7 @@ fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
             continue;
         }
         let fields: Vec<&str> = line.split(',').collect();
-        let mut v = [0.0f64; 28];
+        let mut v = [0.0f64; SIGNAL_COUNT];
         for (k, &i) in index.iter().enumerate() {
             v[k] = fields
                 .get(i)

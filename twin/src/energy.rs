@@ -22,11 +22,20 @@ pub struct EnergyAudit {
     pub drag_j: f64,
     /// Energy lost in the damping of gear meshes and clutches (multibody model).
     pub coupling_j: f64,
+    /// Energy lost to tooth friction in the rack–pinion and gear meshes (efficiency).
+    pub mesh_friction_j: f64,
+    /// Energy lost to the drag of the one-way clutches while they over-run.
+    pub clutch_drag_j: f64,
+    /// Energy lost in the output shaft's bearings.
+    pub bearing_drag_j: f64,
+    /// Energy lost to friction of the shaft's linear bearings under side load.
+    pub guide_friction_j: f64,
     /// Change of stored energy: kinetic (buoy with added mass, flywheel) + hydrostatic.
     pub stored_change_j: f64,
     /// Work by control actuators (0 for the passive rig).
     pub control_work_j: f64,
-    /// excitation + control − (brake + friction + radiated + drag + stored change).
+    /// excitation + control − (brake + friction + radiated + drag + coupling + mesh
+    /// friction + clutch drag + bearing drag + guide friction + stored change).
     pub residual_j: f64,
     /// |residual| / (|excitation work| + |control work| + initial stored energy).
     pub residual_fraction: f64,
@@ -41,6 +50,7 @@ impl EnergyAudit {
                 + self.radiated_j
                 + self.drag_j
                 + self.coupling_j
+                + self.mechanism_losses_j()
                 + self.stored_change_j);
         let scale =
             self.excitation_work_j.abs() + self.control_work_j.abs() + initial_stored_j.abs();
@@ -50,6 +60,14 @@ impl EnergyAudit {
             0.0
         };
         self
+    }
+}
+
+impl EnergyAudit {
+    /// The mechanism's losses besides (3.16)–(3.17): mesh friction, clutch drag, bearing
+    /// drag and guide friction.
+    pub fn mechanism_losses_j(&self) -> f64 {
+        self.mesh_friction_j + self.clutch_drag_j + self.bearing_drag_j + self.guide_friction_j
     }
 }
 
@@ -116,6 +134,10 @@ pub struct Summary {
     pub stiction_events: u64,
     /// The energy audit of the whole run.
     pub energy_audit: EnergyAudit,
+    /// Where the energy went in the steady-state window: the same terms over the window
+    /// (excitation work in, each loss and the generated energy out, the change of stored
+    /// energy), so the loss breakdown of a test reads directly.
+    pub window_energy: EnergyAudit,
     /// Figures only the multibody model has.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multibody: Option<MultibodyFigures>,
@@ -164,6 +186,14 @@ pub struct Ledger {
     pub drag_j: f64,
     /// Damping of gear meshes and clutches (multibody).
     pub coupling_j: f64,
+    /// Tooth friction of the meshes.
+    pub mesh_j: f64,
+    /// Drag of the over-running clutches.
+    pub clutch_drag_j: f64,
+    /// Output shaft bearings.
+    pub bearing_j: f64,
+    /// Friction of the shaft's linear bearings under side load.
+    pub guide_j: f64,
     /// Work of actuators on the mechanism (tilt servo, control inputs).
     pub control_j: f64,
     /// Stored energy: kinetic, hydrostatic, weights, springs of the couplings.
@@ -182,6 +212,10 @@ impl Ledger {
             radiated_j: self.radiated_j - initial.radiated_j,
             drag_j: self.drag_j - initial.drag_j,
             coupling_j: self.coupling_j - initial.coupling_j,
+            mesh_friction_j: self.mesh_j - initial.mesh_j,
+            clutch_drag_j: self.clutch_drag_j - initial.clutch_drag_j,
+            bearing_drag_j: self.bearing_j - initial.bearing_j,
+            guide_friction_j: self.guide_j - initial.guide_j,
             stored_change_j: self.stored_j - initial.stored_j,
             control_work_j: self.control_j - initial.control_j,
             residual_j: 0.0,
@@ -312,6 +346,7 @@ impl Summary {
             clutch_engagements: stats.engagements,
             stiction_events: stats.sticks,
             energy_audit: EnergyAudit::default(),
+            window_energy: end.audit(start),
             multibody: mechanism,
             complete: true,
         }

@@ -95,6 +95,64 @@ impl BrakeLaw {
     }
 }
 
+/// The mechanism's losses besides the brake and shaft friction laws: meshes, clutches
+/// while over-running, output-shaft bearings, and the shaft's linear bearings loaded
+/// from the side. [`Self::NONE`] is the study's lossless mechanism.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MechanismLosses {
+    /// η_r, power out / power in of a rack–pinion mesh that transmits.
+    pub rack_mesh_efficiency: f64,
+    /// η_g, the same for a drive gear–driven gear mesh.
+    pub gear_mesh_efficiency: f64,
+    /// T_sd, drag torque of a one-way clutch while its outer race over-runs the inner.
+    pub clutch_drag_torque_n_m: f64,
+    /// T_b0, constant drag of the output shaft's bearings while it turns.
+    pub bearing_drag_torque_n_m: f64,
+    /// c_b, viscous drag of the output shaft's bearings and seals.
+    pub bearing_viscous_n_m_s_rad: f64,
+    /// μ_g, Coulomb coefficient of the shaft's linear bearings on the side load.
+    pub guide_friction_coefficient: f64,
+    /// tan α of the rack teeth: the separating force per unit mesh force.
+    pub separating_ratio: f64,
+}
+
+impl MechanismLosses {
+    /// No losses (the study's mechanism).
+    pub const NONE: MechanismLosses = MechanismLosses {
+        rack_mesh_efficiency: 1.0,
+        gear_mesh_efficiency: 1.0,
+        clutch_drag_torque_n_m: 0.0,
+        bearing_drag_torque_n_m: 0.0,
+        bearing_viscous_n_m_s_rad: 0.0,
+        guide_friction_coefficient: 0.0,
+        separating_ratio: 0.0,
+    };
+
+    /// η = η_r·η_g: the efficiency of the path rack → engaged clutch → output shaft.
+    pub fn transmission_efficiency(&self) -> f64 {
+        self.rack_mesh_efficiency * self.gear_mesh_efficiency
+    }
+
+    /// Bearing drag torque resisting the output speed `omega_rad_s` ≥ 0 (zero at rest).
+    pub fn bearing_torque_n_m(&self, omega_rad_s: f64) -> f64 {
+        if omega_rad_s <= 0.0 {
+            0.0
+        } else {
+            self.bearing_drag_torque_n_m + self.bearing_viscous_n_m_s_rad * omega_rad_s
+        }
+    }
+
+    /// Magnitude of the linear bearings' friction for a side load `normal_n` (either sign).
+    pub fn guide_friction_n(&self, normal_n: f64) -> f64 {
+        self.guide_friction_coefficient * normal_n.abs()
+    }
+
+    /// Whether any loss is on (a lossless mechanism skips their bookkeeping).
+    pub fn any(&self) -> bool {
+        *self != Self::NONE
+    }
+}
+
 /// The bidirectional rotary motion converter with its flywheel and brake.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Brmc {
@@ -108,6 +166,8 @@ pub struct Brmc {
     pub brake: BrakeLaw,
     /// Shaft friction.
     pub friction: ShaftFriction,
+    /// Losses of the meshes, clutches and bearings.
+    pub losses: MechanismLosses,
 }
 
 impl Brmc {
@@ -125,6 +185,17 @@ impl Brmc {
     /// I_fl·(k_g/r_p)².
     pub fn reflected_inertia_kg(&self) -> f64 {
         self.flywheel_inertia_kg_m2 * self.ratio_rad_per_m().powi(2)
+    }
+
+    /// The force the rack must push with, per unit torque demanded at the output shaft,
+    /// through the engaged path: (k_g/r_p)/η.
+    pub fn engaged_force_per_torque_per_m(&self) -> f64 {
+        let eta = self.losses.transmission_efficiency();
+        if eta == 1.0 {
+            self.ratio_rad_per_m()
+        } else {
+            self.ratio_rad_per_m() / eta
+        }
     }
 
     /// The force a resting shaft must exceed to move: the break-away friction, plus the
@@ -202,6 +273,7 @@ mod tests {
             flywheel_inertia_kg_m2: 0.0175,
             brake: BrakeLaw::NONE,
             friction: ShaftFriction::NONE,
+            losses: MechanismLosses::NONE,
         };
         // 0.0175 · 80² = 112 kg: more than the 78 kg buoy.
         assert!((m.reflected_inertia_kg() - 112.0).abs() < 1e-9);

@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, RadiationChoice};
+use crate::hydro::force::{BuoyHydro, DragLaw, HydroConfig, HydrostaticChoice, RadiationChoice};
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
-use crate::pto::{BrakeLaw, Brmc, PtoModel, ShaftFriction};
+use crate::pto::{BrakeLaw, Brmc, MechanismLosses, PtoModel, ShaftFriction};
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::waves::{self, WaveError, WaveField};
 
@@ -182,7 +182,25 @@ pub fn pto_model(scn: &Scenario) -> PtoModel {
             velocity_coefficient_s_m: p.friction.velocity_coefficient_s_m,
             viscous_coefficient_n_s_m: p.friction.viscous_coefficient_n_s_m,
         },
+        losses: mechanism_losses(&p.losses),
     })
+}
+
+/// The losses of a `[pto.losses]` table.
+pub fn mechanism_losses(l: &scenario::Losses) -> MechanismLosses {
+    MechanismLosses {
+        rack_mesh_efficiency: l.rack_mesh_efficiency,
+        gear_mesh_efficiency: l.gear_mesh_efficiency,
+        clutch_drag_torque_n_m: l.clutch_drag_torque_n_m,
+        bearing_drag_torque_n_m: l.bearing_drag_torque_n_m,
+        bearing_viscous_n_m_s_rad: l.bearing_viscous_n_m_s_rad,
+        guide_friction_coefficient: l.guide_friction_coefficient,
+        separating_ratio: if l.guide_friction_coefficient > 0.0 {
+            l.pressure_angle_deg.to_radians().tan()
+        } else {
+            0.0
+        },
+    }
 }
 
 /// Everything a model needs, built from a scenario.
@@ -235,6 +253,10 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
             scenario::Hydrostatics::SphereCap => HydrostaticChoice::SphereCap,
         },
         drag_coefficient: scn.buoy.drag_coefficient,
+        drag_law: DragLaw {
+            relative_velocity: scn.hydro.drag_velocity == scenario::DragVelocity::Relative,
+            instantaneous_area: scn.hydro.drag_area == scenario::DragArea::Instantaneous,
+        },
     };
     let hydro = BuoyHydro::new(&database, &wave, config)?;
     let radiation = match &hydro.radiation {

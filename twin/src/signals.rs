@@ -142,6 +142,8 @@ signal_table! {
     drive_gear_up_angle_rad: f64, "rad", Continuous, "up-stroke drive gear angle (joint drive_gear_up_joint)";
     drive_gear_down_angle_rad: f64, "rad", Continuous, "down-stroke drive gear angle (joint drive_gear_down_joint)";
     output_angle_rad: f64, "rad", Continuous, "output shaft angle (joint output_joint)";
+    side_load_n: f64, "N", Continuous, "force across the shaft that its linear bearings carry (in the tilt plane, + along the frame's x)";
+    guide_friction_force_n: f64, "N", Continuous, "friction of the shaft's linear bearings from the side load";
 }
 
 impl Sample {

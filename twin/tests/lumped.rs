@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use twin::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, Radiation, RadiationChoice};
 use twin::hydro::{hydrostatics, Dof};
 use twin::lumped::{Integrator, LumpedEquations, PtoModel};
-use twin::pto::{BrakeLaw, Brmc, ShaftFriction};
+use twin::pto::{BrakeLaw, Brmc, MechanismLosses, ShaftFriction};
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 use twin::waves::WaveField;
@@ -127,6 +127,7 @@ fn lossless_model(wave: &WaveField) -> (LumpedEquations, f64) {
         flywheel_inertia_kg_m2: 0.0175,
         brake: BrakeLaw::NONE,
         friction: ShaftFriction::NONE,
+        losses: MechanismLosses::NONE,
     };
     (
         LumpedEquations::new(hydro, PtoModel::Brmc(brmc), scn.buoy.mass_kg, 0.0),

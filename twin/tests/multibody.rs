@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use twin::hydro::force::{BuoyHydro, HydroConfig, RadiationChoice};
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::multibody::{CouplingParams, MultibodyModel, TiltProfile};
-use twin::pto::{BrakeLaw, Brmc, ShaftFriction};
+use twin::pto::{BrakeLaw, Brmc, MechanismLosses, ShaftFriction};
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 use twin::waves::WaveField;
@@ -113,6 +113,7 @@ fn lossless_mechanism_conserves_energy_over_60_s() {
         flywheel_inertia_kg_m2: 0.0175,
         brake: BrakeLaw::NONE,
         friction: ShaftFriction::NONE,
+        losses: MechanismLosses::NONE,
     };
     let mut mech = Mechanism::load(&default_urdf()).unwrap();
     mech.adapt(78.0, 0.0175, 0.6, scn.draft_m().unwrap());

@@ -129,10 +129,33 @@ fn print_summary(out: &RunOutput, dir: &Path) {
         s.clutch_engaged_fraction * 100.0
     );
     let a = &s.energy_audit;
+    let mut terms = format!(
+        "brake {:.2} + friction {:.2} + radiated {:.2} + drag {:.2}",
+        a.brake_j, a.friction_j, a.radiated_j, a.drag_j
+    );
+    for (name, j) in [
+        ("guide", a.guide_friction_j),
+        ("mesh", a.mesh_friction_j),
+        ("clutch drag", a.clutch_drag_j),
+        ("bearings", a.bearing_drag_j),
+        ("coupling damping", a.coupling_j),
+    ] {
+        if j != 0.0 {
+            terms.push_str(&format!(" + {name} {j:.2}"));
+        }
+    }
+    let input = if a.control_work_j != 0.0 {
+        format!(
+            "excitation {:.2} J + control {:.2} J",
+            a.excitation_work_j, a.control_work_j
+        )
+    } else {
+        format!("excitation {:.2} J", a.excitation_work_j)
+    };
     let _ = writeln!(
         w,
-        "  energy audit: excitation {:.2} J = brake {:.2} + friction {:.2} + radiated {:.2} + drag {:.2} + stored {:.2}; residual {:.2e} J ({:.2e})",
-        a.excitation_work_j, a.brake_j, a.friction_j, a.radiated_j, a.drag_j, a.stored_change_j, a.residual_j, a.residual_fraction
+        "  energy audit: {input} = {terms} + stored {:.2}; residual {:.2e} J ({:.2e})",
+        a.stored_change_j, a.residual_j, a.residual_fraction
     );
     let _ = writeln!(
         w,

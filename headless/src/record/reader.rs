@@ -13,6 +13,7 @@ use mcap::read::{ChunkReader, LinearReader};
 use mcap::records::Record;
 use mcap::McapError;
 use twin::run::{Sample, SAMPLE_COLUMNS};
+use twin::signals::SIGNAL_COUNT;
 
 use super::{SIGNALS_TOPIC, SUMMARY_TOPIC};
 
@@ -360,8 +361,8 @@ pub fn read_run(path: &Path) -> Result<Recording, ReadError> {
 /// non-finite value) gives NaN.
 pub fn parse_signals(data: &[u8]) -> Result<Sample, String> {
     let text = std::str::from_utf8(data).map_err(|e| format!("not UTF-8: {e}"))?;
-    let mut values = [f64::NAN; 28];
-    let mut seen = [false; 28];
+    let mut values = [f64::NAN; SIGNAL_COUNT];
+    let mut seen = [false; SIGNAL_COUNT];
     let mut p = Parser { s: text, i: 0 };
     p.expect('{')?;
     if !p.eat('}') {

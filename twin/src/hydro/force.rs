@@ -60,6 +60,18 @@ pub struct HydroConfig {
     pub hydrostatics: HydrostaticChoice,
     /// Morison drag coefficient C_d.
     pub drag_coefficient: f64,
+    /// Which velocity and areas the drag law takes.
+    pub drag_law: DragLaw,
+}
+
+/// The form of the Morison drag law.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct DragLaw {
+    /// Velocity relative to the water particles (at x = 0, half the instantaneous draft
+    /// below the still-water level) instead of the study's absolute velocity.
+    pub relative_velocity: bool,
+    /// Reference areas at the instantaneous draft instead of the rest draft.
+    pub instantaneous_area: bool,
 }
 
 /// The radiation memory of one mode as the force element uses it: the fitted state space
@@ -365,13 +377,36 @@ impl BuoyHydro {
         }
     }
 
-    /// Morison drag (surge, heave) on the body moving at `velocity_m_s` in still water:
-    /// −½ ρ C_d A v|v| per mode (the study's form, 3.10–3.11).
-    pub fn drag_n(&self, velocity_m_s: [f64; 2]) -> [f64; 2] {
+    /// Drag reference areas (surge, heave) at heave displacement `heave_m`: the
+    /// submerged circular segment and the waterplane disk at the draft d₀ − z (the rest
+    /// areas [`Self::drag_area_m2`] unless the law takes the instantaneous draft).
+    pub fn drag_areas_m2(&self, heave_m: f64) -> [f64; 2] {
+        if !self.config.drag_law.instantaneous_area {
+            return self.drag_area_m2;
+        }
+        let a = self.config.radius_m;
+        let d = (self.draft_m - heave_m).clamp(0.0, a);
+        let r_wl = hydrostatics::waterplane_radius_m(a, d);
+        [segment_area_m2(a, d), std::f64::consts::PI * r_wl * r_wl]
+    }
+
+    /// Morison drag (surge, heave) at time `t_s` on the body at heave `heave_m` moving at
+    /// `velocity_m_s`: −½ ρ C_d A(d) w|w| per mode, w the body's velocity (the study's
+    /// form, 3.10–3.11) or its velocity relative to the water particles, per
+    /// [`DragLaw`].
+    pub fn drag_n(&self, t_s: f64, heave_m: f64, velocity_m_s: [f64; 2]) -> [f64; 2] {
         let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
+        let area = self.drag_areas_m2(heave_m);
+        let w = if self.config.drag_law.relative_velocity {
+            let d = (self.draft_m - heave_m).clamp(0.0, self.config.radius_m);
+            let (u, wz) = self.wave.particle_velocity_m_s(0.0, -0.5 * d, t_s);
+            [velocity_m_s[SURGE] - u, velocity_m_s[HEAVE] - wz]
+        } else {
+            velocity_m_s
+        };
         [
-            -k * self.drag_area_m2[SURGE] * velocity_m_s[SURGE] * velocity_m_s[SURGE].abs(),
-            -k * self.drag_area_m2[HEAVE] * velocity_m_s[HEAVE] * velocity_m_s[HEAVE].abs(),
+            -k * area[SURGE] * w[SURGE] * w[SURGE].abs(),
+            -k * area[HEAVE] * w[HEAVE] * w[HEAVE].abs(),
         ]
     }
 

@@ -229,8 +229,8 @@ impl LumpedEquations {
         let vel = [v * self.sin_b, v * self.cos_b];
         let exc = self.hydro.excitation_n(t_s);
         let rad = self.hydro.radiation_n(&y[idx::RADIATION..], vel);
-        let drag = self.hydro.drag_n(vel);
         let z = y[idx::POSITION] * self.cos_b;
+        let drag = self.hydro.drag_n(t_s, z, vel);
         f.excitation_dof_n = exc;
         f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
         f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
@@ -506,6 +506,7 @@ impl Model for Lumped {
             control_j: y[idx::W_CONTROL] + self.inertia_work_j,
             stored_j: self.equations.stored_energy_j(&self.state),
             flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],
+            ..Ledger::default()
         }
     }
 

@@ -369,7 +369,9 @@ impl MultibodyModel {
     /// The buoy's velocity and the wave, radiation and drag forces on it at time `t_s`
     /// (surge, heave).
     fn buoy_forces(&self, t_s: f64) -> BuoyForces {
-        let vel = n3(self.world.bodies[self.buoy].linvel());
+        let body = &self.world.bodies[self.buoy];
+        let vel = n3(body.linvel());
+        let heave = body.translation().z - self.sphere_rest_z_m;
         let vel2 = [vel.x, vel.z];
         BuoyForces {
             velocity: vel,
@@ -378,7 +380,7 @@ impl MultibodyModel {
                 Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
                 None => self.hydro.radiation_n(&[], vel2),
             },
-            drag_n: self.hydro.drag_n(vel2),
+            drag_n: self.hydro.drag_n(t_s, heave, vel2),
         }
     }
 

@@ -11,6 +11,34 @@ pub struct HydroOptions {
     pub radiation: Radiation,
     /// Hydrostatic model (default sphere-cap).
     pub hydrostatics: Hydrostatics,
+    /// Velocity of the Morison drag law (default absolute, the study's (3.10)–(3.11)).
+    pub drag_velocity: DragVelocity,
+    /// Reference areas of the drag law (default rest).
+    pub drag_area: DragArea,
+}
+
+/// The velocity the Morison drag acts on (`hydro.drag_velocity`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DragVelocity {
+    /// The buoy's own velocity in still water, as the study's (3.10)–(3.11) (`"absolute"`).
+    #[default]
+    Absolute,
+    /// The buoy's velocity relative to the undisturbed water particles at the centre of
+    /// the submerged cap (Morison's original form; `"relative"`).
+    Relative,
+}
+
+/// The reference areas of the drag law (`hydro.drag_area`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DragArea {
+    /// Frozen at the rest draft: heave the waterplane disk, surge the submerged circular
+    /// segment (`"rest"`).
+    #[default]
+    Rest,
+    /// The same areas at the instantaneous draft (`"instantaneous"`).
+    Instantaneous,
 }
 
 /// Radiation model (`hydro.radiation`).
@@ -40,5 +68,7 @@ pub(super) fn build_hydro(raw: RawHydro) -> HydroOptions {
     HydroOptions {
         radiation: raw.radiation.unwrap_or_default(),
         hydrostatics: raw.hydrostatics.unwrap_or_default(),
+        drag_velocity: raw.drag_velocity.unwrap_or_default(),
+        drag_area: raw.drag_area.unwrap_or_default(),
     }
 }

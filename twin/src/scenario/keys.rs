@@ -7,8 +7,8 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 
 use super::raw::{
-    RawBrake, RawBuoy, RawFrame, RawFriction, RawHydro, RawPto, RawScenario, RawSimulation,
-    RawWater, RawWave,
+    RawBrake, RawBuoy, RawFrame, RawFriction, RawHydro, RawLosses, RawPto, RawScenario,
+    RawSimulation, RawWater, RawWave,
 };
 
 /// The keys a table allows, as serde sees them (so the list cannot drift from the structs).
@@ -23,6 +23,7 @@ fn allowed_keys(table: &str) -> &'static [&'static str] {
         "pto" => fields_of::<RawPto>(),
         "pto.brake" => fields_of::<RawBrake>(),
         "pto.friction" => fields_of::<RawFriction>(),
+        "pto.losses" => fields_of::<RawLosses>(),
         "frame" => fields_of::<RawFrame>(),
         _ => &[],
     }

@@ -2,7 +2,7 @@
 //!
 //! A scenario is a TOML file (see `assets/scenarios/thesis/` for the shipped ones) with the
 //! tables `[simulation]`, `[water]`, `[wave]`, `[buoy]`, `[hydro]`, `[pto]` (with
-//! `[pto.brake]` and `[pto.friction]`) and `[frame]`. Key names carry their SI unit
+//! `[pto.brake]`, `[pto.friction]` and `[pto.losses]`) and `[frame]`. Key names carry their SI unit
 //! (`height_m`, `mass_kg`, …) and are a public interface. Every key has the source study's
 //! value as its default except `simulation.duration_s`, `simulation.dt_s`,
 //! `simulation.window_s`, `wave.kind` and `buoy.mass_kg`, which are required.
@@ -43,8 +43,8 @@ use serde::Serialize;
 pub use buoy::Buoy;
 pub use error::ScenarioError;
 pub use frame::Frame;
-pub use hydro::{HydroOptions, Hydrostatics, Radiation};
-pub use pto::{Brake, Friction, Pto};
+pub use hydro::{DragArea, DragVelocity, HydroOptions, Hydrostatics, Radiation};
+pub use pto::{Brake, Friction, Losses, Pto};
 pub use simulation::Simulation;
 pub use water::{Depth, Water};
 pub use wave::{SpectrumSpec, Wave};

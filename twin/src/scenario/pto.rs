@@ -3,7 +3,7 @@
 use serde::Serialize;
 
 use super::ctx::{non_negative, positive, Ctx};
-use super::raw::RawPto;
+use super::raw::{RawLosses, RawPto};
 use super::Result;
 
 /// The mechanical power take-off (`[pto]`).
@@ -28,6 +28,8 @@ pub struct Pto {
     pub brake: Brake,
     /// Shaft friction law (3.17).
     pub friction: Friction,
+    /// The mechanism's losses besides (3.16)–(3.17) (`[pto.losses]`; none by default).
+    pub losses: Losses,
 }
 
 impl Default for Pto {
@@ -42,8 +44,135 @@ impl Default for Pto {
             linear_damping_n_s_m: None,
             brake: Brake::default(),
             friction: Friction::default(),
+            losses: Losses::default(),
         }
     }
+}
+
+/// Losses of the mechanism that the study's lumped laws (3.16)–(3.17) leave out
+/// (`[pto.losses]`). Every one defaults to "no loss", so a scenario without the table
+/// runs the study's model. Plausible ranges are in ARCHITECTURE.md ("Losses").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Losses {
+    /// Efficiency of a rack–pinion mesh while it transmits power, in (0, 1] (default 1).
+    pub rack_mesh_efficiency: f64,
+    /// Efficiency of a drive gear–driven gear mesh, in (0, 1] (default 1).
+    pub gear_mesh_efficiency: f64,
+    /// Drag torque of a one-way clutch while it over-runs, N·m (≥ 0, default 0).
+    pub clutch_drag_torque_n_m: f64,
+    /// Constant drag torque of the output shaft's bearings while it turns, N·m (≥ 0).
+    pub bearing_drag_torque_n_m: f64,
+    /// Viscous drag of the output shaft's bearings and seals, N·m·s/rad (≥ 0).
+    pub bearing_viscous_n_m_s_rad: f64,
+    /// Coulomb coefficient of the shaft's linear bearings on the side load, in [0, 1]
+    /// (default 0).
+    pub guide_friction_coefficient: f64,
+    /// Pressure angle of the rack's teeth, degrees in [0, 45) (default 20): the rack's
+    /// separating force is tan(α) times its mesh force.
+    pub pressure_angle_deg: f64,
+}
+
+impl Default for Losses {
+    fn default() -> Self {
+        Self {
+            rack_mesh_efficiency: 1.0,
+            gear_mesh_efficiency: 1.0,
+            clutch_drag_torque_n_m: 0.0,
+            bearing_drag_torque_n_m: 0.0,
+            bearing_viscous_n_m_s_rad: 0.0,
+            guide_friction_coefficient: 0.0,
+            pressure_angle_deg: 20.0,
+        }
+    }
+}
+
+/// A value in [lo, hi] (`hi_open`: [lo, hi)), or an error naming the key and the range.
+fn in_range(
+    ctx: &Ctx,
+    key: &str,
+    v: f64,
+    [lo, hi]: [f64; 2],
+    lo_open: bool,
+    hi_open: bool,
+    what: &str,
+) -> Result<f64> {
+    let above = if lo_open { v > lo } else { v >= lo };
+    let below = if hi_open { v < hi } else { v <= hi };
+    if v.is_finite() && above && below {
+        return Ok(v);
+    }
+    let (l, r) = (
+        if lo_open { "(" } else { "[" },
+        if hi_open { ")" } else { "]" },
+    );
+    Err(ctx.err(key, format!("expected {what} in {l}{lo}, {hi}{r}; got {v}")))
+}
+
+fn build_losses(ctx: &Ctx, raw: RawLosses) -> Result<Losses> {
+    let d = Losses::default();
+    let efficiency = |key: &str, v: Option<f64>, dv: f64| {
+        in_range(
+            ctx,
+            key,
+            v.unwrap_or(dv),
+            [0.0, 1.0],
+            true,
+            false,
+            "an efficiency",
+        )
+    };
+    Ok(Losses {
+        rack_mesh_efficiency: efficiency(
+            "pto.losses.rack_mesh_efficiency",
+            raw.rack_mesh_efficiency,
+            d.rack_mesh_efficiency,
+        )?,
+        gear_mesh_efficiency: efficiency(
+            "pto.losses.gear_mesh_efficiency",
+            raw.gear_mesh_efficiency,
+            d.gear_mesh_efficiency,
+        )?,
+        clutch_drag_torque_n_m: non_negative(
+            ctx,
+            "pto.losses.clutch_drag_torque_n_m",
+            raw.clutch_drag_torque_n_m
+                .unwrap_or(d.clutch_drag_torque_n_m),
+            "the over-running drag torque of a clutch in N·m",
+        )?,
+        bearing_drag_torque_n_m: non_negative(
+            ctx,
+            "pto.losses.bearing_drag_torque_n_m",
+            raw.bearing_drag_torque_n_m
+                .unwrap_or(d.bearing_drag_torque_n_m),
+            "the output shaft's bearing drag torque in N·m",
+        )?,
+        bearing_viscous_n_m_s_rad: non_negative(
+            ctx,
+            "pto.losses.bearing_viscous_n_m_s_rad",
+            raw.bearing_viscous_n_m_s_rad
+                .unwrap_or(d.bearing_viscous_n_m_s_rad),
+            "the output shaft's viscous bearing drag in N·m·s/rad",
+        )?,
+        guide_friction_coefficient: in_range(
+            ctx,
+            "pto.losses.guide_friction_coefficient",
+            raw.guide_friction_coefficient
+                .unwrap_or(d.guide_friction_coefficient),
+            [0.0, 1.0],
+            false,
+            false,
+            "a friction coefficient",
+        )?,
+        pressure_angle_deg: in_range(
+            ctx,
+            "pto.losses.pressure_angle_deg",
+            raw.pressure_angle_deg.unwrap_or(d.pressure_angle_deg),
+            [0.0, 45.0],
+            false,
+            true,
+            "a pressure angle in degrees",
+        )?,
+    })
 }
 
 /// MR brake law (3.16) (`[pto.brake]`).
@@ -95,6 +224,7 @@ pub(super) fn build_pto(ctx: &Ctx, raw: RawPto) -> Result<Pto> {
     let d = Pto::default();
     let brake = raw.brake.unwrap_or_default();
     let friction = raw.friction.unwrap_or_default();
+    let losses = build_losses(ctx, raw.losses.unwrap_or_default())?;
     Ok(Pto {
         enabled: raw.enabled.unwrap_or(d.enabled),
         pinion_radius_m: positive(
@@ -199,5 +329,6 @@ pub(super) fn build_pto(ctx: &Ctx, raw: RawPto) -> Result<Pto> {
                 "the shaft viscous coefficient in N·s/m",
             )?,
         },
+        losses,
     })
 }

@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use super::hydro::{Hydrostatics, Radiation};
+use super::hydro::{DragArea, DragVelocity, Hydrostatics, Radiation};
 use super::water::Depth;
 
 #[derive(Debug, Default, Deserialize)]
@@ -100,6 +100,8 @@ pub(super) struct RawBuoy {
 pub(super) struct RawHydro {
     pub(super) radiation: Option<Radiation>,
     pub(super) hydrostatics: Option<Hydrostatics>,
+    pub(super) drag_velocity: Option<DragVelocity>,
+    pub(super) drag_area: Option<DragArea>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -114,6 +116,19 @@ pub(super) struct RawPto {
     pub(super) linear_damping_n_s_m: Option<f64>,
     pub(super) brake: Option<RawBrake>,
     pub(super) friction: Option<RawFriction>,
+    pub(super) losses: Option<RawLosses>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLosses {
+    pub(super) rack_mesh_efficiency: Option<f64>,
+    pub(super) gear_mesh_efficiency: Option<f64>,
+    pub(super) clutch_drag_torque_n_m: Option<f64>,
+    pub(super) bearing_drag_torque_n_m: Option<f64>,
+    pub(super) bearing_viscous_n_m_s_rad: Option<f64>,
+    pub(super) guide_friction_coefficient: Option<f64>,
+    pub(super) pressure_angle_deg: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
