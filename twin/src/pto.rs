@@ -198,13 +198,21 @@ impl Brmc {
         }
     }
 
+    /// How far below zero the torque through an engaged clutch (at the output shaft) may
+    /// go before it releases: its races stay together while the drag holds them, up to
+    /// T_sd at the clutch, T_sd/k_g at the output. Zero without drag (the study's
+    /// release at a change of sign).
+    pub fn clutch_hold_torque_n_m(&self) -> f64 {
+        self.losses.clutch_drag_torque_n_m / self.gear_ratio
+    }
+
     /// The force a resting shaft must exceed to move: the break-away friction, plus the
-    /// brake's break-away torque reflected to the rack when the flywheel rests too
-    /// (starting the shaft then starts the flywheel).
+    /// brake's break-away torque reflected to the rack through the engaged path when the
+    /// flywheel rests too (starting the shaft then starts the flywheel).
     pub fn holding_force_n(&self, flywheel_at_rest: bool) -> f64 {
         self.friction.breakaway_n()
             + if flywheel_at_rest {
-                self.ratio_rad_per_m() * self.brake.breakaway_n_m()
+                self.engaged_force_per_torque_per_m() * self.brake.breakaway_n_m()
             } else {
                 0.0
             }

@@ -14,7 +14,9 @@ pub(crate) enum Event {
 }
 
 impl LumpedEquations {
-    /// The net force on a resting shaft and the force it must exceed to move.
+    /// The net force on a resting shaft and the force it must exceed to move: the
+    /// holding force of the friction law and the brake, plus the linear bearings'
+    /// friction on the side load.
     pub(crate) fn static_balance(&self, t_s: f64, y: &[f64]) -> (f64, f64) {
         let mut f = Forces::default();
         let mut yy = y.to_vec();
@@ -22,7 +24,14 @@ impl LumpedEquations {
         self.external(t_s, &yy, &mut f);
         let net = Self::external_sum(&f);
         let threshold = match self.brmc() {
-            Some(b) => b.holding_force_n(y[idx::FLYWHEEL_SPEED] <= 0.0),
+            Some(b) => {
+                let hold = b.holding_force_n(y[idx::FLYWHEEL_SPEED] <= 0.0);
+                if b.losses.guide_friction_coefficient > 0.0 {
+                    hold + b.losses.guide_friction_n(f.side_load_n)
+                } else {
+                    hold
+                }
+            }
             None => 0.0,
         };
         (net, threshold)
@@ -94,7 +103,7 @@ impl LumpedEquations {
                     s.y[idx::FLYWHEEL_SPEED] = n;
                     let mut dy = vec![0.0; s.y.len()];
                     let f = self.derivative(s.t_s, &s.y, s.mode, &mut dy);
-                    if f.clutch_torque_n_m < 0.0 {
+                    if f.clutch_torque_n_m < -b.clutch_hold_torque_n_m() {
                         s.mode.clutch = Clutch::Free;
                     }
                 }
@@ -130,7 +139,10 @@ impl LumpedEquations {
         match mode.clutch {
             Clutch::Engaged(d) => {
                 let f = self.derivative(t_s, y, mode, scratch);
-                out.push((Event::Release, -f.clutch_torque_n_m));
+                out.push((
+                    Event::Release,
+                    -(f.clutch_torque_n_m + b.clutch_hold_torque_n_m()),
+                ));
                 out.push((Event::VelocityZero, -f64::from(d) * v));
             }
             Clutch::Free => {

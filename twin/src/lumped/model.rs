@@ -56,8 +56,16 @@ pub mod idx {
     pub const E_LOAD: usize = 9;
     /// ∫ F_control·l̇ dt: work of the extra force on the buoy (an actuator input).
     pub const W_CONTROL: usize = 10;
+    /// Tooth friction of the meshes on the engaged path: (1/η − 1)·θ̇·T_clutch.
+    pub const E_MESH: usize = 11;
+    /// Drag of the over-running clutches: T_sd × their slip speeds.
+    pub const E_CLUTCH_DRAG: usize = 12;
+    /// Output shaft bearings: T_b(θ̇)·θ̇.
+    pub const E_BEARING: usize = 13;
+    /// Linear bearings of the shaft under side load: μ_g·|N|·|l̇|.
+    pub const E_GUIDE: usize = 14;
     /// First radiation state.
-    pub const RADIATION: usize = 11;
+    pub const RADIATION: usize = 15;
 }
 
 /// Forces and torques at one instant, for outputs and events.
@@ -85,13 +93,34 @@ pub struct Forces {
     pub acceleration_m_s2: f64,
     /// The extra force on the buoy along the shaft (actuator input).
     pub control_n: f64,
+    /// Force across the shaft in the tilt plane (+ along the frame's x axis) that its
+    /// linear bearings carry: the hydrodynamic and hydrostatic forces' component, plus
+    /// the engaged rack mesh's separating force.
+    pub side_load_n: f64,
+    /// Friction of the linear bearings from the side load, μ_g·|N| against the motion.
+    pub guide_n: f64,
+    /// Net force of the over-running clutches' drag on the rack.
+    pub clutch_drag_n: f64,
 }
 
 impl Forces {
-    /// Total PTO force on the shaft (load + friction), F_pto of (3.14).
+    /// Total PTO force on the shaft (load + friction + the mechanism's losses), F_pto of
+    /// (3.14).
     pub fn pto_n(&self) -> f64 {
-        self.load_n + self.friction_n
+        self.load_n + self.friction_n + self.guide_n + self.clutch_drag_n
     }
+}
+
+/// The BRMC's rates at one instant (see [`LumpedEquations::brmc_derivative`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct BrmcRates {
+    accel_m_s2: f64,
+    w_dot_rad_s2: f64,
+    w_fly_rad_s: f64,
+    brake_power_w: f64,
+    load_power_w: f64,
+    /// Mesh friction, clutch drag, bearing drag, guide friction (W).
+    losses_w: [f64; 4],
 }
 
 /// The lumped model: the force element, the PTO, the frame tilt, the buoy mass.
@@ -235,8 +264,13 @@ impl LumpedEquations {
         f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
         f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
         f.drag_n = drag[SURGE] * self.sin_b + drag[HEAVE] * self.cos_b;
-        f.hydrostatic_n = self.hydro.buoyancy_net_n(z) * self.cos_b;
+        let buoyancy = self.hydro.buoyancy_net_n(z);
+        f.hydrostatic_n = buoyancy * self.cos_b;
         f.control_n = self.control_force_n;
+        // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
+        let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
+        let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
+        f.side_load_n = surge * self.cos_b - heave * self.sin_b;
     }
 
     pub(crate) fn external_sum(f: &Forces) -> f64 {
@@ -246,6 +280,127 @@ impl LumpedEquations {
         } else {
             passive
         }
+    }
+
+    /// The BRMC's part of the derivative in `mode`: the shaft's acceleration and the
+    /// flywheel's, with the forces on the shaft written into `f`. Engaged, buoy and
+    /// flywheel move as one body whose reflected inertia and load are divided by the
+    /// path's efficiency η = η_r·η_g; the over-running clutch drags both its races, the
+    /// output bearings resist the flywheel, and the linear bearings' friction μ_g·|N| on
+    /// the side load N (which includes the engaged rack mesh's separating force, so it
+    /// depends on l̈) is solved exactly with l̈, one linear equation per sign of N.
+    fn brmc_derivative(
+        &self,
+        b: &Brmc,
+        v: f64,
+        w_fly: f64,
+        mode: Mode,
+        f_ext: f64,
+        f: &mut Forces,
+    ) -> BrmcRates {
+        let r = b.ratio_rad_per_m();
+        let l = &b.losses;
+        let inertia = b.flywheel_inertia_kg_m2;
+        let mu = l.guide_friction_coefficient;
+        let sliding = !mode.stuck && v != 0.0;
+        if !mode.stuck {
+            f.friction_n = b.friction.sliding_force_n(v);
+        }
+        let mut out = BrmcRates::default();
+        match mode.clutch {
+            Clutch::Engaged(s) => {
+                let s = f64::from(s);
+                let w = (r * s * v).max(0.0);
+                let tu = b.brake.torque_n_m(w);
+                let tb = l.bearing_torque_n_m(w);
+                // Torque the output demands besides the flywheel's inertia: brake,
+                // bearings, and the other clutch's outer race dragged along.
+                let t0 = tu + tb + l.clutch_drag_torque_n_m / b.gear_ratio;
+                let rf = b.engaged_force_per_torque_per_m();
+                f.brake_torque_n_m = tu;
+                f.load_n = -s * rf * t0;
+                // The other clutch's inner race (its pinion, turning backwards).
+                f.clutch_drag_n = -s * l.clutch_drag_torque_n_m / b.pinion_radius_m;
+                let eta = l.transmission_efficiency();
+                let m = self.mass_eff_kg
+                    + if eta == 1.0 {
+                        b.reflected_inertia_kg()
+                    } else {
+                        b.reflected_inertia_kg() / eta
+                    };
+                let g = f_ext + f.friction_n + f.load_n + f.clutch_drag_n;
+                let accel = if mode.stuck {
+                    0.0
+                } else if sliding && mu > 0.0 {
+                    // N = c + d·l̈; the guide friction −sign(l̇)·μ·|N|.
+                    let t = l.separating_ratio;
+                    let c = f.side_load_n - s * t * rf * t0;
+                    let d = -t * rf * inertia * r;
+                    let sg = v.signum();
+                    let plus = (g - sg * mu * c) / (m + sg * mu * d);
+                    let a = if c + d * plus >= 0.0 {
+                        plus
+                    } else {
+                        (g + sg * mu * c) / (m - sg * mu * d)
+                    };
+                    let n = c + d * a;
+                    f.side_load_n = n;
+                    f.guide_n = -sg * mu * n.abs();
+                    a
+                } else {
+                    g / m
+                };
+                out.w_dot_rad_s2 = r * s * accel;
+                f.clutch_torque_n_m = inertia * out.w_dot_rad_s2 + t0;
+                if !(mu > 0.0 && sliding) {
+                    f.side_load_n -= s * l.separating_ratio * rf * f.clutch_torque_n_m;
+                }
+                out.accel_m_s2 = accel;
+                out.w_fly_rad_s = w;
+                out.brake_power_w = tu * w;
+                out.load_power_w = b.brake.load_torque_n_m(w) * w;
+                if l.any() {
+                    out.losses_w = [
+                        (1.0 / eta - 1.0) * w * f.clutch_torque_n_m,
+                        l.clutch_drag_torque_n_m * (w / b.gear_ratio + v.abs() / b.pinion_radius_m),
+                        tb * w,
+                        -f.guide_n * v,
+                    ];
+                }
+            }
+            Clutch::Free => {
+                let tu = b.brake.torque_n_m(w_fly);
+                f.brake_torque_n_m = tu;
+                let (tb, drag) = if w_fly > 0.0 {
+                    (
+                        l.bearing_torque_n_m(w_fly),
+                        2.0 * l.clutch_drag_torque_n_m / b.gear_ratio,
+                    )
+                } else {
+                    (0.0, 0.0)
+                };
+                out.w_dot_rad_s2 = if w_fly > 0.0 {
+                    -(tu + tb + drag) / inertia
+                } else {
+                    0.0
+                };
+                if sliding && mu > 0.0 {
+                    f.guide_n = -v.signum() * mu * f.side_load_n.abs();
+                }
+                out.accel_m_s2 = if mode.stuck {
+                    0.0
+                } else {
+                    (f_ext + f.friction_n + f.guide_n) / self.mass_eff_kg
+                };
+                out.w_fly_rad_s = w_fly;
+                out.brake_power_w = tu * w_fly;
+                out.load_power_w = b.brake.load_torque_n_m(w_fly) * w_fly;
+                if l.any() {
+                    out.losses_w = [0.0, drag * w_fly, tb * w_fly, -f.guide_n * v];
+                }
+            }
+        }
+        out
     }
 
     /// Evaluates forces and the state derivative in a given mode.
@@ -259,6 +414,7 @@ impl LumpedEquations {
         let mut load_only_power = 0.0;
         let mut accel: f64;
         let mut w_dot = 0.0;
+        let mut losses = [0.0; 4];
         match &self.pto {
             PtoModel::None => {
                 accel = f_ext / self.mass_eff_kg;
@@ -270,45 +426,13 @@ impl LumpedEquations {
                 load_only_power = load_power;
             }
             PtoModel::Brmc(b) => {
-                let r = b.ratio_rad_per_m();
-                if !mode.stuck {
-                    f.friction_n = b.friction.sliding_force_n(v);
-                }
-                match mode.clutch {
-                    Clutch::Engaged(s) => {
-                        let s = f64::from(s);
-                        w_fly = (r * s * v).max(0.0);
-                        let tu = b.brake.torque_n_m(w_fly);
-                        f.brake_torque_n_m = tu;
-                        f.load_n = -s * r * tu;
-                        let m = self.mass_eff_kg + b.reflected_inertia_kg();
-                        accel = if mode.stuck {
-                            0.0
-                        } else {
-                            (f_ext + f.friction_n + f.load_n) / m
-                        };
-                        w_dot = r * s * accel;
-                        f.clutch_torque_n_m = b.flywheel_inertia_kg_m2 * w_dot + tu;
-                        load_power = tu * w_fly;
-                        load_only_power = b.brake.load_torque_n_m(w_fly) * w_fly;
-                    }
-                    Clutch::Free => {
-                        let tu = b.brake.torque_n_m(w_fly);
-                        f.brake_torque_n_m = tu;
-                        w_dot = if w_fly > 0.0 {
-                            -tu / b.flywheel_inertia_kg_m2
-                        } else {
-                            0.0
-                        };
-                        accel = if mode.stuck {
-                            0.0
-                        } else {
-                            (f_ext + f.friction_n) / self.mass_eff_kg
-                        };
-                        load_power = tu * w_fly;
-                        load_only_power = b.brake.load_torque_n_m(w_fly) * w_fly;
-                    }
-                }
+                let p = self.brmc_derivative(b, v, w_fly, mode, f_ext, &mut f);
+                accel = p.accel_m_s2;
+                w_dot = p.w_dot_rad_s2;
+                w_fly = p.w_fly_rad_s;
+                load_power = p.brake_power_w;
+                load_only_power = p.load_power_w;
+                losses = p.losses_w;
             }
         }
         if mode.stuck {
@@ -326,6 +450,7 @@ impl LumpedEquations {
         dy[idx::E_DRAG] = -f.drag_n * v;
         dy[idx::E_LOAD] = load_only_power;
         dy[idx::W_CONTROL] = f.control_n * v;
+        dy[idx::E_MESH..=idx::E_GUIDE].copy_from_slice(&losses);
         let vel = [v * self.sin_b, v * self.cos_b];
         self.hydro
             .radiation_derivative(&y[idx::RADIATION..], vel, &mut dy[idx::RADIATION..]);
@@ -480,6 +605,8 @@ impl Model for Lumped {
             heave_m: heave,
             surge_m: surge,
             generated_energy_j: state.y[idx::E_BRAKE],
+            side_load_n: f.side_load_n,
+            guide_friction_force_n: f.guide_n,
             ..Sample::default()
         };
         s.set_joints(&JointValues::rigid(
@@ -503,10 +630,13 @@ impl Model for Lumped {
             radiated_j: y[idx::E_RADIATED],
             drag_j: y[idx::E_DRAG],
             coupling_j: 0.0,
+            mesh_j: y[idx::E_MESH],
+            clutch_drag_j: y[idx::E_CLUTCH_DRAG],
+            bearing_j: y[idx::E_BEARING],
+            guide_j: y[idx::E_GUIDE],
             control_j: y[idx::W_CONTROL] + self.inertia_work_j,
             stored_j: self.equations.stored_energy_j(&self.state),
             flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],
-            ..Ledger::default()
         }
     }
 
