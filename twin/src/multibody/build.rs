@@ -83,7 +83,8 @@ impl MultibodyModel {
         let r_d = mechanism.drive_gear_radius_m()?;
         let r_n = mechanism.driven_gear_radius_m()?;
         let beta0 = tilt.at(0.0);
-        let buoy_body_mass = adapt_inertias(&mut mechanism, &hydro, &brmc, mass_kg, beta0)?;
+        let buoy_base_mass = adapt_inertias(&mut mechanism, &brmc, mass_kg)?;
+        let buoy_body_mass = buoy_base_mass + added_mass_along_kg(&hydro, beta0);
 
         let fk = mechanism.forward_kinematics(|j| if j == "tilt" { beta0 } else { 0.0 });
         let world_of = |name: &str| {
@@ -131,7 +132,8 @@ impl MultibodyModel {
         });
 
         // Buoy on the prismatic shaft joint.
-        let mut buoy_link = link_of(&mechanism, "buoy")?;
+        let buoy_urdf = link_of(&mechanism, "buoy")?;
+        let mut buoy_link = buoy_urdf.clone();
         let shaft_j = joint_of(&mechanism, "shaft")?;
         let inertia_scale = buoy_body_mass / buoy_link.mass_kg;
         buoy_link.mass_kg = buoy_body_mass;
@@ -147,7 +149,7 @@ impl MultibodyModel {
         let prism = PrismaticJointBuilder::new(axis)
             .local_anchor1(v(&shaft_j.parent_from_joint.translation.vector))
             .local_anchor2(Vector::ZERO);
-        world.impulse_joints.insert(frame, buoy, prism, true);
+        let shaft_joint = world.impulse_joints.insert(frame, buoy, prism, true);
 
         // Gears. The output shaft carries the flywheel and brake rotor (fixed joints).
         let (gears, gear_inertia, fixed_offsets, output_body) =
@@ -164,7 +166,7 @@ impl MultibodyModel {
             }
             w
         };
-        let couplings = coupling::mechanism_couplings(&params, r_p, r_d, r_n);
+        let couplings = coupling::mechanism_couplings(&params, &brmc.losses, r_p, r_d, r_n);
         let r_sphere = shaft_j.parent_from_joint.translation.vector.z;
         let frame_pivot_z_m = tilt_j.parent_from_joint.translation.vector.z;
         let memory = hydro.discrete_radiation(params.dt_s);
@@ -175,6 +177,7 @@ impl MultibodyModel {
             buoy,
             gears,
             tilt_joint,
+            shaft_joint,
             hydro,
             brmc,
             params,
@@ -206,6 +209,12 @@ impl MultibodyModel {
             net_shaft_force_n: 0.0,
             control_force_n: 0.0,
             end_state: ([0.0; NQ], [0.0; NQ]),
+            buoy_body: (buoy_urdf, buoy_base_mass),
+            frictions: Default::default(),
+            last_solution: Default::default(),
+            friction_shares: Default::default(),
+            side_load_n: 0.0,
+            explicit_side_n: 0.0,
         };
         // A step of zero length makes Rapier compute the bodies' mass properties and
         // world centres of mass before anything reads them.
@@ -348,16 +357,9 @@ fn insert_gears(
 
 /// Makes the output-side inertia consistent with the lumped I_fl (the flywheel carries
 /// what the output shaft, brake rotor and both drive gears, through k_g, do not) and
-/// returns the buoy body's mass: the buoy's, less the pinions' equivalent mass (they turn
-/// with the rack and are part of the lumped model's M_b), plus the added mass along the
-/// shaft at the initial tilt `beta0`.
-fn adapt_inertias(
-    mechanism: &mut Mechanism,
-    hydro: &BuoyHydro,
-    brmc: &Brmc,
-    mass_kg: f64,
-    beta0: f64,
-) -> Result<f64> {
+/// returns the buoy body's mass without added mass: the buoy's, less the pinions'
+/// equivalent mass (they turn with the rack and are part of the lumped model's M_b).
+fn adapt_inertias(mechanism: &mut Mechanism, brmc: &Brmc, mass_kg: f64) -> Result<f64> {
     let (r_p, k_g) = (brmc.pinion_radius_m, brmc.gear_ratio);
     let link_iyy =
         |m: &Mechanism, n: &str| m.link(n).map(|l| l.inertia_kg_m2[(1, 1)]).unwrap_or(0.0);
@@ -380,15 +382,19 @@ fn adapt_inertias(
     // The pinions turn with the rack: their inertia is part of the moving mass the
     // lumped model calls M_b, so the buoy body carries the rest.
     let pinion_equiv = 2.0 * link_iyy(mechanism, "pinion_up") / (r_p * r_p);
-    let added = hydro.added_mass_kg();
-    let added_along = added[SURGE] * beta0.sin().powi(2) + added[HEAVE] * beta0.cos().powi(2);
-    let buoy_body_mass = mass_kg - pinion_equiv + added_along;
+    let buoy_body_mass = mass_kg - pinion_equiv;
     if buoy_body_mass <= 0.0 {
         return Err(MultibodyError::Parameter(format!(
             "buoy.mass_kg = {mass_kg} kg is less than the pinions' equivalent mass {pinion_equiv:.3} kg"
         )));
     }
     Ok(buoy_body_mass)
+}
+
+/// The added mass along a shaft tilted by `beta_rad`: A11 sin²β + A33 cos²β.
+pub(super) fn added_mass_along_kg(hydro: &BuoyHydro, beta_rad: f64) -> f64 {
+    let added = hydro.added_mass_kg();
+    added[SURGE] * beta_rad.sin().powi(2) + added[HEAVE] * beta_rad.cos().powi(2)
 }
 
 impl From<MultibodyError> for ModelError {

@@ -39,7 +39,7 @@ mod model;
 
 use crate::hydro::memory::DiscreteStateSpace;
 pub use build::{build, tilt_profile};
-use coupling::Coupling;
+use coupling::{Coupling, CoordinateFriction, Solution};
 
 /// Stiffness and damping of the couplings, and the integration step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,9 +58,11 @@ pub struct CouplingParams {
     pub sprag_damping_n_m_s_rad: f64,
     /// Total backlash of each mesh (m at the pitch line).
     pub backlash_m: f64,
-    /// Speed under which shaft friction is a steep viscous law (regularised stiction).
+    /// Kept for parameter sets written before the shaft friction became an implicit,
+    /// bounded impulse with true stiction; no longer read.
     pub friction_speed_m_s: f64,
-    /// Speed under which the brake torque is a steep viscous law.
+    /// Kept for parameter sets written before the brake's break-away became an implicit,
+    /// bounded impulse; no longer read.
     pub brake_speed_rad_s: f64,
     /// Rapier time step.
     pub dt_s: f64,
@@ -199,6 +201,8 @@ pub struct MultibodyModel {
     buoy: RigidBodyHandle,
     gears: [RigidBodyHandle; 5],
     tilt_joint: Option<ImpulseJointHandle>,
+    /// The buoy's prismatic joint on the frame (its reaction is the side load).
+    shaft_joint: ImpulseJointHandle,
     hydro: BuoyHydro,
     brmc: Brmc,
     params: CouplingParams,
@@ -242,6 +246,33 @@ pub struct MultibodyModel {
     control_force_n: f64,
     /// Joint coordinates and rates after the last step.
     end_state: ([f64; NQ], [f64; NQ]),
+    /// The buoy link as the URDF gives it and the buoy body's mass without added mass
+    /// (the mass properties a tilt ramp rewrites as the added mass follows the frame).
+    buoy_body: (crate::mechanism::Link, f64),
+    /// The frictions of the last step on the shaft and on the output, and the solve.
+    frictions: [CoordinateFriction; 2],
+    last_solution: Solution,
+    /// Shares of the last step's frictions: guide friction in the shaft's (sliding,
+    /// held), brake and its load part in the output's.
+    friction_shares: FrictionShares,
+    /// Side load on the shaft's linear bearings after the last step (N, + frame x).
+    side_load_n: f64,
+    /// Side load of the explicit forces at the start of the last step (the first step's
+    /// estimate, before the joint has a reaction).
+    explicit_side_n: f64,
+}
+
+/// How the frictions' impulses divide among the ledger's lines.
+#[derive(Debug, Clone, Copy, Default)]
+struct FrictionShares {
+    /// Guide friction's share of the shaft's sliding impulse.
+    guide_sliding: f64,
+    /// Its share of the holding impulse.
+    guide_held: f64,
+    /// The brake's share of the output's impulse (the rest is the bearings').
+    brake: f64,
+    /// The R_u·θ̇ load's share of it.
+    load: f64,
 }
 
 impl std::fmt::Debug for MultibodyModel {

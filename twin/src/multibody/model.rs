@@ -7,7 +7,8 @@ use rapier3d_f64::prelude::JointAxis;
 
 use super::coupling;
 use super::{
-    iso_of, n3, v, CouplingParams, MultibodyError, MultibodyModel, Result, GEAR_LINKS, L, NQ, TH,
+    iso_of, n3, v, CoordinateFriction, CouplingParams, FrictionShares, MultibodyError,
+    MultibodyModel, Result, Solution, GEAR_LINKS, L, NQ, TH,
 };
 use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
@@ -90,13 +91,15 @@ impl MultibodyModel {
         (q, u)
     }
 
-    /// The generalized explicit forces on each coordinate, and the world forces to apply.
-    pub(super) fn apply_explicit(&mut self, u: &[f64; NQ]) -> ([f64; NQ], [f64; 7]) {
+    /// The generalized explicit forces on each coordinate, and the world forces to apply;
+    /// returns the forces and the powers (excitation, radiation, drag, control) at the
+    /// start of the step. Shaft friction, brake and bearings are implicit (the solve).
+    pub(super) fn apply_explicit(&mut self, u: &[f64; NQ]) -> ([f64; NQ], [f64; 4]) {
         let t = self.t_s;
         let fb = &self.world.bodies[self.frame];
         let f = iso_of(fb.position());
         let e = f.rotation * Vector3::z();
-        let y = f.rotation * Vector3::y();
+        let x_f = f.rotation * Vector3::x();
         let p = n3(self.world.bodies[self.buoy].translation());
         let heave = p.z - self.sphere_rest_z_m;
         let BuoyForces {
@@ -106,18 +109,12 @@ impl MultibodyModel {
             drag_n: drag,
         } = self.buoy_forces(t);
         let hs = self.hydro.buoyancy_net_n(heave);
-        // Shaft friction, regularised below friction_speed_m_s.
         let ul = u[L];
-        let friction = self.shaft_friction_n(ul);
-        // Brake on the output shaft.
-        let w = u[TH];
-        let brake = self.brake_torque_n_m(w);
         let f_hydro = Vector3::new(
             exc[SURGE] + rad[SURGE] + drag[SURGE],
             0.0,
             exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + hs,
         );
-        let f_fric = e * friction;
         // Apply.
         for h in std::iter::once(self.buoy)
             .chain(std::iter::once(self.frame))
@@ -130,7 +127,7 @@ impl MultibodyModel {
         }
         let p_contact = p;
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            b.add_force(v(&(f_hydro + f_fric)), true);
+            b.add_force(v(&f_hydro), true);
         }
         let control = self.control_force_n;
         if control != 0.0 {
@@ -143,15 +140,6 @@ impl MultibodyModel {
                 b.add_force_at_point(v(&(-f_ctrl)), v(&p_contact), true);
             }
         }
-        if let Some(b) = self.world.bodies.get_mut(self.frame) {
-            // Friction and brake react on the frame.
-            b.add_force_at_point(v(&(-f_fric)), v(&p_contact), true);
-            b.add_torque(v(&(-y * brake)), true);
-        }
-        if let Some(b) = self.world.bodies.get_mut(self.gears[4]) {
-            // θ is about −y: a resisting brake torque is +y·brake.
-            b.add_torque(v(&(y * brake)), true);
-        }
         for (h, m) in &self.weights {
             if let Some(b) = self.world.bodies.get_mut(*h) {
                 b.add_force(
@@ -161,9 +149,9 @@ impl MultibodyModel {
             }
         }
         let mut gen = [0.0; NQ];
-        gen[L] = (f_hydro + f_fric).dot(&e);
-        gen[TH] = -brake;
+        gen[L] = f_hydro.dot(&e);
         self.net_shaft_force_n = f_hydro.dot(&e);
+        self.explicit_side_n = f_hydro.dot(&x_f);
         if control != 0.0 {
             gen[L] += control;
             self.net_shaft_force_n += control;
@@ -171,26 +159,77 @@ impl MultibodyModel {
         // Powers at the start of the step (for the energy integrals, midpoint later).
         let powers = [
             (exc[SURGE] * vel.x + exc[HEAVE] * vel.z),
-            brake * w,
-            -friction * ul,
             -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
-            self.brmc.brake.load_coefficient_n_m_s_rad * w * w,
             control * ul,
         ];
         (gen, powers)
     }
 
-    /// Applies the couplings' impulses to the bodies: each coordinate's impulse
-    /// Σ λ_c J_cj acts along that coordinate's axis, with the linear reaction of the
-    /// rack–pinion contact on the pinion body (its bearing passes it to the frame).
-    fn apply_coupling_impulses(&mut self, lambda: &[f64; 6]) {
-        let gen = coupling::generalized(&self.couplings, lambda);
+    /// The implicit frictions of a step of `h` from rates `u`, with side load `side_n`:
+    /// the shaft's (3.17) plus the guide friction μ_g|N|, and the output's brake (3.16)
+    /// plus bearings. Each holds its coordinate up to its break-away and slides with the
+    /// law at the step-start speed (the law's limit at rest when it starts from rest).
+    fn frictions(&mut self, u: &[f64; NQ], side_n: f64, h: f64) -> [CoordinateFriction; 2] {
+        let fr = &self.brmc.friction;
+        let losses = &self.brmc.losses;
+        let guide = losses.guide_friction_n(side_n);
+        let law = if u[L] == 0.0 {
+            fr.breakaway_force_n
+        } else {
+            fr.sliding_force_n(u[L]).abs()
+        };
+        let b = &self.brmc.brake;
+        let w = u[TH].abs();
+        let (brake, bearing) = if w == 0.0 {
+            (b.breakaway_torque_n_m, losses.bearing_drag_torque_n_m)
+        } else {
+            (b.torque_n_m(w), losses.bearing_torque_n_m(w))
+        };
+        let share = |part: f64, total: f64| if total > 0.0 { part / total } else { 0.0 };
+        self.friction_shares = FrictionShares {
+            guide_sliding: share(guide, law + guide),
+            guide_held: share(guide, fr.breakaway_force_n + guide),
+            brake: share(brake, brake + bearing),
+            load: share(b.load_coefficient_n_m_s_rad * w, brake + bearing),
+        };
+        [
+            CoordinateFriction {
+                coord: L,
+                hold: h * (fr.breakaway_force_n + guide),
+                slide: h * (law + guide),
+            },
+            CoordinateFriction {
+                coord: TH,
+                hold: h * (b.breakaway_torque_n_m + losses.bearing_drag_torque_n_m),
+                slide: h * (brake + bearing),
+            },
+        ]
+    }
+
+    /// Applies the couplings' and frictions' impulses to the bodies: each coordinate's
+    /// impulse acts along that coordinate's axis, with the linear reaction of the
+    /// rack–pinion contact on the pinion body (its bearing passes it to the frame), the
+    /// frictions' reactions on the frame, and (with guide friction) the racks' separating
+    /// impulses across the shaft, reacting on the pinions.
+    fn apply_coupling_impulses(&mut self, sol: &Solution) {
+        let gen = coupling::generalized(&self.couplings, &self.frictions, sol);
         let f = iso_of(self.world.bodies[self.frame].position());
         let e = f.rotation * Vector3::z();
         let y = f.rotation * Vector3::y();
+        let x_f = f.rotation * Vector3::x();
+        let lambda = &sol.lambda;
+        let losses = &self.brmc.losses;
+        // pinion_up (+x of the rack) pushes it toward −x, pinion_down toward +x.
+        let separating = if losses.guide_friction_coefficient > 0.0 {
+            let t = losses.separating_ratio;
+            [-t * lambda[0].abs(), t * lambda[1].abs()]
+        } else {
+            [0.0; 2]
+        };
+        let p_buoy = n3(self.world.bodies[self.buoy].translation());
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            b.apply_impulse(v(&(e * gen[L])), true);
+            b.apply_impulse(v(&(e * gen[L] + x_f * (separating[0] + separating[1]))), true);
         }
         let rack_linear = [-(lambda[0]), -(lambda[1])];
         for k in 0..5 {
@@ -198,24 +237,95 @@ impl MultibodyModel {
             if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
                 b.apply_torque_impulse(v(&(y * (sign * gen[k + 1]))), true);
                 if k < 2 {
-                    b.apply_impulse(v(&(e * rack_linear[k])), true);
+                    b.apply_impulse(v(&(e * rack_linear[k] - x_f * separating[k])), true);
                 }
             }
         }
+        let (p_shaft, p_out) = (sol.friction[0], sol.friction[1]);
+        if p_shaft != 0.0 || p_out != 0.0 {
+            if let Some(b) = self.world.bodies.get_mut(self.frame) {
+                b.apply_impulse_at_point(v(&(-e * p_shaft)), v(&p_buoy), true);
+                b.apply_torque_impulse(v(&(y * p_out)), true);
+            }
+        }
+    }
+
+    /// The side load the shaft's linear bearings carried over the last step, from the
+    /// prismatic joint's reaction (+ along the frame's x).
+    fn measured_side_load_n(&self) -> f64 {
+        let h = self.params.dt_s;
+        let Some(j) = self.world.impulse_joints.get(self.shaft_joint) else {
+            return 0.0;
+        };
+        let frame1 = iso_of(self.world.bodies[self.frame].position()) * iso_of(&j.data.local_frame1);
+        let x_f = iso_of(self.world.bodies[self.frame].position()).rotation * Vector3::x();
+        let r = frame1.rotation.to_rotation_matrix();
+        (0..3)
+            .map(|i| j.impulses[i] * r.matrix().column(i).dot(&x_f))
+            .sum::<f64>()
+            / h
+    }
+
+    /// Keeps the buoy body's added mass along the shaft that of the frame's current tilt,
+    /// at constant momentum along the shaft; the change of stored energy is the tilt
+    /// actuator's work.
+    fn follow_added_mass(&mut self) {
+        let beta = self.tilt_angle();
+        let (link0, base) = &self.buoy_body;
+        let m_new = base + super::build::added_mass_along_kg(&self.hydro, beta);
+        let m_old = self.inertia[L];
+        if m_new == m_old {
+            return;
+        }
+        let mut link = link0.clone();
+        link.inertia_kg_m2 *= m_new / link0.mass_kg;
+        link.mass_kg = m_new;
+        let props = super::build::mass_props(&link);
+        let e0 = self.stored_energy_j();
+        let (_, u) = self.peek_coordinates();
+        let e = iso_of(self.world.bodies[self.frame].position()).rotation * Vector3::z();
+        if let Some(b) = self.world.bodies.get_mut(self.buoy) {
+            b.set_additional_mass_properties(props, true);
+            b.recompute_mass_properties_from_colliders(&self.world.colliders);
+            let vel = n3(b.linvel()) + e * (u[L] * m_old / m_new - u[L]);
+            b.set_linvel(v(&vel), true);
+        }
+        self.inertia[L] = m_new;
+        self.end_state = self.peek_coordinates();
+        self.energies.control_j += self.stored_energy_j() - e0;
     }
 
     /// Advances one step of `params.dt_s`; returns the events of the step.
     pub fn step(&mut self) -> Result<u64> {
         let h = self.params.dt_s;
         let impacts_before = self.impacts;
+        if self.tilt_joint.is_some() {
+            self.follow_added_mass();
+        }
         let (q, u) = self.coordinates();
         let (gen_f, p0) = self.apply_explicit(&u);
         let mut u_star = u;
         for j in 0..NQ {
             u_star[j] += h * gen_f[j] / self.inertia[j];
         }
-        let lambda = coupling::solve(&mut self.couplings, &self.inertia, &q, &u_star, h);
-        self.apply_coupling_impulses(&lambda);
+        // The side load: the joint's reaction over the last step (before the first step,
+        // the explicit forces across the shaft).
+        let side_n = if self.steps == 0 {
+            self.explicit_side_n
+        } else {
+            self.side_load_n
+        };
+        self.frictions = self.frictions(&u, side_n, h);
+        let sol = coupling::solve(
+            &mut self.couplings,
+            &self.frictions,
+            &self.inertia,
+            &q,
+            &u_star,
+            h,
+        );
+        self.apply_coupling_impulses(&sol);
+        self.last_solution = sol;
         // Tilt servo target.
         let target = self.tilt.at(self.t_s + h);
         if let Some(j) = self
@@ -228,6 +338,7 @@ impl MultibodyModel {
         let vel_before = n3(self.world.bodies[self.buoy].linvel());
         self.world.step();
         self.t_s += h;
+        self.side_load_n = self.measured_side_load_n();
         // Radiation memory with the mean velocity of the step.
         let vel_after = n3(self.world.bodies[self.buoy].linvel());
         if let Some(m) = &mut self.memory {
@@ -235,26 +346,17 @@ impl MultibodyModel {
             m[0].advance(vm.x);
             m[1].advance(vm.z);
         }
-        // Energy integrals: trapezoid on the powers, using the end-of-step state.
+        // Energy integrals: trapezoid on the smooth powers, using the end-of-step state.
         let (q1, u1) = self.peek_coordinates();
         let p1 = self.powers_now(&u1);
         let en = &mut self.energies;
         en.excitation_j += 0.5 * h * (p0[0] + p1[0]);
-        en.brake_j += 0.5 * h * (p0[1] + p1[1]);
-        en.friction_j += 0.5 * h * (p0[2] + p1[2]);
-        en.radiated_j += 0.5 * h * (p0[3] + p1[3]);
-        en.drag_j += 0.5 * h * (p0[4] + p1[4]);
-        en.load_j += 0.5 * h * (p0[5] + p1[5]);
-        if p0[6] != 0.0 || p1[6] != 0.0 {
-            en.control_j += 0.5 * h * (p0[6] + p1[6]);
+        en.radiated_j += 0.5 * h * (p0[1] + p1[1]);
+        en.drag_j += 0.5 * h * (p0[2] + p1[2]);
+        if p0[3] != 0.0 || p1[3] != 0.0 {
+            en.control_j += 0.5 * h * (p0[3] + p1[3]);
         }
-        // Coupling damping: c·(J u)² over the step.
-        for (i, c) in self.couplings.iter().enumerate() {
-            if lambda[i] != 0.0 {
-                let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
-                en.coupling_j += h * c.damping * ju * ju;
-            }
-        }
+        self.book_implicit_losses(&sol, &u1);
         // Actuator: motor impulse × frame angular velocity.
         let motor_impulse = self
             .tilt_joint
@@ -264,7 +366,7 @@ impl MultibodyModel {
         let fw = n3(self.world.bodies[self.frame].angvel());
         let fr = iso_of(self.world.bodies[self.frame].position());
         let wy = fw.dot(&(fr.rotation * Vector3::y()));
-        en.control_j += motor_impulse * wy;
+        self.energies.control_j += motor_impulse * wy;
         // State of the mechanism.
         let mut st = MechanismState {
             tilt_rad: self.tilt_angle(),
@@ -273,7 +375,7 @@ impl MultibodyModel {
         };
         for (i, c) in self.couplings.iter().enumerate() {
             let delta = c.terms[0].1 * q1[c.terms[0].0] + c.terms[1].1 * q1[c.terms[1].0] - c.rest;
-            let force = -lambda[i] / h;
+            let force = -sol.lambda[i] / h;
             match i {
                 0 | 1 => {
                     st.mesh_force_n[i] = force;
@@ -286,7 +388,7 @@ impl MultibodyModel {
                         0.0
                     };
                 }
-                2 | 3 => st.clutch_torque_n_m[i - 2] = force,
+                2 | 3 => st.clutch_torque_n_m[i - 2] = force - self.last_solution.drag[i] / h,
                 _ => {
                     st.mesh_force_n[i - 2] = force;
                     st.mesh_deflection_m[i - 2] = delta;
@@ -317,7 +419,7 @@ impl MultibodyModel {
                 dt_s: h,
             });
         }
-        let events = self.count_events(impacts_before, &u1);
+        let events = self.count_events(impacts_before);
         self.end_state = (q1, u1);
         self.steps += 1;
         // Keep the clock on the grid.
@@ -325,12 +427,48 @@ impl MultibodyModel {
         Ok(events)
     }
 
+    /// Books the implicit elements' work over the step with the end-of-step rates `u1`:
+    /// coupling damping, mesh tooth friction ((1 − η) of the receiving member's impulse),
+    /// clutch drag, and the frictions (shaft and guide, brake with its load part, and
+    /// bearings).
+    fn book_implicit_losses(&mut self, sol: &Solution, u1: &[f64; NQ]) {
+        let h = self.params.dt_s;
+        let en = &mut self.energies;
+        for (i, c) in self.couplings.iter().enumerate() {
+            let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
+            let lambda = sol.lambda[i];
+            if lambda != 0.0 {
+                // Coupling damping: c·(J u)² over the step.
+                en.coupling_j += h * c.damping * ju * ju;
+                let lost: f64 = (0..2)
+                    .map(|k| (c.terms[k].1 - c.applied[k]) * u1[c.terms[k].0])
+                    .sum();
+                if lost != 0.0 {
+                    en.mesh_j += lambda * lost;
+                }
+            }
+            if sol.drag[i] != 0.0 {
+                en.clutch_drag_j -= sol.drag[i] * ju;
+            }
+        }
+        let sh = self.friction_shares;
+        let shaft = -sol.friction[0] * u1[L];
+        if shaft != 0.0 {
+            en.friction_j += shaft * (1.0 - sh.guide_sliding);
+            en.guide_j += shaft * sh.guide_sliding;
+        }
+        let out = -sol.friction[1] * u1[TH];
+        if out != 0.0 {
+            en.brake_j += out * sh.brake;
+            en.load_j += out * sh.load;
+            en.bearing_j += out * (1.0 - sh.brake);
+        }
+    }
+
     /// Clutch engagements and releases (a sprag that starts or stops carrying torque),
     /// mesh impacts and stiction onsets of the step just taken. The shaft counts as held
-    /// when its speed is inside the friction law's stiction band and the net force on it
-    /// (as at the step's start) does not exceed the holding force — the lumped model's
-    /// criterion for sticking.
-    fn count_events(&mut self, impacts_before: u64, u1: &[f64; NQ]) -> u64 {
+    /// when its friction's impulse stopped it within the holding force.
+    fn count_events(&mut self, impacts_before: u64) -> u64 {
         let mut events = self.impacts - impacts_before;
         self.counters.impacts = self.impacts;
         for (k, engaged) in self.sprag_engaged.iter_mut().enumerate() {
@@ -343,9 +481,7 @@ impl MultibodyModel {
             }
             *engaged = now;
         }
-        let in_band = u1[L].abs() < self.params.friction_speed_m_s;
-        let fly_rest = u1[TH].abs() < self.params.brake_speed_rad_s;
-        let stuck = in_band && self.net_shaft_force_n.abs() <= self.brmc.holding_force_n(fly_rest);
+        let stuck = self.last_solution.held[0];
         if stuck && !self.stuck {
             self.counters.sticks += 1;
             events += 1;
@@ -384,52 +520,19 @@ impl MultibodyModel {
         }
     }
 
-    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 7] {
+    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 4] {
         let BuoyForces {
             velocity: vel,
             excitation_n: exc,
             radiation_n: rad,
             drag_n: drag,
         } = self.buoy_forces(self.t_s);
-        let ul = u[L];
-        let friction = self.shaft_friction_n(ul);
-        let w = u[TH];
-        let brake = self.brake_torque_n_m(w);
         [
             exc[SURGE] * vel.x + exc[HEAVE] * vel.z,
-            brake * w,
-            -friction * ul,
             -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
-            self.brmc.brake.load_coefficient_n_m_s_rad * w * w,
-            self.control_force_n * ul,
+            self.control_force_n * u[L],
         ]
-    }
-
-    /// Shaft friction (3.17), a steep viscous law below `friction_speed_m_s` standing in
-    /// for stiction.
-    fn shaft_friction_n(&self, ul: f64) -> f64 {
-        let fr = &self.brmc.friction;
-        let eps = self.params.friction_speed_m_s;
-        if ul.abs() >= eps {
-            fr.sliding_force_n(ul)
-        } else {
-            -fr.breakaway_force_n * ul / eps - fr.viscous_coefficient_n_s_m * ul
-        }
-    }
-
-    /// Brake torque (3.16) resisting the output speed, a steep viscous law below
-    /// `brake_speed_rad_s`.
-    fn brake_torque_n_m(&self, w: f64) -> f64 {
-        let b = &self.brmc.brake;
-        let eps = self.params.brake_speed_rad_s;
-        if w >= eps {
-            b.torque_n_m(w)
-        } else if w <= -eps {
-            -b.torque_n_m(-w)
-        } else {
-            b.breakaway_torque_n_m * w / eps + b.load_coefficient_n_m_s_rad * w
-        }
     }
 
     /// Current frame tilt.
@@ -553,16 +656,23 @@ impl MultibodyModel {
         s.radiation_force_n = along(rad);
         s.drag_force_n = along(drag);
         s.hydrostatic_force_n = hs * e.z;
-        let p_now = self.powers_now(&u);
-        s.generated_power_w = p_now[1];
-        let w = u[TH];
-        s.brake_torque_n_m = if w.abs() > 1e-12 { p_now[1] / w } else { 0.0 };
-        s.friction_force_n = if u[L].abs() > 1e-12 {
-            -p_now[2] / u[L]
+        // The frictions of the last step (impulses over the step).
+        let h = self.params.dt_s;
+        let sol = &self.last_solution;
+        let sh = self.friction_shares;
+        let guide_share = if sol.held[0] {
+            sh.guide_held
         } else {
-            0.0
+            sh.guide_sliding
         };
-        s.pto_force_n += s.friction_force_n;
+        let shaft_n = sol.friction[0] / h;
+        s.friction_force_n = shaft_n * (1.0 - guide_share);
+        s.guide_friction_force_n = shaft_n * guide_share;
+        s.side_load_n = self.side_load_n;
+        let w = u[TH];
+        s.brake_torque_n_m = -sol.friction[1] / h * sh.brake;
+        s.generated_power_w = s.brake_torque_n_m * w;
+        s.pto_force_n += s.friction_force_n + s.guide_friction_force_n;
     }
 }
 
