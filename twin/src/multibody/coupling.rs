@@ -38,17 +38,21 @@ pub(super) struct CoordinateFriction {
     pub(super) hold: f64,
     /// Impulse magnitude while it slides (the law at the step-start speed × h).
     pub(super) slide: f64,
+    /// The coordinate's rate at the step's start.
+    pub(super) rate: f64,
 }
 
 /// What one implicit solve gives: the couplings' spring impulses, the clutches' drag
-/// impulses (on the same deflection), the frictions' impulses and whether each holds its
-/// coordinate.
+/// impulses (on the same deflection), the frictions' impulses, whether each holds its
+/// coordinate, and whether it sticks: held, and the forces alone (without the momentum
+/// the coordinate had) within the holding force — not a reversal passing through rest.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Solution {
     pub(super) lambda: [f64; 6],
     pub(super) drag: [f64; 6],
     pub(super) friction: [f64; 2],
     pub(super) held: [bool; 2],
+    pub(super) sticks: [bool; 2],
 }
 
 /// The member of a mesh that receives power from an impulse of sign `sign` (its
@@ -62,8 +66,8 @@ fn receiver(c: &Coupling, sign: f64, u: [f64; 2]) -> Option<usize> {
     }
 }
 
-/// The coefficients an impulse of sign `sign` acts with on a mesh with velocities `u`
-/// of its members (without its own impulse).
+/// The coefficients an impulse of sign `sign` acts with on a mesh whose members move
+/// with velocities `u`.
 fn applied_terms(c: &Coupling, sign: f64, u: [f64; 2]) -> [f64; 2] {
     let mut b = [c.terms[0].1, c.terms[1].1];
     if c.efficiency != 1.0 {
@@ -107,8 +111,8 @@ pub(super) fn solve(
     let mut du = [0.0; NQ];
     for _ in 0..12 {
         let mut change = 0.0f64;
-        for i in 0..couplings.len() {
-            let d = coupling_update(&mut couplings[i], i, &mut sol, inertia, q, u_star, &mut du, h);
+        for (i, c) in couplings.iter_mut().enumerate() {
+            let d = coupling_update(c, i, &mut sol, inertia, q, u_star, &mut du, h);
             change = change.max(d);
         }
         for (k, f) in frictions.iter().enumerate() {
@@ -125,6 +129,7 @@ pub(super) fn solve(
                 (-u_free.signum() * f.slide, false)
             };
             sol.held[k] = held;
+            sol.sticks[k] = held && (stop + inertia[j] * f.rate).abs() <= f.hold;
             let d = new - old;
             if d != 0.0 {
                 du[j] += d / inertia[j];
@@ -161,6 +166,9 @@ fn coupling_update(
         u_star[j1] + du[j1] - c.applied[1] * own / inertia[j1],
     ];
     let ju0 = a0 * u0[0] + a1 * u0[1];
+    // Which member receives power is judged on the velocities with every impulse so
+    // far (at convergence, the end-of-step velocities the losses are booked with).
+    let u_now = [u_star[j0] + du[j0], u_star[j1] + du[j1]];
     let k = c.stiffness;
     let cd = c.damping;
     let solve = |offset: f64, w: f64| -> f64 {
@@ -169,7 +177,7 @@ fn coupling_update(
     let mut new = 0.0;
     let mut applied = [a0, a1];
     // Compression beyond +gap (pushes δ back: λ < 0).
-    let bp = applied_terms(c, -1.0, u0);
+    let bp = applied_terms(c, -1.0, u_now);
     let wp = weight(c, inertia, bp);
     let lp = solve(c.half_gap, wp);
     let end_p = delta + h * (ju0 + wp * lp);
@@ -177,7 +185,7 @@ fn coupling_update(
         new = lp;
         applied = bp;
     } else if !c.one_way {
-        let bn = applied_terms(c, 1.0, u0);
+        let bn = applied_terms(c, 1.0, u_now);
         let wn = weight(c, inertia, bn);
         let ln = solve(-c.half_gap, wn);
         let end_n = delta + h * (ju0 + wn * ln);

@@ -39,7 +39,7 @@ mod model;
 
 use crate::hydro::memory::DiscreteStateSpace;
 pub use build::{build, tilt_profile};
-use coupling::{Coupling, CoordinateFriction, Solution};
+use coupling::{CoordinateFriction, Coupling, Solution};
 
 /// Stiffness and damping of the couplings, and the integration step.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -198,11 +198,13 @@ impl MultibodyModel {
                 coord: L,
                 hold: h * (fr.breakaway_force_n + guide),
                 slide: h * (law + guide),
+                rate: u[L],
             },
             CoordinateFriction {
                 coord: TH,
                 hold: h * (b.breakaway_torque_n_m + losses.bearing_drag_torque_n_m),
                 slide: h * (brake + bearing),
+                rate: u[TH],
             },
         ]
     }
@@ -229,7 +231,10 @@ impl MultibodyModel {
         };
         let p_buoy = n3(self.world.bodies[self.buoy].translation());
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            b.apply_impulse(v(&(e * gen[L] + x_f * (separating[0] + separating[1]))), true);
+            b.apply_impulse(
+                v(&(e * gen[L] + x_f * (separating[0] + separating[1]))),
+                true,
+            );
         }
         let rack_linear = [-(lambda[0]), -(lambda[1])];
         for k in 0..5 {
@@ -257,7 +262,8 @@ impl MultibodyModel {
         let Some(j) = self.world.impulse_joints.get(self.shaft_joint) else {
             return 0.0;
         };
-        let frame1 = iso_of(self.world.bodies[self.frame].position()) * iso_of(&j.data.local_frame1);
+        let frame1 =
+            iso_of(self.world.bodies[self.frame].position()) * iso_of(&j.data.local_frame1);
         let x_f = iso_of(self.world.bodies[self.frame].position()).rotation * Vector3::x();
         let r = frame1.rotation.to_rotation_matrix();
         (0..3)
@@ -363,10 +369,7 @@ impl MultibodyModel {
             .and_then(|h| self.world.impulse_joints.get(h))
             .map(|j| j.data.motors[3].impulse)
             .unwrap_or(0.0);
-        let fw = n3(self.world.bodies[self.frame].angvel());
-        let fr = iso_of(self.world.bodies[self.frame].position());
-        let wy = fw.dot(&(fr.rotation * Vector3::y()));
-        self.energies.control_j += motor_impulse * wy;
+        self.energies.control_j += motor_impulse * self.frame_rate_rad_s();
         // State of the mechanism.
         let mut st = MechanismState {
             tilt_rad: self.tilt_angle(),
@@ -467,7 +470,8 @@ impl MultibodyModel {
 
     /// Clutch engagements and releases (a sprag that starts or stops carrying torque),
     /// mesh impacts and stiction onsets of the step just taken. The shaft counts as held
-    /// when its friction's impulse stopped it within the holding force.
+    /// when its friction's impulse stopped it within the holding force and the forces on
+    /// it alone would not break it away.
     fn count_events(&mut self, impacts_before: u64) -> u64 {
         let mut events = self.impacts - impacts_before;
         self.counters.impacts = self.impacts;
@@ -481,7 +485,7 @@ impl MultibodyModel {
             }
             *engaged = now;
         }
-        let stuck = self.last_solution.held[0];
+        let stuck = self.last_solution.sticks[0];
         if stuck && !self.stuck {
             self.counters.sticks += 1;
             events += 1;
@@ -533,6 +537,33 @@ impl MultibodyModel {
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
             self.control_force_n * u[L],
         ]
+    }
+
+    /// Sets the output shaft turning at `omega_rad_s` (θ̇) relative to the frame, with both
+    /// drive gears following it through their meshes (their clutches then over-run a
+    /// slower pinion).
+    pub fn set_output_speed(&mut self, omega_rad_s: f64) {
+        let frame = &self.world.bodies[self.frame];
+        let fw = n3(frame.angvel());
+        let y = iso_of(frame.position()).rotation * Vector3::y();
+        let k_g = self.brmc.gear_ratio;
+        for (k, rate) in [
+            (2usize, omega_rad_s / k_g),
+            (3, omega_rad_s / k_g),
+            (4, -omega_rad_s),
+        ] {
+            if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
+                b.set_angvel(v(&(fw + y * rate)), true);
+            }
+        }
+        self.end_state = self.peek_coordinates();
+    }
+
+    /// The frame's rate about its tilt axis (the frame's y).
+    fn frame_rate_rad_s(&self) -> f64 {
+        let frame = &self.world.bodies[self.frame];
+        let fw = n3(frame.angvel());
+        fw.dot(&(iso_of(frame.position()).rotation * Vector3::y()))
     }
 
     /// Current frame tilt.
@@ -656,21 +687,30 @@ impl MultibodyModel {
         s.radiation_force_n = along(rad);
         s.drag_force_n = along(drag);
         s.hydrostatic_force_n = hs * e.z;
-        // The frictions of the last step (impulses over the step).
+        // The frictions: held, the last step's holding impulses; sliding, the laws at
+        // the current rates.
         let h = self.params.dt_s;
         let sol = &self.last_solution;
         let sh = self.friction_shares;
-        let guide_share = if sol.held[0] {
-            sh.guide_held
-        } else {
-            sh.guide_sliding
-        };
-        let shaft_n = sol.friction[0] / h;
-        s.friction_force_n = shaft_n * (1.0 - guide_share);
-        s.guide_friction_force_n = shaft_n * guide_share;
         s.side_load_n = self.side_load_n;
+        if sol.held[0] {
+            let shaft_n = sol.friction[0] / h;
+            s.friction_force_n = shaft_n * (1.0 - sh.guide_held);
+            s.guide_friction_force_n = shaft_n * sh.guide_held;
+        } else {
+            s.friction_force_n = self.brmc.friction.sliding_force_n(u[L]);
+            s.guide_friction_force_n = if u[L] == 0.0 {
+                0.0
+            } else {
+                -u[L].signum() * self.brmc.losses.guide_friction_n(self.side_load_n)
+            };
+        }
         let w = u[TH];
-        s.brake_torque_n_m = -sol.friction[1] / h * sh.brake;
+        s.brake_torque_n_m = if sol.held[1] {
+            -sol.friction[1] / h * sh.brake
+        } else {
+            w.signum() * self.brmc.brake.torque_n_m(w.abs())
+        };
         s.generated_power_w = s.brake_torque_n_m * w;
         s.pto_force_n += s.friction_force_n + s.guide_friction_force_n;
     }
