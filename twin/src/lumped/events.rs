@@ -112,7 +112,8 @@ impl LumpedEquations {
     }
 
     /// Event functions of the current mode: (event, value). Each event fires when its
-    /// value crosses zero from negative to non-negative.
+    /// value crosses zero from negative to non-negative. The list depends on the mode
+    /// only, never on the state, so the lists at the two ends of a step pair up.
     pub(crate) fn event_values(
         &self,
         t_s: f64,
@@ -131,9 +132,7 @@ impl LumpedEquations {
         if mode.stuck {
             let (net, threshold) = self.static_balance(t_s, y);
             out.push((Event::BreakAway, net.abs() - threshold));
-            if y[idx::FLYWHEEL_SPEED] > 0.0 {
-                out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
-            }
+            out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
             return;
         }
         match mode.clutch {
@@ -147,10 +146,8 @@ impl LumpedEquations {
             }
             Clutch::Free => {
                 let w = y[idx::FLYWHEEL_SPEED];
-                if w > 0.0 {
-                    out.push((Event::Engage, r * v.abs() - w));
-                    out.push((Event::FlywheelStops, -w));
-                }
+                out.push((Event::Engage, r * v.abs() - w));
+                out.push((Event::FlywheelStops, -w));
                 if v_sign0 != 0.0 {
                     out.push((Event::VelocityZero, -v_sign0 * v));
                 }

@@ -131,14 +131,11 @@ impl Integrator {
                 &mut self.ev1,
             );
             let mut fired: [Option<Event>; 4] = [None; 4];
-            for (slot, (a, b)) in fired.iter_mut().zip(
-                self.ev0
-                    .iter()
-                    .zip(self.ev1.iter())
-                    .filter(|(a, b)| a.1 < 0.0 && b.1 >= 0.0),
-            ) {
-                *slot = Some(a.0);
-                debug_assert_eq!(a.0, b.0);
+            let crossed = self.ev0.iter().filter(|(e, v0)| {
+                *v0 < 0.0 && self.ev1.iter().any(|(e1, v1)| e1 == e && *v1 >= 0.0)
+            });
+            for (slot, (e, _)) in fired.iter_mut().zip(crossed) {
+                *slot = Some(*e);
             }
             if fired[0].is_none() {
                 s.y.copy_from_slice(&y1);
