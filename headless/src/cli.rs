@@ -71,14 +71,21 @@ enum Command {
         #[command(subcommand)]
         command: HydroCommand,
     },
-    /// Reproduce the study's tank tests (MODEL.md §5) with C_d calibrated on the M1
-    /// amplitude ratios: writes DIR/validation.md, DIR/validation.json and SVG plots.
+    /// Reproduce the study's tank tests (MODEL.md §5) in both models side by side:
+    /// writes DIR/validation.md, DIR/validation.json and SVG plots; with --calibrate, C_d
+    /// and the mechanism's losses are first fitted within admissible bounds
+    /// (DIR/calibrated.toml).
     Validate {
-        /// Which model: lumped or multibody.
-        #[arg(long, default_value = "lumped", value_parser = model_kind)]
-        model: twin::ModelKind,
+        /// Which model: lumped, multibody or both.
+        #[arg(long, default_value = "both", value_parser = crate::commands::validate::model_choice)]
+        model: crate::commands::validate::ModelChoice,
+        /// Fit C_d, the mesh efficiency, the guide friction and the clutch drag to every
+        /// quantitative observation (lumped model, both flywheel hypotheses, profiles);
+        /// without it the scenario files' values are used as they are.
+        #[arg(long)]
+        calibrate: bool,
         /// Override a key of every protocol scenario, e.g. --set simulation.dt_s=0.0025
-        /// (repeatable); --set buoy.drag_coefficient=C uses C instead of fitting it. The
+        /// (repeatable); with --calibrate an override of a fitted key holds it fixed. The
         /// keys the protocol sets (loads, masses, waves) cannot be overridden.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
@@ -138,7 +145,12 @@ fn run(cli: Cli) -> CliResult<()> {
             crate::commands::compare::compare(&scenario, &set, out)
         }
         Command::Inspect { file } => crate::commands::inspect::run(&file),
-        Command::Validate { model, set, out } => crate::commands::validate::run(model, &set, out),
+        Command::Validate {
+            model,
+            calibrate,
+            set,
+            out,
+        } => crate::commands::validate::run(&model.0, calibrate, &set, out),
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
         Command::Meshes(args) => args.run(),

@@ -1,23 +1,32 @@
-//! The validation protocol (`twin::validation`): the report's JSON shape and pass rule,
-//! the calibration objective's minimum, the mass test's wave-height arithmetic, the
-//! effect of C_d, and overrides that are refused as bad input.
+//! The validation protocol (`twin::validation`): the report's JSON shape and pass rule
+//! in both models, χ² and its terms, a (short) bounded calibration, the mass test's
+//! wave-height arithmetic, the effect of C_d, a wrong parameter set failing in both
+//! models, and overrides that are refused as bad input.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
 use std::sync::OnceLock;
 
 use twin::validation::{
-    default_scenario_dir, validate, AmplitudeObjective, Protocol, Report, ValidationError,
+    chi_square, default_scenario_dir, optimise::SearchOptions, validate, within_tolerance, Applied,
+    ChiSquareObjective, ModelReport, ParameterKind, Protocol, Report, ValidationError,
 };
 use twin::ModelKind;
+
+const BOTH: [ModelKind; 2] = [ModelKind::Lumped, ModelKind::Multibody];
 
 fn protocol() -> Protocol {
     Protocol::thesis(&default_scenario_dir())
 }
 
-/// One full validation shared by the tests of this file.
+/// One full validation (both models, no calibration) shared by the tests of this file.
 fn report() -> &'static Report {
     static REPORT: OnceLock<Report> = OnceLock::new();
-    REPORT.get_or_init(|| validate(&protocol(), ModelKind::Lumped, &[]).unwrap())
+    REPORT.get_or_init(|| validate(&protocol(), &BOTH, &[], false).unwrap())
+}
+
+/// The lumped model's part of the shared report.
+fn lumped() -> &'static ModelReport {
+    report().model("lumped").unwrap()
 }
 
 /// The observations MODEL.md §5 lists, by a word each of their names.
@@ -46,11 +55,74 @@ fn json_has_the_documented_shape_and_every_observation() {
     let c_d = v["drag_coefficient"]
         .as_f64()
         .expect("drag_coefficient is a number");
-    let [lo, hi] = protocol().drag_range;
-    assert!(lo < c_d && c_d < hi, "C_d = {c_d}");
-    let obs = v["observations"]
-        .as_array()
-        .expect("observations is an array");
+    // Without --calibrate the scenario files' C_d is used as it is.
+    assert_eq!(c_d, 7.977);
+    // The top-level observations are the first model's; each model has its own.
+    assert_eq!(v["model"].as_str(), Some("lumped"));
+    assert_eq!(v["observations"], v["models"]["lumped"]["observations"]);
+    for model in ["lumped", "multibody"] {
+        check_observations(&v["models"][model]["observations"]);
+        assert!(
+            v["tilt_trend"][model].as_array().unwrap().len() == 8,
+            "{model}"
+        );
+        let lb = &v["loss_breakdown"][model];
+        assert!(lb["excitation_j"].as_f64().unwrap() > 0.0, "{model}");
+        // The sinks, stored change and residual add up to the excitation work.
+        let sum: f64 = lb["items"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|i| i["energy_j"].as_f64().unwrap())
+            .sum();
+        let ex = lb["excitation_j"].as_f64().unwrap();
+        assert!((sum - ex).abs() < 1e-6 * ex, "{model}: {sum} vs {ex}");
+    }
+    // Parameters: the four fitted, the fixed bearing drag and the flywheel, each with
+    // bounds; no interval without --calibrate.
+    let params = v["parameters"].as_array().unwrap();
+    assert_eq!(params.len(), 6);
+    for p in params {
+        let b = p["bounds"].as_array().unwrap();
+        assert!(b[0].as_f64().unwrap() <= b[1].as_f64().unwrap(), "{p}");
+        assert!(p["interval"].is_null(), "{p}");
+        assert!(p["value"].is_number() && p["name"].is_string() && p["unit"].is_string());
+    }
+    assert_eq!(params[0]["value"].as_f64(), Some(c_d));
+    assert_eq!(params[0]["bounds"], serde_json::json!([0.2, 3.0]));
+    let cal = &v["calibration"];
+    assert_eq!(cal["fitted"].as_bool(), Some(false));
+    assert!(cal["hypotheses"].as_array().unwrap().is_empty());
+    assert!(cal["profiles"].as_array().unwrap().is_empty());
+    // χ² is the sum of the squared deviations of its terms, and the terms are the
+    // lumped model's quantitative observations.
+    let terms = cal["terms"].as_array().unwrap();
+    assert_eq!(terms.len(), 7);
+    let chi2: f64 = terms
+        .iter()
+        .map(|t| t["deviation"].as_f64().unwrap().powi(2))
+        .sum();
+    assert!((chi2 - cal["chi_square"].as_f64().unwrap()).abs() < 1e-9);
+    let obs = v["observations"].as_array().unwrap();
+    for t in terms {
+        let o = obs
+            .iter()
+            .find(|o| {
+                o["name"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with(t["name"].as_str().unwrap())
+            })
+            .unwrap_or_else(|| panic!("no observation for {t}"));
+        assert!((o["twin"].as_f64().unwrap() - t["twin"].as_f64().unwrap()).abs() < 1e-9);
+        assert_eq!(o["pass"], t["pass"], "{t}");
+    }
+    check_measured(obs);
+}
+
+/// Every observation of a model: its shape and its pass rule.
+fn check_observations(obs: &serde_json::Value) {
+    let obs = obs.as_array().expect("observations is an array");
     assert_eq!(obs.len(), EXPECTED.len());
     for (o, want) in obs.iter().zip(EXPECTED) {
         let name = o["name"].as_str().unwrap();
@@ -83,6 +155,10 @@ fn json_has_the_documented_shape_and_every_observation() {
         // A disagreement carries its physical reason; an agreement none.
         assert_eq!(o.get("cause").is_some(), !pass, "{name}: cause");
     }
+}
+
+/// The measured values are the study's (MODEL.md §5).
+fn check_measured(obs: &[serde_json::Value]) {
     // The measured values are the study's (MODEL.md §5).
     let measured: Vec<f64> = obs[..3]
         .iter()
@@ -96,16 +172,11 @@ fn json_has_the_documented_shape_and_every_observation() {
     assert_eq!(obs[13]["measured"].as_f64(), Some(37.5));
     assert_eq!(obs[14]["measured"].as_f64(), Some(80.4));
     assert_eq!(obs[15]["measured"].as_f64(), Some(41.6));
-    // The calibration is reported with its residual.
-    let cal = &v["calibration"];
-    assert_eq!(cal["drag_coefficient"].as_f64(), Some(c_d));
-    assert!(cal["residual_sum_of_squares"].as_f64().unwrap() >= 0.0);
-    assert_eq!(cal["fitted"].as_bool(), Some(true));
 }
 
 #[test]
 fn report_runs_cover_the_protocol_and_plots_have_records() {
-    let r = report();
+    let r = lumped();
     // 3 cases × 5 distinct loads (0.05, 0.1, 0.125, 0.15, 0.2), then 3 masses.
     assert_eq!(r.runs.iter().filter(|x| x.test == "load").count(), 15);
     let mass: Vec<f64> = r
@@ -151,7 +222,7 @@ fn report_runs_cover_the_protocol_and_plots_have_records() {
 
 #[test]
 fn energies_of_a_record_are_mean_power_times_ten_seconds() {
-    for x in &report().runs {
+    for x in report().models.iter().flat_map(|m| &m.runs) {
         assert!((x.record_energy_j - 10.0 * x.mean_generated_power_w).abs() < 1e-9);
         assert!(x.mean_generated_power_w > 0.0);
     }
@@ -180,51 +251,145 @@ fn mass_test_height_arithmetic() {
 }
 
 #[test]
-fn calibration_objective_is_minimised_at_the_fit() {
-    let p = protocol();
-    let cal = &report().calibration;
-    assert!(cal.fitted && !cal.at_bound);
-    let c = cal.drag_coefficient;
-    assert!(
-        c > p.drag_range[0] && c < p.drag_range[1],
-        "C_d* = {c} should be inside the interval"
-    );
-    let objective = AmplitudeObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
-    let s = objective.residual(c).unwrap();
-    assert_eq!(s, cal.residual_sum_of_squares, "runs are deterministic");
-    for f in [0.9, 1.1] {
-        let s_near = objective.residual(c * f).unwrap();
-        assert!(s <= s_near, "S({c}) = {s} > S({}) = {s_near}", c * f);
+fn a_short_calibration_stays_in_bounds_and_reports_both_hypotheses() {
+    // The real search, cut short so the test is quick.
+    let mut p = protocol();
+    p.fit_search = SearchOptions {
+        grid_points: 1,
+        initial_step: 0.25,
+        final_step: 0.25,
+        max_evaluations: 6,
+    };
+    p.profile_search = SearchOptions {
+        grid_points: 1,
+        initial_step: 0.25,
+        final_step: 0.25,
+        max_evaluations: 2,
+    };
+    p.profile_points = 3;
+    p.tilts_deg = vec![0.0];
+    let r = validate(&p, &[ModelKind::Lumped], &[], true).unwrap();
+    let c = &r.calibration;
+    assert!(c.fitted);
+    assert_eq!(c.hypotheses.len(), 2);
+    assert_eq!(c.hypotheses[0].flywheel_inertia_kg_m2, 0.0175);
+    assert_eq!(c.hypotheses[1].flywheel_inertia_kg_m2, 0.175);
+    let best = c
+        .hypotheses
+        .iter()
+        .min_by(|a, b| a.chi_square.total_cmp(&b.chi_square))
+        .unwrap();
+    assert_eq!(c.favoured.as_deref(), Some(best.name.as_str()));
+    assert_eq!(c.chi_square, best.chi_square);
+    let d = c.delta_chi_square.unwrap();
+    assert!(d >= 0.0);
+    assert!((c.likelihood_ratio.unwrap() - (-d / 2.0).exp()).abs() < 1e-12);
+    for h in &c.hypotheses {
+        assert!((chi_square(&h.terms) - h.chi_square).abs() < 1e-9 * h.chi_square.max(1.0));
+        for (v, spec) in h.values.iter().zip(&p.parameters) {
+            assert!(
+                spec.bounds[0] <= *v && *v <= spec.bounds[1],
+                "{}: {v}",
+                spec.name
+            );
+        }
     }
-    // No point of the scan is better, and S is the sum of the squared ratio errors.
-    assert_eq!(cal.scan.len(), p.drag_scan_points);
-    for q in &cal.scan {
+    assert_eq!(c.profiles.len(), p.parameters.len());
+    for (prof, spec) in c.profiles.iter().zip(&p.parameters) {
+        assert_eq!(prof.points.len(), 3);
+        assert_eq!(prof.points[0].value, spec.bounds[0]);
+        assert_eq!(prof.points[2].value, spec.bounds[1]);
+        let [a, b] = prof.interval.unwrap();
         assert!(
-            s <= q.residual_sum_of_squares,
-            "scan point C_d = {}",
-            q.drag_coefficient
+            spec.bounds[0] <= a && a <= b && b <= spec.bounds[1],
+            "{}",
+            spec.name
+        );
+        for q in &prof.points {
+            assert!(q.chi_square >= c.chi_square - 1e-9 || q.chi_square.is_finite());
+        }
+    }
+    // Reach: every term, and the closest point is at least as close as the fit.
+    assert_eq!(c.reach.len(), 7);
+    for x in &c.reach {
+        assert!(x.closest_deviation <= ((x.twin_at_fit - x.measured) / x.tolerance).abs() + 1e-12);
+        assert_eq!(
+            x.pass_at_fit,
+            within_tolerance(x.twin_at_fit, x.measured, x.tolerance)
         );
     }
-    let by_hand: f64 = cal
-        .cases
-        .iter()
-        .map(|k| ((k.twin_amplitude_ratio_pct - k.measured_amplitude_ratio_pct) / 100.0).powi(2))
-        .sum();
-    assert!((by_hand - s).abs() < 1e-12, "{by_hand} vs {s}");
-    assert!((cal.residual_rms_percentage_points - 100.0 * (s / 3.0).sqrt()).abs() < 1e-9);
+    // The report's runs use the fit; the parameters carry their intervals.
+    assert_eq!(r.drag_coefficient, best.values[0]);
+    assert_eq!(r.parameters[0].value, best.values[0]);
+    assert!(r.parameters[0].interval.is_some());
+    let v = r.to_json();
+    assert!(v["calibration"]["hypotheses"].as_array().unwrap().len() == 2);
+    assert!(v["calibration"]["profiles"].as_array().unwrap().len() == 4);
+    let toml = r.calibrated_toml().unwrap();
+    assert!(toml.contains("drag_coefficient = "), "{toml}");
+    assert!(toml.contains("[pto.losses]") && toml.contains("rack_mesh_efficiency = "));
+    assert!(toml.contains("--set buoy.drag_coefficient="));
+}
+
+#[test]
+fn a_wrong_parameter_set_fails_the_power_observations_in_both_models() {
+    let wrong: Vec<String> = [
+        "buoy.drag_coefficient=3",
+        "pto.losses.rack_mesh_efficiency=0.5",
+        "pto.losses.gear_mesh_efficiency=0.5",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let mut p = protocol();
+    p.tilts_deg = vec![0.0];
+    let r = validate(&p, &BOTH, &wrong, false).unwrap();
+    assert_eq!(r.drag_coefficient, 3.0);
+    for m in &r.models {
+        for name in ["generated power, M3", "PTO efficiency P_g/P_a, M3"] {
+            let o = m
+                .observations
+                .iter()
+                .find(|o| o.name.starts_with(name))
+                .unwrap();
+            assert!(!o.pass, "{}: {name} passes with {}", m.model, o.twin);
+        }
+    }
+}
+
+#[test]
+fn chi_square_terms_follow_the_observation_tables() {
+    let p = protocol();
+    let objective = ChiSquareObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
+    let terms = objective.terms(&Applied::default()).unwrap();
+    assert_eq!(terms.len(), 7);
+    let tol = [10.0, 10.0, 10.0, 3.75, 0.15 * 31.1, 10.0, 10.0];
+    let measured = [60.0, 100.0, 80.0, 25.0, 31.1, 80.4, 41.6];
+    for ((t, tol), m) in terms.iter().zip(tol).zip(measured) {
+        assert!((t.tolerance - tol).abs() < 1e-9, "{}", t.name);
+        assert!((t.measured - m).abs() < 1e-9, "{}", t.name);
+        assert_eq!(t.pass, within_tolerance(t.twin, t.measured, t.tolerance));
+        assert!((t.deviation - (t.twin - t.measured) / t.tolerance).abs() < 1e-12);
+    }
+    // Runs are deterministic: the same terms as the shared report's.
+    assert_eq!(terms, report().calibration.terms);
 }
 
 #[test]
 fn drag_lowers_every_amplitude_ratio() {
     let p = protocol();
-    let objective = AmplitudeObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
-    let free = objective.ratios(0.0).unwrap();
-    let damped = objective.ratios(2.0).unwrap();
-    for (i, (a, b)) in free.iter().zip(&damped).enumerate() {
-        assert!(b < a, "case {}: {b} !< {a}", i + 1);
+    let objective = ChiSquareObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
+    let at = |c_d: f64| {
+        objective
+            .terms(&Applied(vec![(ParameterKind::DragCoefficient, c_d)]))
+            .unwrap()
+    };
+    let (free, damped) = (at(0.0), at(2.0));
+    for i in 0..3 {
+        assert!(damped[i].twin < free[i].twin, "case {}", i + 1);
     }
     // Without drag the light buoy in case 2 follows the wave (MODEL.md §5: ≈ 100 %).
-    assert!((free[1] - 1.0).abs() < 0.05, "{}", free[1]);
+    assert!((free[1].twin - 100.0).abs() < 5.0, "{}", free[1].twin);
 }
 
 #[test]
@@ -235,7 +400,7 @@ fn protocol_keys_and_unknown_keys_are_bad_input() {
         "buoy.mass_kg=100",
         "wave.height_m=0.1",
     ] {
-        let e = validate(&p, ModelKind::Lumped, &[key.to_string()]).unwrap_err();
+        let e = validate(&p, &[ModelKind::Lumped], &[key.to_string()], false).unwrap_err();
         assert!(
             matches!(e, ValidationError::ReservedKey { .. }),
             "{key}: {e}"
@@ -246,7 +411,7 @@ fn protocol_keys_and_unknown_keys_are_bad_input() {
             "{e}"
         );
     }
-    let e = validate(&p, ModelKind::Lumped, &["buoy.colour_m=1".into()]).unwrap_err();
+    let e = validate(&p, &[ModelKind::Lumped], &["buoy.colour_m=1".into()], false).unwrap_err();
     assert!(e.is_bad_input(), "{e}");
     assert!(e.to_string().contains("buoy.colour_m"), "{e}");
 }

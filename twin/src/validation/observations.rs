@@ -8,9 +8,15 @@ use crate::run::Setup;
 
 use super::calibration::{same_load, LoadSweep, MassOutcome};
 use super::{
-    pct, Protocol, Result, RunRecord, ScanPoint, Sensitivity, ValidationError, WaveCase,
+    pct, Protocol, Result, RunRecord, Sensitivity, ValidationError, WaveCase,
     CHAPTER5_FLYWHEEL_KG_M2,
 };
+
+/// The pass rule of a numeric observation: |twin − measured| ≤ tolerance (with a
+/// relative slack of 1e-12 for the rounding of the tolerance itself).
+pub fn within_tolerance(twin: f64, measured: f64, tolerance: f64) -> bool {
+    (twin - measured).abs() <= tolerance * (1.0 + 1e-12)
+}
 
 /// One observation of MODEL.md §5 against the twin.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -38,7 +44,7 @@ pub struct Observation {
 
 impl Observation {
     /// A numeric observation: passes when |twin − measured| ≤ `tolerance` (in `unit`).
-    fn numeric(name: &str, unit: &str, measured: f64, twin: f64, tolerance: f64) -> Self {
+    pub fn numeric(name: &str, unit: &str, measured: f64, twin: f64, tolerance: f64) -> Self {
         let difference = twin - measured;
         Observation {
             name: name.to_string(),
@@ -46,7 +52,7 @@ impl Observation {
             twin: json!(twin),
             difference: Some(difference),
             tolerance: json!(tolerance),
-            pass: difference.abs() <= tolerance * (1.0 + 1e-12),
+            pass: within_tolerance(twin, measured, tolerance),
             unit: unit.to_string(),
             note: String::new(),
             cause: String::new(),
@@ -100,8 +106,8 @@ pub(super) struct Evidence<'a> {
     pub(super) protocol: &'a Protocol,
     /// The calibration's setups, one per wave case (M1, the protocol's load).
     pub(super) setups: &'a [Setup],
-    /// The calibration objective without drag.
-    pub(super) without_drag: &'a ScanPoint,
+    /// The M1 amplitude ratios (%) without drag, in case order.
+    pub(super) without_drag_pct: &'a [f64],
     /// The C_d of every run.
     pub(super) c_d: f64,
     /// The wave cases at every load.
@@ -143,12 +149,7 @@ fn amplitude_ratio_observation(e: &Evidence, ci: usize, case: &WaveCase) -> Obse
     let (protocol, c_d) = (e.protocol, e.c_d);
     let tol = protocol.tolerances;
     let ratio = e.sweep.ratio[ci];
-    let r0 = e
-        .without_drag
-        .ratios_pct
-        .get(ci)
-        .copied()
-        .unwrap_or(f64::NAN);
+    let r0 = e.without_drag_pct.get(ci).copied().unwrap_or(f64::NAN);
     let omega_n = e.setups.get(ci).map_or(f64::NAN, |s| {
         let m = s.scenario.buoy.mass_kg + s.hydro.added_mass_kg()[1];
         (s.hydro.heave_stiffness_n_m / m).sqrt()
@@ -164,22 +165,21 @@ fn amplitude_ratio_observation(e: &Evidence, ci: usize, case: &WaveCase) -> Obse
         pct(tol.amplitude_ratio),
     )
     .note(format!(
-        "calibration target; C_d = {c_d:.3}; without drag {r0:.1} %; undamped heave \
+        "a term of χ²; C_d = {c_d:.3}; without drag {r0:.1} %; undamped heave \
          natural frequency √(C33/(M + A33(∞))) = {omega_n:.2} rad/s"
     ));
     let cause = if ratio > case.measured_amplitude_ratio {
         format!(
-            "No C_d brings the three ratios within tolerance together: quadratic drag acts \
-             most where the buoy is fastest, case 2, which needs it least, so the fit is a \
-             compromise (without drag the twin gives {r0:.0} % here). {}",
+            "Too little damping here: quadratic drag acts most where the buoy is \
+             fastest, case 2, which needs it least (without drag the twin gives {r0:.0} % \
+             here; see the calibration's reach for what admissible values can do). {}",
             case.reason_if_twin_high
                 .replace("{omega_n}", &format!("{omega_n:.1}"))
         )
     } else {
         format!(
-            "The fit's compromise: without drag the twin gives {r0:.0} % here; the drag \
-             that the other cases ask for acts most in this case, where the buoy is \
-             fastest. {}",
+            "Too much damping here: without drag the twin gives {r0:.0} %; the drag that \
+             the other cases ask for acts most in this case, where the buoy is fastest. {}",
             case.reason_if_twin_low
         )
     };
@@ -421,8 +421,8 @@ fn generated_power_observation(e: &Evidence, m3: &RunRecord, m3_name: &str) -> O
     .cause_if_off(
         &if m3.mean_generated_power_w < mt.measured_generated_power_w {
             format!(
-                "Two effects, both run here (see Sensitivity): the drag fitted to \
-                 the M1 amplitudes dissipates power that the rig's PTO efficiency \
+                "Two effects, both run here (see Sensitivity): the drag in use \
+                 dissipates power that the rig's PTO efficiency \
                  says was not lost that way (without drag the twin generates \
                  {g0:.1} W); and the flywheel — this test's height is the chapter-5 \
                  rig's, and with that rig's flywheel (I_fl = \
@@ -518,8 +518,8 @@ fn pto_efficiency_observation(e: &Evidence, eta_pto: f64, m3_name: &str) -> Obse
     .note("friction (and in the twin drag) included".into())
     .cause_if_off(&if eta_pto < pct(mt.measured_pto_efficiency) {
         format!(
-            "In the twin P_a − P_g is shaft friction plus drag, and the drag fitted to \
-             the M1 amplitudes takes its share of P_a before the PTO (without drag \
+            "In the twin P_a − P_g is the mechanism's losses plus drag (see the loss \
+             breakdown), and the drag in use takes its share of P_a before the PTO (without drag \
              η_pto = {e0:.1} %). The measured 80.4 % leaves at most a fifth of P_a for \
              friction and drag together, so the damping missing from the amplitude \
              ratios is probably not viscous drag on the buoy."
@@ -549,4 +549,25 @@ fn capture_width_observation(
     )
     .note(format!("P_c = {:.2} W", m3.available_power_w))
     .cause_if_off("It follows the absorbed power (P_c is the same in both): see there.")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pass_follows_from_the_value_and_the_tolerance() {
+        // Measured 25 W, tolerance 15 % = 3.75 W.
+        let inside = Observation::numeric("p", "W", 25.0, 25.0 + 3.75 * 0.999, 3.75);
+        let edge = Observation::numeric("p", "W", 25.0, 25.0 - 3.75, 3.75);
+        let outside = Observation::numeric("p", "W", 25.0, 25.0 + 3.75 * 1.001, 3.75);
+        let below = Observation::numeric("p", "W", 25.0, 25.0 - 3.75 * 1.001, 3.75);
+        assert!(inside.pass && edge.pass);
+        assert!(!outside.pass && !below.pass);
+        assert!((outside.severity() - 1.001).abs() < 1e-9);
+        // An exact criterion (tolerance 0) passes only on equality.
+        assert!(Observation::numeric("b", "N·m·s/rad", 0.2, 0.2, 0.0).pass);
+        assert!(!Observation::numeric("b", "N·m·s/rad", 0.2, 0.125, 0.0).pass);
+        assert!(within_tolerance(90.0, 80.4, 10.0) && !within_tolerance(90.5, 80.4, 10.0));
+    }
 }

@@ -3,7 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
+use serde::Serialize;
+
 use crate::scenario::{self, Scenario};
+
+use super::optimise::SearchOptions;
 
 use super::{Result, ValidationError};
 
@@ -73,14 +77,89 @@ pub struct Protocol {
     pub record_s: f64,
     /// The mass test.
     pub mass: MassTest,
-    /// Search interval of C_d.
-    pub drag_range: [f64; 2],
-    /// Points of the coarse scan of C_d before the golden-section search (≥ 3).
-    pub drag_scan_points: usize,
-    /// Width of the final C_d bracket.
-    pub drag_tolerance: f64,
     /// Tolerances.
     pub tolerances: Tolerances,
+    /// The parameters `--calibrate` fits, with their admissible bounds.
+    pub parameters: Vec<ParameterSpec>,
+    /// The parameters held at a fixed value during the calibration.
+    pub fixed: Vec<FixedParameter>,
+    /// The flywheel inertias of the chapter-3 tests each fit is made under, kg·m².
+    pub flywheel_hypotheses: Vec<(String, f64)>,
+    /// The search of the best fit (start grid, pattern search).
+    pub fit_search: SearchOptions,
+    /// The inner search at each point of a profile.
+    pub profile_search: SearchOptions,
+    /// Values per profile.
+    pub profile_points: usize,
+    /// Tilts of the tilt trend, degrees.
+    pub tilts_deg: Vec<f64>,
+    /// Indices into [`Protocol::cases`] of the tilt trend's waves.
+    pub tilt_cases: Vec<usize>,
+}
+
+/// A parameter of the calibration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ParameterKind {
+    /// `buoy.drag_coefficient`.
+    DragCoefficient,
+    /// `pto.losses.rack_mesh_efficiency` and `pto.losses.gear_mesh_efficiency`, one value.
+    MeshEfficiency,
+    /// `pto.losses.guide_friction_coefficient`.
+    GuideFriction,
+    /// `pto.losses.clutch_drag_torque_n_m`.
+    ClutchDrag,
+    /// `pto.losses.bearing_drag_torque_n_m`.
+    BearingDrag,
+    /// `pto.flywheel_inertia_kg_m2`.
+    FlywheelInertia,
+}
+
+impl ParameterKind {
+    /// The scenario keys the parameter sets.
+    pub fn keys(self) -> &'static [&'static str] {
+        match self {
+            ParameterKind::DragCoefficient => &["buoy.drag_coefficient"],
+            ParameterKind::MeshEfficiency => &[
+                "pto.losses.rack_mesh_efficiency",
+                "pto.losses.gear_mesh_efficiency",
+            ],
+            ParameterKind::GuideFriction => &["pto.losses.guide_friction_coefficient"],
+            ParameterKind::ClutchDrag => &["pto.losses.clutch_drag_torque_n_m"],
+            ParameterKind::BearingDrag => &["pto.losses.bearing_drag_torque_n_m"],
+            ParameterKind::FlywheelInertia => &["pto.flywheel_inertia_kg_m2"],
+        }
+    }
+}
+
+/// A fitted parameter: what it is, its bounds and why.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParameterSpec {
+    /// Which parameter.
+    pub kind: ParameterKind,
+    /// Its name in the report.
+    pub name: String,
+    /// Its unit (empty when dimensionless).
+    pub unit: String,
+    /// The admissible interval.
+    pub bounds: [f64; 2],
+    /// Why those bounds.
+    pub reason: String,
+}
+
+/// A parameter held fixed during the calibration.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FixedParameter {
+    /// Which parameter.
+    pub kind: ParameterKind,
+    /// Its name in the report.
+    pub name: String,
+    /// Its unit.
+    pub unit: String,
+    /// Its value.
+    pub value: f64,
+    /// Why that value.
+    pub reason: String,
 }
 
 /// The folder of the thesis scenarios (built into the binary).
@@ -89,7 +168,7 @@ pub fn default_scenario_dir() -> PathBuf {
 }
 
 /// Why each tolerance is what it is (shown in the report).
-pub const TOLERANCE_BASIS: [(&str, &str); 5] = [
+pub const TOLERANCE_BASIS: [(&str, &str); 6] = [
     (
         "amplitude ratio",
         "±10 percentage points: the study gives the ratios to one significant figure (≈ 60 / \
@@ -115,7 +194,54 @@ pub const TOLERANCE_BASIS: [(&str, &str); 5] = [
         "efficiency",
         "±10 percentage points: ratios of two of the powers above, each uncertain by ~5–15 %",
     ),
+    (
+        "in the calibration",
+        "each tolerance is taken as one standard uncertainty of its observation, the \
+         observations as independent: χ² = Σ ((twin − measured)/tolerance)², so Δχ² = 1 \
+         bounds a one-parameter 68 % interval and exp(−Δχ²/2) is a likelihood ratio",
+    ),
 ];
+
+/// The four fitted parameters and the reasons for their bounds.
+fn parameters() -> Vec<ParameterSpec> {
+    let p = |kind, name: &str, unit: &str, bounds, reason: &str| ParameterSpec {
+        kind,
+        name: name.into(),
+        unit: unit.into(),
+        bounds,
+        reason: reason.into(),
+    };
+    vec![
+        p(
+            ParameterKind::DragCoefficient,
+            "drag coefficient C_d",
+            "",
+            [0.2, 3.0],
+            "oscillating flow past a hemisphere or disk at Keulegan–Carpenter numbers 0.5–3",
+        ),
+        p(
+            ParameterKind::MeshEfficiency,
+            "mesh efficiency η (rack and gear)",
+            "",
+            [0.90, 0.99],
+            "spur and rack meshes: 0.98–0.99 ground and lubricated, 0.90–0.95 rough hand-made",
+        ),
+        p(
+            ParameterKind::GuideFriction,
+            "guide friction coefficient μ_g",
+            "",
+            [0.0, 0.30],
+            "plain linear bushings 0.05–0.25, dry steel on bronze up to 0.3",
+        ),
+        p(
+            ParameterKind::ClutchDrag,
+            "clutch drag torque",
+            "N·m",
+            [0.0, 0.05],
+            "over-running drag of small sprag clutches, catalogue order 0.005–0.05 N·m",
+        ),
+    ]
+}
 
 impl Protocol {
     /// The study's protocol with the thesis scenarios in `dir` (`ch3-case1..3.toml`).
@@ -183,15 +309,39 @@ impl Protocol {
                 measured_pto_efficiency: 0.804,
                 measured_capture_width_ratio: 0.416,
             },
-            drag_range: [0.0, 20.0],
-            drag_scan_points: 21,
-            drag_tolerance: 1e-4,
             tolerances: Tolerances {
                 amplitude_ratio: 0.10,
                 power_fraction: 0.15,
                 half_available_fraction: 0.03,
                 efficiency: 0.10,
             },
+            parameters: parameters(),
+            fixed: vec![FixedParameter {
+                kind: ParameterKind::BearingDrag,
+                name: "bearing drag torque".into(),
+                unit: "N·m".into(),
+                value: 0.01,
+                reason: "two sealed ball bearings on the output shaft; not fitted".into(),
+            }],
+            flywheel_hypotheses: vec![
+                ("chapter 3".into(), 0.0175),
+                ("chapter 5".into(), 0.175),
+            ],
+            fit_search: SearchOptions {
+                grid_points: 3,
+                initial_step: 0.25,
+                final_step: 1.0 / 128.0,
+                max_evaluations: 400,
+            },
+            profile_search: SearchOptions {
+                grid_points: 1,
+                initial_step: 0.125,
+                final_step: 1.0 / 32.0,
+                max_evaluations: 60,
+            },
+            profile_points: 9,
+            tilts_deg: vec![0.0, 5.0, 10.0, 15.0],
+            tilt_cases: vec![1, 2],
         }
     }
 
@@ -231,9 +381,9 @@ fn override_key(text: &str) -> Option<String> {
         .map(|(k, _)| k.split('.').map(str::trim).collect::<Vec<_>>().join("."))
 }
 
-/// Refuses overrides of keys the protocol sets; tells whether C_d is given.
-pub(super) fn check_overrides(overrides: &[String]) -> Result<bool> {
-    let mut drag_given = false;
+/// Refuses overrides of keys the protocol sets; returns the keys the overrides give.
+pub(super) fn check_overrides(overrides: &[String]) -> Result<Vec<String>> {
+    let mut given = Vec::new();
     for text in overrides {
         let Some(key) = override_key(text) else {
             continue; // the scenario loader names the malformed override
@@ -246,11 +396,9 @@ pub(super) fn check_overrides(overrides: &[String]) -> Result<bool> {
                 });
             }
         }
-        if key == "buoy.drag_coefficient" {
-            drag_given = true;
-        }
+        given.push(key);
     }
-    Ok(drag_given)
+    Ok(given)
 }
 
 /// The height (m) and frequency (rad/s) of a scenario's regular wave; any other wave is

@@ -1,15 +1,16 @@
 //! The validation report: the records of the runs and of the mass test's wave, the
-//! traces behind the plots, and the report as `validation.json` and `validation.md`.
+//! traces behind the plots, one part per model, and the report as `validation.json`
+//! and `calibrated.toml` (`validation.md` is written by `markdown`).
 
 use serde::Serialize;
 use serde_json::Value;
 
 use crate::run::{RunOutput, Sample, Setup};
 
+use super::fit::Calibration;
 use super::protocol::regular;
-use super::{
-    pct, Calibration, Observation, Result, Sensitivity, ValidationError, DRAG_RANGE_REASON,
-};
+use super::trend::{LossBreakdown, TiltPoint};
+use super::{pct, Observation, Result, Sensitivity, ValidationError};
 
 /// One run of the protocol, as reported.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -118,27 +119,51 @@ pub struct MassTestRecord {
     pub reason: String,
 }
 
-/// The validation report.
+/// A parameter of the calibration as reported: its value in every run, its bounds and,
+/// after `--calibrate`, its interval.
 #[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Report {
-    /// C_d of every run.
-    pub drag_coefficient: f64,
-    /// Observations of MODEL.md §5.
-    pub observations: Vec<Observation>,
+pub struct ParameterRecord {
+    /// Its name.
+    pub name: String,
+    /// The scenario keys it sets.
+    pub keys: Vec<String>,
+    /// The value every chapter-3 run used.
+    pub value: f64,
+    /// Its unit (empty when dimensionless).
+    pub unit: String,
+    /// The admissible bounds (a fixed parameter's are its value).
+    pub bounds: [f64; 2],
+    /// Values with profile χ² ≤ χ²_min + 1 (`null` without `--calibrate` or when fixed).
+    pub interval: Option<[f64; 2]>,
+    /// `fitted`, `fixed` (held by the calibration) or `scenario` (the files' value).
+    pub status: String,
+    /// Why the bounds (or the fixed value).
+    pub reason: String,
+}
+
+impl ParameterRecord {
+    /// Whether the value lies within its bounds.
+    pub fn within_bounds(&self) -> bool {
+        let [lo, hi] = self.bounds;
+        self.value >= lo - 1e-12 && self.value <= hi + 1e-12
+    }
+}
+
+/// One model's part of the report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ModelReport {
     /// The model.
     pub model: String,
-    /// The calibration.
-    pub calibration: Calibration,
-    /// The mass test's wave.
-    pub mass_test: MassTestRecord,
+    /// Observations of MODEL.md §5.
+    pub observations: Vec<Observation>,
     /// Every run of the protocol.
     pub runs: Vec<RunRecord>,
-    /// Record length of energies and plots, s.
-    pub record_s: f64,
-    /// Tolerances and their reasons.
-    pub tolerance_basis: Vec<[String; 2]>,
     /// Diagnostic runs behind the explanations of the disagreements.
     pub sensitivity: Vec<Sensitivity>,
+    /// Mean generated power against frame tilt.
+    pub tilt_trend: Vec<TiltPoint>,
+    /// Where the excitation work of the mass test's heaviest buoy goes.
+    pub loss_breakdown: Option<LossBreakdown>,
     /// Displacement/energy records per wave case, at the loads tried (for plots).
     #[serde(skip)]
     pub case_traces: Vec<TraceGroup>,
@@ -147,16 +172,135 @@ pub struct Report {
     pub mass_traces: TraceGroup,
 }
 
-impl Report {
-    /// `validation.json`: `{"drag_coefficient", "observations": [{"name", "measured",
-    /// "twin", "tolerance", "pass", …}], …}`.
-    pub fn to_json(&self) -> Value {
-        serde_json::to_value(self).unwrap_or(Value::Null)
-    }
-
+impl ModelReport {
     /// Number of observations that pass.
     pub fn passed(&self) -> usize {
         self.observations.iter().filter(|o| o.pass).count()
+    }
+}
+
+/// The validation report: the protocol run through one or more models with the same
+/// parameter values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Report {
+    /// C_d of every run.
+    pub drag_coefficient: f64,
+    /// The calibration (or, without `--calibrate`, χ² at the scenario files' values).
+    pub calibration: Calibration,
+    /// The parameters with their values, bounds and intervals.
+    pub parameters: Vec<ParameterRecord>,
+    /// The mass test's wave.
+    pub mass_test: MassTestRecord,
+    /// Record length of energies and plots, s.
+    pub record_s: f64,
+    /// Tolerances and their reasons.
+    pub tolerance_basis: Vec<[String; 2]>,
+    /// One part per model, in the order asked for (at least one).
+    pub models: Vec<ModelReport>,
+}
+
+/// A value as JSON (null when it cannot be one).
+fn to_value<T: Serialize>(x: &T) -> Value {
+    serde_json::to_value(x).unwrap_or(Value::Null)
+}
+
+impl Report {
+    /// The first model's part.
+    pub fn first(&self) -> Option<&ModelReport> {
+        self.models.first()
+    }
+
+    /// The part of model `name`.
+    pub fn model(&self, name: &str) -> Option<&ModelReport> {
+        self.models.iter().find(|m| m.model == name)
+    }
+
+    /// `validation.json`: `{"drag_coefficient", "observations": [{"name", "measured",
+    /// "twin", "tolerance", "pass", …}] (the first model's), "model", "calibration",
+    /// "mass_test", "runs", "record_s", "tolerance_basis", "sensitivity", "parameters",
+    /// "models": {"lumped": {"observations", …}, …}, "tilt_trend": {model: […]},
+    /// "loss_breakdown": {model: {…}}}`.
+    pub fn to_json(&self) -> Value {
+        let first = self.first();
+        let mut models = serde_json::Map::new();
+        let mut tilt = serde_json::Map::new();
+        let mut losses = serde_json::Map::new();
+        for m in &self.models {
+            models.insert(m.model.clone(), to_value(m));
+            tilt.insert(m.model.clone(), to_value(&m.tilt_trend));
+            losses.insert(m.model.clone(), to_value(&m.loss_breakdown));
+        }
+        serde_json::json!({
+            "drag_coefficient": self.drag_coefficient,
+            "observations": to_value(&first.map(|m| &m.observations)),
+            "model": first.map(|m| m.model.clone()),
+            "calibration": to_value(&self.calibration),
+            "mass_test": to_value(&self.mass_test),
+            "runs": to_value(&first.map(|m| &m.runs)),
+            "record_s": self.record_s,
+            "tolerance_basis": to_value(&self.tolerance_basis),
+            "sensitivity": to_value(&first.map(|m| &m.sensitivity)),
+            "parameters": to_value(&self.parameters),
+            "models": models,
+            "tilt_trend": tilt,
+            "loss_breakdown": losses,
+        })
+    }
+
+    /// Number of the first model's observations that pass.
+    pub fn passed(&self) -> usize {
+        self.first().map_or(0, ModelReport::passed)
+    }
+
+    /// `calibrated.toml` after `--calibrate`: the fitted and fixed values as `--set`
+    /// lines and as a TOML fragment for the thesis scenarios (None without a fit).
+    pub fn calibrated_toml(&self) -> Option<String> {
+        let c = &self.calibration;
+        if !c.fitted {
+            return None;
+        }
+        let favoured = c
+            .hypotheses
+            .iter()
+            .find(|h| Some(&h.name) == c.favoured.as_ref());
+        let mut sets = Vec::new();
+        for p in &self.parameters {
+            for k in &p.keys {
+                sets.push((k.clone(), p.value));
+            }
+        }
+        let mut t = String::from(
+            "# Calibrated by `wec validate --calibrate` on every quantitative tank observation\n",
+        );
+        t.push_str(&format!(
+            "# (MODEL.md §5), lumped model, chi2 = {:.3}",
+            c.chi_square
+        ));
+        if let Some(h) = favoured {
+            t.push_str(&format!(
+                ", flywheel hypothesis {} (I_fl = {} kg·m²)",
+                h.name, h.flywheel_inertia_kg_m2
+            ));
+        }
+        t.push_str(".\n#\n# As --set arguments:\n");
+        for (k, v) in &sets {
+            t.push_str(&format!("#   --set {k}={v}\n"));
+        }
+        t.push_str("#\n# As a fragment of the thesis scenarios:\n\n[buoy]\n");
+        let mut losses = String::from("\n[pto.losses]\n");
+        let mut pto = String::from("\n[pto]\n");
+        for (k, v) in &sets {
+            if let Some(key) = k.strip_prefix("buoy.") {
+                t.push_str(&format!("{key} = {v}\n"));
+            } else if let Some(key) = k.strip_prefix("pto.losses.") {
+                losses.push_str(&format!("{key} = {v}\n"));
+            } else if let Some(key) = k.strip_prefix("pto.") {
+                pto.push_str(&format!("{key} = {v}\n"));
+            }
+        }
+        t.push_str(&pto);
+        t.push_str(&losses);
+        Some(t)
     }
 }
 
@@ -219,7 +363,7 @@ pub fn value_text(v: &Value, unit: &str) -> String {
 }
 
 /// An observation's tolerance as the report writes it.
-fn tolerance_text(o: &Observation) -> String {
+pub(super) fn tolerance_text(o: &Observation) -> String {
     match &o.tolerance {
         Value::Number(n) => {
             let x = n.as_f64().unwrap_or(f64::NAN);
@@ -235,7 +379,7 @@ fn tolerance_text(o: &Observation) -> String {
 }
 
 /// An observation's twin − measured as the report writes it ("—" for qualitative ones).
-fn difference_text(o: &Observation) -> String {
+pub(super) fn difference_text(o: &Observation) -> String {
     match o.difference {
         Some(d) => match o.unit.as_str() {
             "%" => format!("{d:+.1} pp"),
@@ -247,289 +391,11 @@ fn difference_text(o: &Observation) -> String {
 }
 
 /// Text made safe for a markdown table cell.
-fn cell(s: &str) -> String {
+pub(super) fn cell(s: &str) -> String {
     s.replace('|', "\\|").replace('\n', " ")
 }
 
 /// A percentage to one decimal, or "—" without one.
-fn pct_text(x: Option<f64>) -> String {
+pub(super) fn pct_text(x: Option<f64>) -> String {
     x.map_or("—".to_string(), |v| format!("{v:.1} %"))
-}
-
-impl Report {
-    /// `validation.md`: the observations, the calibration, where the twin disagrees and
-    /// why, the diagnostic runs, the mass test's wave, every run, the tolerances and the
-    /// plots. `overrides` are the `--set` arguments of the command, shown in it.
-    pub fn to_markdown(&self, overrides: &[String]) -> String {
-        let mut m = String::new();
-        self.write_header(&mut m, overrides);
-        self.write_observations(&mut m);
-        self.write_calibration(&mut m);
-        self.write_scan(&mut m);
-        self.write_disagreements(&mut m);
-        self.write_sensitivity(&mut m);
-        self.write_mass_test(&mut m);
-        self.write_runs(&mut m);
-        write_tolerances_and_plots(&mut m, &self.tolerance_basis);
-        m
-    }
-
-    /// The title and the line with the model, the command, C_d and the pass count.
-    fn write_header(&self, m: &mut String, overrides: &[String]) {
-        let c = &self.calibration;
-        let mut command = String::from("wec validate");
-        for s in overrides {
-            command.push_str(&format!(" --set {s}"));
-        }
-        m.push_str("# Validation against the tank tests (MODEL.md §5)\n\n");
-        m.push_str(&format!(
-            "Model: **{}**. Command: `{command}`. Drag coefficient C_d = **{:.4}** ({}). \
-             {} of {} observations agree within their tolerance.\n\n",
-            self.model,
-            self.drag_coefficient,
-            if c.fitted {
-                "fitted here on the three M1 amplitude ratios"
-            } else {
-                "given with --set, not fitted"
-            },
-            self.passed(),
-            self.observations.len()
-        ));
-    }
-
-    /// The table of observations, the convention and the details.
-    fn write_observations(&self, m: &mut String) {
-        m.push_str("## Observations\n\n");
-        m.push_str("| # | observation | measured | twin | difference | tolerance | pass |\n");
-        m.push_str("|---|---|---|---|---|---|---|\n");
-        for (i, o) in self.observations.iter().enumerate() {
-            m.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {} |\n",
-                i + 1,
-                cell(&o.name),
-                cell(&value_text(&o.measured, &o.unit)),
-                cell(&value_text(&o.twin, &o.unit)),
-                difference_text(o),
-                cell(&tolerance_text(o)),
-                if o.pass { "yes" } else { "**no**" }
-            ));
-        }
-        m.push_str(
-            "\nConvention: numbers are compared as |twin − measured| ≤ tolerance (ratios and \
-             efficiencies in %, pp = percentage points); qualitative observations pass when the \
-             twin's statement is the study's. Energies are those of a 10 s record (mean generated \
-             power over the steady-state window × 10 s).\n\n",
-        );
-        m.push_str("Details:\n\n");
-        for (i, o) in self.observations.iter().enumerate() {
-            if !o.note.is_empty() {
-                m.push_str(&format!("{}. {} — {}\n", i + 1, o.name, o.note));
-            }
-        }
-    }
-
-    /// How C_d was found, its residual, the cases, the drag area and the scenario files'
-    /// C_d.
-    fn write_calibration(&self, m: &mut String) {
-        let c = &self.calibration;
-        m.push_str("\n## Calibration of C_d\n\n");
-        m.push_str(&format!(
-            "Least squares on the three M1 amplitude ratios only, at R_u = {} N·m·s/rad: \
-             S(C_d) = Σ (ratio_twin − ratio_measured)² (ratios as fractions), minimised over \
-             [{}, {}] by a {}-point scan and golden-section search in the best bracket ({} \
-             evaluations of S, three runs each). Nothing else is tuned to the observations: \
-             every other parameter is the study's (MODEL.md §4) or our BEM. {}.\n\n",
-            c.load_n_m_s_rad,
-            c.range[0],
-            c.range[1],
-            c.scan.len(),
-            c.evaluations,
-            DRAG_RANGE_REASON
-        ));
-        m.push_str(&format!(
-            "- **C_d = {:.4}**; residual S = {:.5}, RMS {:.2} percentage points of amplitude \
-             ratio (without drag: S = {:.5}, RMS {:.2} pp).{}\n",
-            c.drag_coefficient,
-            c.residual_sum_of_squares,
-            c.residual_rms_percentage_points,
-            c.without_drag.residual_sum_of_squares,
-            100.0 * (c.without_drag.residual_sum_of_squares / c.cases.len().max(1) as f64).sqrt(),
-            if c.at_bound {
-                " **The fit lies on an end of the interval.**"
-            } else {
-                ""
-            }
-        ));
-        for (i, k) in c.cases.iter().enumerate() {
-            m.push_str(&format!(
-                "- {}: measured {:.0} %, twin {:.1} % (without drag {:.1} %)\n",
-                k.name,
-                k.measured_amplitude_ratio_pct,
-                k.twin_amplitude_ratio_pct,
-                c.without_drag
-                    .ratios_pct
-                    .get(i)
-                    .copied()
-                    .unwrap_or(f64::NAN)
-            ));
-        }
-        m.push_str(&format!(
-            "- Drag area: {}. For M1 (draft {:.4} m): heave {:.4} m², surge {:.4} m².\n",
-            c.drag_area.definition, c.drag_area.draft_m, c.drag_area.heave_m2, c.drag_area.surge_m2
-        ));
-        write_scenario_files_drag(m, c);
-    }
-
-    /// The coarse scan of C_d, when there was one.
-    fn write_scan(&self, m: &mut String) {
-        let c = &self.calibration;
-        if c.scan.is_empty() {
-            return;
-        }
-        m.push_str("\nThe scan:\n\n| C_d | S | RMS (pp) |");
-        for k in &c.cases {
-            m.push_str(&format!(" {} |", k.name));
-        }
-        m.push_str("\n|---|---|---|");
-        for _ in &c.cases {
-            m.push_str("---|");
-        }
-        m.push('\n');
-        for p in &c.scan {
-            m.push_str(&format!(
-                "| {:.2} | {:.5} | {:.2} |",
-                p.drag_coefficient,
-                p.residual_sum_of_squares,
-                100.0 * (p.residual_sum_of_squares / p.ratios_pct.len().max(1) as f64).sqrt()
-            ));
-            for r in &p.ratios_pct {
-                m.push_str(&format!(" {r:.1} % |"));
-            }
-            m.push('\n');
-        }
-    }
-
-    /// The failed observations, farthest first, each with its cause.
-    fn write_disagreements(&self, m: &mut String) {
-        m.push_str("\n## Where the twin disagrees\n\n");
-        m.push_str(
-            "Ordered by distance in tolerances (exact and qualitative criteria count as one), \
-             each with the physical reason we believe.\n\n",
-        );
-        let mut off: Vec<&Observation> = self.observations.iter().filter(|o| !o.pass).collect();
-        off.sort_by(|a, b| b.severity().total_cmp(&a.severity()));
-        if off.is_empty() {
-            m.push_str("Nowhere: every observation agrees within its tolerance.\n");
-        }
-        for o in off {
-            let how_far = match o.tolerance.as_f64() {
-                Some(t) if t > 0.0 => format!(" ({:.1}× the tolerance)", o.severity()),
-                _ => String::new(),
-            };
-            m.push_str(&format!(
-                "- **{}**: measured {}, twin {}{}. {}\n",
-                o.name,
-                value_text(&o.measured, &o.unit),
-                value_text(&o.twin, &o.unit),
-                how_far,
-                o.cause
-            ));
-        }
-    }
-
-    /// The table of diagnostic runs, when there are any.
-    fn write_sensitivity(&self, m: &mut String) {
-        if self.sensitivity.is_empty() {
-            return;
-        }
-        m.push_str("\n## Sensitivity (diagnostic runs, not observations)\n\n");
-        m.push_str("| run | changed | P_g (W) | P_a (W) | η_pto | η_a | ratio |\n|---|---|---|---|---|---|---|\n");
-        for s in &self.sensitivity {
-            m.push_str(&format!(
-                "| {} | {} | {:.2} | {:.2} | {} | {} | {:.1} % |\n",
-                s.name,
-                s.changed,
-                s.run.mean_generated_power_w,
-                s.run.mean_absorbed_power_w,
-                pct_text(s.run.pto_efficiency_pct),
-                pct_text(s.run.capture_width_ratio_pct),
-                s.run.amplitude_ratio_pct
-            ));
-        }
-    }
-
-    /// Why the mass test's height, and ½·P_c at the candidate heights.
-    fn write_mass_test(&self, m: &mut String) {
-        let mt = &self.mass_test;
-        m.push_str("\n## The mass test's wave height\n\n");
-        m.push_str(&format!("{}.\n\n", mt.reason));
-        m.push_str("| H (m) | ½·P_c (W) |\n|---|---|\n");
-        for h in &mt.height_check {
-            m.push_str(&format!(
-                "| {:.4} | {:.2} |\n",
-                h.height_m, h.half_available_power_w
-            ));
-        }
-    }
-
-    /// The table of every run of the protocol.
-    fn write_runs(&self, m: &mut String) {
-        m.push_str("\n## Runs\n\n");
-        m.push_str(
-            "| test | case | M (kg) | H (m) | ω (rad/s) | R_u (N·m·s/rad) | amplitude (mm) | ratio | energy / 10 s (J) | P_g (W) | P_a (W) | P_c (W) | η_pto | η_a |\n",
-        );
-        m.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-        for r in &self.runs {
-            m.push_str(&format!(
-                "| {} | {} | {} | {} | {} | {} | {:.1} | {:.1} % | {:.1} | {:.2} | {:.2} | {:.2} | {} | {} |\n",
-                r.test,
-                r.case,
-                r.mass_kg,
-                r.height_m,
-                r.frequency_rad_s,
-                r.load_n_m_s_rad,
-                r.buoy_amplitude_m * 1e3,
-                r.amplitude_ratio_pct,
-                r.record_energy_j,
-                r.mean_generated_power_w,
-                r.mean_absorbed_power_w,
-                r.available_power_w,
-                pct_text(r.pto_efficiency_pct),
-                pct_text(r.capture_width_ratio_pct)
-            ));
-        }
-    }
-}
-
-/// Whether the thesis scenario files carry the C_d used, and what to do when not.
-fn write_scenario_files_drag(m: &mut String, c: &Calibration) {
-    let files = c.scenario_files_drag_coefficient;
-    if (files - c.drag_coefficient).abs() > 5e-3 * c.drag_coefficient.abs().max(1e-3) {
-        m.push_str(&format!(
-            "- **The thesis scenario files carry C_d = {files}**, not the value used here: \
-             update `buoy.drag_coefficient` and its comment in \
-             assets/scenarios/thesis/ch*.toml.\n"
-        ));
-    } else {
-        m.push_str(&format!(
-            "- The thesis scenario files carry C_d = {files} (the comment above \
-             `buoy.drag_coefficient` in assets/scenarios/thesis/ch*.toml records this \
-             calibration).\n"
-        ));
-    }
-}
-
-/// The tolerances with their reasons, and what each plot shows.
-fn write_tolerances_and_plots(m: &mut String, tolerance_basis: &[[String; 2]]) {
-    m.push_str("\n## Tolerances\n\n");
-    for [k, v] in tolerance_basis {
-        m.push_str(&format!("- {k}: {v}.\n"));
-    }
-    m.push_str("\n## Plots\n\n");
-    m.push_str(
-        "- `displacement.svg`: buoy displacement along the shaft and wave elevation, the last \
-         10 s of each run, one panel per wave case, one line per load tried (M1).\n\
-         - `energy.svg`: generated energy from the start of that record, same layout.\n\
-         - `mass.svg`: the mass test, displacement above and generated energy below.\n",
-    );
 }
