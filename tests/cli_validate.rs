@@ -1,5 +1,5 @@
-//! `wec validate` spawned as users run it: both reports and the plots are written and
-//! the command exits 0; overrides of unknown keys or of keys the protocol sets exit 2
+//! `wec validate` spawned as users run it: both models side by side in one report, the
+//! plots written and the command exits 0; overrides of unknown keys or of keys the protocol sets exit 2
 //! and leave no report behind.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
@@ -26,6 +26,7 @@ fn validate_writes_both_reports_and_the_plots() {
         "displacement.svg",
         "energy.svg",
         "mass.svg",
+        "tilt.svg",
     ] {
         let p = out.join(f);
         assert!(p.is_file(), "{f} is missing");
@@ -38,17 +39,42 @@ fn validate_writes_both_reports_and_the_plots() {
         serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap())
             .unwrap();
     let c_d = v["drag_coefficient"].as_f64().unwrap();
-    let obs = v["observations"].as_array().unwrap();
-    assert_eq!(obs.len(), 16);
-    for o in obs {
-        for key in ["name", "measured", "twin", "tolerance", "pass"] {
-            assert!(o.get(key).is_some(), "{key} missing in {o}");
+    assert_eq!(v["observations"], v["models"]["lumped"]["observations"]);
+    for model in ["lumped", "multibody"] {
+        let obs = v["models"][model]["observations"].as_array().unwrap();
+        assert_eq!(obs.len(), 16, "{model}");
+        for o in obs {
+            for key in ["name", "measured", "twin", "tolerance", "pass"] {
+                assert!(o.get(key).is_some(), "{key} missing in {o}");
+            }
+            assert!(o["pass"].is_boolean());
         }
-        assert!(o["pass"].is_boolean());
+        assert_eq!(v["tilt_trend"][model].as_array().unwrap().len(), 8);
+        assert!(v["loss_breakdown"][model]["items"].is_array());
     }
-    // The markdown carries the same table and C_d.
+    for p in v["parameters"].as_array().unwrap() {
+        assert_eq!(p["bounds"].as_array().unwrap().len(), 2, "{p}");
+        assert!(p["interval"].is_null(), "{p}");
+    }
+    for key in [
+        "calibration",
+        "mass_test",
+        "runs",
+        "record_s",
+        "tolerance_basis",
+        "sensitivity",
+        "model",
+        "plots",
+    ] {
+        assert!(v.get(key).is_some(), "{key} missing");
+    }
+    // Without --calibrate there is no calibrated.toml.
+    assert!(!out.join("calibrated.toml").exists());
+    // The markdown carries both models side by side and C_d.
     let md = std::fs::read_to_string(out.join("validation.md")).unwrap();
-    assert!(md.contains("| # | observation | measured | twin | difference | tolerance | pass |"));
+    assert!(md
+        .contains("| # | observation | measured | tolerance | lumped | pass | multibody | pass |"));
+    assert!(md.contains("## Tilt trend") && md.contains("## Loss breakdown"));
     assert!(md.contains(&format!("C_d = **{c_d:.4}**")), "{md}");
     let rows = md
         .lines()

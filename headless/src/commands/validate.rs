@@ -314,9 +314,10 @@ fn print_summary(report: &Report, files: &[PathBuf], elapsed_s: f64) {
         c.terms.len(),
         if c.fitted {
             format!(
-                "; calibration {:.1} s, {} evaluations, favoured flywheel {}, Δχ² = {:.3}",
+                "; calibration {:.1} s, {} evaluations ({} failed), favoured flywheel {}, Δχ² = {:.3}",
                 c.run_time_s,
                 c.evaluations,
+                c.failed_evaluations,
                 c.favoured.as_deref().unwrap_or("?"),
                 c.delta_chi_square.unwrap_or(f64::NAN)
             )

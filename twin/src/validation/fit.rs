@@ -287,6 +287,11 @@ pub struct Calibration {
     pub reach: Vec<Reach>,
     /// Objective evaluations in all.
     pub evaluations: usize,
+    /// Evaluations whose runs failed (unstable): counted as χ² = ∞, with the first
+    /// failure's message.
+    pub failed_evaluations: usize,
+    /// The first failure's message, if any.
+    pub first_failure: Option<String>,
     /// Wall time of the calibration, s.
     pub run_time_s: f64,
 }
@@ -349,6 +354,8 @@ pub(super) fn uncalibrated(objective: &ChiSquareObjective, files_c_d: f64) -> Re
             profiles: Vec::new(),
             reach: Vec::new(),
             evaluations: 1,
+            failed_evaluations: 0,
+            first_failure: None,
             run_time_s: 0.0,
         },
         applied: Applied::default(),
@@ -358,9 +365,28 @@ pub(super) fn uncalibrated(objective: &ChiSquareObjective, files_c_d: f64) -> Re
 /// Every term ever evaluated, reduced to the closest per observation.
 struct Tracker {
     closest: Vec<Option<ChiSquareTerm>>,
+    failed: usize,
+    first_failure: Option<String>,
 }
 
 impl Tracker {
+    /// χ² of `applied`, the terms recorded; a failed run (the model went unstable) is
+    /// χ² = ∞ and counted, any other error is returned.
+    fn evaluate(&mut self, objective: &ChiSquareObjective, applied: &Applied) -> Result<f64> {
+        match objective.terms(applied) {
+            Ok(terms) => {
+                self.record(&terms);
+                Ok(chi_square(&terms))
+            }
+            Err(ValidationError::Run(e)) if !e.is_bad_input() => {
+                self.failed += 1;
+                self.first_failure.get_or_insert_with(|| e.to_string());
+                Ok(f64::INFINITY)
+            }
+            Err(e) => Err(e),
+        }
+    }
+
     fn record(&mut self, terms: &[ChiSquareTerm]) {
         self.closest.resize(terms.len(), None);
         for (c, t) in self.closest.iter_mut().zip(terms) {
@@ -403,15 +429,15 @@ pub(super) fn calibrate(
     };
     let mut tracker = Tracker {
         closest: Vec::new(),
+        failed: 0,
+        first_failure: None,
     };
     let mut evaluations = 0usize;
     let mut fits: Vec<(Hypothesis, Minimum)> = Vec::new();
     for (name, i_fl) in &hypotheses {
         let mut f = |x: &[f64]| -> Result<f64> {
             evaluations += 1;
-            let terms = objective.terms(&applied_at(protocol, x, *i_fl))?;
-            tracker.record(&terms);
-            Ok(chi_square(&terms))
+            tracker.evaluate(objective, &applied_at(protocol, x, *i_fl))
         };
         let m = optimise::minimise(&mut f, &bounds, &start, protocol.fit_search)?;
         let terms = objective.terms(&applied_at(protocol, &m.x, *i_fl))?;
@@ -494,6 +520,8 @@ pub(super) fn calibrate(
             profiles,
             reach,
             evaluations,
+            failed_evaluations: tracker.failed,
+            first_failure: tracker.first_failure.clone(),
             run_time_s: wall.elapsed().as_secs_f64(),
         },
         applied,
@@ -527,9 +555,7 @@ fn profiles(
         }
         let mut f = |x: &[f64]| -> Result<f64> {
             *evaluations += 1;
-            let terms = objective.terms(&applied_at(protocol, x, i_fl))?;
-            tracker.record(&terms);
-            Ok(chi_square(&terms))
+            tracker.evaluate(objective, &applied_at(protocol, x, i_fl))
         };
         let points = optimise::profile(
             &mut f,

@@ -298,6 +298,14 @@ fn write_calibration(m: &mut String, c: &Calibration, report: &Report) {
         c.evaluations,
         c.run_time_s
     ));
+    if c.failed_evaluations > 0 {
+        m.push_str(&format!(
+            "**{} evaluations failed** (a run went unstable; counted as χ² = ∞, so the \
+             search avoided those points). The first: {}\n\n",
+            c.failed_evaluations,
+            cell(c.first_failure.as_deref().unwrap_or(""))
+        ));
+    }
     m.push_str("| hypothesis | I_fl (kg·m²) |");
     for n in names
         .iter()
