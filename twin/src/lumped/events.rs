@@ -146,7 +146,9 @@ impl LumpedEquations {
             }
             Clutch::Free => {
                 let w = y[idx::FLYWHEEL_SPEED];
-                out.push((Event::Engage, r * v.abs() - w));
+                // A resting flywheel is engaged by the settling at the event that stopped
+                // it or at the shaft's next rest, not by this crossing.
+                out.push((Event::Engage, if w > 0.0 { r * v.abs() - w } else { -1.0 }));
                 out.push((Event::FlywheelStops, -w));
                 if v_sign0 != 0.0 {
                     out.push((Event::VelocityZero, -v_sign0 * v));

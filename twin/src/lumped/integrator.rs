@@ -6,6 +6,9 @@ use super::model::{idx, Clutch, LumpedEquations, Mode, Result, State};
 use crate::model::{Counters, ModelError};
 
 const EVENT_TIME_TOL_S: f64 = 1e-12;
+/// Output-shaft speed the input imposes below which a shaft whose flywheel has just
+/// stopped is taken to rest with it (1e-6 rad/s ≈ 1e-8 m/s of the rack).
+const REST_SPEED_RAD_S: f64 = 1e-6;
 
 /// Scratch buffers of the integrator.
 #[derive(Debug, Clone)]
@@ -267,6 +270,17 @@ impl Integrator {
         b
     }
 
+    /// The shaft at rest: free clutch, held if the static balance says so.
+    fn come_to_rest(&mut self, m: &LumpedEquations, s: &mut State) {
+        s.y[idx::VELOCITY] = 0.0;
+        s.mode.clutch = Clutch::Free;
+        let (net, threshold) = m.static_balance(s.t_s, &s.y);
+        if net.abs() <= threshold {
+            s.mode.stuck = true;
+            self.counters.sticks += 1;
+        }
+    }
+
     /// Switches the mode at an event.
     fn apply(&mut self, m: &LumpedEquations, s: &mut State, ev: Event) {
         let before = s.mode;
@@ -286,25 +300,37 @@ impl Integrator {
             }
             Event::FlywheelStops => {
                 s.y[idx::FLYWHEEL_SPEED] = 0.0;
+                // Flywheel and shaft coming to rest together (the input's speed within
+                // rounding of zero): the shaft rests too, else the clutch would engage
+                // and release at every rounding of the tie.
+                let n = m
+                    .brmc()
+                    .map_or(0.0, |b| b.imposed_speed_rad_s(s.velocity_m_s()));
+                if n != 0.0 && n < REST_SPEED_RAD_S {
+                    self.come_to_rest(m, s);
+                }
             }
             Event::VelocityZero => {
-                s.y[idx::VELOCITY] = 0.0;
-                s.mode.clutch = Clutch::Free;
-                let (net, threshold) = m.static_balance(s.t_s, &s.y);
-                if net.abs() <= threshold {
-                    s.mode.stuck = true;
-                    self.counters.sticks += 1;
-                }
+                self.come_to_rest(m, s);
             }
             Event::BreakAway => {
                 s.mode.stuck = false;
             }
         }
         m.settle(s);
+        if ev == Event::Release {
+            // At the release the two sides move alike; rounding must not engage the
+            // clutch again at the same instant (the input overtaking the flywheel is
+            // then caught at the next step's start).
+            s.mode.clutch = Clutch::Free;
+        }
         if before.clutch == Clutch::Free && matches!(s.mode.clutch, Clutch::Engaged(_)) {
             self.counters.engagements += 1;
         }
-        if !before.stuck && s.mode.stuck && ev != Event::VelocityZero {
+        if !before.stuck
+            && s.mode.stuck
+            && !matches!(ev, Event::VelocityZero | Event::FlywheelStops)
+        {
             self.counters.sticks += 1;
         }
     }

@@ -123,6 +123,43 @@ struct BrmcRates {
     losses_w: [f64; 4],
 }
 
+/// The engaged shaft's equation with the guide friction: m·l̈ = F − sign(l̇)·μ·|N|, the
+/// side load N = N₀ + k·|F_A| carrying the engaged rack mesh's separating force, k the
+/// signed separating ratio and F_A = a₁·l̈ + a₀ that mesh's force.
+struct GuideTerms {
+    mass_kg: f64,
+    force_n: f64,
+    sign_v: f64,
+    mu: f64,
+    side_n: f64,
+    sep_per_force: f64,
+    mesh_force_n: [f64; 2],
+}
+
+/// Solves [`GuideTerms`] for (l̈, N): the equation is piecewise linear and increasing in
+/// l̈ (the friction's slope μ·k·a₁ is far below the mass), so one of the four sign
+/// combinations of F_A and N is consistent.
+fn guide_solve(g: &GuideTerms) -> (f64, f64) {
+    let [a1, a0] = g.mesh_force_n;
+    let mut first = None;
+    for sf in [1.0, -1.0] {
+        for sn in [1.0, -1.0] {
+            // N = c + d·l̈ on this branch.
+            let c = g.side_n + g.sep_per_force * sf * a0;
+            let d = g.sep_per_force * sf * a1;
+            let k = g.sign_v * g.mu * sn;
+            let acc = (g.force_n - k * c) / (g.mass_kg + k * d);
+            let n = c + d * acc;
+            let out = (acc, n);
+            first.get_or_insert(out);
+            if sf * (a1 * acc + a0) >= 0.0 && sn * n >= 0.0 {
+                return out;
+            }
+        }
+    }
+    first.unwrap_or((g.force_n / g.mass_kg, g.side_n))
+}
+
 /// The lumped model: the force element, the PTO, the frame tilt, the buoy mass.
 #[derive(Debug, Clone)]
 pub struct LumpedEquations {
@@ -332,20 +369,20 @@ impl LumpedEquations {
                 let accel = if mode.stuck {
                     0.0
                 } else if sliding && mu > 0.0 {
-                    // N = c + d·l̈; the guide friction −sign(l̇)·μ·|N|.
-                    let t = l.separating_ratio;
-                    let c = f.side_load_n - s * t * rf * t0;
-                    let d = -t * rf * inertia * r;
-                    let sg = v.signum();
-                    let plus = (g - sg * mu * c) / (m + sg * mu * d);
-                    let a = if c + d * plus >= 0.0 {
-                        plus
-                    } else {
-                        (g + sg * mu * c) / (m - sg * mu * d)
-                    };
-                    let n = c + d * a;
+                    let (a, n) = guide_solve(&GuideTerms {
+                        mass_kg: m,
+                        force_n: g,
+                        sign_v: v.signum(),
+                        mu,
+                        // The over-running clutch's pinion pushes the rack the other way
+                        // with its drag's mesh force.
+                        side_n: f.side_load_n
+                            + s * l.separating_ratio * l.clutch_drag_torque_n_m / b.pinion_radius_m,
+                        sep_per_force: -s * l.separating_ratio,
+                        mesh_force_n: [rf * inertia * r * s, rf * t0],
+                    });
                     f.side_load_n = n;
-                    f.guide_n = -sg * mu * n.abs();
+                    f.guide_n = -v.signum() * mu * n.abs();
                     a
                 } else {
                     g / m
@@ -353,7 +390,10 @@ impl LumpedEquations {
                 out.w_dot_rad_s2 = r * s * accel;
                 f.clutch_torque_n_m = inertia * out.w_dot_rad_s2 + t0;
                 if !(mu > 0.0 && sliding) {
-                    f.side_load_n -= s * l.separating_ratio * rf * f.clutch_torque_n_m;
+                    f.side_load_n += s
+                        * l.separating_ratio
+                        * (l.clutch_drag_torque_n_m / b.pinion_radius_m
+                            - (rf * f.clutch_torque_n_m).abs());
                 }
                 out.accel_m_s2 = accel;
                 out.w_fly_rad_s = w;
