@@ -94,10 +94,14 @@ fn buoy_force_work_is_booked_in_both_models() {
     struct Shaker;
     impl Hooks for Shaker {
         fn before_step(&mut self, t: f64, _s: &Sample, a: &mut Actuators) {
-            a.buoy_force_n = 60.0 * (2.4 * t).sin();
+            a.buoy_force_n = 100.0 * (2.4 * t).sin();
         }
     }
-    let scn = scenario(&["wave.kind=still", "simulation.duration_s=30"]);
+    let scn = scenario(&[
+        "wave.kind=still",
+        "simulation.duration_s=30",
+        "pto.flywheel_inertia_kg_m2=0.0175",
+    ]);
     let setup = run::setup(&scn).unwrap();
     for kind in ModelKind::ALL {
         let out = run_with(kind, &setup, &mut Shaker);

@@ -112,8 +112,9 @@ impl LumpedEquations {
     }
 
     /// Event functions of the current mode: (event, value). Each event fires when its
-    /// value crosses zero from negative to non-negative. The list depends on the mode
-    /// only, never on the state, so the lists at the two ends of a step pair up.
+    /// value crosses zero from negative to non-negative. The flywheel's events exist
+    /// only while it turns; the integrator pairs the two ends of a step by kind, so an
+    /// event missing at the end (the flywheel stopped inside the step) cannot fire.
     pub(crate) fn event_values(
         &self,
         t_s: f64,
@@ -132,7 +133,9 @@ impl LumpedEquations {
         if mode.stuck {
             let (net, threshold) = self.static_balance(t_s, y);
             out.push((Event::BreakAway, net.abs() - threshold));
-            out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
+            if y[idx::FLYWHEEL_SPEED] > 0.0 {
+                out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
+            }
             return;
         }
         match mode.clutch {
@@ -146,10 +149,10 @@ impl LumpedEquations {
             }
             Clutch::Free => {
                 let w = y[idx::FLYWHEEL_SPEED];
-                // A resting flywheel is engaged by the settling at the event that stopped
-                // it or at the shaft's next rest, not by this crossing.
-                out.push((Event::Engage, if w > 0.0 { r * v.abs() - w } else { -1.0 }));
-                out.push((Event::FlywheelStops, -w));
+                if w > 0.0 {
+                    out.push((Event::Engage, r * v.abs() - w));
+                    out.push((Event::FlywheelStops, -w));
+                }
                 if v_sign0 != 0.0 {
                     out.push((Event::VelocityZero, -v_sign0 * v));
                 }

@@ -353,42 +353,66 @@ impl LumpedEquations {
                 // Torque the output demands besides the flywheel's inertia: brake,
                 // bearings, and the other clutch's outer race dragged along.
                 let t0 = tu + tb + l.clutch_drag_torque_n_m / b.gear_ratio;
-                let rf = b.engaged_force_per_torque_per_m();
                 f.brake_torque_n_m = tu;
-                f.load_n = -s * rf * t0;
                 // The other clutch's inner race (its pinion, turning backwards).
                 f.clutch_drag_n = -s * l.clutch_drag_torque_n_m / b.pinion_radius_m;
-                let eta = l.transmission_efficiency();
-                let m = self.mass_eff_kg
-                    + if eta == 1.0 {
-                        b.reflected_inertia_kg()
+                let side0 = f.side_load_n;
+                let eta_path = l.transmission_efficiency();
+                // The efficiency applies while the clutch drives the output (T_cl ≥ 0);
+                // inside the drag's hold band (−T_sd/k_g ≤ T_cl < 0) the little power
+                // flows back losslessly, as the over-running clutches' drag paths do, so
+                // that the engaged and free equations meet at the release.
+                let mut eta = eta_path;
+                let accel = loop {
+                    let rf = if eta == 1.0 {
+                        r
                     } else {
-                        b.reflected_inertia_kg() / eta
+                        b.engaged_force_per_torque_per_m()
                     };
-                let g = f_ext + f.friction_n + f.load_n + f.clutch_drag_n;
-                let accel = if mode.stuck {
-                    0.0
-                } else if sliding && mu > 0.0 {
-                    let (a, n) = guide_solve(&GuideTerms {
-                        mass_kg: m,
-                        force_n: g,
-                        sign_v: v.signum(),
-                        mu,
-                        // The over-running clutch's pinion pushes the rack the other way
-                        // with its drag's mesh force.
-                        side_n: f.side_load_n
-                            + s * l.separating_ratio * l.clutch_drag_torque_n_m / b.pinion_radius_m,
-                        sep_per_force: -s * l.separating_ratio,
-                        mesh_force_n: [rf * inertia * r * s, rf * t0],
-                    });
-                    f.side_load_n = n;
-                    f.guide_n = -v.signum() * mu * n.abs();
-                    a
-                } else {
-                    g / m
+                    f.load_n = -s * rf * t0;
+                    let m = self.mass_eff_kg
+                        + if eta == 1.0 {
+                            b.reflected_inertia_kg()
+                        } else {
+                            b.reflected_inertia_kg() / eta
+                        };
+                    let g = f_ext + f.friction_n + f.load_n + f.clutch_drag_n;
+                    f.side_load_n = side0;
+                    f.guide_n = 0.0;
+                    let accel = if mode.stuck {
+                        0.0
+                    } else if sliding && mu > 0.0 {
+                        let (a, n) = guide_solve(&GuideTerms {
+                            mass_kg: m,
+                            force_n: g,
+                            sign_v: v.signum(),
+                            mu,
+                            // The over-running clutch's pinion pushes the rack the other
+                            // way with its drag's mesh force.
+                            side_n: side0
+                                + s * l.separating_ratio * l.clutch_drag_torque_n_m
+                                    / b.pinion_radius_m,
+                            sep_per_force: -s * l.separating_ratio,
+                            mesh_force_n: [rf * inertia * r * s, rf * t0],
+                        });
+                        f.side_load_n = n;
+                        f.guide_n = -v.signum() * mu * n.abs();
+                        a
+                    } else {
+                        g / m
+                    };
+                    out.w_dot_rad_s2 = r * s * accel;
+                    f.clutch_torque_n_m = inertia * out.w_dot_rad_s2 + t0;
+                    if eta == 1.0 || f.clutch_torque_n_m >= 0.0 {
+                        break accel;
+                    }
+                    eta = 1.0;
                 };
-                out.w_dot_rad_s2 = r * s * accel;
-                f.clutch_torque_n_m = inertia * out.w_dot_rad_s2 + t0;
+                let rf = if eta == 1.0 {
+                    r
+                } else {
+                    b.engaged_force_per_torque_per_m()
+                };
                 if !(mu > 0.0 && sliding) {
                     f.side_load_n += s
                         * l.separating_ratio

@@ -170,9 +170,9 @@ fn amplitude_ratio_observation(e: &Evidence, ci: usize, case: &WaveCase) -> Obse
     ));
     let cause = if ratio > case.measured_amplitude_ratio {
         format!(
-            "Too little damping here: quadratic drag acts most where the buoy is \
-             fastest, case 2, which needs it least (without drag the twin gives {r0:.0} % \
-             here; see the calibration's reach for what admissible values can do). {}",
+            "Damping within the admissible bounds does not bring it down (without drag \
+             the twin gives {r0:.0} % here; the calibration's reach gives the closest any \
+             admissible parameter set came). {}",
             case.reason_if_twin_high
                 .replace("{omega_n}", &format!("{omega_n:.1}"))
         )
@@ -421,16 +421,13 @@ fn generated_power_observation(e: &Evidence, m3: &RunRecord, m3_name: &str) -> O
     .cause_if_off(
         &if m3.mean_generated_power_w < mt.measured_generated_power_w {
             format!(
-                "Two effects, both run here (see Sensitivity): the drag in use \
-                 dissipates power that the rig's PTO efficiency \
-                 says was not lost that way (without drag the twin generates \
-                 {g0:.1} W); and the flywheel — this test's height is the chapter-5 \
-                 rig's, and with that rig's flywheel (I_fl = \
-                 {CHAPTER5_FLYWHEEL_KG_M2} kg·m², reflected at the rack as \
-                 {reflected_kg:.0} kg while a clutch is engaged, which lowers the \
-                 buoy's natural frequency towards the wave's) the twin generates \
-                 {gf:.1} W; with both, {gb:.1} W. The study does not say which \
-                 flywheel this test had."
+                "The shortfall follows the absorbed power: at the fitted losses the PTO \
+                 efficiency is within its tolerance, so what is missing is power the buoy \
+                 takes from the wave, which no admissible drag, flywheel or loss raises \
+                 further (the calibration's reach gives the closest admissible value). \
+                 Sensitivity runs: without drag {g0:.1} W; with the chapter-5 flywheel \
+                 (I_fl = {CHAPTER5_FLYWHEEL_KG_M2} kg·m², {reflected_kg:.0} kg at the \
+                 rack while a clutch is engaged) {gf:.1} W; with both {gb:.1} W."
             )
         } else {
             "The rig's drivetrain loses energy the model does not carry (backlash impacts \
