@@ -14,11 +14,22 @@ use twin::scenario::Scenario;
 use twin::waves::WaveField;
 use twin::ModelKind;
 
+/// A shipped scenario with the study's lossless mechanism and chapter-3 flywheel (the
+/// calibrated losses off), then `set`.
 fn scenario(name: &str, set: &[&str]) -> Scenario {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("../assets/scenarios")
         .join(name);
-    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    let base = [
+        "pto.flywheel_inertia_kg_m2=0.0175",
+        "pto.losses.rack_mesh_efficiency=1",
+        "pto.losses.gear_mesh_efficiency=1",
+        "pto.losses.clutch_drag_torque_n_m=0",
+        "pto.losses.bearing_drag_torque_n_m=0",
+        "pto.losses.bearing_viscous_n_m_s_rad=0",
+        "pto.losses.guide_friction_coefficient=0",
+    ];
+    let set: Vec<String> = base.iter().chain(set).map(|s| s.to_string()).collect();
     Scenario::load(&path, &set).unwrap()
 }
 
