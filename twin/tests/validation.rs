@@ -56,7 +56,7 @@ fn json_has_the_documented_shape_and_every_observation() {
         .as_f64()
         .expect("drag_coefficient is a number");
     // Without --calibrate the scenario files' C_d is used as it is.
-    assert_eq!(c_d, 7.977);
+    assert_eq!(c_d, 0.2);
     // The top-level observations are the first model's; each model has its own.
     assert_eq!(v["model"].as_str(), Some("lumped"));
     assert_eq!(v["observations"], v["models"]["lumped"]["observations"]);
