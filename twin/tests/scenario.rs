@@ -138,11 +138,11 @@ fn chapter3_cases_match_the_table() {
         assert_eq!(s.buoy.mass_kg, 78.0);
         assert_eq!(s.buoy.radius_m, 0.6);
         // Calibrated by `wec validate --calibrate` (docs/validation/validation.md): C_d, the
-        // mesh efficiency; the chapter-5 flywheel the data favour.
+        // mesh efficiency and the clutch drag; the chapter-5 flywheel the data favour.
         assert_eq!(s.buoy.drag_coefficient, 0.2);
         assert_eq!(s.pto.flywheel_inertia_kg_m2, 0.175);
         assert_eq!(s.pto.losses.rack_mesh_efficiency, 0.918);
-        assert_eq!(s.pto.losses.clutch_drag_torque_n_m, 0.0);
+        assert_eq!(s.pto.losses.clutch_drag_torque_n_m, 0.05);
         assert_eq!(s.pto.load_coefficient, 0.1);
         assert!(s.pto.enabled);
         assert_eq!(s.water.depth_m, Depth::Finite(1.2));

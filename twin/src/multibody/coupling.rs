@@ -218,6 +218,26 @@ fn coupling_update(
     d
 }
 
+impl Coupling {
+    /// The coupling's generalized deflection J·q − rest at coordinates `q`.
+    pub(super) fn deflection(&self, q: &[f64; NQ]) -> f64 {
+        self.terms[0].1 * q[self.terms[0].0] + self.terms[1].1 * q[self.terms[1].0] - self.rest
+    }
+
+    /// Energy in the coupling's spring at coordinates `q` (beyond the dead zone).
+    pub(super) fn spring_energy_j(&self, q: &[f64; NQ]) -> f64 {
+        let delta = self.deflection(q);
+        let x = if delta > self.half_gap {
+            delta - self.half_gap
+        } else if delta < -self.half_gap && !self.one_way {
+            delta + self.half_gap
+        } else {
+            0.0
+        };
+        0.5 * self.stiffness * x * x
+    }
+}
+
 /// The generalized impulse on each coordinate, Σ_c (λ_c + drag_c) b_cj, plus the
 /// frictions'.
 pub(super) fn generalized(

@@ -362,7 +362,7 @@ impl MultibodyModel {
         if p0[3] != 0.0 || p1[3] != 0.0 {
             en.control_j += 0.5 * h * (p0[3] + p1[3]);
         }
-        self.book_implicit_losses(&sol, &u1);
+        self.book_implicit_losses(&sol, &q, &u_star, &q1, &u1);
         // Actuator: motor impulse × frame angular velocity.
         let motor_impulse = self
             .tilt_joint
@@ -430,28 +430,39 @@ impl MultibodyModel {
         Ok(events)
     }
 
-    /// Books the implicit elements' work over the step with the end-of-step rates `u1`:
-    /// coupling damping, mesh tooth friction ((1 − η) of the receiving member's impulse),
-    /// clutch drag, and the frictions (shaft and guide, brake with its load part, and
-    /// bearings).
-    fn book_implicit_losses(&mut self, sol: &Solution, u1: &[f64; NQ]) {
-        let h = self.params.dt_s;
+    /// Books the implicit elements' work over the step. A coupling's impulse P changes
+    /// its members' kinetic energy by P·Σ b_k·ū_k, ū the mean of the rates before
+    /// (`u_star`, with the explicit forces) and after (`u1`) the step and b the
+    /// coefficients it was applied with (J, with η on a receiving mesh member): of that
+    /// work, P·Σ (J_k − b_k)·ū_k is the mesh's tooth friction, the drag impulse's part
+    /// the clutch drag, and what the spring does not store (its energy at `q` and `q1`)
+    /// the coupling's damping. This stays consistent through impacts and gear rattle,
+    /// where the rates change most inside a step (booking h·c·(J u1)² there lost a tenth
+    /// of the energy in a rattling 2 mm backlash). Then the frictions (shaft and guide,
+    /// brake with its load part, bearings) with the end-of-step rates.
+    fn book_implicit_losses(
+        &mut self,
+        sol: &Solution,
+        q: &[f64; NQ],
+        u_star: &[f64; NQ],
+        q1: &[f64; NQ],
+        u1: &[f64; NQ],
+    ) {
         let en = &mut self.energies;
         for (i, c) in self.couplings.iter().enumerate() {
-            let ju = c.terms[0].1 * u1[c.terms[0].0] + c.terms[1].1 * u1[c.terms[1].0];
+            let mean = |k: usize| 0.5 * (u_star[c.terms[k].0] + u1[c.terms[k].0]);
+            let ju: f64 = (0..2).map(|k| c.terms[k].1 * mean(k)).sum();
+            let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
+            let stored = c.spring_energy_j(q1) - c.spring_energy_j(q);
             let lambda = sol.lambda[i];
-            if lambda != 0.0 {
-                // Coupling damping: c·(J u)² over the step.
-                en.coupling_j += h * c.damping * ju * ju;
-                let lost: f64 = (0..2)
-                    .map(|k| (c.terms[k].1 - c.applied[k]) * u1[c.terms[k].0])
-                    .sum();
-                if lost != 0.0 {
-                    en.mesh_j += lambda * lost;
+            if lambda != 0.0 || stored != 0.0 {
+                en.coupling_j += -lambda * ju - stored;
+                if bu != ju {
+                    en.mesh_j += lambda * (ju - bu);
                 }
             }
             if sol.drag[i] != 0.0 {
-                en.clutch_drag_j -= sol.drag[i] * ju;
+                en.clutch_drag_j -= sol.drag[i] * bu;
             }
         }
         let sh = self.friction_shares;
@@ -606,15 +617,7 @@ impl MultibodyModel {
         }
         let (q, _) = self.peek_coordinates();
         for c in &self.couplings {
-            let delta = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0] - c.rest;
-            let x = if delta > c.half_gap {
-                delta - c.half_gap
-            } else if delta < -c.half_gap && !c.one_way {
-                delta + c.half_gap
-            } else {
-                0.0
-            };
-            e += 0.5 * c.stiffness * x * x;
+            e += c.spring_energy_j(&q);
         }
         e
     }
