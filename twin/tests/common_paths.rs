@@ -8,6 +8,12 @@ pub fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
+/// A shipped scenario under `assets/scenarios/` with `--set` overrides.
+pub fn scenario(name: &str, set: &[&str]) -> twin::scenario::Scenario {
+    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    twin::scenario::Scenario::load(&repo().join("assets/scenarios").join(name), &set).unwrap()
+}
+
 pub fn reference(name: &str) -> PathBuf {
     repo().join("assets/reference").join(name)
 }

@@ -5,23 +5,15 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use std::path::PathBuf;
+mod common_paths;
 
+use common_paths::scenario;
 use twin::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, RadiationChoice};
 use twin::lumped::{idx, Integrator, LumpedEquations, PtoModel, State};
 use twin::model::{ModelKind, NoHooks};
 use twin::pto::{BrakeLaw, Brmc, MechanismLosses, ShaftFriction};
 use twin::run::{self, NoObserver};
-use twin::scenario::Scenario;
 use twin::waves::WaveField;
-
-fn scenario(name: &str, set: &[&str]) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios")
-        .join(name);
-    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    Scenario::load(&path, &set).unwrap()
-}
 
 /// The buoy in still water with no radiation and no drag; `stiffness` replaces the linear
 /// heave stiffness (0: no restoring force at all).
@@ -217,11 +209,20 @@ fn audit_closes_with_every_loss_on() {
     }
 }
 
-/// The losses cost energy: every one of them lowers the generated energy of ch3-case2.
+/// The losses cost energy: every one of them, alone on the study's lossless mechanism,
+/// lowers the generated energy of ch3-case2.
 #[test]
 fn each_loss_lowers_the_generated_energy() {
+    let lossless = [
+        "pto.losses.rack_mesh_efficiency=1",
+        "pto.losses.gear_mesh_efficiency=1",
+        "pto.losses.clutch_drag_torque_n_m=0",
+        "pto.losses.bearing_drag_torque_n_m=0",
+        "pto.losses.guide_friction_coefficient=0",
+    ];
     let run = |set: &[&str]| {
-        let setup = run::setup(&scenario("thesis/ch3-case2.toml", set)).unwrap();
+        let all: Vec<&str> = lossless.iter().chain(set).copied().collect();
+        let setup = run::setup(&scenario("thesis/ch3-case2.toml", &all)).unwrap();
         run::run_setup(ModelKind::Lumped, &setup, &mut NoHooks, &mut NoObserver)
             .unwrap()
             .summary

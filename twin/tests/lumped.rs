@@ -5,8 +5,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
+mod common_paths;
+
 use std::path::PathBuf;
 
+use common_paths::scenario;
 use twin::hydro::force::{BuoyHydro, HydroConfig, HydrostaticChoice, Radiation, RadiationChoice};
 use twin::hydro::{hydrostatics, Dof};
 use twin::lumped::{Integrator, LumpedEquations, PtoModel};
@@ -18,14 +21,6 @@ use twin::waves::WaveField;
 /// Runs a prepared setup through a model with the one driver, no hooks.
 fn run_model(kind: twin::ModelKind, setup: &run::Setup) -> Result<run::RunOutput, run::RunError> {
     run::run_setup(kind, setup, &mut twin::model::NoHooks, &mut NoObserver)
-}
-
-fn scenario(name: &str, set: &[&str]) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios")
-        .join(name);
-    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    Scenario::load(&path, &set).unwrap()
 }
 
 /// (M + A) z̈ + B ż + S z = 0 with the study's constant coefficients: the model's trace

@@ -5,8 +5,11 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::approx_constant)]
 
+mod common_paths;
+
 use std::path::PathBuf;
 
+use common_paths::scenario;
 use twin::hydro::force::{BuoyHydro, HydroConfig, RadiationChoice};
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::multibody::{CouplingParams, MultibodyModel, TiltProfile};
@@ -18,14 +21,6 @@ use twin::waves::WaveField;
 /// Runs a prepared setup through a model with the one driver, no hooks.
 fn run_model(kind: twin::ModelKind, setup: &run::Setup) -> Result<run::RunOutput, run::RunError> {
     run::run_setup(kind, setup, &mut twin::model::NoHooks, &mut NoObserver)
-}
-
-fn scenario(name: &str, set: &[&str]) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios")
-        .join(name);
-    let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    Scenario::load(&path, &set).unwrap()
 }
 
 fn both(scn: &Scenario) -> (twin::energy::Summary, twin::energy::Summary) {
