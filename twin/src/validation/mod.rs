@@ -17,7 +17,7 @@
 //!   the steady-state window (whole wave periods) × 10 s.
 //! - **Tilt trend.** Cases 2 and 3 (M1, R_u = 0.1) at β = 0, 5, 10, 15°.
 //!
-//! Calibration (`calibrate = true`, [`fit`]): χ² = Σ ((twin − measured)/tolerance)² over
+//! Calibration (`calibrate = true`, `fit`): χ² = Σ ((twin − measured)/tolerance)² over
 //! the three M1 amplitude ratios and the M3 generated and absorbed power, PTO efficiency
 //! and capture width ratio, each tolerance one standard uncertainty; minimised with the
 //! lumped model over C_d, the mesh efficiency, the guide friction coefficient and the
