@@ -10,6 +10,7 @@
 //! - [`run`] (the one driver), then [`validation`].
 
 pub mod builtin;
+pub mod control;
 pub mod energy;
 pub mod hydro;
 pub mod lumped;
