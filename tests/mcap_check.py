@@ -24,7 +24,8 @@ SIGNAL_COLUMNS = [
     "clutch_torque_n_m", "flywheel_angle_rad", "shaft_stuck", "heave_m", "surge_m",
     "generated_energy_j", "frame_tilt_rad", "pinion_up_angle_rad", "pinion_down_angle_rad",
     "drive_gear_up_angle_rad", "drive_gear_down_angle_rad", "output_angle_rad",
-    "side_load_n", "guide_friction_force_n",
+    "side_load_n", "guide_friction_force_n", "identified_frequency_rad_s", "desired_mass_kg",
+    "supplementary_mass_kg", "hfw_piston_position_m", "hfw_motor_speed_rad_s", "control_energy_j",
 ]
 ENTITY_KEYS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",

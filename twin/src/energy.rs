@@ -102,6 +102,11 @@ pub struct Summary {
     pub generated_energy_j: f64,
     /// Mean P_g = T_u θ̇ over the window (3.25).
     pub mean_generated_power_w: f64,
+    /// Energy the controllers drew from outside the mechanism over the window (pump
+    /// work; 0 for the passive rig).
+    pub control_energy_j: f64,
+    /// E_g minus the controllers' drawn energy over the window: the gain net of control.
+    pub net_generated_energy_j: f64,
     /// Mean R_u θ̇² over the window: the part of P_g that is the controlled load.
     pub mean_load_power_w: f64,
     /// Mean absorbed power: excitation work minus radiated energy, per second.
@@ -330,6 +335,8 @@ impl Summary {
             window_end_s: end.time_s,
             generated_energy_j: generated,
             mean_generated_power_w: p_g,
+            control_energy_j: 0.0,
+            net_generated_energy_j: generated,
             mean_load_power_w: (end.load_j - start.load_j) / t_w,
             mean_absorbed_power_w: p_a,
             wave_power_w_per_m: p_w,

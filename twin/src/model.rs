@@ -226,6 +226,19 @@ pub trait Hooks {
     fn samples_every_step(&self) -> bool {
         false
     }
+    /// Energy the hooks have drawn from outside the mechanism since t = 0 (a
+    /// controller's pump work), J; the driver reports it and the net generated energy.
+    fn energy_drawn_j(&self) -> f64 {
+        0.0
+    }
+    /// Writes the hooks' own state into an output sample (their rows of the signal
+    /// table: a controller's targets, plant states, identified wave).
+    fn fill_sample(&self, _sample: &mut Sample) {}
+    /// Why the hooks cannot go on (a controller's plant failed); the driver stops the
+    /// run with it after [`Hooks::before_step`].
+    fn failure(&self) -> Option<String> {
+        None
+    }
 }
 
 /// Hooks that do nothing: the passive rig.

@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use crate::energy::{self, Ledger, Summary, WindowStats};
-use crate::model::{Hooks, Model, ModelError, ModelKind, NoHooks};
+use crate::model::{Hooks, Model, ModelError, ModelKind};
 use crate::multibody::{self, CouplingParams};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::setup::SetupError;
@@ -112,10 +112,17 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
     Ok(crate::setup::setup(scn)?)
 }
 
-/// Runs a scenario through a model: setup, build, drive, without hooks.
+/// Runs a scenario through a model: setup, build, drive, with the controllers the
+/// scenario enables (`[control]`; none: the passive rig).
 pub fn run(kind: ModelKind, scn: &Scenario, observer: &mut dyn Observer) -> Result<RunOutput> {
     let setup = setup(scn)?;
-    run_setup(kind, &setup, &mut NoHooks, observer)
+    let mut hooks = scenario_hooks(&setup)?;
+    run_setup(kind, &setup, hooks.as_mut(), observer)
+}
+
+/// The controllers a scenario enables, as one set of hooks.
+pub fn scenario_hooks(setup: &Setup) -> Result<Box<dyn Hooks>> {
+    Ok(crate::control::hooks_for(setup)?)
 }
 
 /// Runs a prepared scenario through a model with hooks.
@@ -138,11 +145,19 @@ struct Books {
     initial: Ledger,
     window_start: Ledger,
     stats: WindowStats,
+    /// The hooks' drawn energy at the window's start.
+    drawn_start_j: f64,
 }
 
 impl Books {
     /// The figures from the window's start (or t = 0 before the window) to now.
-    fn summary(&self, model: &mut dyn Model, setup: &Setup, complete: bool) -> Summary {
+    fn summary(
+        &self,
+        model: &mut dyn Model,
+        hooks: &dyn Hooks,
+        setup: &Setup,
+        complete: bool,
+    ) -> Summary {
         let end = model.ledger();
         let counters = model.counters();
         let mut s = Summary::from_window(&self.window_start, &end, &self.stats, setup);
@@ -150,6 +165,8 @@ impl Books {
         s.steps = counters.steps;
         s.events = counters.events;
         s.energy_audit = end.audit(&self.initial);
+        s.control_energy_j = hooks.energy_drawn_j() - self.drawn_start_j;
+        s.net_generated_energy_j = s.generated_energy_j - s.control_energy_j;
         s.complete = complete;
         s
     }
@@ -179,6 +196,7 @@ pub fn drive(
         initial,
         window_start: initial,
         stats: WindowStats::start(model.shaft_position_m(), dt, has_mechanism),
+        drawn_start_j: hooks.energy_drawn_j(),
     };
     let mut samples = Vec::with_capacity((n_steps / stride + 1) as usize);
     let mut mechanism = Vec::new();
@@ -186,6 +204,7 @@ pub fn drive(
     let mut actuators = model.actuators();
     let declared = model.declared_actuators();
     let mut latest = model.sample();
+    hooks.fill_sample(&mut latest);
     let keep = |s: Sample, m: &mut dyn Model, samples: &mut Vec<Sample>, mech: &mut Vec<_>| {
         samples.push(s);
         if let Some(st) = m.mechanism_state() {
@@ -200,6 +219,7 @@ pub fn drive(
         }
         if k == window_start_step {
             books.window_start = model.ledger();
+            books.drawn_start_j = hooks.energy_drawn_j();
             books.stats = WindowStats::start(model.shaft_position_m(), dt, has_mechanism);
             counts0 = model.counters();
         }
@@ -210,6 +230,9 @@ pub fn drive(
             hooks.before_step(now_s, &fresh, &mut next);
         } else {
             hooks.before_step(now_s, &latest, &mut next);
+        }
+        if let Some(why) = hooks.failure() {
+            return Err(RunError::Model(ModelError::Actuator(why)));
         }
         if next != actuators {
             if let Some(name) = declared.undeclared_change(&actuators, &next) {
@@ -230,6 +253,7 @@ pub fn drive(
         );
         if (k + 1) % stride == 0 {
             latest = model.sample();
+            hooks.fill_sample(&mut latest);
             keep(latest, model, &mut samples, &mut mechanism);
             stopped = !observer.sample(&latest);
         }
@@ -238,7 +262,7 @@ pub fn drive(
     books.stats.engagements = counts.engagements - counts0.engagements;
     books.stats.sticks = counts.sticks - counts0.sticks;
     books.stats.impacts = counts.impacts - counts0.impacts;
-    let summary = books.summary(model, setup, !stopped);
+    let summary = books.summary(model, hooks, setup, !stopped);
     let output = RunOutput {
         summary,
         samples,

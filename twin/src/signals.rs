@@ -144,6 +144,12 @@ signal_table! {
     output_angle_rad: f64, "rad", Continuous, "output shaft angle (joint output_joint)";
     side_load_n: f64, "N", Continuous, "force across the shaft that its linear bearings carry (in the tilt plane, + along the frame's x)";
     guide_friction_force_n: f64, "N", Continuous, "friction of the shaft's linear bearings from the side load";
+    identified_frequency_rad_s: f64, "rad/s", Continuous, "wave frequency the controller identified from the buoy's motion (0 before it has one)";
+    desired_mass_kg: f64, "kg", Continuous, "supplementary mass the inertia controller asks for (reflected at the rack)";
+    supplementary_mass_kg: f64, "kg", Continuous, "flywheel inertia reflected at the rack while a clutch is engaged, I_fl·(k_g/r_p)²";
+    hfw_piston_position_m: f64, "m", Continuous, "piston of the variable-inertia flywheel's chamber";
+    hfw_motor_speed_rad_s: f64, "rad/s", Continuous, "speed of the EHA's servo motor";
+    control_energy_j: f64, "J", Continuous, "energy the controllers drew (pump work) since t = 0";
 }
 
 impl Sample {

@@ -67,12 +67,8 @@ pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> Cli
     }
     let setup = run::setup(&scn)?;
     let [lumped, multibody] = twin::ModelKind::ALL.map(|kind| {
-        run::run_setup(
-            kind,
-            &setup,
-            &mut twin::model::NoHooks,
-            &mut run::NoObserver,
-        )
+        let mut hooks = run::scenario_hooks(&setup)?;
+        run::run_setup(kind, &setup, hooks.as_mut(), &mut run::NoObserver)
     });
     let (lumped, multibody) = (lumped?, multibody?);
     write_run(&out_dir.join("lumped"), &lumped, &scn)?;

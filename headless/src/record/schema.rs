@@ -27,7 +27,7 @@ pub fn signals() -> Value {
         "description": "One output sample of a wec-twin run: the columns of timeseries.csv, same names and units (SI; the unit is also the suffix of each name).",
         "type": "object",
         "properties": props,
-        "required": SAMPLE_COLUMNS,
+        "required": SAMPLE_COLUMNS.as_slice(),
     })
 }
 

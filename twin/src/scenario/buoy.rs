@@ -24,6 +24,9 @@ pub struct Buoy {
     pub initial_velocity_m_s: f64,
     /// Morison drag coefficient C_d (a calibration parameter, ≥ 0, default 0).
     pub drag_coefficient: f64,
+    /// The shaft's mechanical stroke either side of equilibrium, m (> 0, default 0.25):
+    /// the inertia controller keeps the buoy's motion inside it.
+    pub stroke_m: f64,
     /// Hydrodynamic database (a folder of databases, a WAMIT root, or a `.out` file),
     /// resolved; `None` means "the built-in default", which the caller resolves.
     pub hydro_database: Option<PathBuf>,
@@ -83,6 +86,12 @@ pub(super) fn build_buoy(
             "buoy.drag_coefficient",
             raw.drag_coefficient.unwrap_or(0.0),
             "the Morison drag coefficient",
+        )?,
+        stroke_m: positive(
+            ctx,
+            "buoy.stroke_m",
+            raw.stroke_m.unwrap_or(0.25),
+            "the shaft's stroke either side of equilibrium in m",
         )?,
         hydro_database: match raw.hydro_database {
             Some(p) if p.trim().is_empty() => {

@@ -7,8 +7,8 @@ use serde::de::{self, Deserializer, Visitor};
 use serde::Deserialize;
 
 use super::raw::{
-    RawBrake, RawBuoy, RawFrame, RawFriction, RawHydro, RawLosses, RawPto, RawScenario,
-    RawSimulation, RawWater, RawWave,
+    RawBrake, RawBuoy, RawControl, RawFrame, RawFriction, RawHydro, RawInertiaControl, RawLosses,
+    RawPto, RawScenario, RawSimulation, RawWater, RawWave,
 };
 
 /// The keys a table allows, as serde sees them (so the list cannot drift from the structs).
@@ -25,6 +25,8 @@ fn allowed_keys(table: &str) -> &'static [&'static str] {
         "pto.friction" => fields_of::<RawFriction>(),
         "pto.losses" => fields_of::<RawLosses>(),
         "frame" => fields_of::<RawFrame>(),
+        "control" => fields_of::<RawControl>(),
+        "control.inertia" => fields_of::<RawInertiaControl>(),
         _ => &[],
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! A scenario is a TOML file (see `assets/scenarios/thesis/` for the shipped ones) with the
 //! tables `[simulation]`, `[water]`, `[wave]`, `[buoy]`, `[hydro]`, `[pto]` (with
-//! `[pto.brake]`, `[pto.friction]` and `[pto.losses]`) and `[frame]`. Key names carry their SI unit
+//! `[pto.brake]`, `[pto.friction]` and `[pto.losses]`), `[frame]` and `[control]`. Key names carry their SI unit
 //! (`height_m`, `mass_kg`, …) and are a public interface. Every key has the source study's
 //! value as its default except `simulation.duration_s`, `simulation.dt_s`,
 //! `simulation.window_s`, `wave.kind` and `buoy.mass_kg`, which are required.
@@ -23,6 +23,7 @@
 //! (error context and the value checks) and `overrides` (`--set` and the canonical text).
 
 mod buoy;
+mod control;
 mod ctx;
 mod error;
 mod frame;
@@ -41,6 +42,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use buoy::Buoy;
+pub use control::{Control, InertiaControl};
 pub use error::ScenarioError;
 pub use frame::Frame;
 pub use hydro::{DragArea, DragVelocity, HydroOptions, Hydrostatics, Radiation};
@@ -88,6 +90,8 @@ pub struct Scenario {
     pub pto: Pto,
     /// The tilting frame.
     pub frame: Frame,
+    /// The controllers (none by default).
+    pub control: Control,
     /// The file the scenario was read from (`None` when it came from a string).
     pub source: Option<PathBuf>,
     /// The scenario as run: the TOML after the overrides, re-serialised in a canonical
@@ -153,6 +157,7 @@ impl Scenario {
         let hydro = build_hydro(raw.hydro.unwrap_or_default());
         let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
         let frame = build_frame(&ctx, raw.frame.unwrap_or_default(), base_dir)?;
+        let control = control::build_control(&ctx, raw.control.unwrap_or_default())?;
 
         let text = canonical_text(&ctx, &table)?;
         Ok(Scenario {
@@ -163,6 +168,7 @@ impl Scenario {
             hydro,
             pto,
             frame,
+            control,
             source: origin.map(Path::to_path_buf),
             text,
         })

@@ -17,6 +17,21 @@ pub(super) struct RawScenario {
     pub(super) hydro: Option<RawHydro>,
     pub(super) pto: Option<RawPto>,
     pub(super) frame: Option<RawFrame>,
+    pub(super) control: Option<RawControl>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawControl {
+    pub(super) inertia: Option<RawInertiaControl>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawInertiaControl {
+    pub(super) enabled: Option<bool>,
+    pub(super) update_interval_s: Option<f64>,
+    pub(super) stroke_margin: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -93,6 +108,7 @@ pub(super) struct RawBuoy {
     pub(super) initial_velocity_m_s: Option<f64>,
     pub(super) drag_coefficient: Option<f64>,
     pub(super) hydro_database: Option<String>,
+    pub(super) stroke_m: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -1,0 +1,219 @@
+//! The supplementary-inertia controller (MODEL.md §6) as [`Hooks`]: the wave identified
+//! from the buoy's motion sets a desired supplementary mass, a fuzzy-tuned PID drives the
+//! EHA's motor from the mass error, the EHA moves the HFW chamber's piston, and the
+//! chamber's inertia goes to the model through the flywheel-inertia actuator (which
+//! changes it at constant angular momentum and books the work). Both models take it the
+//! same way.
+//!
+//! Desired mass: the engaged buoy's natural frequency is ω_n² = S/(M + A + m_s), S the
+//! hydrostatic stiffness and M + A the buoy's mass with its added mass along the shaft,
+//! m_s = I·(k_g/r_p)² the flywheel's inertia reflected at the rack. The controller asks
+//! for m_s = S/ω² − (M + A) at the identified frequency ω, within what the chamber can
+//! reach, and backs it off by a tenth of the chamber's span whenever the buoy's largest
+//! excursion over the last interval passes `stroke_margin × buoy.stroke_m` (more mass
+//! near resonance means more motion). Between updates the mass loop tracks a steady
+//! target; within 2 kg of it the EHA locks and holds the inertia without power.
+
+use super::fuzzy::{FuzzyPid, FuzzyPidConfig, FuzzyTuner, PidGains};
+use super::hydraulics::{Eha, EhaParams, HfwChamber, HfwChamberParams};
+use super::identify::{IdentifierConfig, PeriodMethod, WaveIdentifier};
+use crate::hydro::force::{HEAVE, SURGE};
+use crate::model::{Actuators, Hooks, ModelError};
+use crate::setup::Setup;
+use crate::signals::Sample;
+
+/// The mass error (kg) inside which the EHA locks.
+const LOCK_BAND_KG: f64 = 2.0;
+
+/// The fuzzy PID of the mass loop. The plant is an integrator: the motor speed moves
+/// the piston at D_p·ω_m/A and the reflected mass by dm/dx per metre, about 0.9 kg/s
+/// per rad/s for the default chamber; K_P from 0.5 to 2 rad/s per kg gives closed-loop
+/// time constants of 2 s to 0.6 s, the fuzzy tuner raising it for large errors.
+fn mass_loop() -> FuzzyPidConfig {
+    FuzzyPidConfig {
+        gains_min: PidGains {
+            proportional_rad_s_per_kg: 0.5,
+            integral_rad_s_per_kg_s: 0.0,
+            derivative_rad_per_kg: 0.0,
+        },
+        gains_span: PidGains {
+            proportional_rad_s_per_kg: 1.5,
+            integral_rad_s_per_kg_s: 0.2,
+            derivative_rad_per_kg: 0.05,
+        },
+        error_scale_kg: 500.0,
+        error_rate_scale_kg_s: 500.0,
+        speed_min_rad_s: -EhaParams::default().motor_speed_max_rad_s,
+        speed_max_rad_s: EhaParams::default().motor_speed_max_rad_s,
+        derivative_filter_s: 0.1,
+        tuner: FuzzyTuner::default(),
+    }
+}
+
+/// The HFW-EHA with its controller.
+#[derive(Debug)]
+pub struct InertiaController {
+    identifier: WaveIdentifier,
+    pid: FuzzyPid,
+    eha: Eha,
+    /// (k_g/r_p)².
+    ratio_sq_per_m2: f64,
+    /// The scenario's flywheel inertia minus the empty chamber's: what turns besides it.
+    other_inertia_kg_m2: f64,
+    stiffness_n_m: f64,
+    mass_kg: f64,
+    stroke_limit_m: f64,
+    update_interval_s: f64,
+    next_update_s: f64,
+    reach_kg: (f64, f64),
+    desired_kg: f64,
+    frequency_rad_s: f64,
+    excursion_m: f64,
+    last_time_s: Option<f64>,
+    last_pushed_s: f64,
+    failure: Option<String>,
+}
+
+fn setup_error(what: impl std::fmt::Display) -> ModelError {
+    ModelError::Actuator(format!("the inertia controller: {what}"))
+}
+
+impl InertiaController {
+    /// The controller of a prepared scenario with a BRMC (`control.inertia`).
+    pub fn new(setup: &Setup) -> Result<Self, ModelError> {
+        let scn = &setup.scenario;
+        let chamber = HfwChamber::new(HfwChamberParams::default()).map_err(setup_error)?;
+        let (i_min, i_max) = chamber.inertia_span_kg_m2();
+        let ratio = scn.pto.gear_ratio / scn.pto.pinion_radius_m;
+        let beta = scn.frame.tilt_deg.to_radians();
+        let a = setup.hydro.added_mass_kg();
+        let mass_kg =
+            scn.buoy.mass_kg + a[SURGE] * beta.sin().powi(2) + a[HEAVE] * beta.cos().powi(2);
+        let identifier = WaveIdentifier::new(IdentifierConfig {
+            method: PeriodMethod::ZeroCrossing,
+            ..IdentifierConfig::default()
+        })
+        .map_err(setup_error)?;
+        let other = scn.pto.flywheel_inertia_kg_m2 - i_min;
+        Ok(Self {
+            identifier,
+            pid: FuzzyPid::new(mass_loop()).map_err(setup_error)?,
+            eha: Eha::new(EhaParams::default(), chamber, 0.0).map_err(setup_error)?,
+            ratio_sq_per_m2: ratio * ratio,
+            other_inertia_kg_m2: other,
+            stiffness_n_m: setup.hydro.heave_stiffness_n_m * beta.cos().powi(2),
+            mass_kg,
+            stroke_limit_m: scn.control.inertia.stroke_margin * scn.buoy.stroke_m,
+            update_interval_s: scn.control.inertia.update_interval_s,
+            next_update_s: 0.0,
+            reach_kg: (
+                (other + i_min) * ratio * ratio,
+                (other + i_max) * ratio * ratio,
+            ),
+            desired_kg: (other + i_min) * ratio * ratio,
+            frequency_rad_s: 0.0,
+            excursion_m: 0.0,
+            last_time_s: None,
+            last_pushed_s: f64::NEG_INFINITY,
+            failure: None,
+        })
+    }
+
+    /// The flywheel inertia the chamber gives now (what the actuator is set to).
+    pub fn inertia_kg_m2(&self) -> f64 {
+        self.other_inertia_kg_m2 + self.eha.inertia_kg_m2()
+    }
+
+    /// That inertia reflected at the rack.
+    pub fn supplementary_mass_kg(&self) -> f64 {
+        self.inertia_kg_m2() * self.ratio_sq_per_m2
+    }
+
+    /// The mass the controller asks for.
+    pub fn desired_mass_kg(&self) -> f64 {
+        self.desired_kg
+    }
+
+    /// The supplementary mass that tunes the buoy to `omega_rad_s`, within reach.
+    pub fn tuned_mass_kg(&self, omega_rad_s: f64) -> f64 {
+        let (lo, hi) = self.reach_kg;
+        (self.stiffness_n_m / (omega_rad_s * omega_rad_s) - self.mass_kg).clamp(lo, hi)
+    }
+
+    /// The energy the EHA's motor has drawn.
+    pub fn pump_work_j(&self) -> f64 {
+        self.eha.energy().pump_work_j
+    }
+
+    fn choose_target(&mut self) {
+        let Some(omega) = self.identifier.frequency_rad_s() else {
+            return;
+        };
+        if self.identifier.periods_used().unwrap_or(0.0) < 2.0 {
+            return;
+        }
+        self.frequency_rad_s = omega;
+        let mut target = self.tuned_mass_kg(omega);
+        if self.excursion_m > self.stroke_limit_m {
+            let (lo, hi) = self.reach_kg;
+            target = target
+                .min(self.supplementary_mass_kg() - 0.1 * (hi - lo))
+                .max(lo);
+        }
+        self.desired_kg = target;
+        self.excursion_m = 0.0;
+    }
+}
+
+impl Hooks for InertiaController {
+    fn before_step(&mut self, time_s: f64, sample: &Sample, actuators: &mut Actuators) {
+        if self.failure.is_some() {
+            return;
+        }
+        if sample.time_s > self.last_pushed_s {
+            self.identifier.push(sample.time_s, sample.buoy_position_m);
+            self.last_pushed_s = sample.time_s;
+            self.excursion_m = self.excursion_m.max(sample.buoy_position_m.abs());
+        }
+        if time_s >= self.next_update_s {
+            self.choose_target();
+            self.next_update_s = time_s + self.update_interval_s;
+        }
+        let Some(t0) = self.last_time_s.replace(time_s) else {
+            return;
+        };
+        let dt = time_s - t0;
+        let error = self.desired_kg - self.supplementary_mass_kg();
+        let lock = error.abs() < LOCK_BAND_KG;
+        self.eha.set_lock(lock);
+        let speed = if lock {
+            0.0
+        } else {
+            self.pid.update(error, dt)
+        };
+        if let Err(e) = self.eha.step(dt, speed, sample.flywheel_speed_rad_s) {
+            self.failure = Some(format!(
+                "the inertia controller's EHA at t = {time_s:.3} s: {e}"
+            ));
+            return;
+        }
+        actuators.flywheel_inertia_kg_m2 = self.inertia_kg_m2();
+    }
+
+    fn energy_drawn_j(&self) -> f64 {
+        self.pump_work_j()
+    }
+
+    fn fill_sample(&self, s: &mut Sample) {
+        s.identified_frequency_rad_s = self.frequency_rad_s;
+        s.desired_mass_kg = self.desired_kg;
+        s.supplementary_mass_kg = self.supplementary_mass_kg();
+        s.hfw_piston_position_m = self.eha.position_m();
+        s.hfw_motor_speed_rad_s = self.eha.motor_speed_rad_s();
+        s.control_energy_j = self.pump_work_j();
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+}

@@ -1,0 +1,62 @@
+//! Resonance control (`[control]`, `[control.inertia]`): which controllers run.
+
+use serde::Serialize;
+
+use super::ctx::{positive, Ctx};
+use super::raw::RawControl;
+use super::Result;
+
+/// The controllers of a run (`[control]`); none by default (the passive rig).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Control {
+    /// The supplementary-inertia controller, HFW-EHA (`[control.inertia]`).
+    pub inertia: InertiaControl,
+}
+
+/// The supplementary-inertia controller (`[control.inertia]`, MODEL.md §6).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct InertiaControl {
+    /// Whether it runs (`control.inertia.enabled`, default false).
+    pub enabled: bool,
+    /// How often the desired mass is re-chosen from the identified wave, s (> 0,
+    /// default 2): the identifier's estimate moves slowly, and the mass loop between
+    /// updates tracks a steady target.
+    pub update_interval_s: f64,
+    /// The buoy's largest displacement the controller allows as a share of
+    /// `buoy.stroke_m` (in (0, 1], default 0.8): above it the desired mass is reduced.
+    pub stroke_margin: f64,
+}
+
+impl Default for InertiaControl {
+    fn default() -> Self {
+        Self {
+            enabled: false,
+            update_interval_s: 2.0,
+            stroke_margin: 0.8,
+        }
+    }
+}
+
+pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
+    let d = InertiaControl::default();
+    let i = raw.inertia.unwrap_or_default();
+    let margin = i.stroke_margin.unwrap_or(d.stroke_margin);
+    if !(margin > 0.0 && margin <= 1.0) {
+        return Err(ctx.err(
+            "control.inertia.stroke_margin",
+            format!("expected a share of the stroke in (0, 1]; got {margin}"),
+        ));
+    }
+    Ok(Control {
+        inertia: InertiaControl {
+            enabled: i.enabled.unwrap_or(d.enabled),
+            update_interval_s: positive(
+                ctx,
+                "control.inertia.update_interval_s",
+                i.update_interval_s.unwrap_or(d.update_interval_s),
+                "the interval between choices of the desired mass in s",
+            )?,
+            stroke_margin: margin,
+        },
+    })
+}
