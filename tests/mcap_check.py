@@ -26,6 +26,7 @@ SIGNAL_COLUMNS = [
     "drive_gear_up_angle_rad", "drive_gear_down_angle_rad", "output_angle_rad",
     "side_load_n", "guide_friction_force_n", "identified_frequency_rad_s", "desired_mass_kg",
     "supplementary_mass_kg", "hfw_piston_position_m", "hfw_motor_speed_rad_s", "control_energy_j",
+    "csm_cylinder_force_n", "csm_force_n",
 ]
 ENTITY_KEYS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",

@@ -150,6 +150,8 @@ signal_table! {
     hfw_piston_position_m: f64, "m", Continuous, "piston of the variable-inertia flywheel's chamber";
     hfw_motor_speed_rad_s: f64, "rad/s", Continuous, "speed of the EHA's servo motor";
     control_energy_j: f64, "J", Continuous, "energy the controllers drew (pump work) since t = 0";
+    csm_cylinder_force_n: f64, "N", Continuous, "force along each cylinder of the control stiffness mechanism";
+    csm_force_n: f64, "N", Continuous, "net vertical force of the control stiffness mechanism on the buoy";
 }
 
 impl Sample {

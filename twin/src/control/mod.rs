@@ -17,25 +17,69 @@ pub mod fuzzy;
 pub mod hydraulics;
 pub mod identify;
 pub mod inertia;
+pub mod stiffness;
 
-use crate::model::{Hooks, ModelError, NoHooks};
+use crate::model::{Actuators, Hooks, ModelError, NoHooks};
 use crate::pto::PtoModel;
+use crate::scenario::StiffnessMode;
 use crate::setup::{self, Setup};
+use crate::signals::Sample;
 
 pub use inertia::InertiaController;
+pub use stiffness::StiffnessController;
+
+/// Several controllers acting together, in order: each sees the actuators as the one
+/// before left them.
+pub struct Controllers(pub Vec<Box<dyn Hooks>>);
+
+impl Hooks for Controllers {
+    fn before_step(&mut self, time_s: f64, sample: &Sample, actuators: &mut Actuators) {
+        for h in &mut self.0 {
+            h.before_step(time_s, sample, actuators);
+        }
+    }
+    fn samples_every_step(&self) -> bool {
+        self.0.iter().any(|h| h.samples_every_step())
+    }
+    fn energy_drawn_j(&self) -> f64 {
+        self.0.iter().map(|h| h.energy_drawn_j()).sum()
+    }
+    fn fill_sample(&self, sample: &mut Sample) {
+        for h in &self.0 {
+            h.fill_sample(sample);
+        }
+    }
+    fn failure(&self) -> Option<String> {
+        self.0.iter().find_map(|h| h.failure())
+    }
+}
 
 /// The controllers a scenario's `[control]` table enables, as hooks (the passive rig's
 /// [`NoHooks`] when none is).
 pub fn hooks_for(setup: &Setup) -> Result<Box<dyn Hooks>, ModelError> {
-    if !setup.scenario.control.inertia.enabled {
+    let c = &setup.scenario.control;
+    let inertia = c.inertia.enabled;
+    let stiffness = c.stiffness.mode != StiffnessMode::Off;
+    if !inertia && !stiffness {
         return Ok(Box::new(NoHooks));
     }
-    if !matches!(setup::pto_model(&setup.scenario), PtoModel::Brmc(_)) {
+    if inertia && !matches!(setup::pto_model(&setup.scenario), PtoModel::Brmc(_)) {
         return Err(ModelError::Actuator(
             "control.inertia.enabled = true needs the rig's PTO (pto.enabled = true, no \
              pto.linear_damping_n_s_m): the inertia acts through the flywheel"
                 .into(),
         ));
     }
-    Ok(Box::new(InertiaController::new(setup)?))
+    let mut all: Vec<Box<dyn Hooks>> = Vec::new();
+    if inertia {
+        all.push(Box::new(InertiaController::new(setup)?));
+    }
+    if stiffness {
+        all.push(Box::new(StiffnessController::new(setup)?));
+    }
+    Ok(if all.len() == 1 {
+        all.remove(0)
+    } else {
+        Box::new(Controllers(all))
+    })
 }

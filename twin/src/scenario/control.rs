@@ -1,8 +1,8 @@
 //! Resonance control (`[control]`, `[control.inertia]`): which controllers run.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-use super::ctx::{positive, Ctx};
+use super::ctx::{non_negative, positive, Ctx};
 use super::raw::RawControl;
 use super::Result;
 
@@ -11,6 +11,31 @@ use super::Result;
 pub struct Control {
     /// The supplementary-inertia controller, HFW-EHA (`[control.inertia]`).
     pub inertia: InertiaControl,
+    /// The control stiffness mechanism, CSM (`[control.stiffness]`).
+    pub stiffness: StiffnessControl,
+}
+
+/// How the CSM's cylinder force is chosen (`control.stiffness.mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StiffnessMode {
+    /// No CSM (`"off"`, the default).
+    #[default]
+    Off,
+    /// The cylinder force `control.stiffness.cylinder_force_n`, held (`"fixed"`).
+    Fixed,
+    /// The force that brings the natural frequency to the identified wave's (`"auto"`).
+    Auto,
+}
+
+/// The control stiffness mechanism (`[control.stiffness]`, MODEL.md §7).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StiffnessControl {
+    /// `off`, `fixed` or `auto`.
+    pub mode: StiffnessMode,
+    /// The force along each cylinder that `fixed` holds, N (≥ 0, default 0; the study's
+    /// cases 0 / 500 / 1000 N).
+    pub cylinder_force_n: f64,
 }
 
 /// The supplementary-inertia controller (`[control.inertia]`, MODEL.md §6).
@@ -39,6 +64,16 @@ impl Default for InertiaControl {
 
 pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
     let d = InertiaControl::default();
+    let st = raw.stiffness.unwrap_or_default();
+    let stiffness = StiffnessControl {
+        mode: st.mode.unwrap_or_default(),
+        cylinder_force_n: non_negative(
+            ctx,
+            "control.stiffness.cylinder_force_n",
+            st.cylinder_force_n.unwrap_or(0.0),
+            "the force along each cylinder in N",
+        )?,
+    };
     let i = raw.inertia.unwrap_or_default();
     let margin = i.stroke_margin.unwrap_or(d.stroke_margin);
     if !(margin > 0.0 && margin <= 1.0) {
@@ -58,5 +93,6 @@ pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
             )?,
             stroke_margin: margin,
         },
+        stiffness,
     })
 }

@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use super::raw::{
     RawBrake, RawBuoy, RawControl, RawFrame, RawFriction, RawHydro, RawInertiaControl, RawLosses,
-    RawPto, RawScenario, RawSimulation, RawWater, RawWave,
+    RawPto, RawScenario, RawSimulation, RawStiffnessControl, RawWater, RawWave,
 };
 
 /// The keys a table allows, as serde sees them (so the list cannot drift from the structs).
@@ -27,6 +27,7 @@ fn allowed_keys(table: &str) -> &'static [&'static str] {
         "frame" => fields_of::<RawFrame>(),
         "control" => fields_of::<RawControl>(),
         "control.inertia" => fields_of::<RawInertiaControl>(),
+        "control.stiffness" => fields_of::<RawStiffnessControl>(),
         _ => &[],
     }
 }

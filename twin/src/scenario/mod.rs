@@ -42,7 +42,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use buoy::Buoy;
-pub use control::{Control, InertiaControl};
+pub use control::{Control, InertiaControl, StiffnessControl, StiffnessMode};
 pub use error::ScenarioError;
 pub use frame::Frame;
 pub use hydro::{DragArea, DragVelocity, HydroOptions, Hydrostatics, Radiation};

@@ -24,6 +24,14 @@ pub(super) struct RawScenario {
 #[serde(deny_unknown_fields)]
 pub(super) struct RawControl {
     pub(super) inertia: Option<RawInertiaControl>,
+    pub(super) stiffness: Option<RawStiffnessControl>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawStiffnessControl {
+    pub(super) mode: Option<super::control::StiffnessMode>,
+    pub(super) cylinder_force_n: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -1,6 +1,7 @@
-//! The supplementary-inertia controller (MODEL.md §6) in both models: it identifies the
-//! wave, tracks the desired mass it steps to, the audit closes with it on, and the two
-//! models agree on the gain it brings.
+//! The resonance controllers in both models: the supplementary-inertia controller
+//! (MODEL.md §6) identifies the wave, tracks the desired mass it steps to, the audit
+//! closes with it on, and the two models agree on the gain; the control stiffness
+//! mechanism (§7) applies its force law, closes the audit and agrees across models.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -100,4 +101,65 @@ fn disabled_control_is_the_passive_rig() {
     let b = run::run_setup(ModelKind::Lumped, &setup, &mut NoHooks, &mut NoObserver).unwrap();
     assert_eq!(a.summary.generated_energy_j, b.summary.generated_energy_j);
     assert_eq!(a.samples.len(), b.samples.len());
+}
+
+fn run_ch5(kind: ModelKind, set: &[&str]) -> RunOutput {
+    let scn = scenario("thesis/ch5-case2.toml", set);
+    run::run(kind, &scn, &mut NoObserver).unwrap()
+}
+
+/// The CSM with a fixed cylinder force: the force on the buoy is the §7 law of the
+/// heave, the pressure loop holds the cylinder force, the audit closes in both models,
+/// the softened buoy takes more energy, and the two models agree on the gain within 3 %.
+#[test]
+fn fixed_csm_softens_the_buoy_in_both_models() {
+    let set = [
+        "control.stiffness.mode=fixed",
+        "control.stiffness.cylinder_force_n=500",
+    ];
+    let mut ratios = Vec::new();
+    for kind in ModelKind::ALL {
+        let on = run_ch5(kind, &set);
+        let off = run_ch5(kind, &[]);
+        let s = &on.summary;
+        assert!(
+            s.energy_audit.residual_fraction < 5e-3,
+            "{kind}: {:?}",
+            s.energy_audit
+        );
+        assert!(s.control_energy_j > 0.0, "{kind}: the pump drew nothing");
+        for x in on.samples.iter().filter(|x| x.time_s > 20.0) {
+            assert!(
+                (x.csm_cylinder_force_n - 500.0).abs() < 50.0,
+                "{}",
+                x.csm_cylinder_force_n
+            );
+            let law = 4.0 * x.csm_cylinder_force_n * x.heave_m / (x.heave_m.powi(2) + 0.36).sqrt();
+            assert!(
+                (x.csm_force_n - law).abs() < 1e-9 * (1.0 + law.abs()),
+                "{} vs {law}",
+                x.csm_force_n
+            );
+        }
+        let ratio = s.generated_energy_j / off.summary.generated_energy_j;
+        assert!(ratio > 1.2, "{kind}: {ratio}");
+        ratios.push(ratio);
+    }
+    assert!((ratios[0] / ratios[1] - 1.0).abs() < 0.03, "{ratios:?}");
+}
+
+/// `auto` chooses the force that brings the natural frequency to the identified wave's;
+/// on the chapter-5 rig, whose engaged flywheel already puts it below the wave, that is
+/// no softening at all (the mechanism can only soften).
+#[test]
+fn auto_csm_identifies_the_wave_and_does_not_stiffen() {
+    let out = run_ch5(ModelKind::Lumped, &["control.stiffness.mode=auto"]);
+    let last = out.samples.last().unwrap();
+    assert!((last.identified_frequency_rad_s - 2.618).abs() < 0.01 * 2.618);
+    assert!(
+        last.csm_cylinder_force_n.abs() < 5.0,
+        "{}",
+        last.csm_cylinder_force_n
+    );
+    assert!(out.summary.energy_audit.residual_fraction < 5e-3);
 }

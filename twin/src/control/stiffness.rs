@@ -1,0 +1,154 @@
+//! The control stiffness mechanism (MODEL.md §7) as [`Hooks`]: four cylinders in the
+//! buoy whose net vertical force n·F_cyl·z/√(z² + R²) is a negative spring, softening the
+//! hydrostatic stiffness S_b so the natural frequency √((S_b + K_add)/(M + A + m_s))
+//! moves down to the wave's. `fixed` holds the cylinder force given; `auto` chooses the
+//! force that brings the natural frequency to the identified wave frequency (bounded to
+//! what the pressure unit can give). A PID pressure loop realises the force; the force on
+//! the buoy goes to the model through the buoy-force actuator (its work booked as control
+//! work), the pump's energy is what the hooks draw.
+
+use super::hydraulics::{Csm, CsmParams};
+use super::identify::{IdentifierConfig, PeriodMethod, WaveIdentifier};
+use crate::hydro::force::{HEAVE, SURGE};
+use crate::model::{Actuators, Hooks, ModelError};
+use crate::scenario::StiffnessMode;
+use crate::setup::Setup;
+use crate::signals::Sample;
+
+/// The CSM with its force set-point.
+#[derive(Debug)]
+pub struct StiffnessController {
+    csm: Csm,
+    identifier: WaveIdentifier,
+    /// `Some(F)` for `fixed`, `None` for `auto`.
+    fixed_force_n: Option<f64>,
+    set_point_n: f64,
+    stiffness_n_m: f64,
+    mass_kg: f64,
+    cos_b: f64,
+    frequency_rad_s: f64,
+    last_time_s: Option<f64>,
+    last_pushed_s: f64,
+    next_update_s: f64,
+    failure: Option<String>,
+}
+
+/// How often `auto` re-chooses the force from the identified wave, s.
+const UPDATE_INTERVAL_S: f64 = 2.0;
+
+fn setup_error(what: impl std::fmt::Display) -> ModelError {
+    ModelError::Actuator(format!("the stiffness controller: {what}"))
+}
+
+impl StiffnessController {
+    /// The controller of a prepared scenario (`control.stiffness`, mode `fixed` or
+    /// `auto`). The mass it tunes is the buoy's with its added mass and the flywheel's
+    /// inertia reflected at the rack (the engaged buoy).
+    pub fn new(setup: &Setup) -> Result<Self, ModelError> {
+        let scn = &setup.scenario;
+        let c = &scn.control.stiffness;
+        let fixed = match c.mode {
+            StiffnessMode::Fixed => Some(c.cylinder_force_n),
+            _ => None,
+        };
+        let beta = scn.frame.tilt_deg.to_radians();
+        let a = setup.hydro.added_mass_kg();
+        let ratio = scn.pto.gear_ratio / scn.pto.pinion_radius_m;
+        let mass_kg = scn.buoy.mass_kg
+            + a[SURGE] * beta.sin().powi(2)
+            + a[HEAVE] * beta.cos().powi(2)
+            + scn.pto.flywheel_inertia_kg_m2 * ratio * ratio;
+        let params = CsmParams {
+            lever_radius_m: scn.buoy.radius_m,
+            ..CsmParams::default()
+        };
+        let initial = fixed.unwrap_or(0.0);
+        Ok(Self {
+            csm: Csm::new(params, initial).map_err(setup_error)?,
+            identifier: WaveIdentifier::new(IdentifierConfig {
+                method: PeriodMethod::ZeroCrossing,
+                ..IdentifierConfig::default()
+            })
+            .map_err(setup_error)?,
+            fixed_force_n: fixed,
+            set_point_n: initial,
+            stiffness_n_m: setup.hydro.heave_stiffness_n_m,
+            mass_kg,
+            cos_b: beta.cos(),
+            frequency_rad_s: 0.0,
+            last_time_s: None,
+            last_pushed_s: f64::NEG_INFINITY,
+            next_update_s: 0.0,
+            failure: None,
+        })
+    }
+
+    /// The cylinder force the pressure unit gives now.
+    pub fn cylinder_force_n(&self) -> f64 {
+        self.csm.cylinder_force_n()
+    }
+
+    /// The energy the pump has drawn.
+    pub fn pump_work_j(&self) -> f64 {
+        self.csm.energy().pump_work_j
+    }
+}
+
+impl Hooks for StiffnessController {
+    fn before_step(&mut self, time_s: f64, sample: &Sample, actuators: &mut Actuators) {
+        if self.failure.is_some() {
+            return;
+        }
+        if sample.time_s > self.last_pushed_s {
+            self.identifier.push(sample.time_s, sample.buoy_position_m);
+            self.last_pushed_s = sample.time_s;
+        }
+        if self.fixed_force_n.is_none()
+            && time_s >= self.next_update_s
+            && self.identifier.periods_used().unwrap_or(0.0) >= 2.0
+        {
+            self.next_update_s = time_s + UPDATE_INTERVAL_S;
+            if let Some(omega) = self.identifier.frequency_rad_s() {
+                self.frequency_rad_s = omega;
+                self.set_point_n = self
+                    .csm
+                    .stiffness_for(omega, self.mass_kg, self.stiffness_n_m);
+            }
+        }
+        let Some(t0) = self.last_time_s.replace(time_s) else {
+            actuators.buoy_force_n = self.csm.force_n(sample.heave_m) * self.cos_b;
+            return;
+        };
+        let dt = time_s - t0;
+        let z = sample.heave_m;
+        let z_dot = sample.buoy_velocity_m_s * self.cos_b;
+        let stepped = self
+            .csm
+            .set_motion(z, z_dot)
+            .and_then(|()| self.csm.step(dt, self.set_point_n));
+        if let Err(e) = stepped {
+            self.failure = Some(format!(
+                "the stiffness controller at t = {time_s:.3} s: {e}"
+            ));
+            return;
+        }
+        actuators.buoy_force_n = self.csm.force_n(z) * self.cos_b;
+    }
+
+    fn energy_drawn_j(&self) -> f64 {
+        self.pump_work_j()
+    }
+
+    fn fill_sample(&self, s: &mut Sample) {
+        if self.fixed_force_n.is_none() {
+            s.identified_frequency_rad_s = self.frequency_rad_s;
+        }
+        s.csm_cylinder_force_n = self.csm.cylinder_force_n();
+        s.csm_force_n = self.csm.force_n(s.heave_m);
+        s.control_energy_j += self.pump_work_j();
+    }
+
+    fn failure(&self) -> Option<String> {
+        self.failure.clone()
+    }
+}
