@@ -63,3 +63,41 @@ fn compare_writes_both_summaries_and_their_differences() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("pto.backlash_m"));
 }
+
+/// `--against` compares one model with itself under other settings: the inertia
+/// controller on (as given) and off.
+#[test]
+fn compare_against_runs_one_model_with_two_settings() {
+    let repo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
+    let t = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args([
+            "compare",
+            "assets/scenarios/thesis/ch4-regular-case2.toml",
+            "--against",
+            "control.inertia.enabled=false",
+            "--out",
+        ])
+        .arg(t.path())
+        .current_dir(&repo)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.path().join("compare.json")).unwrap())
+            .unwrap();
+    assert_eq!(v["base"]["model"], "lumped");
+    assert_eq!(v["against"]["model"], "lumped");
+    // Without the controller the buoy takes less energy.
+    assert!(v["generated_energy_rel_diff"].as_f64().unwrap() < -0.05);
+    let header = std::fs::read_to_string(t.path().join("base/timeseries.csv")).unwrap();
+    assert!(header
+        .lines()
+        .next()
+        .unwrap()
+        .contains("supplementary_mass_kg"));
+}

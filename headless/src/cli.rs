@@ -48,6 +48,13 @@ enum Command {
         /// Override a scenario key (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// Compare one model with itself under these overrides instead of the two models
+        /// (repeatable; e.g. --against control.inertia.enabled=false).
+        #[arg(long = "against", value_name = "KEY=VALUE")]
+        against: Vec<String>,
+        /// The model of an --against comparison.
+        #[arg(long, default_value = "lumped", value_parser = model_kind)]
+        model: twin::ModelKind,
         /// Output folder (default out/<scenario name>-compare).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -141,9 +148,13 @@ fn run(cli: Cli) -> CliResult<()> {
             out,
             no_record,
         } => crate::commands::run::run_recorded(&scenario, model, &set, out, !no_record),
-        Command::Compare { scenario, set, out } => {
-            crate::commands::compare::compare(&scenario, &set, out)
-        }
+        Command::Compare {
+            scenario,
+            set,
+            against,
+            model,
+            out,
+        } => crate::commands::compare::compare(&scenario, &set, &against, model, out),
         Command::Inspect { file } => crate::commands::inspect::run(&file),
         Command::Validate {
             model,

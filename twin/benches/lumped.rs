@@ -1,5 +1,7 @@
 //! 60 s of the chapter-3 case 2 with the lumped model (the setup — database resolution
-//! and state-space fit — is timed separately). Real-time factor = 60 s / time per run.
+//! and state-space fit — is timed separately), and 90 s of chapter 4's regular case 2
+//! with the supplementary-inertia controller on and off. Real-time factor = simulated
+//! time / time per run.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -10,8 +12,13 @@ use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 
 fn scenario(set: &[&str]) -> Scenario {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
+    scenario_file("ch3-case2.toml", set)
+}
+
+fn scenario_file(name: &str, set: &[&str]) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/scenarios/thesis")
+        .join(name);
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     Scenario::load(&path, &set).unwrap()
 }
@@ -44,6 +51,25 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    for (name, on) in [
+        ("ch4-regular-case2 90 s control on", "true"),
+        ("ch4-regular-case2 90 s control off", "false"),
+    ] {
+        let set = format!("control.inertia.enabled={on}");
+        let setup = run::setup(&scenario_file("ch4-regular-case2.toml", &[&set])).unwrap();
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let mut hooks = run::scenario_hooks(&setup).unwrap();
+                run::run_setup(
+                    twin::ModelKind::Lumped,
+                    &setup,
+                    hooks.as_mut(),
+                    &mut NoObserver,
+                )
+                .unwrap()
+            })
+        });
+    }
     g.sample_size(10);
     g.bench_function("ch3-case2 setup (database + state-space fit)", |b| {
         b.iter(|| run::setup(&scn).unwrap())

@@ -56,7 +56,7 @@ macro_rules! draft {
 }
 
 /// Every built-in file: (name without the prefix, bytes).
-static FILES: [(&str, &[u8]); 9] = [
+static FILES: [(&str, &[u8]); 10] = [
     (
         "urdf/wec.urdf",
         include_bytes!("../../urdf/wec.urdf").as_slice(),
@@ -64,6 +64,7 @@ static FILES: [(&str, &[u8]); 9] = [
     scenario!("ch3-case1.toml"),
     scenario!("ch3-case2.toml"),
     scenario!("ch3-case3.toml"),
+    scenario!("ch4-irregular-pm.toml"),
     scenario!("ch4-regular-case2.toml"),
     scenario!("ch5-case1.toml"),
     scenario!("ch5-case2.toml"),

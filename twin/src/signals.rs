@@ -299,7 +299,7 @@ mod tests {
         assert_eq!(names.len(), SIGNAL_COUNT);
         for s in &SIGNALS {
             let suffixed = [
-                "_s", "_m", "_m_s", "_rad_s", "_n_m", "_n", "_w", "_j", "_rad",
+                "_s", "_m", "_m_s", "_rad_s", "_n_m", "_n", "_w", "_j", "_rad", "_kg",
             ]
             .iter()
             .any(|u| s.name.ends_with(u));

@@ -1,4 +1,5 @@
-//! `wec compare`: a scenario through both models, side by side.
+//! `wec compare`: a scenario through both models, side by side; or, with `--against`,
+//! one model with two settings (e.g. a controller on and off).
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -14,19 +15,25 @@ fn rel_diff(multibody: f64, lumped: f64) -> Option<f64> {
         .then(|| (multibody - lumped) / lumped)
 }
 
-/// The comparison document.
+/// The comparison document: the two runs under their labels (`lumped`/`multibody`, or
+/// `base`/`against`), the relative differences of the second from the first.
 pub fn compare_json(
     scn: &Scenario,
+    labels: [&str; 2],
     lumped: &RunOutput,
     multibody: &RunOutput,
 ) -> serde_json::Value {
     serde_json::json!({
         "scenario": scn.source.as_ref().map(|p| p.display().to_string()),
-        "lumped": summary_json(lumped, scn),
-        "multibody": summary_json(multibody, scn),
+        labels[0]: summary_json(lumped, scn),
+        labels[1]: summary_json(multibody, scn),
         "generated_energy_rel_diff": rel_diff(
             multibody.summary.generated_energy_j,
             lumped.summary.generated_energy_j
+        ),
+        "net_generated_energy_rel_diff": rel_diff(
+            multibody.summary.net_generated_energy_j,
+            lumped.summary.net_generated_energy_j
         ),
         "buoy_amplitude_rel_diff": rel_diff(
             multibody.summary.buoy_amplitude_m,
@@ -54,9 +61,22 @@ fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
 }
 
 /// Runs both models of a scenario and writes `DIR/compare.json` (and each run in
-/// `DIR/lumped/`, `DIR/multibody/`).
-pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> CliResult<()> {
+/// `DIR/lumped/`, `DIR/multibody/`); with `against` overrides, runs `model` as given and
+/// with them (`DIR/base/`, `DIR/against/`).
+pub fn compare(
+    scenario: &Path,
+    set: &[String],
+    against: &[String],
+    model: twin::ModelKind,
+    out_dir: Option<PathBuf>,
+) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
+    let other = if against.is_empty() {
+        None
+    } else {
+        let all: Vec<String> = set.iter().chain(against).cloned().collect();
+        Some(Scenario::load(scenario, &all)?)
+    };
     let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, "-compare"));
     prepare_out_dir(&out_dir)?;
     let compare_path = out_dir.join("compare.json");
@@ -65,19 +85,42 @@ pub fn compare(scenario: &Path, set: &[String], out_dir: Option<PathBuf>) -> Cli
             CliError::bad(format!("{}: cannot replace: {e}", compare_path.display()))
         })?;
     }
-    let setup = run::setup(&scn)?;
-    let [lumped, multibody] = twin::ModelKind::ALL.map(|kind| {
+    let go = |kind: twin::ModelKind, scn: &Scenario| -> CliResult<RunOutput> {
+        let setup = run::setup(scn)?;
         let mut hooks = run::scenario_hooks(&setup)?;
-        run::run_setup(kind, &setup, hooks.as_mut(), &mut run::NoObserver)
-    });
-    let (lumped, multibody) = (lumped?, multibody?);
-    write_run(&out_dir.join("lumped"), &lumped, &scn)?;
-    write_run(&out_dir.join("multibody"), &multibody, &scn)?;
-    let json = compare_json(&scn, &lumped, &multibody);
+        Ok(run::run_setup(
+            kind,
+            &setup,
+            hooks.as_mut(),
+            &mut run::NoObserver,
+        )?)
+    };
+    let (labels, first, second) = match &other {
+        None => (
+            ["lumped", "multibody"],
+            go(twin::ModelKind::Lumped, &scn)?,
+            go(twin::ModelKind::Multibody, &scn)?,
+        ),
+        Some(o) => (["base", "against"], go(model, &scn)?, go(model, o)?),
+    };
+    write_run(&out_dir.join(labels[0]), &first, &scn)?;
+    write_run(
+        &out_dir.join(labels[1]),
+        &second,
+        other.as_ref().unwrap_or(&scn),
+    )?;
+    let json = compare_json(&scn, labels, &first, &second);
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::Failed(format!("cannot format the comparison: {e}")))?;
     write_atomic(&compare_path, text.as_bytes())?;
-    print_table(&lumped, &multibody, &compare_path);
+    if other.is_some() {
+        let _ = writeln!(
+            std::io::stdout().lock(),
+            "  {model} model, base = as given, against = {}",
+            against.join(" ")
+        );
+    }
+    print_table(labels, &first, &second, &compare_path);
     Ok(())
 }
 
@@ -86,7 +129,7 @@ fn opt(x: Option<f64>, scale: f64) -> String {
         .unwrap_or_else(|| "—".into())
 }
 
-fn print_table(l: &RunOutput, m: &RunOutput, path: &Path) {
+fn print_table(labels: [&str; 2], l: &RunOutput, m: &RunOutput, path: &Path) {
     let mut w = std::io::stdout().lock();
     let (a, b) = (&l.summary, &m.summary);
     let row = |w: &mut std::io::StdoutLock, name: &str, x: f64, y: f64, unit: &str| {
@@ -98,7 +141,7 @@ fn print_table(l: &RunOutput, m: &RunOutput, path: &Path) {
     let _ = writeln!(
         w,
         "  {:<28} {:>12} {:>12}  {:>9}",
-        "", "lumped", "multibody", "diff"
+        "", labels[0], labels[1], "diff"
     );
     row(
         &mut w,
@@ -107,6 +150,22 @@ fn print_table(l: &RunOutput, m: &RunOutput, path: &Path) {
         b.generated_energy_j,
         "J",
     );
+    if a.control_energy_j != 0.0 || b.control_energy_j != 0.0 {
+        row(
+            &mut w,
+            "control energy drawn",
+            a.control_energy_j,
+            b.control_energy_j,
+            "J",
+        );
+        row(
+            &mut w,
+            "net generated energy",
+            a.net_generated_energy_j,
+            b.net_generated_energy_j,
+            "J",
+        );
+    }
     row(
         &mut w,
         "mean generated power",

@@ -184,7 +184,7 @@ mod tests {
         );
         assert!(allowed_keys("wave").contains(&"frequency_rad_s"));
         assert!(allowed_keys("pto").contains(&"brake"));
-        assert_eq!(allowed_keys("").len(), 7);
+        assert_eq!(allowed_keys("").len(), 8);
     }
 
     #[test]
