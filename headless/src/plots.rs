@@ -44,6 +44,18 @@ fn err<E: std::fmt::Display>(e: E) -> String {
     format!("cannot draw the plot: {e}")
 }
 
+/// A run's samples as a plot trace, time from the first sample.
+pub fn trace_of(label: &str, samples: &[twin::run::Sample]) -> Trace {
+    let t0 = samples.first().map(|s| s.time_s).unwrap_or(0.0);
+    Trace {
+        label: label.to_string(),
+        time_s: samples.iter().map(|s| s.time_s - t0).collect(),
+        wave_elevation_m: samples.iter().map(|s| s.wave_elevation_m).collect(),
+        displacement_m: samples.iter().map(|s| s.buoy_position_m).collect(),
+        generated_energy_j: samples.iter().map(|s| s.generated_energy_j).collect(),
+    }
+}
+
 /// The y range of a panel with a 5 % margin; never empty.
 fn y_range(series: &[Vec<f64>]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);

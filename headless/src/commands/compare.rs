@@ -113,6 +113,8 @@ pub fn compare(
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::Failed(format!("cannot format the comparison: {e}")))?;
     write_atomic(&compare_path, text.as_bytes())?;
+    let svg_path = out_dir.join("compare.svg");
+    write_plot(&svg_path, scenario, labels, &first, &second)?;
     if other.is_some() {
         let _ = writeln!(
             std::io::stdout().lock(),
@@ -122,6 +124,45 @@ pub fn compare(
     }
     print_table(labels, &first, &second, &compare_path);
     Ok(())
+}
+
+/// The two runs' steady-state windows, displacement (with the wave) and generated
+/// energy, one line each (`DIR/compare.svg`).
+fn write_plot(
+    path: &Path,
+    scenario: &Path,
+    labels: [&str; 2],
+    a: &RunOutput,
+    b: &RunOutput,
+) -> CliResult<()> {
+    let window = |o: &RunOutput| -> Vec<twin::run::Sample> {
+        let start = o.summary.window_start_s;
+        o.samples
+            .iter()
+            .filter(|s| s.time_s >= start - 1e-9)
+            .copied()
+            .collect()
+    };
+    let name = scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let group = twin::validation::TraceGroup {
+        title: format!("{name}, steady-state window"),
+        traces: vec![
+            crate::plots::trace_of(labels[0], &window(a)),
+            crate::plots::trace_of(labels[1], &window(b)),
+        ],
+    };
+    let svg = crate::plots::render_svg(
+        &format!("{name}: {} and {}", labels[0], labels[1]),
+        &[
+            (&group, crate::plots::Quantity::Displacement),
+            (&group, crate::plots::Quantity::Energy),
+        ],
+    )
+    .map_err(CliError::Failed)?;
+    write_atomic(path, svg.as_bytes())
 }
 
 fn opt(x: Option<f64>, scale: f64) -> String {

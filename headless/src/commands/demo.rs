@@ -22,18 +22,10 @@ pub fn demo_scenario() -> PathBuf {
 /// SVG plots of a run with the validation engineer's plotting (displacement with the
 /// wave, and generated energy).
 fn demo_plots(dir: &Path, samples: &[Sample], label: &str) -> CliResult<Vec<PathBuf>> {
-    use twin::validation::{Trace, TraceGroup};
-    let t0 = samples.first().map(|s| s.time_s).unwrap_or(0.0);
-    let trace = Trace {
-        label: label.to_string(),
-        time_s: samples.iter().map(|s| s.time_s - t0).collect(),
-        wave_elevation_m: samples.iter().map(|s| s.wave_elevation_m).collect(),
-        displacement_m: samples.iter().map(|s| s.buoy_position_m).collect(),
-        generated_energy_j: samples.iter().map(|s| s.generated_energy_j).collect(),
-    };
+    use twin::validation::TraceGroup;
     let group = TraceGroup {
         title: "ch3-case2".into(),
-        traces: vec![trace],
+        traces: vec![crate::plots::trace_of(label, samples)],
     };
     let svg = crate::plots::render_svg(
         "ch3-case2: buoy displacement and generated energy",
