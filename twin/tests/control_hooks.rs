@@ -163,3 +163,33 @@ fn auto_csm_identifies_the_wave_and_does_not_stiffen() {
     );
     assert!(out.summary.energy_audit.residual_fraction < 5e-3);
 }
+
+/// The hydraulic parameters are scenario keys: a slower motor moves the mass more
+/// slowly, and a bad value is refused with its table and key.
+#[test]
+fn hydraulic_parameters_are_scenario_keys() {
+    let at = |out: &RunOutput, t: f64| {
+        out.samples
+            .iter()
+            .find(|s| s.time_s >= t)
+            .unwrap()
+            .supplementary_mass_kg
+    };
+    let fast = run_ch4(ModelKind::Lumped, &[]);
+    let slow = run_ch4(
+        ModelKind::Lumped,
+        &["control.inertia.eha.motor_speed_max_rad_s=20"],
+    );
+    assert!(at(&slow, 25.0) < at(&fast, 25.0) - 50.0);
+    let scn = scenario(
+        "thesis/ch4-regular-case2.toml",
+        &["control.inertia.eha.pump_efficiency=-1"],
+    );
+    let err = run::run(ModelKind::Lumped, &scn, &mut NoObserver).unwrap_err();
+    let text = err.to_string();
+    assert!(err.is_bad_input(), "{text}");
+    assert!(
+        text.contains("[control.inertia.eha]") && text.contains("pump_efficiency"),
+        "{text}"
+    );
+}

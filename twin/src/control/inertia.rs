@@ -15,7 +15,7 @@
 //! target; within 2 kg of it the EHA locks and holds the inertia without power.
 
 use super::fuzzy::{FuzzyPid, FuzzyPidConfig, FuzzyTuner, PidGains};
-use super::hydraulics::{Eha, EhaParams, HfwChamber, HfwChamberParams};
+use super::hydraulics::{Eha, HfwChamber};
 use super::identify::{IdentifierConfig, PeriodMethod, WaveIdentifier};
 use crate::hydro::force::{HEAVE, SURGE};
 use crate::model::{Actuators, Hooks, ModelError};
@@ -29,7 +29,7 @@ const LOCK_BAND_KG: f64 = 2.0;
 /// the piston at D_p·ω_m/A and the reflected mass by dm/dx per metre, about 0.9 kg/s
 /// per rad/s for the default chamber; K_P from 0.5 to 2 rad/s per kg gives closed-loop
 /// time constants of 2 s to 0.6 s, the fuzzy tuner raising it for large errors.
-fn mass_loop() -> FuzzyPidConfig {
+fn mass_loop(motor_speed_max_rad_s: f64) -> FuzzyPidConfig {
     FuzzyPidConfig {
         gains_min: PidGains {
             proportional_rad_s_per_kg: 0.5,
@@ -43,8 +43,8 @@ fn mass_loop() -> FuzzyPidConfig {
         },
         error_scale_kg: 500.0,
         error_rate_scale_kg_s: 500.0,
-        speed_min_rad_s: -EhaParams::default().motor_speed_max_rad_s,
-        speed_max_rad_s: EhaParams::default().motor_speed_max_rad_s,
+        speed_min_rad_s: -motor_speed_max_rad_s,
+        speed_max_rad_s: motor_speed_max_rad_s,
         derivative_filter_s: 0.1,
         tuner: FuzzyTuner::default(),
     }
@@ -82,7 +82,8 @@ impl InertiaController {
     /// The controller of a prepared scenario with a BRMC (`control.inertia`).
     pub fn new(setup: &Setup) -> Result<Self, ModelError> {
         let scn = &setup.scenario;
-        let chamber = HfwChamber::new(HfwChamberParams::default()).map_err(setup_error)?;
+        let chamber = HfwChamber::new(scn.control.inertia.chamber)
+            .map_err(|e| setup_error(format!("[control.inertia.chamber]: {e}")))?;
         let (i_min, i_max) = chamber.inertia_span_kg_m2();
         let ratio = scn.pto.gear_ratio / scn.pto.pinion_radius_m;
         let beta = scn.frame.tilt_deg.to_radians();
@@ -97,8 +98,10 @@ impl InertiaController {
         let other = scn.pto.flywheel_inertia_kg_m2 - i_min;
         Ok(Self {
             identifier,
-            pid: FuzzyPid::new(mass_loop()).map_err(setup_error)?,
-            eha: Eha::new(EhaParams::default(), chamber, 0.0).map_err(setup_error)?,
+            pid: FuzzyPid::new(mass_loop(scn.control.inertia.eha.motor_speed_max_rad_s))
+                .map_err(setup_error)?,
+            eha: Eha::new(scn.control.inertia.eha, chamber, 0.0)
+                .map_err(|e| setup_error(format!("[control.inertia.eha]: {e}")))?,
             ratio_sq_per_m2: ratio * ratio,
             other_inertia_kg_m2: other,
             stiffness_n_m: setup.hydro.heave_stiffness_n_m * beta.cos().powi(2),

@@ -7,7 +7,7 @@
 //! the buoy goes to the model through the buoy-force actuator (its work booked as control
 //! work), the pump's energy is what the hooks draw.
 
-use super::hydraulics::{Csm, CsmParams};
+use super::hydraulics::Csm;
 use super::identify::{IdentifierConfig, PeriodMethod, WaveIdentifier};
 use crate::hydro::force::{HEAVE, SURGE};
 use crate::model::{Actuators, Hooks, ModelError};
@@ -58,13 +58,11 @@ impl StiffnessController {
             + a[SURGE] * beta.sin().powi(2)
             + a[HEAVE] * beta.cos().powi(2)
             + scn.pto.flywheel_inertia_kg_m2 * ratio * ratio;
-        let params = CsmParams {
-            lever_radius_m: scn.buoy.radius_m,
-            ..CsmParams::default()
-        };
+        let params = c.unit;
         let initial = fixed.unwrap_or(0.0);
         Ok(Self {
-            csm: Csm::new(params, initial).map_err(setup_error)?,
+            csm: Csm::new(params, initial)
+                .map_err(|e| setup_error(format!("[control.stiffness.unit]: {e}")))?,
             identifier: WaveIdentifier::new(IdentifierConfig {
                 method: PeriodMethod::ZeroCrossing,
                 ..IdentifierConfig::default()

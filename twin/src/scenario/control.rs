@@ -3,6 +3,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::ctx::{non_negative, positive, Ctx};
+use super::hydraulic_params::{CsmParams, EhaParams, HfwChamberParams};
 use super::raw::RawControl;
 use super::Result;
 
@@ -36,6 +37,8 @@ pub struct StiffnessControl {
     /// The force along each cylinder that `fixed` holds, N (≥ 0, default 0; the study's
     /// cases 0 / 500 / 1000 N).
     pub cylinder_force_n: f64,
+    /// The cylinders and their pressure unit (`[control.stiffness.unit]`).
+    pub unit: CsmParams,
 }
 
 /// The supplementary-inertia controller (`[control.inertia]`, MODEL.md §6).
@@ -50,6 +53,10 @@ pub struct InertiaControl {
     /// The buoy's largest displacement the controller allows as a share of
     /// `buoy.stroke_m` (in (0, 1], default 0.8): above it the desired mass is reduced.
     pub stroke_margin: f64,
+    /// The variable-inertia flywheel's chamber (`[control.inertia.chamber]`).
+    pub chamber: HfwChamberParams,
+    /// Its electro-hydrostatic actuator (`[control.inertia.eha]`).
+    pub eha: EhaParams,
 }
 
 impl Default for InertiaControl {
@@ -58,6 +65,8 @@ impl Default for InertiaControl {
             enabled: false,
             update_interval_s: 2.0,
             stroke_margin: 0.8,
+            chamber: HfwChamberParams::default(),
+            eha: EhaParams::default(),
         }
     }
 }
@@ -73,6 +82,7 @@ pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
             st.cylinder_force_n.unwrap_or(0.0),
             "the force along each cylinder in N",
         )?,
+        unit: st.unit.unwrap_or_default(),
     };
     let i = raw.inertia.unwrap_or_default();
     let margin = i.stroke_margin.unwrap_or(d.stroke_margin);
@@ -92,6 +102,8 @@ pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
                 "the interval between choices of the desired mass in s",
             )?,
             stroke_margin: margin,
+            chamber: i.chamber.unwrap_or_default(),
+            eha: i.eha.unwrap_or_default(),
         },
         stiffness,
     })

@@ -28,6 +28,9 @@ fn allowed_keys(table: &str) -> &'static [&'static str] {
         "control" => fields_of::<RawControl>(),
         "control.inertia" => fields_of::<RawInertiaControl>(),
         "control.stiffness" => fields_of::<RawStiffnessControl>(),
+        "control.inertia.chamber" => fields_of::<super::HfwChamberParams>(),
+        "control.inertia.eha" => fields_of::<super::EhaParams>(),
+        "control.stiffness.unit" => fields_of::<super::CsmParams>(),
         _ => &[],
     }
 }

@@ -32,6 +32,7 @@ pub(super) struct RawControl {
 pub(super) struct RawStiffnessControl {
     pub(super) mode: Option<super::control::StiffnessMode>,
     pub(super) cylinder_force_n: Option<f64>,
+    pub(super) unit: Option<super::hydraulic_params::CsmParams>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -40,6 +41,8 @@ pub(super) struct RawInertiaControl {
     pub(super) enabled: Option<bool>,
     pub(super) update_interval_s: Option<f64>,
     pub(super) stroke_margin: Option<f64>,
+    pub(super) chamber: Option<super::hydraulic_params::HfwChamberParams>,
+    pub(super) eha: Option<super::hydraulic_params::EhaParams>,
 }
 
 #[derive(Debug, Default, Deserialize)]
