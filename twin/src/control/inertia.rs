@@ -70,7 +70,6 @@ pub struct InertiaController {
     frequency_rad_s: f64,
     excursion_m: f64,
     last_time_s: Option<f64>,
-    last_pushed_s: f64,
     failure: Option<String>,
 }
 
@@ -117,7 +116,6 @@ impl InertiaController {
             frequency_rad_s: 0.0,
             excursion_m: 0.0,
             last_time_s: None,
-            last_pushed_s: f64::NEG_INFINITY,
             failure: None,
         })
     }
@@ -173,11 +171,10 @@ impl Hooks for InertiaController {
         if self.failure.is_some() {
             return;
         }
-        if sample.time_s > self.last_pushed_s {
-            self.identifier.push(sample.time_s, sample.buoy_position_m);
-            self.last_pushed_s = sample.time_s;
-            self.excursion_m = self.excursion_m.max(sample.buoy_position_m.abs());
-        }
+        // The identifier ignores a sample it has seen (the latest output sample repeats
+        // between output times).
+        self.identifier.push(sample.time_s, sample.buoy_position_m);
+        self.excursion_m = self.excursion_m.max(sample.buoy_position_m.abs());
         if time_s >= self.next_update_s {
             self.choose_target();
             self.next_update_s = time_s + self.update_interval_s;

@@ -28,7 +28,6 @@ pub struct StiffnessController {
     cos_b: f64,
     frequency_rad_s: f64,
     last_time_s: Option<f64>,
-    last_pushed_s: f64,
     next_update_s: f64,
     failure: Option<String>,
 }
@@ -75,7 +74,6 @@ impl StiffnessController {
             cos_b: beta.cos(),
             frequency_rad_s: 0.0,
             last_time_s: None,
-            last_pushed_s: f64::NEG_INFINITY,
             next_update_s: 0.0,
             failure: None,
         })
@@ -97,10 +95,9 @@ impl Hooks for StiffnessController {
         if self.failure.is_some() {
             return;
         }
-        if sample.time_s > self.last_pushed_s {
-            self.identifier.push(sample.time_s, sample.buoy_position_m);
-            self.last_pushed_s = sample.time_s;
-        }
+        // The identifier ignores a sample it has seen (the latest output sample repeats
+        // between output times).
+        self.identifier.push(sample.time_s, sample.buoy_position_m);
         if self.fixed_force_n.is_none()
             && time_s >= self.next_update_s
             && self.identifier.periods_used().unwrap_or(0.0) >= 2.0
