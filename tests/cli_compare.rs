@@ -100,4 +100,19 @@ fn compare_against_runs_one_model_with_two_settings() {
         .next()
         .unwrap()
         .contains("supplementary_mass_kg"));
+    // The controlled and uncontrolled responses and the controller's trajectories.
+    let svg = std::fs::read_to_string(t.path().join("control.svg")).unwrap();
+    for title in [
+        "buoy displacement",
+        "generated energy",
+        "base: supplementary mass (HFW-EHA)",
+        "base: EHA motor and chamber fill",
+        "base: EHA chamber pressures",
+    ] {
+        assert!(svg.contains(title), "control.svg lacks {title}");
+    }
+    assert!(
+        !svg.contains("against: supplementary mass"),
+        "the uncontrolled run has no HFW"
+    );
 }

@@ -25,8 +25,10 @@ SIGNAL_COLUMNS = [
     "generated_energy_j", "frame_tilt_rad", "pinion_up_angle_rad", "pinion_down_angle_rad",
     "drive_gear_up_angle_rad", "drive_gear_down_angle_rad", "output_angle_rad",
     "side_load_n", "guide_friction_force_n", "identified_frequency_rad_s", "desired_mass_kg",
-    "supplementary_mass_kg", "hfw_piston_position_m", "hfw_motor_speed_rad_s", "control_energy_j",
-    "csm_cylinder_force_n", "csm_force_n",
+    "supplementary_mass_kg", "hfw_piston_position_m", "hfw_motor_speed_rad_s",
+    "hfw_fill_fraction", "hfw_pressure_a_pa", "hfw_pressure_b_pa", "hfw_locked", "control_energy_j",
+    "csm_cylinder_force_n", "csm_force_n", "csm_set_point_n", "csm_node_pressure_pa",
+    "csm_low_pressure_pa", "csm_valve_command",
 ]
 ENTITY_KEYS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",

@@ -188,3 +188,94 @@ fn views_side_by_side_fill_their_halves() {
     let (mab, _) = compare(&left, &right);
     assert!(mab > 0.2, "the two instants look the same ({mab:.3})");
 }
+
+/// Pixels whose largest channel differs by more than 40 between two frames, and the mean
+/// red-minus-green of those pixels in `a`.
+fn changed(a: &[u8], b: &[u8]) -> (usize, f64) {
+    let mut n = 0usize;
+    let mut warmth = 0.0;
+    for (p, q) in a.chunks_exact(4).zip(b.chunks_exact(4)) {
+        if (0..3).any(|c| p[c].abs_diff(q[c]) > 40) {
+            n += 1;
+            warmth += f64::from(p[0]) - f64::from(p[1]);
+        }
+    }
+    (n, if n > 0 { warmth / n as f64 } else { 0.0 })
+}
+
+/// The controllers are drawn from their signals: the HFW's oil covers more of the
+/// flywheel as the fill grows, and the CSM's cylinders show through the cut-away hull,
+/// redder at a higher cylinder force.
+#[test]
+fn controllers_are_drawn_from_their_signals() {
+    force_cpu_adapter();
+    let run = short_run();
+    let plain = scene_of(&run).unwrap();
+    let mech = twin::mechanism::Mechanism::load(&twin::mechanism::default_urdf()).unwrap();
+    let mut renderer = Renderer::new(&mech, W, H, 1).unwrap();
+    let base = sample_at(&run.samples, 12.0);
+    let mut frame = |scene: &wec::render::RunScene, sample: &twin::run::Sample, camera| {
+        let mut rgba = Vec::new();
+        renderer
+            .render(
+                &[View {
+                    scene,
+                    sample,
+                    camera,
+                }],
+                false,
+                &mut rgba,
+            )
+            .unwrap();
+        rgba
+    };
+    let hfw = plain.clone().with_controls(wec::render::ControlVisuals {
+        hfw: true,
+        csm_force_max_n: None,
+    });
+    let reference = frame(&plain, &base, CameraPreset::Flywheel);
+    let mut counts = Vec::new();
+    for fill in [0.0, 0.25, 0.5, 1.0] {
+        let s = twin::run::Sample {
+            hfw_fill_fraction: fill,
+            ..base
+        };
+        let (n, warmth) = changed(&frame(&hfw, &s, CameraPreset::Flywheel), &reference);
+        if fill > 0.0 {
+            assert!(
+                warmth > 25.0,
+                "fill {fill}: the oil is not orange ({warmth})"
+            );
+        }
+        counts.push(n);
+    }
+    assert_eq!(counts[0], 0, "an empty channel changed the frame");
+    assert!(
+        counts.windows(2).all(|w| w[1] > w[0]),
+        "oil pixels do not grow with the fill: {counts:?}"
+    );
+    let csm = plain.clone().with_controls(wec::render::ControlVisuals {
+        hfw: false,
+        csm_force_max_n: Some(4000.0),
+    });
+    let reference = frame(&plain, &base, CameraPreset::Side);
+    let at = |force: f64| twin::run::Sample {
+        csm_cylinder_force_n: force,
+        ..base
+    };
+    let low = frame(&csm, &at(0.0), CameraPreset::Side);
+    let high = frame(&csm, &at(4000.0), CameraPreset::Side);
+    let (n_cut, _) = changed(&low, &reference);
+    assert!(
+        n_cut > 200,
+        "the cut-away hull and cylinders changed {n_cut} pixels"
+    );
+    // Between no force and the largest only the barrels change: grey to red.
+    let (n_high, warm_high) = changed(&high, &low);
+    let (_, warm_low) = changed(&low, &high);
+    assert!(n_high > 20, "{n_high} barrel pixels changed");
+    assert!(
+        warm_high > warm_low + 30.0,
+        "the barrels do not redden with the force: {warm_low} → {warm_high}"
+    );
+}

@@ -13,3 +13,4 @@ pub mod progress;
 pub mod record;
 pub mod render;
 pub mod run_source;
+pub mod signal_plots;

@@ -652,6 +652,39 @@ pub fn tilt_frame(g: &Geometry) -> Mesh {
 }
 
 /// Every mesh of a geometry, by its file name in `assets/meshes/`.
+/// A closed cylinder of radius 1 from z = 0 to z = 1: the renderer scales and orients
+/// it per frame (the control stiffness mechanism's barrels and rods).
+pub fn unit_cylinder() -> Mesh {
+    let mut b = Builder::new();
+    b.cylinder([0., 0., 0.], [0., 0., 1.], 1.0, 20);
+    b.finish()
+}
+
+/// A flat ring between radii `r_in` and `r_out` in the x–z plane on both faces
+/// y = ±`half_y` (a band of oil seen through the flywheel's rim faces).
+pub fn ring_band(r_in: f64, r_out: f64, half_y: f64) -> Mesh {
+    let mut b = Builder::new();
+    let segs = 64usize;
+    let ring = |r: f64, k: usize, y: f64| {
+        let a = 2.0 * PI * k as f64 / segs as f64;
+        [r * a.cos(), y, r * a.sin()]
+    };
+    for k in 0..segs {
+        for (y, ny) in [(-half_y, -1.0), (half_y, 1.0)] {
+            b.quad_oriented(
+                [
+                    ring(r_in, k, y),
+                    ring(r_out, k, y),
+                    ring(r_out, k + 1, y),
+                    ring(r_in, k + 1, y),
+                ],
+                [0., ny, 0.],
+            );
+        }
+    }
+    b.finish()
+}
+
 pub fn all(g: &Geometry) -> Vec<(&'static str, Mesh)> {
     vec![
         ("tilt_frame.obj", tilt_frame(g)),

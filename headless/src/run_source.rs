@@ -5,12 +5,12 @@ use std::path::{Path, PathBuf};
 
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::run::{self, Sample, SAMPLE_COLUMNS};
-use twin::scenario::Scenario;
+use twin::scenario::{Scenario, StiffnessMode};
 use twin::signals::SIGNAL_COUNT;
 use twin::ModelKind;
 
 use crate::error::{CliError, CliResult};
-use crate::render::RunScene;
+use crate::render::{ControlVisuals, RunScene};
 
 /// A run to render: its samples and the scenario they came from.
 #[derive(Debug, Clone)]
@@ -237,11 +237,11 @@ pub fn scene_of(run: &LoadedRun) -> CliResult<RunScene> {
         draft,
     );
     let wave = run::wave_field(scn)?;
-    Ok(RunScene::new(
-        mech,
-        wave,
-        draft,
-        scn.buoy.radius_m,
-        &run.label,
-    ))
+    let stiffness = &scn.control.stiffness;
+    let controls = ControlVisuals {
+        hfw: scn.control.inertia.enabled,
+        csm_force_max_n: (stiffness.mode != StiffnessMode::Off)
+            .then_some(stiffness.unit.force_max_n),
+    };
+    Ok(RunScene::new(mech, wave, draft, scn.buoy.radius_m, &run.label).with_controls(controls))
 }

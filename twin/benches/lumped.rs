@@ -51,12 +51,29 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
-    for (name, on) in [
-        ("ch4-regular-case2 90 s control on", "true"),
-        ("ch4-regular-case2 90 s control off", "false"),
+    for (name, file, set) in [
+        (
+            "ch4-regular-case2 90 s control on",
+            "ch4-regular-case2.toml",
+            "control.inertia.enabled=true",
+        ),
+        (
+            "ch4-regular-case2 90 s control off",
+            "ch4-regular-case2.toml",
+            "control.inertia.enabled=false",
+        ),
+        (
+            "ch5-case3 60 s CSM auto",
+            "ch5-case3.toml",
+            "control.stiffness.mode=auto",
+        ),
+        (
+            "ch5-case3 60 s CSM off",
+            "ch5-case3.toml",
+            "control.stiffness.mode=off",
+        ),
     ] {
-        let set = format!("control.inertia.enabled={on}");
-        let setup = run::setup(&scenario_file("ch4-regular-case2.toml", &[&set])).unwrap();
+        let setup = run::setup(&scenario_file(file, &[set])).unwrap();
         g.bench_function(name, |b| {
             b.iter(|| {
                 let mut hooks = run::scenario_hooks(&setup).unwrap();

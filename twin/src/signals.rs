@@ -149,9 +149,17 @@ signal_table! {
     supplementary_mass_kg: f64, "kg", Continuous, "flywheel inertia reflected at the rack while a clutch is engaged, I_fl·(k_g/r_p)²";
     hfw_piston_position_m: f64, "m", Continuous, "piston of the variable-inertia flywheel's chamber";
     hfw_motor_speed_rad_s: f64, "rad/s", Continuous, "speed of the EHA's servo motor";
+    hfw_fill_fraction: f64, "1", Continuous, "fill of the variable-inertia flywheel's rim channel (piston position over its stroke)";
+    hfw_pressure_a_pa: f64, "Pa", Continuous, "EHA chamber A pressure (absolute; A pushes the oil into the rim)";
+    hfw_pressure_b_pa: f64, "Pa", Continuous, "EHA chamber B pressure (absolute)";
+    hfw_locked: u8, "1", Discrete, "1 while the EHA's lock holds the piston (motor off, ports shut)";
     control_energy_j: f64, "J", Continuous, "energy the controllers drew (pump work) since t = 0";
     csm_cylinder_force_n: f64, "N", Continuous, "force along each cylinder of the control stiffness mechanism";
     csm_force_n: f64, "N", Continuous, "net vertical force of the control stiffness mechanism on the buoy";
+    csm_set_point_n: f64, "N", Continuous, "cylinder force the stiffness controller asks for";
+    csm_node_pressure_pa: f64, "Pa", Continuous, "pressure of the cylinders' node and HP accumulator (absolute)";
+    csm_low_pressure_pa: f64, "Pa", Continuous, "pressure of the low-pressure line and accumulator (absolute)";
+    csm_valve_command: f64, "1", Continuous, "pressure loop output: > 0 pump flow fraction, < 0 drain valve opening, 0 shut";
 }
 
 impl Sample {

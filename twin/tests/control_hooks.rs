@@ -103,6 +103,14 @@ fn disabled_control_is_the_passive_rig() {
     assert_eq!(a.samples.len(), b.samples.len());
 }
 
+/// The CSM's pressure unit as the chapter-5 scenarios ship it.
+fn scn_unit() -> twin::control::hydraulics::CsmParams {
+    scenario("thesis/ch5-case2.toml", &[])
+        .control
+        .stiffness
+        .unit
+}
+
 fn run_ch5(kind: ModelKind, set: &[&str]) -> RunOutput {
     let scn = scenario("thesis/ch5-case2.toml", set);
     run::run(kind, &scn, &mut NoObserver).unwrap()
@@ -128,10 +136,33 @@ fn fixed_csm_softens_the_buoy_in_both_models() {
             s.energy_audit
         );
         assert!(s.control_energy_j > 0.0, "{kind}: the pump drew nothing");
-        for x in on.samples.iter().filter(|x| x.time_s > 20.0) {
+        // The loop holds the force's mean within its dead band; the accumulator takes
+        // the cylinders' breathing.
+        let held: Vec<_> = on.samples.iter().filter(|x| x.time_s > 20.0).collect();
+        let mean = held.iter().map(|x| x.csm_cylinder_force_n).sum::<f64>() / held.len() as f64;
+        let band = scn_unit().force_dead_band_n;
+        assert!((mean - 500.0).abs() <= band, "{kind}: mean F_cyl {mean} N");
+        // The swing is the HP accumulator's polytropic law for the oil the cylinders
+        // breathe, n·A_c·(√(z² + R²) − R) at the largest heave (plus a quarter for the
+        // loop's corrections and the LP line).
+        let unit = scn_unit();
+        let z_max = held.iter().map(|x| x.heave_m.abs()).fold(0.0, f64::max);
+        let r = unit.lever_radius_m;
+        let a_c = unit.cylinder_area_m2();
+        let breathed_m3 =
+            f64::from(unit.cylinder_count) * a_c * ((z_max * z_max + r * r).sqrt() - r);
+        let p_mean = held.iter().map(|x| x.csm_node_pressure_pa).sum::<f64>() / held.len() as f64;
+        let gas_m3 = unit.hp_gas_volume_m3
+            * (unit.hp_precharge_pa / p_mean).powf(1.0 / unit.polytropic_index);
+        let swing_n =
+            |dv: f64| p_mean * ((gas_m3 / (gas_m3 + dv)).powf(unit.polytropic_index) - 1.0) * a_c;
+        let (drop_n, rise_n) = (swing_n(breathed_m3), swing_n(-breathed_m3));
+        assert!(drop_n < 0.0 && rise_n > 0.0);
+        for x in &held {
+            let deviation = x.csm_cylinder_force_n - 500.0;
             assert!(
-                (x.csm_cylinder_force_n - 500.0).abs() < 50.0,
-                "{}",
+                deviation > 1.25 * drop_n - band && deviation < 1.25 * rise_n + band,
+                "{kind}: F_cyl {} N outside {drop_n}..{rise_n} N of the accumulator law",
                 x.csm_cylinder_force_n
             );
             let law = 4.0 * x.csm_cylinder_force_n * x.heave_m / (x.heave_m.powi(2) + 0.36).sqrt();

@@ -322,37 +322,55 @@ fn run_csm(csm: &mut Csm, dt_s: f64, duration_s: f64, set_point_n: f64) {
     }
 }
 
-#[test]
-fn csm_pressure_loop_realises_the_force_set_point() {
-    let params = CsmParams::default();
-    let mut csm = Csm::new(params, 0.0).unwrap();
-    for &set_point in &[1000.0, 2500.0, 500.0] {
-        run_csm(&mut csm, 0.005, 30.0, set_point);
-        let f = csm.cylinder_force_n();
-        assert!(
-            (f - set_point).abs() < 0.01 * set_point,
-            "set point {set_point}: F_cyl {f}"
-        );
-        assert!(csm.node_pressure_pa() < params.relief_pressure_pa);
+/// The pressure loop without its dead band and filter: a plain PID on the force.
+fn plain_loop() -> CsmParams {
+    CsmParams {
+        force_dead_band_n: 0.0,
+        force_filter_time_s: 0.0,
+        kp_per_n: 0.04,
+        ki_per_n_s: 0.2,
+        ..CsmParams::default()
     }
-    let e = csm.energy();
-    assert!(e.pump_work_j > 0.0 && e.valve_loss_j > 0.0);
-    // Holding still costs only the leakage's make-up.
-    let before = csm.energy().pump_work_j;
-    run_csm(&mut csm, 0.005, 10.0, 500.0);
-    let held_w = (csm.energy().pump_work_j - before) / 10.0;
-    assert!(held_w < 5.0, "holding power {held_w} W");
 }
 
 #[test]
-fn csm_holds_the_force_while_the_buoy_heaves_and_books_its_power() {
-    let params = CsmParams::default();
-    let mut csm = Csm::new(params, 1000.0).unwrap();
-    let set_point = 1000.0;
+fn csm_pressure_loop_realises_the_force_set_point() {
+    // (parameters, relative tolerance, absolute tolerance N): with the dead band the
+    // loop stops once within a quarter of it and acts again when the leakage has taken
+    // the force out of it.
+    let dead_band = CsmParams::default().force_dead_band_n;
+    for (params, relative, absolute) in [
+        (plain_loop(), 0.01, 0.0),
+        (CsmParams::default(), 0.0, dead_band),
+    ] {
+        let mut csm = Csm::new(params, 0.0).unwrap();
+        for &set_point in &[1000.0, 2500.0, 500.0] {
+            run_csm(&mut csm, 0.005, 30.0, set_point);
+            let f = csm.cylinder_force_n();
+            assert!(
+                (f - set_point).abs() <= relative * set_point + absolute,
+                "set point {set_point}: F_cyl {f} ({params:?})"
+            );
+            assert!(csm.node_pressure_pa() < params.relief_pressure_pa);
+        }
+        let e = csm.energy();
+        assert!(e.pump_work_j > 0.0 && e.valve_loss_j > 0.0);
+        // Holding still costs only the leakage's make-up.
+        let before = csm.energy().pump_work_j;
+        run_csm(&mut csm, 0.005, 10.0, 500.0);
+        let held_w = (csm.energy().pump_work_j - before) / 10.0;
+        assert!(held_w < 5.0, "holding power {held_w} W");
+    }
+}
+
+/// Runs a CSM at `set_point_n` with the buoy heaving sinusoidally for 30 s; returns the
+/// CSM and the mean and extremes of the cylinder force after 10 s.
+fn heave_csm(params: CsmParams, set_point_n: f64) -> (Csm, f64, f64, f64) {
+    let mut csm = Csm::new(params, set_point_n).unwrap();
     let dt = 0.004;
     let omega = 2.618;
     let amplitude = 0.08;
-    let mut worst: f64 = 0.0;
+    let (mut sum, mut n, mut lo, mut hi) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
     let steps = (30.0 / dt) as usize;
     for i in 0..steps {
         let t = i as f64 * dt;
@@ -361,17 +379,47 @@ fn csm_holds_the_force_while_the_buoy_heaves_and_books_its_power() {
             amplitude * omega * (omega * t).cos(),
         )
         .unwrap();
-        csm.step(dt, set_point).unwrap();
+        csm.step(dt, set_point_n).unwrap();
         if t > 10.0 {
-            worst = worst.max((csm.cylinder_force_n() - set_point).abs());
+            let f = csm.cylinder_force_n();
+            sum += f;
+            n += 1.0;
+            lo = lo.min(f);
+            hi = hi.max(f);
         }
     }
-    assert!(worst < 0.05 * set_point, "force ripple {worst} N");
-    let e = csm.energy();
-    // The control consumes power (pumping against the breathing); the cylinders' work on
-    // the buoy over whole cycles is small beside it.
-    assert!(e.pump_work_j > 0.0);
-    assert!(e.pump_work_j >= e.valve_loss_j + e.leakage_loss_j - e.buoy_work_j.abs());
+    (csm, sum / n, lo, hi)
+}
+
+#[test]
+fn csm_holds_the_force_while_the_buoy_heaves_and_books_its_power() {
+    let set_point = 1000.0;
+    // A plain PID holds the force tightly by pumping against the breathing.
+    let (plain, mean, lo, hi) = heave_csm(plain_loop(), set_point);
+    assert!(
+        (lo - set_point).abs().max((hi - set_point).abs()) < 0.05 * set_point,
+        "force ripple {lo}..{hi} N"
+    );
+    assert!((mean - set_point).abs() < 0.01 * set_point, "mean {mean} N");
+    // The default loop holds the mean and lets the accumulator take the breathing.
+    let params = CsmParams::default();
+    let (held, mean, lo, hi) = heave_csm(params, set_point);
+    assert!(
+        (mean - set_point).abs() <= params.force_dead_band_n,
+        "mean {mean} N"
+    );
+    assert!(hi - lo < 0.25 * set_point, "force swing {lo}..{hi} N");
+    for csm in [&plain, &held] {
+        let e = csm.energy();
+        // What the pump gives is spent in the valve and the seals or done on the buoy.
+        assert!(e.pump_work_j >= e.valve_loss_j + e.leakage_loss_j - e.buoy_work_j.abs());
+    }
+    let (plain_w, held_w) = (plain.energy().pump_work_j, held.energy().pump_work_j);
+    assert!(plain_w > 0.0);
+    assert!(
+        held_w < 0.1 * plain_w,
+        "pump work: dead band and filter {held_w} J, plain PID {plain_w} J"
+    );
 }
 
 #[test]

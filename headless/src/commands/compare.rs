@@ -115,6 +115,25 @@ pub fn compare(
     write_atomic(&compare_path, text.as_bytes())?;
     let svg_path = out_dir.join("compare.svg");
     write_plot(&svg_path, scenario, labels, &first, &second)?;
+    let panels = crate::signal_plots::control_panels(&[
+        (labels[0], &scn, &first),
+        (labels[1], other.as_ref().unwrap_or(&scn), &second),
+    ]);
+    if !panels.is_empty() {
+        let name = scenario
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let svg = crate::signal_plots::render_svg(
+            &format!(
+                "{name}: {} and {}, with their controllers",
+                labels[0], labels[1]
+            ),
+            &panels,
+        )
+        .map_err(CliError::Failed)?;
+        write_atomic(&out_dir.join("control.svg"), svg.as_bytes())?;
+    }
     if other.is_some() {
         let _ = writeln!(
             std::io::stdout().lock(),

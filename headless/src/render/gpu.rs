@@ -72,12 +72,20 @@ pub struct ViewDraws {
     pub globals: Globals,
     /// Opaque parts.
     pub opaque: Vec<(MeshRange, Draw)>,
+    /// Translucent parts (alpha-blended, no depth writes), drawn after the opaque ones.
+    pub blended: Vec<(MeshRange, Draw)>,
     /// The water surface's vertices (exactly `water_vertices` of them) and its draw.
     pub water: Option<(Vec<Vertex>, Draw)>,
 }
 
-/// A view's uniform slots: globals, each opaque draw's, the water's.
-type ViewPlan = (usize, Vec<(MeshRange, usize)>, Option<usize>);
+/// A view's uniform slots: globals, each opaque draw's, each translucent draw's, the
+/// water's.
+type ViewPlan = (
+    usize,
+    Vec<(MeshRange, usize)>,
+    Vec<(MeshRange, usize)>,
+    Option<usize>,
+);
 
 /// The GPU state.
 pub struct Gpu {
@@ -519,7 +527,7 @@ impl Gpu {
         let mut slot = 0usize;
         let mut plan: Vec<ViewPlan> = Vec::new();
         for (v, view) in views.iter().enumerate() {
-            if slot + view.opaque.len() + 2 > self.uniform_slots {
+            if slot + view.opaque.len() + view.blended.len() + 2 > self.uniform_slots {
                 return Err(RenderError::Failed(
                     "too many draws for the uniform block".into(),
                 ));
@@ -533,6 +541,13 @@ impl Gpu {
                 self.uniform_staging[slot * stride..slot * stride + std::mem::size_of::<Draw>()]
                     .copy_from_slice(bytemuck::bytes_of(d));
                 draws.push((*range, slot));
+                slot += 1;
+            }
+            let mut blended = Vec::with_capacity(view.blended.len());
+            for (range, d) in &view.blended {
+                self.uniform_staging[slot * stride..slot * stride + std::mem::size_of::<Draw>()]
+                    .copy_from_slice(bytemuck::bytes_of(d));
+                blended.push((*range, slot));
                 slot += 1;
             }
             let water = match &view.water {
@@ -551,7 +566,7 @@ impl Gpu {
                 }
                 None => None,
             };
-            plan.push((g, draws, water));
+            plan.push((g, draws, blended, water));
         }
         self.queue
             .write_buffer(&self.uniform_buf, 0, &self.uniform_staging[..slot * stride]);
@@ -586,7 +601,7 @@ impl Gpu {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            for (v, (view, (g, draws, water))) in views.iter().zip(&plan).enumerate() {
+            for (v, (view, (g, draws, blended, water))) in views.iter().zip(&plan).enumerate() {
                 let [x, y, w, h] = view.viewport;
                 pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
                 pass.set_scissor_rect(x, y, w, h);
@@ -601,6 +616,17 @@ impl Gpu {
                         range.base_vertex,
                         0..1,
                     );
+                }
+                if !blended.is_empty() {
+                    pass.set_pipeline(&self.water_pipeline);
+                    for (range, s) in blended {
+                        pass.set_bind_group(1, &self.draw_bg, &[(*s * stride) as u32]);
+                        pass.draw_indexed(
+                            range.first_index..range.first_index + range.index_count,
+                            range.base_vertex,
+                            0..1,
+                        );
+                    }
                 }
                 if let Some(s) = water {
                     pass.set_pipeline(&self.water_pipeline);

@@ -180,7 +180,20 @@ pub struct RunScene {
     pub waterline_z_link_m: f64,
     /// Shown in the HUD (side-by-side).
     pub label: String,
+    /// The resonance controllers the run has, drawn when present.
+    pub controls: ControlVisuals,
     offsets: HashMap<String, Isometry3<f64>>,
+}
+
+/// What the renderer shows of the resonance controllers (MODEL.md §6–§7).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ControlVisuals {
+    /// The variable-inertia flywheel: its rim channel's oil drawn from the sample's
+    /// `hfw_fill_fraction`.
+    pub hfw: bool,
+    /// The control stiffness mechanism: its four cylinders drawn inside a translucent
+    /// hull, coloured by `csm_cylinder_force_n` over this force (N, the set-point bound).
+    pub csm_force_max_n: Option<f64>,
 }
 
 fn wrap(x: f64, period: f64) -> f64 {
@@ -202,8 +215,15 @@ impl RunScene {
             wave,
             waterline_z_link_m: draft_m - radius_m,
             label: label.to_string(),
+            controls: ControlVisuals::default(),
             offsets,
         }
+    }
+
+    /// The same scene showing these controllers.
+    pub fn with_controls(mut self, controls: ControlVisuals) -> Self {
+        self.controls = controls;
+        self
     }
 }
 
@@ -304,6 +324,7 @@ pub struct View<'a> {
 pub struct Renderer {
     gpu: gpu::Gpu,
     items: Vec<Item>,
+    controls: ControlMeshes,
     width: u32,
     height: u32,
     views: usize,
@@ -425,6 +446,18 @@ impl Renderer {
                 });
             }
         }
+        let controls = ControlMeshes {
+            cylinder: push(&meshes::unit_cylinder(), &mut vertices, &mut indices),
+            oil_bands: oil_band_radii()
+                .map(|(r_in, r_out)| {
+                    push(
+                        &meshes::ring_band(r_in, r_out, OIL_HALF_Y_M),
+                        &mut vertices,
+                        &mut indices,
+                    )
+                })
+                .to_vec(),
+        };
         let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * 6);
         for c in 0..WATER_COLUMNS as u32 - 1 {
             let (a, b) = (2 * c, 2 * c + 2);
@@ -434,7 +467,7 @@ impl Renderer {
             width,
             height,
             views.max(1),
-            items.len(),
+            items.len() + CONTROL_DRAWS,
             &vertices,
             &indices,
             2 * WATER_COLUMNS,
@@ -443,6 +476,7 @@ impl Renderer {
         Ok(Self {
             gpu,
             items,
+            controls,
             width,
             height,
             views: views.max(1),
@@ -498,6 +532,7 @@ impl Renderer {
                     x0,
                     view.sample,
                     label,
+                    view.scene.controls,
                 );
             }
         }
@@ -526,7 +561,9 @@ impl Renderer {
             },
             params: [0.38, 0.72, 0.0, 0.0],
         };
-        let mut opaque = Vec::with_capacity(self.items.len() + 1);
+        let mut opaque = Vec::with_capacity(self.items.len() + CONTROL_DRAWS);
+        let mut blended = Vec::new();
+        let cutaway = scene.controls.csm_force_max_n.is_some();
         for item in &self.items {
             let Some(link) = pose.link(&item.link) else {
                 continue;
@@ -562,21 +599,31 @@ impl Renderer {
             } else {
                 [0.0; 4]
             };
-            opaque.push((
-                item.range,
-                Draw {
-                    model: mat4(&world.to_homogeneous()),
-                    color: rgba,
-                    paint,
-                    marker,
-                },
-            ));
+            let draw = Draw {
+                model: mat4(&world.to_homogeneous()),
+                color: rgba,
+                paint,
+                marker,
+            };
+            if cutaway && matches!(item.kind, ItemKind::Hull) {
+                blended.push((
+                    item.range,
+                    Draw {
+                        color: [rgba[0], rgba[1], rgba[2], CUTAWAY_HULL_ALPHA],
+                        ..draw
+                    },
+                ));
+            } else {
+                opaque.push((item.range, draw));
+            }
         }
+        self.control_draws(scene, s, &pose, &mut opaque);
         let water = water_vertices(&scene.wave, s.time_s);
         ViewDraws {
             viewport,
             globals,
             opaque,
+            blended,
             water: Some((
                 water,
                 Draw {
@@ -586,6 +633,157 @@ impl Renderer {
                     marker: [0.0; 4],
                 },
             )),
+        }
+    }
+}
+
+/// The renderer's own meshes for the controllers.
+#[derive(Debug, Clone)]
+struct ControlMeshes {
+    /// [`meshes::unit_cylinder`].
+    cylinder: MeshRange,
+    /// The oil bands of the flywheel's rim channel, outermost first ([`oil_band_radii`]).
+    oil_bands: Vec<MeshRange>,
+}
+
+/// Bands the rim channel's oil is drawn in: equal areas of the rim face, so the number of
+/// bands shown is the fill fraction × their count.
+const OIL_BANDS: usize = 24;
+/// Draws the controllers may add to a view: the oil bands, two parts of four cylinders
+/// and their anchor collar.
+const CONTROL_DRAWS: usize = OIL_BANDS + 9;
+/// The oil's faces, just outside the rim's faces (m).
+const OIL_HALF_Y_M: f64 = 0.0165;
+/// Inner radius of the visual rim (m), as `meshes::flywheel` draws it.
+const RIM_INNER_RADIUS_M: f64 = 0.125;
+/// Colour of the HFW's oil (linear RGBA).
+pub const OIL_RGBA: [f32; 4] = [0.95, 0.45, 0.02, 1.0];
+/// Opacity of the hull while the CSM's cylinders are shown inside it.
+const CUTAWAY_HULL_ALPHA: f32 = 0.30;
+/// The CSM's cylinders in the buoy frame: their height below the deck (m), the share of
+/// the hull's radius at that height where they are pinned, barrel length and radii (m).
+const CSM_PIN_Z_M: f64 = -0.22;
+const CSM_PIN_SHARE: f64 = 0.9;
+const CSM_BARREL_M: f64 = 0.26;
+const CSM_BARREL_RADIUS_M: f64 = 0.032;
+const CSM_ROD_RADIUS_M: f64 = 0.012;
+
+/// The oil bands' (inner, outer) radii, outermost first: the oil fills the channel from
+/// its outer wall inwards (the centrifugal field), so at fill f the free surface is at
+/// r_f² = r_o² − f·(r_o² − r_i²) and the outermost round(f·N) equal-area bands are oil.
+fn oil_band_radii() -> [(f64, f64); OIL_BANDS] {
+    let (ro, ri) = (
+        meshes::FLYWHEEL_RADIUS_M - 0.001,
+        RIM_INNER_RADIUS_M + 0.001,
+    );
+    let r = |k: usize| (ro * ro - (k as f64 / OIL_BANDS as f64) * (ro * ro - ri * ri)).sqrt();
+    std::array::from_fn(|k| (r(k + 1), r(k)))
+}
+
+/// How many oil bands a fill fraction shows.
+fn oil_bands_shown(fill: f64) -> usize {
+    if fill.is_finite() {
+        (fill.clamp(0.0, 1.0) * OIL_BANDS as f64).round() as usize
+    } else {
+        0
+    }
+}
+
+/// World from a unit cylinder stretched from `a` to `b` with radius `radius`.
+fn cylinder_between(a: Point3<f64>, b: Point3<f64>, radius: f64) -> Matrix4<f64> {
+    let d = b - a;
+    let length = d.norm().max(1e-9);
+    let rotation = UnitQuaternion::rotation_between(&Vector3::z(), &(d / length))
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), PI));
+    Isometry3::from_parts(Translation3::from(a.coords), rotation).to_homogeneous()
+        * Matrix4::new_nonuniform_scaling(&Vector3::new(radius, radius, length))
+}
+
+impl Renderer {
+    /// The controllers' draws: the HFW's oil on the flywheel, the CSM's cylinders from
+    /// the hull (pinned on the buoy) to a collar on the frame's column at the rest
+    /// height, so they are horizontal at rest and tilt as the buoy heaves.
+    fn control_draws(
+        &self,
+        scene: &RunScene,
+        s: &Sample,
+        pose: &twin::pose::PoseFrame,
+        opaque: &mut Vec<(MeshRange, Draw)>,
+    ) {
+        let plain = |model: Matrix4<f64>, color: [f32; 4], specular: f32| Draw {
+            model: mat4(&model),
+            color,
+            paint: [0.0, 0.0, 0.0, specular],
+            marker: [0.0; 4],
+        };
+        if scene.controls.hfw {
+            if let Some(fw) = pose.link("flywheel") {
+                let world = fw.world_from_link.to_homogeneous();
+                for band in self
+                    .controls
+                    .oil_bands
+                    .iter()
+                    .take(oil_bands_shown(s.hfw_fill_fraction))
+                {
+                    opaque.push((*band, plain(world, OIL_RGBA, 0.5)));
+                }
+            }
+        }
+        if let (Some(force_max_n), Some(buoy)) = (scene.controls.csm_force_max_n, pose.link("buoy"))
+        {
+            let world = buoy.world_from_link;
+            let hull_r = meshes::BUOY_RADIUS_M;
+            let pin_r = CSM_PIN_SHARE * (hull_r * hull_r - CSM_PIN_Z_M * CSM_PIN_Z_M).sqrt();
+            // The frame's collar, in the buoy frame: the buoy moved up the shaft by l.
+            let anchor = Point3::new(0.0, 0.0, CSM_PIN_Z_M - s.buoy_position_m);
+            let load = if force_max_n > 0.0 {
+                (s.csm_cylinder_force_n / force_max_n).clamp(0.0, 1.0) as f32
+            } else {
+                0.0
+            };
+            // Grey at no force to red at the largest.
+            let barrel_rgba = [
+                0.45 + 0.5 * load,
+                0.45 - 0.35 * load,
+                0.45 - 0.35 * load,
+                1.0,
+            ];
+            for k in 0..4 {
+                let a = 0.5 * PI * k as f64;
+                let pin = Point3::new(pin_r * a.cos(), pin_r * a.sin(), CSM_PIN_Z_M);
+                let towards = (anchor - pin).normalize();
+                let barrel_end = pin + towards * CSM_BARREL_M;
+                let to_world = |p: Point3<f64>| world * p;
+                opaque.push((
+                    self.controls.cylinder,
+                    plain(
+                        cylinder_between(to_world(pin), to_world(barrel_end), CSM_BARREL_RADIUS_M),
+                        barrel_rgba,
+                        0.35,
+                    ),
+                ));
+                opaque.push((
+                    self.controls.cylinder,
+                    plain(
+                        cylinder_between(to_world(pin), to_world(anchor), CSM_ROD_RADIUS_M),
+                        [0.85, 0.86, 0.88, 1.0],
+                        0.6,
+                    ),
+                ));
+            }
+            let collar = world * anchor;
+            opaque.push((
+                self.controls.cylinder,
+                plain(
+                    cylinder_between(
+                        collar - world * Vector3::z() * 0.03,
+                        collar + world * Vector3::z() * 0.03,
+                        0.045,
+                    ),
+                    [0.25, 0.25, 0.28, 1.0],
+                    0.35,
+                ),
+            ));
         }
     }
 }
@@ -657,6 +855,7 @@ fn draw_hud(
     x0: usize,
     s: &Sample,
     label: Option<&str>,
+    controls: ControlVisuals,
 ) {
     let scale = (height / 360).max(1);
     let clutch = |engaged: bool| if engaged { "ENGAGED" } else { "FREE" };
@@ -684,6 +883,27 @@ fn draw_hud(
         format!("CLUTCH DOWN {}", clutch(s.clutch_direction < 0)),
         if s.clutch_direction < 0 { gold } else { grey },
     ));
+    let oil = [250, 150, 40];
+    if controls.hfw {
+        lines.push((
+            format!(
+                "HFW MASS {:.0} KG OF {:.0}{}",
+                s.supplementary_mass_kg,
+                s.desired_mass_kg,
+                if s.hfw_locked != 0 { " LOCKED" } else { "" }
+            ),
+            oil,
+        ));
+    }
+    if controls.csm_force_max_n.is_some() {
+        lines.push((
+            format!(
+                "CSM CYLINDER {:.0} N OF {:.0}",
+                s.csm_cylinder_force_n, s.csm_set_point_n
+            ),
+            [240, 140, 140],
+        ));
+    }
     let line_h = (font::GLYPH_H + 3) * scale;
     let pad = 4 * scale;
     let w = lines

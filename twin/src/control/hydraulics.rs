@@ -660,6 +660,8 @@ impl CsmParams {
         non_negative("ki_per_n_s", self.ki_per_n_s)?;
         non_negative("kd_s_per_n", self.kd_s_per_n)?;
         positive("substep_max_s", self.substep_max_s)?;
+        non_negative("force_dead_band_n", self.force_dead_band_n)?;
+        non_negative("force_filter_time_s", self.force_filter_time_s)?;
         Ok(())
     }
 }
@@ -721,6 +723,10 @@ pub struct Csm {
     integral_n_s: f64,
     previous_force_n: f64,
     command: f64,
+    /// Whether the loop is acting (outside the dead band, until back within a quarter).
+    acting: bool,
+    /// The measured cylinder force after the loop's first-order filter (N).
+    filtered_force_n: f64,
     energy: CsmEnergy,
 }
 
@@ -754,6 +760,8 @@ impl Csm {
             integral_n_s: 0.0,
             previous_force_n: force,
             command: 0.0,
+            acting: false,
+            filtered_force_n: force,
             energy: CsmEnergy::default(),
         })
     }
@@ -835,14 +843,49 @@ impl Csm {
         Ok(())
     }
 
-    /// PID on the force error, derivative on the measurement, integral frozen while the
-    /// output saturates in the error's direction.
+    /// Whether the pressure loop is acting (the error left the dead band and has not yet
+    /// come back within a quarter of it); pump and drain valve are shut otherwise.
+    pub fn acting(&self) -> bool {
+        self.acting
+    }
+
+    /// PID on the error of the filtered force, derivative on the measurement, integral
+    /// frozen while the output saturates in the error's direction; inside the dead band (with hysteresis)
+    /// pump and valve are shut and the integral is held. A set-point of zero opens the
+    /// drain valve fully (the bypass).
     fn control(&mut self, h: f64, set_point_n: f64) {
         let p = &self.params;
-        let force = self.cylinder_force_n();
+        let measured = self.cylinder_force_n();
+        self.filtered_force_n = if p.force_filter_time_s > 0.0 {
+            self.filtered_force_n
+                + (measured - self.filtered_force_n) * (h / (p.force_filter_time_s + h))
+        } else {
+            measured
+        };
+        let force = self.filtered_force_n;
+        if set_point_n <= 0.0 {
+            // No force asked: the drain valve stays open as a bypass and the cylinders
+            // float on the LP line (their breathing would otherwise pump the node up
+            // through the anti-cavitation valve).
+            self.previous_force_n = force;
+            self.integral_n_s = 0.0;
+            self.acting = false;
+            self.command = -1.0;
+            return;
+        }
         let error = set_point_n - force;
         let derivative = -(force - self.previous_force_n) / h;
         self.previous_force_n = force;
+        let band = p.force_dead_band_n;
+        if error.abs() > band {
+            self.acting = true;
+        } else if error.abs() <= 0.25 * band {
+            self.acting = band == 0.0;
+        }
+        if !self.acting {
+            self.command = 0.0;
+            return;
+        }
         let unclamped = p.kp_per_n * error
             + p.ki_per_n_s * (self.integral_n_s + error * h)
             + p.kd_s_per_n * derivative;

@@ -210,6 +210,9 @@ impl Hooks for InertiaController {
         s.supplementary_mass_kg = self.supplementary_mass_kg();
         s.hfw_piston_position_m = self.eha.position_m();
         s.hfw_motor_speed_rad_s = self.eha.motor_speed_rad_s();
+        s.hfw_fill_fraction = self.eha.position_m() / self.eha.chamber().params().stroke_m;
+        (s.hfw_pressure_a_pa, s.hfw_pressure_b_pa) = self.eha.pressures_pa();
+        s.hfw_locked = u8::from(self.eha.locked());
         s.control_energy_j = self.pump_work_j();
     }
 

@@ -140,6 +140,10 @@ impl Hooks for StiffnessController {
         }
         s.csm_cylinder_force_n = self.csm.cylinder_force_n();
         s.csm_force_n = self.csm.force_n(s.heave_m);
+        s.csm_set_point_n = self.set_point_n;
+        s.csm_node_pressure_pa = self.csm.node_pressure_pa();
+        s.csm_low_pressure_pa = self.csm.low_pressure_pa();
+        s.csm_valve_command = self.csm.command();
         s.control_energy_j += self.pump_work_j();
     }
 

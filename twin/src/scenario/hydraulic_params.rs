@@ -149,16 +149,28 @@ pub struct CsmParams {
     pub leakage_m3_s_pa: f64,
     /// Relief on the node (Pa, absolute): 50 bar.
     pub relief_pressure_pa: f64,
-    /// K_P (1/N): 0.04, a closed-loop bandwidth ≈ 40 rad/s at 9 bar (higher at higher
-    /// pressure, the gas being stiffer), saturating the pump for force errors above 25 N;
-    /// ≈ 15 × the breathing's frequency (twice the wave's).
+    /// K_P (1/N): 0.001, a closed-loop bandwidth ≈ 1 rad/s at 9 bar (higher at higher
+    /// pressure, the gas being stiffer): the loop holds the force's mean over the waves
+    /// and leaves the breathing at twice the wave frequency (5–8 rad/s) to the
+    /// accumulator; its phase lag with the measurement filter is ≈ 30°.
     pub kp_per_n: f64,
-    /// K_I (1/(N·s)): 0.2, removes the steady error of the leakage.
+    /// K_I (1/(N·s)): 2e-4, removes the steady error of the leakage (zero at 0.2 rad/s).
     pub ki_per_n_s: f64,
     /// K_D (s/N): 0, the loop is first-order (an integrating accumulator).
     pub kd_s_per_n: f64,
     /// Longest hydraulic sub-step (s): 0.5 ms, the pressure loop's sampling (2 kHz).
     pub substep_max_s: f64,
+    /// Dead band of the pressure loop (N of cylinder force): 60. Inside it pump and drain
+    /// valve stay shut and the HP accumulator holds the force; the loop acts again when the
+    /// error leaves the band and stops when it is back within a quarter of it. The
+    /// cylinders' breathing at twice the wave frequency swings the force by a few per cent
+    /// (±20–40 N at 500–1000 N); a loop that chases it pumps oil up and drains it again
+    /// every half period, spending more than the softening gains. 0 is a plain PID.
+    pub force_dead_band_n: f64,
+    /// Time constant of the first-order filter on the measured cylinder force (s): 0.5,
+    /// which takes the breathing (5–8 rad/s) down to a quarter before the loop sees it.
+    /// 0 measures the force as it is.
+    pub force_filter_time_s: f64,
 }
 
 impl Default for CsmParams {
@@ -180,10 +192,12 @@ impl Default for CsmParams {
             valve_laminar_pa: 1.0e4,
             leakage_m3_s_pa: 1.0e-12,
             relief_pressure_pa: 50.0e5,
-            kp_per_n: 0.04,
-            ki_per_n_s: 0.2,
+            kp_per_n: 0.001,
+            ki_per_n_s: 2.0e-4,
             kd_s_per_n: 0.0,
             substep_max_s: 5.0e-4,
+            force_dead_band_n: 60.0,
+            force_filter_time_s: 0.5,
         }
     }
 }
