@@ -70,6 +70,9 @@ enum Command {
     Render(crate::commands::render::RenderArgs),
     /// The demo: chapter-3 case 2 run, its plots and a 20 s video into demo-output/.
     Demo(crate::commands::demo::DemoArgs),
+    /// The study's figures of a run folder or a sweep folder (results.csv), PNG and SVG,
+    /// into DIR/plots/.
+    Plot(crate::commands::plot::PlotArgs),
     /// Regenerate the mechanism's visual meshes (assets/meshes/*.obj).
     #[command(hide = true)]
     Meshes(crate::commands::meshes::MeshesArgs),
@@ -164,6 +167,7 @@ fn run(cli: Cli) -> CliResult<()> {
         } => crate::commands::validate::run(&model.0, calibrate, &set, out),
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
+        Command::Plot(args) => args.run(),
         Command::Meshes(args) => args.run(),
         Command::Hydro {
             command:

@@ -59,8 +59,8 @@ fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
     let csv = dir.join("timeseries.csv");
     let no_poses = |why: &str| {
         CliError::bad(format!(
-            "{}: {why}; the run folder has no poses to render — run `wec run SCENARIO.toml --out {}` \
-             (it writes timeseries.csv with the joint coordinates), or render the scenario itself",
+            "{}: {why}; the run folder's samples cannot be read — run `wec run SCENARIO.toml --out {}` \
+             (it writes timeseries.csv with every signal), or render the scenario itself",
             dir.display(),
             dir.display()
         ))

@@ -5,6 +5,7 @@ pub mod demo;
 pub mod hydro;
 pub mod inspect;
 pub mod meshes;
+pub mod plot;
 pub mod render;
 pub mod run;
 pub mod validate;
