@@ -634,6 +634,24 @@ fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
     }
 }
 
+/// The dynamic pressure profile of linear theory, cosh k(z+h) / cosh kh (e^{kz} in deep
+/// water and for kh ≥ 20), z clamped to [−h, 0]: p_d = ρ g a · profile · cos θ.
+pub fn pressure_profile(k_rad_m: f64, z_m: f64, depth_m: f64) -> f64 {
+    let z = if z_m.is_nan() {
+        z_m
+    } else {
+        z_m.min(0.0).max(-depth_m)
+    };
+    let kh = k_rad_m * depth_m;
+    if kh < 20.0 {
+        (k_rad_m * (z + depth_m)).cosh() / kh.cosh()
+    } else {
+        let e_up = (k_rad_m * z).exp();
+        let e_down = (-k_rad_m * (z + 2.0 * depth_m)).exp();
+        (e_up + e_down) / (1.0 + (-2.0 * kh).exp())
+    }
+}
+
 impl WaveField {
     /// Calm water: no components.
     pub fn still(depth_m: f64, gravity_m_s2: f64) -> Self {

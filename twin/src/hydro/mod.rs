@@ -14,6 +14,7 @@ pub mod force;
 pub mod hydrostatics;
 pub mod load;
 pub mod memory;
+pub mod mesh;
 pub mod wamit;
 
 pub use database::{Dimensions, HydroDatabase, ModeCoefficients};
