@@ -5,7 +5,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::hydro::force::{BuoyHydro, DragLaw, HydroConfig, HydrostaticChoice, RadiationChoice};
+use crate::hydro::force::{
+    BuoyHydro, DragLaw, FroudeKrylovChoice, HydroConfig, HydrostaticChoice, RadiationChoice,
+};
+use crate::hydro::mesh::HullMesh;
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
 use crate::pto::{BrakeLaw, Brmc, MechanismLosses, PtoModel, ShaftFriction};
 use crate::scenario::{self, Scenario, ScenarioError};
@@ -251,6 +254,11 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
         hydrostatics: match scn.hydro.hydrostatics {
             scenario::Hydrostatics::Linear => HydrostaticChoice::Linear,
             scenario::Hydrostatics::SphereCap => HydrostaticChoice::SphereCap,
+            scenario::Hydrostatics::Mesh => HydrostaticChoice::Mesh,
+        },
+        froude_krylov: match scn.hydro.froude_krylov {
+            scenario::FroudeKrylov::Linear => FroudeKrylovChoice::Linear,
+            scenario::FroudeKrylov::Mesh => FroudeKrylovChoice::Mesh,
         },
         drag_coefficient: scn.buoy.drag_coefficient,
         drag_law: DragLaw {
@@ -258,7 +266,11 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
             instantaneous_area: scn.hydro.drag_area == scenario::DragArea::Instantaneous,
         },
     };
-    let hydro = BuoyHydro::new(&database, &wave, config)?;
+    let hull = match &scn.buoy.mesh {
+        Some(path) => Some(HullMesh::load(path)?),
+        None => None,
+    };
+    let hydro = BuoyHydro::with_hull(&database, &wave, config, hull.as_ref())?;
     let radiation = match &hydro.radiation {
         hydro::force::Radiation::None => RadiationInfo {
             kind: "none".into(),

@@ -24,6 +24,7 @@ fn still_buoy(stiffness_n_m: Option<f64>) -> BuoyHydro {
         radiation: RadiationChoice::None,
         drag_coefficient: 0.0,
         hydrostatics: HydrostaticChoice::Linear,
+        froude_krylov: twin::hydro::force::FroudeKrylovChoice::Linear,
         ..*setup.hydro.config()
     };
     let mut hydro = BuoyHydro::new(&setup.database, &WaveField::still(1.2, 9.81), config).unwrap();

@@ -113,6 +113,7 @@ fn lossless_model(wave: &WaveField) -> (LumpedEquations, f64) {
         radiation: RadiationChoice::None,
         drag_coefficient: 0.0,
         hydrostatics: HydrostaticChoice::SphereCap,
+        froude_krylov: twin::hydro::force::FroudeKrylovChoice::Linear,
         ..*setup.hydro.config()
     };
     let hydro = BuoyHydro::new(&setup.database, wave, config).unwrap();

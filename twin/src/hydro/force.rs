@@ -10,6 +10,7 @@ use super::dof::Dof;
 use super::error::{HydroError, Result};
 use super::hydrostatics;
 use super::memory::{self, DiscreteStateSpace, StateSpace};
+use super::mesh::{HullMesh, HullPose, MeshHydro, Wrench};
 use crate::waves::WaveField;
 
 /// Index of surge in the `[f64; 2]` arrays of this module.
@@ -41,6 +42,20 @@ pub enum HydrostaticChoice {
     Linear,
     /// F = ρ g V_cap(d₀ − z) − M g, the exact submerged cap of the hemisphere.
     SphereCap,
+    /// Still-water pressure integrated over the hull mesh's wetted panels, in all six
+    /// DOF ([`super::mesh`]).
+    Mesh,
+}
+
+/// How the Froude–Krylov (incident-wave pressure) part of the excitation is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FroudeKrylovChoice {
+    /// Inside the BEM excitation (linear, on the mean wetted surface).
+    #[default]
+    Linear,
+    /// The incident wave's pressure on the hull mesh under the instantaneous surface;
+    /// the BEM excitation then keeps only its diffraction part (BEM − linear FK).
+    Mesh,
 }
 
 /// Everything the force element needs besides the database and the wave.
@@ -58,6 +73,8 @@ pub struct HydroConfig {
     pub radiation: RadiationChoice,
     /// Hydrostatic model.
     pub hydrostatics: HydrostaticChoice,
+    /// Froude–Krylov model.
+    pub froude_krylov: FroudeKrylovChoice,
     /// Morison drag coefficient C_d.
     pub drag_coefficient: f64,
     /// Which velocity and areas the drag law takes.
@@ -181,6 +198,8 @@ pub struct BuoyHydro {
     pub drag_area_m2: [f64; 2],
     /// Displaced volume at rest.
     pub volume_m3: f64,
+    /// The hull mesh's pressure element (mesh hydrostatics or mesh Froude–Krylov).
+    pub mesh: Option<Box<MeshHydro>>,
 }
 
 /// Area of the circular segment of height `d` cut from a circle of radius `a` (the
@@ -193,8 +212,41 @@ pub fn segment_area_m2(radius_m: f64, draft_m: f64) -> f64 {
 }
 
 impl BuoyHydro {
-    /// Builds the element for a buoy in a wave field.
+    /// Builds the element for a buoy in a wave field (the default hemisphere hull when a
+    /// mesh model is chosen).
     pub fn new(db: &HydroDatabase, wave: &WaveField, config: HydroConfig) -> Result<Self> {
+        Self::with_hull(db, wave, config, None)
+    }
+
+    /// Builds the element with a hull mesh for the mesh models (`None`: the default
+    /// hemisphere of the buoy's radius, [`HullMesh::default_hemisphere`]).
+    pub fn with_hull(
+        db: &HydroDatabase,
+        wave: &WaveField,
+        config: HydroConfig,
+        hull: Option<&HullMesh>,
+    ) -> Result<Self> {
+        let mesh = if config.hydrostatics == HydrostaticChoice::Mesh
+            || config.froude_krylov == FroudeKrylovChoice::Mesh
+        {
+            let default;
+            let hull = match hull {
+                Some(h) => h,
+                None => {
+                    default = HullMesh::default_hemisphere(config.radius_m);
+                    &default
+                }
+            };
+            Some(Box::new(MeshHydro::new(
+                hull,
+                config.mass_kg,
+                config.density_kg_m3,
+                config.gravity_m_s2,
+                wave,
+            )?))
+        } else {
+            None
+        };
         let draft_m =
             hydrostatics::draft_for_mass_m(config.radius_m, config.mass_kg, config.density_kg_m3)?;
         let volume_m3 = config.mass_kg / config.density_kg_m3;
@@ -236,9 +288,18 @@ impl BuoyHydro {
                 continue;
             };
             let a = Complex::from_polar(comp.amplitude_m, comp.phase_rad);
+            // With the mesh's Froude–Krylov force, the BEM excitation keeps its
+            // diffraction part: the databases carry no FK/diffraction split, so the linear
+            // FK on the mean wetted surface (the same quadrature) is taken out of it.
+            let (mut xs, mut xh) = (s.excitation, h.excitation);
+            if let (FroudeKrylovChoice::Mesh, Some(m)) = (config.froude_krylov, &mesh) {
+                let fk = m.linear_froude_krylov(comp.wave_number_rad_m);
+                xs -= fk[0];
+                xh -= fk[2];
+            }
             excitation.push(ExcitationComponent {
                 omega_rad_s: comp.omega_rad_s,
-                force_n: [s.excitation * a, h.excitation * a],
+                force_n: [xs * a, xh * a],
             });
         }
         if total_var > 0.0 && dropped_var > 0.01 * total_var {
@@ -263,7 +324,41 @@ impl BuoyHydro {
                 std::f64::consts::PI * r_wl * r_wl,
             ],
             volume_m3,
+            mesh,
         })
+    }
+
+    /// Buoyancy and weight as a wrench at `pose` (moment about the body origin; the
+    /// sphere-cap and linear models act in heave only).
+    pub fn hydrostatic_wrench(&self, pose: &HullPose) -> Wrench {
+        match (self.config.hydrostatics, &self.mesh) {
+            (HydrostaticChoice::Mesh, Some(m)) => m.hydrostatic_net(pose),
+            _ => Wrench {
+                force_n: nalgebra::Vector3::new(
+                    0.0,
+                    0.0,
+                    self.buoyancy_net_n(pose.displacement_m.z),
+                ),
+                moment_n_m: nalgebra::Vector3::zeros(),
+            },
+        }
+    }
+
+    /// The mesh's Froude–Krylov wrench at time `t_s` and `pose` (zero with linear FK).
+    pub fn froude_krylov_wrench(&self, t_s: f64, pose: &HullPose) -> Wrench {
+        match (self.config.froude_krylov, &self.mesh) {
+            (FroudeKrylovChoice::Mesh, Some(m)) => m.froude_krylov(t_s, pose),
+            _ => Wrench::default(),
+        }
+    }
+
+    /// Potential energy of buoyancy and weight at `pose` (0 at rest): the hydrostatic
+    /// wrench is its negative gradient.
+    pub fn potential_energy_at_j(&self, pose: &HullPose) -> f64 {
+        match (self.config.hydrostatics, &self.mesh) {
+            (HydrostaticChoice::Mesh, Some(m)) => m.potential_energy_j(pose),
+            _ => self.potential_energy_j(pose.displacement_m.z),
+        }
     }
 
     /// The surge and heave radiation state-space models (memory radiation only).
@@ -419,6 +514,16 @@ impl BuoyHydro {
                 let d = (self.draft_m - heave_m).clamp(0.0, self.config.radius_m);
                 rho_g * (hydrostatics::cap_volume_m3(self.config.radius_m, d) - self.volume_m3)
             }
+            HydrostaticChoice::Mesh => match &self.mesh {
+                Some(m) => {
+                    m.hydrostatic_net(&HullPose::translated(nalgebra::Vector3::new(
+                        0.0, 0.0, heave_m,
+                    )))
+                    .force_n
+                    .z
+                }
+                None => -self.heave_stiffness_n_m * heave_m,
+            },
         }
     }
 
@@ -438,6 +543,12 @@ impl BuoyHydro {
                 };
                 rho_g * (w(self.draft_m - heave_m) - w(self.draft_m) + self.volume_m3 * heave_m)
             }
+            HydrostaticChoice::Mesh => match &self.mesh {
+                Some(m) => m.potential_energy_j(&HullPose::translated(nalgebra::Vector3::new(
+                    0.0, 0.0, heave_m,
+                ))),
+                None => 0.5 * self.heave_stiffness_n_m * heave_m * heave_m,
+            },
         }
     }
 }

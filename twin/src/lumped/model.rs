@@ -4,7 +4,10 @@
 
 use super::integrator::Integrator;
 use crate::energy::Ledger;
+use nalgebra::{UnitQuaternion, Vector3};
+
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
+use crate::hydro::mesh::HullPose;
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::pose::JointValues;
 use crate::pto::{Brmc, PtoModel};
@@ -282,6 +285,14 @@ impl LumpedEquations {
         (position_m * self.cos_b, position_m * self.sin_b)
     }
 
+    /// The hull's pose at shaft position l: displaced along the shaft, tilted with it.
+    pub fn hull_pose(&self, position_m: f64) -> HullPose {
+        HullPose {
+            displacement_m: Vector3::new(position_m * self.sin_b, 0.0, position_m * self.cos_b),
+            rotation: UnitQuaternion::from_axis_angle(&Vector3::y_axis(), self.tilt_rad),
+        }
+    }
+
     pub(crate) fn brmc(&self) -> Option<&Brmc> {
         match &self.pto {
             PtoModel::Brmc(b) => Some(b),
@@ -301,12 +312,26 @@ impl LumpedEquations {
         f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
         f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
         f.drag_n = drag[SURGE] * self.sin_b + drag[HEAVE] * self.cos_b;
-        let buoyancy = self.hydro.buoyancy_net_n(z);
-        f.hydrostatic_n = buoyancy * self.cos_b;
         f.control_n = self.control_force_n;
-        // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
-        let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
-        let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
+        if self.hydro.mesh.is_none() {
+            let buoyancy = self.hydro.buoyancy_net_n(z);
+            f.hydrostatic_n = buoyancy * self.cos_b;
+            // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
+            let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
+            let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
+            f.side_load_n = surge * self.cos_b - heave * self.sin_b;
+            return;
+        }
+        // The hull mesh's wrenches at the buoy's pose (tilted with the frame); only their
+        // components along and across the shaft act in this model.
+        let pose = self.hull_pose(y[idx::POSITION]);
+        let hs = self.hydro.hydrostatic_wrench(&pose).force_n;
+        let fk = self.hydro.froude_krylov_wrench(t_s, &pose).force_n;
+        f.excitation_dof_n = [exc[SURGE] + fk.x, exc[HEAVE] + fk.z];
+        f.excitation_n += fk.x * self.sin_b + fk.z * self.cos_b;
+        f.hydrostatic_n = hs.x * self.sin_b + hs.z * self.cos_b;
+        let surge = f.excitation_dof_n[SURGE] + rad[SURGE] + drag[SURGE] + hs.x;
+        let heave = f.excitation_dof_n[HEAVE] + rad[HEAVE] + drag[HEAVE] + hs.z;
         f.side_load_n = surge * self.cos_b - heave * self.sin_b;
     }
 
@@ -525,7 +550,12 @@ impl LumpedEquations {
     pub fn stored_energy_j(&self, s: &State) -> f64 {
         let v = s.velocity_m_s();
         let mut e = 0.5 * self.mass_eff_kg * v * v
-            + self.hydro.potential_energy_j(s.position_m() * self.cos_b);
+            + if self.hydro.mesh.is_some() {
+                self.hydro
+                    .potential_energy_at_j(&self.hull_pose(s.position_m()))
+            } else {
+                self.hydro.potential_energy_j(s.position_m() * self.cos_b)
+            };
         if let Some(b) = self.brmc() {
             let w = s.flywheel_speed_rad_s();
             e += 0.5 * b.flywheel_inertia_kg_m2 * w * w;

@@ -12,6 +12,7 @@ use super::{
 };
 use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
+use crate::hydro::mesh::{HullPose, Wrench};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::signals::{MechanismState, Sample};
 
@@ -50,6 +51,11 @@ impl MultibodyModel {
 /// The velocity-dependent forces of the force element on the buoy at one instant.
 struct BuoyForces {
     velocity: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
+    /// Velocity of the buoy's origin (the FK moment's reference point).
+    origin_velocity: Vector3<f64>,
+    /// The hull mesh's Froude–Krylov wrench (moment about the buoy's origin).
+    froude_krylov: Wrench,
     excitation_n: [f64; 2],
     radiation_n: [f64; 2],
     drag_n: [f64; 2],
@@ -104,17 +110,33 @@ impl MultibodyModel {
         let heave = p.z - self.sphere_rest_z_m;
         let BuoyForces {
             velocity: vel,
+            angular_velocity: omega,
+            origin_velocity: vel_o,
+            froude_krylov: fk,
             excitation_n: exc,
             radiation_n: rad,
             drag_n: drag,
         } = self.buoy_forces(t);
-        let hs = self.hydro.buoyancy_net_n(heave);
+        let hs = if self.hydro.mesh.is_some() {
+            self.hydro.hydrostatic_wrench(&self.hull_pose())
+        } else {
+            Wrench {
+                force_n: Vector3::new(0.0, 0.0, self.hydro.buoyancy_net_n(heave)),
+                moment_n_m: Vector3::zeros(),
+            }
+        };
         let ul = u[L];
         let f_hydro = Vector3::new(
             exc[SURGE] + rad[SURGE] + drag[SURGE],
             0.0,
-            exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + hs,
-        );
+            exc[HEAVE] + rad[HEAVE] + drag[HEAVE],
+        ) + hs.force_n
+            + fk.force_n;
+        // The pressure moments about the buoy's origin, moved to its centre of mass
+        // (where the forces act); the shaft joint takes what it does not allow.
+        let pressure = hs + fk;
+        let com = n3(self.world.bodies[self.buoy].center_of_mass());
+        let torque = pressure.moment_n_m + (p - com).cross(&pressure.force_n);
         // Apply.
         for h in std::iter::once(self.buoy)
             .chain(std::iter::once(self.frame))
@@ -128,6 +150,9 @@ impl MultibodyModel {
         let p_contact = p;
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
             b.add_force(v(&f_hydro), true);
+            if torque != Vector3::zeros() {
+                b.add_torque(v(&torque), true);
+            }
         }
         let control = self.control_force_n;
         if control != 0.0 {
@@ -158,7 +183,9 @@ impl MultibodyModel {
         }
         // Powers at the start of the step (for the energy integrals, midpoint later).
         let powers = [
-            (exc[SURGE] * vel.x + exc[HEAVE] * vel.z),
+            (exc[SURGE] * vel.x + exc[HEAVE] * vel.z)
+                + fk.force_n.dot(&vel_o)
+                + fk.moment_n_m.dot(&omega),
             -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
             control * ul,
@@ -524,8 +551,22 @@ impl MultibodyModel {
         let vel = n3(body.linvel());
         let heave = body.translation().z - self.sphere_rest_z_m;
         let vel2 = [vel.x, vel.z];
+        // The angular velocity of the buoy's origin frame (linvel is the centre of mass's:
+        // the origin moves at v + ω × (p − c)).
+        let omega = n3(body.angvel());
+        let vel_origin =
+            vel + omega.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
+        // Its power is F·v_origin + M_origin·ω (a wrench about the origin).
+        let froude_krylov = if self.hydro.mesh.is_some() {
+            self.hydro.froude_krylov_wrench(t_s, &self.hull_pose())
+        } else {
+            Wrench::default()
+        };
         BuoyForces {
             velocity: vel,
+            angular_velocity: omega,
+            origin_velocity: vel_origin,
+            froude_krylov,
             excitation_n: self.hydro.excitation_n(t_s),
             radiation_n: match &self.memory {
                 Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
@@ -538,12 +579,17 @@ impl MultibodyModel {
     fn powers_now(&self, u: &[f64; NQ]) -> [f64; 4] {
         let BuoyForces {
             velocity: vel,
+            angular_velocity: omega,
+            origin_velocity: vel_o,
+            froude_krylov: fk,
             excitation_n: exc,
             radiation_n: rad,
             drag_n: drag,
         } = self.buoy_forces(self.t_s);
         [
-            exc[SURGE] * vel.x + exc[HEAVE] * vel.z,
+            exc[SURGE] * vel.x + exc[HEAVE] * vel.z
+                + fk.force_n.dot(&vel_o)
+                + fk.moment_n_m.dot(&omega),
             -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
             -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
             self.control_force_n * u[L],
@@ -610,7 +656,11 @@ impl MultibodyModel {
             e += 0.5 * b.mass() * vlin.norm_squared() + 0.5 * w.dot(&(iw * w));
         }
         let heave = n3(self.world.bodies[self.buoy].translation()).z - self.sphere_rest_z_m;
-        e += self.hydro.potential_energy_j(heave);
+        e += if self.hydro.mesh.is_some() {
+            self.hydro.potential_energy_at_j(&self.hull_pose())
+        } else {
+            self.hydro.potential_energy_j(heave)
+        };
         let g = self.hydro.config().gravity_m_s2;
         for (h, m) in &self.weights {
             e += m * g * n3(self.world.bodies[*h].center_of_mass()).z;
@@ -651,6 +701,14 @@ impl MultibodyModel {
         n3(self.world.bodies[self.buoy].linvel())
     }
 
+    /// The hull's pose: the buoy's displacement from its rest point and its orientation.
+    pub fn hull_pose(&self) -> HullPose {
+        HullPose {
+            displacement_m: self.buoy_displacement(),
+            rotation: iso_of(self.world.bodies[self.buoy].position()).rotation,
+        }
+    }
+
     /// Buoy position (sphere centre) relative to its rest point, in the world.
     pub fn buoy_displacement(&self) -> Vector3<f64> {
         let p = n3(self.world.bodies[self.buoy].translation());
@@ -679,17 +737,21 @@ impl MultibodyModel {
         let e = f.rotation * Vector3::z();
         let p = n3(self.world.bodies[self.buoy].translation());
         let BuoyForces {
+            froude_krylov: fk,
             excitation_n: exc,
             radiation_n: rad,
             drag_n: drag,
             ..
         } = self.buoy_forces(self.t_s);
-        let hs = self.hydro.buoyancy_net_n(p.z - self.sphere_rest_z_m);
         let along = |a: [f64; 2]| a[SURGE] * e.x + a[HEAVE] * e.z;
-        s.excitation_force_n = along(exc);
+        s.excitation_force_n = along(exc) + fk.force_n.dot(&e);
         s.radiation_force_n = along(rad);
         s.drag_force_n = along(drag);
-        s.hydrostatic_force_n = hs * e.z;
+        s.hydrostatic_force_n = if self.hydro.mesh.is_some() {
+            self.hydro.hydrostatic_wrench(&self.hull_pose()).force_n.dot(&e)
+        } else {
+            self.hydro.buoyancy_net_n(p.z - self.sphere_rest_z_m) * e.z
+        };
         // The frictions: held, the last step's holding impulses; sliding, the laws at
         // the current rates.
         let h = self.params.dt_s;

@@ -30,6 +30,10 @@ pub struct Buoy {
     /// Hydrodynamic database (a folder of databases, a WAMIT root, or a `.out` file),
     /// resolved; `None` means "the built-in default", which the caller resolves.
     pub hydro_database: Option<PathBuf>,
+    /// The hull mesh (OBJ or STL, metres, body frame: origin at the deck centre, z up)
+    /// the mesh models integrate pressure over, resolved; `None`: the generated
+    /// hemisphere of `radius_m`.
+    pub mesh: Option<PathBuf>,
 }
 
 /// Relative tolerance on the floating limit (a mass equal to ρ·⅔πr³ is allowed).
@@ -98,6 +102,16 @@ pub(super) fn build_buoy(
                 return Err(ctx.err(
                     "buoy.hydro_database",
                     "expected the path of the hydrodynamic database; got an empty string",
+                ))
+            }
+            Some(p) => Some(resolve_path(base_dir, &p)),
+            None => None,
+        },
+        mesh: match raw.mesh {
+            Some(p) if p.trim().is_empty() => {
+                return Err(ctx.err(
+                    "buoy.mesh",
+                    "expected the path of the hull mesh (.obj or .stl); got an empty string",
                 ))
             }
             Some(p) => Some(resolve_path(base_dir, &p)),

@@ -11,6 +11,8 @@ pub struct HydroOptions {
     pub radiation: Radiation,
     /// Hydrostatic model (default sphere-cap).
     pub hydrostatics: Hydrostatics,
+    /// Froude–Krylov model (default linear, inside the BEM excitation).
+    pub froude_krylov: FroudeKrylov,
     /// Velocity of the Morison drag law (default absolute, the study's (3.10)–(3.11)).
     pub drag_velocity: DragVelocity,
     /// Reference areas of the drag law (default rest).
@@ -61,6 +63,22 @@ pub enum Hydrostatics {
     SphereCap,
     /// Linear stiffness at the equilibrium draft (`"linear"`).
     Linear,
+    /// Still-water pressure on the wetted panels of the hull mesh `buoy.mesh`, all six
+    /// DOF (`"mesh"`).
+    Mesh,
+}
+
+/// Froude–Krylov model (`hydro.froude_krylov`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FroudeKrylov {
+    /// Linear, inside the BEM excitation (`"linear"`).
+    #[default]
+    Linear,
+    /// The incident wave's pressure on the hull mesh under the instantaneous surface
+    /// (Wheeler-stretched linear kinematics); the BEM excitation keeps its diffraction
+    /// part (`"mesh"`).
+    Mesh,
 }
 
 /// The sub-models a `[hydro]` table chooses, defaults filled in.
@@ -68,6 +86,7 @@ pub(super) fn build_hydro(raw: RawHydro) -> HydroOptions {
     HydroOptions {
         radiation: raw.radiation.unwrap_or_default(),
         hydrostatics: raw.hydrostatics.unwrap_or_default(),
+        froude_krylov: raw.froude_krylov.unwrap_or_default(),
         drag_velocity: raw.drag_velocity.unwrap_or_default(),
         drag_area: raw.drag_area.unwrap_or_default(),
     }

@@ -47,7 +47,7 @@ pub use control::{Control, InertiaControl, StiffnessControl, StiffnessMode};
 pub use error::ScenarioError;
 pub use frame::Frame;
 pub use hydraulic_params::{CsmParams, EhaParams, HfwChamberParams};
-pub use hydro::{DragArea, DragVelocity, HydroOptions, Hydrostatics, Radiation};
+pub use hydro::{DragArea, DragVelocity, FroudeKrylov, HydroOptions, Hydrostatics, Radiation};
 pub use pto::{Brake, Friction, Losses, Pto};
 pub use simulation::Simulation;
 pub use water::{Depth, Water};

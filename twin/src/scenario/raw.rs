@@ -4,7 +4,7 @@
 
 use serde::Deserialize;
 
-use super::hydro::{DragArea, DragVelocity, Hydrostatics, Radiation};
+use super::hydro::{DragArea, DragVelocity, FroudeKrylov, Hydrostatics, Radiation};
 use super::water::Depth;
 
 #[derive(Debug, Default, Deserialize)]
@@ -120,6 +120,7 @@ pub(super) struct RawBuoy {
     pub(super) drag_coefficient: Option<f64>,
     pub(super) hydro_database: Option<String>,
     pub(super) stroke_m: Option<f64>,
+    pub(super) mesh: Option<String>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -127,6 +128,7 @@ pub(super) struct RawBuoy {
 pub(super) struct RawHydro {
     pub(super) radiation: Option<Radiation>,
     pub(super) hydrostatics: Option<Hydrostatics>,
+    pub(super) froude_krylov: Option<FroudeKrylov>,
     pub(super) drag_velocity: Option<DragVelocity>,
     pub(super) drag_area: Option<DragArea>,
 }
