@@ -294,11 +294,11 @@ impl HullMesh {
         }
     }
 
-    /// The hemisphere the twin uses when a scenario names no hull: 24 rings × 48
-    /// segments (2304 panels; its buoyancy is within 1.5 % of the exact cap's for drafts
-    /// over 3 cm, the rest draft it floats at within 2 mm of the cap's).
+    /// The hemisphere the twin uses when a scenario names no hull: 16 rings × 32
+    /// segments (1024 panels; its buoyancy is within 3 % of the exact cap's for drafts
+    /// over 3 cm; in ch3 case 2 E_g moves by 0.1 % against the exact sphere cap).
     pub fn default_hemisphere(radius_m: f64) -> Self {
-        Self::hemisphere(radius_m, 24, 48)
+        Self::hemisphere(radius_m, 16, 32)
     }
 
     /// A rectangular box of `size_m` (x, y, z) centred on `centre_m`, each face divided

@@ -554,8 +554,7 @@ impl MultibodyModel {
         // The angular velocity of the buoy's origin frame (linvel is the centre of mass's:
         // the origin moves at v + ω × (p − c)).
         let omega = n3(body.angvel());
-        let vel_origin =
-            vel + omega.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
+        let vel_origin = vel + omega.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
         // Its power is F·v_origin + M_origin·ω (a wrench about the origin).
         let froude_krylov = if self.hydro.mesh.is_some() {
             self.hydro.froude_krylov_wrench(t_s, &self.hull_pose())
@@ -587,7 +586,8 @@ impl MultibodyModel {
             drag_n: drag,
         } = self.buoy_forces(self.t_s);
         [
-            exc[SURGE] * vel.x + exc[HEAVE] * vel.z
+            exc[SURGE] * vel.x
+                + exc[HEAVE] * vel.z
                 + fk.force_n.dot(&vel_o)
                 + fk.moment_n_m.dot(&omega),
             -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
@@ -748,7 +748,10 @@ impl MultibodyModel {
         s.radiation_force_n = along(rad);
         s.drag_force_n = along(drag);
         s.hydrostatic_force_n = if self.hydro.mesh.is_some() {
-            self.hydro.hydrostatic_wrench(&self.hull_pose()).force_n.dot(&e)
+            self.hydro
+                .hydrostatic_wrench(&self.hull_pose())
+                .force_n
+                .dot(&e)
         } else {
             self.hydro.buoyancy_net_n(p.z - self.sphere_rest_z_m) * e.z
         };
