@@ -837,8 +837,13 @@ impl Csm {
         let n = (dt_s / self.params.substep_max_s).ceil().max(1.0);
         let h = dt_s / n;
         for _ in 0..(n as usize) {
-            self.control(h, set_point);
-            self.substep(h);
+            let (node_pa, low_pa) = (self.node_pressure_pa(), self.low_pressure_pa());
+            self.control(
+                h,
+                set_point,
+                (node_pa - low_pa) * self.params.cylinder_area_m2(),
+            );
+            self.substep(h, node_pa, low_pa);
         }
         Ok(())
     }
@@ -853,9 +858,9 @@ impl Csm {
     /// frozen while the output saturates in the error's direction; inside the dead band (with hysteresis)
     /// pump and valve are shut and the integral is held. A set-point of zero opens the
     /// drain valve fully (the bypass).
-    fn control(&mut self, h: f64, set_point_n: f64) {
+    fn control(&mut self, h: f64, set_point_n: f64, measured_n: f64) {
         let p = &self.params;
-        let measured = self.cylinder_force_n();
+        let measured = measured_n;
         self.filtered_force_n = if p.force_filter_time_s > 0.0 {
             self.filtered_force_n
                 + (measured - self.filtered_force_n) * (h / (p.force_filter_time_s + h))
@@ -906,12 +911,12 @@ impl Csm {
         }
     }
 
-    fn substep(&mut self, h: f64) {
+    fn substep(&mut self, h: f64, node_pa: f64, low_pa: f64) {
         let p = self.params;
         let n = f64::from(p.cylinder_count);
         let a_c = p.cylinder_area_m2();
-        let node = self.node_pressure_pa();
-        let low = self.low_pressure_pa();
+        let node = node_pa;
+        let low = low_pa;
         let r = p.lever_radius_m;
         let length = (self.z_m * self.z_m + r * r).sqrt();
         let length_rate = self.z_m * self.z_dot_m_s / length;

@@ -158,7 +158,9 @@ pub struct CsmParams {
     pub ki_per_n_s: f64,
     /// K_D (s/N): 0, the loop is first-order (an integrating accumulator).
     pub kd_s_per_n: f64,
-    /// Longest hydraulic sub-step (s): 0.5 ms, the pressure loop's sampling (2 kHz).
+    /// Longest hydraulic sub-step (s): 2 ms, the pressure loop's sampling (500 Hz, far above
+    /// its ≈ 1 rad/s bandwidth); the node's fastest time constant, the HP gas through the
+    /// open drain valve, is ≈ 0.3 s, so the explicit sub-step is stable with a wide margin.
     pub substep_max_s: f64,
     /// Dead band of the pressure loop (N of cylinder force): 60. Inside it pump and drain
     /// valve stay shut and the HP accumulator holds the force; the loop acts again when the
@@ -195,7 +197,7 @@ impl Default for CsmParams {
             kp_per_n: 0.001,
             ki_per_n_s: 2.0e-4,
             kd_s_per_n: 0.0,
-            substep_max_s: 5.0e-4,
+            substep_max_s: 2.0e-3,
             force_dead_band_n: 60.0,
             force_filter_time_s: 0.5,
         }
