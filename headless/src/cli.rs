@@ -73,6 +73,10 @@ enum Command {
     /// Regenerate the mechanism's visual meshes (assets/meshes/*.obj).
     #[command(hide = true)]
     Meshes(crate::commands::meshes::MeshesArgs),
+    /// Run regression cases (tests/regression by default) and compare their figures and
+    /// signals with the recorded expectations: a table, a failure report with plots in
+    /// DIR (default out/regress), exit code 1 on any drift; --update re-records them.
+    Regress(crate::commands::regress::RegressArgs),
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
@@ -165,6 +169,7 @@ fn run(cli: Cli) -> CliResult<()> {
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
         Command::Meshes(args) => args.run(),
+        Command::Regress(args) => args.run(),
         Command::Hydro {
             command:
                 HydroCommand::Inspect {

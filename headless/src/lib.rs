@@ -11,5 +11,6 @@ pub mod playback;
 pub mod plots;
 pub mod progress;
 pub mod record;
+pub mod regress;
 pub mod render;
 pub mod run_source;

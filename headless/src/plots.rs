@@ -30,7 +30,7 @@ impl Quantity {
     }
 }
 
-const COLOURS: [RGBColor; 6] = [
+pub(crate) const COLOURS: [RGBColor; 6] = [
     RGBColor(214, 39, 40),
     RGBColor(31, 119, 180),
     RGBColor(44, 160, 44),
@@ -57,7 +57,7 @@ pub fn trace_of(label: &str, samples: &[twin::run::Sample]) -> Trace {
 }
 
 /// The y range of a panel with a 5 % margin; never empty.
-fn y_range(series: &[Vec<f64>]) -> (f64, f64) {
+pub(crate) fn y_range(series: &[Vec<f64>]) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in series.iter().flatten().filter(|v| v.is_finite()) {
         lo = lo.min(*v);

@@ -7,7 +7,7 @@
 //! - [`setup`] (a scenario prepared for a model), [`energy`] (ledger, window figures,
 //!   audit), [`model`] (the `Model` and `Hooks` contract);
 //! - the models: [`lumped`], [`multibody`] (neither knows the other);
-//! - [`run`] (the one driver), then [`validation`].
+//! - [`run`] (the one driver), then [`validation`] and [`regress`].
 
 pub mod builtin;
 pub mod control;
@@ -19,6 +19,7 @@ pub mod model;
 pub mod multibody;
 pub mod pose;
 pub mod pto;
+pub mod regress;
 pub mod run;
 pub mod scenario;
 pub mod setup;

@@ -5,6 +5,7 @@ pub mod demo;
 pub mod hydro;
 pub mod inspect;
 pub mod meshes;
+pub mod regress;
 pub mod render;
 pub mod run;
 pub mod validate;

@@ -115,7 +115,7 @@ pub(super) fn unknown_key_message(table: &str, unknown: &str) -> String {
 }
 
 /// Levenshtein distance (for "did you mean" on typos).
-fn edit_distance(a: &str, b: &str) -> usize {
+pub(crate) fn edit_distance(a: &str, b: &str) -> usize {
     let b: Vec<char> = b.chars().collect();
     let mut prev: Vec<usize> = (0..=b.len()).collect();
     for (i, ca) in a.chars().enumerate() {
@@ -130,7 +130,7 @@ fn edit_distance(a: &str, b: &str) -> usize {
 }
 
 /// 1-based line of a byte offset.
-pub(super) fn line_of_offset(text: &str, offset: usize) -> usize {
+pub(crate) fn line_of_offset(text: &str, offset: usize) -> usize {
     let end = offset.min(text.len());
     text.as_bytes()[..end]
         .iter()

@@ -22,7 +22,7 @@ pub(super) struct Override {
 
 /// Keys holding paths: a relative path given with `--set` is made absolute against the
 /// current directory.
-const PATH_KEYS: &[&str] = &["buoy.hydro_database", "wave.elevation_csv", "frame.urdf"];
+pub const PATH_KEYS: &[&str] = &["buoy.hydro_database", "wave.elevation_csv", "frame.urdf"];
 
 /// Keys of which at most one may be given: setting one with `--set` drops the others that
 /// the file gave.
