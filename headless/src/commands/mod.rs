@@ -6,6 +6,7 @@ pub mod hydro;
 pub mod inspect;
 pub mod meshes;
 pub mod plot;
+pub mod regress;
 pub mod render;
 pub mod run;
 pub mod validate;
