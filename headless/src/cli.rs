@@ -73,6 +73,13 @@ enum Command {
     /// Regenerate the mechanism's visual meshes (assets/meshes/*.obj).
     #[command(hide = true)]
     Meshes(crate::commands::meshes::MeshesArgs),
+    /// Run a sweep file's grid of scenarios in parallel: DIR/results.csv (one row per
+    /// run), DIR/optima.csv (the best load of each combination), DIR/summary.json;
+    /// resumable, shardable (--shard K/N, then `wec sweep merge`).
+    Sweep(crate::commands::sweep::SweepArgs),
+    /// Search one scenario key within a range for the best value of a summary figure
+    /// (mean generated power by default): prints and writes DIR/optimum.json.
+    Optimize(crate::commands::optimize::OptimizeArgs),
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
@@ -165,6 +172,8 @@ fn run(cli: Cli) -> CliResult<()> {
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
         Command::Meshes(args) => args.run(),
+        Command::Sweep(args) => args.run(),
+        Command::Optimize(args) => args.run(),
         Command::Hydro {
             command:
                 HydroCommand::Inspect {

@@ -4,6 +4,7 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod fit_cache;
 pub mod interrupt;
 pub mod meshes;
 pub mod outputs;

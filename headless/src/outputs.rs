@@ -25,10 +25,24 @@ pub(crate) fn io_err(path: &Path, e: std::io::Error) -> CliError {
 
 /// Writes `bytes` to `path` through a temporary file in the same folder.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    write_through_temporary(path, bytes, true)
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder, without
+/// waiting for the disk: the file is whole or absent if the process is killed (not
+/// after a power cut). For the many small files of a sweep, where a flush each would
+/// cost more than the run.
+pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    write_through_temporary(path, bytes, false)
+}
+
+fn write_through_temporary(path: &Path, bytes: &[u8], sync: bool) -> CliResult<()> {
     let tmp = path.with_extension("partial");
     let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
     f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-    f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    if sync {
+        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    }
     std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))?;
     Ok(())
 }

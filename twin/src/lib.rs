@@ -7,7 +7,8 @@
 //! - [`setup`] (a scenario prepared for a model), [`energy`] (ledger, window figures,
 //!   audit), [`model`] (the `Model` and `Hooks` contract);
 //! - the models: [`lumped`], [`multibody`] (neither knows the other);
-//! - [`run`] (the one driver), then [`validation`].
+//! - [`run`] (the one driver), then its users [`validation`] and [`sweep`];
+//! - [`search`] (bounded search of one parameter) is a leaf any layer may use.
 
 pub mod builtin;
 pub mod control;
@@ -21,8 +22,10 @@ pub mod pose;
 pub mod pto;
 pub mod run;
 pub mod scenario;
+pub mod search;
 pub mod setup;
 pub mod signals;
+pub mod sweep;
 pub mod validation;
 pub mod waves;
 

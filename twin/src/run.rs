@@ -14,7 +14,8 @@ use crate::setup::SetupError;
 use crate::signals::MechanismState;
 
 pub use crate::setup::{
-    default_database, pto_model, wave_field, window_steps, RadiationInfo, Setup,
+    default_database, pto_model, wave_field, window_steps, Preparation, PreparationKey,
+    Preparations, RadiationInfo, Setup,
 };
 pub use crate::signals::{Sample, SAMPLE_COLUMNS};
 
@@ -116,6 +117,20 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
 /// scenario enables (`[control]`; none: the passive rig).
 pub fn run(kind: ModelKind, scn: &Scenario, observer: &mut dyn Observer) -> Result<RunOutput> {
     let setup = setup(scn)?;
+    let mut hooks = scenario_hooks(&setup)?;
+    run_setup(kind, &setup, hooks.as_mut(), observer)
+}
+
+/// Runs a scenario as [`run`] does, its database and radiation fit taken from (or made
+/// once into) `preparations`, which runs of the same [`PreparationKey`] share. The
+/// outputs are those of [`run`], bit for bit.
+pub fn run_prepared(
+    kind: ModelKind,
+    scn: &Scenario,
+    preparations: &Preparations,
+    observer: &mut dyn Observer,
+) -> Result<RunOutput> {
+    let setup = preparations.setup(scn)?;
     let mut hooks = scenario_hooks(&setup)?;
     run_setup(kind, &setup, hooks.as_mut(), observer)
 }

@@ -1,10 +1,13 @@
 //! A scenario prepared for a model: the hydrodynamic database resolved by draft, the wave
 //! field, the force element and the PTO laws. Both models are built from a [`Setup`].
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use serde::Serialize;
 
+use crate::hydro::fitted::{fit_mode_stored, FitOrigin, FitStore, FittedMode, NoFitStore};
 use crate::hydro::force::{BuoyHydro, DragLaw, HydroConfig, HydrostaticChoice, RadiationChoice};
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
 use crate::pto::{BrakeLaw, Brmc, MechanismLosses, PtoModel, ShaftFriction};
@@ -218,8 +221,63 @@ pub struct Setup {
     pub radiation: RadiationInfo,
 }
 
-/// Resolves the database and builds the wave and the force element of a scenario.
-pub fn setup(scn: &Scenario) -> Result<Setup> {
+/// What the dear part of preparing a scenario depends on: the database it resolves
+/// (folder or file, the buoy's radius and draft, the water's depth and density) and the
+/// radiation fit's tolerance (memory radiation only). Scenarios with the same key share
+/// one [`Preparation`] whatever their waves, loads, masses of the same draft or models.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub struct PreparationKey {
+    database: PathBuf,
+    /// Radius, draft, depth and density, as bits.
+    geometry_bits: [u64; 4],
+    /// The memory fit's tolerance as bits; `None` without memory radiation.
+    memory_tolerance_bits: Option<u64>,
+}
+
+impl PreparationKey {
+    /// The key of a scenario.
+    pub fn of(scn: &Scenario) -> Result<Self> {
+        let (database, query) = database_query(scn)?;
+        Ok(Self {
+            database,
+            geometry_bits: [
+                query.radius_m.to_bits(),
+                query.draft_m.to_bits(),
+                query.depth_m.to_bits(),
+                query.density_kg_m3.to_bits(),
+            ],
+            memory_tolerance_bits: memory_tolerance(scn).map(f64::to_bits),
+        })
+    }
+
+    /// The database path the key resolves.
+    pub fn database(&self) -> &Path {
+        &self.database
+    }
+
+    /// The draft of the key's buoy, m.
+    pub fn draft_m(&self) -> f64 {
+        f64::from_bits(self.geometry_bits[1])
+    }
+}
+
+/// The dear part of a scenario's setup, made once and shared (`Arc`) by every run of the
+/// same [`PreparationKey`]: the database resolved for the buoy's draft and, with memory
+/// radiation, the surge and heave state-space fits.
+#[derive(Debug, Clone)]
+pub struct Preparation {
+    /// What it was made for.
+    pub key: PreparationKey,
+    /// The resolved database.
+    pub database: HydroDatabase,
+    /// Surge and heave radiation fits (memory radiation only).
+    pub fits: Option<[FittedMode; 2]>,
+    /// How many of the fits came from the fit store (0 to 2).
+    pub fits_stored: usize,
+}
+
+/// The database folder or file of a scenario and what it asks of it.
+fn database_query(scn: &Scenario) -> Result<(PathBuf, BuoyQuery)> {
     let draft_m = scn.draft_m()?;
     let db_path = scn
         .buoy
@@ -232,7 +290,114 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
         depth_m: scn.water.depth_m.metres(),
         density_kg_m3: scn.water.density_kg_m3,
     };
+    Ok((db_path, query))
+}
+
+/// The memory fit's tolerance of a scenario (`None` without memory radiation).
+fn memory_tolerance(scn: &Scenario) -> Option<f64> {
+    match scn.hydro.radiation {
+        scenario::Radiation::Memory => Some(memory::DEFAULT_TOLERANCE),
+        scenario::Radiation::Constant => None,
+    }
+}
+
+/// Resolves a scenario's database and fits its radiation memory, taking fits from
+/// `store` when it has them (and offering it those it makes).
+pub fn prepare(scn: &Scenario, store: &dyn FitStore) -> Result<Preparation> {
+    let key = PreparationKey::of(scn)?;
+    let (db_path, query) = database_query(scn)?;
     let database = hydro::resolve(&db_path, &query)?;
+    let mut fits_stored = 0;
+    let fits = memory_tolerance(scn).map(|tolerance| {
+        [Dof::Surge, Dof::Heave].map(|dof| {
+            let (fit, origin) = fit_mode_stored(&database, dof, tolerance, store);
+            fits_stored += usize::from(origin == FitOrigin::Stored);
+            fit
+        })
+    });
+    Ok(Preparation {
+        key,
+        database,
+        fits,
+        fits_stored,
+    })
+}
+
+/// Preparations shared between the runs of a sweep or a search: each key is prepared
+/// once (by the first run that asks; others asking meanwhile wait for it), different
+/// keys in parallel. A preparation that fails is not kept (the next run asks again).
+pub struct Preparations<'s> {
+    store: &'s dyn FitStore,
+    made: Mutex<HashMap<PreparationKey, Slot>>,
+}
+
+/// One key's preparation: empty until made; locked while it is being made.
+type Slot = Arc<Mutex<Option<Arc<Preparation>>>>;
+
+impl std::fmt::Debug for Preparations<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Preparations")
+            .field("prepared", &self.prepared().len())
+            .finish()
+    }
+}
+
+impl<'s> Preparations<'s> {
+    /// No preparation yet; fits are taken from and offered to `store`.
+    pub fn new(store: &'s dyn FitStore) -> Self {
+        Self {
+            store,
+            made: Mutex::new(HashMap::new()),
+        }
+    }
+
+    /// The preparation of a scenario's key, made now if it is the first to ask.
+    pub fn get(&self, scn: &Scenario) -> Result<Arc<Preparation>> {
+        let key = PreparationKey::of(scn)?;
+        let cell = {
+            let mut made = self.made.lock().unwrap_or_else(|e| e.into_inner());
+            Arc::clone(made.entry(key).or_default())
+        };
+        let mut slot = cell.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(p) = slot.as_ref() {
+            return Ok(Arc::clone(p));
+        }
+        let p = Arc::new(prepare(scn, self.store)?);
+        *slot = Some(Arc::clone(&p));
+        Ok(p)
+    }
+
+    /// Every preparation made so far.
+    pub fn prepared(&self) -> Vec<Arc<Preparation>> {
+        let made = self.made.lock().unwrap_or_else(|e| e.into_inner());
+        made.values()
+            .filter_map(|c| c.lock().unwrap_or_else(|e| e.into_inner()).clone())
+            .collect()
+    }
+
+    /// The setup of a scenario on its shared preparation.
+    pub fn setup(&self, scn: &Scenario) -> Result<Setup> {
+        let prep = self.get(scn)?;
+        setup_prepared(scn, &prep)
+    }
+}
+
+/// Resolves the database and builds the wave and the force element of a scenario.
+pub fn setup(scn: &Scenario) -> Result<Setup> {
+    setup_prepared(scn, &prepare(scn, &NoFitStore)?)
+}
+
+/// Builds the wave and the force element of a scenario on a preparation made for its
+/// key ([`prepare`], [`Preparations`]); the same setup as [`setup`], bit for bit.
+pub fn setup_prepared(scn: &Scenario, prep: &Preparation) -> Result<Setup> {
+    if PreparationKey::of(scn)? != prep.key {
+        return Err(SetupError::Hydro(HydroError::Parameter(format!(
+            "a preparation for {} at draft {:.4} m was given to a scenario it was not made for",
+            prep.key.database().display(),
+            prep.key.draft_m()
+        ))));
+    }
+    let database = prep.database.clone();
     let wave = wave_field(scn)?;
     let radiation_choice = match scn.hydro.radiation {
         scenario::Radiation::Memory => RadiationChoice::Memory {
@@ -258,7 +423,7 @@ pub fn setup(scn: &Scenario) -> Result<Setup> {
             instantaneous_area: scn.hydro.drag_area == scenario::DragArea::Instantaneous,
         },
     };
-    let hydro = BuoyHydro::new(&database, &wave, config)?;
+    let hydro = BuoyHydro::with_fits(&database, &wave, config, prep.fits.as_ref())?;
     let radiation = match &hydro.radiation {
         hydro::force::Radiation::None => RadiationInfo {
             kind: "none".into(),
@@ -307,4 +472,61 @@ pub fn window_steps(scn: &Scenario) -> u64 {
         }
     }
     (window / dt).round() as u64
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::run::{self, NoObserver};
+    use crate::ModelKind;
+
+    fn scenario(set: &[&str]) -> Scenario {
+        let mut all = vec![
+            "simulation.duration_s=4".to_string(),
+            "simulation.window_s=2".to_string(),
+            "simulation.ramp_s=1".to_string(),
+        ];
+        all.extend(set.iter().map(|s| s.to_string()));
+        Scenario::load(Path::new("builtin:scenarios/thesis/ch3-case2.toml"), &all).unwrap()
+    }
+
+    #[test]
+    fn runs_of_one_draft_share_a_preparation_and_match_a_fresh_setup() {
+        let store = NoFitStore;
+        let shared = Preparations::new(&store);
+        let a = scenario(&["pto.load_coefficient=0.3"]);
+        let b = scenario(&["wave.period_s=3", "wave.height_m=0.1"]);
+        let heavy = scenario(&["buoy.mass_kg=178"]);
+        assert_eq!(
+            PreparationKey::of(&a).unwrap(),
+            PreparationKey::of(&b).unwrap()
+        );
+        assert_ne!(
+            PreparationKey::of(&a).unwrap(),
+            PreparationKey::of(&heavy).unwrap()
+        );
+        let pa = shared.get(&a).unwrap();
+        assert!(Arc::ptr_eq(&pa, &shared.get(&b).unwrap()));
+        assert!(!Arc::ptr_eq(&pa, &shared.get(&heavy).unwrap()));
+        assert_eq!(shared.prepared().len(), 2);
+        assert_eq!(pa.fits_stored, 0);
+        // Constant radiation needs no fit: another key.
+        let constant = scenario(&["hydro.radiation=constant"]);
+        assert!(shared.get(&constant).unwrap().fits.is_none());
+        assert_eq!(shared.prepared().len(), 3);
+        // The outputs of a shared preparation are those of a fresh setup, bit for bit.
+        for scn in [&a, &b, &heavy, &constant] {
+            let mut fresh = run::run(ModelKind::Lumped, scn, &mut NoObserver).unwrap();
+            let mut prepared =
+                run::run_prepared(ModelKind::Lumped, scn, &shared, &mut NoObserver).unwrap();
+            fresh.summary.wall_time_s = 0.0;
+            prepared.summary.wall_time_s = 0.0;
+            assert_eq!(fresh.summary, prepared.summary);
+            assert_eq!(fresh.samples, prepared.samples);
+        }
+        // A preparation is refused for a scenario of another key.
+        let e = setup_prepared(&heavy, &pa).unwrap_err().to_string();
+        assert!(e.contains("not made for"), "{e}");
+    }
 }

@@ -5,6 +5,8 @@ pub mod demo;
 pub mod hydro;
 pub mod inspect;
 pub mod meshes;
+pub mod optimize;
 pub mod render;
 pub mod run;
+pub mod sweep;
 pub mod validate;

@@ -51,7 +51,9 @@ pub fn run_recorded(
     });
     let mut observer =
         crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt)?;
-    let output = match run::run(model, &scn, &mut observer) {
+    let cache = crate::fit_cache::DiskFitCache::from_env();
+    let preparations = run::Preparations::new(&cache);
+    let output = match run::run_prepared(model, &scn, &preparations, &mut observer) {
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
     };

@@ -8,6 +8,7 @@ use nalgebra::Complex;
 use super::database::HydroDatabase;
 use super::dof::Dof;
 use super::error::{HydroError, Result};
+use super::fitted::FittedMode;
 use super::hydrostatics;
 use super::memory::{self, DiscreteStateSpace, StateSpace};
 use crate::waves::WaveField;
@@ -193,8 +194,22 @@ pub fn segment_area_m2(radius_m: f64, draft_m: f64) -> f64 {
 }
 
 impl BuoyHydro {
-    /// Builds the element for a buoy in a wave field.
+    /// Builds the element for a buoy in a wave field (fitting the radiation memory, when
+    /// the configuration asks for it, to the database).
     pub fn new(db: &HydroDatabase, wave: &WaveField, config: HydroConfig) -> Result<Self> {
+        Self::with_fits(db, wave, config, None)
+    }
+
+    /// Builds the element with the surge and heave memory fits made beforehand (for this
+    /// database and the configuration's tolerance, e.g. by a shared preparation; see
+    /// [`crate::setup::prepare`]); `None` fits them now. Fits are used only when the
+    /// configuration asks for memory radiation.
+    pub fn with_fits(
+        db: &HydroDatabase,
+        wave: &WaveField,
+        config: HydroConfig,
+        fits: Option<&[FittedMode; 2]>,
+    ) -> Result<Self> {
         let draft_m =
             hydrostatics::draft_for_mass_m(config.radius_m, config.mass_kg, config.density_kg_m3)?;
         let volume_m3 = config.mass_kg / config.density_kg_m3;
@@ -209,8 +224,11 @@ impl BuoyHydro {
                 }
             }
             RadiationChoice::Memory { tolerance } => {
-                let fs = memory::fit_mode(db, Dof::Surge, tolerance);
-                let fh = memory::fit_mode(db, Dof::Heave, tolerance);
+                let [fs, fh] = match fits {
+                    Some(f) => f.clone(),
+                    None => [Dof::Surge, Dof::Heave]
+                        .map(|dof| FittedMode::from(&memory::fit_mode(db, dof, tolerance))),
+                };
                 Radiation::Memory {
                     added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
                     added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],

@@ -208,7 +208,7 @@ pub fn kernel_for(omega_rad_s: &[f64], damping: &[f64], dt_s: f64) -> Kernel {
 /// ż = A z + B ẋ, μ = C z + D ẋ, with μ ≈ ∫₀^t K(τ) ẋ(t−τ) dτ. D ≥ 0 stands for the part of
 /// K narrower than the sampling (the high-frequency tail: K_fast ≈ 2D·δ(t)), fitted
 /// with A_td(∞) over the band.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
     /// A (order × order).
     pub a: DMatrix<f64>,
@@ -360,7 +360,7 @@ impl DiscreteStateSpace {
 }
 
 /// Relative RMS misfits of a state-space model against the table over its band.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitError {
     /// ‖B̂ − B‖₂ / ‖B‖₂.
     pub damping: f64,

@@ -2,7 +2,7 @@
 //! memory and its state-space approximation, and the sphere-cap hydrostatics.
 //!
 //! The modules are layered, each using only those before it: [`dof`] → [`wamit`] →
-//! [`memory`] → [`database`] → [`load`](mod@load) → [`force`], with [`error`], `files` and
+//! [`memory`] → [`fitted`] → [`database`] → [`load`](mod@load) → [`force`], with [`error`], `files` and
 //! [`hydrostatics`] as leaves. Every file the readers touch goes through the two
 //! functions of `files` (one reads a text file, one lists a directory).
 
@@ -10,6 +10,7 @@ pub mod database;
 pub mod dof;
 pub mod error;
 pub(crate) mod files;
+pub mod fitted;
 pub mod force;
 pub mod hydrostatics;
 pub mod load;
