@@ -1,4 +1,4 @@
-//! `wec regress` (issue 14) spawned as users and CI run it: the shipped suite passes; a
+//! `wec regress` spawned as users and CI run it: the shipped suite passes; a
 //! case pushed off its expectations fails with exit code 1, a report that names what
 //! drifted, by how much and when, and an overlay plot; `--update` re-records it keeping
 //! the file's comments, after which it passes; the JUnit XML reads with an independent
@@ -204,7 +204,10 @@ fn a_drift_fails_with_a_report_and_a_plot_and_update_re_records_it() {
     assert_eq!((info.info().width, info.info().height), (960, 650));
     let svg = std::fs::read_to_string(png.with_extension("svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("reference"));
-    assert!(svg.contains("largest difference"), "the drift's time is not marked");
+    assert!(
+        svg.contains("largest difference"),
+        "the drift's time is not marked"
+    );
     assert!(out.join("short/lumped/buoy_position_m.png").exists());
     junit_check(&junit, 2, 2, &["short [lumped]", "short [multibody]"]);
 

@@ -80,6 +80,13 @@ enum Command {
     /// signals with the recorded expectations: a table, a failure report with plots in
     /// DIR (default out/regress), exit code 1 on any drift; --update re-records them.
     Regress(crate::commands::regress::RegressArgs),
+    /// Run a sweep file's grid of scenarios in parallel: DIR/results.csv (one row per
+    /// run), DIR/optima.csv (the best load of each combination), DIR/summary.json;
+    /// resumable, shardable (--shard K/N, then `wec sweep merge`).
+    Sweep(crate::commands::sweep::SweepArgs),
+    /// Search one scenario key within a range for the best value of a summary figure
+    /// (mean generated power by default): prints and writes DIR/optimum.json.
+    Optimize(crate::commands::optimize::OptimizeArgs),
     /// Hydrodynamic databases.
     Hydro {
         #[command(subcommand)]
@@ -174,6 +181,8 @@ fn run(cli: Cli) -> CliResult<()> {
         Command::Plot(args) => args.run(),
         Command::Meshes(args) => args.run(),
         Command::Regress(args) => args.run(),
+        Command::Sweep(args) => args.run(),
+        Command::Optimize(args) => args.run(),
         Command::Hydro {
             command:
                 HydroCommand::Inspect {

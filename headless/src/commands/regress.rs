@@ -1,4 +1,4 @@
-//! `wec regress`: regression cases of the mechanism (issue 14). Each case (a TOML file,
+//! `wec regress`: regression cases of the mechanism. Each case (a TOML file,
 //! see `twin::regress`) is a scenario with overrides, run in one or both models; its
 //! figures of summary.json and its signals are compared with the recorded expectations.
 //! The runs go in parallel (`--jobs`, each run single-threaded, so the results are the
