@@ -4,6 +4,7 @@
 pub mod cli;
 pub mod commands;
 pub mod error;
+pub mod fit_cache;
 pub mod interrupt;
 pub mod meshes;
 pub mod outputs;
@@ -11,5 +12,6 @@ pub mod playback;
 pub mod plots;
 pub mod progress;
 pub mod record;
+pub mod regress;
 pub mod render;
 pub mod run_source;

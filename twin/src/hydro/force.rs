@@ -8,6 +8,7 @@ use nalgebra::Complex;
 use super::database::HydroDatabase;
 use super::dof::Dof;
 use super::error::{HydroError, Result};
+use super::fitted::FittedMode;
 use super::hydrostatics;
 use super::memory::{self, DiscreteStateSpace, StateSpace};
 use super::mesh::{HullMesh, HullPose, MeshHydro, Wrench};
@@ -212,18 +213,24 @@ pub fn segment_area_m2(radius_m: f64, draft_m: f64) -> f64 {
 }
 
 impl BuoyHydro {
-    /// Builds the element for a buoy in a wave field (the default hemisphere hull when a
+    /// Builds the element for a buoy in a wave field (fitting the radiation memory, when
+    /// the configuration asks for it, to the database; the default hemisphere hull when a
     /// mesh model is chosen).
     pub fn new(db: &HydroDatabase, wave: &WaveField, config: HydroConfig) -> Result<Self> {
-        Self::with_hull(db, wave, config, None)
+        Self::with_parts(db, wave, config, None, None)
     }
 
-    /// Builds the element with a hull mesh for the mesh models (`None`: the default
-    /// hemisphere of the buoy's radius, [`HullMesh::default_hemisphere`]).
-    pub fn with_hull(
+    /// Builds the element with the surge and heave memory fits made beforehand (for this
+    /// database and the configuration's tolerance, e.g. by a shared preparation; see
+    /// [`crate::setup::prepare`]; `None` fits them now, and they are used only when the
+    /// configuration asks for memory radiation) and the hull mesh of the mesh models
+    /// (`None`: the default hemisphere of the buoy's radius,
+    /// [`HullMesh::default_hemisphere`]).
+    pub fn with_parts(
         db: &HydroDatabase,
         wave: &WaveField,
         config: HydroConfig,
+        fits: Option<&[FittedMode; 2]>,
         hull: Option<&HullMesh>,
     ) -> Result<Self> {
         let mesh = if config.hydrostatics == HydrostaticChoice::Mesh
@@ -261,8 +268,11 @@ impl BuoyHydro {
                 }
             }
             RadiationChoice::Memory { tolerance } => {
-                let fs = memory::fit_mode(db, Dof::Surge, tolerance);
-                let fh = memory::fit_mode(db, Dof::Heave, tolerance);
+                let [fs, fh] = match fits {
+                    Some(f) => f.clone(),
+                    None => [Dof::Surge, Dof::Heave]
+                        .map(|dof| FittedMode::from(&memory::fit_mode(db, dof, tolerance))),
+                };
                 Radiation::Memory {
                     added_mass_kg: [fs.added_mass_inf_time_domain, fh.added_mass_inf_time_domain],
                     added_mass_bem_kg: [fs.added_mass_inf_bem, fh.added_mass_inf_bem],
