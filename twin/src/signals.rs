@@ -159,7 +159,7 @@ signal_table! {
     csm_set_point_n: f64, "N", Continuous, "cylinder force the stiffness controller asks for";
     csm_node_pressure_pa: f64, "Pa", Continuous, "pressure of the cylinders' node and HP accumulator (absolute)";
     csm_low_pressure_pa: f64, "Pa", Continuous, "pressure of the low-pressure line and accumulator (absolute)";
-    csm_valve_command: f64, "1", Continuous, "pressure loop output: > 0 pump flow fraction, < 0 drain valve opening, 0 shut";
+    csm_command_fraction: f64, "1", Continuous, "pressure loop output: > 0 pump flow fraction, < 0 drain valve opening, 0 shut";
 }
 
 impl Sample {
@@ -307,7 +307,18 @@ mod tests {
         assert_eq!(names.len(), SIGNAL_COUNT);
         for s in &SIGNALS {
             let suffixed = [
-                "_s", "_m", "_m_s", "_rad_s", "_n_m", "_n", "_w", "_j", "_rad", "_kg",
+                "_s",
+                "_m",
+                "_m_s",
+                "_rad_s",
+                "_n_m",
+                "_n",
+                "_w",
+                "_j",
+                "_rad",
+                "_kg",
+                "_pa",
+                "_fraction",
             ]
             .iter()
             .any(|u| s.name.ends_with(u));

@@ -150,7 +150,7 @@ pub fn control_figure(heading: &str, runs: &[LabelledRun<'_>]) -> Option<Figure>
         panels.push(panel(
             format!("{label}: CSM pump and drain valve"),
             "command (+ pump, − valve)",
-            vec![line("command".into(), s, 1.0, |x| x.csm_valve_command)],
+            vec![line("command".into(), s, 1.0, |x| x.csm_command_fraction)],
         ));
     }
     Some(Figure {

@@ -143,7 +143,7 @@ impl Hooks for StiffnessController {
         s.csm_set_point_n = self.set_point_n;
         s.csm_node_pressure_pa = self.csm.node_pressure_pa();
         s.csm_low_pressure_pa = self.csm.low_pressure_pa();
-        s.csm_valve_command = self.csm.command();
+        s.csm_command_fraction = self.csm.command();
         s.control_energy_j += self.pump_work_j();
     }
 

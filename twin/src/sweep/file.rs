@@ -23,6 +23,7 @@ use serde::Serialize;
 
 use super::{Result, SweepError};
 use crate::model::ModelKind;
+use crate::scenario::line_of_offset;
 
 /// The version of the sweep-file format this reader takes.
 pub const FORMAT: i64 = 1;
@@ -138,16 +139,6 @@ fn model_names<S: serde::Serializer>(
     s.collect_seq(m.iter().map(|k| k.name()))
 }
 
-/// 1-based line of a byte offset.
-fn line_of(text: &str, offset: usize) -> usize {
-    let end = offset.min(text.len());
-    text.as_bytes()[..end]
-        .iter()
-        .filter(|b| **b == b'\n')
-        .count()
-        + 1
-}
-
 /// A parsed value with where its key is written.
 struct Leaf<'a> {
     key: String,
@@ -165,14 +156,14 @@ impl Reader<'_> {
     fn err(&self, start: Option<usize>, key: &str, message: impl Into<String>) -> SweepError {
         SweepError::Invalid {
             origin: self.origin.clone(),
-            line: start.map(|s| line_of(self.text, s)),
+            line: start.map(|s| line_of_offset(self.text, s)),
             key: key.to_string(),
             message: message.into(),
         }
     }
 
     fn line(&self, start: usize) -> Option<usize> {
-        Some(line_of(self.text, start))
+        Some(line_of_offset(self.text, start))
     }
 
     /// The leaves of a table of dotted keys, in the order they are written: a value that
