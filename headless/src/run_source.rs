@@ -59,8 +59,9 @@ fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
     let csv = dir.join("timeseries.csv");
     let no_poses = |why: &str| {
         CliError::bad(format!(
-            "{}: {why}; the run folder's samples cannot be read — run `wec run SCENARIO.toml --out {}` \
-             (it writes timeseries.csv with every signal), or render the scenario itself",
+            "{}: {why}; the run folder's samples cannot be read (no poses to render, nothing \
+             to plot) — run `wec run SCENARIO.toml --out {}` (it writes timeseries.csv with \
+             every signal), or use the scenario itself",
             dir.display(),
             dir.display()
         ))
