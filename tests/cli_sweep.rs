@@ -16,17 +16,7 @@ use common::repo;
 
 /// Runs `wec` in the repository root with the fit cache in `cache` (or `off`).
 fn wec_cached(cache: &str, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_wec"))
-        .args(args)
-        .env("WEC_CACHE_DIR", cache)
-        .current_dir(repo())
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    common::wec_env(args, &[("WEC_CACHE_DIR", cache)])
 }
 
 /// A 12-run sweep of short runs: two masses, two periods, three loads.
@@ -430,12 +420,7 @@ fn ctrl_c_keeps_the_finished_rows_and_the_sweep_goes_on_from_them() {
         );
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
-    let status = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(status.success());
-    let out = child.wait_with_output().unwrap();
+    let out = common::interrupt(child);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("sweep stopped by SIGINT"), "{err}");

@@ -11,8 +11,14 @@ pub fn repo() -> PathBuf {
 
 /// Runs the built `wec` in the repository root: (exit code, stdout, stderr).
 pub fn wec(args: &[&str]) -> (i32, String, String) {
+    wec_env(args, &[])
+}
+
+/// [`wec`] with these environment variables set.
+pub fn wec_env(args: &[&str], env: &[(&str, &str)]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_wec"))
         .args(args)
+        .envs(env.iter().copied())
         .current_dir(repo())
         .output()
         .unwrap();
@@ -21,6 +27,17 @@ pub fn wec(args: &[&str]) -> (i32, String, String) {
         String::from_utf8_lossy(&out.stdout).into_owned(),
         String::from_utf8_lossy(&out.stderr).into_owned(),
     )
+}
+
+/// Stops a running `wec` with SIGINT as Ctrl-C does and waits for what it writes.
+#[cfg(unix)]
+pub fn interrupt(child: std::process::Child) -> Output {
+    let status = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    child.wait_with_output().unwrap()
 }
 
 /// A finished process, for assertion messages: exit status, stdout and stderr.

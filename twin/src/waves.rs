@@ -612,15 +612,20 @@ pub struct WaveField {
     pub ramp_s: f64,
 }
 
-/// Vertical profiles (cosh k(z+h) / sinh kh, sinh k(z+h) / sinh kh), z clamped to [−h, 0];
-/// written with exponentials for kh ≥ 20 (and infinite depth), where they are e^{kz}.
-fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
-    // min/max rather than clamp: no panic for a NaN or negative depth set by hand.
-    let z = if z_m.is_nan() {
+/// z clamped to the water column [−h, 0]; min/max rather than clamp: no panic for a NaN
+/// or negative depth set by hand (a NaN z stays NaN).
+fn clamp_to_water(z_m: f64, depth_m: f64) -> f64 {
+    if z_m.is_nan() {
         z_m
     } else {
         z_m.min(0.0).max(-depth_m)
-    };
+    }
+}
+
+/// Vertical profiles (cosh k(z+h) / sinh kh, sinh k(z+h) / sinh kh), z clamped to [−h, 0];
+/// written with exponentials for kh ≥ 20 (and infinite depth), where they are e^{kz}.
+fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
+    let z = clamp_to_water(z_m, depth_m);
     let kh = k_rad_m * depth_m;
     if kh < 20.0 {
         let s = kh.sinh();
@@ -637,11 +642,7 @@ fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
 /// The dynamic pressure profile of linear theory, cosh k(z+h) / cosh kh (e^{kz} in deep
 /// water and for kh ≥ 20), z clamped to [−h, 0]: p_d = ρ g a · profile · cos θ.
 pub fn pressure_profile(k_rad_m: f64, z_m: f64, depth_m: f64) -> f64 {
-    let z = if z_m.is_nan() {
-        z_m
-    } else {
-        z_m.min(0.0).max(-depth_m)
-    };
+    let z = clamp_to_water(z_m, depth_m);
     let kh = k_rad_m * depth_m;
     if kh < 20.0 {
         (k_rad_m * (z + depth_m)).cosh() / kh.cosh()
