@@ -28,7 +28,7 @@ SIGNAL_COLUMNS = [
     "supplementary_mass_kg", "hfw_piston_position_m", "hfw_motor_speed_rad_s",
     "hfw_fill_fraction", "hfw_pressure_a_pa", "hfw_pressure_b_pa", "hfw_locked", "control_energy_j",
     "csm_cylinder_force_n", "csm_force_n", "csm_set_point_n", "csm_node_pressure_pa",
-    "csm_low_pressure_pa", "csm_command_fraction",
+    "csm_low_pressure_pa", "csm_command_fraction", "end_stop_force_n",
 ]
 ENTITY_KEYS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",

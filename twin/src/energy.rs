@@ -30,12 +30,16 @@ pub struct EnergyAudit {
     pub bearing_drag_j: f64,
     /// Energy lost to friction of the shaft's linear bearings under side load.
     pub guide_friction_j: f64,
+    /// Energy lost in the shaft's end-stops (their damping, and the spring energy of a
+    /// bumper that lets go while compressed).
+    pub end_stop_j: f64,
     /// Change of stored energy: kinetic (buoy with added mass, flywheel) + hydrostatic.
     pub stored_change_j: f64,
     /// Work by control actuators (0 for the passive rig).
     pub control_work_j: f64,
     /// excitation + control − (brake + friction + radiated + drag + coupling + mesh
-    /// friction + clutch drag + bearing drag + guide friction + stored change).
+    /// friction + clutch drag + bearing drag + guide friction + end-stops + stored
+    /// change).
     pub residual_j: f64,
     /// |residual| / (|excitation work| + |control work| + initial stored energy).
     pub residual_fraction: f64,
@@ -51,6 +55,7 @@ impl EnergyAudit {
                 + self.drag_j
                 + self.coupling_j
                 + self.mechanism_losses_j()
+                + self.end_stop_j
                 + self.stored_change_j);
         let scale =
             self.excitation_work_j.abs() + self.control_work_j.abs() + initial_stored_j.abs();
@@ -137,6 +142,8 @@ pub struct Summary {
     pub clutch_engagements: u64,
     /// Times the shaft stuck in the window.
     pub stiction_events: u64,
+    /// Times the buoy hit an end-stop of the shaft in the window.
+    pub end_stop_hits: u64,
     /// The energy audit of the whole run.
     pub energy_audit: EnergyAudit,
     /// Where the energy went in the steady-state window: the same terms over the window
@@ -199,6 +206,8 @@ pub struct Ledger {
     pub bearing_j: f64,
     /// Friction of the shaft's linear bearings under side load.
     pub guide_j: f64,
+    /// The shaft's end-stops.
+    pub end_stop_j: f64,
     /// Work of actuators on the mechanism (tilt servo, control inputs).
     pub control_j: f64,
     /// Stored energy: kinetic, hydrostatic, weights, springs of the couplings.
@@ -221,6 +230,7 @@ impl Ledger {
             clutch_drag_j: self.clutch_drag_j - initial.clutch_drag_j,
             bearing_drag_j: self.bearing_j - initial.bearing_j,
             guide_friction_j: self.guide_j - initial.guide_j,
+            end_stop_j: self.end_stop_j - initial.end_stop_j,
             stored_change_j: self.stored_j - initial.stored_j,
             control_work_j: self.control_j - initial.control_j,
             residual_j: 0.0,
@@ -248,6 +258,8 @@ pub struct WindowStats {
     pub sticks: u64,
     /// Mesh impacts in the window.
     pub impacts: u64,
+    /// End-stop contacts in the window.
+    pub end_stop_hits: u64,
     /// Peaks of the mechanism's forces (models with a mechanism).
     pub mechanism: Option<MultibodyFigures>,
 }
@@ -263,6 +275,7 @@ impl WindowStats {
             engagements: 0,
             sticks: 0,
             impacts: 0,
+            end_stop_hits: 0,
             mechanism: has_mechanism.then(|| MultibodyFigures {
                 dt_s,
                 ..Default::default()
@@ -352,6 +365,7 @@ impl Summary {
             clutch_engaged_fraction: stats.engaged_steps as f64 * stats.dt_s / t_w,
             clutch_engagements: stats.engagements,
             stiction_events: stats.sticks,
+            end_stop_hits: stats.end_stop_hits,
             energy_audit: EnergyAudit::default(),
             window_energy: end.audit(start),
             multibody: mechanism,

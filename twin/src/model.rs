@@ -110,6 +110,8 @@ pub struct Counters {
     pub sticks: u64,
     /// Mesh impacts (teeth closing after separating across the backlash).
     pub impacts: u64,
+    /// Contacts with the shaft's end-stops.
+    pub end_stop_hits: u64,
 }
 
 /// Actuator inputs: what a controller may change between steps.

@@ -219,6 +219,85 @@ impl Brmc {
     }
 }
 
+/// The shaft's end-stops (`buoy.stroke_m`, `buoy.end_stop_stiffness_n_m`,
+/// `buoy.end_stop_damping_n_s_m`): an elastomer bumper at each end of the stroke, a
+/// massless Kelvin–Voigt element that only pushes. Beyond the stroke on side σ = ±1
+/// (δ = σ·l − s > 0) it pushes the buoy back with F = −σ·(k·δ + c·σ·l̇) while that is a
+/// push (k·δ + c·σ·l̇ > 0); when the push falls to zero while still compressed the
+/// bumper lets go and relaxes on its own, so its remaining spring energy ½k·δ² is lost
+/// with its damping. Both models use this law: the lumped model with the contact and its
+/// release located as events, the multibody model as an implicit spring–damper on the
+/// shaft coordinate in the coupling solve, like the gear meshes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EndStops {
+    /// s, the stroke either side of equilibrium.
+    pub stroke_m: f64,
+    /// k.
+    pub stiffness_n_m: f64,
+    /// c.
+    pub damping_n_s_m: f64,
+}
+
+impl EndStops {
+    /// The end-stops a scenario's buoy describes.
+    pub fn of_buoy(b: &crate::scenario::Buoy) -> Self {
+        Self {
+            stroke_m: b.stroke_m,
+            stiffness_n_m: b.end_stop_stiffness_n_m,
+            damping_n_s_m: b.end_stop_damping_n_s_m,
+        }
+    }
+
+    /// The side (±1) whose bumper position `position_m` compresses, and by how much
+    /// (δ > 0); side 0 inside the stroke.
+    pub fn penetration_m(&self, position_m: f64) -> (i8, f64) {
+        if position_m > self.stroke_m {
+            (1, position_m - self.stroke_m)
+        } else if position_m < -self.stroke_m {
+            (-1, -position_m - self.stroke_m)
+        } else {
+            (0, 0.0)
+        }
+    }
+
+    /// The push k·δ + c·σ·l̇ of side `side`'s bumper (positive while it pushes).
+    pub fn push_n(&self, side: i8, position_m: f64, velocity_m_s: f64) -> f64 {
+        let s = f64::from(side);
+        let delta = s * position_m - self.stroke_m;
+        self.stiffness_n_m * delta + self.damping_n_s_m * s * velocity_m_s
+    }
+
+    /// The force along the shaft of side `side`'s bumper in contact (−σ × its push).
+    pub fn contact_force_n(&self, side: i8, position_m: f64, velocity_m_s: f64) -> f64 {
+        -f64::from(side) * self.push_n(side, position_m, velocity_m_s)
+    }
+
+    /// The force of the law at a state, contact judged from the state alone: a bumper
+    /// compressed and pushing.
+    pub fn force_n(&self, position_m: f64, velocity_m_s: f64) -> f64 {
+        let (side, _) = self.penetration_m(position_m);
+        if side == 0 {
+            return 0.0;
+        }
+        let push = self.push_n(side, position_m, velocity_m_s);
+        if push > 0.0 {
+            -f64::from(side) * push
+        } else {
+            0.0
+        }
+    }
+
+    /// ½k·δ², the energy in a bumper compressed by δ.
+    pub fn spring_energy_j(&self, penetration_m: f64) -> f64 {
+        0.5 * self.stiffness_n_m * penetration_m * penetration_m
+    }
+
+    /// √(k/m): the contact's angular frequency for a moving mass `mass_kg`.
+    pub fn contact_frequency_rad_s(&self, mass_kg: f64) -> f64 {
+        (self.stiffness_n_m / mass_kg).sqrt()
+    }
+}
+
 /// The power take-off a scenario describes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum PtoModel {
@@ -271,6 +350,24 @@ mod tests {
         assert!((b.torque_n_m(w) - expect).abs() < 1e-12);
         assert_eq!(b.load_torque_n_m(w), 0.2 * w);
         assert_eq!(b.torque_n_m(0.0), 0.0);
+    }
+
+    #[test]
+    fn end_stop_law_pushes_back_and_never_pulls() {
+        let e = EndStops {
+            stroke_m: 0.25,
+            stiffness_n_m: 1e6,
+            damping_n_s_m: 5000.0,
+        };
+        assert_eq!(e.force_n(0.2, 1.0), 0.0);
+        // 1 cm beyond the top, still moving up at 0.1 m/s: k·δ + c·v.
+        assert!((e.force_n(0.26, 0.1) + (1e4 + 500.0)).abs() < 1e-6);
+        // At the bottom the push is upwards.
+        assert!((e.force_n(-0.26, -0.1) - (1e4 + 500.0)).abs() < 1e-6);
+        // Leaving fast: the damper would pull, so the bumper lets go.
+        assert_eq!(e.force_n(0.26, -3.0), 0.0);
+        assert_eq!(e.penetration_m(-0.3).0, -1);
+        assert!((e.spring_energy_j(0.01) - 50.0).abs() < 1e-9);
     }
 
     #[test]

@@ -277,6 +277,7 @@ pub fn drive(
     books.stats.engagements = counts.engagements - counts0.engagements;
     books.stats.sticks = counts.sticks - counts0.sticks;
     books.stats.impacts = counts.impacts - counts0.impacts;
+    books.stats.end_stop_hits = counts.end_stop_hits - counts0.end_stop_hits;
     let summary = books.summary(model, hooks, setup, !stopped);
     let output = RunOutput {
         summary,

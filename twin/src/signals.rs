@@ -160,6 +160,7 @@ signal_table! {
     csm_node_pressure_pa: f64, "Pa", Continuous, "pressure of the cylinders' node and HP accumulator (absolute)";
     csm_low_pressure_pa: f64, "Pa", Continuous, "pressure of the low-pressure line and accumulator (absolute)";
     csm_command_fraction: f64, "1", Continuous, "pressure loop output: > 0 pump flow fraction, < 0 drain valve opening, 0 shut";
+    end_stop_force_n: f64, "N", Continuous, "force of the shaft's end-stops on the buoy along the shaft (0 inside the stroke)";
 }
 
 impl Sample {

@@ -71,6 +71,8 @@ fn steady_load_through_lossy_meshes() {
         "pto.load_coefficient=0.1",
         "pto.losses.rack_mesh_efficiency=0.95",
         "pto.losses.gear_mesh_efficiency=0.95",
+        // The buoy travels 0.35 m in the 5 s: a stroke that keeps the end-stops out.
+        "buoy.stroke_m=10",
     ]);
     let scn = scenario("thesis/ch3-case2.toml", &set);
     let mut setup = quiet_setup(&scn);

@@ -141,6 +141,7 @@ fn print_summary(out: &RunOutput, dir: &Path) {
         ("clutch drag", a.clutch_drag_j),
         ("bearings", a.bearing_drag_j),
         ("coupling damping", a.coupling_j),
+        ("end-stops", a.end_stop_j),
     ] {
         if j != 0.0 {
             terms.push_str(&format!(" + {name} {j:.2}"));

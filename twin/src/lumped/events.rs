@@ -11,6 +11,10 @@ pub(crate) enum Event {
     FlywheelStops,
     VelocityZero,
     BreakAway,
+    /// The buoy reaches the end-stop of side ±1.
+    EndStopContact(i8),
+    /// The end-stop in contact stops pushing.
+    EndStopRelease,
 }
 
 impl LumpedEquations {
@@ -21,7 +25,10 @@ impl LumpedEquations {
         let mut f = Forces::default();
         let mut yy = y.to_vec();
         yy[idx::VELOCITY] = 0.0;
-        self.external(t_s, &yy, &mut f);
+        let side = self
+            .end_stops
+            .map_or(0, |e| e.penetration_m(y[idx::POSITION]).0);
+        self.external(t_s, &yy, side, &mut f);
         let net = Self::external_sum(&f);
         let threshold = match self.brmc() {
             Some(b) => {
@@ -40,10 +47,12 @@ impl LumpedEquations {
     /// Makes the discrete mode consistent with the continuous state (after an event, at
     /// the start): engages a clutch whose input has caught up, frees one that would pull.
     pub(crate) fn settle(&self, s: &mut State) {
+        self.settle_end_stop(s);
         let Some(b) = self.brmc().copied() else {
             s.mode = Mode {
                 clutch: Clutch::Free,
                 stuck: false,
+                end_stop: s.mode.end_stop,
             };
             return;
         };
@@ -63,6 +72,7 @@ impl LumpedEquations {
                 s.mode = Mode {
                     clutch: Clutch::Free,
                     stuck: true,
+                    end_stop: s.mode.end_stop,
                 };
                 return;
             }
@@ -111,6 +121,36 @@ impl LumpedEquations {
         }
     }
 
+    /// The end-stop contact consistent with the state: a bumper reached (δ ≥ 0) and
+    /// pushing comes into contact; one in contact that no longer pushes lets go, its
+    /// remaining spring energy booked as lost (it relaxes on its own). A bumper that let
+    /// go is met again only when the buoy comes back to it across the end of the stroke
+    /// (the contact event), not while it is still beyond it.
+    pub(crate) fn settle_end_stop(&self, s: &mut State) {
+        let Some(e) = self.end_stops else {
+            s.mode.end_stop = 0;
+            return;
+        };
+        let (l, v) = (s.y[idx::POSITION], s.y[idx::VELOCITY]);
+        match s.mode.end_stop {
+            0 => {
+                for side in [1i8, -1] {
+                    let delta = f64::from(side) * l - e.stroke_m;
+                    if delta >= 0.0 && e.push_n(side, l, v) > 0.0 {
+                        s.mode.end_stop = side;
+                    }
+                }
+            }
+            side => {
+                if e.push_n(side, l, v) <= 0.0 {
+                    let delta = (f64::from(side) * l - e.stroke_m).max(0.0);
+                    s.y[idx::E_END_STOP] += e.spring_energy_j(delta);
+                    s.mode.end_stop = 0;
+                }
+            }
+        }
+    }
+
     /// Event functions of the current mode: (event, value). Each event fires when its
     /// value crosses zero from negative to non-negative. The flywheel's events exist
     /// only while it turns; the integrator pairs the two ends of a step by kind, so an
@@ -125,6 +165,16 @@ impl LumpedEquations {
         out: &mut Vec<(Event, f64)>,
     ) {
         out.clear();
+        if let Some(e) = self.end_stops {
+            let (l, v) = (y[idx::POSITION], y[idx::VELOCITY]);
+            match mode.end_stop {
+                0 => {
+                    out.push((Event::EndStopContact(1), l - e.stroke_m));
+                    out.push((Event::EndStopContact(-1), -l - e.stroke_m));
+                }
+                side => out.push((Event::EndStopRelease, -e.push_n(side, l, v))),
+            }
+        }
         let Some(b) = self.brmc() else {
             return;
         };

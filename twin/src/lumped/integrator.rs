@@ -116,7 +116,13 @@ impl Integrator {
             );
             // A mode already violated at the start of the sub-step (a tie resolved the
             // wrong way by rounding at the previous event) switches at once.
-            if let Some(&(ev, _)) = self.ev0.iter().find(|(_, v)| *v > 0.0) {
+            // An end-stop beyond which the buoy already is (a bumper that let go) is met
+            // only by crossing back, so its contact is not a violation.
+            if let Some(&(ev, _)) = self
+                .ev0
+                .iter()
+                .find(|(e, v)| *v > 0.0 && !matches!(e, Event::EndStopContact(_)))
+            {
                 self.apply(m, s, ev);
                 self.counters.events += 1;
                 self.y0 = y0;
@@ -133,7 +139,7 @@ impl Integrator {
                 &mut self.scratch,
                 &mut self.ev1,
             );
-            let mut fired: [Option<Event>; 4] = [None; 4];
+            let mut fired: [Option<Event>; 6] = [None; 6];
             let crossed = self.ev0.iter().filter(|(e, v0)| {
                 *v0 < 0.0 && self.ev1.iter().any(|(e1, v1)| e1 == e && *v1 >= 0.0)
             });
@@ -316,6 +322,15 @@ impl Integrator {
             Event::BreakAway => {
                 s.mode.stuck = false;
             }
+            Event::EndStopContact(side) => {
+                // Located where δ ≥ 0: in contact if it pushes (it does, moving in).
+                let before_stop = s.mode.end_stop;
+                m.settle_end_stop(s);
+                if s.mode.end_stop == side && before_stop == 0 {
+                    self.counters.end_stop_hits += 1;
+                }
+            }
+            Event::EndStopRelease => {}
         }
         m.settle(s);
         if ev == Event::Release {

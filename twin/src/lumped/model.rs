@@ -10,7 +10,7 @@ use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::HullPose;
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::pose::JointValues;
-use crate::pto::{Brmc, PtoModel};
+use crate::pto::{Brmc, EndStops, PtoModel};
 use crate::setup::{self, Setup};
 use crate::signals::Sample;
 
@@ -33,6 +33,8 @@ pub struct Mode {
     pub clutch: Clutch,
     /// Whether stiction holds the shaft.
     pub stuck: bool,
+    /// The end-stop in contact: +1 the top one, −1 the bottom one, 0 none.
+    pub end_stop: i8,
 }
 
 /// Index of each continuous state.
@@ -67,8 +69,10 @@ pub mod idx {
     pub const E_BEARING: usize = 13;
     /// Linear bearings of the shaft under side load: μ_g·|N|·|l̇|.
     pub const E_GUIDE: usize = 14;
+    /// The end-stops: c·l̇² in contact, and the spring energy of a bumper letting go.
+    pub const E_END_STOP: usize = 15;
     /// First radiation state.
-    pub const RADIATION: usize = 15;
+    pub const RADIATION: usize = 16;
 }
 
 /// Forces and torques at one instant, for outputs and events.
@@ -104,6 +108,8 @@ pub struct Forces {
     pub guide_n: f64,
     /// Net force of the over-running clutches' drag on the rack.
     pub clutch_drag_n: f64,
+    /// Force of the end-stop in contact along the shaft.
+    pub end_stop_n: f64,
 }
 
 impl Forces {
@@ -176,6 +182,8 @@ pub struct LumpedEquations {
     pub tilt_rad: f64,
     /// An extra force on the buoy along the shaft (an actuator input; 0 when absent).
     pub control_force_n: f64,
+    /// The shaft's end-stops (`None`: an unlimited stroke).
+    pub end_stops: Option<EndStops>,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
     pub(crate) mass_eff_kg: f64,
@@ -223,6 +231,7 @@ impl LumpedEquations {
             mass_kg,
             tilt_rad,
             control_force_n: 0.0,
+            end_stops: None,
             sin_b,
             cos_b,
             mass_eff_kg,
@@ -239,8 +248,30 @@ impl LumpedEquations {
         }
     }
 
-    /// Checks a time step against [`Self::max_stable_dt_s`].
+    /// Largest step that resolves an end-stop contact of the free buoy (ω·dt ≤ 1 with
+    /// ω = √(k/m), m the buoy with its added mass: about six steps per contact, where
+    /// RK4's energy error per contact stays below 0.1 %).
+    pub fn max_end_stop_dt_s(&self) -> f64 {
+        self.end_stops.map_or(f64::INFINITY, |e| {
+            1.0 / e.contact_frequency_rad_s(self.mass_eff_kg)
+        })
+    }
+
+    /// Checks a time step against [`Self::max_stable_dt_s`] and
+    /// [`Self::max_end_stop_dt_s`].
     pub fn check_dt(&self, dt_s: f64) -> Result<()> {
+        let stop = self.max_end_stop_dt_s();
+        if dt_s > stop {
+            let k = self.end_stops.map_or(0.0, |e| e.stiffness_n_m);
+            return Err(ModelError::StepTooLarge(format!(
+                "simulation.dt_s = {dt_s} s is too large for the end-stops: \
+                 buoy.end_stop_stiffness_n_m = {k} N/m on the buoy's {:.1} kg (with added \
+                 mass) rings at {:.1} rad/s, so the step must be at most {stop:.5} s \
+                 (or lower the stiffness)",
+                self.mass_eff_kg,
+                1.0 / stop
+            )));
+        }
         let max = self.max_stable_dt_s();
         if dt_s > max {
             return Err(ModelError::StepTooLarge(format!(
@@ -274,6 +305,7 @@ impl LumpedEquations {
             mode: Mode {
                 clutch: Clutch::Free,
                 stuck: false,
+                end_stop: 0,
             },
         };
         self.settle(&mut s);
@@ -301,7 +333,7 @@ impl LumpedEquations {
     }
 
     /// Forces acting on the shaft other than the PTO, at time t with state y.
-    pub(crate) fn external(&self, t_s: f64, y: &[f64], f: &mut Forces) {
+    pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
         let v = y[idx::VELOCITY];
         let vel = [v * self.sin_b, v * self.cos_b];
         let exc = self.hydro.excitation_n(t_s);
@@ -313,6 +345,9 @@ impl LumpedEquations {
         f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
         f.drag_n = drag[SURGE] * self.sin_b + drag[HEAVE] * self.cos_b;
         f.control_n = self.control_force_n;
+        if let (Some(e), side @ (1 | -1)) = (self.end_stops, mode_stop) {
+            f.end_stop_n = e.contact_force_n(side, y[idx::POSITION], v);
+        }
         if self.hydro.mesh.is_none() {
             let buoyancy = self.hydro.buoyancy_net_n(z);
             f.hydrostatic_n = buoyancy * self.cos_b;
@@ -336,7 +371,8 @@ impl LumpedEquations {
     }
 
     pub(crate) fn external_sum(f: &Forces) -> f64 {
-        let passive = f.excitation_n + f.radiation_n + f.drag_n + f.hydrostatic_n;
+        let passive =
+            f.excitation_n + f.radiation_n + f.drag_n + f.hydrostatic_n + f.end_stop_n;
         if f.control_n != 0.0 {
             passive + f.control_n
         } else {
@@ -495,7 +531,7 @@ impl LumpedEquations {
     /// Evaluates forces and the state derivative in a given mode.
     pub fn derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
         let mut f = Forces::default();
-        self.external(t_s, y, &mut f);
+        self.external(t_s, y, mode.end_stop, &mut f);
         let v = y[idx::VELOCITY];
         let mut w_fly = y[idx::FLYWHEEL_SPEED].max(0.0);
         let f_ext = Self::external_sum(&f);
@@ -540,6 +576,10 @@ impl LumpedEquations {
         dy[idx::E_LOAD] = load_only_power;
         dy[idx::W_CONTROL] = f.control_n * v;
         dy[idx::E_MESH..=idx::E_GUIDE].copy_from_slice(&losses);
+        dy[idx::E_END_STOP] = match self.end_stops {
+            Some(e) if mode.end_stop != 0 => e.damping_n_s_m * v * v,
+            _ => 0.0,
+        };
         let vel = [v * self.sin_b, v * self.cos_b];
         self.hydro
             .radiation_derivative(&y[idx::RADIATION..], vel, &mut dy[idx::RADIATION..]);
@@ -560,7 +600,18 @@ impl LumpedEquations {
             let w = s.flywheel_speed_rad_s();
             e += 0.5 * b.flywheel_inertia_kg_m2 * w * w;
         }
-        e
+        e + self.end_stop_energy_j(s)
+    }
+
+    /// Spring energy of the end-stop in contact.
+    pub fn end_stop_energy_j(&self, s: &State) -> f64 {
+        match self.end_stops {
+            Some(e) if s.mode.end_stop != 0 => {
+                let delta = f64::from(s.mode.end_stop) * s.position_m() - e.stroke_m;
+                e.spring_energy_j(delta)
+            }
+            _ => 0.0,
+        }
     }
 }
 
@@ -586,12 +637,13 @@ impl Lumped {
     /// scenario's initial position and velocity.
     pub fn new(setup: &Setup) -> Result<Self> {
         let scn = &setup.scenario;
-        let equations = LumpedEquations::new(
+        let mut equations = LumpedEquations::new(
             setup.hydro.clone(),
             setup::pto_model(scn),
             scn.buoy.mass_kg,
             scn.frame.tilt_deg.to_radians(),
         );
+        equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
         let dt_s = scn.simulation.dt_s;
         equations.check_dt(dt_s)?;
         let integrator = Integrator::new(&equations);
@@ -701,6 +753,7 @@ impl Model for Lumped {
             generated_energy_j: state.y[idx::E_BRAKE],
             side_load_n: f.side_load_n,
             guide_friction_force_n: f.guide_n,
+            end_stop_force_n: f.end_stop_n,
             ..Sample::default()
         };
         s.set_joints(&JointValues::rigid(
@@ -728,6 +781,7 @@ impl Model for Lumped {
             clutch_drag_j: y[idx::E_CLUTCH_DRAG],
             bearing_j: y[idx::E_BEARING],
             guide_j: y[idx::E_GUIDE],
+            end_stop_j: y[idx::E_END_STOP],
             control_j: y[idx::W_CONTROL] + self.inertia_work_j,
             stored_j: self.equations.stored_energy_j(&self.state),
             flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],

@@ -186,6 +186,7 @@ impl MultibodyModel {
             mass_kg,
             sphere_rest_z_m: frame_pivot_z_m + r_sphere,
             couplings,
+            end_stop_contact: false,
             q: [0.0; NQ],
             inertia,
             rotations_prev,
@@ -234,6 +235,11 @@ impl MultibodyModel {
             out[k] = f.rotation.inverse() * b.rotation;
         }
         out
+    }
+
+    /// Sets the shaft's end-stops (`None`: an unlimited stroke).
+    pub fn set_end_stops(&mut self, stops: Option<crate::pto::EndStops>) {
+        self.couplings[coupling::END_STOP] = coupling::Coupling::end_stop(stops);
     }
 
     /// Sets the buoy's initial displacement and velocity along the shaft.
@@ -466,6 +472,7 @@ pub fn build(
         tilt_profile(scn),
         params,
     )?;
+    model.set_end_stops(Some(crate::pto::EndStops::of_buoy(&scn.buoy)));
     model.set_initial(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
     Ok(model)
 }

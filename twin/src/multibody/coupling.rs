@@ -4,6 +4,11 @@
 use super::{CouplingParams, DD, DU, L, NQ, PD, PU, TH};
 use crate::pto::MechanismLosses;
 
+/// The couplings: two rack–pinion meshes, two sprags, two gear meshes, the end-stops.
+pub(super) const COUPLINGS: usize = 7;
+/// The index of the shaft's end-stops among the couplings.
+pub(super) const END_STOP: usize = 6;
+
 /// One implicit coupling: a unilateral (or two-sided with a gap) spring–damper on a
 /// generalized deflection δ = J·q between joint coordinates.
 #[derive(Debug, Clone, Copy)]
@@ -48,8 +53,8 @@ pub(super) struct CoordinateFriction {
 /// the coordinate had) within the holding force — not a reversal passing through rest.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Solution {
-    pub(super) lambda: [f64; 6],
-    pub(super) drag: [f64; 6],
+    pub(super) lambda: [f64; COUPLINGS],
+    pub(super) drag: [f64; COUPLINGS],
     pub(super) friction: [f64; 2],
     pub(super) held: [bool; 2],
     pub(super) sticks: [bool; 2],
@@ -90,7 +95,7 @@ fn weight(c: &Coupling, inertia: &[f64; NQ], b: [f64; 2]) -> f64 {
 /// Solves the couplings and frictions implicitly for a step of `h` from coordinates `q`
 /// and the velocities `u_star` the explicit forces give (Gauss–Seidel).
 pub(super) fn solve(
-    couplings: &mut [Coupling; 6],
+    couplings: &mut [Coupling; COUPLINGS],
     frictions: &[CoordinateFriction; 2],
     inertia: &[f64; NQ],
     q: &[f64; NQ],
@@ -241,7 +246,7 @@ impl Coupling {
 /// The generalized impulse on each coordinate, Σ_c (λ_c + drag_c) b_cj, plus the
 /// frictions'.
 pub(super) fn generalized(
-    couplings: &[Coupling; 6],
+    couplings: &[Coupling; COUPLINGS],
     frictions: &[CoordinateFriction; 2],
     sol: &Solution,
 ) -> [f64; NQ] {
@@ -280,6 +285,17 @@ impl Coupling {
         }
     }
 
+    /// The shaft's end-stops ([`crate::pto::EndStops`]): a two-sided spring–damper on
+    /// the shaft coordinate across a dead zone of the stroke, which only pushes. `None`:
+    /// an unlimited stroke (no stiffness, and a dead zone no motion leaves).
+    pub(super) fn end_stop(stops: Option<crate::pto::EndStops>) -> Self {
+        let terms = [(L, 1.0), (L, 0.0)];
+        match stops {
+            Some(e) => Self::mesh(terms, e.stiffness_n_m, e.damping_n_s_m, e.stroke_m, 1.0),
+            None => Self::mesh(terms, 0.0, 0.0, f64::MAX, 1.0),
+        }
+    }
+
     /// A one-way clutch: carries torque only while it drives the gear forward.
     fn sprag(terms: [(usize, f64); 2], stiffness: f64, damping: f64, drag: f64) -> Self {
         Self {
@@ -296,8 +312,8 @@ impl Coupling {
     }
 }
 
-/// The six couplings of the mechanism: two rack–pinion meshes, two sprags, two gear
-/// meshes, for pinion radius `r_p`, drive-gear radius `r_d` and driven-gear radius `r_n`,
+/// The couplings of the mechanism: two rack–pinion meshes, two sprags, two gear
+/// meshes and the shaft's end-stops (none until the scenario's are set), for pinion radius `r_p`, drive-gear radius `r_d` and driven-gear radius `r_n`,
 /// with the mesh efficiencies and clutch drag of `losses`.
 pub(super) fn mechanism_couplings(
     params: &CouplingParams,
@@ -305,7 +321,7 @@ pub(super) fn mechanism_couplings(
     r_p: f64,
     r_d: f64,
     r_n: f64,
-) -> [Coupling; 6] {
+) -> [Coupling; COUPLINGS] {
     let (eta_r, eta_g) = (losses.rack_mesh_efficiency, losses.gear_mesh_efficiency);
     let t_sd = losses.clutch_drag_torque_n_m;
     let half = 0.5 * params.backlash_m;
@@ -325,5 +341,6 @@ pub(super) fn mechanism_couplings(
         // Gear meshes: δ = R_d φ_drive − R_n θ.
         Coupling::mesh([(DU, r_d), (TH, -r_n)], k_gear, c_gear, half, eta_g),
         Coupling::mesh([(DD, r_d), (TH, -r_n)], k_gear, c_gear, half, eta_g),
+        Coupling::end_stop(None),
     ]
 }

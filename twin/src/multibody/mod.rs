@@ -211,7 +211,9 @@ pub struct MultibodyModel {
     memory: Option<[DiscreteStateSpace; 2]>,
     mass_kg: f64,
     sphere_rest_z_m: f64,
-    couplings: [Coupling; 6],
+    couplings: [Coupling; coupling::COUPLINGS],
+    /// Whether the end-stops pushed in the last step.
+    end_stop_contact: bool,
     q: [f64; NQ],
     inertia: [f64; NQ],
     rotations_prev: [UnitQuaternion<f64>; 5],

@@ -5,7 +5,7 @@ use nalgebra::{Isometry3, Vector3};
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::JointAxis;
 
-use super::coupling;
+use super::coupling::{self, END_STOP};
 use super::{
     iso_of, n3, v, CoordinateFriction, CouplingParams, FrictionShares, MultibodyError,
     MultibodyModel, Result, Solution, GEAR_LINKS, L, NQ, TH,
@@ -274,6 +274,8 @@ impl MultibodyModel {
             }
         }
         let (p_shaft, p_out) = (sol.friction[0], sol.friction[1]);
+        // The end-stops sit on the frame: it takes their reaction where the buoy is.
+        let p_shaft = p_shaft + sol.lambda[END_STOP];
         if p_shaft != 0.0 || p_out != 0.0 {
             if let Some(b) = self.world.bodies.get_mut(self.frame) {
                 b.apply_impulse_at_point(v(&(-e * p_shaft)), v(&p_buoy), true);
@@ -419,10 +421,11 @@ impl MultibodyModel {
                     };
                 }
                 2 | 3 => st.clutch_torque_n_m[i - 2] = force - self.last_solution.drag[i] / h,
-                _ => {
+                4 | 5 => {
                     st.mesh_force_n[i - 2] = force;
                     st.mesh_deflection_m[i - 2] = delta;
                 }
+                _ => {}
             }
         }
         // An impact: a mesh closes after its teeth had separated by at least a tenth of
@@ -482,7 +485,9 @@ impl MultibodyModel {
             let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
             let stored = c.spring_energy_j(q1) - c.spring_energy_j(q);
             let lambda = sol.lambda[i];
-            if lambda != 0.0 || stored != 0.0 {
+            if i == END_STOP {
+                en.end_stop_j += -lambda * ju - stored;
+            } else if lambda != 0.0 || stored != 0.0 {
                 en.coupling_j += -lambda * ju - stored;
                 if bu != ju {
                     en.mesh_j += lambda * (ju - bu);
@@ -523,6 +528,12 @@ impl MultibodyModel {
             }
             *engaged = now;
         }
+        let contact = self.last_solution.lambda[END_STOP] != 0.0;
+        if contact && !self.end_stop_contact {
+            self.counters.end_stop_hits += 1;
+            events += 1;
+        }
+        self.end_stop_contact = contact;
         let stuck = self.last_solution.sticks[0];
         if stuck && !self.stuck {
             self.counters.sticks += 1;
@@ -781,6 +792,7 @@ impl MultibodyModel {
         };
         s.generated_power_w = s.brake_torque_n_m * w;
         s.pto_force_n += s.friction_force_n + s.guide_friction_force_n;
+        s.end_stop_force_n = sol.lambda[END_STOP] / h;
     }
 }
 

@@ -25,8 +25,16 @@ pub struct Buoy {
     /// Morison drag coefficient C_d (a calibration parameter, ≥ 0, default 0).
     pub drag_coefficient: f64,
     /// The shaft's mechanical stroke either side of equilibrium, m (> 0, default 0.25):
-    /// the inertia controller keeps the buoy's motion inside it.
+    /// beyond it the end-stops push back, and the inertia controller keeps the buoy's
+    /// motion inside it.
     pub stroke_m: f64,
+    /// Stiffness of the elastomer end-stops at either end of the stroke, N/m (> 0,
+    /// default 1e6: a 1 m/s impact of the free 78 kg buoy with its added mass compresses
+    /// them by about 1.2 cm).
+    pub end_stop_stiffness_n_m: f64,
+    /// Their damping, N·s/m (≥ 0, default 5000: a damping ratio of about 0.2 on the free
+    /// buoy, a restitution of about 0.5). See [`crate::pto::EndStops`].
+    pub end_stop_damping_n_s_m: f64,
     /// Hydrodynamic database (a folder of databases, a WAMIT root, or a `.out` file),
     /// resolved; `None` means "the built-in default", which the caller resolves.
     pub hydro_database: Option<PathBuf>,
@@ -96,6 +104,18 @@ pub(super) fn build_buoy(
             "buoy.stroke_m",
             raw.stroke_m.unwrap_or(0.25),
             "the shaft's stroke either side of equilibrium in m",
+        )?,
+        end_stop_stiffness_n_m: positive(
+            ctx,
+            "buoy.end_stop_stiffness_n_m",
+            raw.end_stop_stiffness_n_m.unwrap_or(1e6),
+            "the end-stops' stiffness in N/m",
+        )?,
+        end_stop_damping_n_s_m: non_negative(
+            ctx,
+            "buoy.end_stop_damping_n_s_m",
+            raw.end_stop_damping_n_s_m.unwrap_or(5000.0),
+            "the end-stops' damping in N·s/m",
         )?,
         hydro_database: match raw.hydro_database {
             Some(p) if p.trim().is_empty() => {

@@ -120,6 +120,8 @@ pub(super) struct RawBuoy {
     pub(super) drag_coefficient: Option<f64>,
     pub(super) hydro_database: Option<String>,
     pub(super) stroke_m: Option<f64>,
+    pub(super) end_stop_stiffness_n_m: Option<f64>,
+    pub(super) end_stop_damping_n_s_m: Option<f64>,
     pub(super) mesh: Option<String>,
 }
 
