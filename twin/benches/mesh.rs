@@ -15,8 +15,8 @@ use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
 
 fn scenario(set: &[&str]) -> Scenario {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios/thesis/ch3-case2.toml");
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     Scenario::load(&path, &set).unwrap()
 }

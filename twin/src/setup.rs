@@ -435,7 +435,15 @@ pub fn setup_prepared(scn: &Scenario, prep: &Preparation) -> Result<Setup> {
         Some(path) => Some(HullMesh::load(path)?),
         None => None,
     };
-    let hydro = BuoyHydro::with_parts(&database, &wave, config, prep.fits.as_ref(), hull.as_ref())?;
+    let mut hydro =
+        BuoyHydro::with_parts(&database, &wave, config, prep.fits.as_ref(), hull.as_ref())?;
+    if config.hydrostatics == HydrostaticChoice::Mesh {
+        if let Some(m) = hydro.mesh.as_mut() {
+            // Along the shaft at the frame's tilt, over the stroke and what the end-stops
+            // let the buoy press into them.
+            m.tabulate_shaft(scn.frame.tilt_deg.to_radians(), scn.buoy.stroke_m + 0.1);
+        }
+    }
     let radiation = match &hydro.radiation {
         hydro::force::Radiation::None => RadiationInfo {
             kind: "none".into(),

@@ -56,16 +56,26 @@ fn a_contact_rebounds_with_the_spring_dashpots_restitution() {
     assert_eq!(out.summary.end_stop_hits, 1);
     let s = &out.samples;
     let first = s.iter().position(|x| x.end_stop_force_n != 0.0).unwrap();
-    let last = first + s[first..].iter().position(|x| x.end_stop_force_n == 0.0).unwrap();
+    let last = first
+        + s[first..]
+            .iter()
+            .position(|x| x.end_stop_force_n == 0.0)
+            .unwrap();
     let (v_in, v_out) = (s[first - 1].buoy_velocity_m_s, s[last].buoy_velocity_m_s);
     assert!(v_in > 0.4 && v_out < 0.0, "{v_in} {v_out}");
     let e = -v_out / v_in;
     let expect = restitution_closed_form(m, k, c);
-    assert!((e - expect).abs() < 0.01 * expect, "e = {e}, closed form {expect}");
+    assert!(
+        (e - expect).abs() < 0.01 * expect,
+        "e = {e}, closed form {expect}"
+    );
     // Peak force near the undamped k·v/ω₀.
     let peak = s.iter().map(|x| -x.end_stop_force_n).fold(0.0, f64::max);
     let undamped = v_in * (k * m).sqrt();
-    assert!(peak > 0.6 * undamped && peak < undamped, "{peak} vs {undamped}");
+    assert!(
+        peak > 0.6 * undamped && peak < undamped,
+        "{peak} vs {undamped}"
+    );
     let a = out.summary.energy_audit;
     let lost = 0.5 * m * (v_in * v_in - v_out * v_out);
     assert!(
@@ -89,13 +99,26 @@ fn both_models_hit_the_same_end_stops_and_close_their_audits() {
         .unwrap()
         .summary;
     for s in [&l, &m] {
-        assert!(s.end_stop_hits >= 40, "{}: {} hits", s.model, s.end_stop_hits);
+        assert!(
+            s.end_stop_hits >= 40,
+            "{}: {} hits",
+            s.model,
+            s.end_stop_hits
+        );
         assert!(s.window_energy.end_stop_j > 0.05 * s.generated_energy_j);
         // The end-stops hold the buoy near the stroke.
         assert!(s.buoy_amplitude_m < 0.045, "{}", s.buoy_amplitude_m);
     }
-    assert!(l.energy_audit.residual_fraction < 1e-4, "{:?}", l.energy_audit);
-    assert!(m.energy_audit.residual_fraction < 5e-3, "{:?}", m.energy_audit);
+    assert!(
+        l.energy_audit.residual_fraction < 1e-4,
+        "{:?}",
+        l.energy_audit
+    );
+    assert!(
+        m.energy_audit.residual_fraction < 5e-3,
+        "{:?}",
+        m.energy_audit
+    );
     assert!(l.end_stop_hits.abs_diff(m.end_stop_hits) <= 2);
     let rel = |a: f64, b: f64| (a - b).abs() / a.abs();
     assert!(

@@ -72,3 +72,51 @@ fn an_open_hull_is_refused_naming_the_file_and_edge() {
     assert!(e.contains("open.obj") && e.contains("not closed"), "{e}");
     assert!(e.contains("edge between vertices"), "{e}");
 }
+
+/// The mesh Froude–Krylov force on its 10 ms clock against integrating it at every
+/// evaluation (`hydro.mesh_dt_s = 0`), in both models on ch3-case2: the generated
+/// energy within 0.2 %, both audits closed; and the multibody buoy's poses are served by
+/// the still water's shaft table.
+#[test]
+fn the_froude_krylov_clock_keeps_the_energy_of_every_evaluation() {
+    use twin::model::ModelKind;
+    let base = [
+        "hydro.hydrostatics=\"mesh\"".to_string(),
+        "hydro.froude_krylov=\"mesh\"".into(),
+        "simulation.duration_s=30".into(),
+        "simulation.window_s=10".into(),
+    ];
+    for kind in [ModelKind::Lumped, ModelKind::Multibody] {
+        let run = |extra: &[&str]| {
+            let mut set = base.to_vec();
+            set.extend(extra.iter().map(|s| s.to_string()));
+            let scn = scenario("thesis/ch3-case2.toml", &set);
+            run::run(kind, &scn, &mut run::NoObserver).unwrap().summary
+        };
+        let (clock, every) = (run(&[]), run(&["hydro.mesh_dt_s=0"]));
+        let rel =
+            (clock.generated_energy_j - every.generated_energy_j).abs() / every.generated_energy_j;
+        assert!(
+            rel < 2e-3,
+            "{kind:?}: {} vs {} J",
+            clock.generated_energy_j,
+            every.generated_energy_j
+        );
+        assert!(
+            clock.energy_audit.residual_fraction < 5e-3,
+            "{:?}",
+            clock.energy_audit
+        );
+    }
+    let scn = scenario("thesis/ch3-case2.toml", &base);
+    let setup = run::setup(&scn).unwrap();
+    let mut m = twin::multibody::build(&setup, twin::multibody::CouplingParams::default()).unwrap();
+    for _ in 0..500 {
+        m.step().unwrap();
+        let pose = m.hull_pose();
+        assert!(
+            m.hydro().mesh.as_ref().unwrap().table_serves(&pose),
+            "{pose:?}"
+        );
+    }
+}

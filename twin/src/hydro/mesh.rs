@@ -103,6 +103,135 @@ impl std::ops::Add for Wrench {
     }
 }
 
+impl std::ops::Mul<f64> for Wrench {
+    type Output = Wrench;
+    fn mul(self, k: f64) -> Wrench {
+        Wrench {
+            force_n: self.force_n * k,
+            moment_n_m: self.moment_n_m * k,
+        }
+    }
+}
+
+/// The Froude–Krylov wrench on a clock coarser than the model's step
+/// (`hydro.mesh_dt_s`): integrated over the hull every `every_steps` steps, and
+/// extrapolated linearly from its last two values in between (held before the second).
+/// Its work is booked with the wrench applied, so the energy audit closes exactly; the
+/// extrapolation is off by about (ω·Δt)²/2 of the force's amplitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FkClock {
+    /// Steps between two integrations (≥ 1).
+    pub every_steps: u64,
+    t0_s: f64,
+    w0: Wrench,
+    /// Rate of change per second from the last two integrations.
+    slope: Wrench,
+    updates: u64,
+}
+
+impl FkClock {
+    /// A clock integrating every `mesh_dt_s` of a model stepping at `dt_s` (a whole number
+    /// of steps, at least one); `None` for `mesh_dt_s` = 0 (integrate at every
+    /// evaluation).
+    pub fn new(mesh_dt_s: f64, dt_s: f64) -> Option<Self> {
+        (mesh_dt_s > 0.0).then(|| Self {
+            every_steps: ((mesh_dt_s / dt_s).round() as u64).max(1),
+            t0_s: 0.0,
+            w0: Wrench::default(),
+            slope: Wrench::default(),
+            updates: 0,
+        })
+    }
+
+    /// Whether step `step` (0-based, taken from its start) integrates.
+    pub fn due(&self, step: u64) -> bool {
+        step % self.every_steps == 0
+    }
+
+    /// Takes in the wrench integrated at `t_s`.
+    pub fn update(&mut self, t_s: f64, w: Wrench) {
+        if self.updates > 0 && t_s > self.t0_s {
+            self.slope = (w - self.w0) * (1.0 / (t_s - self.t0_s));
+        }
+        self.t0_s = t_s;
+        self.w0 = w;
+        self.updates += 1;
+    }
+
+    /// The wrench at `t_s` (at or after the last integration).
+    pub fn at(&self, t_s: f64) -> Wrench {
+        self.w0 + self.slope * (t_s - self.t0_s)
+    }
+}
+
+/// The still-water wrench and potential tabulated along the shaft for one orientation of
+/// the hull (a fixed frame tilt): nodes every [`ShaftTable::SPACING_M`] of shaft
+/// displacement l, the potential U(l) interpolated by cubic Hermite with its exact slope
+/// −F·e at the nodes, and the force along the shaft taken as −dU/dl of that interpolant,
+/// so the force is the exact gradient of the potential the energy audit uses. The other
+/// components (across the shaft, the moments: the shaft takes them, they do no work) are
+/// interpolated linearly. Poses off the shaft, at another orientation or beyond the range
+/// fall back to the integration.
+#[derive(Debug, Clone)]
+struct ShaftTable {
+    rotation: UnitQuaternion<f64>,
+    /// The shaft's direction in the world.
+    axis: Vector3<f64>,
+    l0_m: f64,
+    potential_j: Vec<f64>,
+    wrench: Vec<Wrench>,
+}
+
+impl ShaftTable {
+    const SPACING_M: f64 = 1e-3;
+    /// Largest departure from the table's orientation (rad) and shaft (m) it serves.
+    const TOLERANCE: f64 = 1e-7;
+
+    /// The node interval and local coordinate of shaft displacement `l`, if inside.
+    fn locate(&self, pose: &HullPose) -> Option<(usize, f64, f64)> {
+        if pose.rotation.angle_to(&self.rotation) > Self::TOLERANCE {
+            return None;
+        }
+        let l = pose.displacement_m.dot(&self.axis);
+        if (pose.displacement_m - self.axis * l).norm() > Self::TOLERANCE {
+            return None;
+        }
+        let x = (l - self.l0_m) / Self::SPACING_M;
+        if !(x >= 0.0) {
+            return None;
+        }
+        let i = x.floor() as usize;
+        if i + 1 >= self.potential_j.len() {
+            return None;
+        }
+        Some((i, x - i as f64, l))
+    }
+
+    /// (potential, wrench) at `pose`, if the table serves it.
+    fn eval(&self, pose: &HullPose) -> Option<(f64, Wrench)> {
+        let (i, t, _) = self.locate(pose)?;
+        let h = Self::SPACING_M;
+        let (u0, u1) = (self.potential_j[i], self.potential_j[i + 1]);
+        let (w0, w1) = (self.wrench[i], self.wrench[i + 1]);
+        // dU/dl = −F·e at the nodes.
+        let (d0, d1) = (-w0.force_n.dot(&self.axis), -w1.force_n.dot(&self.axis));
+        let (t2, t3) = (t * t, t * t * t);
+        let u = (2.0 * t3 - 3.0 * t2 + 1.0) * u0
+            + (t3 - 2.0 * t2 + t) * h * d0
+            + (-2.0 * t3 + 3.0 * t2) * u1
+            + (t3 - t2) * h * d1;
+        let du = ((6.0 * t2 - 6.0 * t) * u0
+            + (3.0 * t2 - 4.0 * t + 1.0) * h * d0
+            + (-6.0 * t2 + 6.0 * t) * u1
+            + (3.0 * t2 - 2.0 * t) * h * d1)
+            / h;
+        let mut w = w0 * (1.0 - t) + w1 * t;
+        let along = w.force_n.dot(&self.axis);
+        w.force_n += self.axis * (-du - along);
+        Some((u, w))
+    }
+}
+
 fn p3(v: &PVector) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
@@ -247,26 +376,41 @@ impl HullMesh {
     }
 
     /// A closed hemisphere of `radius_m`, flat deck up at z = 0 and centred on the origin,
-    /// with `rings` rings of latitude (equal angles from the pole to the rim) and
-    /// `segments` around; vertices on the sphere.
+    /// with `rings` rings of latitude (at equal angles from the pole to the rim) and
+    /// `segments` around, sized so that the hull's volume below every ring's plane is
+    /// the sphere cap's exactly: the buoyancy is exact at each ring, and between rings off
+    /// by about 0.4 % (16 rings) above a 10 cm draft.
     pub fn hemisphere(radius_m: f64, rings: usize, segments: usize) -> Self {
         let (rings, segments) = (rings.max(1), segments.max(3));
-        // Each ring's polygon is scaled to the area of its circle (the inscribed n-gon has
-        // n/2π · sin(2π/n) of it), which takes the azimuthal part of the volume error out.
+        let a = radius_m;
+        // Each ring's polygon is scaled to the area of a circle of its radius ρ (the
+        // inscribed n-gon has n/2π · sin(2π/n) of it), so that the band between rings
+        // of depths d₁ < d₂ below the keel encloses the frustum's πh(ρ₁² + ρ₁ρ₂ + ρ₂²)/3
+        // (its triangulation's mid-section has the same area); ρ₂ is chosen to make
+        // that the cap's zone V(d₂) − V(d₁), V(d) = πd²(3a − d)/3.
         let n = segments as f64;
         let scale = (std::f64::consts::TAU / (n * (std::f64::consts::TAU / n).sin())).sqrt();
-        let mut v = vec![Vector3::new(0.0, 0.0, -radius_m)];
+        let cap = |d: f64| std::f64::consts::PI * d * d * (3.0 * a - d) / 3.0;
+        let mut v = vec![Vector3::new(0.0, 0.0, -a)];
+        let (mut d_prev, mut rho_prev) = (0.0, 0.0);
         for i in 1..=rings {
             let theta = std::f64::consts::FRAC_PI_2 * i as f64 / rings as f64;
-            let (s, c) = theta.sin_cos();
+            // The rim lies exactly on the deck.
+            let d = if i == rings {
+                a
+            } else {
+                a * (1.0 - theta.cos())
+            };
+            let h = d - d_prev;
+            let c = rho_prev * rho_prev - 3.0 * (cap(d) - cap(d_prev)) / (std::f64::consts::PI * h);
+            let rho = 0.5 * (-rho_prev + (rho_prev * rho_prev - 4.0 * c).max(0.0).sqrt());
             for j in 0..segments {
                 let phi = std::f64::consts::TAU * j as f64 / segments as f64;
                 let (sp, cp) = phi.sin_cos();
-                // The rim lies exactly on the deck.
-                let z = if i == rings { 0.0 } else { -radius_m * c };
-                let r = radius_m * s * scale;
-                v.push(Vector3::new(r * cp, r * sp, z));
+                let r = rho * scale;
+                v.push(Vector3::new(r * cp, r * sp, d - a));
             }
+            (d_prev, rho_prev) = (d, rho);
         }
         let centre = v.len() as u32;
         v.push(Vector3::zeros());
@@ -564,6 +708,7 @@ struct VertexState {
 
 thread_local! {
     static SCRATCH: RefCell<Vec<VertexState>> = const { RefCell::new(Vec::new()) };
+    static COSINES: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
 }
 
 /// The mesh pressure element of a hull in a wave field.
@@ -586,6 +731,8 @@ pub struct MeshHydro {
     pub panels: usize,
     /// Enclosed volume of the hull.
     pub hull_volume_m3: f64,
+    /// The still water along the shaft, once tabulated ([`Self::tabulate_shaft`]).
+    shaft: Option<ShaftTable>,
 }
 
 impl MeshHydro {
@@ -631,6 +778,7 @@ impl MeshHydro {
             components,
             wave: wave.clone(),
             source: hull.source.clone(),
+            shaft: None,
         };
         let target = mass_kg / density_kg_m3;
         if !(target > 0.0 && target <= me.hull_volume_m3) {
@@ -681,13 +829,14 @@ impl MeshHydro {
         origin: Vector3<f64>,
         rotation: &UnitQuaternion<f64>,
         volumes: bool,
-        eval: impl Fn(&Vector3<f64>) -> (f64, f64),
+        mut eval: impl FnMut(&Vector3<f64>) -> (f64, f64),
     ) -> Integral {
+        let rot = rotation.to_rotation_matrix();
         SCRATCH.with(|cell| {
             let mut buf = cell.borrow_mut();
             buf.clear();
             buf.extend(self.vertices.iter().map(|v| {
-                let r = rotation * v;
+                let r = rot * v;
                 let w = origin + r;
                 let (s, p) = eval(&w);
                 VertexState { r, z: w.z, s, p }
@@ -750,11 +899,52 @@ impl MeshHydro {
             .volume_m3
     }
 
-    /// Buoyancy and weight (applied at the body origin) at `pose`.
+    /// Buoyancy and weight (applied at the body origin) at `pose` (from the shaft's
+    /// table where it serves the pose).
     pub fn hydrostatic_net(&self, pose: &HullPose) -> Wrench {
+        if let Some((_, w)) = self.shaft.as_ref().and_then(|t| t.eval(pose)) {
+            return w;
+        }
+        self.hydrostatic_net_integrated(pose)
+    }
+
+    /// Whether the shaft's table serves `pose` (on the tabulated shaft and orientation,
+    /// inside its range).
+    pub fn table_serves(&self, pose: &HullPose) -> bool {
+        self.shaft.as_ref().and_then(|t| t.locate(pose)).is_some()
+    }
+
+    fn hydrostatic_net_integrated(&self, pose: &HullPose) -> Wrench {
         let mut w = self.still_water(pose);
         w.force_n.z -= self.mass_kg * self.gravity_m_s2;
         w
+    }
+
+    /// Tabulates the still water along the shaft for the hull tilted by `tilt_rad` about
+    /// y with the frame, over shaft displacements ±`half_range_m` from rest (see
+    /// [`ShaftTable`]); [`Self::hydrostatic_net`] and [`Self::potential_energy_j`] then
+    /// read it for the poses on that shaft.
+    pub fn tabulate_shaft(&mut self, tilt_rad: f64, half_range_m: f64) {
+        let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), tilt_rad);
+        let axis = rotation * Vector3::z();
+        let n = (2.0 * half_range_m / ShaftTable::SPACING_M).ceil() as usize + 1;
+        let l0_m = -0.5 * (n - 1) as f64 * ShaftTable::SPACING_M;
+        let (mut potential_j, mut wrench) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for i in 0..n {
+            let pose = HullPose {
+                displacement_m: axis * (l0_m + i as f64 * ShaftTable::SPACING_M),
+                rotation,
+            };
+            potential_j.push(self.potential_energy_integrated_j(&pose));
+            wrench.push(self.hydrostatic_net_integrated(&pose));
+        }
+        self.shaft = Some(ShaftTable {
+            rotation,
+            axis,
+            l0_m,
+            potential_j,
+            wrench,
+        });
     }
 
     /// −ρ g ∫_sub z dV: the potential whose negative gradient is the still-water pressure
@@ -770,6 +960,13 @@ impl MeshHydro {
     /// Potential energy of buoyancy and weight at `pose`, 0 at rest: the wrench of
     /// [`Self::hydrostatic_net`] is its negative gradient.
     pub fn potential_energy_j(&self, pose: &HullPose) -> f64 {
+        if let Some((u, _)) = self.shaft.as_ref().and_then(|t| t.eval(pose)) {
+            return u;
+        }
+        self.potential_energy_integrated_j(pose)
+    }
+
+    fn potential_energy_integrated_j(&self, pose: &HullPose) -> f64 {
         self.pressure_potential_j(pose) - self.rest_potential_j
             + self.mass_kg * self.gravity_m_s2 * pose.displacement_m.z
     }
@@ -784,28 +981,36 @@ impl MeshHydro {
         let rho_g = self.density_kg_m3 * self.gravity_m_s2;
         let h = self.wave.depth_m;
         let comps = &self.components;
-        let eval = |w: &Vector3<f64>| {
-            let theta = |c: &Component| c.omega_rad_s * t_s - c.k_rad_m * w.x + c.phase_rad;
-            let eta = ramp
-                * comps
-                    .iter()
-                    .map(|c| c.amplitude_m * theta(c).cos())
-                    .sum::<f64>();
-            let s = w.z - eta;
-            if s >= 0.0 {
-                return (s, 0.0);
-            }
-            // Wheeler stretching: the surface maps to z = 0, the bed stays at −h.
-            let z_s = if h.is_finite() { s * h / (h + eta) } else { s };
-            let head = ramp
-                * comps
-                    .iter()
-                    .map(|c| c.amplitude_m * c.profile(z_s, h) * theta(c).cos())
-                    .sum::<f64>();
-            (s, rho_g * (head - w.z))
-        };
-        self.integrate(self.origin(pose), &pose.rotation, false, eval)
-            .wrench
+        COSINES.with(|cell| {
+            let mut cosines = cell.borrow_mut();
+            cosines.clear();
+            cosines.resize(comps.len(), 0.0);
+            let eval = |w: &Vector3<f64>| {
+                // a·cos θ of each component, once per vertex.
+                let mut eta = 0.0;
+                for (c, a_cos) in comps.iter().zip(cosines.iter_mut()) {
+                    let theta = c.omega_rad_s * t_s - c.k_rad_m * w.x + c.phase_rad;
+                    *a_cos = c.amplitude_m * theta.cos();
+                    eta += *a_cos;
+                }
+                let eta = ramp * eta;
+                let s = w.z - eta;
+                if s >= 0.0 {
+                    return (s, 0.0);
+                }
+                // Wheeler stretching: the surface maps to z = 0, the bed stays at −h.
+                let z_s = if h.is_finite() { s * h / (h + eta) } else { s };
+                let head = ramp
+                    * comps
+                        .iter()
+                        .zip(cosines.iter())
+                        .map(|(c, a_cos)| c.profile(z_s, h) * a_cos)
+                        .sum::<f64>();
+                (s, rho_g * (head - w.z))
+            };
+            self.integrate(self.origin(pose), &pose.rotation, false, eval)
+                .wrench
+        })
     }
 
     /// The Froude–Krylov wrench: the wave's total pressure minus still water at `pose`.
@@ -813,7 +1018,14 @@ impl MeshHydro {
         if self.wave.ramp(t_s) == 0.0 || self.components.is_empty() {
             return Wrench::default();
         }
-        self.wave_pressure(t_s, pose) - self.still_water(pose)
+        let still = match self.shaft.as_ref().and_then(|t| t.eval(pose)) {
+            Some((_, mut w)) => {
+                w.force_n.z += self.mass_kg * self.gravity_m_s2;
+                w
+            }
+            None => self.still_water(pose),
+        };
+        self.wave_pressure(t_s, pose) - still
     }
 
     /// Linear Froude–Krylov force per metre of wave amplitude of a component of frequency
@@ -905,13 +1117,105 @@ mod tests {
     const G: f64 = 9.81;
 
     #[test]
-    fn hemisphere_is_closed_and_its_volume_converges() {
+    fn hemisphere_encloses_the_cap_volume_at_every_ring() {
         let a = 0.6;
         let exact = 2.0 / 3.0 * std::f64::consts::PI * a * a * a;
-        let coarse = HullMesh::hemisphere(a, 8, 16).volume_m3();
-        let fine = HullMesh::hemisphere(a, 48, 96).volume_m3();
-        assert!(coarse < fine && fine < exact, "{coarse} {fine} {exact}");
-        assert!((exact - fine) / exact < 1e-3, "{fine} vs {exact}");
+        for (rings, segments) in [(8, 16), (16, 32), (48, 96)] {
+            let v = HullMesh::hemisphere(a, rings, segments).volume_m3();
+            assert!((v - exact).abs() < 1e-12 * exact, "{rings}: {v} vs {exact}");
+        }
+        // The default hull (16 × 32) in still water, its deck at each ring's plane and
+        // between: the cap's buoyancy exactly at the rings, within 0.5 % above a 10 cm
+        // draft and 1 % above 5 cm between them.
+        let hull = HullMesh::default_hemisphere(a);
+        let m = MeshHydro::new(&hull, 178.0, RHO, G, &WaveField::still(1.2, G)).unwrap();
+        let buoyancy = |draft: f64| {
+            let zo = a - draft - m.rest_origin_z_m;
+            m.still_water(&HullPose::translated(Vector3::new(0.0, 0.0, zo)))
+                .force_n
+                .z
+        };
+        for i in 1..=16 {
+            let d = a * (1.0 - (std::f64::consts::FRAC_PI_2 * i as f64 / 16.0).cos());
+            let d = if i == 16 { a } else { d };
+            let exact = RHO * G * cap_volume_m3(a, d);
+            assert!((buoyancy(d) - exact).abs() < 1e-9 * exact, "ring {i}");
+        }
+        for k in 0..=550 {
+            let d = 0.05 + k as f64 * 1e-3;
+            let exact = RHO * G * cap_volume_m3(a, d);
+            let tol = if d >= 0.1 { 0.005 } else { 0.01 };
+            let f = buoyancy(d);
+            assert!((f - exact).abs() < tol * exact, "draft {d}: {f} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn the_shaft_table_is_the_integration_with_its_force_the_potentials_gradient() {
+        let hull = HullMesh::default_hemisphere(0.6);
+        let tilt = 0.2;
+        let direct = MeshHydro::new(&hull, 78.0, RHO, G, &WaveField::still(1.2, G)).unwrap();
+        let mut table = direct.clone();
+        table.tabulate_shaft(tilt, 0.35);
+        let rotation = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), tilt);
+        let axis = rotation * Vector3::z();
+        let pose = |l: f64| HullPose {
+            displacement_m: axis * l,
+            rotation,
+        };
+        let scale = RHO * G * direct.hull_volume_m3;
+        for k in 0..=140 {
+            // Off the nodes: 0.3 mm past each 5 mm.
+            let l = -0.35 + 5e-3 * k as f64 + 3e-4;
+            let (a, b) = (
+                table.hydrostatic_net(&pose(l)),
+                direct.hydrostatic_net(&pose(l)),
+            );
+            assert!((a.force_n - b.force_n).norm() < 2e-5 * scale, "l = {l}");
+            assert!(
+                (a.moment_n_m - b.moment_n_m).norm() < 2e-5 * scale,
+                "l = {l}"
+            );
+            let (ua, ub) = (
+                table.potential_energy_j(&pose(l)),
+                direct.potential_energy_j(&pose(l)),
+            );
+            assert!((ua - ub).abs() < 1e-6 * scale, "l = {l}: {ua} vs {ub}");
+            // −dU/dl of the table is its force along the shaft, to rounding.
+            let dl = 1e-6;
+            let du = (table.potential_energy_j(&pose(l + dl))
+                - table.potential_energy_j(&pose(l - dl)))
+                / (2.0 * dl);
+            assert!((du + a.force_n.dot(&axis)).abs() < 1e-5 * scale, "l = {l}");
+        }
+        // Off the shaft, or at another tilt, the table steps aside.
+        let off = HullPose {
+            displacement_m: axis * 0.05 + Vector3::new(0.0, 0.01, 0.0),
+            rotation,
+        };
+        assert_eq!(table.hydrostatic_net(&off), direct.hydrostatic_net(&off));
+        let upright = HullPose::translated(Vector3::new(0.0, 0.0, 0.05));
+        assert_eq!(
+            table.potential_energy_j(&upright),
+            direct.potential_energy_j(&upright)
+        );
+    }
+
+    #[test]
+    fn the_clock_extrapolates_linearly_between_integrations() {
+        let mut c = FkClock::new(0.01, 0.002).unwrap();
+        assert_eq!(c.every_steps, 5);
+        assert!(c.due(0) && !c.due(4) && c.due(5));
+        let w = |x: f64| Wrench {
+            force_n: Vector3::new(x, 2.0 * x, -x),
+            moment_n_m: Vector3::new(0.0, x, 0.0),
+        };
+        c.update(0.0, w(1.0));
+        assert_eq!(c.at(0.005), w(1.0));
+        c.update(0.01, w(3.0));
+        let at = c.at(0.015);
+        assert!((at.force_n - w(4.0).force_n).norm() < 1e-12);
+        assert!(FkClock::new(0.0, 0.002).is_none());
     }
 
     #[test]

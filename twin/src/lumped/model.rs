@@ -6,8 +6,9 @@ use super::integrator::Integrator;
 use crate::energy::Ledger;
 use nalgebra::{UnitQuaternion, Vector3};
 
+use crate::hydro::force::FroudeKrylovChoice;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
-use crate::hydro::mesh::HullPose;
+use crate::hydro::mesh::{FkClock, HullPose};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::pose::JointValues;
 use crate::pto::{Brmc, EndStops, PtoModel};
@@ -184,6 +185,8 @@ pub struct LumpedEquations {
     pub control_force_n: f64,
     /// The shaft's end-stops (`None`: an unlimited stroke).
     pub end_stops: Option<EndStops>,
+    /// The mesh Froude–Krylov force's clock (`None`: integrated at every evaluation).
+    pub fk_clock: Option<FkClock>,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
     pub(crate) mass_eff_kg: f64,
@@ -232,6 +235,7 @@ impl LumpedEquations {
             tilt_rad,
             control_force_n: 0.0,
             end_stops: None,
+            fk_clock: None,
             sin_b,
             cos_b,
             mass_eff_kg,
@@ -361,7 +365,10 @@ impl LumpedEquations {
         // components along and across the shaft act in this model.
         let pose = self.hull_pose(y[idx::POSITION]);
         let hs = self.hydro.hydrostatic_wrench(&pose).force_n;
-        let fk = self.hydro.froude_krylov_wrench(t_s, &pose).force_n;
+        let fk = match &self.fk_clock {
+            Some(c) => c.at(t_s).force_n,
+            None => self.hydro.froude_krylov_wrench(t_s, &pose).force_n,
+        };
         f.excitation_dof_n = [exc[SURGE] + fk.x, exc[HEAVE] + fk.z];
         f.excitation_n += fk.x * self.sin_b + fk.z * self.cos_b;
         f.hydrostatic_n = hs.x * self.sin_b + hs.z * self.cos_b;
@@ -371,8 +378,7 @@ impl LumpedEquations {
     }
 
     pub(crate) fn external_sum(f: &Forces) -> f64 {
-        let passive =
-            f.excitation_n + f.radiation_n + f.drag_n + f.hydrostatic_n + f.end_stop_n;
+        let passive = f.excitation_n + f.radiation_n + f.drag_n + f.hydrostatic_n + f.end_stop_n;
         if f.control_n != 0.0 {
             passive + f.control_n
         } else {
@@ -644,6 +650,9 @@ impl Lumped {
             scn.frame.tilt_deg.to_radians(),
         );
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
+        if setup.hydro.config().froude_krylov == FroudeKrylovChoice::Mesh {
+            equations.fk_clock = FkClock::new(scn.hydro.mesh_dt_s, scn.simulation.dt_s);
+        }
         let dt_s = scn.simulation.dt_s;
         equations.check_dt(dt_s)?;
         let integrator = Integrator::new(&equations);
@@ -701,6 +710,14 @@ impl Model for Lumped {
     }
 
     fn step(&mut self) -> Result<StepReport> {
+        if let Some(mut clock) = self.equations.fk_clock {
+            if clock.due(self.steps) {
+                let pose = self.equations.hull_pose(self.state.position_m());
+                let t = self.state.t_s;
+                clock.update(t, self.equations.hydro.froude_krylov_wrench(t, &pose));
+                self.equations.fk_clock = Some(clock);
+            }
+        }
         let before = self.integrator.counters.events;
         self.integrator
             .step(&self.equations, &mut self.state, self.dt_s)?;

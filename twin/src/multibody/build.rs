@@ -187,6 +187,7 @@ impl MultibodyModel {
             sphere_rest_z_m: frame_pivot_z_m + r_sphere,
             couplings,
             end_stop_contact: false,
+            fk_clock: None,
             q: [0.0; NQ],
             inertia,
             rotations_prev,
@@ -473,6 +474,9 @@ pub fn build(
         params,
     )?;
     model.set_end_stops(Some(crate::pto::EndStops::of_buoy(&scn.buoy)));
+    if setup.hydro.config().froude_krylov == crate::hydro::force::FroudeKrylovChoice::Mesh {
+        model.fk_clock = crate::hydro::mesh::FkClock::new(scn.hydro.mesh_dt_s, params.dt_s);
+    }
     model.set_initial(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
     Ok(model)
 }

@@ -214,6 +214,8 @@ pub struct MultibodyModel {
     couplings: [Coupling; coupling::COUPLINGS],
     /// Whether the end-stops pushed in the last step.
     end_stop_contact: bool,
+    /// The mesh Froude–Krylov force's clock (`None`: integrated at every evaluation).
+    fk_clock: Option<crate::hydro::mesh::FkClock>,
     q: [f64; NQ],
     inertia: [f64; NQ],
     rotations_prev: [UnitQuaternion<f64>; 5],

@@ -337,6 +337,13 @@ impl MultibodyModel {
         if self.tilt_joint.is_some() {
             self.follow_added_mass();
         }
+        if let Some(mut clock) = self.fk_clock {
+            if clock.due(self.steps) {
+                let w = self.hydro.froude_krylov_wrench(self.t_s, &self.hull_pose());
+                clock.update(self.t_s, w);
+                self.fk_clock = Some(clock);
+            }
+        }
         let (q, u) = self.coordinates();
         let (gen_f, p0) = self.apply_explicit(&u);
         let mut u_star = u;
@@ -567,10 +574,10 @@ impl MultibodyModel {
         let omega = n3(body.angvel());
         let vel_origin = vel + omega.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
         // Its power is F·v_origin + M_origin·ω (a wrench about the origin).
-        let froude_krylov = if self.hydro.mesh.is_some() {
-            self.hydro.froude_krylov_wrench(t_s, &self.hull_pose())
-        } else {
-            Wrench::default()
+        let froude_krylov = match (&self.fk_clock, &self.hydro.mesh) {
+            (Some(c), _) => c.at(t_s),
+            (None, Some(_)) => self.hydro.froude_krylov_wrench(t_s, &self.hull_pose()),
+            (None, None) => Wrench::default(),
         };
         BuoyForces {
             velocity: vel,

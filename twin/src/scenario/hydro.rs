@@ -2,10 +2,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::ctx::{non_negative, Ctx};
 use super::raw::RawHydro;
+use super::Result;
 
 /// Choice of hydrodynamic sub-models (`[hydro]`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct HydroOptions {
     /// Radiation model (default memory).
     pub radiation: Radiation,
@@ -17,7 +19,29 @@ pub struct HydroOptions {
     pub drag_velocity: DragVelocity,
     /// Reference areas of the drag law (default rest).
     pub drag_area: DragArea,
+    /// Clock of the mesh Froude–Krylov force, s (≥ 0, default 0.01): the hull's wave
+    /// pressure is integrated every `mesh_dt_s` (a whole number of steps, at least one)
+    /// and extrapolated linearly from its last two values in between, as WEC-Sim's
+    /// `simu.nonlinearDt`; 0 integrates it at every force evaluation.
+    pub mesh_dt_s: f64,
 }
+
+impl Default for HydroOptions {
+    fn default() -> Self {
+        Self {
+            radiation: Radiation::default(),
+            hydrostatics: Hydrostatics::default(),
+            froude_krylov: FroudeKrylov::default(),
+            drag_velocity: DragVelocity::default(),
+            drag_area: DragArea::default(),
+            mesh_dt_s: DEFAULT_MESH_DT_S,
+        }
+    }
+}
+
+/// Default of `hydro.mesh_dt_s`: linear extrapolation over it is off by about
+/// (ω·Δt)²/2 ≈ 3e-4 of the force's amplitude at the study's ω = 2.6 rad/s.
+pub const DEFAULT_MESH_DT_S: f64 = 0.01;
 
 /// The velocity the Morison drag acts on (`hydro.drag_velocity`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -82,12 +106,18 @@ pub enum FroudeKrylov {
 }
 
 /// The sub-models a `[hydro]` table chooses, defaults filled in.
-pub(super) fn build_hydro(raw: RawHydro) -> HydroOptions {
-    HydroOptions {
+pub(super) fn build_hydro(ctx: &Ctx, raw: RawHydro) -> Result<HydroOptions> {
+    Ok(HydroOptions {
         radiation: raw.radiation.unwrap_or_default(),
         hydrostatics: raw.hydrostatics.unwrap_or_default(),
         froude_krylov: raw.froude_krylov.unwrap_or_default(),
         drag_velocity: raw.drag_velocity.unwrap_or_default(),
         drag_area: raw.drag_area.unwrap_or_default(),
-    }
+        mesh_dt_s: non_negative(
+            ctx,
+            "hydro.mesh_dt_s",
+            raw.mesh_dt_s.unwrap_or(DEFAULT_MESH_DT_S),
+            "the clock of the mesh Froude–Krylov force in s (0: every evaluation)",
+        )?,
+    })
 }

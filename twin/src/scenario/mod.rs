@@ -158,7 +158,7 @@ impl Scenario {
         let water = build_water(&ctx, raw.water.unwrap_or_default())?;
         let wave = build_wave(&ctx, raw.wave.unwrap_or_default(), &wave_keys, base_dir)?;
         let buoy = build_buoy(&ctx, raw.buoy.unwrap_or_default(), &water, base_dir)?;
-        let hydro = build_hydro(raw.hydro.unwrap_or_default());
+        let hydro = build_hydro(&ctx, raw.hydro.unwrap_or_default())?;
         let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
         let frame = build_frame(&ctx, raw.frame.unwrap_or_default(), base_dir)?;
         let control = control::build_control(&ctx, raw.control.unwrap_or_default())?;

@@ -131,6 +131,7 @@ pub(super) struct RawHydro {
     pub(super) radiation: Option<Radiation>,
     pub(super) hydrostatics: Option<Hydrostatics>,
     pub(super) froude_krylov: Option<FroudeKrylov>,
+    pub(super) mesh_dt_s: Option<f64>,
     pub(super) drag_velocity: Option<DragVelocity>,
     pub(super) drag_area: Option<DragArea>,
 }
