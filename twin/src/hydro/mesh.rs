@@ -376,41 +376,30 @@ impl HullMesh {
     }
 
     /// A closed hemisphere of `radius_m`, flat deck up at z = 0 and centred on the origin,
-    /// with `rings` rings of latitude (at equal angles from the pole to the rim) and
-    /// `segments` around, sized so that the hull's volume below every ring's plane is
-    /// the sphere cap's exactly: the buoyancy is exact at each ring, and between rings off
-    /// by about 0.4 % (16 rings) above a 10 cm draft.
+    /// with `rings` rings of latitude (equal angles from the pole to the rim) and
+    /// `segments` around; vertices on the sphere, so that the waterplane area (the
+    /// stiffness) is the sphere's at every ring. (Sizing the rings to make the volume below
+    /// each ring exact instead zig-zags their radii by up to 20 % near the pole: the
+    /// buoyancy is then right and the pressure's direction wrong, and the mesh
+    /// Froude–Krylov force on the 16-ring hull came out 5 % off the converged one.)
     pub fn hemisphere(radius_m: f64, rings: usize, segments: usize) -> Self {
         let (rings, segments) = (rings.max(1), segments.max(3));
-        let a = radius_m;
-        // Each ring's polygon is scaled to the area of a circle of its radius ρ (the
-        // inscribed n-gon has n/2π · sin(2π/n) of it), so that the band between rings
-        // of depths d₁ < d₂ below the keel encloses the frustum's πh(ρ₁² + ρ₁ρ₂ + ρ₂²)/3
-        // (its triangulation's mid-section has the same area); ρ₂ is chosen to make
-        // that the cap's zone V(d₂) − V(d₁), V(d) = πd²(3a − d)/3.
+        // Each ring's polygon is scaled to the area of its circle (the inscribed n-gon has
+        // n/2π · sin(2π/n) of it), which takes the azimuthal part of the volume error out.
         let n = segments as f64;
         let scale = (std::f64::consts::TAU / (n * (std::f64::consts::TAU / n).sin())).sqrt();
-        let cap = |d: f64| std::f64::consts::PI * d * d * (3.0 * a - d) / 3.0;
-        let mut v = vec![Vector3::new(0.0, 0.0, -a)];
-        let (mut d_prev, mut rho_prev) = (0.0, 0.0);
+        let mut v = vec![Vector3::new(0.0, 0.0, -radius_m)];
         for i in 1..=rings {
             let theta = std::f64::consts::FRAC_PI_2 * i as f64 / rings as f64;
-            // The rim lies exactly on the deck.
-            let d = if i == rings {
-                a
-            } else {
-                a * (1.0 - theta.cos())
-            };
-            let h = d - d_prev;
-            let c = rho_prev * rho_prev - 3.0 * (cap(d) - cap(d_prev)) / (std::f64::consts::PI * h);
-            let rho = 0.5 * (-rho_prev + (rho_prev * rho_prev - 4.0 * c).max(0.0).sqrt());
+            let (s, c) = theta.sin_cos();
             for j in 0..segments {
                 let phi = std::f64::consts::TAU * j as f64 / segments as f64;
                 let (sp, cp) = phi.sin_cos();
-                let r = rho * scale;
-                v.push(Vector3::new(r * cp, r * sp, d - a));
+                // The rim lies exactly on the deck.
+                let z = if i == rings { 0.0 } else { -radius_m * c };
+                let r = radius_m * s * scale;
+                v.push(Vector3::new(r * cp, r * sp, z));
             }
-            (d_prev, rho_prev) = (d, rho);
         }
         let centre = v.len() as u32;
         v.push(Vector3::zeros());
@@ -1117,16 +1106,16 @@ mod tests {
     const G: f64 = 9.81;
 
     #[test]
-    fn hemisphere_encloses_the_cap_volume_at_every_ring() {
+    fn hemisphere_converges_to_the_cap_and_has_its_stiffness_at_the_rings() {
         let a = 0.6;
         let exact = 2.0 / 3.0 * std::f64::consts::PI * a * a * a;
-        for (rings, segments) in [(8, 16), (16, 32), (48, 96)] {
-            let v = HullMesh::hemisphere(a, rings, segments).volume_m3();
-            assert!((v - exact).abs() < 1e-12 * exact, "{rings}: {v} vs {exact}");
-        }
-        // The default hull (16 × 32) in still water, its deck at each ring's plane and
-        // between: the cap's buoyancy exactly at the rings, within 0.5 % above a 10 cm
-        // draft and 1 % above 5 cm between them.
+        let coarse = HullMesh::hemisphere(a, 8, 16).volume_m3();
+        let fine = HullMesh::hemisphere(a, 48, 96).volume_m3();
+        assert!(coarse < fine && fine < exact, "{coarse} {fine} {exact}");
+        assert!((exact - fine) / exact < 1e-3, "{fine} vs {exact}");
+        // The default hull (16 × 32) in still water: its stiffness −dF/dz at each ring's
+        // plane is the sphere's ρ g π (a sin θ)², and its buoyancy within 1.1 % of the
+        // cap's above a 10 cm draft and 2 % above 5 cm.
         let hull = HullMesh::default_hemisphere(a);
         let m = MeshHydro::new(&hull, 178.0, RHO, G, &WaveField::still(1.2, G)).unwrap();
         let buoyancy = |draft: f64| {
@@ -1135,16 +1124,19 @@ mod tests {
                 .force_n
                 .z
         };
-        for i in 1..=16 {
-            let d = a * (1.0 - (std::f64::consts::FRAC_PI_2 * i as f64 / 16.0).cos());
-            let d = if i == 16 { a } else { d };
-            let exact = RHO * G * cap_volume_m3(a, d);
-            assert!((buoyancy(d) - exact).abs() < 1e-9 * exact, "ring {i}");
+        for i in 1..16 {
+            let theta = std::f64::consts::FRAC_PI_2 * i as f64 / 16.0;
+            let d = a * (1.0 - theta.cos());
+            // Just below the ring's plane (the area is continuous across it).
+            let dz = 1e-7;
+            let k = (buoyancy(d) - buoyancy(d - dz)) / dz;
+            let k_sphere = RHO * G * std::f64::consts::PI * (a * theta.sin()).powi(2);
+            assert!((k - k_sphere).abs() < 1e-4 * k_sphere, "ring {i}: {k} vs {k_sphere}");
         }
         for k in 0..=550 {
             let d = 0.05 + k as f64 * 1e-3;
             let exact = RHO * G * cap_volume_m3(a, d);
-            let tol = if d >= 0.1 { 0.005 } else { 0.01 };
+            let tol = if d >= 0.1 { 0.011 } else { 0.02 };
             let f = buoyancy(d);
             assert!((f - exact).abs() < tol * exact, "draft {d}: {f} vs {exact}");
         }
