@@ -108,7 +108,10 @@ pub struct RadiationMemory {
     pub order: usize,
     /// Fit error of the model against the database.
     pub fit_error: memory::FitError,
-    a_rows: Vec<f64>,
+    /// A by columns: ż = B v + Σ_j A[:, j] z_j is a sequence of axpys over contiguous
+    /// columns, which the compiler vectorises across the rows, each row still summed
+    /// as B_i v + Σ_j A_ij z_j in ascending j.
+    a_cols: Vec<f64>,
     b: Vec<f64>,
     c: Vec<f64>,
 }
@@ -121,7 +124,7 @@ impl RadiationMemory {
             fastest_pole_rad_s: ss.fastest_pole_rad_s(),
             order: n,
             fit_error,
-            a_rows: (0..n * n).map(|k| ss.a[(k / n, k % n)]).collect(),
+            a_cols: ss.a.as_slice().to_vec(),
             b: ss.b.iter().copied().collect(),
             c: ss.c.iter().copied().collect(),
         }
@@ -142,12 +145,14 @@ impl RadiationMemory {
         if n == 0 {
             return;
         }
-        for ((out, row), bi) in dz.iter_mut().zip(self.a_rows.chunks_exact(n)).zip(&self.b) {
-            let mut acc = bi * velocity_m_s;
-            for (aij, zj) in row.iter().zip(z) {
-                acc += aij * zj;
+        let dz = &mut dz[..n];
+        for (out, bi) in dz.iter_mut().zip(&self.b) {
+            *out = bi * velocity_m_s;
+        }
+        for (col, zj) in self.a_cols.chunks_exact(n).zip(z) {
+            for (out, aij) in dz.iter_mut().zip(col) {
+                *out += aij * zj;
             }
-            *out = acc;
         }
     }
 }
@@ -181,6 +186,10 @@ pub enum Radiation {
 struct ExcitationComponent {
     omega_rad_s: f64,
     force_n: [Complex<f64>; 2],
+    /// Its wave component's index, and X(ω)·a without the phase: F(t) =
+    /// Re(X·a·e^{i(ωt + φ)}) from that component's phase at the instant.
+    wave_index: usize,
+    force_per_phase_n: [Complex<f64>; 2],
 }
 
 /// The hydrodynamic force element of the buoy.
@@ -286,7 +295,7 @@ impl BuoyHydro {
         let mut excitation = Vec::with_capacity(wave.components.len());
         let total_var: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
         let mut dropped_var = 0.0;
-        for comp in &wave.components {
+        for (wave_index, comp) in wave.components.iter().enumerate() {
             if comp.amplitude_m == 0.0 {
                 continue;
             }
@@ -310,6 +319,8 @@ impl BuoyHydro {
             excitation.push(ExcitationComponent {
                 omega_rad_s: comp.omega_rad_s,
                 force_n: [xs * a, xh * a],
+                wave_index,
+                force_per_phase_n: [xs * comp.amplitude_m, xh * comp.amplitude_m],
             });
         }
         if total_var > 0.0 && dropped_var > 0.01 * total_var {
@@ -433,6 +444,49 @@ impl BuoyHydro {
             f[HEAVE] += (c.force_n[HEAVE] * e).re;
         }
         [f[SURGE] * ramp, f[HEAVE] * ramp]
+    }
+
+    /// The excitation (surge, heave) from the wave's phases at the instant (the
+    /// [`Self::excitation_n`] of that time, to rounding: Re(X·a·e^{iθ}) with θ = ωt + φ
+    /// rather than Re(X·a·e^{iφ}·e^{iωt})).
+    pub fn excitation_from_phases_n(&self, p: &crate::waves::Phases) -> [f64; 2] {
+        if p.ramp == 0.0 {
+            return [0.0, 0.0];
+        }
+        let mut f = [0.0, 0.0];
+        for c in &self.excitation {
+            let (sin, cos) = p.sin_cos[c.wave_index];
+            for (k, x) in c.force_per_phase_n.iter().enumerate() {
+                f[k] += x.re * cos - x.im * sin;
+            }
+        }
+        [f[SURGE] * p.ramp, f[HEAVE] * p.ramp]
+    }
+
+    /// Morison drag as [`Self::drag_n`], the water's velocity from the wave's phases at
+    /// the instant.
+    pub fn drag_from_phases_n(
+        &self,
+        p: &crate::waves::Phases,
+        heave_m: f64,
+        velocity_m_s: [f64; 2],
+    ) -> [f64; 2] {
+        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
+        if k == 0.0 {
+            return [0.0, 0.0];
+        }
+        let area = self.drag_areas_m2(heave_m);
+        let w = if self.config.drag_law.relative_velocity {
+            let d = (self.draft_m - heave_m).clamp(0.0, self.config.radius_m);
+            let (u, wz) = self.wave.particle_velocity_at_origin_m_s(p, -0.5 * d);
+            [velocity_m_s[SURGE] - u, velocity_m_s[HEAVE] - wz]
+        } else {
+            velocity_m_s
+        };
+        [
+            -k * area[SURGE] * w[SURGE] * w[SURGE].abs(),
+            -k * area[HEAVE] * w[HEAVE] * w[HEAVE].abs(),
+        ]
     }
 
     /// Number of radiation states (surge first, then heave).

@@ -155,12 +155,16 @@ impl LumpedEquations {
     /// value crosses zero from negative to non-negative. The flywheel's events exist
     /// only while it turns; the integrator pairs the two ends of a step by kind, so an
     /// event missing at the end (the flywheel stopped inside the step) cannot fire.
+    /// `forces` are the forces at (t, y, mode) when the caller has them (the engaged
+    /// clutch's event needs its torque); else they are evaluated here.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn event_values(
         &self,
         t_s: f64,
         y: &[f64],
         mode: Mode,
         v_sign0: f64,
+        forces: Option<&Forces>,
         scratch: &mut [f64],
         out: &mut Vec<(Event, f64)>,
     ) {
@@ -190,7 +194,10 @@ impl LumpedEquations {
         }
         match mode.clutch {
             Clutch::Engaged(d) => {
-                let f = self.derivative(t_s, y, mode, scratch);
+                let f = match forces {
+                    Some(f) => *f,
+                    None => self.derivative(t_s, y, mode, scratch),
+                };
                 out.push((
                     Event::Release,
                     -(f.clutch_torque_n_m + b.clutch_hold_torque_n_m()),

@@ -2,7 +2,7 @@
 //! by Illinois regula falsi and the step resumed from each event in the new mode.
 
 use super::events::Event;
-use super::model::{idx, Clutch, LumpedEquations, Mode, Result, State};
+use super::model::{idx, Clutch, Forces, LumpedEquations, Mode, Result, State};
 use crate::model::{Counters, ModelError};
 
 const EVENT_TIME_TOL_S: f64 = 1e-12;
@@ -25,6 +25,20 @@ pub struct Integrator {
     pub counters: Counters,
     velocity_sign: f64,
     recent: [Option<(f64, Event)>; 6],
+    /// The derivative at the end of the last sub-step, with its time, mode and state:
+    /// the next sub-step's k1 and its engaged event function are that evaluation.
+    memo: Memo,
+}
+
+/// One derivative evaluation kept for reuse (see [`Integrator::invalidate`]).
+#[derive(Debug, Clone, Default)]
+struct Memo {
+    valid: bool,
+    t_bits: u64,
+    mode: Option<Mode>,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+    forces: Forces,
 }
 
 impl Integrator {
@@ -43,13 +57,68 @@ impl Integrator {
             counters: Counters::default(),
             velocity_sign: 0.0,
             recent: [None; 6],
+            memo: Memo {
+                y: vec![0.0; n],
+                dy: vec![0.0; n],
+                ..Memo::default()
+            },
         }
     }
 
+    /// Forgets the kept derivative: the equations changed (an actuator, a force clock).
+    pub fn invalidate(&mut self) {
+        self.memo.valid = false;
+    }
+
+    /// The derivative at (t, y, mode) into `k[0]`, from the kept evaluation when it is
+    /// the same; returns its forces.
+    fn first_stage(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) -> Forces {
+        let memo = &self.memo;
+        if memo.valid && memo.t_bits == t.to_bits() && memo.mode == Some(mode) && memo.y == y {
+            self.k[0].copy_from_slice(&memo.dy);
+            return memo.forces;
+        }
+        m.derivative(t, y, mode, &mut self.k[0])
+    }
+
+    /// The derivative at (t, y, mode), from the kept evaluation when it is the same, else
+    /// evaluated and kept (an output sample at a step's end is the next step's k1).
+    pub fn derivative_kept(
+        &mut self,
+        m: &LumpedEquations,
+        t: f64,
+        y: &[f64],
+        mode: Mode,
+    ) -> (Forces, &[f64]) {
+        let memo = &self.memo;
+        let same =
+            memo.valid && memo.t_bits == t.to_bits() && memo.mode == Some(mode) && memo.y == y;
+        if !same {
+            self.keep(m, t, y, mode);
+        }
+        (self.memo.forces, &self.memo.dy)
+    }
+
+    /// Evaluates and keeps the derivative at (t, y, mode).
+    fn keep(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) -> Forces {
+        let memo = &mut self.memo;
+        memo.forces = m.derivative(t, y, mode, &mut memo.dy);
+        memo.y.copy_from_slice(y);
+        memo.t_bits = t.to_bits();
+        memo.mode = Some(mode);
+        memo.valid = true;
+        memo.forces
+    }
+
     fn rk4(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
+        self.first_stage(m, t, y, mode);
+        self.rk4_from_k1(m, t, y, mode, h);
+    }
+
+    /// RK4 with k1 (the derivative at (t, y)) already in `k[0]`.
+    fn rk4_from_k1(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
         let n = y.len();
         let [k1, k2, k3, k4] = &mut self.k;
-        m.derivative(t, y, mode, k1);
         for i in 0..n {
             self.tmp[i] = y[i] + 0.5 * h * k1[i];
         }
@@ -82,7 +151,13 @@ impl Integrator {
 
     /// Advances the state by one fixed step `h`, locating and handling every event in it.
     pub fn step(&mut self, m: &LumpedEquations, s: &mut State, h: f64) -> Result<()> {
-        let t_end = s.t_s + h;
+        self.step_to(m, s, s.t_s + h)
+    }
+
+    /// Advances the state to `t_end` (one fixed step ending exactly there), locating
+    /// and handling every event on the way.
+    pub fn step_to(&mut self, m: &LumpedEquations, s: &mut State, t_end: f64) -> Result<()> {
+        let h = t_end - s.t_s;
         let mut guard = 0;
         loop {
             let remaining = t_end - s.t_s;
@@ -106,11 +181,13 @@ impl Integrator {
             y0.copy_from_slice(&s.y);
             let mode = s.mode;
             self.velocity_sign = y0[idx::VELOCITY].signum();
+            let f0 = self.first_stage(m, s.t_s, &y0, mode);
             m.event_values(
                 s.t_s,
                 &y0,
                 mode,
                 self.velocity_sign,
+                Some(&f0),
                 &mut self.scratch,
                 &mut self.ev0,
             );
@@ -128,14 +205,21 @@ impl Integrator {
                 self.y0 = y0;
                 continue;
             }
-            self.rk4(m, s.t_s, &y0, mode, remaining);
+            self.rk4_from_k1(m, s.t_s, &y0, mode, remaining);
             let mut y1 = std::mem::take(&mut self.y1);
             y1.copy_from_slice(&self.y_try);
+            // Engaged, the event function needs the forces at the end, which are the
+            // next sub-step's first stage: evaluate them once and keep them.
+            let f1 = match mode.clutch {
+                Clutch::Engaged(_) if !mode.stuck => Some(self.keep(m, t_end, &y1, mode)),
+                _ => None,
+            };
             m.event_values(
-                s.t_s + remaining,
+                t_end,
                 &y1,
                 mode,
                 self.velocity_sign,
+                f1.as_ref(),
                 &mut self.scratch,
                 &mut self.ev1,
             );
@@ -213,6 +297,7 @@ impl Integrator {
             &y,
             mode,
             self.velocity_sign,
+            None,
             &mut self.scratch,
             &mut self.ev1,
         );

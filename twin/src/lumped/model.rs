@@ -187,6 +187,8 @@ pub struct LumpedEquations {
     pub end_stops: Option<EndStops>,
     /// The mesh Froude–Krylov force's clock (`None`: integrated at every evaluation).
     pub fk_clock: Option<FkClock>,
+    /// The wave's phases at the last two instants evaluated.
+    phases: crate::waves::PhaseCache,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
     pub(crate) mass_eff_kg: f64,
@@ -236,6 +238,7 @@ impl LumpedEquations {
             control_force_n: 0.0,
             end_stops: None,
             fk_clock: None,
+            phases: Default::default(),
             sin_b,
             cos_b,
             mass_eff_kg,
@@ -340,10 +343,14 @@ impl LumpedEquations {
     pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
         let v = y[idx::VELOCITY];
         let vel = [v * self.sin_b, v * self.cos_b];
-        let exc = self.hydro.excitation_n(t_s);
         let rad = self.hydro.radiation_n(&y[idx::RADIATION..], vel);
         let z = y[idx::POSITION] * self.cos_b;
-        let drag = self.hydro.drag_n(t_s, z, vel);
+        let (exc, drag) = self.phases.with(self.hydro.wave(), t_s, |p| {
+            (
+                self.hydro.excitation_from_phases_n(p),
+                self.hydro.drag_from_phases_n(p, z, vel),
+            )
+        });
         f.excitation_dof_n = exc;
         f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
         f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
@@ -716,14 +723,16 @@ impl Model for Lumped {
                 let t = self.state.t_s;
                 clock.update(t, self.equations.hydro.froude_krylov_wrench(t, &pose));
                 self.equations.fk_clock = Some(clock);
+                self.integrator.invalidate();
             }
         }
         let before = self.integrator.counters.events;
+        // Each step ends on the grid, so the clock does not drift.
+        let t_end = (self.steps + 1) as f64 * self.dt_s;
         self.integrator
-            .step(&self.equations, &mut self.state, self.dt_s)?;
+            .step_to(&self.equations, &mut self.state, t_end)?;
         self.steps += 1;
-        // Keep the clock on the grid.
-        self.state.t_s = self.steps as f64 * self.dt_s;
+        self.state.t_s = t_end;
         Ok(StepReport {
             events: self.integrator.counters.events - before,
         })
@@ -731,8 +740,10 @@ impl Model for Lumped {
 
     fn sample(&mut self) -> Sample {
         let (m, state) = (&self.equations, &self.state);
-        let mut dy = vec![0.0; state.y.len()];
-        let f = m.derivative(state.t_s, &state.y, state.mode, &mut dy);
+        let (f, dy) = self
+            .integrator
+            .derivative_kept(m, state.t_s, &state.y, state.mode);
+        let generated_power_w = dy[idx::E_BRAKE];
         let (heave, surge) = m.heave_surge_m(state.position_m());
         let (input, dir) = match &m.pto {
             PtoModel::Brmc(b) => (
@@ -758,7 +769,7 @@ impl Model for Lumped {
             pto_force_n: f.pto_n(),
             excitation_force_n: f.excitation_n,
             radiation_force_n: f.radiation_n,
-            generated_power_w: dy[idx::E_BRAKE],
+            generated_power_w,
             hydrostatic_force_n: f.hydrostatic_n,
             drag_force_n: f.drag_n,
             friction_force_n: f.friction_n,
@@ -841,6 +852,7 @@ impl Model for Lumped {
     fn set_actuators(&mut self, next: &Actuators) -> Result<()> {
         let now = self.actuators();
         now.check_change(next)?;
+        self.integrator.invalidate();
         if let PtoModel::Brmc(b) = &mut self.equations.pto {
             b.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
         }
