@@ -24,84 +24,42 @@ from __future__ import annotations
 
 import argparse
 import csv
-import json
+import importlib.util
 import logging
 import math
 import os
+import pathlib
 import shlex
 import sys
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 # The buoy's three test frequencies (MODEL.md section 4); always solved exactly.
 TEST_OMEGAS_RAD_S = (2.244, 2.618, 3.142)
 
-# WAMIT mode numbers of the solved degrees of freedom.
-DOF_WAMIT_INDEX = {"Surge": 1, "Heave": 3, "Pitch": 5}
-DOF_IS_ROTATION = {"Surge": False, "Heave": False, "Pitch": True}
 
-FORMAT_TAG = "wec-twin-hydro-1"
-ULEN_M = 1.0
-
-
-# --------------------------------------------------------------------------
-# Geometry of the spherical cap
-# --------------------------------------------------------------------------
-@dataclass(frozen=True)
-class CapGeometry:
-    """Analytic geometry of the submerged spherical cap (SI units)."""
-
-    radius_m: float
-    draft_m: float
-
-    @property
-    def centre_z_m(self) -> float:
-        """Height of the sphere centre above the still water level."""
-        return self.radius_m - self.draft_m
-
-    @property
-    def waterplane_radius_m(self) -> float:
-        """Radius of the waterline circle."""
-        a, d = self.radius_m, self.draft_m
-        return math.sqrt(max(d * (2.0 * a - d), 0.0))
-
-    @property
-    def displaced_volume_m3(self) -> float:
-        """Submerged volume pi d^2 (3a - d) / 3."""
-        a, d = self.radius_m, self.draft_m
-        return math.pi * d * d * (3.0 * a - d) / 3.0
-
-    @property
-    def centre_of_buoyancy_z_m(self) -> float:
-        """Vertical position (z, negative) of the centroid of the cap."""
-        a, d = self.radius_m, self.draft_m
-        return self.centre_z_m - 3.0 * (2.0 * a - d) ** 2 / (4.0 * (3.0 * a - d))
-
-    @property
-    def waterplane_area_m2(self) -> float:
-        return math.pi * self.waterplane_radius_m ** 2
-
-    @property
-    def waterplane_inertia_m4(self) -> float:
-        """Second moment of the waterplane disk about a diameter."""
-        return math.pi * self.waterplane_radius_m ** 4 / 4.0
+def _load_writers():
+    """The database writers and the cap's geometry: python/wec_twin/_wamit.py, the one
+    writer of the twin's database files (also behind wec_twin.hydro.from_capytaine),
+    loaded from the source tree so that generating needs no build of the package."""
+    path = pathlib.Path(__file__).resolve().parents[2] / "python" / "wec_twin" / "_wamit.py"
+    spec = importlib.util.spec_from_file_location("wec_twin_wamit", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up
+    spec.loader.exec_module(module)
+    return module
 
 
-def draft_from_volume(radius_m: float, volume_m3: float) -> float:
-    """Solve pi d^2 (3a - d) / 3 = V for the draft d in (0, 2a) by bisection."""
-    full_m3 = 4.0 / 3.0 * math.pi * radius_m ** 3
-    if not 0.0 < volume_m3 < full_m3:
-        raise ValueError(f"displaced volume {volume_m3} m^3 is outside (0, {full_m3:.6g}) m^3")
-    lo, hi = 0.0, 2.0 * radius_m
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if CapGeometry(radius_m, mid).displaced_volume_m3 < volume_m3:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+_wamit = _load_writers()
+DOF_WAMIT_INDEX = _wamit.DOF_WAMIT_INDEX
+DOF_IS_ROTATION = _wamit.DOF_IS_ROTATION
+FORMAT_TAG = _wamit.FORMAT_TAG
+ULEN_M = _wamit.ULEN_M
+CapGeometry = _wamit.CapGeometry
+draft_from_volume = _wamit.draft_from_volume
+hydrostatic_stiffness = _wamit.hydrostatic_stiffness
+wamit_excitation = _wamit.wamit_excitation
 
 
 def lid_depth_m(panel_size_m: float) -> float:
@@ -270,108 +228,6 @@ def assemble(results):
     return cpt.assemble_dataset(results, hydrostatics=False)
 
 
-# --------------------------------------------------------------------------
-# Hydrostatics
-# --------------------------------------------------------------------------
-def hydrostatic_stiffness(geometry: CapGeometry, rho: float, g: float) -> dict:
-    """Analytic restoring coefficients about the origin, centre of gravity at the origin.
-
-    C33 = rho g Awp; C35 = C15 = C11 = 0 (axisymmetric, centred);
-    C55 = rho g (Iwp + V zB), which for a sphere equals rho g V (a - d).
-    A centre of gravity at z_G adds -m g z_G to C55 (not included).
-    """
-    c33 = rho * g * geometry.waterplane_area_m2
-    c55 = rho * g * (geometry.waterplane_inertia_m4
-                     + geometry.displaced_volume_m3 * geometry.centre_of_buoyancy_z_m)
-    stiffness = {(i, j): 0.0 for i in DOF_WAMIT_INDEX.values() for j in DOF_WAMIT_INDEX.values()}
-    stiffness[(3, 3)] = c33
-    stiffness[(5, 5)] = c55
-    return stiffness
-
-
-# --------------------------------------------------------------------------
-# WAMIT writers
-# --------------------------------------------------------------------------
-def _k_radiation(dof_i: str, dof_j: str) -> int:
-    """Length exponent of the added-mass scale: 3, 4 or 5."""
-    return 3 + int(DOF_IS_ROTATION[dof_i]) + int(DOF_IS_ROTATION[dof_j])
-
-
-def period_s(omega_rad_s: float) -> float:
-    """WAMIT PER: 2 pi / omega, with 0 for omega = inf and -1 for omega = 0."""
-    if math.isinf(omega_rad_s):
-        return 0.0
-    if omega_rad_s == 0.0:
-        return -1.0
-    return 2.0 * math.pi / omega_rad_s
-
-
-def ordered_omegas(dataset) -> list:
-    """Frequencies in WAMIT file order: 0 (PER=-1), inf (PER=0), then increasing."""
-    omegas = [float(w) for w in dataset.omega.values]
-    specials = [w for w in (0.0, math.inf) if w in omegas]
-    return specials + sorted(w for w in omegas if 0.0 < w < math.inf)
-
-
-def write_wamit_1(dataset, path: str, rho: float) -> None:
-    """Write ``PER I J Abar [Bbar]``; Abar = A/(rho L^k), Bbar = B/(rho L^k omega)."""
-    dofs = list(DOF_WAMIT_INDEX)
-    with open(path, "w") as out:
-        for omega in ordered_omegas(dataset):
-            per = period_s(omega)
-            sel = dataset.sel(omega=omega)
-            for dof_i in dofs:
-                for dof_j in dofs:
-                    norm = rho * ULEN_M ** _k_radiation(dof_i, dof_j)
-                    a_ij = float(sel.added_mass.sel(influenced_dof=dof_i, radiating_dof=dof_j))
-                    i, j = DOF_WAMIT_INDEX[dof_i], DOF_WAMIT_INDEX[dof_j]
-                    if not np.isfinite(a_ij):
-                        raise RuntimeError(f"non-finite added mass at omega={omega}")
-                    if per <= 0.0:
-                        out.write(f"{per:17.9E}{i:6d}{j:6d}{a_ij / norm:15.6E}\n")
-                    else:
-                        b_ij = float(sel.radiation_damping.sel(influenced_dof=dof_i, radiating_dof=dof_j))
-                        out.write(f"{per:17.9E}{i:6d}{j:6d}{a_ij / norm:15.6E}"
-                                  f"{b_ij / (norm * omega):15.6E}\n")
-
-
-def wamit_excitation(dataset, omega: float, dof: str, rho: float, g: float) -> complex:
-    """Non-dimensional excitation in WAMIT's e^{+i omega t} convention.
-
-    Capytaine writes F(t) = Re(X e^{-i omega t}) for the wave whose elevation at
-    the origin is Re(A e^{-i omega t}), A real; WAMIT writes
-    F(t) = Re(X_w e^{+i omega t}) for Re(A e^{+i omega t}): X_w = conj(X).
-    Xbar = X_w / (rho g A L^m), m = 2 forces, 3 moments, A = 1 m.
-    """
-    x = complex(dataset.excitation_force.sel(omega=omega, wave_direction=0.0, influenced_dof=dof))
-    m = 3 if DOF_IS_ROTATION[dof] else 2
-    return np.conj(x) / (rho * g * ULEN_M ** m)
-
-
-def write_wamit_3(dataset, path: str, rho: float, g: float) -> None:
-    """Write ``PER BETA I Mod Pha[deg] Re Im`` for heading 0, finite frequencies only."""
-    with open(path, "w") as out:
-        for omega in ordered_omegas(dataset):
-            if not 0.0 < omega < math.inf:
-                continue
-            per = period_s(omega)
-            for dof, i in DOF_WAMIT_INDEX.items():
-                x = wamit_excitation(dataset, omega, dof, rho, g)
-                if not np.isfinite(x):
-                    raise RuntimeError(f"non-finite excitation at omega={omega}")
-                out.write(f"{per:17.9E}{0.0:10.3f}{i:6d}{abs(x):15.6E}{math.degrees(np.angle(x)):11.4f}"
-                          f"{x.real:15.6E}{x.imag:15.6E}\n")
-
-
-def write_wamit_hst(stiffness: dict, path: str, rho: float, g: float) -> None:
-    """Write ``I J Cbar``; Cbar = C/(rho g L^m), m = 2, 3, 4 (trans-trans, trans-rot, rot-rot)."""
-    rotation = {1: False, 3: False, 5: True}
-    with open(path, "w") as out:
-        for (i, j), c_ij in sorted(stiffness.items()):
-            m = 2 + int(rotation[i]) + int(rotation[j])
-            out.write(f"{i:6d}{j:6d}{c_ij / (rho * g * ULEN_M ** m):15.6E}\n")
-
-
 def write_netcdf(dataset, path: str) -> None:
     """Capytaine dataset to NetCDF with complex values split in real/imag."""
     import capytaine as cpt
@@ -508,40 +364,20 @@ def main(argv=None) -> int:
     dataset = assemble(results)
     check_conventions(dataset, geometry, args.rho, args.g)
 
-    os.makedirs(args.out, exist_ok=True)
-    root = os.path.join(args.out, args.name)
-    write_wamit_1(dataset, root + ".1", args.rho)
-    write_wamit_3(dataset, root + ".3", args.rho, args.g)
-    write_wamit_hst(hydrostatic_stiffness(geometry, args.rho, args.g), root + ".hst", args.rho, args.g)
-    write_netcdf(dataset, root + ".nc")
-
-    all_omegas = sorted(float(w) for w in dataset.omega.values)
-    finite = [w for w in all_omegas if 0.0 < w < math.inf]
-    metadata = {
-        "format": FORMAT_TAG,
-        "wamit_root": args.name,
-        "radius_m": args.radius_m,
-        "draft_m": round(args.draft_m, 10),
-        "depth_m": "inf" if math.isinf(args.depth_m) else args.depth_m,
-        "density_kg_m3": args.rho,
-        "gravity_m_s2": args.g,
-        "ulen_m": ULEN_M,
-        "mass_kg": round(args.rho * geometry.displaced_volume_m3, 8),
-        "waterplane_radius_m": round(geometry.waterplane_radius_m, 10),
-        "displaced_volume_m3": round(geometry.displaced_volume_m3, 10),
+    provenance = {
         "body_panels": int(n_body),
         "lid_panels": int(n_lid),
-        "omega_min_rad_s": finite[0],
-        "omega_max_rad_s": finite[-1],
-        "n_omega": len(finite),
         "solver": "capytaine 2.3.1",
         "command": " ".join(shlex.quote(a) for a in ["python3"] + sys.argv),
-        "generated_s": round(time.time() - started, 1),
     }
-    with open(root + ".json", "w") as out:
-        json.dump(metadata, out, indent=2)
-        out.write("\n")
-    print(f"wrote {root}.{{1,3,hst,nc,json}} in {metadata['generated_s']} s", flush=True)
+    os.makedirs(args.out, exist_ok=True)
+    root = os.path.join(args.out, args.name)
+    write_netcdf(dataset, root + ".nc")
+    provenance["generated_s"] = round(time.time() - started, 1)
+    _wamit.write_database(dataset, args.out, args.name, args.radius_m, args.draft_m,
+                          hydrostatic_stiffness(geometry, args.rho, args.g), args.rho, args.g,
+                          args.depth_m, provenance=provenance)
+    print(f"wrote {root}.{{1,3,hst,nc,json}} in {provenance['generated_s']} s", flush=True)
     return 0
 
 

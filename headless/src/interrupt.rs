@@ -31,6 +31,12 @@ impl Interrupt {
         }
     }
 
+    /// Sets the flag as the signal with this exit code would (an embedding that handles
+    /// its own signals, e.g. the Python package on KeyboardInterrupt).
+    pub fn trigger(&self, code: u8) {
+        self.code.store(usize::from(code.max(1)), Ordering::Relaxed);
+    }
+
     /// The exit code of the signal received, if one came.
     pub fn received(&self) -> Option<u8> {
         match self.code.load(Ordering::Relaxed) {

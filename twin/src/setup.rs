@@ -280,7 +280,7 @@ pub struct Preparation {
 }
 
 /// The database folder or file of a scenario and what it asks of it.
-fn database_query(scn: &Scenario) -> Result<(PathBuf, BuoyQuery)> {
+pub fn database_query(scn: &Scenario) -> Result<(PathBuf, BuoyQuery)> {
     let draft_m = scn.draft_m()?;
     let db_path = scn
         .buoy

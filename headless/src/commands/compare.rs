@@ -78,62 +78,21 @@ pub fn compare(
         Some(Scenario::load(scenario, &all)?)
     };
     let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, "-compare"));
-    prepare_out_dir(&out_dir)?;
-    let compare_path = out_dir.join("compare.json");
-    if compare_path.exists() {
-        std::fs::remove_file(&compare_path).map_err(|e| {
-            CliError::bad(format!("{}: cannot replace: {e}", compare_path.display()))
-        })?;
-    }
-    let go = |kind: twin::ModelKind, scn: &Scenario| -> CliResult<RunOutput> {
-        let setup = run::setup(scn)?;
-        let mut hooks = run::scenario_hooks(&setup)?;
-        Ok(run::run_setup(
-            kind,
-            &setup,
-            hooks.as_mut(),
-            &mut run::NoObserver,
-        )?)
-    };
-    let (labels, first, second) = match &other {
-        None => (
-            ["lumped", "multibody"],
-            go(twin::ModelKind::Lumped, &scn)?,
-            go(twin::ModelKind::Multibody, &scn)?,
-        ),
-        Some(o) => (["base", "against"], go(model, &scn)?, go(model, o)?),
-    };
-    write_run(&out_dir.join(labels[0]), &first, &scn)?;
-    write_run(
-        &out_dir.join(labels[1]),
-        &second,
-        other.as_ref().unwrap_or(&scn),
-    )?;
-    let json = compare_json(&scn, labels, &first, &second);
-    let text = serde_json::to_string_pretty(&json)
-        .map_err(|e| CliError::Failed(format!("cannot format the comparison: {e}")))?;
-    write_atomic(&compare_path, text.as_bytes())?;
-    let svg_path = out_dir.join("compare.svg");
-    write_plot(&svg_path, scenario, labels, &first, &second)?;
+    clear_previous(&out_dir)?;
+    let (labels, first, second) = compare_runs(&scn, other.as_ref(), model, &mut run::NoObserver)?;
     let name = scenario
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
-    if let Some(figure) = crate::plots::control::control_figure(
-        &format!(
-            "{name}: {} and {}, with their controllers",
-            labels[0], labels[1]
-        ),
-        &[
-            (labels[0], &scn, &first),
-            (labels[1], other.as_ref().unwrap_or(&scn), &second),
-        ],
-    ) {
-        let svg = figure.svg().map_err(CliError::Failed)?;
-        let png = figure.png().map_err(CliError::Failed)?;
-        write_atomic(&out_dir.join("control.svg"), svg.as_bytes())?;
-        write_atomic(&out_dir.join("control.png"), &png)?;
-    }
+    let compare_path = write_comparison(
+        &out_dir,
+        &name,
+        &scn,
+        other.as_ref(),
+        labels,
+        &first,
+        &second,
+    )?;
     if other.is_some() {
         let _ = writeln!(
             std::io::stdout().lock(),
@@ -145,11 +104,87 @@ pub fn compare(
     Ok(())
 }
 
+/// Creates `out_dir` and removes the compare.json a previous comparison left there.
+fn clear_previous(out_dir: &Path) -> CliResult<()> {
+    prepare_out_dir(out_dir)?;
+    let compare_path = out_dir.join("compare.json");
+    if compare_path.exists() {
+        std::fs::remove_file(&compare_path).map_err(|e| {
+            CliError::bad(format!("{}: cannot replace: {e}", compare_path.display()))
+        })?;
+    }
+    Ok(())
+}
+
+/// The two runs of a comparison and their labels: both models of `scn` (`lumped`,
+/// `multibody`), or, with `other`, `model` on `scn` and on `other` (`base`, `against`),
+/// each with the controllers its scenario enables. `observer` sees both runs' samples.
+pub fn compare_runs(
+    scn: &Scenario,
+    other: Option<&Scenario>,
+    model: twin::ModelKind,
+    observer: &mut dyn run::Observer,
+) -> run::Result<([&'static str; 2], RunOutput, RunOutput)> {
+    let mut go = |kind: twin::ModelKind, scn: &Scenario| -> run::Result<RunOutput> {
+        let setup = run::setup(scn)?;
+        let mut hooks = run::scenario_hooks(&setup)?;
+        run::run_setup(kind, &setup, hooks.as_mut(), observer)
+    };
+    Ok(match other {
+        None => (
+            ["lumped", "multibody"],
+            go(twin::ModelKind::Lumped, scn)?,
+            go(twin::ModelKind::Multibody, scn)?,
+        ),
+        Some(o) => (["base", "against"], go(model, scn)?, go(model, o)?),
+    })
+}
+
+/// Writes a comparison into `out_dir` as `wec compare` does: each run's folder under its
+/// label, `compare.json` (last), `compare.svg` and, when a scenario enables controllers,
+/// `control.svg` and `control.png`; `name` (the scenario file's stem) titles the figures.
+/// Returns compare.json's path.
+pub fn write_comparison(
+    out_dir: &Path,
+    name: &str,
+    scn: &Scenario,
+    other: Option<&Scenario>,
+    labels: [&str; 2],
+    first: &RunOutput,
+    second: &RunOutput,
+) -> CliResult<PathBuf> {
+    clear_previous(out_dir)?;
+    let compare_path = out_dir.join("compare.json");
+    write_run(&out_dir.join(labels[0]), first, scn)?;
+    write_run(&out_dir.join(labels[1]), second, other.unwrap_or(scn))?;
+    write_plot(&out_dir.join("compare.svg"), name, labels, first, second)?;
+    if let Some(figure) = crate::plots::control::control_figure(
+        &format!(
+            "{name}: {} and {}, with their controllers",
+            labels[0], labels[1]
+        ),
+        &[
+            (labels[0], scn, first),
+            (labels[1], other.unwrap_or(scn), second),
+        ],
+    ) {
+        let svg = figure.svg().map_err(CliError::Failed)?;
+        let png = figure.png().map_err(CliError::Failed)?;
+        write_atomic(&out_dir.join("control.svg"), svg.as_bytes())?;
+        write_atomic(&out_dir.join("control.png"), &png)?;
+    }
+    let json = compare_json(scn, labels, first, second);
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| CliError::Failed(format!("cannot format the comparison: {e}")))?;
+    write_atomic(&compare_path, text.as_bytes())?;
+    Ok(compare_path)
+}
+
 /// The two runs' steady-state windows, displacement (with the wave) and generated
 /// energy, one line each (`DIR/compare.svg`).
 fn write_plot(
     path: &Path,
-    scenario: &Path,
+    name: &str,
     labels: [&str; 2],
     a: &RunOutput,
     b: &RunOutput,
@@ -162,10 +197,6 @@ fn write_plot(
             .copied()
             .collect()
     };
-    let name = scenario
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
     let group = twin::validation::TraceGroup {
         title: format!("{name}, steady-state window"),
         traces: vec![

@@ -38,13 +38,8 @@ pub fn run_recorded(
 ) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
     let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, ""));
-    prepare_out_dir(&out_dir)?;
     // A previous complete result must not pass for this run's if this run fails.
-    let summary_path = out_dir.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path).map_err(|e| io_err(&summary_path, e))?;
-    }
-    crate::record::remove_stale(&out_dir)?;
+    clear_previous(&out_dir)?;
     let interrupt = crate::interrupt::Interrupt::install().unwrap_or_else(|e| {
         eprintln!("warning: {e}; Ctrl-C will not keep the run's data");
         crate::interrupt::Interrupt::never()
@@ -57,24 +52,79 @@ pub fn run_recorded(
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
     };
-    let csv_path = out_dir.join("timeseries.csv");
-    write_atomic(&csv_path, timeseries_csv(&output).as_bytes())?;
-    if !output.mechanism.is_empty() {
-        write_atomic(
-            &out_dir.join("mechanism.csv"),
-            mechanism_csv(&output).as_bytes(),
-        )?;
-    }
-    let json = summary_json(&output, &scn);
-    let recording = observer.finish(&json)?;
-    let text = serde_json::to_string_pretty(&json)
-        .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
-    write_atomic(&summary_path, text.as_bytes())?;
+    let recording = write_outputs(&out_dir, &scn, &output, &mut observer)?;
     print_summary(&output, &out_dir);
     if let Some(p) = recording {
         let _ = writeln!(std::io::stdout().lock(), "  recorded {}", p.display());
     }
     Ok(())
+}
+
+/// Removes the summary and the recording a previous run left in `out_dir` (created if
+/// missing), so that they cannot pass for this run's if it fails.
+fn clear_previous(out_dir: &Path) -> CliResult<()> {
+    prepare_out_dir(out_dir)?;
+    let summary_path = out_dir.join("summary.json");
+    if summary_path.exists() {
+        std::fs::remove_file(&summary_path).map_err(|e| io_err(&summary_path, e))?;
+    }
+    crate::record::remove_stale(out_dir)
+}
+
+/// Writes a finished run's files into `out_dir`: timeseries.csv, mechanism.csv (a model
+/// with a mechanism), the recording `observer` has made (finished with the summary),
+/// and summary.json last. Returns the recording's path.
+fn write_outputs(
+    out_dir: &Path,
+    scn: &Scenario,
+    output: &RunOutput,
+    observer: &mut crate::record::RunObserver,
+) -> CliResult<Option<PathBuf>> {
+    write_atomic(
+        &out_dir.join("timeseries.csv"),
+        timeseries_csv(output).as_bytes(),
+    )?;
+    if !output.mechanism.is_empty() {
+        write_atomic(
+            &out_dir.join("mechanism.csv"),
+            mechanism_csv(output).as_bytes(),
+        )?;
+    }
+    let json = summary_json(output, scn);
+    let recording = observer.finish(&json)?;
+    let text = serde_json::to_string_pretty(&json)
+        .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
+    write_atomic(&out_dir.join("summary.json"), text.as_bytes())?;
+    Ok(recording)
+}
+
+/// Writes a run made elsewhere (the Python package's `Run.save`) into `out_dir` as
+/// `wec run` does: the same files, summary.json last; with `record`, `run.mcap` made from
+/// the run's samples after the run (the messages a recording streamed during the run
+/// would hold). Returns the recording's path.
+pub fn save_run(
+    scn: &Scenario,
+    model: ModelKind,
+    output: &RunOutput,
+    out_dir: &Path,
+    record: bool,
+) -> CliResult<Option<PathBuf>> {
+    clear_previous(out_dir)?;
+    let mut observer = crate::record::RunObserver::start(
+        scn,
+        model.name(),
+        out_dir,
+        record,
+        crate::interrupt::Interrupt::never(),
+    )?;
+    for sample in &output.samples {
+        if !run::Observer::sample(&mut observer, sample) {
+            if let Some(e) = observer.recording_error() {
+                return Err(e);
+            }
+        }
+    }
+    write_outputs(out_dir, scn, output, &mut observer)
 }
 
 fn pct(x: Option<f64>) -> String {

@@ -88,6 +88,7 @@ impl SweepArgs {
                     self.jobs,
                     self.model,
                     self.shard.as_deref(),
+                    None,
                 )
             }
         }
@@ -104,7 +105,7 @@ fn default_jobs() -> usize {
 }
 
 /// An observer that stops a run when a signal came.
-struct StopOnSignal<'a>(&'a Interrupt);
+pub struct StopOnSignal<'a>(pub &'a Interrupt);
 
 impl Observer for StopOnSignal<'_> {
     fn sample(&mut self, _sample: &Sample) -> bool {
@@ -273,13 +274,17 @@ fn remove_stale(path: &Path) -> CliResult<()> {
     Ok(())
 }
 
-/// `wec sweep SWEEP.toml [--out DIR] [--jobs N] [--model M] [--shard K/N]`.
-fn sweep(
+/// `wec sweep SWEEP.toml [--out DIR] [--jobs N] [--model M] [--shard K/N]`. `interrupt`
+/// is the flag that stops it; `None` installs the process's Ctrl-C and SIGTERM handlers
+/// once the runs are about to start (an embedding that handles its own signals, like
+/// the Python package, passes its flag).
+pub fn sweep(
     path: &Path,
     out: Option<PathBuf>,
     jobs: Option<usize>,
     model: Option<ModelKind>,
     shard: Option<&str>,
+    interrupt: Option<&Interrupt>,
 ) -> CliResult<()> {
     let wall = Instant::now();
     let mut sweep = Sweep::load(path).map_err(bad)?;
@@ -337,10 +342,15 @@ fn sweep(
     prepare_all(&planned, &pending, &sweep, &preparations, jobs)?;
     let prepare_s = t_prep.elapsed().as_secs_f64();
 
-    let interrupt = Interrupt::install().unwrap_or_else(|e| {
-        eprintln!("warning: {e}; Ctrl-C will stop the sweep without keeping the runs in progress");
-        Interrupt::never()
-    });
+    let interrupt = match interrupt {
+        Some(flag) => flag.clone(),
+        None => Interrupt::install().unwrap_or_else(|e| {
+            eprintln!(
+                "warning: {e}; Ctrl-C will stop the sweep without keeping the runs in progress"
+            );
+            Interrupt::never()
+        }),
+    };
     let t_runs = Instant::now();
     let mut progress = Progress::new(pending.len(), "sweep").with_unit("runs");
     let f = |j: usize| {

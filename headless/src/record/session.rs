@@ -99,6 +99,14 @@ impl RunObserver {
         })
     }
 
+    /// What went wrong writing the recording, if anything did.
+    pub fn recording_error(&self) -> Option<CliError> {
+        self.recorder
+            .as_ref()
+            .and_then(|r| r.error())
+            .map(|e| CliError::BadInput(e.to_string()))
+    }
+
     /// Finishes the recording of a complete run (`summary` is the summary.json document);
     /// returns the recording's path.
     pub fn finish(&mut self, summary: &serde_json::Value) -> Result<Option<PathBuf>, CliError> {
