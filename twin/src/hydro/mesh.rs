@@ -145,7 +145,7 @@ impl FkClock {
 
     /// Whether step `step` (0-based, taken from its start) integrates.
     pub fn due(&self, step: u64) -> bool {
-        step % self.every_steps == 0
+        step.is_multiple_of(self.every_steps)
     }
 
     /// Takes in the wrench integrated at `t_s`.
@@ -197,7 +197,8 @@ impl ShaftTable {
             return None;
         }
         let x = (l - self.l0_m) / Self::SPACING_M;
-        if !(x >= 0.0) {
+        // Before the first node, or not a number.
+        if x.is_nan() || x < 0.0 {
             return None;
         }
         let i = x.floor() as usize;
@@ -1131,7 +1132,10 @@ mod tests {
             let dz = 1e-7;
             let k = (buoyancy(d) - buoyancy(d - dz)) / dz;
             let k_sphere = RHO * G * std::f64::consts::PI * (a * theta.sin()).powi(2);
-            assert!((k - k_sphere).abs() < 1e-4 * k_sphere, "ring {i}: {k} vs {k_sphere}");
+            assert!(
+                (k - k_sphere).abs() < 1e-4 * k_sphere,
+                "ring {i}: {k} vs {k_sphere}"
+            );
         }
         for k in 0..=550 {
             let d = 0.05 + k as f64 * 1e-3;
