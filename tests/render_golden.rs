@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use wec::playback::sample_at;
 use wec::render::video::{read_png, write_png};
-use wec::render::{CameraPreset, Renderer, View};
+use wec::render::{Antialias, CameraPreset, Renderer, View};
 use wec::run_source::{scene_of, LoadedRun};
 
 const W: u32 = 320;
@@ -187,6 +187,60 @@ fn views_side_by_side_fill_their_halves() {
     );
     let (mab, _) = compare(&left, &right);
     assert!(mab > 0.2, "the two instants look the same ({mab:.3})");
+}
+
+/// Pixels of a frame that are neither of their two horizontal neighbours' colours nor
+/// between them in any channel wider than 8: a measure of how many intermediate tones
+/// edges carry, so an anti-aliased frame has more of them.
+fn blended_edge_pixels(rgba: &[u8], w: usize) -> usize {
+    let mut n = 0;
+    for row in rgba.chunks_exact(w * 4) {
+        for x in 1..w - 1 {
+            let (l, m, r) = (&row[(x - 1) * 4..], &row[x * 4..], &row[(x + 1) * 4..]);
+            let strictly_between = (0..3).any(|c| {
+                let (lo, hi) = (l[c].min(r[c]), l[c].max(r[c]));
+                hi - lo > 24 && m[c] > lo + 8 && m[c] + 8 < hi
+            });
+            if strictly_between {
+                n += 1;
+            }
+        }
+    }
+    n
+}
+
+/// FXAA is on by default: the frame differs from the raw one only near edges, and it
+/// has more intermediate tones across edges than the raw frame.
+#[test]
+fn fxaa_smooths_edges_and_leaves_flat_areas() {
+    force_cpu_adapter();
+    let run = short_run();
+    let scene = scene_of(&run).unwrap();
+    let mech = twin::mechanism::Mechanism::load(&twin::mechanism::default_urdf()).unwrap();
+    let mut fxaa = Renderer::new(&mech, W, H, 1).unwrap();
+    let mut raw = Renderer::with_antialias(&mech, W, H, 1, Antialias::None).unwrap();
+    assert!(fxaa.adapter().ends_with("FXAA"), "{}", fxaa.adapter());
+    let sample = sample_at(&run.samples, 11.5);
+    let view = View {
+        scene: &scene,
+        sample: &sample,
+        camera: CameraPreset::Pto,
+    };
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    fxaa.render(&[view], false, &mut a).unwrap();
+    raw.render(&[view], false, &mut b).unwrap();
+    let (changed_px, _) = changed(&a, &b);
+    let (mean, _) = compare(&a, &b);
+    assert!(changed_px > 100, "FXAA changed only {changed_px} pixels");
+    assert!(mean < 5.0, "FXAA changed flat areas too (mean {mean:.2})");
+    let (ea, eb) = (
+        blended_edge_pixels(&a, W as usize),
+        blended_edge_pixels(&b, W as usize),
+    );
+    assert!(
+        ea as f64 > 1.2 * eb as f64,
+        "edge tones: {ea} with FXAA, {eb} without"
+    );
 }
 
 /// Pixels whose largest channel differs by more than 40 between two frames, and the mean

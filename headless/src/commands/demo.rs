@@ -67,8 +67,8 @@ pub fn demo(out: &Path, width: u32, height: u32, seconds: f64) -> CliResult<()> 
         fps: 30,
         from_s: Some((end - seconds).max(0.0)),
         to_s: Some(end),
-        frames_dir: None,
         hud: true,
+        ..RenderOptions::default()
     };
     let report = render_runs(std::slice::from_ref(&run), &opts)?;
     let mut w = std::io::stdout().lock();

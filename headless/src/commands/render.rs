@@ -16,8 +16,9 @@ use twin::run::Sample;
 use crate::error::{CliError, CliResult};
 use crate::playback::{frame_times, sample_at};
 use crate::progress::Progress;
+use crate::render::fxaa::Fxaa;
 use crate::render::video::{self, Mp4Encoder};
-use crate::render::{CameraPreset, RenderError, Renderer, RunScene, View};
+use crate::render::{Antialias, CameraPreset, Finish, RenderError, Renderer, RunScene, View};
 use crate::run_source::{load_source, parse_model, scene_of, LoadedRun};
 
 /// Options of `wec render`.
@@ -41,6 +42,26 @@ pub struct RenderOptions {
     pub frames_dir: Option<PathBuf>,
     /// Draw the HUD.
     pub hud: bool,
+    /// Anti-aliasing.
+    pub aa: Antialias,
+}
+
+impl Default for RenderOptions {
+    /// 1280×720 at 30 frames/s from the overview camera, FXAA, no HUD, into `run.mp4`.
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("run.mp4"),
+            camera: CameraPreset::Overview,
+            width: 1280,
+            height: 720,
+            fps: 30,
+            from_s: None,
+            to_s: None,
+            frames_dir: None,
+            hud: false,
+            aa: Antialias::default(),
+        }
+    }
 }
 
 /// What a finished render reports.
@@ -54,7 +75,8 @@ pub struct RenderReport {
     pub wall_s: f64,
     /// Time spent rendering and reading back (s).
     pub render_s: f64,
-    /// Time spent converting, encoding and muxing (s, on the encoder thread).
+    /// Time spent anti-aliasing, drawing the HUD, converting, encoding and muxing (s, on
+    /// the encoder thread).
     pub encode_s: f64,
     /// The adapter used.
     pub adapter: String,
@@ -105,7 +127,13 @@ impl RenderOptions {
 pub fn make_renderer(opts: &RenderOptions, views: usize) -> CliResult<Renderer> {
     let mech = Mechanism::load(&default_urdf())
         .map_err(|e| CliError::Failed(format!("the mechanism description: {e}")))?;
-    Ok(Renderer::new(&mech, opts.width, opts.height, views)?)
+    Ok(Renderer::with_antialias(
+        &mech,
+        opts.width,
+        opts.height,
+        views,
+        opts.aa,
+    )?)
 }
 
 /// Renders runs (one, or two side by side) to an MP4.
@@ -168,15 +196,17 @@ pub fn render_runs_with(
         opts.camera
     );
     let started = Instant::now();
-    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<u8>)>(2);
+    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<u8>, Finish)>(2);
     let (back_tx, back_rx) = mpsc::channel::<Vec<u8>>();
     let frames_dir = opts.frames_dir.clone();
     let (w, h) = (opts.width, opts.height);
     let worker = std::thread::spawn(move || -> Result<(Mp4Encoder, u64, f64), RenderError> {
         let mut encoder = encoder;
         let mut encode_s = 0.0;
-        for (k, frame) in rx {
+        let mut fxaa = Fxaa::default();
+        for (k, mut frame, finish) in rx {
             let t0 = Instant::now();
+            finish.apply(&mut frame, &mut fxaa);
             encoder.push(&frame)?;
             encode_s += t0.elapsed().as_secs_f64();
             if let Some(dir) = &frames_dir {
@@ -207,12 +237,15 @@ pub fn render_runs_with(
             })
             .collect();
         let t0 = Instant::now();
-        if let Err(e) = renderer.render(&views, opts.hud, &mut buf) {
-            failure = Some(e.into());
-            break;
-        }
+        let finish = match renderer.render_scene(&views, opts.hud, &mut buf) {
+            Ok(f) => f,
+            Err(e) => {
+                failure = Some(e.into());
+                break;
+            }
+        };
         render_s += t0.elapsed().as_secs_f64();
-        if tx.send((k, buf)).is_err() {
+        if tx.send((k, buf, finish)).is_err() {
             break;
         }
         progress.set_position(k + 1);
@@ -277,7 +310,7 @@ pub fn run(
     );
     let _ = writeln!(
         out,
-        "  render {:.1} frames/s, encode {:.1} frames/s (on two threads)",
+        "  render {:.1} frames/s, finish and encode {:.1} frames/s (on two threads)",
         report.frames as f64 / report.render_s.max(1e-9),
         report.frames as f64 / report.encode_s.max(1e-9)
     );
@@ -330,6 +363,10 @@ pub struct RenderArgs {
     /// Overlay time, wave elevation, buoy position, generated power and clutch states.
     #[arg(long)]
     pub hud: bool,
+    /// Anti-aliasing: FXAA on the frame read back (cheap on any adapter), 4× MSAA on the
+    /// GPU (costly on the CPU adapter), or none.
+    #[arg(long, value_enum, default_value = "fxaa")]
+    pub aa: Antialias,
     /// A second run (scenario or run folder) shown on the right, over the common time span.
     #[arg(long = "side-by-side", value_name = "SOURCE")]
     pub side_by_side: Option<PathBuf>,
@@ -354,6 +391,7 @@ impl RenderArgs {
             to_s: self.to_s,
             frames_dir: self.frames.clone(),
             hud: self.hud,
+            aa: self.aa,
         };
         run(
             &self.source,

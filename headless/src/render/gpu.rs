@@ -1,5 +1,5 @@
-//! The wgpu side of the renderer: adapter choice, the offscreen targets (4× MSAA colour
-//! and depth, a single-sample resolve target), two pipelines (opaque parts; the
+//! The wgpu side of the renderer: adapter choice, the offscreen targets (colour and depth,
+//! 4× MSAA with a single-sample resolve target when asked for), two pipelines (opaque parts; the
 //! alpha-blended water), the mesh and uniform buffers, and the reused readback buffer.
 //! Everything is created once; a frame writes one uniform block and the water vertices,
 //! records one render pass and one copy, and maps the readback buffer.
@@ -95,7 +95,7 @@ pub struct Gpu {
     pub adapter_info: wgpu::AdapterInfo,
     width: u32,
     height: u32,
-    /// MSAA sample count in use (4, or 1 where the adapter cannot).
+    /// MSAA sample count in use (4 when asked for and the adapter can, else 1).
     pub samples: u32,
     msaa_view: Option<wgpu::TextureView>,
     resolve_tex: wgpu::Texture,
@@ -169,8 +169,8 @@ struct Device {
 }
 
 /// Opens the device on the adapter of [`pick_adapter`] for `width`×`height` frames and
-/// chooses the MSAA sample count.
-fn open_device(width: u32, height: u32) -> Result<Device, RenderError> {
+/// chooses the MSAA sample count: 4 when `samples_wanted` > 1 and the adapter can, else 1.
+fn open_device(width: u32, height: u32, samples_wanted: u32) -> Result<Device, RenderError> {
     let (_instance, adapter) = pick_adapter()?;
     let info = adapter.get_info();
     let limits = adapter.limits();
@@ -192,15 +192,9 @@ fn open_device(width: u32, height: u32) -> Result<Device, RenderError> {
     }))
     .map_err(|e| failed("cannot open the graphics device", e))?;
     let fmt_features = adapter.get_texture_format_features(COLOR_FORMAT);
-    // 4× MSAA on a GPU; a CPU rasteriser (llvmpipe) pays about 2.5× per frame for it,
-    // which would break the 15 frames/s floor at 720p, so there it is off unless
-    // WEC_MSAA=4 asks for it (WEC_MSAA=1 turns it off anywhere).
-    let want_msaa = match std::env::var("WEC_MSAA").ok().as_deref().map(str::trim) {
-        Some("4") => true,
-        Some("1") => false,
-        _ => info.device_type != wgpu::DeviceType::Cpu,
-    };
-    let samples = if want_msaa
+    // 4× MSAA only when asked for (`--aa msaa`): a CPU rasteriser (llvmpipe) pays about
+    // 2.5× per frame for it, where the FXAA pass of `fxaa.rs` costs a few milliseconds.
+    let samples = if samples_wanted > 1
         && fmt_features.flags.sample_count_supported(4)
         && adapter
             .get_texture_format_features(DEPTH_FORMAT)
@@ -438,11 +432,13 @@ fn upload(
 
 impl Gpu {
     /// Creates the device and every resource for `width`×`height` frames of up to
-    /// `views` views, with the given meshes (vertices, indices) and a water grid.
+    /// `views` views, with the given meshes (vertices, indices) and a water grid, and
+    /// 4× MSAA when `samples_wanted` > 1 and the adapter can.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         width: u32,
         height: u32,
+        samples_wanted: u32,
         views: usize,
         draws_per_view: usize,
         vertices: &[Vertex],
@@ -455,7 +451,7 @@ impl Gpu {
             queue,
             info,
             samples,
-        } = open_device(width, height)?;
+        } = open_device(width, height, samples_wanted)?;
         let t = targets(&device, width, height, samples);
         let p = pipelines(&device, samples);
         let u = uniforms(&device, &p, views, draws_per_view);

@@ -8,8 +8,8 @@
 //! below its rest waterline with a white band at it, so the instantaneous waterline
 //! (where the water cuts the hull) reads against the rest one; the drive gears turn gold
 //! while their one-way clutch is engaged; one flywheel spoke is magenta. Lit by a
-//! directional light and ambient, depth-tested, 4× MSAA on a GPU (on the CPU adapter
-//! only with `WEC_MSAA=4`: see `gpu.rs`). An optional HUD (built-in bitmap font) prints
+//! directional light and ambient, depth-tested, anti-aliased by an FXAA pass on the frame
+//! read back (`fxaa.rs`; 4× MSAA on the GPU instead with `Antialias::Msaa`). An optional HUD (built-in bitmap font) prints
 //! time, wave elevation, buoy position, generated power and the clutch states.
 //!
 //! Visual-only phase offsets make the teeth mesh: the pinions are turned half a pitch,
@@ -18,6 +18,7 @@
 //! for a run and do not change any kinematics.
 
 pub mod font;
+pub mod fxaa;
 pub mod gpu;
 pub mod video;
 
@@ -72,6 +73,57 @@ impl From<RenderError> for crate::error::CliError {
         match e {
             RenderError::BadInput(m) => crate::error::CliError::BadInput(m),
             RenderError::Failed(m) => crate::error::CliError::Failed(m),
+        }
+    }
+}
+
+/// Anti-aliasing of the frames.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Antialias {
+    /// FXAA on the frame read back (`fxaa.rs`): a few ms a frame on any adapter.
+    #[default]
+    Fxaa,
+    /// 4× MSAA on the GPU (where the adapter has it; costly on a CPU rasteriser).
+    Msaa,
+    /// None: the raw rasterised edges.
+    None,
+}
+
+/// What is drawn on a frame after it is read back, on the CPU: the FXAA pass and the
+/// HUD, per view. It owns its inputs, so `wec render` can finish frames on its encoder
+/// thread while the next one renders.
+#[derive(Debug, Clone)]
+pub struct Finish {
+    width: usize,
+    height: usize,
+    fxaa: bool,
+    views: Vec<FinishView>,
+}
+
+#[derive(Debug, Clone)]
+struct FinishView {
+    rect: [usize; 4],
+    hud: Option<(Sample, Option<String>, ControlVisuals)>,
+}
+
+impl Finish {
+    /// Applies the FXAA pass (with `scratch`'s buffers) and draws the HUDs onto `rgba`.
+    pub fn apply(&self, rgba: &mut [u8], scratch: &mut fxaa::Fxaa) {
+        for v in &self.views {
+            if self.fxaa {
+                scratch.apply(rgba, self.width, v.rect);
+            }
+            if let Some((sample, label, controls)) = &v.hud {
+                draw_hud(
+                    rgba,
+                    self.width,
+                    self.height,
+                    v.rect[0],
+                    sample,
+                    label.as_deref(),
+                    *controls,
+                );
+            }
         }
     }
 }
@@ -304,10 +356,14 @@ struct Item {
     specular: f32,
 }
 
-/// The water strip: columns along x, two rows at ±y.
+/// The water strip: columns along x, rows along y. Long-crested waves need no rows for
+/// the shape, but a CPU rasteriser pays per triangle and tile for long slivers (a strip
+/// of two rows cost llvmpipe more than all the parts together at 1080p), so the grid's
+/// cells are kept near 0.1 m × 1 m.
 const WATER_HALF_X_M: f64 = 10.0;
 const WATER_HALF_Y_M: f64 = 8.0;
-const WATER_COLUMNS: usize = 301;
+const WATER_COLUMNS: usize = 201;
+const WATER_ROWS: usize = 17;
 
 /// What one view of a frame shows.
 #[derive(Debug, Clone, Copy)]
@@ -323,6 +379,8 @@ pub struct View<'a> {
 /// The renderer: a device, the mechanism's meshes, pipelines and targets, made once.
 pub struct Renderer {
     gpu: gpu::Gpu,
+    aa: Antialias,
+    fxaa: fxaa::Fxaa,
     items: Vec<Item>,
     controls: ControlMeshes,
     width: u32,
@@ -361,12 +419,23 @@ fn to_vertices(mesh: &meshes::Mesh) -> (Vec<Vertex>, Vec<u32>) {
 
 impl Renderer {
     /// Loads the mechanism's meshes and creates the GPU resources for `views` views side
-    /// by side in `width`×`height` frames.
+    /// by side in `width`×`height` frames, anti-aliased with FXAA.
     pub fn new(
         mechanism: &Mechanism,
         width: u32,
         height: u32,
         views: usize,
+    ) -> Result<Self, RenderError> {
+        Self::with_antialias(mechanism, width, height, views, Antialias::default())
+    }
+
+    /// As [`Renderer::new`], with the anti-aliasing `aa`.
+    pub fn with_antialias(
+        mechanism: &Mechanism,
+        width: u32,
+        height: u32,
+        views: usize,
+        aa: Antialias,
     ) -> Result<Self, RenderError> {
         if width == 0 || height == 0 {
             return Err(RenderError::BadInput(format!(
@@ -458,23 +527,29 @@ impl Renderer {
                 })
                 .to_vec(),
         };
-        let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * 6);
+        let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * (WATER_ROWS - 1) * 6);
+        let rows = WATER_ROWS as u32;
         for c in 0..WATER_COLUMNS as u32 - 1 {
-            let (a, b) = (2 * c, 2 * c + 2);
-            water_idx.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+            for r in 0..rows - 1 {
+                let (a, b) = (c * rows + r, (c + 1) * rows + r);
+                water_idx.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+            }
         }
         let gpu = gpu::Gpu::new(
             width,
             height,
+            if aa == Antialias::Msaa { 4 } else { 1 },
             views.max(1),
             items.len() + CONTROL_DRAWS,
             &vertices,
             &indices,
-            2 * WATER_COLUMNS,
+            WATER_ROWS * WATER_COLUMNS,
             &water_idx,
         )?;
         Ok(Self {
             gpu,
+            aa,
+            fxaa: fxaa::Fxaa::default(),
             items,
             controls,
             width,
@@ -483,13 +558,17 @@ impl Renderer {
         })
     }
 
-    /// The adapter in use, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu), 4× MSAA`.
+    /// The adapter in use and the anti-aliasing, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)
+    /// (Gl, Cpu), FXAA`.
     pub fn adapter(&self) -> String {
         let i = &self.gpu.adapter_info;
-        format!(
-            "{} ({:?}, {:?}), {}× MSAA",
-            i.name, i.backend, i.device_type, self.gpu.samples
-        )
+        let aa = match (self.aa, self.gpu.samples) {
+            (Antialias::Fxaa, _) => "FXAA".to_string(),
+            (Antialias::Msaa, n) if n > 1 => format!("{n}× MSAA"),
+            (Antialias::Msaa, _) => "no anti-aliasing (the adapter has no 4× MSAA)".to_string(),
+            (Antialias::None, _) => "no anti-aliasing".to_string(),
+        };
+        format!("{} ({:?}, {:?}), {aa}", i.name, i.backend, i.device_type)
     }
 
     /// Frame size in pixels.
@@ -498,13 +577,26 @@ impl Renderer {
     }
 
     /// Renders one frame of `views` side by side (left to right) into `out` (RGBA, top
-    /// row first), with the HUD if asked.
+    /// row first), anti-aliased, with the HUD if asked.
     pub fn render(
         &mut self,
         views: &[View<'_>],
         hud: bool,
         out: &mut Vec<u8>,
     ) -> Result<(), RenderError> {
+        let finish = self.render_scene(views, hud, out)?;
+        finish.apply(out, &mut self.fxaa);
+        Ok(())
+    }
+
+    /// Renders the scene of one frame into `out` and returns what remains to be drawn on
+    /// it on the CPU ([`Finish::apply`]).
+    pub fn render_scene(
+        &mut self,
+        views: &[View<'_>],
+        hud: bool,
+        out: &mut Vec<u8>,
+    ) -> Result<Finish, RenderError> {
         if views.is_empty() || views.len() > self.views {
             return Err(RenderError::Failed(format!(
                 "{} views for a renderer made for {}",
@@ -514,29 +606,25 @@ impl Renderer {
         }
         let n = views.len() as u32;
         let mut draws = Vec::with_capacity(views.len());
+        let mut finish = Finish {
+            width: self.width as usize,
+            height: self.height as usize,
+            fxaa: self.aa == Antialias::Fxaa,
+            views: Vec::with_capacity(views.len()),
+        };
         for (v, view) in views.iter().enumerate() {
             let x0 = self.width * v as u32 / n;
             let x1 = self.width * (v as u32 + 1) / n;
             let viewport = [x0, 0, x1 - x0, self.height];
             draws.push(self.view_draws(view, viewport));
+            let label = (views.len() > 1).then(|| view.scene.label.clone());
+            finish.views.push(FinishView {
+                rect: viewport.map(|c| c as usize),
+                hud: hud.then(|| (view.sample.clone(), label, view.scene.controls)),
+            });
         }
         self.gpu.render(&draws, out)?;
-        if hud {
-            for (v, view) in views.iter().enumerate() {
-                let x0 = self.width as usize * v / views.len();
-                let label = (views.len() > 1).then_some(view.scene.label.as_str());
-                draw_hud(
-                    out,
-                    self.width as usize,
-                    self.height as usize,
-                    x0,
-                    view.sample,
-                    label,
-                    view.scene.controls,
-                );
-            }
-        }
-        Ok(())
+        Ok(finish)
     }
 
     fn view_draws(&self, view: &View<'_>, viewport: [u32; 4]) -> ViewDraws {
@@ -791,7 +879,7 @@ impl Renderer {
 /// The water strip's vertices at time `t_s`: elevation from the wave field, normals from
 /// its slope.
 fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
-    let mut out = Vec::with_capacity(2 * WATER_COLUMNS);
+    let mut out = Vec::with_capacity(WATER_ROWS * WATER_COLUMNS);
     let dx = 2.0 * WATER_HALF_X_M / (WATER_COLUMNS - 1) as f64;
     let eta: Vec<f64> = (0..WATER_COLUMNS + 2)
         .map(|c| wave.elevation_m(-WATER_HALF_X_M + (c as f64 - 1.0) * dx, t_s))
@@ -801,7 +889,8 @@ fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
         let slope = (eta[c + 2] - eta[c]) / (2.0 * dx);
         let n = Vector3::new(-slope, 0.0, 1.0).normalize();
         let normal = [n.x as f32, n.y as f32, n.z as f32];
-        for y in [-WATER_HALF_Y_M, WATER_HALF_Y_M] {
+        for r in 0..WATER_ROWS {
+            let y = -WATER_HALF_Y_M + 2.0 * WATER_HALF_Y_M * r as f64 / (WATER_ROWS - 1) as f64;
             out.push(Vertex {
                 pos: [x as f32, y as f32, eta[c + 1] as f32],
                 normal,

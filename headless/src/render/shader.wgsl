@@ -77,7 +77,15 @@ fn fs_main(i: VOut) -> @location(0) vec4<f32> {
     let l = normalize(-g.light_dir.xyz);
     let diffuse = max(dot(n, l), 0.0);
     let h = normalize(l + v);
-    let spec = pow(max(dot(n, h), 0.0), 40.0) * d.paint.w;
+    // A Blinn-Phong lobe of exponent 32 by five squarings (a CPU rasteriser evaluates
+    // pow() as exp2(log2), several times dearer).
+    var s = max(dot(n, h), 0.0);
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    s = s * s;
+    let spec = s * d.paint.w;
     let c = base * (g.params.x + g.params.y * diffuse) + vec3<f32>(spec, spec, spec);
     return vec4<f32>(c, d.color.a);
 }
