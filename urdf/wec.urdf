@@ -150,10 +150,11 @@
       <geometry><mesh filename="../assets/meshes/output_shaft.obj"/></geometry>
       <material name="steel"><color rgba="0.70 0.72 0.75 1"/></material>
     </visual>
-    <!-- Pitch cylinder of the driven gear: pitch radius 0.02 m (8 teeth of module 5 mm). -->
+    <!-- Pitch cylinder of the driven gear: pitch radius 0.02 m (8 teeth of module 5 mm),
+         its face from y = -0.014 to 0.044 m, across both drive gears' faces. -->
     <collision name="pitch_circle">
-      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
-      <geometry><cylinder radius="0.02" length="0.028"/></geometry>
+      <origin xyz="0 0.015 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.058"/></geometry>
     </collision>
   </link>
 
@@ -219,8 +220,10 @@
     <axis xyz="0 1 0"/>
   </joint>
 
-  <!-- Drive gears on the one-way bearings, coaxial with their pinions, 0.12 m along
-       the input shafts. -->
+  <!-- Drive gears on the one-way bearings, coaxial with their pinions, along the input
+       shafts: 0.12 m (up) and 0.15 m (down), in two planes, so the two gears (tips
+       0.085 m from their axes, 0.116 m apart) pass each other; the driven gear's face
+       spans both. -->
   <joint name="drive_gear_up_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="drive_gear_up"/>
@@ -231,7 +234,7 @@
   <joint name="drive_gear_down_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="drive_gear_down"/>
-    <origin xyz="-0.058 0.12 0.8669" rpy="0 0 0"/>
+    <origin xyz="-0.058 0.15 0.8669" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 

@@ -50,8 +50,17 @@ pub struct Geometry {
     pub pinion_x_m: f64,
     /// Height of the pinions' axes above the pivot.
     pub pinion_z_m: f64,
-    /// y of the drive gears along the input shafts (from the pinions).
+    /// y of the up-stroke drive gear along its input shaft (from the pinions).
     pub drive_gear_y_m: f64,
+    /// y of the down-stroke drive gear (in its own plane, so the two pass each other).
+    pub drive_gear_down_y_m: f64,
+    /// Faces (y from, to in the link frame) of the pinions, the drive gears and the
+    /// driven gear: their `pitch_circle` collision cylinders' extents along the axis.
+    pub pinion_face_m: (f64, f64),
+    /// Face of the drive gears.
+    pub drive_gear_face_m: (f64, f64),
+    /// Face of the driven gear (output shaft).
+    pub driven_gear_face_m: (f64, f64),
     /// Height of the output shaft's axis above the pivot.
     pub output_z_m: f64,
 }
@@ -70,6 +79,10 @@ impl Geometry {
             pinion_x_m: pinion.x.abs(),
             pinion_z_m: pinion.z,
             drive_gear_y_m: m.joint_origin_m("drive_gear_up_joint")?.y,
+            drive_gear_down_y_m: m.joint_origin_m("drive_gear_down_joint")?.y,
+            pinion_face_m: face_m(m, "pinion_up")?,
+            drive_gear_face_m: face_m(m, "drive_gear_up")?,
+            driven_gear_face_m: face_m(m, "output_shaft")?,
             output_z_m: m.joint_origin_m("output_joint")?.z,
         })
     }
@@ -77,6 +90,35 @@ impl Geometry {
     /// The geometry of the built-in mechanism (`builtin:urdf/wec.urdf`).
     pub fn builtin() -> Result<Self, MechanismError> {
         Self::of(&Mechanism::load(&twin::mechanism::default_urdf())?)
+    }
+}
+
+/// The face of the gear on `link` (y from, to in the link frame): its `pitch_circle`
+/// collision cylinder, turned onto the y axis, over its length.
+fn face_m(m: &Mechanism, link: &str) -> Result<(f64, f64), MechanismError> {
+    // The radius's checks name what is missing or wrong.
+    m.pitch_radius_m(link)?;
+    let c = m.link(link).and_then(|l| {
+        l.collisions
+            .iter()
+            .find(|c| c.name == twin::mechanism::PITCH_CIRCLE)
+    });
+    match c.map(|c| (c, &c.shape)) {
+        Some((c, twin::mechanism::VisualShape::Cylinder { length_m, .. }))
+            if *length_m > 0.0 && length_m.is_finite() =>
+        {
+            let centre = c.link_from_collision.translation.vector.y;
+            Ok((centre - 0.5 * length_m, centre + 0.5 * length_m))
+        }
+        _ => Err(MechanismError::Element {
+            path: m.source.clone(),
+            element: format!("link {link}"),
+            message: format!(
+                "collision {} must be a cylinder of positive length (the gear's face \
+                 width)",
+                twin::mechanism::PITCH_CIRCLE
+            ),
+        }),
     }
 }
 
@@ -386,9 +428,11 @@ pub fn buoy(g: &Geometry) -> Mesh {
     b.cylinder([0., 0., -0.01], [0., 0., 0.04], 0.07, 24);
     b.tint = Tint::Base;
     b.cylinder([0., 0., 0.04], [0., 0., g.rack_span_m.0], 0.02, 16);
-    b.cylinder([0., 0., g.rack_span_m.1], [0., 0., 1.5], 0.02, 16);
+    // The collar clears the frame's upper guide (up to 1.92 m above the water, the
+    // sphere centre 0.383 m above it) at rest.
+    b.cylinder([0., 0., g.rack_span_m.1], [0., 0., 1.56], 0.02, 16);
     b.tint = Tint::Dark;
-    b.cylinder([0., 0., 1.5], [0., 0., 1.53], 0.035, 16);
+    b.cylinder([0., 0., 1.56], [0., 0., 1.59], 0.035, 16);
     b.finish()
 }
 
@@ -453,11 +497,17 @@ pub fn rack(g: &Geometry) -> Mesh {
 /// Pinion (20 teeth) with its input shaft along +y to past the drive gear.
 pub fn pinion(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], g.pinion_radius_m, -0.012, 0.012);
+    b.gear(
+        [0., 0., 0.],
+        g.pinion_radius_m,
+        g.pinion_face_m.0,
+        g.pinion_face_m.1,
+    );
     b.tint = Tint::Dark;
+    // One mesh for both pinions: the shaft reaches past the farther drive gear.
     b.cylinder(
         [0., -0.03, 0.],
-        [0., g.drive_gear_y_m + 0.025, 0.],
+        [0., g.drive_gear_y_m.max(g.drive_gear_down_y_m) + 0.025, 0.],
         0.01,
         16,
     );
@@ -467,17 +517,20 @@ pub fn pinion(g: &Geometry) -> Mesh {
 /// Drive gear (32 teeth) with the one-way clutch's housing as its hub.
 pub fn drive_gear(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], g.drive_gear_radius_m, -0.01, 0.01);
+    let (y0, y1) = g.drive_gear_face_m;
+    b.gear([0., 0., 0.], g.drive_gear_radius_m, y0, y1);
     b.tint = Tint::Dark;
-    b.cylinder([0., -0.022, 0.], [0., 0.022, 0.], 0.03, 24);
+    // The clutch housing, 3 mm proud of the gear's faces (not as far as the other gear's
+    // plane).
+    b.cylinder([0., y0 - 0.003, 0.], [0., y1 + 0.003, 0.], 0.03, 24);
     // Lightening holes show the gear's rotation.
     b.tint = Tint::Marker;
     for k in 0..4 {
         let a = PI * 0.5 * k as f64 + PI / 4.0;
         let c = [0.052 * a.cos(), 0.0, 0.052 * a.sin()];
         b.cylinder(
-            add(c, [0., -0.0105, 0.]),
-            add(c, [0., 0.0105, 0.]),
+            add(c, [0., y0 - 0.0005, 0.]),
+            add(c, [0., y1 + 0.0005, 0.]),
             0.011,
             12,
         );
@@ -489,7 +542,12 @@ pub fn drive_gear(g: &Geometry) -> Mesh {
 /// (8 teeth) at y = 0.
 pub fn output_shaft(g: &Geometry) -> Mesh {
     let mut b = Builder::new();
-    b.gear([0., 0., 0.], g.driven_gear_radius_m, -0.014, 0.014);
+    b.gear(
+        [0., 0., 0.],
+        g.driven_gear_radius_m,
+        g.driven_gear_face_m.0,
+        g.driven_gear_face_m.1,
+    );
     b.tint = Tint::Dark;
     b.cylinder([0., -0.03, 0.], [0., 0.44, 0.], 0.012, 16);
     b.finish()
@@ -623,7 +681,7 @@ pub fn tilt_frame(g: &Geometry) -> Mesh {
     b.tint = Tint::Base;
     // Bearing pedestals of the input shafts halfway between pinion and drive gear.
     let zi = g.pinion_z_m + g.pivot_z_m;
-    let yi = 0.5 * g.drive_gear_y_m;
+    let yi = 0.5 * g.drive_gear_y_m.min(g.drive_gear_down_y_m);
     for x in [g.pinion_x_m, -g.pinion_x_m] {
         b.aabb([x - 0.018, yi - 0.01, zp1], [x + 0.018, yi + 0.01, zi]);
         b.tint = Tint::Dark;

@@ -20,6 +20,8 @@
 pub mod font;
 pub mod fxaa;
 pub mod gpu;
+#[cfg(test)]
+mod layout_tests;
 pub mod video;
 
 use std::collections::HashMap;
@@ -338,6 +340,17 @@ fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     out
 }
 
+/// The key of [`mesh_phases`] for the `k`th visual (mesh file stem `file`) of a link.
+fn offset_key(link: &str, file: &str, k: usize) -> String {
+    if link == "buoy" && file == "rack" {
+        "buoy#rack".to_string()
+    } else if k == 0 || link != "buoy" {
+        link.to_string()
+    } else {
+        format!("{link}#{k}")
+    }
+}
+
 #[derive(Debug, Clone)]
 enum ItemKind {
     Plain,
@@ -496,13 +509,7 @@ impl Renderer {
                     ("drive_gear_down", _) => ItemKind::DriveGear { up: false },
                     _ => ItemKind::Plain,
                 };
-                let offset_key = if link.name == "buoy" && file == "rack" {
-                    "buoy#rack".to_string()
-                } else if k == 0 || link.name != "buoy" {
-                    link.name.clone()
-                } else {
-                    format!("{}#{k}", link.name)
-                };
+                let offset_key = offset_key(&link.name, &file, k);
                 let metal = !matches!(kind, ItemKind::Hull);
                 items.push(Item {
                     link: link.name.clone(),
