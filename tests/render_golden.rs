@@ -44,6 +44,7 @@ fn short_run() -> LoadedRun {
         samples: out.samples,
         scenario,
         label: "lumped".into(),
+        mechanism: Vec::new(),
     }
 }
 

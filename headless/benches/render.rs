@@ -54,6 +54,7 @@ fn run() -> Option<LoadedRun> {
         samples: out.samples,
         scenario,
         label: "lumped".into(),
+        mechanism: Vec::new(),
     })
 }
 

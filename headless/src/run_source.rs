@@ -6,10 +6,11 @@ use std::path::{Path, PathBuf};
 use twin::mechanism::{default_urdf, Mechanism};
 use twin::run::{self, Sample, SAMPLE_COLUMNS};
 use twin::scenario::{Scenario, StiffnessMode};
-use twin::signals::SIGNAL_COUNT;
+use twin::signals::{MechanismState, MECHANISM_SIGNALS, SIGNAL_COUNT};
 use twin::ModelKind;
 
 use crate::error::{CliError, CliResult};
+use crate::render::overlay::RunOverlay;
 use crate::render::{ControlVisuals, RunScene};
 
 /// A run to render: its samples and the scenario they came from.
@@ -21,6 +22,9 @@ pub struct LoadedRun {
     pub scenario: Scenario,
     /// Label (HUD, side by side).
     pub label: String,
+    /// The mechanism's states at each sample (models with a mechanism: mesh forces,
+    /// clutch torques; from mechanism.csv of a run folder), else empty.
+    pub mechanism: Vec<MechanismState>,
 }
 
 /// Parses a `--model` value: the models `wec run` knows; a clear error for others.
@@ -30,9 +34,74 @@ pub fn parse_model(flag: &str, value: &str) -> CliResult<ModelKind> {
         .map_err(|e: String| CliError::bad(format!("{flag} {value}: {e}")))
 }
 
-/// Runs a scenario through a model (the driver `wec run` uses).
-fn simulate(scn: &Scenario, model: ModelKind) -> CliResult<Vec<Sample>> {
-    Ok(run::run(model, scn, &mut run::NoObserver)?.samples)
+/// Runs a scenario through a model (the driver `wec run` uses): its samples and
+/// mechanism states.
+fn simulate(scn: &Scenario, model: ModelKind) -> CliResult<(Vec<Sample>, Vec<MechanismState>)> {
+    let out = run::run(model, scn, &mut run::NoObserver)?;
+    Ok((out.samples, out.mechanism))
+}
+
+/// A run folder's mechanism.csv (what `wec run` writes for a model with a mechanism), one
+/// state per row; empty when the folder has none.
+pub fn read_mechanism_csv(dir: &Path) -> CliResult<Vec<MechanismState>> {
+    let path = dir.join("mechanism.csv");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(Vec::new());
+    };
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
+    let index: Vec<usize> = MECHANISM_SIGNALS
+        .iter()
+        .map(|sig| {
+            header.iter().position(|h| *h == sig.name).ok_or_else(|| {
+                CliError::bad(format!(
+                    "{}: no column {}; expected time_s and {}",
+                    path.display(),
+                    sig.name,
+                    MECHANISM_SIGNALS
+                        .iter()
+                        .map(|s| s.name)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ))
+            })
+        })
+        .collect::<CliResult<_>>()?;
+    let mut out = Vec::new();
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        let mut v = [0.0f64; 10];
+        for (k, &i) in index.iter().enumerate() {
+            v[k] = fields
+                .get(i)
+                .and_then(|f| f.trim().parse::<f64>().ok())
+                .ok_or_else(|| {
+                    CliError::bad(format!(
+                        "{}: line {}: column {} is not a number",
+                        path.display(),
+                        n + 2,
+                        MECHANISM_SIGNALS[k].name
+                    ))
+                })?;
+        }
+        out.push(MechanismState {
+            mesh_force_n: [v[0], v[1], v[2], v[3]],
+            mesh_deflection_m: [0.0; 4],
+            backlash_gap_m: [v[4], v[5]],
+            clutch_torque_n_m: [v[6], v[7]],
+            actuator_torque_n_m: v[8],
+            tilt_rad: v[9],
+        });
+    }
+    Ok(out)
 }
 
 /// Reads a run folder's samples: `DIR/run.mcap` through the recording's reader when the
@@ -176,14 +245,16 @@ pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "run".into());
         check_wave(&scenario, &samples, source)?;
+        let mechanism = read_mechanism_csv(source)?;
         Ok(LoadedRun {
             samples,
             scenario,
             label,
+            mechanism,
         })
     } else if twin::builtin::is_file(source) {
         let scenario = Scenario::load(source, set)?;
-        let samples = simulate(&scenario, model)?;
+        let (samples, mechanism) = simulate(&scenario, model)?;
         let stem = source
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -197,6 +268,7 @@ pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult
             samples,
             scenario,
             label,
+            mechanism,
         })
     } else {
         Err(CliError::bad(format!(
@@ -244,5 +316,9 @@ pub fn scene_of(run: &LoadedRun) -> CliResult<RunScene> {
         csm_force_max_n: (stiffness.mode != StiffnessMode::Off)
             .then_some(stiffness.unit.force_max_n),
     };
-    Ok(RunScene::new(mech, wave, draft, scn.buoy.radius_m, &run.label).with_controls(controls))
+    Ok(
+        RunScene::new(mech, wave, draft, scn.buoy.radius_m, &run.label)
+            .with_controls(controls)
+            .with_overlay(RunOverlay::new(&run.samples, &run.mechanism)),
+    )
 }

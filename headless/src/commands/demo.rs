@@ -55,6 +55,7 @@ pub fn demo(out: &Path, width: u32, height: u32, seconds: f64) -> CliResult<()> 
         samples,
         scenario: scn,
         label: "lumped".into(),
+        mechanism: Vec::new(),
     };
     let plots = demo_plots(out, &run.samples, "lumped")?;
     // 3. The video: the last `seconds` of the run (steady state).

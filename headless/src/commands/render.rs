@@ -17,6 +17,7 @@ use crate::error::{CliError, CliResult};
 use crate::playback::{frame_times, sample_at};
 use crate::progress::Progress;
 use crate::render::fxaa::Fxaa;
+use crate::render::overlay::{EventKind, Overlay, Overlays};
 use crate::render::video::{self, Mp4Encoder};
 use crate::render::{Antialias, CameraPreset, Finish, RenderError, Renderer, RunScene, View};
 use crate::run_source::{load_source, parse_model, scene_of, LoadedRun};
@@ -44,6 +45,14 @@ pub struct RenderOptions {
     pub hud: bool,
     /// Anti-aliasing.
     pub aa: Antialias,
+    /// Overlays drawn over the scene.
+    pub overlays: Overlays,
+    /// Simulated seconds per second of video (0.25: four times slower than real time).
+    pub speed: f64,
+    /// Cut the video to windows around these events (none: the whole span).
+    pub around: Vec<EventKind>,
+    /// Half-width of the windows around events (simulated s).
+    pub window_s: f64,
 }
 
 impl Default for RenderOptions {
@@ -60,6 +69,10 @@ impl Default for RenderOptions {
             frames_dir: None,
             hud: false,
             aa: Antialias::default(),
+            overlays: Overlays::default(),
+            speed: 1.0,
+            around: Vec::new(),
+            window_s: 1.0,
         }
     }
 }
@@ -101,6 +114,18 @@ impl RenderOptions {
                 self.width, self.height
             )));
         }
+        if !(self.speed.is_finite() && self.speed > 0.0 && self.speed <= 100.0) {
+            return Err(CliError::bad(format!(
+                "--speed {}: expected simulated seconds per video second, above 0 and at most 100 (0.25 is 4× slow motion)",
+                self.speed
+            )));
+        }
+        if !(self.window_s.is_finite() && self.window_s > 0.0) {
+            return Err(CliError::bad(format!(
+                "--window {}: expected the seconds shown either side of an event, above 0",
+                self.window_s
+            )));
+        }
         if self.out.is_dir() {
             return Err(CliError::bad(format!(
                 "--out {}: is a folder; name the video file, e.g. {}/run.mp4",
@@ -127,13 +152,55 @@ impl RenderOptions {
 pub fn make_renderer(opts: &RenderOptions, views: usize) -> CliResult<Renderer> {
     let mech = Mechanism::load(&default_urdf())
         .map_err(|e| CliError::Failed(format!("the mechanism description: {e}")))?;
-    Ok(Renderer::with_antialias(
-        &mech,
-        opts.width,
-        opts.height,
-        views,
-        opts.aa,
-    )?)
+    let mut r = Renderer::with_antialias(&mech, opts.width, opts.height, views, opts.aa)?;
+    r.set_overlays(opts.overlays);
+    Ok(r)
+}
+
+/// The simulated instants of the frames: from `from_s` to `to_s` at `speed` simulated
+/// seconds per video second, or, when `around` names events, only in the windows of
+/// ±`window_s` around each such event (overlapping windows merged), in time order.
+pub fn frame_instants(
+    from_s: f64,
+    to_s: f64,
+    fps: u32,
+    speed: f64,
+    around: &[(f64, EventKind)],
+    kinds: &[EventKind],
+    window_s: f64,
+) -> Vec<f64> {
+    let mut windows: Vec<(f64, f64)> = Vec::new();
+    if kinds.is_empty() {
+        windows.push((from_s, to_s));
+    } else {
+        let mut times: Vec<f64> = around
+            .iter()
+            .filter(|(_, k)| kinds.contains(k))
+            .map(|(t, _)| *t)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        for t in times {
+            let (a, b) = ((t - window_s).max(from_s), (t + window_s).min(to_s));
+            if b <= a {
+                continue;
+            }
+            match windows.last_mut() {
+                Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                _ => windows.push((a, b)),
+            }
+        }
+    }
+    let step = speed / f64::from(fps);
+    let mut out = Vec::new();
+    for (a, b) in windows {
+        let n = ((b - a) / step + 1e-6).floor() as usize;
+        out.extend(
+            (0..=n)
+                .map(|k| a + k as f64 * step)
+                .filter(|t| *t < b + 1e-9),
+        );
+    }
+    out
 }
 
 /// Renders runs (one, or two side by side) to an MP4.
@@ -171,26 +238,54 @@ pub fn render_runs_with(
             "--to {to}: expected a time after --from ({from} s) and at most the run's end ({end} s)"
         )));
     }
-    let times = frame_times(from, to, opts.fps);
+    let scenes: Vec<RunScene> = runs.iter().map(scene_of).collect::<CliResult<_>>()?;
+    let events: Vec<(f64, EventKind)> = scenes
+        .iter()
+        .flat_map(|s| s.overlay.events.iter().map(|e| (e.time_s, e.kind)))
+        .collect();
+    let times = if opts.around.is_empty() && opts.speed == 1.0 {
+        frame_times(from, to, opts.fps)
+    } else {
+        frame_instants(
+            from,
+            to,
+            opts.fps,
+            opts.speed,
+            &events,
+            &opts.around,
+            opts.window_s,
+        )
+    };
     if times.is_empty() {
-        return Err(CliError::bad(format!(
-            "--from {from} --to {to} at --fps {}: no frame in that span",
-            opts.fps
-        )));
+        return Err(CliError::bad(if opts.around.is_empty() {
+            format!(
+                "--from {from} --to {to} at --fps {}: no frame in that span",
+                opts.fps
+            )
+        } else {
+            format!(
+                "--around {}: the run has no such event between {from} and {to} s",
+                opts.around
+                    .iter()
+                    .map(|k| format!("{k:?}").to_lowercase())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        }));
     }
     if let Some(dir) = &opts.frames_dir {
         crate::outputs::prepare_out_dir(dir)
             .map_err(|e| CliError::bad(format!("--frames: {e}")))?;
     }
-    let scenes: Vec<RunScene> = runs.iter().map(scene_of).collect::<CliResult<_>>()?;
     let encoder = Mp4Encoder::create(&opts.out, opts.width, opts.height, opts.fps)?;
     let adapter = renderer.adapter();
     eprintln!(
-        "rendering {} frames ({:.2}–{:.2} s at {} frames/s, {}×{}, camera {:?}) on {adapter}",
+        "rendering {} frames ({:.2}–{:.2} s at {} frames/s, {}× real time, {}×{}, camera {:?}) on {adapter}",
         times.len(),
-        from,
+        times.first().copied().unwrap_or(from),
         times.last().copied().unwrap_or(from),
         opts.fps,
+        opts.speed,
         opts.width,
         opts.height,
         opts.camera
@@ -367,6 +462,18 @@ pub struct RenderArgs {
     /// GPU (costly on the CPU adapter), or none.
     #[arg(long, value_enum, default_value = "fxaa")]
     pub aa: Antialias,
+    /// Overlays, comma-separated: force arrows, event flashes, strip chart.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub overlay: Vec<Overlay>,
+    /// Simulated seconds per video second (0.25 = 4× slow motion).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Cut the video to windows around these events (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub around: Vec<EventKind>,
+    /// Seconds of simulation shown either side of each event of --around.
+    #[arg(long = "window", default_value_t = 1.0, value_name = "SECONDS")]
+    pub window_s: f64,
     /// A second run (scenario or run folder) shown on the right, over the common time span.
     #[arg(long = "side-by-side", value_name = "SOURCE")]
     pub side_by_side: Option<PathBuf>,
@@ -392,6 +499,10 @@ impl RenderArgs {
             frames_dir: self.frames.clone(),
             hud: self.hud,
             aa: self.aa,
+            overlays: Overlays::of(&self.overlay),
+            speed: self.speed,
+            around: self.around.clone(),
+            window_s: self.window_s,
         };
         run(
             &self.source,

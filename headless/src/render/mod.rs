@@ -9,19 +9,22 @@
 //! (where the water cuts the hull) reads against the rest one; the drive gears turn gold
 //! while their one-way clutch is engaged; one flywheel spoke is magenta. Lit by a
 //! directional light and ambient, depth-tested, anti-aliased by an FXAA pass on the frame
-//! read back (`fxaa.rs`; 4× MSAA on the GPU instead with `Antialias::Msaa`). An optional HUD (built-in bitmap font) prints
-//! time, wave elevation, buoy position, generated power and the clutch states.
+//! read back (`fxaa.rs`; 4× MSAA on the GPU instead with `Antialias::Msaa`). An optional HUD prints
+//! time, wave elevation, buoy position, generated power and the clutch states in Noto Sans
+//! (`text.rs`); the overlays of `overlay.rs` (force arrows, event flashes, a strip chart)
+//! are switched on with [`Renderer::set_overlays`].
 //!
 //! Visual-only phase offsets make the teeth mesh: the pinions are turned half a pitch,
 //! the rack is shifted along its axis by less than one pitch to suit the scenario's rest
 //! height, and the drive and driven gears are phased to their contacts. They are constant
 //! for a run and do not change any kinematics.
 
-pub mod font;
 pub mod fxaa;
 pub mod gpu;
 #[cfg(test)]
 mod layout_tests;
+pub mod overlay;
+pub mod text;
 pub mod video;
 
 use std::collections::HashMap;
@@ -106,6 +109,7 @@ pub struct Finish {
 struct FinishView {
     rect: [usize; 4],
     hud: Option<(Sample, Option<String>, ControlVisuals)>,
+    items: Option<overlay::FrameItems>,
 }
 
 impl Finish {
@@ -114,6 +118,9 @@ impl Finish {
         for v in &self.views {
             if self.fxaa {
                 scratch.apply(rgba, self.width, v.rect);
+            }
+            if let Some(items) = &v.items {
+                overlay::draw(rgba, self.width, self.height, v.rect, items);
             }
             if let Some((sample, label, controls)) = &v.hud {
                 draw_hud(
@@ -236,6 +243,8 @@ pub struct RunScene {
     pub label: String,
     /// The resonance controllers the run has, drawn when present.
     pub controls: ControlVisuals,
+    /// The run's events, arrow scales and chart history, for the overlays.
+    pub overlay: overlay::RunOverlay,
     offsets: HashMap<String, Isometry3<f64>>,
 }
 
@@ -270,8 +279,16 @@ impl RunScene {
             waterline_z_link_m: draft_m - radius_m,
             label: label.to_string(),
             controls: ControlVisuals::default(),
+            overlay: overlay::RunOverlay::default(),
             offsets,
         }
+    }
+
+    /// The same scene with the overlays' data of a run (its samples and mechanism
+    /// states).
+    pub fn with_overlay(mut self, data: overlay::RunOverlay) -> Self {
+        self.overlay = data;
+        self
     }
 
     /// The same scene showing these controllers.
@@ -393,6 +410,7 @@ pub struct View<'a> {
 pub struct Renderer {
     gpu: gpu::Gpu,
     aa: Antialias,
+    overlays: overlay::Overlays,
     fxaa: fxaa::Fxaa,
     items: Vec<Item>,
     controls: ControlMeshes,
@@ -556,6 +574,7 @@ impl Renderer {
         Ok(Self {
             gpu,
             aa,
+            overlays: overlay::Overlays::default(),
             fxaa: fxaa::Fxaa::default(),
             items,
             controls,
@@ -576,6 +595,11 @@ impl Renderer {
             (Antialias::None, _) => "no anti-aliasing".to_string(),
         };
         format!("{} ({:?}, {:?}), {aa}", i.name, i.backend, i.device_type)
+    }
+
+    /// Switches the overlays (all off when made).
+    pub fn set_overlays(&mut self, on: overlay::Overlays) {
+        self.overlays = on;
     }
 
     /// Frame size in pixels.
@@ -625,9 +649,26 @@ impl Renderer {
             let viewport = [x0, 0, x1 - x0, self.height];
             draws.push(self.view_draws(view, viewport));
             let label = (views.len() > 1).then(|| view.scene.label.clone());
+            let items = self.overlays.any().then(|| {
+                let s = view.sample;
+                let pose = s
+                    .joints()
+                    .frame(&view.scene.mechanism, s.time_s, s.clutch_direction);
+                let camera = view.camera.camera(&pose);
+                let aspect = f64::from(viewport[2]) / f64::from(viewport[3].max(1));
+                overlay::frame_items(
+                    self.overlays,
+                    &view.scene.overlay,
+                    s,
+                    &pose,
+                    &camera.view_proj(aspect),
+                    viewport,
+                )
+            });
             finish.views.push(FinishView {
                 rect: viewport.map(|c| c as usize),
-                hud: hud.then(|| (view.sample.clone(), label, view.scene.controls)),
+                hud: hud.then(|| (*view.sample, label, view.scene.controls)),
+                items,
             });
         }
         self.gpu.render(&draws, out)?;
@@ -922,21 +963,21 @@ enum HudNumber {
 /// The HUD's numeric lines: label, signal (value and unit from the signal table), number
 /// format, colour.
 const HUD_SIGNALS: [(&str, &str, HudNumber, [u8; 3]); 4] = [
-    ("T", "time_s", HudNumber::Clock, [255, 255, 255]),
+    ("t", "time_s", HudNumber::Clock, [255, 255, 255]),
     (
-        "WAVE",
+        "wave",
         "wave_elevation_m",
         HudNumber::Signed,
         [170, 210, 255],
     ),
     (
-        "BUOY",
+        "buoy",
         "buoy_position_m",
         HudNumber::Signed,
         [255, 200, 140],
     ),
     (
-        "POWER",
+        "power",
         "generated_power_w",
         HudNumber::Plain,
         [200, 255, 200],
@@ -953,11 +994,11 @@ fn draw_hud(
     label: Option<&str>,
     controls: ControlVisuals,
 ) {
-    let scale = (height / 360).max(1);
-    let clutch = |engaged: bool| if engaged { "ENGAGED" } else { "FREE" };
+    let size = (height as f32 / 720.0 * 20.0).max(9.0);
+    let clutch = |engaged: bool| if engaged { "engaged" } else { "free" };
     let mut lines: Vec<(String, [u8; 3])> = Vec::new();
     if let Some(l) = label {
-        lines.push((l.to_uppercase(), [255, 255, 255]));
+        lines.push((l.to_string(), [255, 255, 255]));
     }
     for (label, name, format, colour) in HUD_SIGNALS {
         let value = s.get(name).unwrap_or(f64::NAN);
@@ -967,26 +1008,26 @@ fn draw_hud(
             HudNumber::Signed => format!("{value:+.3}"),
             HudNumber::Plain => format!("{value:.2}"),
         };
-        lines.push((format!("{label} {number} {}", unit.to_uppercase()), colour));
+        lines.push((format!("{label} {number} {unit}"), colour));
     }
     let gold = [255, 190, 40];
     let grey = [200, 200, 200];
     lines.push((
-        format!("CLUTCH UP {}", clutch(s.clutch_direction > 0)),
+        format!("clutch up {}", clutch(s.clutch_direction > 0)),
         if s.clutch_direction > 0 { gold } else { grey },
     ));
     lines.push((
-        format!("CLUTCH DOWN {}", clutch(s.clutch_direction < 0)),
+        format!("clutch down {}", clutch(s.clutch_direction < 0)),
         if s.clutch_direction < 0 { gold } else { grey },
     ));
     let oil = [250, 150, 40];
     if controls.hfw {
         lines.push((
             format!(
-                "HFW MASS {:.0} KG OF {:.0}{}",
+                "HFW mass {:.0} kg of {:.0} kg{}",
                 s.supplementary_mass_kg,
                 s.desired_mass_kg,
-                if s.hfw_locked != 0 { " LOCKED" } else { "" }
+                if s.hfw_locked != 0 { ", locked" } else { "" }
             ),
             oil,
         ));
@@ -994,31 +1035,31 @@ fn draw_hud(
     if controls.csm_force_max_n.is_some() {
         lines.push((
             format!(
-                "CSM CYLINDER {:.0} N OF {:.0}",
+                "CSM cylinder {:.0} N of {:.0} N",
                 s.csm_cylinder_force_n, s.csm_set_point_n
             ),
             [240, 140, 140],
         ));
     }
-    let line_h = (font::GLYPH_H + 3) * scale;
-    let pad = 4 * scale;
+    let line_h = text::line_height(size);
+    let pad = (size * 0.3).ceil() as usize;
     let w = lines
         .iter()
-        .map(|(t, _)| font::text_width(t, scale))
+        .map(|(t, _)| text::width(t, size))
         .max()
         .unwrap_or(0)
         + 2 * pad;
     let h = lines.len() * line_h + 2 * pad;
     let (bx, by) = (x0 + 2 * pad, 2 * pad);
-    font::shade_rect(rgba, width, height, [bx, by, w, h]);
+    text::shade_rect(rgba, width, height, [bx, by, w, h]);
     for (i, (t, c)) in lines.iter().enumerate() {
-        font::draw_text(
+        text::draw(
             rgba,
             width,
             height,
-            bx + pad,
-            by + pad + i * line_h,
-            scale,
+            (bx + pad) as f32,
+            (by + pad + i * line_h) as f32,
+            size,
             *c,
             t,
         );
