@@ -667,7 +667,7 @@ impl Renderer {
             });
             finish.views.push(FinishView {
                 rect: viewport.map(|c| c as usize),
-                hud: hud.then(|| (*view.sample, label, view.scene.controls)),
+                hud: hud.then_some((*view.sample, label, view.scene.controls)),
                 items,
             });
         }

@@ -145,7 +145,7 @@ impl FkClock {
 
     /// Whether step `step` (0-based, taken from its start) integrates.
     pub fn due(&self, step: u64) -> bool {
-        step % self.every_steps == 0
+        step.is_multiple_of(self.every_steps)
     }
 
     /// Takes in the wrench integrated at `t_s`.
@@ -197,7 +197,7 @@ impl ShaftTable {
             return None;
         }
         let x = (l - self.l0_m) / Self::SPACING_M;
-        if !(x >= 0.0) {
+        if x.is_nan() || x < 0.0 {
             return None;
         }
         let i = x.floor() as usize;
