@@ -220,3 +220,106 @@ fn render_around_impacts_end_to_end_and_bad_values() {
     }
     assert!(Path::new(&out).is_file());
 }
+
+/// `wec compare` records both models in one MCAP: each model's signals and its meshes
+/// under its label, and one `/tf` whose `lumped/…` and `multibody/…` transforms follow
+/// each model's own buoy position.
+#[test]
+fn compare_mcap_holds_both_models_transforms() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("cmp");
+    let s = scenario();
+    let (code, _, err) = common::wec(&[
+        "compare",
+        s.to_str().unwrap(),
+        "--set",
+        "simulation.duration_s=3",
+        "--set",
+        "simulation.window_s=1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(out.join("compare.mcap")).unwrap();
+    let csv_position = |model: &str| -> Vec<(f64, f64)> {
+        let text = std::fs::read_to_string(out.join(model).join("timeseries.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let (it, ip) = (
+            header.iter().position(|h| *h == "time_s").unwrap(),
+            header.iter().position(|h| *h == "buoy_position_m").unwrap(),
+        );
+        lines
+            .map(|l| {
+                let f: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+                (f[it], f[ip])
+            })
+            .collect()
+    };
+    let expected = [
+        ("lumped", csv_position("lumped")),
+        ("multibody", csv_position("multibody")),
+    ];
+    assert_ne!(
+        expected[0].1, expected[1].1,
+        "the two models gave the same motion"
+    );
+    let mut tf_messages = 0;
+    let mut scenes = std::collections::BTreeMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let body: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let t = m.log_time as f64 * 1e-9;
+        match m.channel.topic.as_str() {
+            "/tf" => {
+                tf_messages += 1;
+                for (model, series) in &expected {
+                    let child = format!("{model}/buoy");
+                    let tr = body["transforms"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find(|x| x["child_frame_id"] == child.as_str())
+                        .unwrap_or_else(|| panic!("no {child} at {t}"));
+                    assert_eq!(
+                        tr["parent_frame_id"],
+                        format!("{model}/tilt_frame").as_str()
+                    );
+                    let z = tr["translation"]["z"].as_f64().unwrap();
+                    let (_, l) = series
+                        .iter()
+                        .find(|(ts, _)| (ts - t).abs() < 1e-9)
+                        .unwrap_or_else(|| panic!("{model}: no sample at {t}"));
+                    assert!((z - l).abs() < 1e-6, "{model} at {t}: {z} vs {l}");
+                }
+            }
+            topic if topic.ends_with("/scene") => {
+                let ids: Vec<String> = body["entities"]
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .filter(|e| !e["triangles"].as_array().unwrap().is_empty())
+                    .map(|e| e["frame_id"].as_str().unwrap().to_string())
+                    .collect();
+                scenes.insert(topic.to_string(), ids);
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(tf_messages, expected[0].1.len());
+    for model in ["lumped", "multibody"] {
+        let frames = &scenes[&format!("/{model}/scene")];
+        for link in [
+            "buoy",
+            "pinion_up",
+            "drive_gear_down",
+            "tilt_frame",
+            "flywheel",
+        ] {
+            assert!(
+                frames.contains(&format!("{model}/{link}")),
+                "/{model}/scene has no mesh on {link}: {frames:?}"
+            );
+        }
+    }
+}

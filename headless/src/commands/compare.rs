@@ -46,6 +46,30 @@ pub fn compare_json(
     })
 }
 
+/// The two runs in one recording (`record::write_compare`), frames under their labels.
+fn write_compare_mcap(
+    path: &Path,
+    labels: [&str; 2],
+    scenarios: [&Scenario; 2],
+    outs: [&RunOutput; 2],
+) -> CliResult<()> {
+    let mechanisms = [
+        crate::record::mechanism_for(scenarios[0])?,
+        crate::record::mechanism_for(scenarios[1])?,
+    ];
+    let runs: Vec<crate::record::ComparedRun<'_>> = (0..2)
+        .map(|i| crate::record::ComparedRun {
+            label: labels[i],
+            scenario: scenarios[i],
+            mechanism: &mechanisms[i],
+            samples: &outs[i].samples,
+        })
+        .collect();
+    crate::record::write_compare(path, &runs)
+        .map(|_| ())
+        .map_err(|e| CliError::Failed(e.to_string()))
+}
+
 fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
     prepare_out_dir(dir)?;
     write_atomic(&dir.join("timeseries.csv"), timeseries_csv(out).as_bytes())?;
@@ -108,6 +132,12 @@ pub fn compare(
         &out_dir.join(labels[1]),
         &second,
         other.as_ref().unwrap_or(&scn),
+    )?;
+    write_compare_mcap(
+        &out_dir.join("compare.mcap"),
+        labels,
+        [&scn, other.as_ref().unwrap_or(&scn)],
+        [&first, &second],
     )?;
     let json = compare_json(&scn, labels, &first, &second);
     let text = serde_json::to_string_pretty(&json)

@@ -12,6 +12,10 @@
 //! | `/scene/water` | `foxglove.SceneUpdate` (jsonschema) | [`SCENE_RATE_HZ`]: the water surface around the buoy |
 //! | `/wec/summary` | `wec.Summary` (jsonschema) | once, at the end of the run |
 //!
+//! `/scene` carries the URDF's meshes, the ones the video draws, as triangle lists on
+//! their links. `wec compare` writes `compare.mcap` (`compare.rs`): both runs' signals and
+//! scenes under `/<label>/…` and one `/tf` with every frame under `<label>/…`.
+//!
 //! and the metadata records `scenario` (the scenario text as run), `wec` (version, model),
 //! `hydro_database` (source and SHA-256 of its files), `recording` (rates) and, at the
 //! end, `run_status` (complete or interrupted).
@@ -21,6 +25,7 @@
 //! file that readers read up to its last complete chunk. The file is written as
 //! `run.partial.mcap` and renamed to `run.mcap` once finished.
 
+mod compare;
 mod identity;
 mod reader;
 mod scene;
@@ -28,6 +33,7 @@ mod schema;
 mod session;
 mod writer;
 
+pub use compare::{write_compare, ComparedRun, SIDE_BY_SIDE_M};
 pub use identity::{database_files, sha256_of_files, DatabaseIdentity};
 pub use reader::{
     inspect, parse_signals, read_run, Inspection, ReadError, Recording, RecordingEnd, TopicStats,

@@ -1,7 +1,11 @@
 //! Foxglove message bodies: transforms, and the scene entities of the mechanism (each
 //! frame-locked to its URDF link, so `/tf` moves it) and of the water surface.
 //!
-//! The mechanism is drawn with primitives sized from the scenario and the adapted URDF:
+//! The mechanism is drawn with the meshes the video draws: every mesh visual of the
+//! URDF as a `foxglove.TriangleListPrimitive` on its link, placed by its visual origin and
+//! the renderer's constant phase offsets (`render::mesh_phases`), coloured by its
+//! material, with the world-fixed stand and tank floor. A description whose visuals are
+//! not meshes is drawn with primitives sized from the scenario and the adapted URDF:
 //! the buoy a hemisphere of the buoy's radius (flat face up), the rack and thrust shaft,
 //! pinions, drive and driven gears of the URDF's pitch radii (`Mechanism`'s accessors),
 //! the flywheel of the radius its inertia and mass give, the brake rotor, and the frame. Every turning part carries a pale spoke from
@@ -281,6 +285,21 @@ impl Entity {
 pub struct SceneUpdate {
     deletions: Vec<Unused>,
     entities: Vec<Entity>,
+}
+
+impl SceneUpdate {
+    /// The same entities under `prefix/` (their ids and frames; the world-fixed ones in
+    /// `prefix/world`), for two runs in one recording.
+    pub fn prefixed(mut self, prefix: &str) -> Self {
+        for e in &mut self.entities {
+            e.id = format!("{prefix}/{}", e.id);
+            e.frame_id = format!("{prefix}/{}", e.frame_id);
+            for m in &mut e.metadata {
+                m.value = format!("{prefix}/{}", m.value);
+            }
+        }
+        self
+    }
 }
 
 fn color_of(mech: &Mechanism, link: &str, fallback: [f64; 4]) -> Color {
@@ -591,13 +610,78 @@ fn gear_entities(mech: &Mechanism, d: &Dims, t: Stamp) -> Vec<Entity> {
     entities
 }
 
-/// The mechanism's entities, each frame-locked to its link, and the tank floor.
+/// The entity id of a link's meshes (the frame's keeps the primitives' name).
+fn entity_id(link: &str) -> &str {
+    if link == "tilt_frame" {
+        "frame"
+    } else {
+        link
+    }
+}
+
+/// The links' mesh visuals as triangle lists, one entity per link frame-locked to it;
+/// `None` when a link's mesh cannot be read or the description has no meshes.
+fn mesh_entities(mech: &Mechanism, t: Stamp) -> Option<Vec<Entity>> {
+    use crate::meshes;
+    use twin::mechanism::VisualShape;
+    let phases = crate::render::mesh_phases(mech);
+    let mut out = Vec::new();
+    for link in &mech.links {
+        let mut e = Entity::new(entity_id(&link.name), &link.name, t);
+        for (k, vis) in link.visuals.iter().enumerate() {
+            let VisualShape::Mesh { path, scale } = &vis.shape else {
+                continue;
+            };
+            let mesh = meshes::parse_obj(&meshes::read_text(path).ok()?).ok()?;
+            let file = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let offset = phases
+                .get(&crate::render::offset_key(&link.name, &file, k))
+                .copied()
+                .unwrap_or_else(Isometry3::identity);
+            let [r, g, b, a] = vis.rgba;
+            e.triangles.push(Triangles {
+                pose: Pose::of_transform(&(offset * vis.link_from_visual)),
+                points: mesh
+                    .positions
+                    .iter()
+                    .map(|p| {
+                        v3(
+                            round(f64::from(p[0]) * scale[0]),
+                            round(f64::from(p[1]) * scale[1]),
+                            round(f64::from(p[2]) * scale[2]),
+                        )
+                    })
+                    .collect(),
+                color: Color { r, g, b, a },
+                colors: Vec::new(),
+                indices: mesh.triangles.iter().flat_map(|(t, _)| *t).collect(),
+            });
+        }
+        if !e.triangles.is_empty() {
+            out.push(e);
+        }
+    }
+    (!out.is_empty()).then_some(out)
+}
+
+/// The mechanism's entities, each frame-locked to its link (its meshes, or primitives
+/// for a description without meshes), the stand and the tank floor.
 pub fn mechanism(mech: &Mechanism, scn: &Scenario, t: Stamp) -> SceneUpdate {
     let d = Dims::of(mech, scn);
     let mut entities = Vec::new();
-    entities.extend(frame_entities(mech, &d, t));
-    entities.push(buoy_entity(mech, &d, t));
-    entities.extend(gear_entities(mech, &d, t));
+    let [stand, frame] = frame_entities(mech, &d, t);
+    entities.push(stand);
+    match mesh_entities(mech, t) {
+        Some(meshes) => entities.extend(meshes),
+        None => {
+            entities.push(frame);
+            entities.push(buoy_entity(mech, &d, t));
+            entities.extend(gear_entities(mech, &d, t));
+        }
+    }
     // The tank floor, in the world.
     let mut floor = Entity::new("tank_floor", "world", t);
     floor.frame_locked = false;

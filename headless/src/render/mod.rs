@@ -303,7 +303,7 @@ impl RunScene {
 /// +y moves a feature at profile angle φ to φ − α. The pitch radii and the rack's span
 /// are the URDF's ([`meshes::Geometry`]); a description without them gets no offsets
 /// (the visuals are drawn as they are).
-fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
+pub(crate) fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     let mut out = HashMap::new();
     let Ok(g) = meshes::Geometry::of(m) else {
         return out;
@@ -358,7 +358,7 @@ fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
 }
 
 /// The key of [`mesh_phases`] for the `k`th visual (mesh file stem `file`) of a link.
-fn offset_key(link: &str, file: &str, k: usize) -> String {
+pub(crate) fn offset_key(link: &str, file: &str, k: usize) -> String {
     if link == "buoy" && file == "rack" {
         "buoy#rack".to_string()
     } else if k == 0 || link != "buoy" {
