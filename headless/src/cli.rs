@@ -39,6 +39,9 @@ enum Command {
         /// Do not write the MCAP recording (DIR/run.mcap).
         #[arg(long)]
         no_record: bool,
+        /// Live view: --live [--rate R] [--live-port P].
+        #[command(flatten)]
+        live: crate::live::LiveArgs,
     },
     /// Run a scenario through both models: writes DIR/compare.json (both summaries and the
     /// relative differences) and each run in DIR/lumped/, DIR/multibody/.
@@ -161,7 +164,8 @@ fn run(cli: Cli) -> CliResult<()> {
             set,
             out,
             no_record,
-        } => crate::commands::run::run_recorded(&scenario, model, &set, out, !no_record),
+            live,
+        } => crate::commands::run::run_live(&scenario, model, &set, out, !no_record, Some(&live)),
         Command::Compare {
             scenario,
             set,

@@ -6,6 +6,7 @@ pub mod commands;
 pub mod error;
 pub mod fit_cache;
 pub mod interrupt;
+pub mod live;
 pub mod meshes;
 pub mod outputs;
 pub mod playback;

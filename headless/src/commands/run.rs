@@ -36,6 +36,18 @@ pub fn run_recorded(
     out_dir: Option<PathBuf>,
     record: bool,
 ) -> CliResult<()> {
+    run_live(scenario, model, set, out_dir, record, None)
+}
+
+/// [`run_recorded`], also served live to Foxglove when `live` asks (`crate::live`).
+pub fn run_live(
+    scenario: &Path,
+    model: ModelKind,
+    set: &[String],
+    out_dir: Option<PathBuf>,
+    record: bool,
+    live: Option<&crate::live::LiveArgs>,
+) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
     let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, ""));
     prepare_out_dir(&out_dir)?;
@@ -50,10 +62,27 @@ pub fn run_recorded(
         crate::interrupt::Interrupt::never()
     });
     let mut observer =
-        crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt)?;
+        crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt.clone())?;
     let cache = crate::fit_cache::DiskFitCache::from_env();
     let preparations = run::Preparations::new(&cache);
-    let output = match run::run_prepared(model, &scn, &preparations, &mut observer) {
+    let mut live = match live.filter(|l| l.live) {
+        Some(args) => Some(crate::live::LiveServer::bind(
+            args,
+            crate::record::mechanism_for(&scn)?,
+            interrupt,
+        )?),
+        None => None,
+    };
+    let result = match live.as_mut() {
+        Some(server) => run::run_prepared(
+            model,
+            &scn,
+            &preparations,
+            &mut crate::live::Both(&mut observer, server),
+        ),
+        None => run::run_prepared(model, &scn, &preparations, &mut observer),
+    };
+    let output = match result {
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
     };

@@ -39,7 +39,21 @@ pub use reader::{
     inspect, parse_signals, read_run, Inspection, ReadError, Recording, RecordingEnd, TopicStats,
 };
 pub use session::{mechanism_for, remove_stale, RunObserver};
-pub use writer::{write_signals, RecordError, Recorder, RecordingInfo, RunStatus};
+pub use writer::{
+    write_signals, write_transforms, RecordError, Recorder, RecordingInfo, RunStatus,
+};
+
+/// The JSON Schema text of a schema the recordings use, by name (empty for another).
+pub fn schema_text(name: &str) -> String {
+    let v = match name {
+        SIGNALS_SCHEMA => schema::signals(),
+        FRAME_TRANSFORMS_SCHEMA => schema::frame_transforms(),
+        SCENE_UPDATE_SCHEMA => schema::scene_update(),
+        SUMMARY_SCHEMA => schema::summary(),
+        _ => return String::new(),
+    };
+    v.to_string()
+}
 
 /// Topic of the time-series signals, one message per output sample.
 pub const SIGNALS_TOPIC: &str = "/wec/signals";

@@ -342,27 +342,8 @@ impl Recorder {
         let tf = slot(t, TF_RATE_HZ);
         if self.tf_slot.is_none_or(|s| tf > s) {
             self.tf_slot = Some(tf);
-            let frame = sample
-                .joints()
-                .frame(&self.mechanism, t, sample.clutch_direction);
-            let transforms = FrameTransforms {
-                transforms: frame
-                    .links
-                    .iter()
-                    .map(|l| {
-                        let p = scene::Pose::of_transform(&l.parent_from_link);
-                        FrameTransform {
-                            timestamp: stamp,
-                            parent_frame_id: &l.parent,
-                            child_frame_id: &l.name,
-                            translation: p.position,
-                            rotation: p.orientation,
-                        }
-                    })
-                    .collect(),
-            };
             self.buf.clear();
-            serde_json::to_writer(&mut self.buf, &transforms).map_err(|e| self.err(&e))?;
+            write_transforms(&mut self.buf, &self.mechanism, sample).map_err(|e| self.err(&e))?;
             self.put(1, self.channels.tf, ns)?;
         }
 
@@ -452,6 +433,35 @@ impl Observer for Recorder {
 
 /// Writes a sample as the `/wec/signals` JSON object: the columns of timeseries.csv in
 /// order, floats in their shortest round-trip form, flags as integers.
+/// The `foxglove.FrameTransforms` JSON of a sample's link poses (what `/tf` carries).
+pub fn write_transforms(
+    out: &mut Vec<u8>,
+    mechanism: &Mechanism,
+    sample: &Sample,
+) -> serde_json::Result<()> {
+    let stamp = Stamp::from_ns(time_ns(sample.time_s));
+    let frame = sample
+        .joints()
+        .frame(mechanism, sample.time_s, sample.clutch_direction);
+    let transforms = FrameTransforms {
+        transforms: frame
+            .links
+            .iter()
+            .map(|l| {
+                let p = scene::Pose::of_transform(&l.parent_from_link);
+                FrameTransform {
+                    timestamp: stamp,
+                    parent_frame_id: &l.parent,
+                    child_frame_id: &l.name,
+                    translation: p.position,
+                    rotation: p.orientation,
+                }
+            })
+            .collect(),
+    };
+    serde_json::to_writer(out, &transforms)
+}
+
 pub fn write_signals(out: &mut Vec<u8>, sample: &Sample) -> serde_json::Result<()> {
     let values = sample.values();
     let mut ser = serde_json::Serializer::new(out);
