@@ -16,8 +16,10 @@ use twin::run::Sample;
 use crate::error::{CliError, CliResult};
 use crate::playback::{frame_times, sample_at};
 use crate::progress::Progress;
+use crate::render::fxaa::Fxaa;
+use crate::render::overlay::{EventKind, Overlay, Overlays};
 use crate::render::video::{self, Mp4Encoder};
-use crate::render::{CameraPreset, RenderError, Renderer, RunScene, View};
+use crate::render::{Antialias, CameraPreset, Finish, RenderError, Renderer, RunScene, View};
 use crate::run_source::{load_source, parse_model, scene_of, LoadedRun};
 
 /// Options of `wec render`.
@@ -41,6 +43,38 @@ pub struct RenderOptions {
     pub frames_dir: Option<PathBuf>,
     /// Draw the HUD.
     pub hud: bool,
+    /// Anti-aliasing.
+    pub aa: Antialias,
+    /// Overlays drawn over the scene.
+    pub overlays: Overlays,
+    /// Simulated seconds per second of video (0.25: four times slower than real time).
+    pub speed: f64,
+    /// Cut the video to windows around these events (none: the whole span).
+    pub around: Vec<EventKind>,
+    /// Half-width of the windows around events (simulated s).
+    pub window_s: f64,
+}
+
+impl Default for RenderOptions {
+    /// 1280×720 at 30 frames/s from the overview camera, FXAA, no HUD, into `run.mp4`.
+    fn default() -> Self {
+        Self {
+            out: PathBuf::from("run.mp4"),
+            camera: CameraPreset::Overview,
+            width: 1280,
+            height: 720,
+            fps: 30,
+            from_s: None,
+            to_s: None,
+            frames_dir: None,
+            hud: false,
+            aa: Antialias::default(),
+            overlays: Overlays::default(),
+            speed: 1.0,
+            around: Vec::new(),
+            window_s: 1.0,
+        }
+    }
 }
 
 /// What a finished render reports.
@@ -54,7 +88,8 @@ pub struct RenderReport {
     pub wall_s: f64,
     /// Time spent rendering and reading back (s).
     pub render_s: f64,
-    /// Time spent converting, encoding and muxing (s, on the encoder thread).
+    /// Time spent anti-aliasing, drawing the HUD, converting, encoding and muxing (s, on
+    /// the encoder thread).
     pub encode_s: f64,
     /// The adapter used.
     pub adapter: String,
@@ -77,6 +112,18 @@ impl RenderOptions {
             return Err(CliError::bad(format!(
                 "--width/--height {}×{}: the frame size must be even (H.264 4:2:0) and at least 2×2 pixels",
                 self.width, self.height
+            )));
+        }
+        if !(self.speed.is_finite() && self.speed > 0.0 && self.speed <= 100.0) {
+            return Err(CliError::bad(format!(
+                "--speed {}: expected simulated seconds per video second, above 0 and at most 100 (0.25 is 4× slow motion)",
+                self.speed
+            )));
+        }
+        if !(self.window_s.is_finite() && self.window_s > 0.0) {
+            return Err(CliError::bad(format!(
+                "--window {}: expected the seconds shown either side of an event, above 0",
+                self.window_s
             )));
         }
         if self.out.is_dir() {
@@ -105,7 +152,55 @@ impl RenderOptions {
 pub fn make_renderer(opts: &RenderOptions, views: usize) -> CliResult<Renderer> {
     let mech = Mechanism::load(&default_urdf())
         .map_err(|e| CliError::Failed(format!("the mechanism description: {e}")))?;
-    Ok(Renderer::new(&mech, opts.width, opts.height, views)?)
+    let mut r = Renderer::with_antialias(&mech, opts.width, opts.height, views, opts.aa)?;
+    r.set_overlays(opts.overlays);
+    Ok(r)
+}
+
+/// The simulated instants of the frames: from `from_s` to `to_s` at `speed` simulated
+/// seconds per video second, or, when `around` names events, only in the windows of
+/// ±`window_s` around each such event (overlapping windows merged), in time order.
+pub fn frame_instants(
+    from_s: f64,
+    to_s: f64,
+    fps: u32,
+    speed: f64,
+    around: &[(f64, EventKind)],
+    kinds: &[EventKind],
+    window_s: f64,
+) -> Vec<f64> {
+    let mut windows: Vec<(f64, f64)> = Vec::new();
+    if kinds.is_empty() {
+        windows.push((from_s, to_s));
+    } else {
+        let mut times: Vec<f64> = around
+            .iter()
+            .filter(|(_, k)| kinds.contains(k))
+            .map(|(t, _)| *t)
+            .collect();
+        times.sort_by(f64::total_cmp);
+        for t in times {
+            let (a, b) = ((t - window_s).max(from_s), (t + window_s).min(to_s));
+            if b <= a {
+                continue;
+            }
+            match windows.last_mut() {
+                Some(last) if a <= last.1 => last.1 = last.1.max(b),
+                _ => windows.push((a, b)),
+            }
+        }
+    }
+    let step = speed / f64::from(fps);
+    let mut out = Vec::new();
+    for (a, b) in windows {
+        let n = ((b - a) / step + 1e-6).floor() as usize;
+        out.extend(
+            (0..=n)
+                .map(|k| a + k as f64 * step)
+                .filter(|t| *t < b + 1e-9),
+        );
+    }
+    out
 }
 
 /// Renders runs (one, or two side by side) to an MP4.
@@ -143,40 +238,70 @@ pub fn render_runs_with(
             "--to {to}: expected a time after --from ({from} s) and at most the run's end ({end} s)"
         )));
     }
-    let times = frame_times(from, to, opts.fps);
+    let scenes: Vec<RunScene> = runs.iter().map(scene_of).collect::<CliResult<_>>()?;
+    let events: Vec<(f64, EventKind)> = scenes
+        .iter()
+        .flat_map(|s| s.overlay.events.iter().map(|e| (e.time_s, e.kind)))
+        .collect();
+    let times = if opts.around.is_empty() && opts.speed == 1.0 {
+        frame_times(from, to, opts.fps)
+    } else {
+        frame_instants(
+            from,
+            to,
+            opts.fps,
+            opts.speed,
+            &events,
+            &opts.around,
+            opts.window_s,
+        )
+    };
     if times.is_empty() {
-        return Err(CliError::bad(format!(
-            "--from {from} --to {to} at --fps {}: no frame in that span",
-            opts.fps
-        )));
+        return Err(CliError::bad(if opts.around.is_empty() {
+            format!(
+                "--from {from} --to {to} at --fps {}: no frame in that span",
+                opts.fps
+            )
+        } else {
+            format!(
+                "--around {}: the run has no such event between {from} and {to} s",
+                opts.around
+                    .iter()
+                    .map(|k| format!("{k:?}").to_lowercase())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            )
+        }));
     }
     if let Some(dir) = &opts.frames_dir {
         crate::outputs::prepare_out_dir(dir)
             .map_err(|e| CliError::bad(format!("--frames: {e}")))?;
     }
-    let scenes: Vec<RunScene> = runs.iter().map(scene_of).collect::<CliResult<_>>()?;
     let encoder = Mp4Encoder::create(&opts.out, opts.width, opts.height, opts.fps)?;
     let adapter = renderer.adapter();
     eprintln!(
-        "rendering {} frames ({:.2}–{:.2} s at {} frames/s, {}×{}, camera {:?}) on {adapter}",
+        "rendering {} frames ({:.2}–{:.2} s at {} frames/s, {}× real time, {}×{}, camera {:?}) on {adapter}",
         times.len(),
-        from,
+        times.first().copied().unwrap_or(from),
         times.last().copied().unwrap_or(from),
         opts.fps,
+        opts.speed,
         opts.width,
         opts.height,
         opts.camera
     );
     let started = Instant::now();
-    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<u8>)>(2);
+    let (tx, rx) = mpsc::sync_channel::<(usize, Vec<u8>, Finish)>(2);
     let (back_tx, back_rx) = mpsc::channel::<Vec<u8>>();
     let frames_dir = opts.frames_dir.clone();
     let (w, h) = (opts.width, opts.height);
     let worker = std::thread::spawn(move || -> Result<(Mp4Encoder, u64, f64), RenderError> {
         let mut encoder = encoder;
         let mut encode_s = 0.0;
-        for (k, frame) in rx {
+        let mut fxaa = Fxaa::default();
+        for (k, mut frame, finish) in rx {
             let t0 = Instant::now();
+            finish.apply(&mut frame, &mut fxaa);
             encoder.push(&frame)?;
             encode_s += t0.elapsed().as_secs_f64();
             if let Some(dir) = &frames_dir {
@@ -207,12 +332,15 @@ pub fn render_runs_with(
             })
             .collect();
         let t0 = Instant::now();
-        if let Err(e) = renderer.render(&views, opts.hud, &mut buf) {
-            failure = Some(e.into());
-            break;
-        }
+        let finish = match renderer.render_scene(&views, opts.hud, &mut buf) {
+            Ok(f) => f,
+            Err(e) => {
+                failure = Some(e.into());
+                break;
+            }
+        };
         render_s += t0.elapsed().as_secs_f64();
-        if tx.send((k, buf)).is_err() {
+        if tx.send((k, buf, finish)).is_err() {
             break;
         }
         progress.set_position(k + 1);
@@ -277,7 +405,7 @@ pub fn run(
     );
     let _ = writeln!(
         out,
-        "  render {:.1} frames/s, encode {:.1} frames/s (on two threads)",
+        "  render {:.1} frames/s, finish and encode {:.1} frames/s (on two threads)",
         report.frames as f64 / report.render_s.max(1e-9),
         report.frames as f64 / report.encode_s.max(1e-9)
     );
@@ -330,6 +458,22 @@ pub struct RenderArgs {
     /// Overlay time, wave elevation, buoy position, generated power and clutch states.
     #[arg(long)]
     pub hud: bool,
+    /// Anti-aliasing: FXAA on the frame read back (cheap on any adapter), 4× MSAA on the
+    /// GPU (costly on the CPU adapter), or none.
+    #[arg(long, value_enum, default_value = "fxaa")]
+    pub aa: Antialias,
+    /// Overlays, comma-separated: force arrows, event flashes, strip chart.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub overlay: Vec<Overlay>,
+    /// Simulated seconds per video second (0.25 = 4× slow motion).
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Cut the video to windows around these events (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub around: Vec<EventKind>,
+    /// Seconds of simulation shown either side of each event of --around.
+    #[arg(long = "window", default_value_t = 1.0, value_name = "SECONDS")]
+    pub window_s: f64,
     /// A second run (scenario or run folder) shown on the right, over the common time span.
     #[arg(long = "side-by-side", value_name = "SOURCE")]
     pub side_by_side: Option<PathBuf>,
@@ -354,6 +498,11 @@ impl RenderArgs {
             to_s: self.to_s,
             frames_dir: self.frames.clone(),
             hud: self.hud,
+            aa: self.aa,
+            overlays: Overlays::of(&self.overlay),
+            speed: self.speed,
+            around: self.around.clone(),
+            window_s: self.window_s,
         };
         run(
             &self.source,

@@ -8,17 +8,23 @@
 //! below its rest waterline with a white band at it, so the instantaneous waterline
 //! (where the water cuts the hull) reads against the rest one; the drive gears turn gold
 //! while their one-way clutch is engaged; one flywheel spoke is magenta. Lit by a
-//! directional light and ambient, depth-tested, 4× MSAA on a GPU (on the CPU adapter
-//! only with `WEC_MSAA=4`: see `gpu.rs`). An optional HUD (built-in bitmap font) prints
-//! time, wave elevation, buoy position, generated power and the clutch states.
+//! directional light and ambient, depth-tested, anti-aliased by an FXAA pass on the frame
+//! read back (`fxaa.rs`; 4× MSAA on the GPU instead with `Antialias::Msaa`). An optional HUD prints
+//! time, wave elevation, buoy position, generated power and the clutch states in Noto Sans
+//! (`text.rs`); the overlays of `overlay.rs` (force arrows, event flashes, a strip chart)
+//! are switched on with [`Renderer::set_overlays`].
 //!
 //! Visual-only phase offsets make the teeth mesh: the pinions are turned half a pitch,
 //! the rack is shifted along its axis by less than one pitch to suit the scenario's rest
 //! height, and the drive and driven gears are phased to their contacts. They are constant
 //! for a run and do not change any kinematics.
 
-pub mod font;
+pub mod fxaa;
 pub mod gpu;
+#[cfg(test)]
+mod layout_tests;
+pub mod overlay;
+pub mod text;
 pub mod video;
 
 use std::collections::HashMap;
@@ -72,6 +78,61 @@ impl From<RenderError> for crate::error::CliError {
         match e {
             RenderError::BadInput(m) => crate::error::CliError::BadInput(m),
             RenderError::Failed(m) => crate::error::CliError::Failed(m),
+        }
+    }
+}
+
+/// Anti-aliasing of the frames.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Antialias {
+    /// FXAA on the frame read back (`fxaa.rs`): a few ms a frame on any adapter.
+    #[default]
+    Fxaa,
+    /// 4× MSAA on the GPU (where the adapter has it; costly on a CPU rasteriser).
+    Msaa,
+    /// None: the raw rasterised edges.
+    None,
+}
+
+/// What is drawn on a frame after it is read back, on the CPU: the FXAA pass and the
+/// HUD, per view. It owns its inputs, so `wec render` can finish frames on its encoder
+/// thread while the next one renders.
+#[derive(Debug, Clone)]
+pub struct Finish {
+    width: usize,
+    height: usize,
+    fxaa: bool,
+    views: Vec<FinishView>,
+}
+
+#[derive(Debug, Clone)]
+struct FinishView {
+    rect: [usize; 4],
+    hud: Option<(Sample, Option<String>, ControlVisuals)>,
+    items: Option<overlay::FrameItems>,
+}
+
+impl Finish {
+    /// Applies the FXAA pass (with `scratch`'s buffers) and draws the HUDs onto `rgba`.
+    pub fn apply(&self, rgba: &mut [u8], scratch: &mut fxaa::Fxaa) {
+        for v in &self.views {
+            if self.fxaa {
+                scratch.apply(rgba, self.width, v.rect);
+            }
+            if let Some(items) = &v.items {
+                overlay::draw(rgba, self.width, self.height, v.rect, items);
+            }
+            if let Some((sample, label, controls)) = &v.hud {
+                draw_hud(
+                    rgba,
+                    self.width,
+                    self.height,
+                    v.rect[0],
+                    sample,
+                    label.as_deref(),
+                    *controls,
+                );
+            }
         }
     }
 }
@@ -182,6 +243,8 @@ pub struct RunScene {
     pub label: String,
     /// The resonance controllers the run has, drawn when present.
     pub controls: ControlVisuals,
+    /// The run's events, arrow scales and chart history, for the overlays.
+    pub overlay: overlay::RunOverlay,
     offsets: HashMap<String, Isometry3<f64>>,
 }
 
@@ -216,8 +279,16 @@ impl RunScene {
             waterline_z_link_m: draft_m - radius_m,
             label: label.to_string(),
             controls: ControlVisuals::default(),
+            overlay: overlay::RunOverlay::default(),
             offsets,
         }
+    }
+
+    /// The same scene with the overlays' data of a run (its samples and mechanism
+    /// states).
+    pub fn with_overlay(mut self, data: overlay::RunOverlay) -> Self {
+        self.overlay = data;
+        self
     }
 
     /// The same scene showing these controllers.
@@ -232,7 +303,7 @@ impl RunScene {
 /// +y moves a feature at profile angle φ to φ − α. The pitch radii and the rack's span
 /// are the URDF's ([`meshes::Geometry`]); a description without them gets no offsets
 /// (the visuals are drawn as they are).
-fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
+pub(crate) fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     let mut out = HashMap::new();
     let Ok(g) = meshes::Geometry::of(m) else {
         return out;
@@ -286,6 +357,17 @@ fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     out
 }
 
+/// The key of [`mesh_phases`] for the `k`th visual (mesh file stem `file`) of a link.
+pub(crate) fn offset_key(link: &str, file: &str, k: usize) -> String {
+    if link == "buoy" && file == "rack" {
+        "buoy#rack".to_string()
+    } else if k == 0 || link != "buoy" {
+        link.to_string()
+    } else {
+        format!("{link}#{k}")
+    }
+}
+
 #[derive(Debug, Clone)]
 enum ItemKind {
     Plain,
@@ -304,10 +386,14 @@ struct Item {
     specular: f32,
 }
 
-/// The water strip: columns along x, two rows at ±y.
+/// The water strip: columns along x, rows along y. Long-crested waves need no rows for
+/// the shape, but a CPU rasteriser pays per triangle and tile for long slivers (a strip
+/// of two rows cost llvmpipe more than all the parts together at 1080p), so the grid's
+/// cells are kept near 0.1 m × 1 m.
 const WATER_HALF_X_M: f64 = 10.0;
 const WATER_HALF_Y_M: f64 = 8.0;
-const WATER_COLUMNS: usize = 301;
+const WATER_COLUMNS: usize = 201;
+const WATER_ROWS: usize = 17;
 
 /// What one view of a frame shows.
 #[derive(Debug, Clone, Copy)]
@@ -323,6 +409,9 @@ pub struct View<'a> {
 /// The renderer: a device, the mechanism's meshes, pipelines and targets, made once.
 pub struct Renderer {
     gpu: gpu::Gpu,
+    aa: Antialias,
+    overlays: overlay::Overlays,
+    fxaa: fxaa::Fxaa,
     items: Vec<Item>,
     controls: ControlMeshes,
     width: u32,
@@ -361,12 +450,23 @@ fn to_vertices(mesh: &meshes::Mesh) -> (Vec<Vertex>, Vec<u32>) {
 
 impl Renderer {
     /// Loads the mechanism's meshes and creates the GPU resources for `views` views side
-    /// by side in `width`×`height` frames.
+    /// by side in `width`×`height` frames, anti-aliased with FXAA.
     pub fn new(
         mechanism: &Mechanism,
         width: u32,
         height: u32,
         views: usize,
+    ) -> Result<Self, RenderError> {
+        Self::with_antialias(mechanism, width, height, views, Antialias::default())
+    }
+
+    /// As [`Renderer::new`], with the anti-aliasing `aa`.
+    pub fn with_antialias(
+        mechanism: &Mechanism,
+        width: u32,
+        height: u32,
+        views: usize,
+        aa: Antialias,
     ) -> Result<Self, RenderError> {
         if width == 0 || height == 0 {
             return Err(RenderError::BadInput(format!(
@@ -427,13 +527,7 @@ impl Renderer {
                     ("drive_gear_down", _) => ItemKind::DriveGear { up: false },
                     _ => ItemKind::Plain,
                 };
-                let offset_key = if link.name == "buoy" && file == "rack" {
-                    "buoy#rack".to_string()
-                } else if k == 0 || link.name != "buoy" {
-                    link.name.clone()
-                } else {
-                    format!("{}#{k}", link.name)
-                };
+                let offset_key = offset_key(&link.name, &file, k);
                 let metal = !matches!(kind, ItemKind::Hull);
                 items.push(Item {
                     link: link.name.clone(),
@@ -458,23 +552,30 @@ impl Renderer {
                 })
                 .to_vec(),
         };
-        let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * 6);
+        let mut water_idx = Vec::with_capacity((WATER_COLUMNS - 1) * (WATER_ROWS - 1) * 6);
+        let rows = WATER_ROWS as u32;
         for c in 0..WATER_COLUMNS as u32 - 1 {
-            let (a, b) = (2 * c, 2 * c + 2);
-            water_idx.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+            for r in 0..rows - 1 {
+                let (a, b) = (c * rows + r, (c + 1) * rows + r);
+                water_idx.extend_from_slice(&[a, b, b + 1, a, b + 1, a + 1]);
+            }
         }
         let gpu = gpu::Gpu::new(
             width,
             height,
+            if aa == Antialias::Msaa { 4 } else { 1 },
             views.max(1),
             items.len() + CONTROL_DRAWS,
             &vertices,
             &indices,
-            2 * WATER_COLUMNS,
+            WATER_ROWS * WATER_COLUMNS,
             &water_idx,
         )?;
         Ok(Self {
             gpu,
+            aa,
+            overlays: overlay::Overlays::default(),
+            fxaa: fxaa::Fxaa::default(),
             items,
             controls,
             width,
@@ -483,13 +584,22 @@ impl Renderer {
         })
     }
 
-    /// The adapter in use, e.g. `llvmpipe (LLVM 15.0.6, 256 bits) (Gl, Cpu), 4× MSAA`.
+    /// The adapter in use and the anti-aliasing, e.g. `llvmpipe (LLVM 15.0.6, 256 bits)
+    /// (Gl, Cpu), FXAA`.
     pub fn adapter(&self) -> String {
         let i = &self.gpu.adapter_info;
-        format!(
-            "{} ({:?}, {:?}), {}× MSAA",
-            i.name, i.backend, i.device_type, self.gpu.samples
-        )
+        let aa = match (self.aa, self.gpu.samples) {
+            (Antialias::Fxaa, _) => "FXAA".to_string(),
+            (Antialias::Msaa, n) if n > 1 => format!("{n}× MSAA"),
+            (Antialias::Msaa, _) => "no anti-aliasing (the adapter has no 4× MSAA)".to_string(),
+            (Antialias::None, _) => "no anti-aliasing".to_string(),
+        };
+        format!("{} ({:?}, {:?}), {aa}", i.name, i.backend, i.device_type)
+    }
+
+    /// Switches the overlays (all off when made).
+    pub fn set_overlays(&mut self, on: overlay::Overlays) {
+        self.overlays = on;
     }
 
     /// Frame size in pixels.
@@ -498,13 +608,26 @@ impl Renderer {
     }
 
     /// Renders one frame of `views` side by side (left to right) into `out` (RGBA, top
-    /// row first), with the HUD if asked.
+    /// row first), anti-aliased, with the HUD if asked.
     pub fn render(
         &mut self,
         views: &[View<'_>],
         hud: bool,
         out: &mut Vec<u8>,
     ) -> Result<(), RenderError> {
+        let finish = self.render_scene(views, hud, out)?;
+        finish.apply(out, &mut self.fxaa);
+        Ok(())
+    }
+
+    /// Renders the scene of one frame into `out` and returns what remains to be drawn on
+    /// it on the CPU ([`Finish::apply`]).
+    pub fn render_scene(
+        &mut self,
+        views: &[View<'_>],
+        hud: bool,
+        out: &mut Vec<u8>,
+    ) -> Result<Finish, RenderError> {
         if views.is_empty() || views.len() > self.views {
             return Err(RenderError::Failed(format!(
                 "{} views for a renderer made for {}",
@@ -514,29 +637,42 @@ impl Renderer {
         }
         let n = views.len() as u32;
         let mut draws = Vec::with_capacity(views.len());
+        let mut finish = Finish {
+            width: self.width as usize,
+            height: self.height as usize,
+            fxaa: self.aa == Antialias::Fxaa,
+            views: Vec::with_capacity(views.len()),
+        };
         for (v, view) in views.iter().enumerate() {
             let x0 = self.width * v as u32 / n;
             let x1 = self.width * (v as u32 + 1) / n;
             let viewport = [x0, 0, x1 - x0, self.height];
             draws.push(self.view_draws(view, viewport));
+            let label = (views.len() > 1).then(|| view.scene.label.clone());
+            let items = self.overlays.any().then(|| {
+                let s = view.sample;
+                let pose = s
+                    .joints()
+                    .frame(&view.scene.mechanism, s.time_s, s.clutch_direction);
+                let camera = view.camera.camera(&pose);
+                let aspect = f64::from(viewport[2]) / f64::from(viewport[3].max(1));
+                overlay::frame_items(
+                    self.overlays,
+                    &view.scene.overlay,
+                    s,
+                    &pose,
+                    &camera.view_proj(aspect),
+                    viewport,
+                )
+            });
+            finish.views.push(FinishView {
+                rect: viewport.map(|c| c as usize),
+                hud: hud.then_some((*view.sample, label, view.scene.controls)),
+                items,
+            });
         }
         self.gpu.render(&draws, out)?;
-        if hud {
-            for (v, view) in views.iter().enumerate() {
-                let x0 = self.width as usize * v / views.len();
-                let label = (views.len() > 1).then_some(view.scene.label.as_str());
-                draw_hud(
-                    out,
-                    self.width as usize,
-                    self.height as usize,
-                    x0,
-                    view.sample,
-                    label,
-                    view.scene.controls,
-                );
-            }
-        }
-        Ok(())
+        Ok(finish)
     }
 
     fn view_draws(&self, view: &View<'_>, viewport: [u32; 4]) -> ViewDraws {
@@ -791,7 +927,7 @@ impl Renderer {
 /// The water strip's vertices at time `t_s`: elevation from the wave field, normals from
 /// its slope.
 fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
-    let mut out = Vec::with_capacity(2 * WATER_COLUMNS);
+    let mut out = Vec::with_capacity(WATER_ROWS * WATER_COLUMNS);
     let dx = 2.0 * WATER_HALF_X_M / (WATER_COLUMNS - 1) as f64;
     let eta: Vec<f64> = (0..WATER_COLUMNS + 2)
         .map(|c| wave.elevation_m(-WATER_HALF_X_M + (c as f64 - 1.0) * dx, t_s))
@@ -801,7 +937,8 @@ fn water_vertices(wave: &WaveField, t_s: f64) -> Vec<Vertex> {
         let slope = (eta[c + 2] - eta[c]) / (2.0 * dx);
         let n = Vector3::new(-slope, 0.0, 1.0).normalize();
         let normal = [n.x as f32, n.y as f32, n.z as f32];
-        for y in [-WATER_HALF_Y_M, WATER_HALF_Y_M] {
+        for r in 0..WATER_ROWS {
+            let y = -WATER_HALF_Y_M + 2.0 * WATER_HALF_Y_M * r as f64 / (WATER_ROWS - 1) as f64;
             out.push(Vertex {
                 pos: [x as f32, y as f32, eta[c + 1] as f32],
                 normal,
@@ -826,21 +963,21 @@ enum HudNumber {
 /// The HUD's numeric lines: label, signal (value and unit from the signal table), number
 /// format, colour.
 const HUD_SIGNALS: [(&str, &str, HudNumber, [u8; 3]); 4] = [
-    ("T", "time_s", HudNumber::Clock, [255, 255, 255]),
+    ("t", "time_s", HudNumber::Clock, [255, 255, 255]),
     (
-        "WAVE",
+        "wave",
         "wave_elevation_m",
         HudNumber::Signed,
         [170, 210, 255],
     ),
     (
-        "BUOY",
+        "buoy",
         "buoy_position_m",
         HudNumber::Signed,
         [255, 200, 140],
     ),
     (
-        "POWER",
+        "power",
         "generated_power_w",
         HudNumber::Plain,
         [200, 255, 200],
@@ -857,11 +994,11 @@ fn draw_hud(
     label: Option<&str>,
     controls: ControlVisuals,
 ) {
-    let scale = (height / 360).max(1);
-    let clutch = |engaged: bool| if engaged { "ENGAGED" } else { "FREE" };
+    let size = (height as f32 / 720.0 * 20.0).max(9.0);
+    let clutch = |engaged: bool| if engaged { "engaged" } else { "free" };
     let mut lines: Vec<(String, [u8; 3])> = Vec::new();
     if let Some(l) = label {
-        lines.push((l.to_uppercase(), [255, 255, 255]));
+        lines.push((l.to_string(), [255, 255, 255]));
     }
     for (label, name, format, colour) in HUD_SIGNALS {
         let value = s.get(name).unwrap_or(f64::NAN);
@@ -871,26 +1008,26 @@ fn draw_hud(
             HudNumber::Signed => format!("{value:+.3}"),
             HudNumber::Plain => format!("{value:.2}"),
         };
-        lines.push((format!("{label} {number} {}", unit.to_uppercase()), colour));
+        lines.push((format!("{label} {number} {unit}"), colour));
     }
     let gold = [255, 190, 40];
     let grey = [200, 200, 200];
     lines.push((
-        format!("CLUTCH UP {}", clutch(s.clutch_direction > 0)),
+        format!("clutch up {}", clutch(s.clutch_direction > 0)),
         if s.clutch_direction > 0 { gold } else { grey },
     ));
     lines.push((
-        format!("CLUTCH DOWN {}", clutch(s.clutch_direction < 0)),
+        format!("clutch down {}", clutch(s.clutch_direction < 0)),
         if s.clutch_direction < 0 { gold } else { grey },
     ));
     let oil = [250, 150, 40];
     if controls.hfw {
         lines.push((
             format!(
-                "HFW MASS {:.0} KG OF {:.0}{}",
+                "HFW mass {:.0} kg of {:.0} kg{}",
                 s.supplementary_mass_kg,
                 s.desired_mass_kg,
-                if s.hfw_locked != 0 { " LOCKED" } else { "" }
+                if s.hfw_locked != 0 { ", locked" } else { "" }
             ),
             oil,
         ));
@@ -898,31 +1035,31 @@ fn draw_hud(
     if controls.csm_force_max_n.is_some() {
         lines.push((
             format!(
-                "CSM CYLINDER {:.0} N OF {:.0}",
+                "CSM cylinder {:.0} N of {:.0} N",
                 s.csm_cylinder_force_n, s.csm_set_point_n
             ),
             [240, 140, 140],
         ));
     }
-    let line_h = (font::GLYPH_H + 3) * scale;
-    let pad = 4 * scale;
+    let line_h = text::line_height(size);
+    let pad = (size * 0.3).ceil() as usize;
     let w = lines
         .iter()
-        .map(|(t, _)| font::text_width(t, scale))
+        .map(|(t, _)| text::width(t, size))
         .max()
         .unwrap_or(0)
         + 2 * pad;
     let h = lines.len() * line_h + 2 * pad;
     let (bx, by) = (x0 + 2 * pad, 2 * pad);
-    font::shade_rect(rgba, width, height, [bx, by, w, h]);
+    text::shade_rect(rgba, width, height, [bx, by, w, h]);
     for (i, (t, c)) in lines.iter().enumerate() {
-        font::draw_text(
+        text::draw(
             rgba,
             width,
             height,
-            bx + pad,
-            by + pad + i * line_h,
-            scale,
+            (bx + pad) as f32,
+            (by + pad + i * line_h) as f32,
+            size,
             *c,
             t,
         );
