@@ -199,8 +199,9 @@ fn blended_edge_pixels(rgba: &[u8], w: usize) -> usize {
         for x in 1..w - 1 {
             let (l, m, r) = (&row[(x - 1) * 4..], &row[x * 4..], &row[(x + 1) * 4..]);
             let strictly_between = (0..3).any(|c| {
-                let (lo, hi) = (l[c].min(r[c]), l[c].max(r[c]));
-                hi - lo > 24 && m[c] > lo + 8 && m[c] + 8 < hi
+                let (lo, hi) = (u16::from(l[c].min(r[c])), u16::from(l[c].max(r[c])));
+                let mid = u16::from(m[c]);
+                hi - lo > 24 && mid > lo + 8 && mid + 8 < hi
             });
             if strictly_between {
                 n += 1;
