@@ -77,13 +77,14 @@ def test_bad_arguments_are_python_errors():
 
 
 def test_a_step_the_model_cannot_take_names_simulation_dt_s():
-    # The lumped model's radiation memory needs dt below 1/(its fastest pole): the run
-    # refuses 0.05 s before it steps.
+    # The lumped model needs dt below what its radiation memory's fastest pole and its
+    # end-stops' contact allow: the run refuses 0.05 s before it steps.
     scenario = wec_twin.Scenario.load(CASE).set(SHORT).set(
         {"simulation.dt_s": 0.05, "simulation.output_interval_s": 0.05})
     with pytest.raises(wec_twin.ScenarioError) as e:
         wec_twin.run(scenario, "lumped")
-    assert e.value.key == "simulation.dt_s" and "too large for stability" in str(e.value)
+    assert e.value.key == "simulation.dt_s" and "is too large for" in str(e.value)
+    assert "the step must be at most" in str(e.value)
     assert not isinstance(e.value, wec_twin.SimulationError)
 
 
