@@ -77,21 +77,7 @@ pub fn read_mechanism_csv(dir: &Path) -> CliResult<Vec<MechanismState>> {
         if line.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').collect();
-        let mut v = [0.0f64; 10];
-        for (k, &i) in index.iter().enumerate() {
-            v[k] = fields
-                .get(i)
-                .and_then(|f| f.trim().parse::<f64>().ok())
-                .ok_or_else(|| {
-                    CliError::bad(format!(
-                        "{}: line {}: column {} is not a number",
-                        path.display(),
-                        n + 2,
-                        MECHANISM_SIGNALS[k].name
-                    ))
-                })?;
-        }
+        let v: [f64; 10] = parse_row(line, &index, &path, n + 2, |k| MECHANISM_SIGNALS[k].name)?;
         out.push(MechanismState {
             mesh_force_n: [v[0], v[1], v[2], v[3]],
             mesh_deflection_m: [0.0; 4],
@@ -102,6 +88,33 @@ pub fn read_mechanism_csv(dir: &Path) -> CliResult<Vec<MechanismState>> {
         });
     }
     Ok(out)
+}
+
+/// The numbers of one CSV row (line number `line_no` of `path`) in the columns `index`
+/// gives, in that order; a missing or non-numeric field is bad input naming the line and
+/// the column (`name` of its position).
+fn parse_row<const N: usize>(
+    line: &str,
+    index: &[usize],
+    path: &Path,
+    line_no: usize,
+    name: impl Fn(usize) -> &'static str,
+) -> CliResult<[f64; N]> {
+    let fields: Vec<&str> = line.split(',').collect();
+    let mut v = [0.0f64; N];
+    for (k, &i) in index.iter().enumerate().take(N) {
+        v[k] = fields
+            .get(i)
+            .and_then(|f| f.trim().parse::<f64>().ok())
+            .ok_or_else(|| {
+                CliError::bad(format!(
+                    "{}: line {line_no}: column {} is not a number",
+                    path.display(),
+                    name(k)
+                ))
+            })?;
+    }
+    Ok(v)
 }
 
 /// Reads a run folder's samples: `DIR/run.mcap` through the recording's reader when the
@@ -163,21 +176,7 @@ fn read_csv_samples(dir: &Path) -> CliResult<Vec<Sample>> {
         if line.trim().is_empty() {
             continue;
         }
-        let fields: Vec<&str> = line.split(',').collect();
-        let mut v = [0.0f64; SIGNAL_COUNT];
-        for (k, &i) in index.iter().enumerate() {
-            v[k] = fields
-                .get(i)
-                .and_then(|s| s.trim().parse::<f64>().ok())
-                .ok_or_else(|| {
-                    CliError::bad(format!(
-                        "{}: line {}: column {} is not a number",
-                        csv.display(),
-                        n + 2,
-                        SAMPLE_COLUMNS[k]
-                    ))
-                })?;
-        }
+        let v: [f64; SIGNAL_COUNT] = parse_row(line, &index, &csv, n + 2, |k| SAMPLE_COLUMNS[k])?;
         samples.push(Sample::from_values(&v));
     }
     if samples.len() < 2 {
