@@ -67,6 +67,12 @@ fn memory_force_matches_frequency_domain_in_steady_state() {
     // (Kramers–Kronig, truncated at 12 rad/s), which bounds any fit of A.
     let fit = memory::fit_mode(&db, Dof::Heave, 0.03);
     assert!(fit.meets_tolerance, "{:?}", fit.error);
+    // The fit comes in real modal form (its derivative O(n)), so what follows tests it.
+    assert!(
+        fit.state_space.modal_blocks().is_some(),
+        "{}",
+        fit.state_space.a
+    );
     let consistency = memory::kernel_consistency(&db, Dof::Heave, &fit.kernel);
     assert!(
         fit.error.added_mass < consistency + 0.005,

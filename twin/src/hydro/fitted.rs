@@ -14,7 +14,7 @@ use super::memory::{self, FitError, RadiationFit, RadiationTable, StateSpace};
 
 /// Version of the fitting code in every [`FitKey`]: raise it when [`memory::fit`] changes
 /// what it returns, so that stored fits of the old code are no longer found.
-pub const FIT_VERSION: u32 = 1;
+pub const FIT_VERSION: u32 = 2;
 
 /// What the force element keeps of a fit of one mode.
 #[derive(Debug, Clone, PartialEq)]

@@ -112,6 +112,9 @@ pub struct RadiationMemory {
     /// columns, which the compiler vectorises across the rows, each row still summed
     /// as B_i v + Σ_j A_ij z_j in ascending j.
     a_cols: Vec<f64>,
+    /// A's diagonal blocks when the model is in real modal form
+    /// ([`StateSpace::modal_blocks`]): (first state, σ, ω), ω = 0 for a real pole.
+    blocks: Option<Vec<(usize, f64, f64)>>,
     b: Vec<f64>,
     c: Vec<f64>,
 }
@@ -125,6 +128,7 @@ impl RadiationMemory {
             order: n,
             fit_error,
             a_cols: ss.a.as_slice().to_vec(),
+            blocks: ss.modal_blocks(),
             b: ss.b.iter().copied().collect(),
             c: ss.c.iter().copied().collect(),
         }
@@ -146,6 +150,19 @@ impl RadiationMemory {
             return;
         }
         let dz = &mut dz[..n];
+        if let Some(blocks) = &self.blocks {
+            // Modal form: ż_i = B_i v + σ z_i (+ ω z_{i+1}; and ż_{i+1} = B_{i+1} v − ω z_i
+            // + σ z_{i+1} for a pair).
+            for &(i, sigma, omega) in blocks {
+                if omega == 0.0 {
+                    dz[i] = self.b[i] * velocity_m_s + sigma * z[i];
+                } else {
+                    dz[i] = self.b[i] * velocity_m_s + sigma * z[i] + omega * z[i + 1];
+                    dz[i + 1] = self.b[i + 1] * velocity_m_s - omega * z[i] + sigma * z[i + 1];
+                }
+            }
+            return;
+        }
         for (out, bi) in dz.iter_mut().zip(&self.b) {
             *out = bi * velocity_m_s;
         }
@@ -613,6 +630,48 @@ impl BuoyHydro {
                 ))),
                 None => 0.5 * self.heave_stiffness_n_m * heave_m * heave_m,
             },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{DMatrix, DVector};
+
+    fn memory_of(a: &[f64]) -> RadiationMemory {
+        let ss = StateSpace {
+            a: DMatrix::from_row_slice(3, 3, a),
+            b: DVector::from_vec(vec![0.7, -1.1, 2.0]),
+            c: DVector::from_vec(vec![4.0, 0.5, -1.0]),
+            d: 0.0,
+        };
+        let err = memory::FitError {
+            damping: 0.0,
+            added_mass: 0.0,
+        };
+        RadiationMemory::from(&ss, err)
+    }
+
+    /// The modal path of the derivative gives what the dense product A z + B v gives.
+    #[test]
+    fn the_modal_derivative_is_the_dense_one() {
+        let modal = [-0.5, 2.0, 0.0, -2.0, -0.5, 0.0, 0.0, 0.0, -1.5];
+        let dense = [0.0, 1.0, 0.0, -9.0, -1.2, 0.3, 0.0, 0.0, -1.5];
+        let z = [0.3, -0.8, 1.7];
+        for (a, is_modal) in [(modal, true), (dense, false)] {
+            let m = memory_of(&a);
+            assert_eq!(m.blocks.is_some(), is_modal);
+            let mut fast = [0.0; 3];
+            m.derivative(&z, 0.9, &mut fast);
+            let mut reference = [0.0; 3];
+            m.state_space.derivative_slice(&z, 0.9, &mut reference);
+            for (x, y) in fast.iter().zip(&reference) {
+                assert!(
+                    (x - y).abs() <= 1e-15 * y.abs().max(1.0),
+                    "{fast:?} vs {reference:?}"
+                );
+            }
         }
     }
 }

@@ -292,6 +292,155 @@ impl StateSpace {
     pub fn fastest_pole_rad_s(&self) -> f64 {
         self.poles().iter().map(|p| p.norm()).fold(0.0, f64::max)
     }
+
+    /// The same model in real modal form: A block-diagonal, a 1×1 block [p] per real pole
+    /// and a 2×2 block [[σ, ω], [−ω, σ]] per pair σ ± iω, by the change of state z = T z_m
+    /// whose columns are the eigenvectors (real and imaginary parts of one of each pair).
+    /// Its derivative costs O(n) instead of O(n²). `None` when the poles are not distinct
+    /// enough for a well-conditioned T (cond > 1e8) or the response moved by more than
+    /// 1e-9 of its largest value over 0.01–100 rad/s: the caller keeps this one.
+    pub fn to_modal(&self) -> Option<StateSpace> {
+        let n = self.order();
+        if n == 0 || self.is_block_diagonal() {
+            return None;
+        }
+        let scale = self.a.amax();
+        let tol = 1e-9 * scale.max(f64::MIN_POSITIVE);
+        let mut poles = self.poles();
+        // Pairs first by descending imaginary part, then real poles; one of each pair.
+        poles.sort_by(|x, y| y.im.total_cmp(&x.im).then(y.re.total_cmp(&x.re)));
+        let pairs: Vec<Complex<f64>> = poles.iter().copied().filter(|p| p.im > tol).collect();
+        let reals: Vec<f64> = poles
+            .iter()
+            .filter(|p| p.im.abs() <= tol)
+            .map(|p| p.re)
+            .collect();
+        if 2 * pairs.len() + reals.len() != n {
+            return None;
+        }
+        let ac = self.a.map(|x| Complex::new(x, 0.0));
+        let null_vector = |p: Complex<f64>| -> Option<DVector<Complex<f64>>> {
+            let m = &ac - DMatrix::<Complex<f64>>::identity(n, n) * p;
+            let svd = m.svd(false, true);
+            let v_t = svd.v_t?;
+            let k = svd.singular_values.imin();
+            Some(v_t.row(k).adjoint())
+        };
+        let mut t = DMatrix::<f64>::zeros(n, n);
+        let mut col = 0;
+        for p in &pairs {
+            let v = null_vector(*p)?;
+            for i in 0..n {
+                t[(i, col)] = v[i].re;
+                t[(i, col + 1)] = v[i].im;
+            }
+            col += 2;
+        }
+        for p in &reals {
+            let v = null_vector(Complex::new(*p, 0.0))?;
+            // A real eigenvector up to a complex factor: turn its largest entry real.
+            let big = v.iter().copied().fold(Complex::new(0.0, 0.0), |a, x| {
+                if x.norm() > a.norm() {
+                    x
+                } else {
+                    a
+                }
+            });
+            let phase = big.conj() / big.norm();
+            for i in 0..n {
+                t[(i, col)] = (v[i] * phase).re;
+            }
+            col += 1;
+        }
+        let sv = t.clone().svd(false, false).singular_values;
+        if !(sv.min() > 0.0 && sv.max() / sv.min() < 1e8) {
+            return None;
+        }
+        let t_inv = t.clone().try_inverse()?;
+        let mut a = &t_inv * &self.a * &t;
+        let modal = StateSpace {
+            a: DMatrix::zeros(n, n),
+            b: &t_inv * &self.b,
+            c: t.transpose() * &self.c,
+            d: self.d,
+        };
+        let mut i = 0;
+        let mut off_block = 0.0_f64;
+        let mut blocks = DMatrix::<f64>::zeros(n, n);
+        for _ in &pairs {
+            blocks[(i, i)] = 0.5 * (a[(i, i)] + a[(i + 1, i + 1)]);
+            blocks[(i + 1, i + 1)] = blocks[(i, i)];
+            blocks[(i, i + 1)] = 0.5 * (a[(i, i + 1)] - a[(i + 1, i)]);
+            blocks[(i + 1, i)] = -blocks[(i, i + 1)];
+            for (r, c) in [(i, i), (i, i + 1), (i + 1, i), (i + 1, i + 1)] {
+                off_block = off_block.max((a[(r, c)] - blocks[(r, c)]).abs());
+                a[(r, c)] = 0.0;
+            }
+            i += 2;
+        }
+        for _ in &reals {
+            blocks[(i, i)] = a[(i, i)];
+            a[(i, i)] = 0.0;
+            i += 1;
+        }
+        off_block = off_block.max(a.amax());
+        if off_block.is_nan() || off_block > 1e-8 * scale {
+            return None;
+        }
+        let modal = StateSpace { a: blocks, ..modal };
+        if !modal.is_block_diagonal() {
+            return None;
+        }
+        let mut worst = 0.0_f64;
+        let mut largest = 0.0_f64;
+        for k in 0..=80 {
+            let w = 10f64.powf(-2.0 + 4.0 * f64::from(k) / 80.0);
+            let (x, y) = (self.dynamic_response(w), modal.dynamic_response(w));
+            worst = worst.max((x - y).norm());
+            largest = largest.max(x.norm());
+        }
+        (worst <= 1e-9 * largest && worst.is_finite()).then_some(modal)
+    }
+
+    /// The 1×1 and 2×2 diagonal blocks of A when it is block-diagonal in the real modal
+    /// form of [`StateSpace::to_modal`] (a 2×2 block [[σ, ω], [−ω, σ]] with ω ≠ 0), else
+    /// `None`: (first state of the block, σ, ω) with ω = 0 for a 1×1 block.
+    pub fn modal_blocks(&self) -> Option<Vec<(usize, f64, f64)>> {
+        let n = self.order();
+        let mut blocks = Vec::new();
+        let mut i = 0;
+        while i < n {
+            let pair = i + 1 < n && self.a[(i, i + 1)] != 0.0;
+            let width = if pair { 2 } else { 1 };
+            if pair
+                && (self.a[(i + 1, i)] != -self.a[(i, i + 1)]
+                    || self.a[(i + 1, i + 1)] != self.a[(i, i)])
+            {
+                return None;
+            }
+            for r in 0..n {
+                for c in i..i + width {
+                    if (r < i || r >= i + width) && self.a[(r, c)] != 0.0 {
+                        return None;
+                    }
+                }
+            }
+            if !pair && i + 1 < n && self.a[(i + 1, i)] != 0.0 {
+                return None;
+            }
+            blocks.push((
+                i,
+                self.a[(i, i)],
+                if pair { self.a[(i, i + 1)] } else { 0.0 },
+            ));
+            i += width;
+        }
+        Some(blocks)
+    }
+
+    fn is_block_diagonal(&self) -> bool {
+        self.modal_blocks().is_some()
+    }
 }
 
 /// A [`StateSpace`] discretised exactly for a fixed step with the velocity held constant
@@ -583,7 +732,10 @@ pub fn fit(
     let hankel = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 1).copied().unwrap_or(0.0));
     let shifted = DMatrix::<f64>::from_fn(n, n, |r, c| h.get(r + c + 2).copied().unwrap_or(0.0));
     let svd = hankel.svd(true, true);
-    let finish = |mut ss: StateSpace, meets: bool, kernel: Kernel| {
+    let finish = |ss: StateSpace, meets: bool, kernel: Kernel| {
+        // The chosen model in modal form, whose derivative costs O(n): the same response
+        // to 1e-9 (checked), so the same fit error.
+        let mut ss = ss.to_modal().unwrap_or(ss);
         let (error, a_td) = fit_error(&mut ss, omega_rad_s, damping, added_mass, added_mass_inf);
         RadiationFit {
             state_space: ss,
@@ -772,6 +924,58 @@ mod tests {
         let k3 = ss.derivative(&(z + &k2 * (h / 2.0)), v);
         let k4 = ss.derivative(&(z + &k3 * h), v);
         z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+    }
+
+    #[test]
+    fn the_modal_form_has_block_diagonal_a_and_the_same_response() {
+        let ss = test_system();
+        assert!(
+            ss.modal_blocks().is_none(),
+            "the companion form is not modal"
+        );
+        let m = ss.to_modal().unwrap();
+        let blocks = m.modal_blocks().unwrap();
+        // One pair −0.6 ± i·2.939 and the real pole −1.5.
+        assert_eq!(blocks.len(), 2);
+        let (w0, zeta) = (3.0_f64, 0.2_f64);
+        let (i, sigma, omega) = blocks[0];
+        assert_eq!(i, 0);
+        assert!((sigma + zeta * w0).abs() < 1e-12, "{sigma}");
+        assert!(
+            (omega.abs() - w0 * (1.0 - zeta * zeta).sqrt()).abs() < 1e-12,
+            "{omega}"
+        );
+        assert_eq!(blocks[1].0, 2);
+        assert!((blocks[1].1 + 1.5).abs() < 1e-12 && blocks[1].2 == 0.0);
+        for w in [0.01, 0.3, 1.0, 2.9, 10.0, 300.0] {
+            let (x, y) = (ss.frequency_response(w), m.frequency_response(w));
+            assert!(
+                (x - y).norm() <= 1e-12 * x.norm().max(1.0),
+                "{w}: {x} vs {y}"
+            );
+        }
+        // The same step response in time.
+        let (mut z, mut zm) = (DVector::zeros(3), DVector::zeros(3));
+        for _ in 0..400 {
+            z = rk4_step(&ss, &z, 1.0, 0.01);
+            zm = rk4_step(&m, &zm, 1.0, 0.01);
+            let (x, y) = (ss.output(&z, 1.0), m.output(&zm, 1.0));
+            assert!((x - y).abs() < 1e-10 * x.abs().max(1.0), "{x} vs {y}");
+        }
+        // Already modal: nothing to do.
+        assert!(m.to_modal().is_none());
+    }
+
+    #[test]
+    fn a_defective_matrix_stays_as_it_is() {
+        // A double pole with one eigenvector (a Jordan block) has no modal form.
+        let ss = StateSpace {
+            a: DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]),
+            b: DVector::from_vec(vec![0.0, 1.0]),
+            c: DVector::from_vec(vec![1.0, 0.0]),
+            d: 0.0,
+        };
+        assert!(ss.to_modal().is_none());
     }
 
     #[test]
