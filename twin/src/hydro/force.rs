@@ -112,9 +112,9 @@ pub struct RadiationMemory {
     /// columns, which the compiler vectorises across the rows, each row still summed
     /// as B_i v + Σ_j A_ij z_j in ascending j.
     a_cols: Vec<f64>,
-    /// A's diagonal blocks when the model is in real modal form
-    /// ([`StateSpace::modal_blocks`]): (first state, σ, ω), ω = 0 for a real pole.
-    blocks: Option<Vec<(usize, f64, f64)>>,
+    /// A's diagonal blocks when the model is in the real modal form of
+    /// [`StateSpace::to_modal`], its pole pairs first: ((σ, ω) per pair, p per real pole).
+    modal: Option<(Vec<(f64, f64)>, Vec<f64>)>,
     b: Vec<f64>,
     c: Vec<f64>,
 }
@@ -128,7 +128,7 @@ impl RadiationMemory {
             order: n,
             fit_error,
             a_cols: ss.a.as_slice().to_vec(),
-            blocks: ss.modal_blocks(),
+            modal: modal_layout(ss),
             b: ss.b.iter().copied().collect(),
             c: ss.c.iter().copied().collect(),
         }
@@ -150,16 +150,24 @@ impl RadiationMemory {
             return;
         }
         let dz = &mut dz[..n];
-        if let Some(blocks) = &self.blocks {
-            // Modal form: ż_i = B_i v + σ z_i (+ ω z_{i+1}; and ż_{i+1} = B_{i+1} v − ω z_i
-            // + σ z_{i+1} for a pair).
-            for &(i, sigma, omega) in blocks {
-                if omega == 0.0 {
-                    dz[i] = self.b[i] * velocity_m_s + sigma * z[i];
-                } else {
-                    dz[i] = self.b[i] * velocity_m_s + sigma * z[i] + omega * z[i + 1];
-                    dz[i + 1] = self.b[i + 1] * velocity_m_s - omega * z[i] + sigma * z[i + 1];
-                }
+        if let Some((pairs, reals)) = &self.modal {
+            // Modal form: per pair ż_i = B_i v + σ z_i + ω z_{i+1} and ż_{i+1} = B_{i+1} v
+            // − ω z_i + σ z_{i+1}; per real pole ż_i = B_i v + p z_i.
+            let split = 2 * pairs.len();
+            let (zp, zr) = z[..n].split_at(split);
+            let (dp, dr) = dz.split_at_mut(split);
+            let (bp, br) = self.b.split_at(split);
+            for (((d, z), b), &(sigma, omega)) in dp
+                .chunks_exact_mut(2)
+                .zip(zp.chunks_exact(2))
+                .zip(bp.chunks_exact(2))
+                .zip(pairs)
+            {
+                d[0] = b[0] * velocity_m_s + sigma * z[0] + omega * z[1];
+                d[1] = b[1] * velocity_m_s - omega * z[0] + sigma * z[1];
+            }
+            for (((d, z), b), p) in dr.iter_mut().zip(zr).zip(br).zip(reals) {
+                *d = b * velocity_m_s + p * z;
             }
             return;
         }
@@ -172,6 +180,22 @@ impl RadiationMemory {
             }
         }
     }
+}
+
+/// The pairs' (σ, ω) and the real poles of a model in the modal form of
+/// [`StateSpace::to_modal`] (pairs first, then real poles), else `None`.
+fn modal_layout(ss: &StateSpace) -> Option<(Vec<(f64, f64)>, Vec<f64>)> {
+    let blocks = ss.modal_blocks()?;
+    let pairs: Vec<(f64, f64)> = blocks
+        .iter()
+        .take_while(|b| b.2 != 0.0)
+        .map(|b| (b.1, b.2))
+        .collect();
+    let reals: Vec<f64> = blocks[pairs.len()..]
+        .iter()
+        .map(|b| (b.2 == 0.0).then_some(b.1))
+        .collect::<Option<_>>()?;
+    Some((pairs, reals))
 }
 
 /// The radiation model as built.
@@ -661,7 +685,7 @@ mod tests {
         let z = [0.3, -0.8, 1.7];
         for (a, is_modal) in [(modal, true), (dense, false)] {
             let m = memory_of(&a);
-            assert_eq!(m.blocks.is_some(), is_modal);
+            assert_eq!(m.modal.is_some(), is_modal);
             let mut fast = [0.0; 3];
             m.derivative(&z, 0.9, &mut fast);
             let mut reference = [0.0; 3];
