@@ -114,7 +114,7 @@ pub struct RadiationMemory {
     a_cols: Vec<f64>,
     /// A's diagonal blocks when the model is in the real modal form of
     /// [`StateSpace::to_modal`], its pole pairs first: ((σ, ω) per pair, p per real pole).
-    modal: Option<(Vec<(f64, f64)>, Vec<f64>)>,
+    modal: Option<ModalPoles>,
     b: Vec<f64>,
     c: Vec<f64>,
 }
@@ -182,9 +182,12 @@ impl RadiationMemory {
     }
 }
 
+/// (σ, ω) of each pole pair and p of each real pole, in the modal form's order.
+type ModalPoles = (Vec<(f64, f64)>, Vec<f64>);
+
 /// The pairs' (σ, ω) and the real poles of a model in the modal form of
 /// [`StateSpace::to_modal`] (pairs first, then real poles), else `None`.
-fn modal_layout(ss: &StateSpace) -> Option<(Vec<(f64, f64)>, Vec<f64>)> {
+fn modal_layout(ss: &StateSpace) -> Option<ModalPoles> {
     let blocks = ss.modal_blocks()?;
     let pairs: Vec<(f64, f64)> = blocks
         .iter()
