@@ -95,7 +95,7 @@ fn run_writes_summary_and_timeseries() {
     assert_eq!(&header[..COLUMNS.len()], &COLUMNS);
     // 30 s at 0.01 s, plus t = 0.
     assert_eq!(csv.lines().count(), 1 + 3001);
-    assert!(!dir.join("timeseries.partial").exists());
+    assert!(!dir.join("timeseries.csv.partial").exists());
 }
 
 fn assert_bad(args: &[&str], needle: &str, dir: &Path) {

@@ -843,7 +843,8 @@ pub fn write_all(dir: &Path) -> std::io::Result<Vec<PathBuf>> {
     let mut out = Vec::new();
     for (name, mesh) in all(&g) {
         let path = dir.join(name);
-        std::fs::write(&path, to_obj(name, &mesh))?;
+        crate::outputs::write_atomic(&path, to_obj(name, &mesh).as_bytes())
+            .map_err(|e| std::io::Error::other(e.to_string()))?;
         out.push(path);
     }
     Ok(out)

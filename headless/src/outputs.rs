@@ -37,14 +37,33 @@ pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> CliResult<()> {
 }
 
 fn write_through_temporary(path: &Path, bytes: &[u8], sync: bool) -> CliResult<()> {
-    let tmp = path.with_extension("partial");
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-    if sync {
-        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    let tmp = temporary_path(path);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        if sync {
+            f.sync_all()?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = written {
+        // A full disk or a vanished folder: no half-written file is left behind.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(path, e));
     }
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))?;
-    Ok(())
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_err(path, e)
+    })
+}
+
+/// The temporary name [`write_atomic`] writes `path` under: `path` with `.partial`
+/// added (`summary.json.partial`), so that two outputs differing only in their
+/// extension do not share one.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    path.with_file_name(name)
 }
 
 /// The multibody model's mechanism signals at each sample (mechanism.csv), columns

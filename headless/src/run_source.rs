@@ -132,6 +132,22 @@ pub fn read_run_samples(dir: &Path) -> CliResult<Vec<Sample>> {
         if rec.samples.len() >= 2 {
             return Ok(rec.samples);
         }
+        // Too little in the recording: the CSV, or an error that says what is wrong
+        // with the recording rather than only that the CSV is missing.
+        if !dir.join("timeseries.csv").is_file() {
+            let why = match &rec.end {
+                crate::record::RecordingEnd::Truncated { reason } => reason.clone(),
+                _ => "the recording is complete".into(),
+            };
+            return Err(CliError::bad(format!(
+                "{}: holds {} samples of /wec/signals ({why}) and the folder has no \
+                 timeseries.csv; expected at least 2 samples — re-run `wec run SCENARIO.toml \
+                 --out {}`",
+                mcap.display(),
+                rec.samples.len(),
+                dir.display()
+            )));
+        }
     }
     read_csv_samples(dir)
 }
@@ -251,6 +267,17 @@ pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult
             label,
             mechanism,
         })
+    } else if source.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap")) {
+        let folder = source
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        Err(CliError::bad(format!(
+            "{}: a recording; give the run folder that holds it as run.mcap (e.g. {}), or the \
+             scenario file",
+            source.display(),
+            folder.display()
+        )))
     } else if twin::builtin::is_file(source) {
         let scenario = Scenario::load(source, set)?;
         let (samples, mechanism) = simulate(&scenario, model)?;

@@ -167,7 +167,9 @@ impl From<RunError> for Failure {
         match e {
             RunError::Setup(e) => e.into(),
             RunError::Model(e) => e.into(),
-            e @ (RunError::Audit { .. } | RunError::Interrupted { .. }) => {
+            e @ (RunError::Audit { .. }
+            | RunError::Interrupted { .. }
+            | RunError::Diverged { .. }) => {
                 Failure::new(Kind::Simulation, e.to_string())
             }
         }

@@ -12,6 +12,7 @@
 
 pub mod builtin;
 pub mod control;
+pub mod divergence;
 pub mod energy;
 pub mod hydro;
 pub mod lumped;

@@ -356,6 +356,12 @@ fn joint_of(j: &urdf_rs::Joint, links: &[Link], path: &Path) -> Result<Joint> {
         }
     };
     let a = Vector3::from(j.axis.xyz.0);
+    if kind != JointKind::Fixed && !a.iter().all(|x| x.is_finite()) {
+        return Err(err(format!(
+            "axis is not finite ({} {} {}); expected a direction such as 0 1 0",
+            a[0], a[1], a[2]
+        )));
+    }
     if kind != JointKind::Fixed && !(a.norm() > 1e-9 && a.norm().is_finite()) {
         return Err(err(
             "axis has zero length; expected a direction such as 0 1 0".into(),

@@ -55,18 +55,22 @@ impl FromStr for ModelKind {
 /// Why a model could not be built or could not go on.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    /// The state blew up.
+    /// The state blew up: a state not finite, the buoy off the shaft or past its
+    /// end-stops, a gear mesh's teeth through each other, a runaway energy residual.
     #[error(
-        "the simulation went unstable at t = {time_s:.4} s ({what}); reduce simulation.dt_s \
-         (now {dt_s} s) or check the scenario's parameters"
+        "the simulation went unstable at t = {time_s:.4} s: {what}; the time step is too large \
+         for it (simulation.dt_s = {dt_s} s): try simulation.dt_s = {try_dt_s}, or check the \
+         scenario's parameters"
     )]
     Unstable {
         /// When.
         time_s: f64,
-        /// What diverged.
+        /// What diverged, and its likely cause.
         what: String,
         /// The step that was used.
         dt_s: f64,
+        /// A step that should work ([`step_that_works_s`]).
+        try_dt_s: f64,
     },
     /// The step is too large for the integrator.
     #[error("{0}")]
@@ -82,7 +86,40 @@ pub enum ModelError {
     Scenario(#[from] ScenarioError),
 }
 
+/// A time step that should work where `dt_s` blew up, at most `limit_s` (a stability
+/// bound, e.g. 1/√(k/m)/2 of the stiffest element involved; infinite when none is
+/// known): a quarter of `dt_s`, or the limit if smaller, rounded down to 1, 2 or 5 × 10ⁿ
+/// s so that it reads as a value to type.
+pub fn step_that_works_s(dt_s: f64, limit_s: f64) -> f64 {
+    let x = (0.25 * dt_s).min(limit_s);
+    if !(x.is_finite() && x > 0.0) {
+        return 1e-4;
+    }
+    let decade = 10f64.powf(x.log10().floor());
+    let mantissa = x / decade;
+    let nice = if mantissa >= 5.0 {
+        5.0
+    } else if mantissa >= 2.0 {
+        2.0
+    } else {
+        1.0
+    };
+    // Formatted through the shortest round-trip text: 0.0005, not 0.0005000000000000001.
+    format!("{:.1e}", nice * decade).parse().unwrap_or(nice * decade)
+}
+
 impl ModelError {
+    /// [`ModelError::Unstable`] at `time_s`: `what` went wrong with the step `dt_s`; the
+    /// step suggested is [`step_that_works_s`]`(dt_s, limit_s)`.
+    pub fn unstable(time_s: f64, what: impl Into<String>, dt_s: f64, limit_s: f64) -> Self {
+        ModelError::Unstable {
+            time_s,
+            what: what.into(),
+            dt_s,
+            try_dt_s: step_that_works_s(dt_s, limit_s),
+        }
+    }
+
     /// Whether the error is the user's input (exit code 2) rather than a failed run.
     pub fn is_bad_input(&self) -> bool {
         !matches!(self, ModelError::Unstable { .. })

@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use crate::energy::{self, Ledger, Summary, WindowStats};
-use crate::model::{Hooks, Model, ModelError, ModelKind};
+use crate::model::{Counters, Hooks, Model, ModelError, ModelKind};
 use crate::multibody::{self, CouplingParams};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::setup::SetupError;
@@ -40,6 +40,15 @@ pub enum RunError {
         /// Its fraction.
         fraction: f64,
     },
+    /// The run blew up part-way ([`ModelError::Unstable`]); what it produced until then
+    /// (`complete` false).
+    #[error("{error}")]
+    Diverged {
+        /// Why.
+        error: ModelError,
+        /// The samples so far and the figures of the window so far.
+        output: Box<RunOutput>,
+    },
     /// The run was stopped by its observer; what it produced so far.
     #[error("interrupted at t = {time_s:.3} s")]
     Interrupted {
@@ -62,7 +71,9 @@ impl RunError {
         match self {
             RunError::Setup(_) => true,
             RunError::Model(e) => e.is_bad_input(),
-            RunError::Audit { .. } | RunError::Interrupted { .. } => false,
+            RunError::Audit { .. } | RunError::Interrupted { .. } | RunError::Diverged { .. } => {
+                false
+            }
         }
     }
 }
@@ -185,6 +196,32 @@ impl Books {
         s.complete = complete;
         s
     }
+
+    /// The run's output so far: the counts of the window, the summary, the samples.
+    #[allow(clippy::too_many_arguments)]
+    fn output(
+        &mut self,
+        model: &mut dyn Model,
+        hooks: &dyn Hooks,
+        setup: &Setup,
+        counts0: Counters,
+        samples: Vec<Sample>,
+        mechanism: Vec<MechanismState>,
+        complete: bool,
+    ) -> RunOutput {
+        let counts = model.counters();
+        self.stats.engagements = counts.engagements - counts0.engagements;
+        self.stats.sticks = counts.sticks - counts0.sticks;
+        self.stats.impacts = counts.impacts - counts0.impacts;
+        self.stats.end_stop_hits = counts.end_stop_hits - counts0.end_stop_hits;
+        RunOutput {
+            summary: self.summary(model, hooks, setup, complete),
+            samples,
+            hydro_source: setup.database.source.clone(),
+            radiation: setup.radiation.clone(),
+            mechanism,
+        }
+    }
 }
 
 /// Drives a model through the scenario's duration: `hooks` before every step, every
@@ -206,6 +243,7 @@ pub fn drive(
     let window = (window_steps(scn) as f64 * scn.simulation.dt_s / dt).round() as u64;
     let window_start_step = n_steps.saturating_sub(window);
     let has_mechanism = model.mechanism_state().is_some();
+    let watch = crate::divergence::Watch::new(setup, dt);
     let initial = model.ledger();
     let mut books = Books {
         initial,
@@ -259,7 +297,18 @@ pub fn drive(
             model.set_actuators(&next)?;
             actuators = next;
         }
-        model.step()?;
+        let failure = match model.step() {
+            Ok(_) => watch.after_step(k + 1, model, &books.initial).err(),
+            Err(e @ ModelError::Unstable { .. }) => Some(e),
+            Err(e) => return Err(e.into()),
+        };
+        if let Some(error) = failure {
+            let output = books.output(model, hooks, setup, counts0, samples, mechanism, false);
+            return Err(RunError::Diverged {
+                error,
+                output: Box::new(output),
+            });
+        }
         let mech = model.mechanism_state();
         books.stats.after_step(
             model.shaft_position_m(),
@@ -273,19 +322,7 @@ pub fn drive(
             stopped = !observer.sample(&latest);
         }
     }
-    let counts = model.counters();
-    books.stats.engagements = counts.engagements - counts0.engagements;
-    books.stats.sticks = counts.sticks - counts0.sticks;
-    books.stats.impacts = counts.impacts - counts0.impacts;
-    books.stats.end_stop_hits = counts.end_stop_hits - counts0.end_stop_hits;
-    let summary = books.summary(model, hooks, setup, !stopped);
-    let output = RunOutput {
-        summary,
-        samples,
-        hydro_source: setup.database.source.clone(),
-        radiation: setup.radiation.clone(),
-        mechanism,
-    };
+    let output = books.output(model, hooks, setup, counts0, samples, mechanism, !stopped);
     if stopped {
         return Err(RunError::Interrupted {
             time_s: model.time_s(),

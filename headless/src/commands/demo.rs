@@ -44,6 +44,19 @@ fn demo_plots(dir: &Path, samples: &[Sample], label: &str) -> CliResult<Vec<Path
 pub fn demo(out: &Path, width: u32, height: u32, seconds: f64) -> CliResult<()> {
     let scenario = demo_scenario();
     let run_dir = out.to_path_buf();
+    // The video's options are checked before the run, not after it.
+    if !(seconds.is_finite() && seconds > 0.0) {
+        return Err(CliError::bad(format!(
+            "--seconds {seconds}: expected the video's length in simulated seconds, above 0"
+        )));
+    }
+    RenderOptions {
+        out: out.join("ch3-case2.mp4"),
+        width,
+        height,
+        ..RenderOptions::default()
+    }
+    .validate()?;
     // 1. The run (summary.json, timeseries.csv, and run.mcap once `wec run` records it).
     //    Hook: the multibody run and the comparison go here once `wec run --model
     //    multibody` and `wec compare` exist (the second run then renders side by side).

@@ -74,6 +74,9 @@ impl RegressArgs {
         if !self.update {
             prepare_out_dir(&out)?;
         }
+        if let Some(path) = &self.junit {
+            check_junit_path(path)?;
+        }
         let start = Instant::now();
         let results = suite.run_all(jobs);
         let _ = writeln!(
@@ -90,6 +93,23 @@ impl RegressArgs {
             suite.compare(&results, &out, self.junit.as_deref())
         }
     }
+}
+
+/// Checks before the runs that the JUnit report can be written at `path`: its folder
+/// is created and probed, and `path` is not a folder.
+fn check_junit_path(path: &Path) -> CliResult<()> {
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        prepare_out_dir(parent)
+            .map_err(|e| CliError::bad(format!("--junit {}: {e}", path.display())))?;
+    }
+    if path.is_dir() {
+        return Err(CliError::bad(format!(
+            "--junit {}: is a folder; expected the report's file name, e.g. {}/junit.xml",
+            path.display(),
+            path.display()
+        )));
+    }
+    Ok(())
 }
 
 /// A case, its scenario and, per model, its reference signals.

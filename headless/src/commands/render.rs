@@ -126,6 +126,17 @@ impl RenderOptions {
                 self.window_s
             )));
         }
+        if !self.out.is_dir()
+            && !self
+                .out
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("mp4"))
+        {
+            return Err(CliError::bad(format!(
+                "--out {}: the video is an H.264 MP4; expected a file name ending in .mp4",
+                self.out.display()
+            )));
+        }
         if self.out.is_dir() {
             return Err(CliError::bad(format!(
                 "--out {}: is a folder; name the video file, e.g. {}/run.mp4",

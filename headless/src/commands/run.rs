@@ -50,7 +50,16 @@ pub fn run_live(
 ) -> CliResult<()> {
     let scn = Scenario::load(scenario, set)?;
     let out_dir = out_dir.unwrap_or_else(|| crate::outputs::default_out_dir(scenario, ""));
-    // A previous complete result must not pass for this run's if this run fails.
+    // Everything that can be checked before the run is: the output folder can be
+    // written, the database, the radiation fit, the controllers and the model can be
+    // made. Bad input leaves a previous run's files as they were.
+    prepare_out_dir(&out_dir)?;
+    let cache = crate::fit_cache::DiskFitCache::from_env();
+    let preparations = run::Preparations::new(&cache);
+    let setup = preparations.setup(&scn)?;
+    let mut hooks = run::scenario_hooks(&setup)?;
+    let mut built = run::build(model, &setup)?;
+    // A previous result must not pass for this run's if this run fails.
     clear_previous(&out_dir)?;
     let interrupt = crate::interrupt::Interrupt::install().unwrap_or_else(|e| {
         eprintln!("warning: {e}; Ctrl-C will not keep the run's data");
@@ -58,8 +67,6 @@ pub fn run_live(
     });
     let mut observer =
         crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt.clone())?;
-    let cache = crate::fit_cache::DiskFitCache::from_env();
-    let preparations = run::Preparations::new(&cache);
     let mut live = match live.filter(|l| l.live) {
         Some(args) => Some(crate::live::LiveServer::bind(
             args,
@@ -68,15 +75,21 @@ pub fn run_live(
         )?),
         None => None,
     };
+    // As `run::run_prepared`, with the model made before the folder was cleared.
+    let wall = std::time::Instant::now();
     let result = match live.as_mut() {
-        Some(server) => run::run_prepared(
-            model,
-            &scn,
-            &preparations,
+        Some(server) => run::drive(
+            built.as_mut(),
+            &setup,
+            hooks.as_mut(),
             &mut crate::live::Both(&mut observer, server),
         ),
-        None => run::run_prepared(model, &scn, &preparations, &mut observer),
-    };
+        None => run::drive(built.as_mut(), &setup, hooks.as_mut(), &mut observer),
+    }
+    .map(|mut output| {
+        output.summary.wall_time_s = wall.elapsed().as_secs_f64();
+        output
+    });
     let output = match result {
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
@@ -89,13 +102,26 @@ pub fn run_live(
     Ok(())
 }
 
-/// Removes the summary and the recording a previous run left in `out_dir` (created if
-/// missing), so that they cannot pass for this run's if it fails.
+/// The files of a run in its folder: those of a finished run, and those a failed one
+/// leaves (`*.incomplete.*`); the recording's are `crate::record`'s.
+pub const RUN_FILES: [&str; 6] = [
+    "summary.json",
+    "timeseries.csv",
+    "mechanism.csv",
+    "summary.incomplete.json",
+    "timeseries.incomplete.csv",
+    "mechanism.incomplete.csv",
+];
+
+/// Removes the files a previous run left in `out_dir` (created if missing), so that
+/// they cannot pass for this run's if it fails.
 fn clear_previous(out_dir: &Path) -> CliResult<()> {
     prepare_out_dir(out_dir)?;
-    let summary_path = out_dir.join("summary.json");
-    if summary_path.exists() {
-        std::fs::remove_file(&summary_path).map_err(|e| io_err(&summary_path, e))?;
+    for name in RUN_FILES {
+        let path = out_dir.join(name);
+        if path.exists() {
+            std::fs::remove_file(&path).map_err(|e| io_err(&path, e))?;
+        }
     }
     crate::record::remove_stale(out_dir)
 }

@@ -42,8 +42,17 @@ pub struct ComparedRun<'a> {
     pub samples: &'a [Sample],
 }
 
-/// Writes the runs into one MCAP file at `path`.
+/// Writes the runs into one MCAP file at `path` (through `path` with the extension
+/// `partial.mcap`, removed if the writing fails).
 pub fn write_compare(path: &Path, runs: &[ComparedRun<'_>]) -> Result<PathBuf, RecordError> {
+    let written = write_compare_through(path, runs);
+    if written.is_err() {
+        let _ = std::fs::remove_file(path.with_extension("partial.mcap"));
+    }
+    written
+}
+
+fn write_compare_through(path: &Path, runs: &[ComparedRun<'_>]) -> Result<PathBuf, RecordError> {
     let partial = path.with_extension("partial.mcap");
     let err = |e: &dyn std::fmt::Display| RecordError {
         path: partial.clone(),

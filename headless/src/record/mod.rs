@@ -86,6 +86,10 @@ pub const CHUNK_DURATION_S: f64 = 1.0;
 pub const FILE_NAME: &str = "run.mcap";
 /// The file name while it is being written (and what a killed run leaves).
 pub const PARTIAL_FILE_NAME: &str = "run.partial.mcap";
+/// The file name of the recording of a run that failed (blew up, or its audit did not
+/// close): finished and readable, with `run_status.complete` false, under a name that
+/// cannot pass for a complete run's.
+pub const INCOMPLETE_FILE_NAME: &str = "run.incomplete.mcap";
 
 /// Simulation time (s) as MCAP nanoseconds (times before 0 are clamped to 0).
 pub fn time_ns(t_s: f64) -> u64 {

@@ -15,7 +15,7 @@ use mcap::McapError;
 use twin::run::{Sample, SAMPLE_COLUMNS};
 use twin::signals::SIGNAL_COUNT;
 
-use super::{SIGNALS_TOPIC, SUMMARY_TOPIC};
+use super::{SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_TOPIC};
 
 /// Why a file cannot be read as a recording.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -333,18 +333,34 @@ pub fn inspect(path: &Path) -> Result<Inspection, ReadError> {
 pub fn read_run(path: &Path) -> Result<Recording, ReadError> {
     let mut samples = Vec::new();
     let mut summary = None;
-    let inspection = scan(path, &mut |topic, _, data| {
+    let scanned = scan(path, &mut |topic, _, data| {
         if topic == SIGNALS_TOPIC {
             samples.push(parse_signals(data)?);
         } else if topic == SUMMARY_TOPIC {
             summary = Some(serde_json::from_slice(data).map_err(|e| format!("not JSON: {e}"))?);
         }
         Ok(())
-    })?;
+    });
+    let inspection = match scanned {
+        Ok(i) => i,
+        // A message that does not decode: a channel of another schema says why better.
+        Err(e) => return Err(inspect(path).ok().and_then(|i| wrong_schema(path, &i)).unwrap_or(e)),
+    };
+    if let Some(e) = wrong_schema(path, &inspection) {
+        return Err(e);
+    }
     if !inspection.topics.iter().any(|t| t.topic == SIGNALS_TOPIC) {
+        let message = match &inspection.end {
+            RecordingEnd::Truncated { reason } => format!(
+                "not a complete recording: {reason}, before any {SIGNALS_TOPIC} message"
+            ),
+            RecordingEnd::Finished => {
+                format!("not a wec recording: the file has no {SIGNALS_TOPIC} channel")
+            }
+        };
         return Err(ReadError {
             path: path.to_path_buf(),
-            message: format!("not a wec recording: the file has no {SIGNALS_TOPIC} channel"),
+            message,
         });
     }
     Ok(Recording {
@@ -352,6 +368,24 @@ pub fn read_run(path: &Path) -> Result<Recording, ReadError> {
         metadata: inspection.metadata.into_iter().collect(),
         summary,
         end: inspection.end,
+    })
+}
+
+/// The error of a recording whose `/wec/signals` channel is not of the schema and
+/// encoding `wec run` writes, if it is not.
+fn wrong_schema(path: &Path, inspection: &Inspection) -> Option<ReadError> {
+    let t = inspection
+        .topics
+        .iter()
+        .find(|t| t.topic == SIGNALS_TOPIC)
+        .filter(|t| t.schema_name != SIGNALS_SCHEMA || t.message_encoding != "json")?;
+    Some(ReadError {
+        path: path.to_path_buf(),
+        message: format!(
+            "not a wec recording: its {SIGNALS_TOPIC} channel has schema `{}` with {} messages; \
+             expected {SIGNALS_SCHEMA} with json messages, as `wec run` writes",
+            t.schema_name, t.message_encoding
+        ),
     })
 }
 

@@ -14,12 +14,14 @@ use crate::interrupt::Interrupt;
 
 use super::identity::DatabaseIdentity;
 use super::writer::{Recorder, RecordingInfo, RunStatus};
-use super::{FILE_NAME, PARTIAL_FILE_NAME};
+use super::{FILE_NAME, INCOMPLETE_FILE_NAME, PARTIAL_FILE_NAME};
 
 /// Observer of a `wec run`: the recorder (unless `--no-record`), the interrupt flag.
 #[derive(Debug)]
 pub struct RunObserver {
     recorder: Option<Recorder>,
+    /// Whether the run is recorded.
+    recorded: bool,
     interrupt: Interrupt,
     started: Instant,
     scenario: Scenario,
@@ -43,7 +45,7 @@ pub fn mechanism_for(scn: &Scenario) -> Result<Mechanism, CliError> {
 
 /// Removes a previous run's recording from `dir`, so that it cannot pass for this run's.
 pub fn remove_stale(dir: &Path) -> Result<(), CliError> {
-    for name in [FILE_NAME, PARTIAL_FILE_NAME] {
+    for name in [FILE_NAME, PARTIAL_FILE_NAME, INCOMPLETE_FILE_NAME] {
         let p = dir.join(name);
         if p.exists() {
             std::fs::remove_file(&p)
@@ -92,6 +94,7 @@ impl RunObserver {
             None
         };
         Ok(Self {
+            recorded: recorder.is_some(),
             recorder,
             interrupt,
             started: Instant::now(),
@@ -125,11 +128,26 @@ impl RunObserver {
     /// carries exit code 130 (143 for SIGTERM). A recording that failed to write is
     /// reported as such; any other error finishes the recording with its message.
     pub fn abandon(mut self, dir: &Path, error: RunError) -> CliError {
-        if let Some(e) = self.recorder.as_ref().and_then(|r| r.error()) {
-            return CliError::BadInput(e.to_string());
+        if let Some(e) = self.recording_error() {
+            if let Some(r) = self.recorder.take() {
+                r.discard();
+            }
+            return e;
         }
         let (at_s, output, code) = match (error, self.interrupt.received()) {
             (RunError::Interrupted { time_s, output }, Some(code)) => (time_s, output, code),
+            (RunError::Diverged { error, output }, _) => {
+                return match self.write_incomplete(dir, &error, *output) {
+                    Ok(()) => CliError::Failed(format!(
+                        "{error}\n  wrote what the run had made in {}: \
+                         timeseries.incomplete.csv, summary.incomplete.json (\"complete\": \
+                         false){}",
+                        dir.display(),
+                        if self.recorded { format!(", {INCOMPLETE_FILE_NAME}") } else { String::new() }
+                    )),
+                    Err(e) => e,
+                };
+            }
             (error, _) => {
                 if let Some(r) = self.recorder.take() {
                     let status = RunStatus::Failed {
@@ -152,6 +170,50 @@ impl RunObserver {
             },
             Err(e) => e,
         }
+    }
+
+    /// Writes a run that blew up under names that cannot pass for a complete run's:
+    /// `timeseries.incomplete.csv` (and `mechanism.incomplete.csv`), the recording
+    /// finished as [`INCOMPLETE_FILE_NAME`], `summary.incomplete.json` last, with
+    /// `"complete": false` and the error.
+    fn write_incomplete(
+        &mut self,
+        dir: &Path,
+        error: &twin::model::ModelError,
+        mut output: RunOutput,
+    ) -> Result<(), CliError> {
+        output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
+        crate::outputs::write_atomic(
+            &dir.join("timeseries.incomplete.csv"),
+            crate::outputs::timeseries_csv(&output).as_bytes(),
+        )?;
+        if !output.mechanism.is_empty() {
+            crate::outputs::write_atomic(
+                &dir.join("mechanism.incomplete.csv"),
+                crate::outputs::mechanism_csv(&output).as_bytes(),
+            )?;
+        }
+        let mut json = crate::outputs::summary_json(&output, &self.scenario);
+        if let Some(obj) = json.as_object_mut() {
+            obj.insert("error".into(), serde_json::json!(error.to_string()));
+            obj.insert(
+                "note".into(),
+                serde_json::json!(
+                    "the run failed: figures over the steady-state window up to the failure \
+                     (over the whole run when the window had not begun); not a result"
+                ),
+            );
+        }
+        if let Some(r) = self.recorder.take() {
+            let status = RunStatus::Failed {
+                message: error.to_string(),
+            };
+            r.finish(Some(&json), &status)
+                .map_err(|e| CliError::BadInput(e.to_string()))?;
+        }
+        let text = serde_json::to_string_pretty(&json)
+            .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
+        crate::outputs::write_atomic(&dir.join("summary.incomplete.json"), text.as_bytes())
     }
 
     fn write_partial(

@@ -19,7 +19,8 @@ use super::identity::DatabaseIdentity;
 use super::scene::{self, FrameTransform, FrameTransforms, Stamp, Water};
 use super::schema;
 use super::{
-    time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, PARTIAL_FILE_NAME,
+    time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, INCOMPLETE_FILE_NAME,
+    PARTIAL_FILE_NAME,
     SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA,
     SUMMARY_TOPIC, TF_RATE_HZ, TF_TOPIC, WATER_TOPIC,
 };
@@ -288,6 +289,14 @@ impl Recorder {
         self.error.as_ref()
     }
 
+    /// Gives the recording up after a write error: removes the partial file, so that
+    /// nothing half-written is left (the error says what failed).
+    pub fn discard(self) {
+        let partial = self.partial_path.clone();
+        drop(self);
+        let _ = std::fs::remove_file(partial);
+    }
+
     /// Samples recorded.
     pub fn samples(&self) -> u64 {
         self.samples
@@ -367,6 +376,20 @@ impl Recorder {
     /// Finishes the file: the summary message (when given), the `run_status` metadata, the
     /// summary section; then renames it `run.mcap`. Returns the final path.
     pub fn finish(
+        self,
+        summary: Option<&serde_json::Value>,
+        status: &RunStatus,
+    ) -> Result<PathBuf, RecordError> {
+        let partial = self.partial_path.clone();
+        let finished = self.finish_through(summary, status);
+        if finished.is_err() {
+            // A full disk: no half-written recording is left (the error says so).
+            let _ = std::fs::remove_file(partial);
+        }
+        finished
+    }
+
+    fn finish_through(
         mut self,
         summary: Option<&serde_json::Value>,
         status: &RunStatus,
@@ -400,7 +423,10 @@ impl Recorder {
         let r = self.writer.finish();
         r.map_err(|e| self.err(&e))?;
         let partial = self.partial_path.clone();
-        let final_path = self.final_path.clone();
+        let final_path = match status {
+            RunStatus::Failed { .. } => self.final_path.with_file_name(INCOMPLETE_FILE_NAME),
+            _ => self.final_path.clone(),
+        };
         let file = self.writer.into_inner();
         let file = file.into_inner().map_err(|e| RecordError {
             path: partial.clone(),

@@ -235,15 +235,19 @@ pub fn write_png(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Result<()
     let bad = |e: &dyn std::fmt::Display| {
         RenderError::BadInput(format!("{}: cannot write the frame: {e}", path.display()))
     };
-    let file = File::create(path).map_err(|e| bad(&e))?;
-    let mut enc = png::Encoder::new(BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgba);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(png::Compression::Fast);
-    let mut w = enc.write_header().map_err(|e| bad(&e))?;
-    w.write_image_data(rgba).map_err(|e| bad(&e))?;
-    w.finish().map_err(|e| bad(&e))?;
-    Ok(())
+    let mut bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
+        enc.set_color(png::ColorType::Rgba);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(png::Compression::Fast);
+        let mut w = enc.write_header().map_err(|e| bad(&e))?;
+        w.write_image_data(rgba).map_err(|e| bad(&e))?;
+        w.finish().map_err(|e| bad(&e))?;
+    }
+    // Whole or absent, as every output (`crate::outputs::write_atomic`, without the
+    // flush to disk a frame each would cost).
+    crate::outputs::write_atomic_unsynced(path, &bytes).map_err(|e| bad(&e))
 }
 
 /// Reads a PNG as RGBA (for golden-image comparisons).

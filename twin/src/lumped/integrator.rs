@@ -167,15 +167,16 @@ impl Integrator {
             }
             guard += 1;
             if guard > 64 {
-                return Err(ModelError::Unstable {
-                    time_s: s.t_s,
-                    what: format!(
+                return Err(ModelError::unstable(
+                    s.t_s,
+                    format!(
                         "more than 64 mode switches in one step (chattering; last events {:?}, mode {:?})",
                         self.recent.iter().flatten().collect::<Vec<_>>(),
                         s.mode
                     ),
-                    dt_s: h,
-                });
+                    h,
+                    f64::INFINITY,
+                ));
             }
             let mut y0 = std::mem::take(&mut self.y0);
             y0.copy_from_slice(&s.y);
@@ -261,22 +262,24 @@ impl Integrator {
         self.counters.steps += 1;
         let bad = s.y.iter().position(|v| !v.is_finite());
         if let Some(i) = bad {
-            return Err(ModelError::Unstable {
-                time_s: s.t_s,
-                what: format!("state {i} is not finite"),
-                dt_s: h,
-            });
+            return Err(ModelError::unstable(
+                s.t_s,
+                format!("state {i} is not finite (NaN or infinite)"),
+                h,
+                f64::INFINITY,
+            ));
         }
         let limit = 50.0 * m.hydro.config().radius_m.max(1.0);
         if s.position_m().abs() > limit {
-            return Err(ModelError::Unstable {
-                time_s: s.t_s,
-                what: format!(
+            return Err(ModelError::unstable(
+                s.t_s,
+                format!(
                     "the buoy left the shaft's range: l = {:.3} m",
                     s.position_m()
                 ),
-                dt_s: h,
-            });
+                h,
+                f64::INFINITY,
+            ));
         }
         Ok(())
     }

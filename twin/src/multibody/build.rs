@@ -409,9 +409,12 @@ impl From<MultibodyError> for ModelError {
         match e {
             MultibodyError::Mechanism(m) => ModelError::Mechanism(m.to_string()),
             MultibodyError::Parameter(p) => ModelError::Mechanism(p),
-            MultibodyError::Unstable { time_s, what, dt_s } => {
-                ModelError::Unstable { time_s, what, dt_s }
-            }
+            MultibodyError::Unstable {
+                time_s,
+                what,
+                dt_s,
+                limit_s,
+            } => ModelError::unstable(time_s, what, dt_s, limit_s),
         }
     }
 }
@@ -463,6 +466,9 @@ pub fn build(
     );
     let params = CouplingParams {
         backlash_m: scn.pto.backlash_m,
+        // The coupling solve's own step, or the scenario's if that is smaller (the step
+        // a blow-up's error suggests is then one a user can set).
+        dt_s: params.dt_s.min(scn.simulation.dt_s),
         ..params
     };
     let mut model = MultibodyModel::new(

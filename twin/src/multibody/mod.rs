@@ -155,6 +155,8 @@ pub enum MultibodyError {
         what: String,
         /// The step.
         dt_s: f64,
+        /// The largest step the element that failed allows, if known (else infinite).
+        limit_s: f64,
     },
 }
 

@@ -16,6 +16,13 @@ use crate::hydro::mesh::{HullPose, Wrench};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::signals::{MechanismState, Sample};
 
+/// Tooth overlap beyond the backlash past which a gear mesh's teeth have passed through
+/// each other rather than deflected: 5 mm, more than the whole tooth height of the rig's
+/// gears (2.25 × a module of about 2 mm) and, at the default mesh stiffness of 5e6 N/m,
+/// 25 kN — 150 times the largest mesh force of the study's cases, and five times that of
+/// a buoy slammed into its end-stops by a breaking-limit wave.
+pub const MESH_PENETRATION_LIMIT_M: f64 = 5e-3;
+
 impl MultibodyModel {
     /// Changes the flywheel's inertia about the output axis to `inertia_kg_m2` (the
     /// output body's total, as `pto.flywheel_inertia_kg_m2`), keeping the output body's
@@ -457,6 +464,23 @@ impl MultibodyModel {
                 time_s: self.t_s,
                 what: format!("shaft displacement {} m", q1[L]),
                 dt_s: h,
+                limit_s: f64::INFINITY,
+            });
+        }
+        if let Some((name, overlap_m, k)) = self.mesh_penetration(&q1) {
+            return Err(MultibodyError::Unstable {
+                time_s: self.t_s,
+                what: format!(
+                    "mesh penetration: the {name} teeth overlap by {:.1} mm, far beyond the \
+                     mesh's backlash and compliance (limit {:.1} mm; at its stiffness \
+                     {k:.3e} N/m that is {:.0} N): the coupling solve let the teeth pass \
+                     through each other",
+                    overlap_m * 1e3,
+                    MESH_PENETRATION_LIMIT_M * 1e3,
+                    k * overlap_m
+                ),
+                dt_s: h,
+                limit_s: f64::INFINITY,
             });
         }
         let events = self.count_events(impacts_before);
@@ -522,6 +546,27 @@ impl MultibodyModel {
     /// mesh impacts and stiction onsets of the step just taken. The shaft counts as held
     /// when its friction's impulse stopped it within the holding force and the forces on
     /// it alone would not break it away.
+    /// The worst gear mesh (rack–pinion or drive–driven gear) whose teeth overlap by
+    /// more than [`MESH_PENETRATION_LIMIT_M`] beyond the backlash at coordinates `q`:
+    /// its name, the overlap and the mesh stiffness.
+    fn mesh_penetration(&self, q: &[f64; NQ]) -> Option<(&'static str, f64, f64)> {
+        const MESHES: [(usize, &str); 4] = [
+            (0, "up-stroke rack–pinion"),
+            (1, "down-stroke rack–pinion"),
+            (4, "up-stroke drive–driven gear"),
+            (5, "down-stroke drive–driven gear"),
+        ];
+        MESHES
+            .iter()
+            .map(|&(i, name)| {
+                let c = &self.couplings[i];
+                let overlap = c.deflection(q).abs() - c.half_gap;
+                (name, overlap, c.stiffness)
+            })
+            .filter(|(_, overlap, k)| *k > 0.0 && *overlap > MESH_PENETRATION_LIMIT_M)
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    }
+
     fn count_events(&mut self, impacts_before: u64) -> u64 {
         let mut events = self.impacts - impacts_before;
         self.counters.impacts = self.impacts;

@@ -104,6 +104,10 @@ pub struct Scenario {
     pub text: String,
 }
 
+/// The largest regular-wave height over water depth before the wave breaks
+/// (McCowan's solitary-wave limit, the usual depth-limited breaking criterion).
+pub const BREAKING_DEPTH_RATIO: f64 = 0.78;
+
 impl Scenario {
     /// Reads a file, applies `--set` overrides (`"dotted.key=value"`, the value parsed as a
     /// TOML value — a number, a bool, a quoted string — or else taken as a bare string, so
@@ -157,6 +161,20 @@ impl Scenario {
         let simulation = build_simulation(&ctx, raw.simulation.unwrap_or_default())?;
         let water = build_water(&ctx, raw.water.unwrap_or_default())?;
         let wave = build_wave(&ctx, raw.wave.unwrap_or_default(), &wave_keys, base_dir)?;
+        if let Wave::Regular { height_m, .. } = wave {
+            let depth_m = water.depth_m.metres();
+            if height_m > BREAKING_DEPTH_RATIO * depth_m {
+                return Err(ctx.err(
+                    "wave.height_m",
+                    format!(
+                        "a wave of {height_m} m in water.depth_m = {depth_m} m would be breaking \
+                         (depth-limited: H ≤ {BREAKING_DEPTH_RATIO} × depth, McCowan); linear \
+                         wave theory does not describe it; expected height_m ≤ {:.3} m",
+                        BREAKING_DEPTH_RATIO * depth_m
+                    ),
+                ));
+            }
+        }
         let buoy = build_buoy(&ctx, raw.buoy.unwrap_or_default(), &water, base_dir)?;
         let hydro = build_hydro(&ctx, raw.hydro.unwrap_or_default())?;
         let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
