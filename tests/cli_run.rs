@@ -151,7 +151,7 @@ fn bad_input_exits_2_and_leaves_no_complete_result() {
 }
 
 #[test]
-fn a_failed_run_removes_a_stale_summary() {
+fn bad_input_found_in_the_setup_leaves_the_previous_result_as_it_was() {
     let (_t, dir) = out_dir("stale");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("summary.json"), "{\"stale\": true}").unwrap();
@@ -167,7 +167,11 @@ fn a_failed_run_removes_a_stale_summary() {
     ]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("draft"), "{stderr}");
-    assert!(!dir.join("summary.json").exists());
+    // Checked before the folder is touched: the previous run's result is still its own.
+    assert_eq!(
+        std::fs::read_to_string(dir.join("summary.json")).unwrap(),
+        "{\"stale\": true}"
+    );
 }
 
 #[test]

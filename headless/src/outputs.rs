@@ -143,3 +143,52 @@ pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
     let _ = std::fs::remove_file(probe);
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    #[test]
+    fn a_failed_write_reports_the_file_and_leaves_neither_it_nor_its_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        // The rename fails: the target is a folder (as a disk that fills up fails the
+        // write: the error is reported and the temporary removed).
+        let target = dir.path().join("summary.json");
+        std::fs::create_dir(&target).unwrap();
+        let e = write_atomic(&target, b"{}").unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("summary.json"), "{e}");
+        assert!(!temporary_path(&target).exists());
+        assert!(target.is_dir());
+        // The write fails: the folder is gone.
+        let gone = dir.path().join("gone").join("timeseries.csv");
+        let e = write_atomic(&gone, b"x").unwrap_err();
+        assert!(e.to_string().contains("timeseries.csv"), "{e}");
+        // A write that succeeds leaves only the file.
+        let ok = dir.path().join("ok.csv");
+        write_atomic(&ok, b"a,b\n").unwrap();
+        assert_eq!(std::fs::read(&ok).unwrap(), b"a,b\n");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert!(!names.iter().any(|n| n.ends_with(".partial")), "{names:?}");
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_mid_write_is_reported() {
+        // /dev/full fails every write with ENOSPC: the writer's own file is created
+        // elsewhere, so exercise the same path on the device through a link.
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("timeseries.csv");
+        std::os::unix::fs::symlink("/dev/full", temporary_path(&target)).unwrap();
+        let e = write_atomic(&target, &[0u8; 1 << 16]).unwrap_err();
+        assert!(e.to_string().contains("timeseries.csv"), "{e}");
+        assert!(e.to_string().to_lowercase().contains("space"), "{e}");
+        assert!(!target.exists(), "no file left under the output's name");
+        assert!(std::fs::symlink_metadata(temporary_path(&target)).is_err());
+    }
+}

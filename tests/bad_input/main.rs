@@ -286,3 +286,156 @@ fn every_bad_input_is_refused_clearly() {
         failures.join("\n")
     );
 }
+
+/// The samples and figures `wec run` wrote under the names of a failed run.
+fn incomplete_outputs(dir: &Path) -> (Value, String) {
+    for complete in ["summary.json", "timeseries.csv", "run.mcap"] {
+        assert!(
+            !dir.join(complete).exists(),
+            "a failed run left {complete}"
+        );
+    }
+    let summary: Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("summary.incomplete.json")).unwrap(),
+    )
+    .unwrap();
+    let csv = std::fs::read_to_string(dir.join("timeseries.incomplete.csv")).unwrap();
+    (summary, csv)
+}
+
+#[test]
+fn a_step_that_passes_the_checks_but_blows_up_fails_with_a_step_that_works() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    // A previous complete run in the folder must not survive the failed one.
+    std::fs::create_dir_all(&out).unwrap();
+    for f in ["summary.json", "timeseries.csv", "run.mcap"] {
+        std::fs::write(out.join(f), SENTINEL).unwrap();
+    }
+    let o = out.to_str().unwrap();
+    // An ideal PTO damper of 1e5 N·s/m on the buoy's 183 kg (with added mass) is a
+    // rate of 550 /s: RK4 at 0.01 s is far outside its stability region, which no
+    // up-front check of the step covers (the end-stops', the radiation memory's).
+    let s = "assets/scenarios/thesis/ch3-case2.toml";
+    let base = [
+        "run",
+        s,
+        "--out",
+        o,
+        "--set",
+        "simulation.duration_s=4",
+        "--set",
+        "simulation.window_s=2",
+        "--set",
+        "pto.linear_damping_n_s_m=100000",
+    ];
+    let mut args = base.to_vec();
+    args.extend(["--set", "simulation.dt_s=0.01"]);
+    let (code, _, stderr) = common::wec(&args);
+    assert_eq!(code, 1, "a failed run, not bad input: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.contains("went unstable"), "{stderr}");
+    assert!(stderr.contains("stroke overrun"), "{stderr}");
+    assert!(stderr.contains("summary.incomplete.json"), "{stderr}");
+    let tried = stderr
+        .split("try simulation.dt_s = ")
+        .nth(1)
+        .and_then(|t| t.split([',', ';', ' ']).next())
+        .expect("the error suggests a step");
+    let (summary, csv) = incomplete_outputs(&out);
+    assert_eq!(summary["complete"], Value::Bool(false));
+    assert!(summary["error"].as_str().unwrap().contains("stroke overrun"));
+    let failed_at_s = summary["sim_time_s"].as_f64().unwrap();
+    assert!(failed_at_s > 0.0 && failed_at_s < 4.0, "{failed_at_s}");
+    // The samples up to the failure, every one finite but the last ones diverging.
+    let rows = csv.lines().count() - 1;
+    assert!(rows >= 2, "{rows} rows");
+    let (code, _, err) = common::wec(&["inspect", out.join("run.incomplete.mcap").to_str().unwrap()]);
+    assert_eq!(code, 0, "the incomplete recording is readable: {err}");
+    // The step the error suggests works.
+    let set_dt = format!("simulation.dt_s={tried}");
+    let mut args = base.to_vec();
+    args.extend(["--set", &set_dt]);
+    let (code, _, stderr) = common::wec(&args);
+    assert_eq!(code, 0, "with {set_dt}: {stderr}");
+    assert!(out.join("summary.json").exists());
+    for stale in ["summary.incomplete.json", "timeseries.incomplete.csv", "run.incomplete.mcap"] {
+        assert!(!out.join(stale).exists(), "{stale} of the failed run is left");
+    }
+}
+
+#[test]
+fn a_buoy_the_end_stops_cannot_hold_stops_the_multibody_run_too() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = out.to_str().unwrap();
+    // Bumpers of 10 N/m: the buoy goes far past the stroke in either model.
+    let (code, _, stderr) = common::wec(&[
+        "run",
+        "assets/scenarios/thesis/ch3-case2.toml",
+        "--model",
+        "multibody",
+        "--no-record",
+        "--out",
+        o,
+        "--set",
+        "simulation.duration_s=12",
+        "--set",
+        "simulation.window_s=2",
+        "--set",
+        "buoy.end_stop_stiffness_n_m=10",
+        "--set",
+        "buoy.stroke_m=0.05",
+        "--set",
+        "wave.height_m=0.9",
+    ]);
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("stroke overrun"), "{stderr}");
+    assert!(stderr.contains("buoy.end_stop_stiffness_n_m = 10"), "{stderr}");
+    assert!(stderr.contains("too soft"), "{stderr}");
+    assert!(stderr.contains("try simulation.dt_s = "), "{stderr}");
+    let (summary, _) = incomplete_outputs(&out);
+    assert_eq!(summary["complete"], Value::Bool(false));
+    assert!(out.join("mechanism.incomplete.csv").exists());
+    assert!(!out.join("run.incomplete.mcap").exists(), "--no-record");
+}
+
+#[test]
+fn an_unwritable_output_folder_is_refused_before_the_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let locked = tmp.path().join("locked");
+    std::fs::create_dir_all(&locked).unwrap();
+    let s = "assets/scenarios/thesis/ch3-case2.toml";
+    // A folder whose parent is a regular file cannot be created, as root too.
+    let file = tmp.path().join("a-file");
+    std::fs::write(&file, SENTINEL).unwrap();
+    for (out, phrase) in [
+        (file.join("out"), "cannot create the output folder"),
+        (file.clone(), "cannot create the output folder"),
+    ] {
+        let o = out.to_str().unwrap();
+        let (code, stdout, stderr) = common::wec(&["run", s, "--out", o]);
+        assert_eq!(code, 2, "{stderr}");
+        assert!(stderr.contains(o) && stderr.contains(phrase), "{stderr}");
+        assert!(stdout.is_empty(), "nothing ran: {stdout}");
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), SENTINEL);
+    // Permissions do not stop root: the check is only meaningful for another user.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o555)).unwrap();
+        let probe = locked.join("probe");
+        if std::fs::write(&probe, b"").is_ok() {
+            let _ = std::fs::remove_file(&probe);
+            println!("skipped the permission case: this user (root?) writes into a 0555 folder");
+        } else {
+            let o = locked.join("out");
+            let (code, stdout, stderr) = common::wec(&["run", s, "--out", o.to_str().unwrap()]);
+            assert_eq!(code, 2, "{stderr}");
+            assert!(stderr.contains("locked/out"), "{stderr}");
+            assert!(stdout.is_empty(), "nothing ran: {stdout}");
+        }
+        std::fs::set_permissions(&locked, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+}

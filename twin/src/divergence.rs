@@ -64,13 +64,25 @@ impl Watch {
             let k = self.stops.stiffness_n_m;
             // Half the bumper's period on the buoy alone: the step the end-stop needs.
             let limit_s = 0.5 / (k / self.mass_kg).sqrt();
+            let cause = if dt_s > limit_s {
+                format!(
+                    "the step is above half the bumpers' period on the buoy, \
+                     0.5/√(k/m) = {limit_s:.3e} s"
+                )
+            } else {
+                format!(
+                    "the step is within half the bumpers' period (0.5/√(k/m) = \
+                     {limit_s:.3e} s): the bumpers are too soft for this sea, or the \
+                     forces on the buoy blew up"
+                )
+            };
             return Err(ModelError::unstable(
                 model.time_s(),
                 format!(
                     "stroke overrun: the buoy is {past_m:.3} m past the {} end-stop (stroke \
-                     ±{} m; more than {:.0} % of the stroke, which a bumper of \
-                     buoy.end_stop_stiffness_n_m = {k} N/m cannot compress that far): the \
-                     end-stops did not hold",
+                     ±{} m), more than {:.0} % of the stroke, which bumpers of \
+                     buoy.end_stop_stiffness_n_m = {k} N/m should not let it go: the \
+                     end-stops did not hold; {cause}",
                     if side > 0 { "upper" } else { "lower" },
                     self.stops.stroke_m,
                     STROKE_OVERRUN_FRACTION * 100.0
@@ -100,5 +112,59 @@ impl Watch {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use crate::model::ModelKind;
+    use crate::scenario::Scenario;
+
+    fn lumped() -> (Setup, Box<dyn Model>) {
+        let scn = Scenario::load(
+            &crate::builtin::path("scenarios/thesis/ch3-case2.toml"),
+            &["simulation.duration_s=2".into(), "simulation.window_s=1".into()],
+        )
+        .unwrap();
+        let setup = crate::run::setup(&scn).unwrap();
+        let model = crate::run::build(ModelKind::Lumped, &setup).unwrap();
+        (setup, model)
+    }
+
+    #[test]
+    fn a_closed_audit_passes_and_a_runaway_residual_stops_the_run() {
+        let (setup, mut model) = lumped();
+        let watch = Watch::new(&setup, model.dt_s());
+        let initial = model.ledger();
+        for k in 1..=watch.every {
+            model.step().unwrap();
+            watch.after_step(k, model.as_mut(), &initial).unwrap();
+        }
+        // The same model against a ledger that books 1 kJ of excitation nobody
+        // received: the residual is all of the energy put in.
+        let mut wrong = initial;
+        wrong.excitation_j -= 1000.0;
+        let e = watch
+            .after_step(watch.every, model.as_mut(), &wrong)
+            .unwrap_err();
+        let text = e.to_string();
+        assert!(text.contains("runaway energy residual"), "{text}");
+        assert!(text.contains("try simulation.dt_s = 0.001"), "{text}");
+        // Between two checks the residual is not looked at.
+        assert!(watch
+            .after_step(watch.every + 1, model.as_mut(), &wrong)
+            .is_ok());
+    }
+
+    #[test]
+    fn the_step_suggested_reads_as_a_value_to_type() {
+        assert_eq!(crate::model::step_that_works_s(0.01, f64::INFINITY), 0.002);
+        assert_eq!(crate::model::step_that_works_s(0.005, f64::INFINITY), 0.001);
+        assert_eq!(crate::model::step_that_works_s(0.002, f64::INFINITY), 0.0005);
+        assert_eq!(crate::model::step_that_works_s(0.01, 0.0044), 0.002);
+        assert_eq!(crate::model::step_that_works_s(0.04, 0.0012), 0.001);
     }
 }

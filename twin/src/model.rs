@@ -58,8 +58,8 @@ pub enum ModelError {
     /// The state blew up: a state not finite, the buoy off the shaft or past its
     /// end-stops, a gear mesh's teeth through each other, a runaway energy residual.
     #[error(
-        "the simulation went unstable at t = {time_s:.4} s: {what}; the time step is too large \
-         for it (simulation.dt_s = {dt_s} s): try simulation.dt_s = {try_dt_s}, or check the \
+        "the simulation went unstable at t = {time_s:.4} s: {what}; the model stepped at \
+         {dt_s} s: if that is too large, try simulation.dt_s = {try_dt_s}; else check the \
          scenario's parameters"
     )]
     Unstable {
