@@ -267,7 +267,10 @@ pub fn load_source(source: &Path, model: ModelKind, set: &[String]) -> CliResult
             label,
             mechanism,
         })
-    } else if source.extension().is_some_and(|e| e.eq_ignore_ascii_case("mcap")) {
+    } else if source
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("mcap"))
+    {
         let folder = source
             .parent()
             .filter(|p| !p.as_os_str().is_empty())

@@ -169,9 +169,7 @@ impl From<RunError> for Failure {
             RunError::Model(e) => e.into(),
             e @ (RunError::Audit { .. }
             | RunError::Interrupted { .. }
-            | RunError::Diverged { .. }) => {
-                Failure::new(Kind::Simulation, e.to_string())
-            }
+            | RunError::Diverged { .. }) => Failure::new(Kind::Simulation, e.to_string()),
         }
     }
 }

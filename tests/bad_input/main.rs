@@ -119,7 +119,10 @@ fn prepare(case: &Case, tmp: &Path) {
             bytes.truncate((bytes.len() as f64 * f) as usize);
         }
         if let Some(drop) = c.get("drop_lines").and_then(|v| v.as_array()) {
-            let drop: Vec<usize> = drop.iter().map(|v| v.as_integer().unwrap() as usize).collect();
+            let drop: Vec<usize> = drop
+                .iter()
+                .map(|v| v.as_integer().unwrap() as usize)
+                .collect();
             let text = String::from_utf8(bytes).unwrap();
             let kept: Vec<&str> = text
                 .split_inclusive('\n')
@@ -214,10 +217,8 @@ fn check(case: &Case) -> Vec<String> {
                 }
             }
         }
-        "file" => {
-            if std::fs::read_to_string(&out).ok().as_deref() != Some(SENTINEL) {
-                wrong.push("the file given as output folder was changed".into());
-            }
+        "file" if std::fs::read_to_string(&out).ok().as_deref() != Some(SENTINEL) => {
+            wrong.push("the file given as output folder was changed".into());
         }
         _ => {}
     }
@@ -228,7 +229,10 @@ fn check(case: &Case) -> Vec<String> {
         if name.ends_with(".partial") || name.contains(".tmp") {
             wrong.push(format!("a temporary file was left: {s}"));
         }
-        let produced = !case.copies.iter().any(|c| c["to"].as_str() == Some(s.as_str()));
+        let produced = !case
+            .copies
+            .iter()
+            .any(|c| c["to"].as_str() == Some(s.as_str()));
         let before = !case.before.is_empty() && !f.starts_with("out");
         if produced && !before && name == "summary.json" && case.out != "sentinel" {
             let text = std::fs::read_to_string(tmp.path().join(&f)).unwrap_or_default();
@@ -290,10 +294,7 @@ fn every_bad_input_is_refused_clearly() {
 /// The samples and figures `wec run` wrote under the names of a failed run.
 fn incomplete_outputs(dir: &Path) -> (Value, String) {
     for complete in ["summary.json", "timeseries.csv", "run.mcap"] {
-        assert!(
-            !dir.join(complete).exists(),
-            "a failed run left {complete}"
-        );
+        assert!(!dir.join(complete).exists(), "a failed run left {complete}");
     }
     let summary: Value = serde_json::from_str(
         &std::fs::read_to_string(dir.join("summary.incomplete.json")).unwrap(),
@@ -344,13 +345,17 @@ fn a_step_that_passes_the_checks_but_blows_up_fails_with_a_step_that_works() {
         .expect("the error suggests a step");
     let (summary, csv) = incomplete_outputs(&out);
     assert_eq!(summary["complete"], Value::Bool(false));
-    assert!(summary["error"].as_str().unwrap().contains("stroke overrun"));
+    assert!(summary["error"]
+        .as_str()
+        .unwrap()
+        .contains("stroke overrun"));
     let failed_at_s = summary["sim_time_s"].as_f64().unwrap();
     assert!(failed_at_s > 0.0 && failed_at_s < 4.0, "{failed_at_s}");
     // The samples up to the failure, every one finite but the last ones diverging.
     let rows = csv.lines().count() - 1;
     assert!(rows >= 2, "{rows} rows");
-    let (code, _, err) = common::wec(&["inspect", out.join("run.incomplete.mcap").to_str().unwrap()]);
+    let (code, _, err) =
+        common::wec(&["inspect", out.join("run.incomplete.mcap").to_str().unwrap()]);
     assert_eq!(code, 0, "the incomplete recording is readable: {err}");
     // The step the error suggests works.
     let set_dt = format!("simulation.dt_s={tried}");
@@ -359,8 +364,15 @@ fn a_step_that_passes_the_checks_but_blows_up_fails_with_a_step_that_works() {
     let (code, _, stderr) = common::wec(&args);
     assert_eq!(code, 0, "with {set_dt}: {stderr}");
     assert!(out.join("summary.json").exists());
-    for stale in ["summary.incomplete.json", "timeseries.incomplete.csv", "run.incomplete.mcap"] {
-        assert!(!out.join(stale).exists(), "{stale} of the failed run is left");
+    for stale in [
+        "summary.incomplete.json",
+        "timeseries.incomplete.csv",
+        "run.incomplete.mcap",
+    ] {
+        assert!(
+            !out.join(stale).exists(),
+            "{stale} of the failed run is left"
+        );
     }
 }
 
@@ -391,7 +403,10 @@ fn a_buoy_the_end_stops_cannot_hold_stops_the_multibody_run_too() {
     ]);
     assert_eq!(code, 1, "{stderr}");
     assert!(stderr.contains("stroke overrun"), "{stderr}");
-    assert!(stderr.contains("buoy.end_stop_stiffness_n_m = 10"), "{stderr}");
+    assert!(
+        stderr.contains("buoy.end_stop_stiffness_n_m = 10"),
+        "{stderr}"
+    );
     assert!(stderr.contains("too soft"), "{stderr}");
     assert!(stderr.contains("try simulation.dt_s = "), "{stderr}");
     let (summary, _) = incomplete_outputs(&out);

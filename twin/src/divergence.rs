@@ -91,7 +91,7 @@ impl Watch {
                 limit_s,
             ));
         }
-        if steps % self.every == 0 {
+        if steps.is_multiple_of(self.every) {
             let audit = model.ledger().audit(initial);
             if audit.residual_fraction > RUNAWAY_RESIDUAL_FRACTION
                 && audit.residual_j.abs() > self.floor_j
@@ -126,7 +126,10 @@ mod tests {
     fn lumped() -> (Setup, Box<dyn Model>) {
         let scn = Scenario::load(
             &crate::builtin::path("scenarios/thesis/ch3-case2.toml"),
-            &["simulation.duration_s=2".into(), "simulation.window_s=1".into()],
+            &[
+                "simulation.duration_s=2".into(),
+                "simulation.window_s=1".into(),
+            ],
         )
         .unwrap();
         let setup = crate::run::setup(&scn).unwrap();
@@ -163,7 +166,10 @@ mod tests {
     fn the_step_suggested_reads_as_a_value_to_type() {
         assert_eq!(crate::model::step_that_works_s(0.01, f64::INFINITY), 0.002);
         assert_eq!(crate::model::step_that_works_s(0.005, f64::INFINITY), 0.001);
-        assert_eq!(crate::model::step_that_works_s(0.002, f64::INFINITY), 0.0005);
+        assert_eq!(
+            crate::model::step_that_works_s(0.002, f64::INFINITY),
+            0.0005
+        );
         assert_eq!(crate::model::step_that_works_s(0.01, 0.0044), 0.002);
         assert_eq!(crate::model::step_that_works_s(0.04, 0.0012), 0.001);
     }

@@ -105,7 +105,9 @@ pub fn step_that_works_s(dt_s: f64, limit_s: f64) -> f64 {
         1.0
     };
     // Formatted through the shortest round-trip text: 0.0005, not 0.0005000000000000001.
-    format!("{:.1e}", nice * decade).parse().unwrap_or(nice * decade)
+    format!("{:.1e}", nice * decade)
+        .parse()
+        .unwrap_or(nice * decade)
 }
 
 impl ModelError {

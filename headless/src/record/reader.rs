@@ -344,16 +344,21 @@ pub fn read_run(path: &Path) -> Result<Recording, ReadError> {
     let inspection = match scanned {
         Ok(i) => i,
         // A message that does not decode: a channel of another schema says why better.
-        Err(e) => return Err(inspect(path).ok().and_then(|i| wrong_schema(path, &i)).unwrap_or(e)),
+        Err(e) => {
+            return Err(inspect(path)
+                .ok()
+                .and_then(|i| wrong_schema(path, &i))
+                .unwrap_or(e))
+        }
     };
     if let Some(e) = wrong_schema(path, &inspection) {
         return Err(e);
     }
     if !inspection.topics.iter().any(|t| t.topic == SIGNALS_TOPIC) {
         let message = match &inspection.end {
-            RecordingEnd::Truncated { reason } => format!(
-                "not a complete recording: {reason}, before any {SIGNALS_TOPIC} message"
-            ),
+            RecordingEnd::Truncated { reason } => {
+                format!("not a complete recording: {reason}, before any {SIGNALS_TOPIC} message")
+            }
             RecordingEnd::Finished => {
                 format!("not a wec recording: the file has no {SIGNALS_TOPIC} channel")
             }

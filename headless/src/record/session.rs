@@ -143,7 +143,11 @@ impl RunObserver {
                          timeseries.incomplete.csv, summary.incomplete.json (\"complete\": \
                          false){}",
                         dir.display(),
-                        if self.recorded { format!(", {INCOMPLETE_FILE_NAME}") } else { String::new() }
+                        if self.recorded {
+                            format!(", {INCOMPLETE_FILE_NAME}")
+                        } else {
+                            String::new()
+                        }
                     )),
                     Err(e) => e,
                 };
