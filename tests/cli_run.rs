@@ -95,7 +95,7 @@ fn run_writes_summary_and_timeseries() {
     assert_eq!(&header[..COLUMNS.len()], &COLUMNS);
     // 30 s at 0.01 s, plus t = 0.
     assert_eq!(csv.lines().count(), 1 + 3001);
-    assert!(!dir.join("timeseries.partial").exists());
+    assert!(!dir.join("timeseries.csv.partial").exists());
 }
 
 fn assert_bad(args: &[&str], needle: &str, dir: &Path) {
@@ -151,7 +151,7 @@ fn bad_input_exits_2_and_leaves_no_complete_result() {
 }
 
 #[test]
-fn a_failed_run_removes_a_stale_summary() {
+fn bad_input_found_in_the_setup_leaves_the_previous_result_as_it_was() {
     let (_t, dir) = out_dir("stale");
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("summary.json"), "{\"stale\": true}").unwrap();
@@ -167,7 +167,11 @@ fn a_failed_run_removes_a_stale_summary() {
     ]);
     assert_eq!(code, 2, "{stderr}");
     assert!(stderr.contains("draft"), "{stderr}");
-    assert!(!dir.join("summary.json").exists());
+    // Checked before the folder is touched: the previous run's result is still its own.
+    assert_eq!(
+        std::fs::read_to_string(dir.join("summary.json")).unwrap(),
+        "{\"stale\": true}"
+    );
 }
 
 #[test]

@@ -37,14 +37,33 @@ pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> CliResult<()> {
 }
 
 fn write_through_temporary(path: &Path, bytes: &[u8], sync: bool) -> CliResult<()> {
-    let tmp = path.with_extension("partial");
-    let mut f = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
-    f.write_all(bytes).map_err(|e| io_err(&tmp, e))?;
-    if sync {
-        f.sync_all().map_err(|e| io_err(&tmp, e))?;
+    let tmp = temporary_path(path);
+    let written = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        if sync {
+            f.sync_all()?;
+        }
+        Ok(())
+    })();
+    if let Err(e) = written {
+        // A full disk or a vanished folder: no half-written file is left behind.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(io_err(path, e));
     }
-    std::fs::rename(&tmp, path).map_err(|e| io_err(path, e))?;
-    Ok(())
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        io_err(path, e)
+    })
+}
+
+/// The temporary name [`write_atomic`] writes `path` under: `path` with `.partial`
+/// added (`summary.json.partial`), so that two outputs differing only in their
+/// extension do not share one.
+pub fn temporary_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".partial");
+    path.with_file_name(name)
 }
 
 /// The multibody model's mechanism signals at each sample (mechanism.csv), columns
@@ -123,4 +142,53 @@ pub fn prepare_out_dir(dir: &Path) -> CliResult<()> {
     })?;
     let _ = std::fs::remove_file(probe);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    #[test]
+    fn a_failed_write_reports_the_file_and_leaves_neither_it_nor_its_temporary() {
+        let dir = tempfile::tempdir().unwrap();
+        // The rename fails: the target is a folder (as a disk that fills up fails the
+        // write: the error is reported and the temporary removed).
+        let target = dir.path().join("summary.json");
+        std::fs::create_dir(&target).unwrap();
+        let e = write_atomic(&target, b"{}").unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        assert!(e.to_string().contains("summary.json"), "{e}");
+        assert!(!temporary_path(&target).exists());
+        assert!(target.is_dir());
+        // The write fails: the folder is gone.
+        let gone = dir.path().join("gone").join("timeseries.csv");
+        let e = write_atomic(&gone, b"x").unwrap_err();
+        assert!(e.to_string().contains("timeseries.csv"), "{e}");
+        // A write that succeeds leaves only the file.
+        let ok = dir.path().join("ok.csv");
+        write_atomic(&ok, b"a,b\n").unwrap();
+        assert_eq!(std::fs::read(&ok).unwrap(), b"a,b\n");
+        let names: Vec<_> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert!(!names.iter().any(|n| n.ends_with(".partial")), "{names:?}");
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn a_full_disk_mid_write_is_reported() {
+        // /dev/full fails every write with ENOSPC: the writer's own file is created
+        // elsewhere, so exercise the same path on the device through a link.
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("timeseries.csv");
+        std::os::unix::fs::symlink("/dev/full", temporary_path(&target)).unwrap();
+        let e = write_atomic(&target, &[0u8; 1 << 16]).unwrap_err();
+        assert!(e.to_string().contains("timeseries.csv"), "{e}");
+        assert!(e.to_string().to_lowercase().contains("space"), "{e}");
+        assert!(!target.exists(), "no file left under the output's name");
+        assert!(std::fs::symlink_metadata(temporary_path(&target)).is_err());
+    }
 }

@@ -167,9 +167,9 @@ impl From<RunError> for Failure {
         match e {
             RunError::Setup(e) => e.into(),
             RunError::Model(e) => e.into(),
-            e @ (RunError::Audit { .. } | RunError::Interrupted { .. }) => {
-                Failure::new(Kind::Simulation, e.to_string())
-            }
+            e @ (RunError::Audit { .. }
+            | RunError::Interrupted { .. }
+            | RunError::Diverged { .. }) => Failure::new(Kind::Simulation, e.to_string()),
         }
     }
 }
