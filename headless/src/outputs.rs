@@ -37,10 +37,23 @@ pub fn write_atomic_unsynced(path: &Path, bytes: &[u8]) -> CliResult<()> {
 }
 
 fn write_through_temporary(path: &Path, bytes: &[u8], sync: bool) -> CliResult<()> {
+    write_atomic_with(path, sync, |w| w.write_all(bytes))
+}
+
+/// Writes `path` through a temporary file in the same folder, the content streamed by
+/// `write` into a buffered writer (a long run's CSV is never one string in memory);
+/// with `sync`, waits for the disk before the rename. On any error the temporary is
+/// removed and `path` is untouched.
+pub fn write_atomic_with(
+    path: &Path,
+    sync: bool,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> CliResult<()> {
     let tmp = temporary_path(path);
     let written = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
+        let mut f = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(&tmp)?);
+        write(&mut f)?;
+        let f = f.into_inner().map_err(|e| e.into_error())?;
         if sync {
             f.sync_all()?;
         }
@@ -67,41 +80,39 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 }
 
 /// The multibody model's mechanism signals at each sample (mechanism.csv), columns
-/// `time_s` and [`MECHANISM_SIGNALS`].
-pub fn mechanism_csv(out: &RunOutput) -> String {
-    let mut s = String::from("time_s");
+/// `time_s` and [`MECHANISM_SIGNALS`], written to `w` row by row.
+pub fn write_mechanism_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
+    w.write_all(b"time_s")?;
     for sig in &MECHANISM_SIGNALS {
-        s.push(',');
-        s.push_str(sig.name);
+        write!(w, ",{}", sig.name)?;
     }
-    s.push('\n');
+    w.write_all(b"\n")?;
     for (sample, m) in out.samples.iter().zip(&out.mechanism) {
-        s.push_str(&format!("{}", sample.time_s));
+        write!(w, "{}", sample.time_s)?;
         for v in m.values() {
-            s.push_str(&format!(",{v}"));
+            write!(w, ",{v}")?;
         }
-        s.push('\n');
+        w.write_all(b"\n")?;
     }
-    s
+    Ok(())
 }
 
-/// The CSV text of a run's samples.
-pub fn timeseries_csv(out: &RunOutput) -> String {
-    let mut s = String::with_capacity(out.samples.len() * 200);
-    s.push_str(&SAMPLE_COLUMNS.join(","));
-    s.push('\n');
+/// The CSV text of a run's samples (timeseries.csv), written to `w` row by row.
+pub fn write_timeseries_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
+    w.write_all(SAMPLE_COLUMNS.join(",").as_bytes())?;
+    w.write_all(b"\n")?;
     for row in &out.samples {
-        let vals = row.values();
-        for (i, v) in vals.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
+        for (i, v) in row.values().iter().enumerate() {
             // Shortest representation that round-trips.
-            s.push_str(&format!("{v}"));
+            if i > 0 {
+                write!(w, ",{v}")?;
+            } else {
+                write!(w, "{v}")?;
+            }
         }
-        s.push('\n');
+        w.write_all(b"\n")?;
     }
-    s
+    Ok(())
 }
 
 /// The summary.json document: the summary, plus provenance.

@@ -8,7 +8,7 @@ use twin::run::{self, RunOutput};
 use twin::scenario::Scenario;
 
 use crate::error::{CliError, CliResult};
-use crate::outputs::{prepare_out_dir, summary_json, timeseries_csv, write_atomic};
+use crate::outputs::{prepare_out_dir, summary_json, write_atomic};
 
 fn rel_diff(multibody: f64, lumped: f64) -> Option<f64> {
     (lumped != 0.0 && lumped.is_finite() && multibody.is_finite())
@@ -72,12 +72,13 @@ fn write_compare_mcap(
 
 fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
     prepare_out_dir(dir)?;
-    write_atomic(&dir.join("timeseries.csv"), timeseries_csv(out).as_bytes())?;
+    crate::outputs::write_atomic_with(&dir.join("timeseries.csv"), true, |w| {
+        crate::outputs::write_timeseries_csv(out, w)
+    })?;
     if !out.mechanism.is_empty() {
-        write_atomic(
-            &dir.join("mechanism.csv"),
-            crate::outputs::mechanism_csv(out).as_bytes(),
-        )?;
+        crate::outputs::write_atomic_with(&dir.join("mechanism.csv"), true, |w| {
+            crate::outputs::write_mechanism_csv(out, w)
+        })?;
     }
     let text = serde_json::to_string_pretty(&summary_json(out, scn))
         .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;

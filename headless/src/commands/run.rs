@@ -13,7 +13,8 @@ use twin::ModelKind;
 
 use crate::error::{CliError, CliResult};
 use crate::outputs::{
-    io_err, mechanism_csv, prepare_out_dir, summary_json, timeseries_csv, write_atomic,
+    io_err, prepare_out_dir, summary_json, write_atomic, write_atomic_with, write_mechanism_csv,
+    write_timeseries_csv,
 };
 
 /// Runs a scenario and writes its outputs, with the MCAP recording.
@@ -135,15 +136,13 @@ fn write_outputs(
     output: &RunOutput,
     observer: &mut crate::record::RunObserver,
 ) -> CliResult<Option<PathBuf>> {
-    write_atomic(
-        &out_dir.join("timeseries.csv"),
-        timeseries_csv(output).as_bytes(),
-    )?;
+    write_atomic_with(&out_dir.join("timeseries.csv"), true, |w| {
+        write_timeseries_csv(output, w)
+    })?;
     if !output.mechanism.is_empty() {
-        write_atomic(
-            &out_dir.join("mechanism.csv"),
-            mechanism_csv(output).as_bytes(),
-        )?;
+        write_atomic_with(&out_dir.join("mechanism.csv"), true, |w| {
+            write_mechanism_csv(output, w)
+        })?;
     }
     let json = summary_json(output, scn);
     let recording = observer.finish(&json)?;

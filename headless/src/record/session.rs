@@ -187,15 +187,13 @@ impl RunObserver {
         mut output: RunOutput,
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        crate::outputs::write_atomic(
-            &dir.join("timeseries.incomplete.csv"),
-            crate::outputs::timeseries_csv(&output).as_bytes(),
-        )?;
+        crate::outputs::write_atomic_with(&dir.join("timeseries.incomplete.csv"), true, |w| {
+            crate::outputs::write_timeseries_csv(&output, w)
+        })?;
         if !output.mechanism.is_empty() {
-            crate::outputs::write_atomic(
-                &dir.join("mechanism.incomplete.csv"),
-                crate::outputs::mechanism_csv(&output).as_bytes(),
-            )?;
+            crate::outputs::write_atomic_with(&dir.join("mechanism.incomplete.csv"), true, |w| {
+                crate::outputs::write_mechanism_csv(&output, w)
+            })?;
         }
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
@@ -229,10 +227,9 @@ impl RunObserver {
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
         let csv_path = dir.join("timeseries.csv");
-        crate::outputs::write_atomic(
-            &csv_path,
-            crate::outputs::timeseries_csv(&output).as_bytes(),
-        )?;
+        crate::outputs::write_atomic_with(&csv_path, true, |w| {
+            crate::outputs::write_timeseries_csv(&output, w)
+        })?;
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
