@@ -5,6 +5,7 @@
 //! summary.json and compare.json (the sweep and regression tables leave it out already).
 //! The sweep's and the regression suite's independence of `--jobs` is tested in
 //! cli_sweep.rs and cli_regress.rs.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;
 
