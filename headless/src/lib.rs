@@ -5,6 +5,7 @@ pub mod cli;
 pub mod commands;
 pub mod error;
 pub mod fit_cache;
+pub mod fuzz_entry;
 pub mod interrupt;
 pub mod live;
 pub mod meshes;

@@ -13,6 +13,7 @@
 pub mod builtin;
 pub mod control;
 pub mod energy;
+pub mod fuzz_entry;
 pub mod hydro;
 pub mod lumped;
 pub mod mechanism;

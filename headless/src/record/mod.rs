@@ -36,7 +36,8 @@ mod writer;
 pub use compare::{write_compare, ComparedRun, SIDE_BY_SIDE_M};
 pub use identity::{database_files, sha256_of_files, DatabaseIdentity};
 pub use reader::{
-    inspect, parse_signals, read_run, Inspection, ReadError, Recording, RecordingEnd, TopicStats,
+    inspect, inspect_bytes, parse_signals, read_run, read_run_bytes, Inspection, ReadError,
+    Recording, RecordingEnd, TopicStats,
 };
 pub use session::{mechanism_for, remove_stale, RunObserver};
 pub use writer::{

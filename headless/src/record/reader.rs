@@ -278,13 +278,22 @@ fn scan(path: &Path, on_message: &mut OnMessage<'_>) -> Result<Inspection, ReadE
         path: path.to_path_buf(),
         message: format!("cannot read: {e}"),
     })?;
+    scan_bytes(path, &bytes, on_message)
+}
+
+/// [`scan`] of a file's contents; `path` names it in messages.
+fn scan_bytes(
+    path: &Path,
+    bytes: &[u8],
+    on_message: &mut OnMessage<'_>,
+) -> Result<Inspection, ReadError> {
     let mut scan = Scan::new(path, bytes.len() as u64);
     if bytes.len() < mcap::MAGIC.len() || &bytes[..mcap::MAGIC.len()] != mcap::MAGIC {
         return Err(
             scan.error("not an MCAP file (it does not start with the MCAP magic bytes)".into())
         );
     }
-    let reader = LinearReader::new(&bytes).map_err(|e| scan.error(e.to_string()))?;
+    let reader = LinearReader::new(bytes).map_err(|e| scan.error(e.to_string()))?;
     for r in reader {
         match r {
             Ok(record) => match scan.record(record, on_message) {
@@ -331,9 +340,23 @@ pub fn inspect(path: &Path) -> Result<Inspection, ReadError> {
 /// [`Recording::end`] saying so; a file that is not MCAP, or a signals message that does
 /// not decode, is an error.
 pub fn read_run(path: &Path) -> Result<Recording, ReadError> {
+    let bytes = std::fs::read(path).map_err(|e| ReadError {
+        path: path.to_path_buf(),
+        message: format!("cannot read: {e}"),
+    })?;
+    read_run_bytes(path, &bytes)
+}
+
+/// [`inspect`] of a file's contents; `path` names it in messages. No file is read.
+pub fn inspect_bytes(path: &Path, bytes: &[u8]) -> Result<Inspection, ReadError> {
+    scan_bytes(path, bytes, &mut |_, _, _| Ok(()))
+}
+
+/// [`read_run`] of a file's contents; `path` names it in messages. No file is read.
+pub fn read_run_bytes(path: &Path, bytes: &[u8]) -> Result<Recording, ReadError> {
     let mut samples = Vec::new();
     let mut summary = None;
-    let inspection = scan(path, &mut |topic, _, data| {
+    let inspection = scan_bytes(path, bytes, &mut |topic, _, data| {
         if topic == SIGNALS_TOPIC {
             samples.push(parse_signals(data)?);
         } else if topic == SUMMARY_TOPIC {

@@ -354,18 +354,44 @@ impl HullMesh {
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        let (vertices, triangles) = match ext.as_deref() {
+        match ext.as_deref() {
             Some("obj") => {
                 let text = super::files::read_text(path)?;
-                parse_obj(path, &text)?
+                Self::from_bytes(path, text.as_bytes())
             }
             Some("stl") => {
                 let bytes = std::fs::read(path).map_err(|source| HydroError::Io {
                     path: path.to_path_buf(),
                     source,
                 })?;
-                parse_stl(path, &bytes)?
+                Self::from_bytes(path, &bytes)
             }
+            _ => Err(HydroError::invalid(
+                path,
+                "expected a hull mesh file ending in .obj or .stl",
+            )),
+        }
+    }
+
+    /// Reads a hull from the contents of an OBJ or STL (ASCII or binary) file, the format
+    /// chosen by the extension of `path`, which names the file in messages. No file is
+    /// read.
+    ///
+    /// # Errors
+    /// As [`HullMesh::load`].
+    pub fn from_bytes(path: &Path, bytes: &[u8]) -> Result<Self> {
+        let ext = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let (vertices, triangles) = match ext.as_deref() {
+            Some("obj") => {
+                let text = std::str::from_utf8(bytes).map_err(|e| {
+                    HydroError::invalid(path, format!("an OBJ file is text; not UTF-8: {e}"))
+                })?;
+                parse_obj(path, text)?
+            }
+            Some("stl") => parse_stl(path, bytes)?,
             _ => {
                 return Err(HydroError::invalid(
                     path,

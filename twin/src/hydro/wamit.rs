@@ -224,7 +224,11 @@ type Row = (f64, Matrix3<f64>, Matrix3<f64>, Vector3<Complex<f64>>);
 
 /// Reads a WAMIT `.1` file: lines `PER I J Ā [B̄]`.
 fn read_dot1(path: &Path) -> Result<Dot1> {
-    let text = read_text(path)?;
+    parse_dot1(path, &read_text(path)?)
+}
+
+/// Parses the text of a `.1` file; `path` names it in messages.
+fn parse_dot1(path: &Path, text: &str) -> Result<Dot1> {
     let mut finite: Vec<(f64, RadBlock)> = Vec::new();
     let mut inf: Option<RadBlock> = None;
     let mut zero: Option<RadBlock> = None;
@@ -315,7 +319,11 @@ fn read_dot1(path: &Path) -> Result<Dot1> {
 
 /// Reads a WAMIT `.3` file: lines `PER BETA I Mod Pha Re Im`, keeping heading 0°.
 fn read_dot3(path: &Path) -> Result<Vec<(f64, ExcBlock)>> {
-    let text = read_text(path)?;
+    parse_dot3(path, &read_text(path)?)
+}
+
+/// Parses the text of a `.3` file; `path` names it in messages.
+fn parse_dot3(path: &Path, text: &str) -> Result<Vec<(f64, ExcBlock)>> {
     let mut blocks: Vec<(f64, ExcBlock)> = Vec::new();
     let mut headings_seen: Vec<f64> = Vec::new();
     for (n, raw) in text.lines().enumerate() {
@@ -436,7 +444,7 @@ pub fn read_numeric(root: &Path) -> Result<WamitData> {
     let p1 = with_ext(root, "1");
     let p3 = with_ext(root, "3");
     let phst = with_ext(root, "hst");
-    let (rad, inf, zero) = read_dot1(&p1)?;
+    let dot1 = read_dot1(&p1)?;
     let exc = read_dot3(&p3)?;
     let hst = match read_text_if_present(&phst)? {
         Some(text) => Some(parse_hst(&phst, &text)?),
@@ -446,13 +454,41 @@ pub fn read_numeric(root: &Path) -> Result<WamitData> {
     if hst.is_some() {
         files.push(phst);
     }
+    combine_numeric(&p1, &p3, files, dot1, exc, hst)
+}
 
+/// Parses the texts of `ROOT.1`, `ROOT.3` and (if given) `ROOT.hst` as [`read_numeric`]
+/// reads them; `root` names the files in messages. No file is read.
+pub fn parse_numeric(root: &Path, dot1: &str, dot3: &str, hst: Option<&str>) -> Result<WamitData> {
+    let p1 = with_ext(root, "1");
+    let p3 = with_ext(root, "3");
+    let phst = with_ext(root, "hst");
+    let dot1 = parse_dot1(&p1, dot1)?;
+    let exc = parse_dot3(&p3, dot3)?;
+    let hst = hst.map(|text| parse_hst(&phst, text)).transpose()?;
+    let mut files = vec![p1.clone(), p3.clone()];
+    if hst.is_some() {
+        files.push(phst);
+    }
+    combine_numeric(&p1, &p3, files, dot1, exc, hst)
+}
+
+/// Matches the `.3` excitation (from `p3`) to the `.1` radiation (from `p1`) by period;
+/// `files` are `.1`, `.3` and (with `hst`) `.hst`.
+fn combine_numeric(
+    p1: &Path,
+    p3: &Path,
+    files: Vec<PathBuf>,
+    (rad, inf, zero): Dot1,
+    exc: Vec<(f64, ExcBlock)>,
+    hst: Option<Matrix3<f64>>,
+) -> Result<WamitData> {
     // Match excitation to radiation by period.
     let mut rows: Vec<Row> = Vec::new();
     for (per, blk) in &rad {
         let Some((_, x)) = exc.iter().find(|(pe, _)| ((pe - per) / per).abs() < 1e-6) else {
             return Err(HydroError::invalid(
-                &p3,
+                p3,
                 format!(
                     "no excitation for the period {per} s that {} has at line {}",
                     p1.display(),
@@ -534,7 +570,12 @@ impl OutBlock {
 
 /// Reads a WAMIT `.out` report (versions 6 and 7, low- or higher-order).
 pub fn read_out(path: &Path) -> Result<WamitData> {
-    let text = read_text(path)?;
+    parse_out(path, &read_text(path)?)
+}
+
+/// Parses the text of a `.out` report as [`read_out`] reads it; `path` names it in
+/// messages. No file is read.
+pub fn parse_out(path: &Path, text: &str) -> Result<WamitData> {
     if !text.contains("WAMIT") {
         return Err(HydroError::invalid(
             path,

@@ -454,7 +454,20 @@ pub fn build(
             }
         };
     let path = scn.frame.urdf.clone().unwrap_or_else(default_urdf);
-    let mut mech = Mechanism::load(&path).map_err(|e| ModelError::Mechanism(e.to_string()))?;
+    let mech = Mechanism::load(&path).map_err(|e| ModelError::Mechanism(e.to_string()))?;
+    build_with_mechanism(setup, params, mech, brmc)
+}
+
+/// The multibody model of a prepared scenario built from `mech` (as loaded, not yet
+/// adapted to the scenario) instead of the scenario's URDF, with the transmission laws
+/// `brmc` ([`setup::pto_model`]).
+pub fn build_with_mechanism(
+    setup: &Setup,
+    params: CouplingParams,
+    mut mech: Mechanism,
+    brmc: Brmc,
+) -> std::result::Result<MultibodyModel, ModelError> {
+    let scn = &setup.scenario;
     mech.adapt(
         scn.buoy.mass_kg,
         scn.pto.flywheel_inertia_kg_m2,

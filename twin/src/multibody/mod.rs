@@ -38,7 +38,7 @@ mod coupling;
 mod model;
 
 use crate::hydro::memory::DiscreteStateSpace;
-pub use build::{build, tilt_profile};
+pub use build::{build, build_with_mechanism, tilt_profile};
 use coupling::{CoordinateFriction, Coupling, Solution};
 
 /// Stiffness and damping of the couplings, and the integration step.
