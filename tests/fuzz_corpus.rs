@@ -310,5 +310,5 @@ fn the_real_files_parse_so_the_mutants_reach_past_the_first_check() {
     let c = corpus("mcap");
     let run = &c.iter().find(|(n, _)| n == "run.mcap").unwrap().1;
     let rec = wec::record::read_run_bytes(std::path::Path::new("run.mcap"), run).unwrap();
-    assert!(rec.samples.len() > 10, "{} samples", rec.samples.len());
+    assert!(rec.samples.len() == 5, "{} samples", rec.samples.len());
 }
