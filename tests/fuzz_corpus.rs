@@ -35,11 +35,15 @@ fn corpus(target: &str) -> Vec<(String, Vec<u8>)> {
     files
 }
 
-/// The inputs on which `entry` panicked, each with its panic message.
-fn panics(entry: Entry, inputs: &[(String, Vec<u8>)]) -> Vec<String> {
+/// The inputs on which `entry` panicked, each with its panic message. Each input is
+/// first written to `CARGO_TARGET_TMPDIR/fuzz-last-input-TAG`: after an abort (a failed
+/// allocation cannot be caught) that file is the input that caused it.
+fn panics(tag: &str, entry: Entry, inputs: &[(String, Vec<u8>)]) -> Vec<String> {
+    let last = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("fuzz-last-input-{tag}"));
     inputs
         .iter()
         .filter_map(|(name, data)| {
+            std::fs::write(&last, data).unwrap();
             catch_unwind(AssertUnwindSafe(|| entry(data)))
                 .err()
                 .map(|p| {
@@ -196,7 +200,7 @@ fn mutants(target: &str, seed: u64) -> Vec<(String, Vec<u8>)> {
 }
 
 fn replay(target: &str, entry: Entry) {
-    let failed = panics(entry, &corpus(target));
+    let failed = panics(&format!("corpus-{target}"), entry, &corpus(target));
     assert!(
         failed.is_empty(),
         "{target}: panics on\n{}",
@@ -205,7 +209,11 @@ fn replay(target: &str, entry: Entry) {
 }
 
 fn mutation_run(target: &str, entry: Entry) {
-    let failed = panics(entry, &mutants(target, 0x1900 + target.len() as u64));
+    let failed = panics(
+        &format!("mutants-{target}"),
+        entry,
+        &mutants(target, 0x1900 + target.len() as u64),
+    );
     assert!(
         failed.is_empty(),
         "{target}: panics on\n{}",
@@ -254,7 +262,7 @@ fn a_panicking_entry_is_reported_with_its_input() {
         ("bad".to_string(), b"a boom here".to_vec()),
     ];
     assert_eq!(
-        panics(fragile, &inputs),
+        panics("self-test", fragile, &inputs),
         vec!["bad: the parser fell over".to_string()]
     );
 }

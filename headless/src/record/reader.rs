@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-use mcap::read::{ChunkReader, LinearReader};
+use mcap::read::LinearReader;
 use mcap::records::Record;
 use mcap::McapError;
 use twin::run::{Sample, SAMPLE_COLUMNS};
@@ -246,11 +246,19 @@ impl<'a> Scan<'a> {
             Record::Chunk { header, data } => {
                 let compression = header.compression.clone();
                 let chunk = self.inspection.chunks + 1;
-                let inner = ChunkReader::new(header, &data)
-                    .map_err(|e| Stop::Damaged(format!("chunk {chunk}: {e}")))?;
-                for r in inner {
-                    let r = r.map_err(|e| Stop::Damaged(format!("chunk {chunk}: {e}")))?;
+                let records = chunk_records(&header, &data)
+                    .map_err(|m| Stop::Damaged(format!("chunk {chunk}: {m}")))?;
+                let mut rest = records.as_slice();
+                while !rest.is_empty() {
+                    let (opcode, body, after) = split_record(rest)
+                        .map_err(|m| Stop::Damaged(format!("chunk {chunk}: {m}")))?;
+                    if opcode == mcap::records::op::CHUNK {
+                        return Err(Stop::Damaged(format!("chunk {chunk}: a chunk inside it")));
+                    }
+                    let r = mcap::parse_record(opcode, body)
+                        .map_err(|e| Stop::Damaged(format!("chunk {chunk}: {e}")))?;
                     self.record(r, on_message)?;
+                    rest = after;
                 }
                 self.inspection.chunks += 1;
                 if !self.inspection.compression.contains(&compression) {
@@ -263,6 +271,73 @@ impl<'a> Scan<'a> {
         Ok(())
     }
 }
+
+/// The records of a chunk, decompressed. The size its header claims is checked before
+/// anything is allocated for it (a damaged size would abort the process on the
+/// allocation), and the decompressed bytes must have that size.
+fn chunk_records(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    let claimed = header.uncompressed_size;
+    let packed = data.len() as u64;
+    let compression = header.compression.as_str();
+    let limit = MAX_CHUNK_BYTES.min((1 << 20) + MAX_CHUNK_RATIO.saturating_mul(packed));
+    let records = match compression {
+        "" if claimed == packed => data.to_vec(),
+        "zstd" if claimed <= limit => zstd::bulk::decompress(data, claimed as usize)
+            .map_err(|e| format!("its zstd data does not decompress ({e})"))?,
+        "" | "zstd" => {
+            return Err(format!(
+                "its header says {claimed} bytes uncompressed from {packed} {} bytes, which \
+                 cannot be",
+                if compression.is_empty() {
+                    "uncompressed"
+                } else {
+                    compression
+                }
+            ))
+        }
+        other => return Err(format!("compression {other:?} (expected zstd or none)")),
+    };
+    if records.len() as u64 != claimed {
+        return Err(format!(
+            "{} bytes decompressed, its header says {claimed}",
+            records.len()
+        ));
+    }
+    // A CRC of 0 means none was written.
+    let crc = crc32fast::hash(&records);
+    if header.uncompressed_crc != 0 && crc != header.uncompressed_crc {
+        return Err(format!(
+            "its CRC is {crc:08x}, its header says {:08x}",
+            header.uncompressed_crc
+        ));
+    }
+    Ok(records)
+}
+
+/// The first record of `bytes`: (opcode, body, the bytes after it).
+fn split_record(bytes: &[u8]) -> Result<(u8, &[u8], &[u8]), String> {
+    let (Some(&opcode), Some(len)) = (bytes.first(), bytes.get(1..9)) else {
+        return Err("a record cut short".into());
+    };
+    let mut len_bytes = [0u8; 8];
+    len_bytes.copy_from_slice(len);
+    let len = u64::from_le_bytes(len_bytes);
+    let rest = &bytes[9..];
+    if len > rest.len() as u64 {
+        return Err(format!(
+            "a record of {len} bytes where {} remain",
+            rest.len()
+        ));
+    }
+    let (body, after) = rest.split_at(len as usize);
+    Ok((opcode, body, after))
+}
+
+/// The largest chunk the reader accepts (uncompressed; the writer's are ≤ 4 MiB).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+/// The largest compression ratio a chunk may claim beyond its first MiB (JSON samples
+/// compress about 10:1 with zstd).
+const MAX_CHUNK_RATIO: u64 = 1024;
 
 fn is_truncation(e: &McapError) -> bool {
     matches!(
