@@ -4,6 +4,7 @@
 //! truncation, splicing, numbers replaced by NaN, infinities, huge and negative values).
 //! Any panic fails the test, naming the input. The long, coverage-guided runs are
 //! `scripts/fuzz`'s (cargo-afl).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
