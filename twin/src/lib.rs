@@ -14,6 +14,7 @@ pub mod builtin;
 pub mod control;
 pub mod divergence;
 pub mod energy;
+pub mod fuzz_entry;
 pub mod hydro;
 pub mod lumped;
 pub mod mechanism;
