@@ -252,6 +252,11 @@ impl LiveServer {
 }
 
 impl Observer for LiveServer {
+    /// The live view sends each sample and keeps none.
+    fn keeps_samples(&self) -> bool {
+        false
+    }
+
     fn sample(&mut self, sample: &Sample) -> bool {
         let first = self.started.is_none();
         if !self.accept(first) {
@@ -293,5 +298,19 @@ impl<A: Observer, B: Observer> Observer for Both<'_, A, B> {
         let a = self.0.sample(sample);
         let b = self.1.sample(sample);
         a && b
+    }
+
+    fn sample_with_mechanism(
+        &mut self,
+        sample: &Sample,
+        mechanism: Option<&twin::signals::MechanismState>,
+    ) -> bool {
+        let a = self.0.sample_with_mechanism(sample, mechanism);
+        let b = self.1.sample_with_mechanism(sample, mechanism);
+        a && b
+    }
+
+    fn keeps_samples(&self) -> bool {
+        self.0.keeps_samples() || self.1.keeps_samples()
     }
 }

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use twin::run::RunOutput;
 use twin::scenario::Scenario;
-use twin::signals::{MECHANISM_SIGNALS, SAMPLE_COLUMNS};
+use twin::signals::{MechanismState, Sample, MECHANISM_SIGNALS, SAMPLE_COLUMNS};
 
 use crate::error::{CliError, CliResult};
 
@@ -82,37 +82,60 @@ pub fn temporary_path(path: &Path) -> PathBuf {
 /// The multibody model's mechanism signals at each sample (mechanism.csv), columns
 /// `time_s` and [`MECHANISM_SIGNALS`], written to `w` row by row.
 pub fn write_mechanism_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
-    w.write_all(b"time_s")?;
-    for sig in &MECHANISM_SIGNALS {
-        write!(w, ",{}", sig.name)?;
-    }
-    w.write_all(b"\n")?;
+    write_mechanism_header(w)?;
     for (sample, m) in out.samples.iter().zip(&out.mechanism) {
-        write!(w, "{}", sample.time_s)?;
-        for v in m.values() {
-            write!(w, ",{v}")?;
-        }
-        w.write_all(b"\n")?;
+        write_mechanism_row(w, sample.time_s, m)?;
     }
     Ok(())
 }
 
+/// mechanism.csv's header line.
+pub fn write_mechanism_header(w: &mut dyn Write) -> std::io::Result<()> {
+    w.write_all(b"time_s")?;
+    for sig in &MECHANISM_SIGNALS {
+        write!(w, ",{}", sig.name)?;
+    }
+    w.write_all(b"\n")
+}
+
+/// One line of mechanism.csv.
+pub fn write_mechanism_row(
+    w: &mut dyn Write,
+    time_s: f64,
+    m: &MechanismState,
+) -> std::io::Result<()> {
+    write!(w, "{time_s}")?;
+    for v in m.values() {
+        write!(w, ",{v}")?;
+    }
+    w.write_all(b"\n")
+}
+
 /// The CSV text of a run's samples (timeseries.csv), written to `w` row by row.
 pub fn write_timeseries_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
-    w.write_all(SAMPLE_COLUMNS.join(",").as_bytes())?;
-    w.write_all(b"\n")?;
+    write_timeseries_header(w)?;
     for row in &out.samples {
-        for (i, v) in row.values().iter().enumerate() {
-            // Shortest representation that round-trips.
-            if i > 0 {
-                write!(w, ",{v}")?;
-            } else {
-                write!(w, "{v}")?;
-            }
-        }
-        w.write_all(b"\n")?;
+        write_timeseries_row(w, row)?;
     }
     Ok(())
+}
+
+/// timeseries.csv's header line.
+pub fn write_timeseries_header(w: &mut dyn Write) -> std::io::Result<()> {
+    w.write_all(SAMPLE_COLUMNS.join(",").as_bytes())?;
+    w.write_all(b"\n")
+}
+
+/// One line of timeseries.csv: every value in the shortest form that round-trips.
+pub fn write_timeseries_row(w: &mut dyn Write, row: &Sample) -> std::io::Result<()> {
+    for (i, v) in row.values().iter().enumerate() {
+        if i > 0 {
+            write!(w, ",{v}")?;
+        } else {
+            write!(w, "{v}")?;
+        }
+    }
+    w.write_all(b"\n")
 }
 
 /// The summary.json document: the summary, plus provenance.

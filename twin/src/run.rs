@@ -87,6 +87,23 @@ pub trait Observer {
     fn sample(&mut self, _sample: &Sample) -> bool {
         true
     }
+
+    /// A new sample with the mechanism's state at that instant (a model with a
+    /// mechanism): what the driver calls. By default [`Observer::sample`].
+    fn sample_with_mechanism(
+        &mut self,
+        sample: &Sample,
+        _mechanism: Option<&MechanismState>,
+    ) -> bool {
+        self.sample(sample)
+    }
+
+    /// Whether the driver keeps every sample and mechanism state in the [`RunOutput`]
+    /// (by default it does). An observer that writes them away as they come (`wec run`
+    /// streams its CSVs) says no, and a long run's memory stays flat.
+    fn keeps_samples(&self) -> bool {
+        true
+    }
 }
 
 /// An observer that keeps nothing.
@@ -251,21 +268,34 @@ pub fn drive(
         stats: WindowStats::start(model.shaft_position_m(), dt, has_mechanism),
         drawn_start_j: hooks.energy_drawn_j(),
     };
-    let mut samples = Vec::with_capacity((n_steps / stride + 1) as usize);
+    let mut samples = Vec::with_capacity(if observer.keeps_samples() {
+        (n_steps / stride + 1) as usize
+    } else {
+        0
+    });
     let mut mechanism = Vec::new();
     let mut counts0 = model.counters();
     let mut actuators = model.actuators();
     let declared = model.declared_actuators();
     let mut latest = model.sample();
     hooks.fill_sample(&mut latest);
-    let keep = |s: Sample, m: &mut dyn Model, samples: &mut Vec<Sample>, mech: &mut Vec<_>| {
-        samples.push(s);
-        if let Some(st) = m.mechanism_state() {
-            mech.push(st);
+    let keeping = observer.keeps_samples();
+    // Hands a sample (and the mechanism's state) to the observer, and keeps them unless
+    // the observer writes them away itself; false when the observer stops the run.
+    let take = |s: Sample,
+                m: &mut dyn Model,
+                observer: &mut dyn Observer,
+                samples: &mut Vec<Sample>,
+                mech: &mut Vec<MechanismState>| {
+        let st = m.mechanism_state();
+        let go_on = observer.sample_with_mechanism(&s, st.as_ref());
+        if keeping {
+            samples.push(s);
+            mech.extend(st);
         }
+        go_on
     };
-    keep(latest, model, &mut samples, &mut mechanism);
-    let mut stopped = !observer.sample(&latest);
+    let mut stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
     for k in 0..n_steps {
         if stopped {
             break;
@@ -318,8 +348,7 @@ pub fn drive(
         if (k + 1) % stride == 0 {
             latest = model.sample();
             hooks.fill_sample(&mut latest);
-            keep(latest, model, &mut samples, &mut mechanism);
-            stopped = !observer.sample(&latest);
+            stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
         }
     }
     let output = books.output(model, hooks, setup, counts0, samples, mechanism, !stopped);

@@ -233,3 +233,56 @@ fn empty_window_has_no_energy() {
     assert_eq!(s.mean_absorbed_power_w, 0.0);
     assert_eq!(s.buoy_amplitude_m, 0.0);
 }
+
+/// An observer that writes the samples away itself gets every sample and mechanism state
+/// the driver would have kept, the driver keeps none, and the figures are the same.
+#[test]
+fn an_observer_that_streams_the_samples_gets_them_all_and_none_are_kept() {
+    struct Streams {
+        samples: Vec<Sample>,
+        mechanism: Vec<twin::signals::MechanismState>,
+    }
+    impl Observer for Streams {
+        fn keeps_samples(&self) -> bool {
+            false
+        }
+        fn sample_with_mechanism(
+            &mut self,
+            s: &Sample,
+            m: Option<&twin::signals::MechanismState>,
+        ) -> bool {
+            self.samples.push(*s);
+            self.mechanism.extend(m.copied());
+            true
+        }
+    }
+    let setup = run::setup(&scenario(&[
+        "simulation.duration_s=4",
+        "simulation.window_s=2",
+    ]))
+    .unwrap();
+    for kind in [ModelKind::Lumped, ModelKind::Multibody] {
+        let kept = run::run_setup(kind, &setup, &mut NoHooks, &mut NoObserver).unwrap();
+        let mut streams = Streams {
+            samples: Vec::new(),
+            mechanism: Vec::new(),
+        };
+        let streamed = run::run_setup(kind, &setup, &mut NoHooks, &mut streams).unwrap();
+        assert!(
+            streamed.samples.is_empty() && streamed.mechanism.is_empty(),
+            "{kind}"
+        );
+        assert!(kept.samples.len() > 100, "{kind}");
+        assert_eq!(streams.samples, kept.samples, "{kind}");
+        assert_eq!(streams.mechanism, kept.mechanism, "{kind}");
+        assert_eq!(
+            kind == ModelKind::Multibody,
+            !kept.mechanism.is_empty(),
+            "{kind}"
+        );
+        let (mut a, mut b) = (streamed.summary.clone(), kept.summary.clone());
+        a.wall_time_s = 0.0;
+        b.wall_time_s = 0.0;
+        assert_eq!(a, b, "{kind}");
+    }
+}

@@ -12,10 +12,7 @@ use twin::scenario::Scenario;
 use twin::ModelKind;
 
 use crate::error::{CliError, CliResult};
-use crate::outputs::{
-    io_err, prepare_out_dir, summary_json, write_atomic, write_atomic_with, write_mechanism_csv,
-    write_timeseries_csv,
-};
+use crate::outputs::{io_err, prepare_out_dir, summary_json, write_atomic};
 
 /// Runs a scenario and writes its outputs, with the MCAP recording.
 pub fn run(
@@ -136,14 +133,8 @@ fn write_outputs(
     output: &RunOutput,
     observer: &mut crate::record::RunObserver,
 ) -> CliResult<Option<PathBuf>> {
-    write_atomic_with(&out_dir.join("timeseries.csv"), true, |w| {
-        write_timeseries_csv(output, w)
-    })?;
-    if !output.mechanism.is_empty() {
-        write_atomic_with(&out_dir.join("mechanism.csv"), true, |w| {
-            write_mechanism_csv(output, w)
-        })?;
-    }
+    // The observer streamed the CSVs while the run went on.
+    observer.finish_csv()?;
     let json = summary_json(output, scn);
     let recording = observer.finish(&json)?;
     let text = serde_json::to_string_pretty(&json)
@@ -171,8 +162,8 @@ pub fn save_run(
         record,
         crate::interrupt::Interrupt::never(),
     )?;
-    for sample in &output.samples {
-        if !run::Observer::sample(&mut observer, sample) {
+    for (k, sample) in output.samples.iter().enumerate() {
+        if !run::Observer::sample_with_mechanism(&mut observer, sample, output.mechanism.get(k)) {
             if let Some(e) = observer.recording_error() {
                 return Err(e);
             }

@@ -1,6 +1,7 @@
 //! A run's observer in `wec run`: streams the samples into the recording, and
 //! stops the run on Ctrl-C; then finishes the outputs however the run ended.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -8,6 +9,7 @@ use twin::hydro::{self, BuoyQuery};
 use twin::mechanism::{self, Mechanism};
 use twin::run::{self, Observer, RunError, RunOutput, Sample};
 use twin::scenario::Scenario;
+use twin::signals::MechanismState;
 
 use crate::error::CliError;
 use crate::interrupt::Interrupt;
@@ -25,6 +27,103 @@ pub struct RunObserver {
     interrupt: Interrupt,
     started: Instant,
     scenario: Scenario,
+    /// timeseries.csv and mechanism.csv, streamed as the samples come.
+    csv: CsvStreams,
+}
+
+/// The run's CSVs written while it goes on, under temporary names
+/// ([`crate::outputs::temporary_path`]), so that the run keeps no sample in memory.
+#[derive(Debug)]
+struct CsvStreams {
+    dir: PathBuf,
+    timeseries: Option<std::io::BufWriter<std::fs::File>>,
+    mechanism: Option<std::io::BufWriter<std::fs::File>>,
+    error: Option<CliError>,
+}
+
+impl CsvStreams {
+    fn path(&self, name: &str) -> PathBuf {
+        crate::outputs::temporary_path(&self.dir.join(name))
+    }
+
+    fn open(
+        path: &Path,
+        header: fn(&mut dyn Write) -> std::io::Result<()>,
+    ) -> std::io::Result<std::io::BufWriter<std::fs::File>> {
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, std::fs::File::create(path)?);
+        header(&mut w)?;
+        Ok(w)
+    }
+
+    /// Writes one sample's rows; false (and the error kept) when a write failed.
+    fn write(&mut self, sample: &Sample, mech: Option<&MechanismState>) -> bool {
+        if self.error.is_some() {
+            return false;
+        }
+        let result = (|| {
+            if self.timeseries.is_none() {
+                let p = self.path("timeseries.csv");
+                self.timeseries = Some(Self::open(&p, crate::outputs::write_timeseries_header)?);
+            }
+            if let Some(w) = &mut self.timeseries {
+                crate::outputs::write_timeseries_row(w, sample)?;
+            }
+            if let Some(m) = mech {
+                if self.mechanism.is_none() {
+                    let p = self.path("mechanism.csv");
+                    self.mechanism = Some(Self::open(&p, crate::outputs::write_mechanism_header)?);
+                }
+                if let Some(w) = &mut self.mechanism {
+                    crate::outputs::write_mechanism_row(w, sample.time_s, m)?;
+                }
+            }
+            Ok(())
+        })();
+        match result {
+            Ok(()) => true,
+            Err(e) => {
+                self.error = Some(crate::outputs::io_err(&self.path("timeseries.csv"), e));
+                false
+            }
+        }
+    }
+
+    /// Flushes the streams and renames them to `timeseries<suffix>.csv` and
+    /// `mechanism<suffix>.csv` (suffix "" or ".incomplete").
+    fn finish(&mut self, suffix: &str) -> Result<(), CliError> {
+        if let Some(e) = self.error.take() {
+            self.discard();
+            return Err(e);
+        }
+        for (name, stream) in [
+            ("timeseries", self.timeseries.take()),
+            ("mechanism", self.mechanism.take()),
+        ] {
+            let Some(w) = stream else { continue };
+            let tmp = self.path(&format!("{name}.csv"));
+            let path = self.dir.join(format!("{name}{suffix}.csv"));
+            let done = w
+                .into_inner()
+                .map_err(|e| e.into_error())
+                .and_then(|f| f.sync_all())
+                .and_then(|()| std::fs::rename(&tmp, &path));
+            if let Err(e) = done {
+                let _ = std::fs::remove_file(&tmp);
+                self.discard();
+                return Err(crate::outputs::io_err(&path, e));
+            }
+        }
+        Ok(())
+    }
+
+    /// Removes what was streamed.
+    fn discard(&mut self) {
+        for name in ["timeseries.csv", "mechanism.csv"] {
+            let _ = std::fs::remove_file(self.path(name));
+        }
+        self.timeseries = None;
+        self.mechanism = None;
+    }
 }
 
 /// The mechanism adapted to a scenario.
@@ -99,15 +198,29 @@ impl RunObserver {
             interrupt,
             started: Instant::now(),
             scenario: scn.clone(),
+            csv: CsvStreams {
+                dir: dir.to_path_buf(),
+                timeseries: None,
+                mechanism: None,
+                error: None,
+            },
         })
     }
 
     /// What went wrong writing the recording, if anything did.
     pub fn recording_error(&self) -> Option<CliError> {
+        if let Some(e) = &self.csv.error {
+            return Some(CliError::BadInput(e.to_string()));
+        }
         self.recorder
             .as_ref()
             .and_then(|r| r.error())
             .map(|e| CliError::BadInput(e.to_string()))
+    }
+
+    /// Finishes the streamed timeseries.csv and mechanism.csv of a complete run.
+    pub fn finish_csv(&mut self) -> Result<(), CliError> {
+        self.csv.finish("")
     }
 
     /// Finishes the recording of a complete run (`summary` is the summary.json document);
@@ -132,6 +245,7 @@ impl RunObserver {
             if let Some(r) = self.recorder.take() {
                 r.discard();
             }
+            self.csv.discard();
             return e;
         }
         let (at_s, output, code) = match (error, self.interrupt.received()) {
@@ -153,6 +267,7 @@ impl RunObserver {
                 };
             }
             (error, _) => {
+                self.csv.discard();
                 if let Some(r) = self.recorder.take() {
                     let status = RunStatus::Failed {
                         message: error.to_string(),
@@ -187,14 +302,7 @@ impl RunObserver {
         mut output: RunOutput,
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        crate::outputs::write_atomic_with(&dir.join("timeseries.incomplete.csv"), true, |w| {
-            crate::outputs::write_timeseries_csv(&output, w)
-        })?;
-        if !output.mechanism.is_empty() {
-            crate::outputs::write_atomic_with(&dir.join("mechanism.incomplete.csv"), true, |w| {
-                crate::outputs::write_mechanism_csv(&output, w)
-            })?;
-        }
+        self.csv.finish(".incomplete")?;
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("error".into(), serde_json::json!(error.to_string()));
@@ -226,10 +334,7 @@ impl RunObserver {
         reason: &str,
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        let csv_path = dir.join("timeseries.csv");
-        crate::outputs::write_atomic_with(&csv_path, true, |w| {
-            crate::outputs::write_timeseries_csv(&output, w)
-        })?;
+        self.csv.finish("")?;
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
@@ -257,7 +362,19 @@ impl RunObserver {
 }
 
 impl Observer for RunObserver {
+    /// The CSVs are streamed: the driver keeps no sample.
+    fn keeps_samples(&self) -> bool {
+        false
+    }
+
     fn sample(&mut self, sample: &Sample) -> bool {
+        self.sample_with_mechanism(sample, None)
+    }
+
+    fn sample_with_mechanism(&mut self, sample: &Sample, mech: Option<&MechanismState>) -> bool {
+        if !self.csv.write(sample, mech) {
+            return false;
+        }
         if let Some(r) = &mut self.recorder {
             if !r.sample(sample) {
                 return false;
