@@ -97,6 +97,20 @@ fn run_ok(args: &[&str], env: &[(&str, &str)]) {
     assert_eq!(code, 0, "wec {args:?}\n{out}\n{err}");
 }
 
+/// `wec` with `args`, 6 s simulated (3 s window), into `out`.
+fn short(args: &[&str], out: &Path, env: &[(&str, &str)]) {
+    let mut all = args.to_vec();
+    all.extend([
+        "--set",
+        DURATION,
+        "--set",
+        WINDOW,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    run_ok(&all, env);
+}
+
 #[test]
 fn runs_give_the_same_bytes_in_fresh_processes_with_the_fit_cache_cold_warm_or_off() {
     let t = tempfile::tempdir().unwrap();
@@ -111,19 +125,9 @@ fn runs_give_the_same_bytes_in_fresh_processes_with_the_fit_cache_cold_warm_or_o
             .map(|k| t.path().join(format!("{model}-{k}")))
             .collect();
         for (dir, cache_dir) in dirs.iter().zip([cache, cache, "off"]) {
-            run_ok(
-                &[
-                    "run",
-                    scenario,
-                    "--model",
-                    model,
-                    "--set",
-                    DURATION,
-                    "--set",
-                    WINDOW,
-                    "--out",
-                    dir.to_str().unwrap(),
-                ],
+            short(
+                &["run", scenario, "--model", model],
+                dir,
                 &[("WEC_CACHE_DIR", cache_dir)],
             );
         }
@@ -138,17 +142,9 @@ fn a_comparison_gives_the_same_bytes_twice() {
     let t = tempfile::tempdir().unwrap();
     let dirs: Vec<PathBuf> = ["a", "b"].iter().map(|k| t.path().join(k)).collect();
     for dir in &dirs {
-        run_ok(
-            &[
-                "compare",
-                "assets/scenarios/thesis/ch3-case1.toml",
-                "--set",
-                DURATION,
-                "--set",
-                WINDOW,
-                "--out",
-                dir.to_str().unwrap(),
-            ],
+        short(
+            &["compare", "assets/scenarios/thesis/ch3-case1.toml"],
+            dir,
             &[("WEC_CACHE_DIR", "off")],
         );
     }
