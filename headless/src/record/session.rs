@@ -314,16 +314,27 @@ impl RunObserver {
                 ),
             );
         }
+        let status = RunStatus::Failed {
+            message: error.to_string(),
+        };
+        self.close(&json, &status, &dir.join("summary.incomplete.json"))
+    }
+
+    /// Finishes the recording with `json` and `status`, then writes `json` to
+    /// `summary_path` (last, so that a summary means the rest is whole).
+    fn close(
+        &mut self,
+        json: &serde_json::Value,
+        status: &RunStatus,
+        summary_path: &Path,
+    ) -> Result<(), CliError> {
         if let Some(r) = self.recorder.take() {
-            let status = RunStatus::Failed {
-                message: error.to_string(),
-            };
-            r.finish(Some(&json), &status)
+            r.finish(Some(json), status)
                 .map_err(|e| CliError::BadInput(e.to_string()))?;
         }
-        let text = serde_json::to_string_pretty(&json)
+        let text = serde_json::to_string_pretty(json)
             .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
-        crate::outputs::write_atomic(&dir.join("summary.incomplete.json"), text.as_bytes())
+        crate::outputs::write_atomic(summary_path, text.as_bytes())
     }
 
     fn write_partial(
@@ -347,17 +358,11 @@ impl RunObserver {
                 )),
             );
         }
-        if let Some(r) = self.recorder.take() {
-            let status = RunStatus::Interrupted {
-                at_s,
-                reason: reason.into(),
-            };
-            r.finish(Some(&json), &status)
-                .map_err(|e| CliError::BadInput(e.to_string()))?;
-        }
-        let text = serde_json::to_string_pretty(&json)
-            .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
-        crate::outputs::write_atomic(&dir.join("summary.json"), text.as_bytes())
+        let status = RunStatus::Interrupted {
+            at_s,
+            reason: reason.into(),
+        };
+        self.close(&json, &status, &dir.join("summary.json"))
     }
 }
 
