@@ -39,6 +39,18 @@ impl ShaftFriction {
         -(mag * v.signum() + self.viscous_coefficient_n_s_m * v)
     }
 
+    /// The sliding force's magnitude at speed |v| and its slope d|F|/d|v| (for an
+    /// implicit step that evaluates the law at the step's end speed).
+    pub fn sliding_magnitude_and_slope(&self, speed_m_s: f64) -> (f64, f64) {
+        let v = speed_m_s.abs();
+        let stribeck = (self.breakaway_force_n - self.coulomb_force_n)
+            * (-self.velocity_coefficient_s_m * v).exp();
+        (
+            self.coulomb_force_n + stribeck + self.viscous_coefficient_n_s_m * v,
+            -self.velocity_coefficient_s_m * stribeck + self.viscous_coefficient_n_s_m,
+        )
+    }
+
     /// The force the net load must exceed for the shaft to leave rest.
     pub fn breakaway_n(&self) -> f64 {
         self.breakaway_force_n
@@ -78,6 +90,19 @@ impl BrakeLaw {
             + (self.breakaway_torque_n_m - self.coulomb_torque_n_m)
                 * (-self.velocity_coefficient_s_rad * omega_rad_s).exp()
             + self.load_coefficient_n_m_s_rad * omega_rad_s
+    }
+
+    /// The torque at `omega_rad_s` > 0 and its slope dT/dθ̇ (zero and zero at rest).
+    pub fn torque_and_slope(&self, omega_rad_s: f64) -> (f64, f64) {
+        if omega_rad_s <= 0.0 {
+            return (0.0, 0.0);
+        }
+        let stribeck = (self.breakaway_torque_n_m - self.coulomb_torque_n_m)
+            * (-self.velocity_coefficient_s_rad * omega_rad_s).exp();
+        (
+            self.coulomb_torque_n_m + stribeck + self.load_coefficient_n_m_s_rad * omega_rad_s,
+            -self.velocity_coefficient_s_rad * stribeck + self.load_coefficient_n_m_s_rad,
+        )
     }
 
     /// The part of the torque that is the generator load R_u·θ̇ (the useful output).

@@ -121,11 +121,30 @@ fn both_models_hit_the_same_end_stops_and_close_their_audits() {
     );
     assert!(l.end_stop_hits.abs_diff(m.end_stop_hits) <= 2);
     let rel = |a: f64, b: f64| (a - b).abs() / a.abs();
-    assert!(
-        rel(l.window_energy.end_stop_j, m.window_energy.end_stop_j) < 0.10,
-        "{} vs {}",
+    // The multibody model's fixed step places each contact's release (the bumper lets go
+    // at zero force) on its grid, a first-order error in the energy the end-stops take:
+    // +17 % at the 5 ms step, +3 % at 1 ms, +0.3 % at 0.5 ms. It converges to the lumped
+    // model's located events.
+    let fine = run::run(
+        ModelKind::Multibody,
+        &scenario(
+            "thesis/ch3-case2.toml",
+            &["buoy.stroke_m=0.04", "simulation.dt_s=0.001"],
+        ),
+        &mut NoObserver,
+    )
+    .unwrap()
+    .summary;
+    let (e_l, e_m, e_fine) = (
         l.window_energy.end_stop_j,
-        m.window_energy.end_stop_j
+        m.window_energy.end_stop_j,
+        fine.window_energy.end_stop_j,
+    );
+    assert!(rel(e_l, e_m) < 0.20, "{e_l} vs {e_m}");
+    assert!(rel(e_l, e_fine) < 0.05, "{e_l} vs {e_fine} at 1 ms");
+    assert!(
+        rel(e_l, e_fine) < 0.3 * rel(e_l, e_m),
+        "{e_l}: {e_m}, {e_fine} at 1 ms"
     );
     assert!(rel(l.generated_energy_j, m.generated_energy_j) < 0.03);
     // Without the cut stroke neither model reaches an end-stop.

@@ -292,3 +292,50 @@ fn gear_ratio_must_match_the_urdf() {
         "{msg}"
     );
 }
+
+/// The 5 ms step against 2 ms: the generated energy within 0.2 % on the study's cases
+/// with the ideal mechanism and with a 0.25 mm backlash (measured: 0.04–0.16 %; the
+/// fixed step places clutch hand-overs, stick–slip and impacts on its grid), and both
+/// audits closed to 1e-4.
+#[test]
+fn the_5_ms_step_generates_what_the_2_ms_step_does() {
+    let cases: [(&str, &[&str]); 8] = [
+        ("ch3-case1", &[]),
+        ("ch3-case2", &[]),
+        ("ch3-case3", &[]),
+        ("ch4-regular-case2", &[]),
+        ("ch5-case1", &[]),
+        ("ch5-case2", &[]),
+        ("ch5-case3", &[]),
+        ("ch3-case2", &["pto.backlash_m=0.00025"]),
+    ];
+    for (case, set) in cases {
+        let setup = run::setup(&scenario(&format!("thesis/{case}.toml"), set)).unwrap();
+        let at = |dt_s: f64| {
+            let params = CouplingParams {
+                dt_s,
+                ..CouplingParams::default()
+            };
+            let mut model = twin::multibody::build(&setup, params).unwrap();
+            run::drive(&mut model, &setup, &mut twin::model::NoHooks, &mut NoObserver)
+                .unwrap()
+                .summary
+        };
+        let (fine, coarse) = (at(2e-3), at(5e-3));
+        assert_eq!(coarse.multibody.unwrap().dt_s, 5e-3);
+        let de = rel(coarse.generated_energy_j, fine.generated_energy_j);
+        assert!(
+            de < 2e-3,
+            "{case} {set:?}: {} J at 5 ms, {} J at 2 ms",
+            coarse.generated_energy_j,
+            fine.generated_energy_j
+        );
+        for s in [&fine, &coarse] {
+            assert!(
+                s.energy_audit.residual_fraction < 1e-4,
+                "{case}: {:?}",
+                s.energy_audit
+            );
+        }
+    }
+}

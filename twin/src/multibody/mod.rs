@@ -16,13 +16,17 @@
 //!   torsional spring–damper that only carries torque driving the gear forward; when the
 //!   gear overruns, the spring's rest angle follows (the sprag slips at zero torque).
 //!
-//! Each coupling is solved implicitly with the trapezoidal rule (force from the mean of
-//! the spring's deflection at the start and end of the step, end-of-step velocities),
-//! Gauss–Seidel over the chain of couplings. With Rapier's symplectic position update
-//! this makes a coupling's work equal to minus its change of spring energy (plus its
-//! damping), whatever the stiffness: stiff meshes are stable at a millisecond step and a
-//! lossless mechanism does not create energy. The smooth forces (hydrodynamics,
-//! friction, brake, weights) are explicit.
+//! Each coupling is solved implicitly (force from the mean of the spring's deflection at
+//! the start and end of the step, end-of-step velocities), and so are the shaft friction,
+//! the brake and the bearings (bounded impulses that hold a coordinate at rest or slide
+//! with their law at the step's end speed). The couplings' linear system is solved
+//! exactly for the active set Gauss–Seidel sweeps find (contacts, sides, holding
+//! frictions), so the solve's error does not depend on the step: stiff meshes are stable
+//! at 5 ms. The smooth forces (hydrodynamics, weights) are explicit, at the positions the
+//! step starts from, as Rapier's symplectic step wants; the radiation memory advances
+//! with the velocity the step moves the buoy with. Every impulse's work is booked with
+//! the mean of the velocities before and after the step (ΔE_kin = ū·ΣP exactly), so the
+//! audit closes to the step's own error.
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
@@ -84,7 +88,7 @@ impl Default for CouplingParams {
             backlash_m: 0.0,
             friction_speed_m_s: 1e-3,
             brake_speed_rad_s: 0.05,
-            dt_s: 2e-3,
+            dt_s: 5e-3,
             tilt_servo: (2.0e7, 2.0e5),
             solver_iterations: 1,
         }

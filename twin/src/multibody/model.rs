@@ -57,15 +57,53 @@ impl MultibodyModel {
 
 /// The velocity-dependent forces of the force element on the buoy at one instant.
 struct BuoyForces {
-    velocity: Vector3<f64>,
-    angular_velocity: Vector3<f64>,
-    /// Velocity of the buoy's origin (the FK moment's reference point).
-    origin_velocity: Vector3<f64>,
     /// The hull mesh's Froude–Krylov wrench (moment about the buoy's origin).
     froude_krylov: Wrench,
     excitation_n: [f64; 2],
     radiation_n: [f64; 2],
     drag_n: [f64; 2],
+}
+
+/// The buoy's velocity, angular velocity and its origin's velocity (world frame; the
+/// origin is the Froude–Krylov moment's reference point).
+#[derive(Debug, Clone, Copy)]
+struct BuoyMotion {
+    velocity: Vector3<f64>,
+    angular_velocity: Vector3<f64>,
+    origin_velocity: Vector3<f64>,
+}
+
+impl BuoyMotion {
+    /// The mean of two instants' motions.
+    fn mean(&self, other: &BuoyMotion) -> BuoyMotion {
+        BuoyMotion {
+            velocity: 0.5 * (self.velocity + other.velocity),
+            angular_velocity: 0.5 * (self.angular_velocity + other.angular_velocity),
+            origin_velocity: 0.5 * (self.origin_velocity + other.origin_velocity),
+        }
+    }
+}
+
+/// The explicit loads of one step (world frame) and the buoy's motion at its start:
+/// what the step's energy integrals need.
+pub(super) struct StepLoads {
+    /// Their generalized force along the shaft, control included.
+    along_n: f64,
+    excitation_n: Vector3<f64>,
+    froude_krylov: Wrench,
+    radiation_n: Vector3<f64>,
+    drag_n: Vector3<f64>,
+    control_n: f64,
+    start: BuoyMotion,
+}
+
+impl StepLoads {
+    /// The power of the wave's excitation and Froude–Krylov loads at motion `m`.
+    fn excitation_power_w(&self, m: &BuoyMotion) -> f64 {
+        self.excitation_n.dot(&m.velocity)
+            + self.froude_krylov.force_n.dot(&m.origin_velocity)
+            + self.froude_krylov.moment_n_m.dot(&m.angular_velocity)
+    }
 }
 
 impl MultibodyModel {
@@ -104,10 +142,11 @@ impl MultibodyModel {
         (q, u)
     }
 
-    /// The generalized explicit forces on each coordinate, and the world forces to apply;
-    /// returns the forces and the powers (excitation, radiation, drag, control) at the
-    /// start of the step. Shaft friction, brake and bearings are implicit (the solve).
-    pub(super) fn apply_explicit(&mut self, u: &[f64; NQ]) -> ([f64; NQ], [f64; 4]) {
+    /// Applies the explicit loads of the step (at its start: the position-dependent
+    /// ones at the positions the step starts from, as the symplectic step wants) and
+    /// returns them with the buoy's motion. Shaft friction, brake and bearings are
+    /// implicit (the solve).
+    pub(super) fn apply_explicit(&mut self) -> StepLoads {
         let t = self.t_s;
         let fb = &self.world.bodies[self.frame];
         let f = iso_of(fb.position());
@@ -116,14 +155,12 @@ impl MultibodyModel {
         let p = n3(self.world.bodies[self.buoy].translation());
         let heave = p.z - self.sphere_rest_z_m;
         let BuoyForces {
-            velocity: vel,
-            angular_velocity: omega,
-            origin_velocity: vel_o,
             froude_krylov: fk,
             excitation_n: exc,
             radiation_n: rad,
             drag_n: drag,
-        } = self.buoy_forces(t);
+        } = self.buoy_forces(t, n3(self.world.bodies[self.buoy].linvel()));
+        let start = self.buoy_motion();
         let hs = if self.hydro.mesh.is_some() {
             self.hydro.hydrostatic_wrench(&self.hull_pose())
         } else {
@@ -132,7 +169,6 @@ impl MultibodyModel {
                 moment_n_m: Vector3::zeros(),
             }
         };
-        let ul = u[L];
         let f_hydro = Vector3::new(
             exc[SURGE] + rad[SURGE] + drag[SURGE],
             0.0,
@@ -180,45 +216,52 @@ impl MultibodyModel {
                 );
             }
         }
-        let mut gen = [0.0; NQ];
-        gen[L] = f_hydro.dot(&e);
-        self.net_shaft_force_n = f_hydro.dot(&e);
+        let along_n = f_hydro.dot(&e) + control;
+        self.net_shaft_force_n = along_n;
         self.explicit_side_n = f_hydro.dot(&x_f);
-        if control != 0.0 {
-            gen[L] += control;
-            self.net_shaft_force_n += control;
+        let world = |a: [f64; 2]| Vector3::new(a[SURGE], 0.0, a[HEAVE]);
+        StepLoads {
+            along_n,
+            excitation_n: world(exc),
+            froude_krylov: fk,
+            radiation_n: world(rad),
+            drag_n: world(drag),
+            control_n: control,
+            start,
         }
-        // Powers at the start of the step (for the energy integrals, midpoint later).
-        let powers = [
-            (exc[SURGE] * vel.x + exc[HEAVE] * vel.z)
-                + fk.force_n.dot(&vel_o)
-                + fk.moment_n_m.dot(&omega),
-            -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
-            -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
-            control * ul,
-        ];
-        (gen, powers)
     }
 
     /// The implicit frictions of a step of `h` from rates `u`, with side load `side_n`:
     /// the shaft's (3.17) plus the guide friction μ_g|N|, and the output's brake (3.16)
     /// plus bearings. Each holds its coordinate up to its break-away and slides with the
-    /// law at the step-start speed (the law's limit at rest when it starts from rest).
+    /// law at the step's end speed, linearised about its start speed (the law's limit at
+    /// rest when it starts from rest).
     fn frictions(&mut self, u: &[f64; NQ], side_n: f64, h: f64) -> [CoordinateFriction; 2] {
         let fr = &self.brmc.friction;
         let losses = &self.brmc.losses;
         let guide = losses.guide_friction_n(side_n);
-        let law = if u[L] == 0.0 {
-            fr.breakaway_force_n
+        let (law, law_slope) = if u[L] == 0.0 {
+            (fr.breakaway_force_n, 0.0)
         } else {
-            fr.sliding_force_n(u[L]).abs()
+            fr.sliding_magnitude_and_slope(u[L])
         };
         let b = &self.brmc.brake;
         let w = u[TH].abs();
-        let (brake, bearing) = if w == 0.0 {
-            (b.breakaway_torque_n_m, losses.bearing_drag_torque_n_m)
+        let (brake, brake_slope, bearing, bearing_slope) = if w == 0.0 {
+            (
+                b.breakaway_torque_n_m,
+                0.0,
+                losses.bearing_drag_torque_n_m,
+                0.0,
+            )
         } else {
-            (b.torque_n_m(w), losses.bearing_torque_n_m(w))
+            let (t, dt) = b.torque_and_slope(w);
+            (
+                t,
+                dt,
+                losses.bearing_torque_n_m(w),
+                losses.bearing_viscous_n_m_s_rad,
+            )
         };
         let share = |part: f64, total: f64| if total > 0.0 { part / total } else { 0.0 };
         self.friction_shares = FrictionShares {
@@ -232,12 +275,14 @@ impl MultibodyModel {
                 coord: L,
                 hold: h * (fr.breakaway_force_n + guide),
                 slide: h * (law + guide),
+                slope: h * law_slope,
                 rate: u[L],
             },
             CoordinateFriction {
                 coord: TH,
                 hold: h * (b.breakaway_torque_n_m + losses.bearing_drag_torque_n_m),
                 slide: h * (brake + bearing),
+                slope: h * (brake_slope + bearing_slope),
                 rate: u[TH],
             },
         ]
@@ -352,11 +397,9 @@ impl MultibodyModel {
             }
         }
         let (q, u) = self.coordinates();
-        let (gen_f, p0) = self.apply_explicit(&u);
+        let loads = self.apply_explicit();
         let mut u_star = u;
-        for j in 0..NQ {
-            u_star[j] += h * gen_f[j] / self.inertia[j];
-        }
+        u_star[L] += h * loads.along_n / self.inertia[L];
         // The side load: the joint's reaction over the last step (before the first step,
         // the explicit forces across the shaft).
         let side_n = if self.steps == 0 {
@@ -384,28 +427,28 @@ impl MultibodyModel {
             let (ks, cs) = self.params.tilt_servo;
             j.data.set_motor_position(JointAxis::AngX, target, ks, cs);
         }
-        let vel_before = n3(self.world.bodies[self.buoy].linvel());
         self.world.step();
         self.t_s += h;
         self.side_load_n = self.measured_side_load_n();
-        // Radiation memory with the mean velocity of the step.
+        // Radiation memory: over the step the buoy moves with the velocity Rapier ends it
+        // with (the positions advance by h × that velocity).
         let vel_after = n3(self.world.bodies[self.buoy].linvel());
         if let Some(m) = &mut self.memory {
-            let vm = 0.5 * (vel_before + vel_after);
-            m[0].advance(vm.x);
-            m[1].advance(vm.z);
+            m[0].advance(vel_after.x);
+            m[1].advance(vel_after.z);
         }
-        // Energy integrals: trapezoid on the smooth powers, using the end-of-step state.
+        // Energy integrals: every impulse of the step times the mean of the velocities
+        // before and after it, ΔE_kin = ū·ΣP exactly.
         let (q1, u1) = self.peek_coordinates();
-        let p1 = self.powers_now(&u1);
+        let mean = self.buoy_motion().mean(&loads.start);
         let en = &mut self.energies;
-        en.excitation_j += 0.5 * h * (p0[0] + p1[0]);
-        en.radiated_j += 0.5 * h * (p0[1] + p1[1]);
-        en.drag_j += 0.5 * h * (p0[2] + p1[2]);
-        if p0[3] != 0.0 || p1[3] != 0.0 {
-            en.control_j += 0.5 * h * (p0[3] + p1[3]);
+        en.excitation_j += h * loads.excitation_power_w(&mean);
+        en.radiated_j -= h * loads.radiation_n.dot(&mean.velocity);
+        en.drag_j -= h * loads.drag_n.dot(&mean.velocity);
+        if loads.control_n != 0.0 {
+            en.control_j += h * loads.control_n * 0.5 * (u[L] + u1[L]);
         }
-        self.book_implicit_losses(&sol, &q, &u_star, &q1, &u1);
+        self.book_implicit_losses(&sol, &q, &u, &q1, &u1);
         // Actuator: motor impulse × frame angular velocity.
         let motor_impulse = self
             .tilt_joint
@@ -505,13 +548,13 @@ impl MultibodyModel {
         &mut self,
         sol: &Solution,
         q: &[f64; NQ],
-        u_star: &[f64; NQ],
+        u0: &[f64; NQ],
         q1: &[f64; NQ],
         u1: &[f64; NQ],
     ) {
         let en = &mut self.energies;
         for (i, c) in self.couplings.iter().enumerate() {
-            let mean = |k: usize| 0.5 * (u_star[c.terms[k].0] + u1[c.terms[k].0]);
+            let mean = |k: usize| 0.5 * (u0[c.terms[k].0] + u1[c.terms[k].0]);
             let ju: f64 = (0..2).map(|k| c.terms[k].1 * mean(k)).sum();
             let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
             let stored = c.spring_energy_j(q1) - c.spring_energy_j(q);
@@ -529,12 +572,12 @@ impl MultibodyModel {
             }
         }
         let sh = self.friction_shares;
-        let shaft = -sol.friction[0] * u1[L];
+        let shaft = -sol.friction[0] * 0.5 * (u0[L] + u1[L]);
         if shaft != 0.0 {
             en.friction_j += shaft * (1.0 - sh.guide_sliding);
             en.guide_j += shaft * sh.guide_sliding;
         }
-        let out = -sol.friction[1] * u1[TH];
+        let out = -sol.friction[1] * 0.5 * (u0[TH] + u1[TH]);
         if out != 0.0 {
             en.brake_j += out * sh.brake;
             en.load_j += out * sh.load;
@@ -609,25 +652,17 @@ impl MultibodyModel {
 
     /// The buoy's velocity and the wave, radiation and drag forces on it at time `t_s`
     /// (surge, heave).
-    fn buoy_forces(&self, t_s: f64) -> BuoyForces {
+    fn buoy_forces(&self, t_s: f64, vel: Vector3<f64>) -> BuoyForces {
         let body = &self.world.bodies[self.buoy];
-        let vel = n3(body.linvel());
         let heave = body.translation().z - self.sphere_rest_z_m;
         let vel2 = [vel.x, vel.z];
-        // The angular velocity of the buoy's origin frame (linvel is the centre of mass's:
-        // the origin moves at v + ω × (p − c)).
-        let omega = n3(body.angvel());
-        let vel_origin = vel + omega.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
-        // Its power is F·v_origin + M_origin·ω (a wrench about the origin).
+        // The FK wrench's power is F·v_origin + M_origin·ω (a wrench about the origin).
         let froude_krylov = match (&self.fk_clock, &self.hydro.mesh) {
             (Some(c), _) => c.at(t_s),
             (None, Some(_)) => self.hydro.froude_krylov_wrench(t_s, &self.hull_pose()),
             (None, None) => Wrench::default(),
         };
         BuoyForces {
-            velocity: vel,
-            angular_velocity: omega,
-            origin_velocity: vel_origin,
             froude_krylov,
             excitation_n: self.hydro.excitation_n(t_s),
             radiation_n: match &self.memory {
@@ -638,25 +673,20 @@ impl MultibodyModel {
         }
     }
 
-    fn powers_now(&self, u: &[f64; NQ]) -> [f64; 4] {
-        let BuoyForces {
-            velocity: vel,
-            angular_velocity: omega,
-            origin_velocity: vel_o,
-            froude_krylov: fk,
-            excitation_n: exc,
-            radiation_n: rad,
-            drag_n: drag,
-        } = self.buoy_forces(self.t_s);
-        [
-            exc[SURGE] * vel.x
-                + exc[HEAVE] * vel.z
-                + fk.force_n.dot(&vel_o)
-                + fk.moment_n_m.dot(&omega),
-            -(rad[SURGE] * vel.x + rad[HEAVE] * vel.z),
-            -(drag[SURGE] * vel.x + drag[HEAVE] * vel.z),
-            self.control_force_n * u[L],
-        ]
+    /// The buoy's motion now.
+    fn buoy_motion(&self) -> BuoyMotion {
+        let body = &self.world.bodies[self.buoy];
+        let velocity = n3(body.linvel());
+        // The angular velocity of the buoy's origin frame (linvel is the centre of mass's:
+        // the origin moves at v + ω × (p − c)).
+        let angular_velocity = n3(body.angvel());
+        let origin_velocity = velocity
+            + angular_velocity.cross(&(n3(body.translation()) - n3(body.center_of_mass())));
+        BuoyMotion {
+            velocity,
+            angular_velocity,
+            origin_velocity,
+        }
     }
 
     /// Sets the output shaft turning at `omega_rad_s` (θ̇) relative to the frame, with both
@@ -805,7 +835,7 @@ impl MultibodyModel {
             radiation_n: rad,
             drag_n: drag,
             ..
-        } = self.buoy_forces(self.t_s);
+        } = self.buoy_forces(self.t_s, n3(self.world.bodies[self.buoy].linvel()));
         let along = |a: [f64; 2]| a[SURGE] * e.x + a[HEAVE] * e.z;
         s.excitation_force_n = along(exc) + fk.force_n.dot(&e);
         s.radiation_force_n = along(rad);
