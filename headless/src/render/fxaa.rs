@@ -1,7 +1,8 @@
 //! Fast approximate anti-aliasing (FXAA, after T. Lottes' FXAA 3.11 "quality" pass) on
 //! the CPU, over a frame read back from the GPU: the anti-aliasing the CPU adapter can
 //! afford (4× MSAA costs llvmpipe about 2.5× per frame; this pass costs a few
-//! milliseconds at 1080p, because only pixels on a luma edge do any work).
+//! milliseconds at 1080p: the luma and the edge test are branch-free byte loops over rows
+//! that the compiler vectorises, and only pixels on a luma edge do any further work).
 //!
 //! For every pixel: the luma contrast of its four neighbours; below the threshold it is
 //! kept. Otherwise the edge is horizontal or vertical (from the 3×3 second differences),
@@ -29,12 +30,54 @@ pub struct Fxaa {
     luma: Vec<u8>,
     edges: Vec<(i32, i32)>,
     writes: Vec<(usize, [u8; 4])>,
+    mask: Vec<u8>,
 }
 
 /// Perceptual luma of an sRGB-encoded pixel, 0..255 (FXAA works on gamma-encoded luma):
 /// 0.299 R + 0.587 G + 0.114 B in eighths of a 256th.
 fn luma_of(p: &[u8]) -> u8 {
     ((77 * u32::from(p[0]) + 150 * u32::from(p[1]) + 29 * u32::from(p[2])) >> 8) as u8
+}
+
+/// The luma of a row of RGBA pixels ([`luma_of`] of each): read as 32-bit words when the
+/// row is 4-byte aligned (it is in the frames of `wec render`), a loop the compiler
+/// vectorises; byte by byte otherwise.
+fn luma_row(rgba: &[u8], out: &mut [u8]) {
+    match bytemuck::try_cast_slice::<u8, u32>(rgba) {
+        Ok(words) => {
+            for (l, &w) in out.iter_mut().zip(words) {
+                let w = u32::from_le(w);
+                let (r, g, b) = (w & 0xff, (w >> 8) & 0xff, (w >> 16) & 0xff);
+                *l = ((77 * r + 150 * g + 29 * b) >> 8) as u8;
+            }
+        }
+        Err(_) => {
+            for (l, p) in out.iter_mut().zip(rgba.chunks_exact(4)) {
+                *l = luma_of(p);
+            }
+        }
+    }
+}
+
+/// The edge test of the pixels 1..n−1 of a row (`here`) between the rows above and
+/// below: `mask[x − 1]` is non-zero where the contrast of the pixel and its four
+/// neighbours, hi − lo, reaches both the absolute threshold and the relative one
+/// (range ≥ hi × [`EDGE_THRESHOLD`] = hi / 8, i.e. range ≥ ⌈hi / 8⌉). Bytes only, no
+/// branches: the compiler vectorises it.
+fn edge_row(up: &[u8], here: &[u8], down: &[u8], mask: &mut [u8]) {
+    const _: () = assert!(EDGE_THRESHOLD == 0.125);
+    let min_range = (EDGE_THRESHOLD_MIN * 255.0).round() as u8;
+    let n = here.len();
+    let (up, down) = (&up[1..n - 1], &down[1..n - 1]);
+    let (west, m, east) = (&here[..n - 2], &here[1..n - 1], &here[2..]);
+    for (k, out) in mask[..n - 2].iter_mut().enumerate() {
+        let (c, a, b, w, e) = (m[k], up[k], down[k], west[k], east[k]);
+        let hi = c.max(a).max(b).max(w).max(e);
+        let lo = c.min(a).min(b).min(w).min(e);
+        let range = hi - lo;
+        let relative = (hi >> 3) + u8::from(hi & 7 != 0);
+        *out = u8::from(range >= min_range.max(relative));
+    }
 }
 
 impl Fxaa {
@@ -46,32 +89,35 @@ impl Fxaa {
             return 0;
         }
         self.luma.clear();
-        self.luma.reserve(rw * rh);
-        for row in ry..ry + rh {
+        self.luma.resize(rw * rh, 0);
+        for (row, dst) in (ry..ry + rh).zip(self.luma.chunks_exact_mut(rw)) {
             let start = (row * width + rx) * 4;
-            self.luma
-                .extend(rgba[start..start + rw * 4].chunks_exact(4).map(luma_of));
+            luma_row(&rgba[start..start + rw * 4], dst);
         }
         self.writes.clear();
         self.edges.clear();
+        self.mask.clear();
+        // Padded to whole 16-byte chunks (the padding stays zero).
+        self.mask.resize((rw - 2).div_ceil(16) * 16, 0);
         let luma = &self.luma;
-        // The edge test in integers on the interior (the border row and column are kept):
-        // most pixels of a frame stop here.
-        let min_range = (EDGE_THRESHOLD_MIN * 255.0).round() as u8;
+        // The edge test in integers on the interior (the border row and column are kept),
+        // a row at a time without branches: most pixels of a frame stop here.
         for y in 1..rh - 1 {
-            let (up, here, down) = (
+            edge_row(
                 &luma[(y - 1) * rw..y * rw],
                 &luma[y * rw..(y + 1) * rw],
                 &luma[(y + 1) * rw..(y + 2) * rw],
+                &mut self.mask,
             );
-            for x in 1..rw - 1 {
-                let m = here[x];
-                let (n, s, w, e) = (up[x], down[x], here[x - 1], here[x + 1]);
-                let hi = m.max(n).max(s).max(w).max(e);
-                let lo = m.min(n).min(s).min(w).min(e);
-                let range = hi - lo;
-                if range >= min_range && f32::from(range) >= f32::from(hi) * EDGE_THRESHOLD {
-                    self.edges.push((x as i32, y as i32));
+            for (c, chunk) in self.mask.chunks_exact(16).enumerate() {
+                match <[u8; 16]>::try_from(chunk) {
+                    Ok(bytes) if u128::from_ne_bytes(bytes) == 0 => continue,
+                    _ => {}
+                }
+                for (i, &b) in chunk.iter().enumerate() {
+                    if b != 0 {
+                        self.edges.push(((1 + 16 * c + i) as i32, y as i32));
+                    }
                 }
             }
         }
@@ -181,7 +227,27 @@ impl Fxaa {
 
 #[cfg(test)]
 mod tests {
-    use super::Fxaa;
+    use super::{edge_row, Fxaa, EDGE_THRESHOLD, EDGE_THRESHOLD_MIN};
+
+    #[test]
+    fn the_byte_edge_test_is_the_thresholds_of_fxaa() {
+        // Every (hi, lo) of a pixel and its neighbours: the pixel at hi, one neighbour at
+        // lo, the others between.
+        let min_range = (EDGE_THRESHOLD_MIN * 255.0).round() as u8;
+        let mut mask = [0u8; 1];
+        let mut edges = 0;
+        for hi in 0..=255u8 {
+            for lo in 0..=hi {
+                edge_row(&[0, lo, 0], &[lo, hi, lo], &[0, lo, 0], &mut mask);
+                let range = hi - lo;
+                let want =
+                    range >= min_range && f32::from(range) >= f32::from(hi) * EDGE_THRESHOLD;
+                assert_eq!(mask[0] != 0, want, "hi {hi} lo {lo}");
+                edges += usize::from(want);
+            }
+        }
+        assert!(edges > 0 && edges < 256 * 257 / 2);
+    }
 
     /// A staircase edge (a line of slope 1/4, black below, white above) in a w×h frame.
     fn staircase(w: usize, h: usize) -> Vec<u8> {
