@@ -1,6 +1,7 @@
 //! The wgpu side of the renderer: adapter choice, the offscreen targets (colour and depth,
-//! 4× MSAA with a single-sample resolve target when asked for), two pipelines (opaque parts; the
-//! alpha-blended water), the mesh and uniform buffers, and the reused readback buffer.
+//! 4× MSAA with a single-sample resolve target when asked for), three pipelines (opaque
+//! parts; alpha-blended parts; the alpha-blended water with its own lean shaders), the mesh
+//! and uniform buffers, and the reused readback buffer.
 //! Everything is created once; a frame writes one uniform block and the water vertices,
 //! records one render pass and one copy, and maps the readback buffer.
 
@@ -102,6 +103,7 @@ pub struct Gpu {
     resolve_view: wgpu::TextureView,
     depth_view: wgpu::TextureView,
     opaque_pipeline: wgpu::RenderPipeline,
+    blended_pipeline: wgpu::RenderPipeline,
     water_pipeline: wgpu::RenderPipeline,
     globals_bg: wgpu::BindGroup,
     draw_bg: wgpu::BindGroup,
@@ -271,9 +273,10 @@ fn targets(device: &wgpu::Device, width: u32, height: u32, samples: u32) -> Targ
     }
 }
 
-/// The two pipelines and the bind group layouts of their uniforms.
+/// The three pipelines and the bind group layouts of their uniforms.
 struct Pipelines {
     opaque: wgpu::RenderPipeline,
+    blended: wgpu::RenderPipeline,
     water: wgpu::RenderPipeline,
     globals_bgl: wgpu::BindGroupLayout,
     draw_bgl: wgpu::BindGroupLayout,
@@ -296,7 +299,8 @@ fn uniform_layout(device: &wgpu::Device, label: &str, size: u64) -> wgpu::BindGr
     })
 }
 
-/// The opaque pipeline and the alpha-blended water pipeline (no depth writes).
+/// The opaque pipeline, the alpha-blended one of translucent parts (no depth writes) and
+/// the water's (blended too, with its own shaders).
 fn pipelines(device: &wgpu::Device, samples: u32) -> Pipelines {
     let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some("wec shader"),
@@ -314,13 +318,13 @@ fn pipelines(device: &wgpu::Device, samples: u32) -> Pipelines {
         step_mode: wgpu::VertexStepMode::Vertex,
         attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32],
     };
-    let pipeline = |label, blend: Option<wgpu::BlendState>, depth_write: bool| {
+    let pipeline = |label, entry: (&str, &str), blend: Option<wgpu::BlendState>, depth_write| {
         device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some(label),
             layout: Some(&layout),
             vertex: wgpu::VertexState {
                 module: &shader,
-                entry_point: Some("vs_main"),
+                entry_point: Some(entry.0),
                 compilation_options: Default::default(),
                 buffers: &[Some(vertex_layout.clone())],
             },
@@ -343,7 +347,7 @@ fn pipelines(device: &wgpu::Device, samples: u32) -> Pipelines {
             },
             fragment: Some(wgpu::FragmentState {
                 module: &shader,
-                entry_point: Some("fs_main"),
+                entry_point: Some(entry.1),
                 compilation_options: Default::default(),
                 targets: &[Some(wgpu::ColorTargetState {
                     format: COLOR_FORMAT,
@@ -356,8 +360,19 @@ fn pipelines(device: &wgpu::Device, samples: u32) -> Pipelines {
         })
     };
     Pipelines {
-        opaque: pipeline("opaque", None, true),
-        water: pipeline("water", Some(wgpu::BlendState::ALPHA_BLENDING), false),
+        opaque: pipeline("opaque", ("vs_main", "fs_main"), None, true),
+        blended: pipeline(
+            "blended",
+            ("vs_main", "fs_main"),
+            Some(wgpu::BlendState::ALPHA_BLENDING),
+            false,
+        ),
+        water: pipeline(
+            "water",
+            ("vs_water", "fs_water"),
+            Some(wgpu::BlendState::ALPHA_BLENDING),
+            false,
+        ),
         globals_bgl,
         draw_bgl,
     }
@@ -497,6 +512,7 @@ impl Gpu {
             resolve_view: t.resolve_view,
             depth_view: t.depth_view,
             opaque_pipeline: p.opaque,
+            blended_pipeline: p.blended,
             water_pipeline: p.water,
             globals_bg: u.globals_bg,
             draw_bg: u.draw_bg,
@@ -614,7 +630,7 @@ impl Gpu {
                     );
                 }
                 if !blended.is_empty() {
-                    pass.set_pipeline(&self.water_pipeline);
+                    pass.set_pipeline(&self.blended_pipeline);
                     for (range, s) in blended {
                         pass.set_bind_group(1, &self.draw_bg, &[(*s * stride) as u32]);
                         pass.draw_indexed(
@@ -675,10 +691,17 @@ impl Gpu {
                 .get_mapped_range(..)
                 .map_err(|e| failed("cannot read the frame", e))?;
             let row = (self.width * 4) as usize;
-            out.resize(row * self.height as usize, 0);
-            for (y, dst) in out.chunks_exact_mut(row).enumerate() {
-                let src = y * self.padded_row as usize;
-                dst.copy_from_slice(&data[src..src + row]);
+            let size = row * self.height as usize;
+            out.clear();
+            if self.padded_row as usize == row {
+                // Rows without padding (a width of a multiple of 64 pixels): one copy.
+                out.extend_from_slice(&data[..size]);
+            } else {
+                out.reserve(size);
+                for y in 0..self.height as usize {
+                    let src = y * self.padded_row as usize;
+                    out.extend_from_slice(&data[src..src + row]);
+                }
             }
         }
         self.readback.unmap();

@@ -1,5 +1,6 @@
-// The one shader of the offscreen renderer: rigid parts and the water surface, lit by a
-// directional light plus ambient, with two-sided lighting (normals turned to the eye).
+// The shaders of the offscreen renderer: rigid parts (`vs_main`, `fs_main`) and the water
+// surface (`vs_water`, `fs_water`), lit by a directional light plus ambient, with
+// two-sided lighting (normals turned to the eye).
 
 struct Globals {
     view_proj: mat4x4<f32>,
@@ -69,8 +70,13 @@ fn fs_main(i: VOut) -> @location(0) vec4<f32> {
             base = vec3<f32>(0.50, 0.10, 0.09);
         }
     }
-    var n = normalize(i.normal);
-    let v = normalize(g.eye.xyz - i.world);
+    return vec4<f32>(lit(base, i.normal, i.world), d.color.a);
+}
+
+// The lit colour of `base` at a point `world` with interpolated normal `normal`.
+fn lit(base: vec3<f32>, normal: vec3<f32>, world: vec3<f32>) -> vec3<f32> {
+    var n = normalize(normal);
+    let v = normalize(g.eye.xyz - world);
     if (dot(n, v) < 0.0) {
         n = -n;
     }
@@ -86,6 +92,29 @@ fn fs_main(i: VOut) -> @location(0) vec4<f32> {
     s = s * s;
     s = s * s;
     let spec = s * d.paint.w;
-    let c = base * (g.params.x + g.params.y * diffuse) + vec3<f32>(spec, spec, spec);
-    return vec4<f32>(c, d.color.a);
+    return base * (g.params.x + g.params.y * diffuse) + vec3<f32>(spec, spec, spec);
+}
+
+// The water surface: the same lighting with none of the parts' materials, and only the
+// varyings it uses. It covers most of a frame, so a CPU rasteriser (which interpolates
+// every varying and evaluates both sides of a per-pixel branch) pays for each of them.
+struct WOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+};
+
+@vertex
+fn vs_water(v: VIn) -> WOut {
+    var out: WOut;
+    let w = d.model * vec4<f32>(v.pos, 1.0);
+    out.clip = g.view_proj * w;
+    out.world = w.xyz;
+    out.normal = (d.model * vec4<f32>(v.normal, 0.0)).xyz;
+    return out;
+}
+
+@fragment
+fn fs_water(i: WOut) -> @location(0) vec4<f32> {
+    return vec4<f32>(lit(d.color.rgb, i.normal, i.world), d.color.a);
 }
