@@ -240,8 +240,7 @@ mod tests {
             for lo in 0..=hi {
                 edge_row(&[0, lo, 0], &[lo, hi, lo], &[0, lo, 0], &mut mask);
                 let range = hi - lo;
-                let want =
-                    range >= min_range && f32::from(range) >= f32::from(hi) * EDGE_THRESHOLD;
+                let want = range >= min_range && f32::from(range) >= f32::from(hi) * EDGE_THRESHOLD;
                 assert_eq!(mask[0] != 0, want, "hi {hi} lo {lo}");
                 edges += usize::from(want);
             }
