@@ -317,9 +317,14 @@ fn the_5_ms_step_generates_what_the_2_ms_step_does() {
                 ..CouplingParams::default()
             };
             let mut model = twin::multibody::build(&setup, params).unwrap();
-            run::drive(&mut model, &setup, &mut twin::model::NoHooks, &mut NoObserver)
-                .unwrap()
-                .summary
+            run::drive(
+                &mut model,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+            .summary
         };
         let (fine, coarse) = (at(2e-3), at(5e-3));
         assert_eq!(coarse.multibody.unwrap().dt_s, 5e-3);
