@@ -143,6 +143,12 @@ impl RadiationMemory {
         acc
     }
 
+    /// Whether the memory is at rest and unforced (v = 0 and every state 0): its output
+    /// is then zero and its states stay zero, as for the surge memory of an upright shaft.
+    fn quiet(&self, z: &[f64], velocity_m_s: f64) -> bool {
+        velocity_m_s == 0.0 && z[..self.order].iter().all(|&x| x == 0.0)
+    }
+
     /// ż = A z + B v, written into `dz`; row i summed as B_i v + Σ_j A_ij z_j.
     pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
         let n = self.order;
@@ -150,6 +156,11 @@ impl RadiationMemory {
             return;
         }
         let dz = &mut dz[..n];
+        if self.quiet(z, velocity_m_s) {
+            // B·0 + A·0: zero (its sign does not matter, the states stay +0 under RK4).
+            dz.fill(0.0);
+            return;
+        }
         if let Some((pairs, reals)) = &self.modal {
             // Modal form: per pair ż_i = B_i v + σ z_i + ω z_{i+1} and ż_{i+1} = B_{i+1} v
             // − ω z_i + σ z_{i+1}; per real pole ż_i = B_i v + p z_i.
@@ -552,9 +563,19 @@ impl BuoyHydro {
             ],
             Radiation::Memory { models, .. } => {
                 let n0 = models[0].order;
+                let (s0, s1) = states.split_at(n0);
+                let out = |m: &RadiationMemory, z: &[f64], v: f64| {
+                    // A memory at rest and unforced (the surge memory of an upright
+                    // shaft) pushes with nothing: −(D·0 + C·0) without the sums.
+                    if m.quiet(z, v) {
+                        -(m.state_space.d * v)
+                    } else {
+                        -m.output(z, v)
+                    }
+                };
                 [
-                    -models[0].output(&states[..n0], velocity_m_s[SURGE]),
-                    -models[1].output(&states[n0..], velocity_m_s[HEAVE]),
+                    out(&models[0], s0, velocity_m_s[SURGE]),
+                    out(&models[1], s1, velocity_m_s[HEAVE]),
                 ]
             }
         }

@@ -110,29 +110,32 @@ impl Integrator {
         memo.forces
     }
 
-    fn rk4(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
-        self.first_stage(m, t, y, mode);
-        self.rk4_from_k1(m, t, y, mode, h);
-    }
-
     /// RK4 with k1 (the derivative at (t, y)) already in `k[0]`.
     fn rk4_from_k1(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
-        let n = y.len();
         let [k1, k2, k3, k4] = &mut self.k;
-        for i in 0..n {
-            self.tmp[i] = y[i] + 0.5 * h * k1[i];
-        }
+        // The stage sums as zips without indices: no bounds checks, so the compiler
+        // vectorises them (each element's operations unchanged, so the same bits).
+        let stage = |tmp: &mut [f64], k: &[f64], c: f64| {
+            for ((t, yi), ki) in tmp.iter_mut().zip(y).zip(k) {
+                *t = yi + c * ki;
+            }
+        };
+        stage(&mut self.tmp, k1, 0.5 * h);
         m.derivative(t + 0.5 * h, &self.tmp, mode, k2);
-        for i in 0..n {
-            self.tmp[i] = y[i] + 0.5 * h * k2[i];
-        }
+        stage(&mut self.tmp, k2, 0.5 * h);
         m.derivative(t + 0.5 * h, &self.tmp, mode, k3);
-        for i in 0..n {
-            self.tmp[i] = y[i] + h * k3[i];
-        }
+        stage(&mut self.tmp, k3, h);
         m.derivative(t + h, &self.tmp, mode, k4);
-        for i in 0..n {
-            self.y_try[i] = y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        let sixth = h / 6.0;
+        for ((((out, yi), a), (b, c)), d) in self
+            .y_try
+            .iter_mut()
+            .zip(y)
+            .zip(k1.iter())
+            .zip(k2.iter().zip(k3.iter()))
+            .zip(k4.iter())
+        {
+            *out = yi + sixth * (a + 2.0 * b + 2.0 * c + d);
         }
         if mode.stuck {
             self.y_try[idx::VELOCITY] = 0.0;
@@ -251,7 +254,8 @@ impl Integrator {
                 self.y1 = y1;
                 break;
             };
-            self.rk4(m, s.t_s, &y0, mode, tau);
+            // k1 at (t, y0) is still in `k[0]`: the stages never write it.
+            self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
             s.y.copy_from_slice(&self.y_try);
             s.t_s += tau;
             self.y0 = y0;
@@ -293,7 +297,8 @@ impl Integrator {
         tau: f64,
         ev: Event,
     ) -> f64 {
-        self.rk4(m, t, y0, mode, tau);
+        // k1 at (t, y0) is still in `k[0]` from the sub-step being located.
+        self.rk4_from_k1(m, t, y0, mode, tau);
         let y = std::mem::take(&mut self.y_try);
         m.event_values(
             t + tau,
