@@ -143,12 +143,6 @@ impl RadiationMemory {
         acc
     }
 
-    /// Whether the memory is at rest and unforced (v = 0 and every state 0): its output
-    /// is then zero and its states stay zero, as for the surge memory of an upright shaft.
-    fn quiet(&self, z: &[f64], velocity_m_s: f64) -> bool {
-        velocity_m_s == 0.0 && z[..self.order].iter().all(|&x| x == 0.0)
-    }
-
     /// ż = A z + B v, written into `dz`; row i summed as B_i v + Σ_j A_ij z_j.
     pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
         let n = self.order;
@@ -156,11 +150,6 @@ impl RadiationMemory {
             return;
         }
         let dz = &mut dz[..n];
-        if self.quiet(z, velocity_m_s) {
-            // B·0 + A·0: zero (its sign does not matter, the states stay +0 under RK4).
-            dz.fill(0.0);
-            return;
-        }
         if let Some((pairs, reals)) = &self.modal {
             // Modal form: per pair ż_i = B_i v + σ z_i + ω z_{i+1} and ż_{i+1} = B_{i+1} v
             // − ω z_i + σ z_{i+1}; per real pole ż_i = B_i v + p z_i.
@@ -546,8 +535,20 @@ impl BuoyHydro {
 
     /// Number of radiation states (surge first, then heave).
     pub fn radiation_state_len(&self) -> usize {
+        self.radiation_state_len_of(true)
+    }
+
+    /// Number of radiation states with or without the surge memory's (see
+    /// [`Self::radiation_of_n`]).
+    pub fn radiation_state_len_of(&self, surge_memory: bool) -> usize {
         match &self.radiation {
-            Radiation::Memory { models, .. } => models[0].order + models[1].order,
+            Radiation::Memory { models, .. } => {
+                if surge_memory {
+                    models[0].order + models[1].order
+                } else {
+                    models[1].order
+                }
+            }
             _ => 0,
         }
     }
@@ -555,6 +556,19 @@ impl BuoyHydro {
     /// Radiation force (surge, heave) on the body, without the added-mass term:
     /// −μ (memory) or −B·v (constant).
     pub fn radiation_n(&self, states: &[f64], velocity_m_s: [f64; 2]) -> [f64; 2] {
+        self.radiation_of_n(states, velocity_m_s, true)
+    }
+
+    /// [`Self::radiation_n`], with or without the surge memory's states. A body that never
+    /// moves in surge (a vertical shaft) leaves that memory at rest and unforced: its
+    /// states stay zero and its force is −D·0, so a model can leave them out of its state
+    /// (`states` then holds the heave memory's only) and get the same numbers.
+    pub fn radiation_of_n(
+        &self,
+        states: &[f64],
+        velocity_m_s: [f64; 2],
+        surge_memory: bool,
+    ) -> [f64; 2] {
         match &self.radiation {
             Radiation::None => [0.0, 0.0],
             Radiation::Constant { damping_n_s_m, .. } => [
@@ -562,20 +576,16 @@ impl BuoyHydro {
                 -damping_n_s_m[HEAVE] * velocity_m_s[HEAVE],
             ],
             Radiation::Memory { models, .. } => {
+                if !surge_memory {
+                    return [
+                        -(models[0].state_space.d * velocity_m_s[SURGE]),
+                        -models[1].output(states, velocity_m_s[HEAVE]),
+                    ];
+                }
                 let n0 = models[0].order;
-                let (s0, s1) = states.split_at(n0);
-                let out = |m: &RadiationMemory, z: &[f64], v: f64| {
-                    // A memory at rest and unforced (the surge memory of an upright
-                    // shaft) pushes with nothing: −(D·0 + C·0) without the sums.
-                    if m.quiet(z, v) {
-                        -(m.state_space.d * v)
-                    } else {
-                        -m.output(z, v)
-                    }
-                };
                 [
-                    out(&models[0], s0, velocity_m_s[SURGE]),
-                    out(&models[1], s1, velocity_m_s[HEAVE]),
+                    -models[0].output(&states[..n0], velocity_m_s[SURGE]),
+                    -models[1].output(&states[n0..], velocity_m_s[HEAVE]),
                 ]
             }
         }
@@ -583,7 +593,23 @@ impl BuoyHydro {
 
     /// d/dt of the radiation states.
     pub fn radiation_derivative(&self, states: &[f64], velocity_m_s: [f64; 2], out: &mut [f64]) {
+        self.radiation_derivative_of(states, velocity_m_s, out, true);
+    }
+
+    /// [`Self::radiation_derivative`] with or without the surge memory's states (see
+    /// [`Self::radiation_of_n`]).
+    pub fn radiation_derivative_of(
+        &self,
+        states: &[f64],
+        velocity_m_s: [f64; 2],
+        out: &mut [f64],
+        surge_memory: bool,
+    ) {
         if let Radiation::Memory { models, .. } = &self.radiation {
+            if !surge_memory {
+                models[1].derivative(states, velocity_m_s[HEAVE], out);
+                return;
+            }
             let n0 = models[0].order;
             let (o0, o1) = out.split_at_mut(n0);
             models[0].derivative(&states[..n0], velocity_m_s[SURGE], o0);

@@ -72,7 +72,8 @@ pub mod idx {
     pub const E_GUIDE: usize = 14;
     /// The end-stops: c·l̇² in contact, and the spring energy of a bumper letting go.
     pub const E_END_STOP: usize = 15;
-    /// First radiation state.
+    /// First radiation state: the surge memory's, then the heave memory's (the heave
+    /// memory's only on a vertical shaft, where the surge one stays at rest).
     pub const RADIATION: usize = 16;
 }
 
@@ -191,6 +192,9 @@ pub struct LumpedEquations {
     phases: crate::waves::PhaseCache,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
+    /// Whether the state carries the surge radiation memory: not on a vertical shaft
+    /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest.
+    surge_memory: bool,
     pub(crate) mass_eff_kg: f64,
 }
 
@@ -241,6 +245,7 @@ impl LumpedEquations {
             phases: Default::default(),
             sin_b,
             cos_b,
+            surge_memory: sin_b != 0.0,
             mass_eff_kg,
         }
     }
@@ -297,7 +302,7 @@ impl LumpedEquations {
 
     /// Number of continuous states.
     pub fn state_len(&self) -> usize {
-        idx::RADIATION + self.hydro.radiation_state_len()
+        idx::RADIATION + self.hydro.radiation_state_len_of(self.surge_memory)
     }
 
     /// The initial state at rest in equilibrium, displaced by `position_m` and moving at
@@ -343,7 +348,9 @@ impl LumpedEquations {
     pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
         let v = y[idx::VELOCITY];
         let vel = [v * self.sin_b, v * self.cos_b];
-        let rad = self.hydro.radiation_n(&y[idx::RADIATION..], vel);
+        let rad = self
+            .hydro
+            .radiation_of_n(&y[idx::RADIATION..], vel, self.surge_memory);
         let z = y[idx::POSITION] * self.cos_b;
         let (exc, drag) = self.phases.with(self.hydro.wave(), t_s, |p| {
             (
@@ -595,7 +602,12 @@ impl LumpedEquations {
         };
         let vel = [v * self.sin_b, v * self.cos_b];
         self.hydro
-            .radiation_derivative(&y[idx::RADIATION..], vel, &mut dy[idx::RADIATION..]);
+            .radiation_derivative_of(
+                &y[idx::RADIATION..],
+                vel,
+                &mut dy[idx::RADIATION..],
+                self.surge_memory,
+            );
         f
     }
 
