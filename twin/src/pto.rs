@@ -45,6 +45,34 @@ impl ShaftFriction {
     }
 }
 
+/// T_c + (T_br − T_c)·e^(−x), the Stribeck part of a friction law, to the bit, without the
+/// exp where a cheap bound shows its term below a quarter of T_c's spacing: the sum then
+/// rounds to T_c whatever the term. The bound takes q = ulp(T_c)/(4·|T_br − T_c|) ≥ 2^e
+/// (e its binary exponent) and needs x·log₂e ≥ 1 − e, so e^(−x) ≤ 2^(e−1) < q with a
+/// factor 2 to spare for the rounding of x·log₂e and of exp. (The brake at the engaged
+/// speeds, c_vt·θ̇ of 40–1000, is the case; the shaft friction's decay rarely is.)
+pub(crate) fn stribeck(coulomb: f64, breakaway: f64, x: f64) -> f64 {
+    if stribeck_term_negligible(coulomb, breakaway, x) {
+        return coulomb;
+    }
+    coulomb + (breakaway - coulomb) * (-x).exp()
+}
+
+/// The bound of [`stribeck`]: true when (T_br − T_c)·e^(−x) cannot move T_c.
+fn stribeck_term_negligible(coulomb: f64, breakaway: f64, x: f64) -> bool {
+    let delta = breakaway - coulomb;
+    if !(coulomb > 0.0 && coulomb.is_finite() && delta != 0.0) {
+        return false;
+    }
+    let ulp = f64::from_bits(coulomb.to_bits() + 1) - coulomb;
+    let q = ulp / (4.0 * delta.abs());
+    if !q.is_normal() {
+        return false;
+    }
+    let e = ((q.to_bits() >> 52) & 0x7ff) as i64 - 1023;
+    x * std::f64::consts::LOG2_E >= (1 - e) as f64
+}
+
 /// The MR brake (MODEL.md 3.16) on the output shaft, which always turns one way
 /// (θ̇ ≥ 0): T_u = T_c + (T_br − T_c)·e^(−c_vt·θ̇) + R_u·θ̇ while turning.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -74,10 +102,11 @@ impl BrakeLaw {
         if omega_rad_s <= 0.0 {
             return 0.0;
         }
-        self.coulomb_torque_n_m
-            + (self.breakaway_torque_n_m - self.coulomb_torque_n_m)
-                * (-self.velocity_coefficient_s_rad * omega_rad_s).exp()
-            + self.load_coefficient_n_m_s_rad * omega_rad_s
+        stribeck(
+            self.coulomb_torque_n_m,
+            self.breakaway_torque_n_m,
+            self.velocity_coefficient_s_rad * omega_rad_s,
+        ) + self.load_coefficient_n_m_s_rad * omega_rad_s
     }
 
     /// The part of the torque that is the generator load R_u·θ̇ (the useful output).
@@ -315,6 +344,48 @@ pub enum PtoModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The Stribeck term's cheap bound gives the plain law's bits at every speed (T_c a
+    /// power of two, where the spacing below it halves, and T_br below T_c included),
+    /// and does skip the exp at the high decays it is for.
+    #[test]
+    fn stribeck_bound_gives_the_plain_law_to_the_bit() {
+        let laws = [
+            (0.11, 0.15),
+            (0.125, 0.5),
+            (0.25, 0.1),
+            (22.51, 30.55),
+            (1e-3, 7.0),
+        ];
+        for (c, br) in laws {
+            let mut first_skip = None;
+            for i in 0..20_000 {
+                // x from 1e-6 to 1e4, log-spaced.
+                let x = 10f64.powf(-6.0 + 10.0 * f64::from(i) / 20_000.0);
+                let plain = c + (br - c) * (-x).exp();
+                let fast = stribeck(c, br, x);
+                assert_eq!(fast.to_bits(), plain.to_bits(), "c {c}, br {br}, x {x}");
+                if stribeck_term_negligible(c, br, x) {
+                    first_skip.get_or_insert(x);
+                } else {
+                    assert!(first_skip.is_none(), "the bound is not monotone in x");
+                }
+            }
+            // The bound is near the real one: e^(−x)·|T_br − T_c| = ulp(T_c)/4 at
+            // x* = ln(4·|T_br − T_c| / ulp(T_c)); it may lose at most a factor 4 (ln 4),
+            // plus the grid's spacing (0.12 % of x).
+            let ulp = f64::from_bits(c.to_bits() + 1) - c;
+            let x_star = (4.0 * (br - c).abs() / ulp).ln();
+            let x0 = first_skip.unwrap();
+            assert!(
+                x0 >= x_star && x0 <= x_star + 4f64.ln() + 2e-3 * x0,
+                "{c} {br}: {x0} vs {x_star}"
+            );
+        }
+        // Without a Coulomb part every term counts.
+        assert!(!stribeck_term_negligible(0.0, 0.2, 500.0));
+        assert_eq!(stribeck(0.0, 0.2, 50.0), 0.2 * (-50.0f64).exp());
+    }
 
     fn thesis_friction() -> ShaftFriction {
         ShaftFriction {

@@ -601,13 +601,12 @@ impl LumpedEquations {
             _ => 0.0,
         };
         let vel = [v * self.sin_b, v * self.cos_b];
-        self.hydro
-            .radiation_derivative_of(
-                &y[idx::RADIATION..],
-                vel,
-                &mut dy[idx::RADIATION..],
-                self.surge_memory,
-            );
+        self.hydro.radiation_derivative_of(
+            &y[idx::RADIATION..],
+            vel,
+            &mut dy[idx::RADIATION..],
+            self.surge_memory,
+        );
         f
     }
 
