@@ -17,3 +17,4 @@ pub mod record;
 pub mod regress;
 pub mod render;
 pub mod run_source;
+pub mod shortest;

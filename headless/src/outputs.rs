@@ -104,11 +104,15 @@ pub fn write_mechanism_row(
     time_s: f64,
     m: &MechanismState,
 ) -> std::io::Result<()> {
-    write!(w, "{time_s}")?;
-    for v in m.values() {
-        write!(w, ",{v}")?;
+    let values = m.values();
+    let mut line = Vec::with_capacity(24 * (values.len() + 1));
+    crate::shortest::push_f64(&mut line, time_s);
+    for v in values {
+        line.push(b',');
+        crate::shortest::push_f64(&mut line, v);
     }
-    w.write_all(b"\n")
+    line.push(b'\n');
+    w.write_all(&line)
 }
 
 /// The CSV text of a run's samples (timeseries.csv), written to `w` row by row.
@@ -128,14 +132,17 @@ pub fn write_timeseries_header(w: &mut dyn Write) -> std::io::Result<()> {
 
 /// One line of timeseries.csv: every value in the shortest form that round-trips.
 pub fn write_timeseries_row(w: &mut dyn Write, row: &Sample) -> std::io::Result<()> {
-    for (i, v) in row.values().iter().enumerate() {
+    let values = row.values();
+    let mut line = Vec::with_capacity(24 * values.len());
+    for (i, v) in values.iter().enumerate() {
         if i > 0 {
-            write!(w, ",{v}")?;
-        } else {
-            write!(w, "{v}")?;
+            line.push(b',');
         }
+        // The bytes of `{v}`, at a fraction of its cost (see `shortest`).
+        crate::shortest::push_f64(&mut line, *v);
     }
-    w.write_all(b"\n")
+    line.push(b'\n');
+    w.write_all(&line)
 }
 
 /// The summary.json document: the summary, plus provenance.
