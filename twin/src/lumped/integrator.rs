@@ -137,17 +137,23 @@ impl Integrator {
         {
             *out = yi + sixth * (a + 2.0 * b + 2.0 * c + d);
         }
+        Self::mode_constraints(m, mode, y, &mut self.y_try);
+    }
+
+    /// What the mode holds exactly whatever the integration's rounding: a stuck shaft at
+    /// rest, an engaged flywheel at the input's speed, a free one that stopped at zero.
+    fn mode_constraints(m: &LumpedEquations, mode: Mode, y0: &[f64], y: &mut [f64]) {
         if mode.stuck {
-            self.y_try[idx::VELOCITY] = 0.0;
+            y[idx::VELOCITY] = 0.0;
         }
         if let (Clutch::Engaged(d), Some(b)) = (mode.clutch, m.brmc()) {
             // Engaged, the flywheel speed is the input's: keep them equal to the last bit.
-            self.y_try[idx::FLYWHEEL_SPEED] =
-                (b.ratio_rad_per_m() * f64::from(d) * self.y_try[idx::VELOCITY]).max(0.0);
+            y[idx::FLYWHEEL_SPEED] =
+                (b.ratio_rad_per_m() * f64::from(d) * y[idx::VELOCITY]).max(0.0);
         }
         if let Clutch::Free = mode.clutch {
-            if self.y_try[idx::FLYWHEEL_SPEED] < 0.0 && y[idx::FLYWHEEL_SPEED] <= 0.0 {
-                self.y_try[idx::FLYWHEEL_SPEED] = 0.0;
+            if y[idx::FLYWHEEL_SPEED] < 0.0 && y0[idx::FLYWHEEL_SPEED] <= 0.0 {
+                y[idx::FLYWHEEL_SPEED] = 0.0;
             }
         }
     }
@@ -288,6 +294,26 @@ impl Integrator {
         Ok(())
     }
 
+    /// The value of event `ev`'s function at `y` (time t).
+    fn event_at(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, ev: Event) -> f64 {
+        m.event_values(
+            t,
+            y,
+            mode,
+            self.velocity_sign,
+            None,
+            &mut self.scratch,
+            &mut self.ev1,
+        );
+        self.ev1
+            .iter()
+            .find(|(e, _)| *e == ev)
+            .map(|(_, v)| *v)
+            .unwrap_or(0.0)
+    }
+
+    /// The value of event `ev`'s function after a full RK4 sub-step of τ from (t, y0),
+    /// its state left in `y_try` (k1 at (t, y0) is still in `k[0]`).
     fn event_value(
         &mut self,
         m: &LumpedEquations,
@@ -297,44 +323,21 @@ impl Integrator {
         tau: f64,
         ev: Event,
     ) -> f64 {
-        // k1 at (t, y0) is still in `k[0]` from the sub-step being located.
         self.rk4_from_k1(m, t, y0, mode, tau);
         let y = std::mem::take(&mut self.y_try);
-        m.event_values(
-            t + tau,
-            &y,
-            mode,
-            self.velocity_sign,
-            None,
-            &mut self.scratch,
-            &mut self.ev1,
-        );
+        let v = self.event_at(m, t + tau, &y, mode, ev);
         self.y_try = y;
-        self.ev1
-            .iter()
-            .find(|(e, _)| *e == ev)
-            .map(|(_, v)| *v)
-            .unwrap_or(0.0)
+        v
     }
 
-    /// Illinois regula falsi for the sub-step at which event `ev` fires.
-    fn locate(
+    /// Illinois regula falsi for the root of `f` on [a, b] (f(a) < 0 ≤ f(b)) to
+    /// [`EVENT_TIME_TOL_S`]; returns the right end, where the event has fired.
+    fn illinois(
         &mut self,
-        m: &LumpedEquations,
-        t: f64,
-        y0: &[f64],
-        mode: Mode,
-        h: f64,
-        ev: Event,
+        (mut a, mut fa): (f64, f64),
+        (mut b, mut fb): (f64, f64),
+        mut f: impl FnMut(&mut Self, f64) -> f64,
     ) -> f64 {
-        let (mut a, mut b) = (0.0, h);
-        let mut fa = self
-            .ev0
-            .iter()
-            .find(|(e, _)| *e == ev)
-            .map(|(_, v)| *v)
-            .unwrap_or(-1.0);
-        let mut fb = self.event_value(m, t, y0, mode, h, ev);
         let mut side = 0;
         for _ in 0..100 {
             if b - a <= EVENT_TIME_TOL_S {
@@ -348,7 +351,7 @@ impl Integrator {
             if !(c > a && c < b) {
                 c = 0.5 * (a + b);
             }
-            let fc = self.event_value(m, t, y0, mode, c, ev);
+            let fc = f(self, c);
             if fc >= 0.0 {
                 b = c;
                 fb = fc;
@@ -365,8 +368,31 @@ impl Integrator {
                 side = -1;
             }
         }
-        // The event state is taken at the right end, where the event has fired.
         b
+    }
+
+    /// The sub-step τ at which event `ev` fires in the sub-step (t, y0, h) whose ends'
+    /// event values are in `ev0` and `ev1`: Illinois regula falsi on full RK4 sub-steps.
+    fn locate(
+        &mut self,
+        m: &LumpedEquations,
+        t: f64,
+        y0: &[f64],
+        mode: Mode,
+        h: f64,
+        ev: Event,
+    ) -> f64 {
+        let value = |evs: &[(Event, f64)], missing: f64| {
+            evs.iter()
+                .find(|(e, _)| *e == ev)
+                .map_or(missing, |(_, v)| *v)
+        };
+        // The end's value is the sub-step's own (a full RK4 of h), already evaluated.
+        let fa = value(&self.ev0, -1.0);
+        let fb = value(&self.ev1, 0.0);
+        self.illinois((0.0, fa), (h, fb), |me, c| {
+            me.event_value(m, t, y0, mode, c, ev)
+        })
     }
 
     /// The shaft at rest: free clutch, held if the static balance says so.

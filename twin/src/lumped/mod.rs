@@ -24,6 +24,8 @@
 mod events;
 mod integrator;
 mod model;
+#[cfg(test)]
+mod tests;
 
 pub use crate::pto::PtoModel;
 pub use integrator::Integrator;

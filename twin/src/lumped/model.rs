@@ -194,7 +194,7 @@ pub struct LumpedEquations {
     pub(crate) cos_b: f64,
     /// Whether the state carries the surge radiation memory: not on a vertical shaft
     /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest.
-    surge_memory: bool,
+    pub(crate) surge_memory: bool,
     pub(crate) mass_eff_kg: f64,
 }
 
