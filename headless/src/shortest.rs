@@ -196,8 +196,7 @@ mod tests {
             9007199254740993.0,
             // Ties between two 17-digit candidates, which std rounds up and Żmij to even.
             f64::from_bits(0x431e_3be3_3fa2_cd99),
-            2127524128142182.25,
-            4503599627370497.5,
+            f64::from_bits(0x431e_3be3_3fa2_cd9b),
             0.5,
             12.5,
             -2.25,
