@@ -535,8 +535,20 @@ impl BuoyHydro {
 
     /// Number of radiation states (surge first, then heave).
     pub fn radiation_state_len(&self) -> usize {
+        self.radiation_state_len_of(true)
+    }
+
+    /// Number of radiation states with or without the surge memory's (see
+    /// [`Self::radiation_of_n`]).
+    pub fn radiation_state_len_of(&self, surge_memory: bool) -> usize {
         match &self.radiation {
-            Radiation::Memory { models, .. } => models[0].order + models[1].order,
+            Radiation::Memory { models, .. } => {
+                if surge_memory {
+                    models[0].order + models[1].order
+                } else {
+                    models[1].order
+                }
+            }
             _ => 0,
         }
     }
@@ -544,6 +556,19 @@ impl BuoyHydro {
     /// Radiation force (surge, heave) on the body, without the added-mass term:
     /// −μ (memory) or −B·v (constant).
     pub fn radiation_n(&self, states: &[f64], velocity_m_s: [f64; 2]) -> [f64; 2] {
+        self.radiation_of_n(states, velocity_m_s, true)
+    }
+
+    /// [`Self::radiation_n`], with or without the surge memory's states. A body that never
+    /// moves in surge (a vertical shaft) leaves that memory at rest and unforced: its
+    /// states stay zero and its force is −D·0, so a model can leave them out of its state
+    /// (`states` then holds the heave memory's only) and get the same numbers.
+    pub fn radiation_of_n(
+        &self,
+        states: &[f64],
+        velocity_m_s: [f64; 2],
+        surge_memory: bool,
+    ) -> [f64; 2] {
         match &self.radiation {
             Radiation::None => [0.0, 0.0],
             Radiation::Constant { damping_n_s_m, .. } => [
@@ -551,6 +576,12 @@ impl BuoyHydro {
                 -damping_n_s_m[HEAVE] * velocity_m_s[HEAVE],
             ],
             Radiation::Memory { models, .. } => {
+                if !surge_memory {
+                    return [
+                        -(models[0].state_space.d * velocity_m_s[SURGE]),
+                        -models[1].output(states, velocity_m_s[HEAVE]),
+                    ];
+                }
                 let n0 = models[0].order;
                 [
                     -models[0].output(&states[..n0], velocity_m_s[SURGE]),
@@ -562,7 +593,23 @@ impl BuoyHydro {
 
     /// d/dt of the radiation states.
     pub fn radiation_derivative(&self, states: &[f64], velocity_m_s: [f64; 2], out: &mut [f64]) {
+        self.radiation_derivative_of(states, velocity_m_s, out, true);
+    }
+
+    /// [`Self::radiation_derivative`] with or without the surge memory's states (see
+    /// [`Self::radiation_of_n`]).
+    pub fn radiation_derivative_of(
+        &self,
+        states: &[f64],
+        velocity_m_s: [f64; 2],
+        out: &mut [f64],
+        surge_memory: bool,
+    ) {
         if let Radiation::Memory { models, .. } = &self.radiation {
+            if !surge_memory {
+                models[1].derivative(states, velocity_m_s[HEAVE], out);
+                return;
+            }
             let n0 = models[0].order;
             let (o0, o1) = out.split_at_mut(n0);
             models[0].derivative(&states[..n0], velocity_m_s[SURGE], o0);
