@@ -97,6 +97,9 @@ impl MultibodyModel {
         world.gravity = Vector::ZERO;
         world.integration_parameters.dt = params.dt_s;
         world.integration_parameters.num_solver_iterations = params.solver_iterations;
+        // No contacts: the bodies collide with nothing, so continuous collision detection
+        // has nothing to find.
+        world.integration_parameters.max_ccd_substeps = 0;
         let ground = world.bodies.insert(RigidBodyBuilder::fixed().build());
 
         // Frame on the tilt joint.
