@@ -612,22 +612,27 @@ fn contact_impulse(x0: f64, r_free: f64, w: f64, h: f64, k: f64, c: f64) -> (f64
         return (0.0, 0.0, false);
     }
     if x0 >= 0.0 {
-        // In contact at the start: the whole step, if it stays in.
+        // In contact at the start: the whole step, if it still pushes at its end.
         let g = h * (0.5 * k * h + c);
         let q = -(h * k * x0 + g * r_free) / (1.0 + g * w);
         let r = r_free + w * q;
-        if x0 + h * r >= 0.0 {
+        let qa = 2.0 * k / w - c * c;
+        if k * (x0 + h * r) + c * r >= 0.0 || qa <= 0.0 {
             return (q.min(0.0), -g, false);
         }
-        // Leaving inside the step: Q = k x0²/(2r) + c x0 with r < 0, the root of
-        // r² − (r_free + w c x0) r − w k x0²/2 = 0 below zero.
-        let b = r_free + w * c * x0;
-        let r = 0.5 * (b - (b * b + 2.0 * w * k * x0 * x0).sqrt());
-        if r >= 0.0 {
+        // The force k x + c ẋ reaches zero inside the step, at t* = f0/(k|r|), f0 = k x0
+        // + c r, and the contact lets go (its remaining spring energy is lost, as the
+        // lumped model's bumper): Q = −f0 t*/2 = f0²/(2 k r) with r < 0, the negative
+        // root of (2k/w − c²) r² − 2k (r_free/w + c x0) r − k² x0² = 0.
+        let qb = -2.0 * k * (r_free / w + c * x0);
+        let qc = -k * k * x0 * x0;
+        let r = (-qb - (qb * qb - 4.0 * qa * qc).sqrt()) / (2.0 * qa);
+        let f0 = k * x0 + c * r;
+        if !(r < 0.0 && f0 > 0.0) {
             return (0.0, 0.0, true);
         }
         let q = (r - r_free) / w;
-        return (q.min(0.0), -k * x0 * x0 / (2.0 * r * r), true);
+        return (q.min(0.0), f0 * (c * r - k * x0) / (2.0 * k * r * r), true);
     }
     if x0 + h * r_free <= 0.0 {
         return (0.0, 0.0, false);
@@ -775,15 +780,17 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
-    /// −∫ (k x + c ẋ) over the part of [0, h] where x = x0 + r t > 0, by quadrature.
+    /// −∫ (k x + c ẋ) over the part of [0, h] where x = x0 + r t > 0 and the force
+    /// pushes, by quadrature.
     fn integrated(x0: f64, r: f64, h: f64, k: f64, c: f64) -> f64 {
         let n = 200_000;
         let dt = h / n as f64;
         (0..n)
             .map(|i| {
                 let x = x0 + r * (i as f64 + 0.5) * dt;
-                if x > 0.0 {
-                    -(k * x + c * r) * dt
+                let f = k * x + c * r;
+                if x > 0.0 && f > 0.0 {
+                    -f * dt
                 } else {
                     0.0
                 }
@@ -812,13 +819,15 @@ mod tests {
                 "x0 {x0}, r_free {r_free}: {q} vs {expected}"
             );
             assert!(q < 0.0, "{q}");
-            assert_eq!(partial, x0 < 0.0 || x0 + h * r < 0.0);
+            assert_eq!(partial, x0 < 0.0 || k * (x0 + h * r) + c * r < 0.0);
             // The slope is the derivative of the law at the rate found (the same integral
             // over the contact's segment of the step, in closed form).
             let law = |r: f64| {
                 let t_zero = if r != 0.0 { -x0 / r } else { f64::INFINITY };
+                // Moving out, the force k x + c r returns to zero at t_f.
+                let t_f = -(k * x0 + c * r) / (k * r);
                 let (ta, tb) = if x0 > 0.0 {
-                    (0.0, if r < 0.0 { t_zero.min(h) } else { h })
+                    (0.0, if r < 0.0 { t_f.min(h) } else { h })
                 } else {
                     (t_zero.clamp(0.0, h), h)
                 };
