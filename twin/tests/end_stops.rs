@@ -121,10 +121,10 @@ fn both_models_hit_the_same_end_stops_and_close_their_audits() {
     );
     assert!(l.end_stop_hits.abs_diff(m.end_stop_hits) <= 2);
     let rel = |a: f64, b: f64| (a - b).abs() / a.abs();
-    // The multibody model's fixed step places each contact's release (the bumper lets go
-    // at zero force) on its grid, a first-order error in the energy the end-stops take:
-    // +17 % at the 5 ms step, +3 % at 1 ms, +0.3 % at 0.5 ms. It converges to the lumped
-    // model's located events.
+    // The energy the multibody model's end-stops take is first order in its fixed step
+    // (a contact lasts about 18 steps at 5 ms; the implicit spring at the step's mean
+    // deflection leads the explicit hydrostatics by half a step): +17 % at the 5 ms step,
+    // +3 % at 1 ms, +0.3 % at 0.5 ms. It converges to the lumped model's located events.
     let fine = run::run(
         ModelKind::Multibody,
         &scenario(
