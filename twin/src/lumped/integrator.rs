@@ -114,18 +114,23 @@ impl Integrator {
     fn rk4_from_k1(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
         let [k1, k2, k3, k4] = &mut self.k;
         // The stage sums as zips without indices: no bounds checks, so the compiler
-        // vectorises them (each element's operations unchanged, so the same bits).
+        // vectorises them (each element's operations unchanged, so the same bits). The
+        // stages need only the states the derivative reads: the energy integrals and the
+        // flywheel angle are summed once, at the end.
         let stage = |tmp: &mut [f64], k: &[f64], c: f64| {
-            for ((t, yi), ki) in tmp.iter_mut().zip(y).zip(k) {
-                *t = yi + c * ki;
+            for part in [0..idx::FLYWHEEL_ANGLE, idx::RADIATION..tmp.len()] {
+                let (tmp, y, k) = (&mut tmp[part.clone()], &y[part.clone()], &k[part]);
+                for ((t, yi), ki) in tmp.iter_mut().zip(y).zip(k) {
+                    *t = yi + c * ki;
+                }
             }
         };
         stage(&mut self.tmp, k1, 0.5 * h);
-        m.derivative(t + 0.5 * h, &self.tmp, mode, k2);
+        m.stage_derivative(t + 0.5 * h, &self.tmp, mode, k2);
         stage(&mut self.tmp, k2, 0.5 * h);
-        m.derivative(t + 0.5 * h, &self.tmp, mode, k3);
+        m.stage_derivative(t + 0.5 * h, &self.tmp, mode, k3);
         stage(&mut self.tmp, k3, h);
-        m.derivative(t + h, &self.tmp, mode, k4);
+        m.stage_derivative(t + h, &self.tmp, mode, k4);
         let sixth = h / 6.0;
         for ((((out, yi), a), (b, c)), d) in self
             .y_try
