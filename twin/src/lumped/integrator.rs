@@ -41,6 +41,19 @@ struct Memo {
     forces: Forces,
 }
 
+impl Memo {
+    /// Whether the kept evaluation is the derivative at (t, y, mode): the same time and
+    /// mode and the same states the derivative reads (it reads neither the energy
+    /// integrals nor the flywheel angle).
+    fn holds(&self, t: f64, y: &[f64], mode: Mode) -> bool {
+        self.valid
+            && self.t_bits == t.to_bits()
+            && self.mode == Some(mode)
+            && self.y[..idx::FLYWHEEL_ANGLE] == y[..idx::FLYWHEEL_ANGLE]
+            && self.y[idx::RADIATION..] == y[idx::RADIATION..]
+    }
+}
+
 impl Integrator {
     /// Buffers for a model.
     pub fn new(model: &LumpedEquations) -> Self {
@@ -74,7 +87,7 @@ impl Integrator {
     /// the same; returns its forces.
     fn first_stage(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) -> Forces {
         let memo = &self.memo;
-        if memo.valid && memo.t_bits == t.to_bits() && memo.mode == Some(mode) && memo.y == y {
+        if memo.holds(t, y, mode) {
             self.k[0].copy_from_slice(&memo.dy);
             return memo.forces;
         }
@@ -91,9 +104,7 @@ impl Integrator {
         mode: Mode,
     ) -> (Forces, &[f64]) {
         let memo = &self.memo;
-        let same =
-            memo.valid && memo.t_bits == t.to_bits() && memo.mode == Some(mode) && memo.y == y;
-        if !same {
+        if !memo.holds(t, y, mode) {
             self.keep(m, t, y, mode);
         }
         (self.memo.forces, &self.memo.dy)
@@ -254,10 +265,15 @@ impl Integrator {
             }
             // Locate the earliest event.
             let mut best: Option<(f64, Event)> = None;
+            // Whether `y_try` holds the sub-step to the best τ (the last one located).
+            let mut held = false;
             for ev in fired.into_iter().flatten() {
-                let tau = self.locate(m, s.t_s, &y0, mode, remaining, ev);
+                let (tau, at_tau) = self.locate(m, s.t_s, &y0, mode, remaining, ev);
                 if best.is_none_or(|(bt, _)| tau < bt) {
                     best = Some((tau, ev));
+                    held = at_tau;
+                } else {
+                    held = false;
                 }
             }
             let Some((tau, ev)) = best else {
@@ -265,8 +281,10 @@ impl Integrator {
                 self.y1 = y1;
                 break;
             };
-            // k1 at (t, y0) is still in `k[0]`: the stages never write it.
-            self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
+            if !held {
+                // k1 at (t, y0) is still in `k[0]`: the stages never write it.
+                self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
+            }
             s.y.copy_from_slice(&self.y_try);
             s.t_s += tau;
             self.y0 = y0;
@@ -342,8 +360,10 @@ impl Integrator {
         (mut a, mut fa): (f64, f64),
         (mut b, mut fb): (f64, f64),
         mut f: impl FnMut(&mut Self, f64) -> f64,
-    ) -> f64 {
+    ) -> (f64, bool) {
         let mut side = 0;
+        // Whether the last evaluation was at the right end.
+        let mut at_b = false;
         for _ in 0..100 {
             if b - a <= EVENT_TIME_TOL_S {
                 break;
@@ -357,6 +377,7 @@ impl Integrator {
                 c = 0.5 * (a + b);
             }
             let fc = f(self, c);
+            at_b = fc >= 0.0;
             if fc >= 0.0 {
                 b = c;
                 fb = fc;
@@ -373,11 +394,12 @@ impl Integrator {
                 side = -1;
             }
         }
-        b
+        (b, at_b)
     }
 
     /// The sub-step τ at which event `ev` fires in the sub-step (t, y0, h) whose ends'
     /// event values are in `ev0` and `ev1`: Illinois regula falsi on full RK4 sub-steps.
+    /// Also whether `y_try` holds the sub-step to τ (its last evaluation was there).
     fn locate(
         &mut self,
         m: &LumpedEquations,
@@ -386,7 +408,7 @@ impl Integrator {
         mode: Mode,
         h: f64,
         ev: Event,
-    ) -> f64 {
+    ) -> (f64, bool) {
         let value = |evs: &[(Event, f64)], missing: f64| {
             evs.iter()
                 .find(|(e, _)| *e == ev)
