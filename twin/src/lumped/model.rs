@@ -431,6 +431,7 @@ impl LumpedEquations {
     /// output bearings resist the flywheel, and the linear bearings' friction μ_g·|N| on
     /// the side load N (which includes the engaged rack mesh's separating force, so it
     /// depends on l̈) is solved exactly with l̈, one linear equation per sign of N.
+    #[allow(clippy::too_many_arguments)]
     fn brmc_derivative(
         &self,
         b: &Brmc,
