@@ -113,7 +113,9 @@ const ROUNDS: usize = 8;
 /// couples a heavy buoy, light pinions and a heavy flywheel through stiff springs, so
 /// sweeps alone converge slowly (hundreds per step at 5 ms), and a solve stopped early
 /// leaves the meshes' forces wrong by a step-dependent amount. After [`ROUNDS`] rounds
-/// without agreement the last sweeps' solution is kept.
+/// without agreement the last sweeps' solution is kept. With `warm` (the last step's
+/// solution) its active set is solved exactly first: when a sweep confirms it, as on most
+/// steps, that is the solution, with no sweeps to find the set again.
 pub(super) fn solve(
     couplings: &mut [Coupling; COUPLINGS],
     frictions: &[CoordinateFriction; 2],
@@ -121,10 +123,13 @@ pub(super) fn solve(
     q: &[f64; NQ],
     u_star: &[f64; NQ],
     h: f64,
+    warm: Option<&Solution>,
 ) -> Solution {
     // Sprag ratchets: the rest angle follows a slipping clutch.
     for c in couplings.iter_mut() {
-        c.applied = [c.terms[0].1, c.terms[1].1];
+        if warm.is_none() {
+            c.applied = [c.terms[0].1, c.terms[1].1];
+        }
         if c.one_way {
             let psi = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0];
             if psi < c.rest {
@@ -134,6 +139,24 @@ pub(super) fn solve(
     }
     let mut sol = Solution::default();
     let mut du = [0.0; NQ];
+    // The last step's active set, solved exactly for this step: most steps keep it, and
+    // then one sweep confirms it.
+    // Contacts with a dead zone (backlash, end-stops) change side and last part of a step:
+    // their active set is found by the sweeps.
+    let warm = warm.filter(|w| {
+        couplings
+            .iter()
+            .zip(&w.lambda)
+            .all(|(c, l)| c.half_gap == 0.0 || *l == 0.0)
+    });
+    if let Some(exact) = warm.and_then(|w| exact(couplings, frictions, inertia, q, u_star, h, w)) {
+        sol = exact;
+        du = velocity_changes(couplings, frictions, inertia, &sol);
+    } else if warm.is_some() {
+        for c in couplings.iter_mut() {
+            c.applied = [c.terms[0].1, c.terms[1].1];
+        }
+    }
     for round in 0..=ROUNDS {
         let mut converged = false;
         for _ in 0..SWEEPS {

@@ -415,6 +415,7 @@ impl MultibodyModel {
             &q,
             &u_star,
             h,
+            (self.steps > 0).then_some(&self.last_solution),
         );
         self.apply_coupling_impulses(&sol);
         self.last_solution = sol;
