@@ -214,6 +214,7 @@ impl MultibodyModel {
             net_shaft_force_n: 0.0,
             control_force_n: 0.0,
             end_state: ([0.0; NQ], [0.0; NQ]),
+            coordinates_current: false,
             buoy_body: (buoy_urdf, buoy_base_mass),
             frictions: Default::default(),
             last_solution: Default::default(),
@@ -248,6 +249,7 @@ impl MultibodyModel {
 
     /// Sets the buoy's initial displacement and velocity along the shaft.
     pub fn set_initial(&mut self, position_m: f64, velocity_m_s: f64) {
+        self.coordinates_current = false;
         let f = iso_of(self.world.bodies[self.frame].position());
         let e = f.rotation * Vector3::z();
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {

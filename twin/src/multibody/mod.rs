@@ -256,6 +256,10 @@ pub struct MultibodyModel {
     control_force_n: f64,
     /// Joint coordinates and rates after the last step.
     end_state: ([f64; NQ], [f64; NQ]),
+    /// Whether `q`, the angles' unwrapping state and `end_state` are the bodies' own
+    /// (a step's end computes them; whatever moves a body outside a step clears it), so
+    /// the next step starts from them instead of computing them again.
+    coordinates_current: bool,
     /// The buoy link as the URDF gives it and the buoy body's mass without added mass
     /// (the mass properties a tilt ramp rewrites as the added mass follows the frame).
     buoy_body: (crate::mechanism::Link, f64),

@@ -30,6 +30,7 @@ impl MultibodyModel {
     /// I_old / I_new, the clutches and meshes then carry the change to the rest of the
     /// mechanism. Returns the change of stored energy (the actuator's work).
     fn change_flywheel_inertia(&mut self, inertia_kg_m2: f64) -> f64 {
+        self.coordinates_current = false;
         let e0 = self.stored_energy_j();
         let delta = inertia_kg_m2 - self.brmc.flywheel_inertia_kg_m2;
         let old_axial = self.inertia[TH];
@@ -364,6 +365,7 @@ impl MultibodyModel {
         if m_new == m_old {
             return;
         }
+        self.coordinates_current = false;
         let mut link = link0.clone();
         link.inertia_kg_m2 *= m_new / link0.mass_kg;
         link.mass_kg = m_new;
@@ -396,7 +398,11 @@ impl MultibodyModel {
                 self.fk_clock = Some(clock);
             }
         }
-        let (q, u) = self.coordinates();
+        let (q, u) = if self.coordinates_current {
+            (self.q, self.end_state.1)
+        } else {
+            self.coordinates()
+        };
         let loads = self.apply_explicit();
         let mut u_star = u;
         u_star[L] += h * loads.along_n / self.inertia[L];
@@ -440,7 +446,8 @@ impl MultibodyModel {
         }
         // Energy integrals: every impulse of the step times the mean of the velocities
         // before and after it, ΔE_kin = ū·ΣP exactly.
-        let (q1, u1) = self.peek_coordinates();
+        // The next step starts from these coordinates (`coordinates_current`).
+        let (q1, u1) = self.coordinates();
         let mean = self.buoy_motion().mean(&loads.start);
         let en = &mut self.energies;
         en.excitation_j += h * loads.excitation_power_w(&mean);
@@ -529,6 +536,7 @@ impl MultibodyModel {
         }
         let events = self.count_events(impacts_before);
         self.end_state = (q1, u1);
+        self.coordinates_current = true;
         self.steps += 1;
         // Keep the clock on the grid.
         self.t_s = self.steps as f64 * h;
@@ -694,6 +702,7 @@ impl MultibodyModel {
     /// drive gears following it through their meshes (their clutches then over-run a
     /// slower pinion).
     pub fn set_output_speed(&mut self, omega_rad_s: f64) {
+        self.coordinates_current = false;
         let frame = &self.world.bodies[self.frame];
         let fw = n3(frame.angvel());
         let y = iso_of(frame.position()).rotation * Vector3::y();
