@@ -455,6 +455,8 @@ pub struct DiscreteStateSpace {
     d: f64,
     dt_s: f64,
     z: DVector<f64>,
+    /// The state before the step being taken (scratch of [`Self::advance`]).
+    scratch: DVector<f64>,
 }
 
 impl DiscreteStateSpace {
@@ -473,6 +475,7 @@ impl DiscreteStateSpace {
             d: ss.d,
             dt_s,
             z: DVector::zeros(n),
+            scratch: DVector::zeros(n),
         }
     }
 
@@ -484,7 +487,15 @@ impl DiscreteStateSpace {
 
     /// Advances the state by one step with the velocity held at `velocity`.
     pub fn advance(&mut self, velocity: f64) {
-        self.z = &self.phi * &self.z + &self.gamma * velocity;
+        // In place (no allocation): z ← Φ z, then z_i += Γ_i v, the same operations.
+        std::mem::swap(&mut self.z, &mut self.scratch);
+        if self.z.len() != self.scratch.len() {
+            self.z = DVector::zeros(self.scratch.len());
+        }
+        self.z.gemv(1.0, &self.phi, &self.scratch, 0.0);
+        for (zi, gi) in self.z.iter_mut().zip(self.gamma.iter()) {
+            *zi += gi * velocity;
+        }
     }
 
     /// The state z.
