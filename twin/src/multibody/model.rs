@@ -651,6 +651,9 @@ impl MultibodyModel {
 
     /// Coordinates without advancing the unwrapping state.
     pub(super) fn peek_coordinates(&mut self) -> ([f64; NQ], [f64; NQ]) {
+        if self.coordinates_current {
+            return (self.q, self.end_state.1);
+        }
         let save_q = self.q;
         let save_r = self.rotations_prev;
         let out = self.coordinates();
