@@ -960,25 +960,6 @@ impl WaveField {
         (p.ramp * u, p.ramp * w)
     }
 
-    /// The vertical component of [`Self::particle_velocity_at_origin_m_s`], to the last
-    /// bit, without the horizontal one's work.
-    pub fn vertical_particle_velocity_at_origin_m_s(&self, p: &Phases, z_m: f64) -> f64 {
-        let mut w = 0.0;
-        let z = clamp_to_water(z_m, self.depth_m);
-        for ((c, (sin, _)), s) in self.components.iter().zip(&p.sin_cos).zip(&p.sinh_kh) {
-            let sh = if *s > 0.0 {
-                let e = (c.wave_number_rad_m * (z + self.depth_m)).exp();
-                let inv = 1.0 / e;
-                0.5 * (e - inv) / s
-            } else {
-                depth_profiles(c.wave_number_rad_m, z_m, self.depth_m).1
-            };
-            let a_omega = c.amplitude_m * c.omega_rad_s;
-            w -= a_omega * sh * sin;
-        }
-        p.ramp * w
-    }
-
     /// Free-surface elevation η(x, t) (m), ramp included.
     pub fn elevation_m(&self, x_m: f64, t_s: f64) -> f64 {
         let eta: f64 = self

@@ -533,39 +533,6 @@ impl BuoyHydro {
         ]
     }
 
-    /// The heave component of [`Self::drag_from_phases_n`], to the last bit, without the
-    /// surge one's work (its reference area and the water's horizontal velocity): what a
-    /// body on a vertical shaft needs when nothing reads the force across it.
-    pub fn heave_drag_from_phases_n(
-        &self,
-        p: &crate::waves::Phases,
-        heave_m: f64,
-        heave_velocity_m_s: f64,
-    ) -> f64 {
-        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
-        if k == 0.0 {
-            return 0.0;
-        }
-        let area = if self.config.drag_law.instantaneous_area {
-            let a = self.config.radius_m;
-            let d = (self.draft_m - heave_m).clamp(0.0, a);
-            let r_wl = hydrostatics::waterplane_radius_m(a, d);
-            std::f64::consts::PI * r_wl * r_wl
-        } else {
-            self.drag_area_m2[HEAVE]
-        };
-        let w = if self.config.drag_law.relative_velocity {
-            let d = (self.draft_m - heave_m).clamp(0.0, self.config.radius_m);
-            heave_velocity_m_s
-                - self
-                    .wave
-                    .vertical_particle_velocity_at_origin_m_s(p, -0.5 * d)
-        } else {
-            heave_velocity_m_s
-        };
-        -k * area * w * w.abs()
-    }
-
     /// Number of radiation states (surge first, then heave).
     pub fn radiation_state_len(&self) -> usize {
         self.radiation_state_len_of(true)

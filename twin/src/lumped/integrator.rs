@@ -137,11 +137,11 @@ impl Integrator {
             }
         };
         stage(&mut self.tmp, k1, 0.5 * h);
-        m.stage_derivative(t + 0.5 * h, &self.tmp, mode, k2);
+        m.derivative(t + 0.5 * h, &self.tmp, mode, k2);
         stage(&mut self.tmp, k2, 0.5 * h);
-        m.stage_derivative(t + 0.5 * h, &self.tmp, mode, k3);
+        m.derivative(t + 0.5 * h, &self.tmp, mode, k3);
         stage(&mut self.tmp, k3, h);
-        m.stage_derivative(t + h, &self.tmp, mode, k4);
+        m.derivative(t + h, &self.tmp, mode, k4);
         let sixth = h / 6.0;
         for ((((out, yi), a), (b, c)), d) in self
             .y_try

@@ -195,10 +195,6 @@ pub struct LumpedEquations {
     /// Whether the state carries the surge radiation memory: not on a vertical shaft
     /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest.
     pub(crate) surge_memory: bool,
-    /// Whether the integration stages may leave out the forces across the shaft: on a
-    /// vertical shaft (sin β = 0) without guide friction and without a hull mesh they
-    /// act on nothing, and only the outputs (the side load, the surge drag) read them.
-    pub(crate) lean_stages: bool,
     pub(crate) mass_eff_kg: f64,
 }
 
@@ -238,11 +234,6 @@ impl LumpedEquations {
         let (sin_b, cos_b) = tilt_rad.sin_cos();
         let a = hydro.added_mass_kg();
         let mass_eff_kg = mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
-        let hydro_mesh_free = hydro.mesh.is_none();
-        let guide_free = match &pto {
-            PtoModel::Brmc(b) => b.losses.guide_friction_coefficient == 0.0,
-            _ => true,
-        };
         Self {
             hydro,
             pto,
@@ -255,7 +246,6 @@ impl LumpedEquations {
             sin_b,
             cos_b,
             surge_memory: sin_b != 0.0,
-            lean_stages: sin_b == 0.0 && hydro_mesh_free && guide_free,
             mass_eff_kg,
         }
     }
@@ -356,27 +346,16 @@ impl LumpedEquations {
 
     /// Forces acting on the shaft other than the PTO, at time t with state y.
     pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
-        self.external_for(t_s, y, mode_stop, f, true);
-    }
-
-    /// [`Self::external`]; without `outputs`, the forces across the shaft are left out
-    /// where nothing but the outputs reads them ([`Self::lean_stages`]).
-    fn external_for(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces, outputs: bool) {
         let v = y[idx::VELOCITY];
         let vel = [v * self.sin_b, v * self.cos_b];
         let rad = self
             .hydro
             .radiation_of_n(&y[idx::RADIATION..], vel, self.surge_memory);
         let z = y[idx::POSITION] * self.cos_b;
-        let lean = !outputs && self.lean_stages;
         let (exc, drag) = self.phases.with(self.hydro.wave(), t_s, |p| {
             (
                 self.hydro.excitation_from_phases_n(p),
-                if lean {
-                    [0.0, self.hydro.heave_drag_from_phases_n(p, z, vel[HEAVE])]
-                } else {
-                    self.hydro.drag_from_phases_n(p, z, vel)
-                },
+                self.hydro.drag_from_phases_n(p, z, vel),
             )
         });
         f.excitation_dof_n = exc;
@@ -390,9 +369,6 @@ impl LumpedEquations {
         if self.hydro.mesh.is_none() {
             let buoyancy = self.hydro.buoyancy_net_n(z);
             f.hydrostatic_n = buoyancy * self.cos_b;
-            if lean {
-                return;
-            }
             // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
             let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
             let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
@@ -431,7 +407,6 @@ impl LumpedEquations {
     /// output bearings resist the flywheel, and the linear bearings' friction μ_g·|N| on
     /// the side load N (which includes the engaged rack mesh's separating force, so it
     /// depends on l̈) is solved exactly with l̈, one linear equation per sign of N.
-    #[allow(clippy::too_many_arguments)]
     fn brmc_derivative(
         &self,
         b: &Brmc,
@@ -440,7 +415,6 @@ impl LumpedEquations {
         mode: Mode,
         f_ext: f64,
         f: &mut Forces,
-        outputs: bool,
     ) -> BrmcRates {
         let r = b.ratio_rad_per_m();
         let l = &b.losses;
@@ -520,7 +494,7 @@ impl LumpedEquations {
                 } else {
                     b.engaged_force_per_torque_per_m()
                 };
-                if outputs && !(mu > 0.0 && sliding) {
+                if !(mu > 0.0 && sliding) {
                     f.side_load_n += s
                         * l.separating_ratio
                         * (l.clutch_drag_torque_n_m / b.pinion_radius_m
@@ -576,25 +550,8 @@ impl LumpedEquations {
 
     /// Evaluates forces and the state derivative in a given mode.
     pub fn derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
-        self.derivative_for(t_s, y, mode, dy, true)
-    }
-
-    /// The state derivative of an integration stage: [`Self::derivative`] to the last
-    /// bit, its forces without the outputs-only ones ([`Self::lean_stages`]).
-    pub(crate) fn stage_derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) {
-        self.derivative_for(t_s, y, mode, dy, false);
-    }
-
-    fn derivative_for(
-        &self,
-        t_s: f64,
-        y: &[f64],
-        mode: Mode,
-        dy: &mut [f64],
-        outputs: bool,
-    ) -> Forces {
         let mut f = Forces::default();
-        self.external_for(t_s, y, mode.end_stop, &mut f, outputs);
+        self.external(t_s, y, mode.end_stop, &mut f);
         let v = y[idx::VELOCITY];
         let mut w_fly = y[idx::FLYWHEEL_SPEED].max(0.0);
         let f_ext = Self::external_sum(&f);
@@ -614,7 +571,7 @@ impl LumpedEquations {
                 load_only_power = load_power;
             }
             PtoModel::Brmc(b) => {
-                let p = self.brmc_derivative(b, v, w_fly, mode, f_ext, &mut f, outputs);
+                let p = self.brmc_derivative(b, v, w_fly, mode, f_ext, &mut f);
                 accel = p.accel_m_s2;
                 w_dot = p.w_dot_rad_s2;
                 w_fly = p.w_fly_rad_s;

@@ -1,5 +1,5 @@
 //! The integrator's shortcuts against the long way: the surge radiation memory left out
-//! of an upright shaft's state, and the stages that leave out the forces across it.
+//! of an upright shaft's state.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -62,40 +62,4 @@ fn an_upright_shaft_without_the_surge_memory_is_the_run_with_it() {
         bits(&b.y[r + n_surge..]),
         "heave memory states"
     );
-}
-
-/// On a vertical shaft without guide friction the integration stages leave out the forces
-/// across the shaft: the run is the run that evaluates them at every stage, to the last
-/// bit, through engagements, stiction and end-stop contacts.
-#[test]
-fn stages_without_the_forces_across_the_shaft_are_the_full_run() {
-    let lumped = ch3_case2(&["buoy.stroke_m=0.05"]);
-    let lean = lumped.equations.clone();
-    assert!(
-        lean.lean_stages,
-        "ch3-case2 is upright, without guide friction"
-    );
-    let mut full = lean.clone();
-    full.lean_stages = false;
-    let dt = lumped.dt_s();
-    let mut runs = Vec::new();
-    for m in [&lean, &full] {
-        let mut integ = Integrator::new(m);
-        let mut s = m.initial_state(0.0, 0.0);
-        integrate(m, &mut integ, &mut s, dt, 20.0);
-        runs.push((s, integ.counters));
-    }
-    let (a, b) = (&runs[0], &runs[1]);
-    assert!(a.1.events > 10 && a.1.end_stop_hits > 0, "{:?}", a.1);
-    assert_eq!(a.1, b.1);
-    assert_eq!(a.0.mode, b.0.mode);
-    let bits = |y: &[f64]| y.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&a.0.y), bits(&b.0.y));
-    // Where the shaft is tilted or the guides take the side load, the stages need it.
-    for set in [
-        "frame.tilt_deg=10",
-        "pto.losses.guide_friction_coefficient=0.1",
-    ] {
-        assert!(!ch3_case2(&[set]).equations.lean_stages, "{set}");
-    }
 }
