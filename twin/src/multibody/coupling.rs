@@ -127,9 +127,6 @@ pub(super) fn solve(
 ) -> Solution {
     // Sprag ratchets: the rest angle follows a slipping clutch.
     for c in couplings.iter_mut() {
-        if warm.is_none() {
-            c.applied = [c.terms[0].1, c.terms[1].1];
-        }
         if c.one_way {
             let psi = c.terms[0].1 * q[c.terms[0].0] + c.terms[1].1 * q[c.terms[1].0];
             if psi < c.rest {
@@ -137,26 +134,30 @@ pub(super) fn solve(
             }
         }
     }
-    let mut sol = Solution::default();
-    let mut du = [0.0; NQ];
-    // The last step's active set, solved exactly for this step: most steps keep it, and
-    // then one sweep confirms it.
-    // Contacts with a dead zone (backlash, end-stops) change side and last part of a step:
-    // their active set is found by the sweeps.
-    let warm = warm.filter(|w| {
-        couplings
-            .iter()
-            .zip(&w.lambda)
-            .all(|(c, l)| c.half_gap == 0.0 || *l == 0.0)
-    });
-    if let Some(exact) = warm.and_then(|w| exact(couplings, frictions, inertia, q, u_star, h, w)) {
-        sol = exact;
-        du = velocity_changes(couplings, frictions, inertia, &sol);
-    } else if warm.is_some() {
-        for c in couplings.iter_mut() {
-            c.applied = [c.terms[0].1, c.terms[1].1];
+    // The last step's active set, solved exactly for this step (with the coefficients it
+    // was applied with): most steps keep it, and then one sweep confirms it. Contacts
+    // with a dead zone (backlash, end-stops) change side and last part of a step: while
+    // one is in the set, the sweeps find it from rest.
+    let start = warm
+        .filter(|w| {
+            couplings
+                .iter()
+                .zip(&w.lambda)
+                .all(|(c, l)| c.half_gap == 0.0 || *l == 0.0)
+        })
+        .and_then(|w| exact(couplings, frictions, inertia, q, u_star, h, w));
+    let (mut sol, mut du) = match start {
+        Some(s) => {
+            let du = velocity_changes(couplings, frictions, inertia, &s);
+            (s, du)
         }
-    }
+        None => {
+            for c in couplings.iter_mut() {
+                c.applied = [c.terms[0].1, c.terms[1].1];
+            }
+            (Solution::default(), [0.0; NQ])
+        }
+    };
     for round in 0..=ROUNDS {
         let mut converged = false;
         for _ in 0..SWEEPS {
