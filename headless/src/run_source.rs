@@ -337,6 +337,7 @@ pub fn scene_of(run: &LoadedRun) -> CliResult<RunScene> {
         scn.pto.flywheel_inertia_kg_m2,
         scn.buoy.radius_m,
         draft,
+        twin::setup::hfw_branch(scn).is_some(),
     );
     let wave = run::wave_field(scn)?;
     let stiffness = &scn.control.stiffness;

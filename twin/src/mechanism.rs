@@ -125,6 +125,13 @@ pub struct Collision {
 /// Name of the collision cylinder whose radius is a gear's pitch radius (on the pinions,
 /// the drive gears and the output shaft, whose gear is the driven gear).
 pub const PITCH_CIRCLE: &str = "pitch_circle";
+
+/// The HFW branch's links: its pinion (with its gear) on the rack, and the chamber.
+pub const HFW_LINKS: [&str; 2] = ["hfw_pinion", "hfw_chamber"];
+/// Their joints.
+pub const HFW_JOINTS: [&str; 2] = ["hfw_pinion_joint", "hfw_chamber_joint"];
+/// The collision cylinder of the HFW pinion's gear (the link's second gear).
+pub const HFW_GEAR_PITCH_CIRCLE: &str = "gear_pitch_circle";
 /// Name of the buoy's collision box whose x faces are the rack's pitch lines and whose z
 /// extent is the rack's toothed span.
 pub const RACK_PITCH_LINES: &str = "rack_pitch_lines";
@@ -503,11 +510,17 @@ impl Mechanism {
     /// The pitch radius of the gear on `link`: the radius of its collision cylinder named
     /// [`PITCH_CIRCLE`].
     pub fn pitch_radius_m(&self, link: &str) -> Result<f64> {
+        self.named_pitch_radius_m(link, PITCH_CIRCLE)
+    }
+
+    /// The pitch radius of a gear on `link` given by its collision cylinder `name` (a
+    /// link with two gears names the second one otherwise).
+    fn named_pitch_radius_m(&self, link: &str, name: &str) -> Result<f64> {
         let err = |message: String| element_error(&self.source, format!("link {link}"), message);
         let l = self
             .link(link)
             .ok_or_else(|| err("missing; the mechanism needs it for its gear".into()))?;
-        let c = l.collisions.iter().find(|c| c.name == PITCH_CIRCLE);
+        let c = l.collisions.iter().find(|c| c.name == name);
         match c.map(|c| &c.shape) {
             Some(VisualShape::Cylinder { radius_m, .. })
                 if *radius_m > 0.0 && radius_m.is_finite() =>
@@ -515,12 +528,12 @@ impl Mechanism {
                 Ok(*radius_m)
             }
             Some(other) => Err(err(format!(
-                "collision {PITCH_CIRCLE} must be a cylinder of positive radius (the gear's \
+                "collision {name} must be a cylinder of positive radius (the gear's \
                  pitch circle), found {other:?}"
             ))),
             None => Err(err(format!(
-                "no collision named {PITCH_CIRCLE}; the gear's pitch radius is given as \
-                 <collision name=\"{PITCH_CIRCLE}\"><geometry><cylinder radius=\"…\" \
+                "no collision named {name}; the gear's pitch radius is given as \
+                 <collision name=\"{name}\"><geometry><cylinder radius=\"…\" \
                  length=\"…\"/></geometry></collision>"
             ))),
         }
@@ -663,6 +676,49 @@ impl Mechanism {
         Ok(())
     }
 
+    /// The HFW branch's pitch radii: its pinion's on the rack (r_h), its gear's, and the
+    /// chamber's driven gear's (k_h = gear / driven).
+    pub fn hfw_radii_m(&self) -> Result<(f64, f64, f64)> {
+        Ok((
+            self.pitch_radius_m(HFW_LINKS[0])?,
+            self.named_pitch_radius_m(HFW_LINKS[0], HFW_GEAR_PITCH_CIRCLE)?,
+            self.pitch_radius_m(HFW_LINKS[1])?,
+        ))
+    }
+
+    /// Checks the scenario's HFW branch (`control.inertia.pinion_radius_m`,
+    /// `control.inertia.gear_ratio`) against the URDF's pitch radii, as
+    /// [`Self::check_transmission`] does the PTO's.
+    pub fn check_hfw(&self, pinion_radius_m: f64, gear_ratio: f64) -> Result<()> {
+        const REL: f64 = 1e-6;
+        let agree = |a: f64, b: f64| (a - b).abs() <= REL * a.abs().max(b.abs());
+        let (r_h, r_g, r_c) = self.hfw_radii_m()?;
+        if !agree(r_h, pinion_radius_m) {
+            return Err(element_error(
+                &self.source,
+                format!("link {}", HFW_LINKS[0]),
+                format!(
+                    "pitch radius {r_h} m (collision {PITCH_CIRCLE}), but the scenario's \
+                     control.inertia.pinion_radius_m is {pinion_radius_m} m; they must agree \
+                     within {REL:e} relative"
+                ),
+            ));
+        }
+        if !agree(r_g / r_c, gear_ratio) {
+            return Err(element_error(
+                &self.source,
+                format!("links {}, {}", HFW_LINKS[0], HFW_LINKS[1]),
+                format!(
+                    "pitch radii {r_g} m ({HFW_GEAR_PITCH_CIRCLE}) and {r_c} m give a gear \
+                     ratio of {}, but the scenario's control.inertia.gear_ratio is \
+                     {gear_ratio}; they must agree within {REL:e} relative",
+                    r_g / r_c
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// Pose of every link in the world for the given joint values (missing joints at 0),
     /// as (link, parent link, parent_from_link, world_from_link), in tree order from the
     /// root.
@@ -691,13 +747,23 @@ impl Mechanism {
     /// Adapts the description to a scenario: the buoy's mass (its inertia scaled with
     /// it), the flywheel's inertia about its axis, and the tilt pivot's height (the
     /// buoy's sphere centre at rest, a − d above the water).
+    ///
+    /// Without `hfw_branch` (a scenario with no HFW on the rack) the branch's links and
+    /// joints ([`HFW_LINKS`], [`HFW_JOINTS`]) are removed, so nothing draws or simulates a
+    /// part the rig does not have.
     pub fn adapt(
         &mut self,
         buoy_mass_kg: f64,
         flywheel_inertia_kg_m2: f64,
         radius_m: f64,
         draft_m: f64,
+        hfw_branch: bool,
     ) {
+        if !hfw_branch {
+            self.links.retain(|l| !HFW_LINKS.contains(&l.name.as_str()));
+            self.joints
+                .retain(|j| !HFW_JOINTS.contains(&j.name.as_str()));
+        }
         if let Some(b) = self.link_mut("buoy") {
             let s = buoy_mass_kg / b.mass_kg;
             b.mass_kg = buoy_mass_kg;

@@ -162,6 +162,9 @@ pub struct Actuators {
     pub flywheel_inertia_kg_m2: f64,
     /// An extra force on the buoy along the shaft (an actuator between frame and shaft).
     pub buoy_force_n: f64,
+    /// The inertia of the variable-inertia flywheel on its rack branch (the chamber's,
+    /// `control.inertia.branch = "rack"`).
+    pub hfw_inertia_kg_m2: f64,
 }
 
 impl Actuators {
@@ -183,6 +186,14 @@ impl Actuators {
                 a.flywheel_inertia_kg_m2
             )));
         }
+        if a.hfw_inertia_kg_m2 != self.hfw_inertia_kg_m2
+            && !(a.hfw_inertia_kg_m2.is_finite() && a.hfw_inertia_kg_m2 > 0.0)
+        {
+            return Err(ModelError::Actuator(format!(
+                "the HFW's inertia must be finite and > 0 kg·m², got {}",
+                a.hfw_inertia_kg_m2
+            )));
+        }
         if !a.buoy_force_n.is_finite() {
             return Err(ModelError::Actuator(format!(
                 "the force on the buoy must be finite, got {} N",
@@ -202,6 +213,8 @@ pub struct ActuatorSet {
     pub flywheel_inertia: bool,
     /// An extra force on the buoy.
     pub buoy_force: bool,
+    /// The HFW's inertia on its rack branch.
+    pub hfw_inertia: bool,
 }
 
 impl ActuatorSet {
@@ -217,6 +230,9 @@ impl ActuatorSet {
         }
         if !self.buoy_force && next.buoy_force_n != now.buoy_force_n {
             return Some("buoy_force_n");
+        }
+        if !self.hfw_inertia && next.hfw_inertia_kg_m2 != now.hfw_inertia_kg_m2 {
+            return Some("hfw_inertia_kg_m2");
         }
         None
     }

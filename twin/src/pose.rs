@@ -56,6 +56,10 @@ pub struct JointValues {
     pub drive_gear_down_rad: f64,
     /// Output shaft (flywheel) angle, about the output axis.
     pub output_rad: f64,
+    /// The HFW's pinion angle (rad, about +y), when the mechanism has the branch.
+    pub hfw_pinion_rad: f64,
+    /// The HFW chamber's angle, about its axis (as the output shaft's).
+    pub hfw_chamber_rad: f64,
 }
 
 impl JointValues {
@@ -76,7 +80,17 @@ impl JointValues {
             drive_gear_up_rad: flywheel_angle_rad / gear_ratio,
             drive_gear_down_rad: flywheel_angle_rad / gear_ratio,
             output_rad: flywheel_angle_rad,
+            hfw_pinion_rad: 0.0,
+            hfw_chamber_rad: 0.0,
         }
+    }
+
+    /// With the HFW branch turning rigidly with the rack: its pinion at l/r_h (on the
+    /// rack's +x side, as pinion_up), its chamber k_h times faster.
+    pub fn with_hfw(mut self, pinion_radius_m: f64, gear_ratio: f64) -> Self {
+        self.hfw_pinion_rad = self.shaft_m / pinion_radius_m;
+        self.hfw_chamber_rad = gear_ratio * self.hfw_pinion_rad;
+        self
     }
 
     /// The value of a URDF joint.
@@ -89,6 +103,8 @@ impl JointValues {
             "drive_gear_up_joint" => self.drive_gear_up_rad,
             "drive_gear_down_joint" => self.drive_gear_down_rad,
             "output_joint" => self.output_rad,
+            "hfw_pinion_joint" => self.hfw_pinion_rad,
+            "hfw_chamber_joint" => self.hfw_chamber_rad,
             _ => 0.0,
         }
     }

@@ -207,6 +207,48 @@ impl MechanismLosses {
     }
 }
 
+/// The variable-inertia flywheel's branch (HFW, MODEL.md §6): its own pinion, always
+/// meshed with the rack, and a gear stage to the chamber, so the chamber turns both ways
+/// with the buoy and is mass in every phase of the motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HfwBranch {
+    /// r_h, the HFW pinion's pitch radius.
+    pub pinion_radius_m: f64,
+    /// k_h, chamber speed over pinion speed.
+    pub gear_ratio: f64,
+    /// The chamber's inertia now (empty chamber and oil), I_hfw.
+    pub inertia_kg_m2: f64,
+    /// η_h = η_r·η_g of the branch's two meshes: the power that reaches the chamber from
+    /// the rack, and the rack from the chamber, is η_h of what leaves.
+    pub efficiency: f64,
+}
+
+impl HfwBranch {
+    /// Chamber speed per unit rack speed, k_h/r_h (rad/m).
+    pub fn ratio_rad_per_m(&self) -> f64 {
+        self.gear_ratio / self.pinion_radius_m
+    }
+
+    /// m_s = I_hfw·(k_h/r_h)², the chamber's inertia reflected at the rack.
+    pub fn reflected_mass_kg(&self) -> f64 {
+        self.inertia_kg_m2 * self.ratio_rad_per_m().powi(2)
+    }
+
+    /// The mass the rack feels from the branch when it accelerates at a rate whose sign
+    /// times the velocity's is `power_sign`: m_s/η_h while the chamber takes power
+    /// (speeding up), m_s·η_h while it gives power back.
+    pub fn effective_mass_kg(&self, power_sign: f64) -> f64 {
+        let m = self.reflected_mass_kg();
+        if self.efficiency == 1.0 {
+            m
+        } else if power_sign > 0.0 {
+            m / self.efficiency
+        } else {
+            m * self.efficiency
+        }
+    }
+}
+
 /// The bidirectional rotary motion converter with its flywheel and brake.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Brmc {

@@ -13,7 +13,7 @@ use crate::hydro::force::{
 };
 use crate::hydro::mesh::HullMesh;
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
-use crate::pto::{BrakeLaw, Brmc, MechanismLosses, PtoModel, ShaftFriction};
+use crate::pto::{BrakeLaw, Brmc, HfwBranch, MechanismLosses, PtoModel, ShaftFriction};
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::waves::{self, WaveError, WaveField};
 
@@ -189,6 +189,23 @@ pub fn pto_model(scn: &Scenario) -> PtoModel {
             viscous_coefficient_n_s_m: p.friction.viscous_coefficient_n_s_m,
         },
         losses: mechanism_losses(&p.losses),
+    })
+}
+
+/// The HFW's branch on the rack of a scenario that has one (`control.inertia` enabled
+/// with `branch = "rack"` on a BRMC), with the chamber empty: its pinion and gear stage
+/// of `control.inertia`, the meshes' efficiencies of `[pto.losses]`.
+pub fn hfw_branch(scn: &Scenario) -> Option<HfwBranch> {
+    let (pinion_radius_m, gear_ratio) = scn.control.inertia.rack_branch()?;
+    if !matches!(pto_model(scn), PtoModel::Brmc(_)) {
+        return None;
+    }
+    let l = &scn.pto.losses;
+    Some(HfwBranch {
+        pinion_radius_m,
+        gear_ratio,
+        inertia_kg_m2: scn.control.inertia.chamber.inertia_empty_kg_m2,
+        efficiency: l.rack_mesh_efficiency * l.gear_mesh_efficiency,
     })
 }
 

@@ -146,7 +146,7 @@ signal_table! {
     guide_friction_force_n: f64, "N", Continuous, "friction of the shaft's linear bearings from the side load";
     identified_frequency_rad_s: f64, "rad/s", Continuous, "wave frequency the controller identified from the buoy's motion (0 before it has one)";
     desired_mass_kg: f64, "kg", Continuous, "supplementary mass the inertia controller asks for (reflected at the rack)";
-    supplementary_mass_kg: f64, "kg", Continuous, "flywheel inertia reflected at the rack while a clutch is engaged, I_fl·(k_g/r_p)²";
+    supplementary_mass_kg: f64, "kg", Continuous, "the HFW's inertia reflected at the rack: I_hfw·(k_h/r_h)² on its rack branch (in every phase), I_fl·(k_g/r_p)² on the output shaft (while a clutch is engaged)";
     hfw_piston_position_m: f64, "m", Continuous, "piston of the variable-inertia flywheel's chamber";
     hfw_motor_speed_rad_s: f64, "rad/s", Continuous, "speed of the EHA's servo motor";
     hfw_fill_fraction: f64, "1", Continuous, "fill of the variable-inertia flywheel's rim channel (piston position over its stroke)";
@@ -161,6 +161,9 @@ signal_table! {
     csm_low_pressure_pa: f64, "Pa", Continuous, "pressure of the low-pressure line and accumulator (absolute)";
     csm_command_fraction: f64, "1", Continuous, "pressure loop output: > 0 pump flow fraction, < 0 drain valve opening, 0 shut";
     end_stop_force_n: f64, "N", Continuous, "force of the shaft's end-stops on the buoy along the shaft (0 inside the stroke)";
+    hfw_speed_rad_s: f64, "rad/s", Continuous, "speed of the variable-inertia flywheel's chamber on its rack branch (turns both ways; 0 without the branch)";
+    hfw_pinion_angle_rad: f64, "rad", Continuous, "HFW pinion angle (joint hfw_pinion_joint)";
+    hfw_chamber_angle_rad: f64, "rad", Continuous, "HFW chamber angle (joint hfw_chamber_joint)";
 }
 
 impl Sample {
@@ -175,6 +178,8 @@ impl Sample {
             drive_gear_up_rad: self.drive_gear_up_angle_rad,
             drive_gear_down_rad: self.drive_gear_down_angle_rad,
             output_rad: self.output_angle_rad,
+            hfw_pinion_rad: self.hfw_pinion_angle_rad,
+            hfw_chamber_rad: self.hfw_chamber_angle_rad,
         }
     }
 
@@ -186,6 +191,8 @@ impl Sample {
         self.drive_gear_up_angle_rad = j.drive_gear_up_rad;
         self.drive_gear_down_angle_rad = j.drive_gear_down_rad;
         self.output_angle_rad = j.output_rad;
+        self.hfw_pinion_angle_rad = j.hfw_pinion_rad;
+        self.hfw_chamber_angle_rad = j.hfw_chamber_rad;
     }
 
     /// A signal's value by name.

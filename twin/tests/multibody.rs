@@ -111,15 +111,23 @@ fn lossless_mechanism_conserves_energy_over_60_s() {
         losses: MechanismLosses::NONE,
     };
     let mut mech = Mechanism::load(&default_urdf()).unwrap();
-    mech.adapt(78.0, 0.0175, 0.6, scn.draft_m().unwrap());
+    mech.adapt(78.0, 0.0175, 0.6, scn.draft_m().unwrap(), false);
     let params = CouplingParams {
         rack_damping_n_s_m: 0.0,
         gear_damping_n_s_m: 0.0,
         sprag_damping_n_m_s_rad: 0.0,
         ..CouplingParams::default()
     };
-    let mut m =
-        MultibodyModel::new(mech, hydro, brmc, 78.0, TiltProfile::constant(0.0), params).unwrap();
+    let mut m = MultibodyModel::new(
+        mech,
+        hydro,
+        brmc,
+        78.0,
+        TiltProfile::constant(0.0),
+        params,
+        None,
+    )
+    .unwrap();
     m.set_initial(0.08, 0.0);
     let e0 = m.stored_energy_j();
     for _ in 0..(60.0 / params.dt_s) as usize {

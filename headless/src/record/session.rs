@@ -138,6 +138,7 @@ pub fn mechanism_for(scn: &Scenario) -> Result<Mechanism, CliError> {
         scn.pto.flywheel_inertia_kg_m2,
         scn.buoy.radius_m,
         draft,
+        twin::setup::hfw_branch(scn).is_some(),
     );
     Ok(mech)
 }

@@ -1,13 +1,16 @@
 //! The supplementary-inertia controller (MODEL.md §6) as [`Hooks`]: the wave identified
 //! from the buoy's motion sets a desired supplementary mass, a fuzzy-tuned PID drives the
 //! EHA's motor from the mass error, the EHA moves the HFW chamber's piston, and the
-//! chamber's inertia goes to the model through the flywheel-inertia actuator (which
-//! changes it at constant angular momentum and books the work). Both models take it the
-//! same way.
+//! chamber's inertia goes to the model through an inertia actuator (which changes it at
+//! constant momentum and books the work): the HFW's own on its rack branch
+//! (`control.inertia.branch = "rack"`, the study's layout), or the flywheel's on the
+//! output shaft (`"output"`, where the chamber replaces the conventional flywheel). Both
+//! models take it the same way.
 //!
 //! Desired mass: the engaged buoy's natural frequency is ω_n² = S/(M + A + m_s), S the
 //! hydrostatic stiffness and M + A the buoy's mass with its added mass along the shaft,
-//! m_s = I·(k_g/r_p)² the flywheel's inertia reflected at the rack. The controller asks
+//! m_s = I·(k_h/r_h)² the chamber's inertia reflected at the rack through its own pinion
+//! and gear stage (on the output shaft: I·(k_g/r_p)² with the flywheel's other parts). The controller asks
 //! for m_s = S/ω² − (M + A) at the identified frequency ω, within what the chamber can
 //! reach, and backs it off by a tenth of the chamber's span whenever the buoy's largest
 //! excursion over the last interval passes `stroke_margin × buoy.stroke_m` (more mass
@@ -20,7 +23,7 @@ use super::identify::{IdentifierConfig, PeriodMethod, WaveIdentifier};
 use super::seek::{SeekConfig, Seeker};
 use crate::hydro::force::{HEAVE, SURGE};
 use crate::model::{Actuators, Hooks, ModelError};
-use crate::scenario::InertiaMode;
+use crate::scenario::{HfwBranchPlace, InertiaMode};
 use crate::setup::Setup;
 use crate::signals::Sample;
 use std::f64::consts::TAU;
@@ -59,8 +62,10 @@ pub struct InertiaController {
     identifier: WaveIdentifier,
     pid: FuzzyPid,
     eha: Eha,
-    /// (k_g/r_p)².
+    /// (k_h/r_h)² on the rack branch, (k_g/r_p)² on the output shaft.
     ratio_sq_per_m2: f64,
+    /// Whether the chamber is on its rack branch (else on the output shaft).
+    on_rack: bool,
     /// The scenario's flywheel inertia minus the empty chamber's: what turns besides it.
     other_inertia_kg_m2: f64,
     stiffness_n_m: f64,
@@ -91,7 +96,12 @@ impl InertiaController {
         let chamber = HfwChamber::new(scn.control.inertia.chamber)
             .map_err(|e| setup_error(format!("[control.inertia.chamber]: {e}")))?;
         let (i_min, i_max) = chamber.inertia_span_kg_m2();
-        let ratio = scn.pto.gear_ratio / scn.pto.pinion_radius_m;
+        let on_rack = scn.control.inertia.branch == HfwBranchPlace::Rack;
+        let ratio = if on_rack {
+            scn.control.inertia.gear_ratio / scn.control.inertia.pinion_radius_m
+        } else {
+            scn.pto.gear_ratio / scn.pto.pinion_radius_m
+        };
         let beta = scn.frame.tilt_deg.to_radians();
         let a = setup.hydro.added_mass_kg();
         let mass_kg =
@@ -101,7 +111,13 @@ impl InertiaController {
             ..IdentifierConfig::default()
         })
         .map_err(setup_error)?;
-        let other = scn.pto.flywheel_inertia_kg_m2 - i_min;
+        // On the output shaft the chamber replaces the flywheel, whose other parts turn
+        // with it; on its rack branch it turns alone.
+        let other = if on_rack {
+            0.0
+        } else {
+            scn.pto.flywheel_inertia_kg_m2 - i_min
+        };
         let reach_kg = (
             (other + i_min) * ratio * ratio,
             (other + i_max) * ratio * ratio,
@@ -115,6 +131,7 @@ impl InertiaController {
             eha: Eha::new(scn.control.inertia.eha, chamber, 0.0)
                 .map_err(|e| setup_error(format!("[control.inertia.eha]: {e}")))?,
             ratio_sq_per_m2: ratio * ratio,
+            on_rack,
             other_inertia_kg_m2: other,
             stiffness_n_m: setup.hydro.heave_stiffness_n_m * beta.cos().powi(2),
             mass_kg,
@@ -132,7 +149,8 @@ impl InertiaController {
         })
     }
 
-    /// The flywheel inertia the chamber gives now (what the actuator is set to).
+    /// The inertia the chamber gives now (what the actuator is set to: the chamber's on
+    /// its rack branch, the flywheel's on the output shaft).
     pub fn inertia_kg_m2(&self) -> f64 {
         self.other_inertia_kg_m2 + self.eha.inertia_kg_m2()
     }
@@ -227,13 +245,22 @@ impl Hooks for InertiaController {
         } else {
             self.pid.update(error, dt)
         };
-        if let Err(e) = self.eha.step(dt, speed, sample.flywheel_speed_rad_s) {
+        let chamber_speed = if self.on_rack {
+            sample.hfw_speed_rad_s
+        } else {
+            sample.flywheel_speed_rad_s
+        };
+        if let Err(e) = self.eha.step(dt, speed, chamber_speed) {
             self.failure = Some(format!(
                 "the inertia controller's EHA at t = {time_s:.3} s: {e}"
             ));
             return;
         }
-        actuators.flywheel_inertia_kg_m2 = self.inertia_kg_m2();
+        if self.on_rack {
+            actuators.hfw_inertia_kg_m2 = self.inertia_kg_m2();
+        } else {
+            actuators.flywheel_inertia_kg_m2 = self.inertia_kg_m2();
+        }
     }
 
     fn energy_drawn_j(&self) -> f64 {

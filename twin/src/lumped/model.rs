@@ -11,7 +11,7 @@ use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::{FkClock, HullPose};
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::pose::JointValues;
-use crate::pto::{Brmc, EndStops, PtoModel};
+use crate::pto::{Brmc, EndStops, HfwBranch, PtoModel};
 use crate::setup::{self, Setup};
 use crate::signals::Sample;
 
@@ -188,6 +188,9 @@ pub struct LumpedEquations {
     pub end_stops: Option<EndStops>,
     /// The mesh Froude–Krylov force's clock (`None`: integrated at every evaluation).
     pub fk_clock: Option<FkClock>,
+    /// The HFW's branch on the rack (`None`: no branch): its reflected mass moves with
+    /// the buoy in every mode, free, engaged and stuck.
+    pub hfw: Option<HfwBranch>,
     /// The wave's phases at the last two instants evaluated.
     phases: crate::waves::PhaseCache,
     pub(crate) sin_b: f64,
@@ -242,6 +245,7 @@ impl LumpedEquations {
             control_force_n: 0.0,
             end_stops: None,
             fk_clock: None,
+            hfw: None,
             phases: Default::default(),
             sin_b,
             cos_b,
@@ -298,6 +302,21 @@ impl LumpedEquations {
     /// Mass along the shaft including the added mass carried as inertia.
     pub fn effective_mass_kg(&self) -> f64 {
         self.mass_eff_kg
+    }
+
+    /// The HFW branch's mass as the rack feels it when the net force `force_n` (the
+    /// sign of the acceleration) acts at velocity `v`: m_s/η_h while the chamber speeds
+    /// up, m_s·η_h while it gives its energy back (0 without the branch).
+    fn hfw_mass_kg(&self, force_n: f64, v: f64) -> f64 {
+        self.hfw.map_or(0.0, |h| h.effective_mass_kg(force_n * v))
+    }
+
+    /// The branch's mesh loss at acceleration `accel` and velocity `v` with the mass
+    /// `mass_kg` the rack felt: what the rack gave the branch beyond the chamber's gain
+    /// of kinetic energy, (m − m_s)·l̈·l̇ (≥ 0).
+    fn hfw_loss_w(&self, mass_kg: f64, accel: f64, v: f64) -> f64 {
+        self.hfw
+            .map_or(0.0, |h| (mass_kg - h.reflected_mass_kg()) * accel * v)
     }
 
     /// Number of continuous states.
@@ -444,6 +463,11 @@ impl LumpedEquations {
                 // flows back losslessly, as the over-running clutches' drag paths do, so
                 // that the engaged and free equations meet at the release.
                 let mut eta = eta_path;
+                // The branch's mass follows the sign of l̈·l̇, which the guide's friction
+                // may turn: guessed from the forces without it, checked after the solve.
+                let mut hfw_guess = f_ext + f.friction_n + f.clutch_drag_n - s * r * t0;
+                let mut hfw_m = self.hfw_mass_kg(hfw_guess, v);
+                let mut hfw_checked = self.hfw.is_none();
                 let accel = loop {
                     let rf = if eta == 1.0 {
                         r
@@ -452,6 +476,7 @@ impl LumpedEquations {
                     };
                     f.load_n = -s * rf * t0;
                     let m = self.mass_eff_kg
+                        + hfw_m
                         + if eta == 1.0 {
                             b.reflected_inertia_kg()
                         } else {
@@ -482,6 +507,13 @@ impl LumpedEquations {
                     } else {
                         g / m
                     };
+                    if !hfw_checked && accel * hfw_guess < 0.0 {
+                        hfw_checked = true;
+                        hfw_guess = accel;
+                        hfw_m = self.hfw_mass_kg(accel, v);
+                        eta = eta_path;
+                        continue;
+                    }
                     out.w_dot_rad_s2 = r * s * accel;
                     f.clutch_torque_n_m = inertia * out.w_dot_rad_s2 + t0;
                     if eta == 1.0 || f.clutch_torque_n_m >= 0.0 {
@@ -506,7 +538,8 @@ impl LumpedEquations {
                 out.load_power_w = b.brake.load_torque_n_m(w) * w;
                 if l.any() {
                     out.losses_w = [
-                        (1.0 / eta - 1.0) * w * f.clutch_torque_n_m,
+                        (1.0 / eta - 1.0) * w * f.clutch_torque_n_m
+                            + self.hfw_loss_w(hfw_m, accel, v),
                         l.clutch_drag_torque_n_m * (w / b.gear_ratio + v.abs() / b.pinion_radius_m),
                         tb * w,
                         -f.guide_n * v,
@@ -532,16 +565,23 @@ impl LumpedEquations {
                 if sliding && mu > 0.0 {
                     f.guide_n = -v.signum() * mu * f.side_load_n.abs();
                 }
+                let push = f_ext + f.friction_n + f.guide_n;
+                let hfw_m = self.hfw_mass_kg(push, v);
                 out.accel_m_s2 = if mode.stuck {
                     0.0
                 } else {
-                    (f_ext + f.friction_n + f.guide_n) / self.mass_eff_kg
+                    push / (self.mass_eff_kg + hfw_m)
                 };
                 out.w_fly_rad_s = w_fly;
                 out.brake_power_w = tu * w_fly;
                 out.load_power_w = b.brake.load_torque_n_m(w_fly) * w_fly;
                 if l.any() {
-                    out.losses_w = [0.0, drag * w_fly, tb * w_fly, -f.guide_n * v];
+                    out.losses_w = [
+                        self.hfw_loss_w(hfw_m, out.accel_m_s2, v),
+                        drag * w_fly,
+                        tb * w_fly,
+                        -f.guide_n * v,
+                    ];
                 }
             }
         }
@@ -613,7 +653,8 @@ impl LumpedEquations {
     /// Mechanical energy stored in the buoy, flywheel and hydrostatic spring.
     pub fn stored_energy_j(&self, s: &State) -> f64 {
         let v = s.velocity_m_s();
-        let mut e = 0.5 * self.mass_eff_kg * v * v
+        let m_s = self.hfw.map_or(0.0, |h| h.reflected_mass_kg());
+        let mut e = 0.5 * (self.mass_eff_kg + m_s) * v * v
             + if self.hydro.mesh.is_some() {
                 self.hydro
                     .potential_energy_at_j(&self.hull_pose(s.position_m()))
@@ -668,6 +709,7 @@ impl Lumped {
             scn.frame.tilt_deg.to_radians(),
         );
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
+        equations.hfw = setup::hfw_branch(scn);
         if setup.hydro.config().froude_krylov == FroudeKrylovChoice::Mesh {
             equations.fk_clock = FkClock::new(scn.hydro.mesh_dt_s, scn.simulation.dt_s);
         }
@@ -703,12 +745,40 @@ impl Lumped {
                 y[idx::FLYWHEEL_SPEED] *= old.flywheel_inertia_kg_m2 / inertia_kg_m2;
             }
             Clutch::Engaged(d) => {
-                let m = self.equations.mass_eff_kg;
+                let m = self.equations.mass_eff_kg
+                    + self.equations.hfw.map_or(0.0, |h| h.reflected_mass_kg());
                 let v = y[idx::VELOCITY] * (m + old.reflected_inertia_kg())
                     / (m + b.reflected_inertia_kg());
                 y[idx::VELOCITY] = v;
                 y[idx::FLYWHEEL_SPEED] = (b.ratio_rad_per_m() * f64::from(d) * v).max(0.0);
             }
+        }
+        self.equations.stored_energy_j(&self.state) - e0
+    }
+
+    /// A changed HFW inertia on its rack branch at constant momentum of what moves with
+    /// the rack: buoy and chamber, with the flywheel through an engaged clutch. Returns
+    /// the change of kinetic energy (the actuator's work).
+    fn change_hfw_inertia(&mut self, inertia_kg_m2: f64) -> f64 {
+        let e0 = self.equations.stored_energy_j(&self.state);
+        let Some(h) = self.equations.hfw.as_mut() else {
+            return 0.0;
+        };
+        let m_old = h.reflected_mass_kg();
+        h.inertia_kg_m2 = inertia_kg_m2;
+        let m_new = h.reflected_mass_kg();
+        let engaged = match (&self.equations.pto, self.state.mode.clutch) {
+            (PtoModel::Brmc(b), Clutch::Engaged(d)) => {
+                Some((b.reflected_inertia_kg(), b.ratio_rad_per_m(), d))
+            }
+            _ => None,
+        };
+        let m = self.equations.mass_eff_kg + engaged.map_or(0.0, |e| e.0);
+        let y = &mut self.state.y;
+        let v = y[idx::VELOCITY] * (m + m_old) / (m + m_new);
+        y[idx::VELOCITY] = v;
+        if let Some((_, r, d)) = engaged {
+            y[idx::FLYWHEEL_SPEED] = (r * f64::from(d) * v).max(0.0);
         }
         self.equations.stored_energy_j(&self.state) - e0
     }
@@ -795,13 +865,18 @@ impl Model for Lumped {
             end_stop_force_n: f.end_stop_n,
             ..Sample::default()
         };
-        s.set_joints(&JointValues::rigid(
+        let mut joints = JointValues::rigid(
             m.tilt_rad,
             state.position_m(),
             state.flywheel_angle_rad(),
             r_p,
             k_g,
-        ));
+        );
+        if let Some(h) = m.hfw {
+            joints = joints.with_hfw(h.pinion_radius_m, h.gear_ratio);
+            s.hfw_speed_rad_s = h.ratio_rad_per_m() * state.velocity_m_s();
+        }
+        s.set_joints(&joints);
         s
     }
 
@@ -845,6 +920,7 @@ impl Model for Lumped {
             load_coefficient: brmc,
             flywheel_inertia: brmc,
             buoy_force: true,
+            hfw_inertia: self.equations.hfw.is_some(),
         }
     }
 
@@ -857,6 +933,7 @@ impl Model for Lumped {
             load_coefficient_n_m_s_rad: load,
             flywheel_inertia_kg_m2: inertia,
             buoy_force_n: self.equations.control_force_n,
+            hfw_inertia_kg_m2: self.equations.hfw.map_or(0.0, |h| h.inertia_kg_m2),
         }
     }
 
@@ -869,6 +946,9 @@ impl Model for Lumped {
         }
         if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
             self.inertia_work_j += self.change_inertia(next.flywheel_inertia_kg_m2);
+        }
+        if next.hfw_inertia_kg_m2 != now.hfw_inertia_kg_m2 {
+            self.inertia_work_j += self.change_hfw_inertia(next.hfw_inertia_kg_m2);
         }
         self.equations.control_force_n = next.buoy_force_n;
         self.equations.settle(&mut self.state);

@@ -12,13 +12,15 @@ use rapier3d_f64::prelude::{
 use super::coupling;
 use super::{
     iso_of, n3, pose_of, v, CouplingParams, MultibodyError, MultibodyModel, Result, TiltProfile,
-    GEAR_JOINTS, GEAR_LINKS, L, NQ,
+    GEARS_MAX, GEAR_JOINTS, GEAR_LINKS, HC, HP, L, NQ,
 };
 use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
-use crate::mechanism::{default_urdf, Joint, Link, Mechanism, MechanismError};
+use crate::mechanism::{
+    default_urdf, Joint, Link, Mechanism, MechanismError, HFW_JOINTS, HFW_LINKS,
+};
 use crate::model::ModelError;
-use crate::pto::{Brmc, PtoModel};
+use crate::pto::{Brmc, HfwBranch, PtoModel};
 use crate::setup::{self, Setup};
 use crate::signals::MechanismState;
 
@@ -151,6 +153,7 @@ impl MultibodyModel {
         mass_kg: f64,
         tilt: TiltProfile,
         params: CouplingParams,
+        hfw: Option<HfwBranch>,
     ) -> Result<Self> {
         if params.backlash_m.is_nan() || params.backlash_m < 0.0 {
             return Err(MultibodyError::Parameter(format!(
@@ -160,11 +163,18 @@ impl MultibodyModel {
         }
         // The transmission's geometry is the URDF's; the laws' r_p and k_g must agree.
         mechanism.check_transmission(brmc.pinion_radius_m, brmc.gear_ratio)?;
+        let hfw_radii = match &hfw {
+            Some(h) => {
+                mechanism.check_hfw(h.pinion_radius_m, h.gear_ratio)?;
+                Some(mechanism.hfw_radii_m()?)
+            }
+            None => None,
+        };
         let r_p = brmc.pinion_radius_m;
         let r_d = mechanism.drive_gear_radius_m()?;
         let r_n = mechanism.driven_gear_radius_m()?;
         let beta0 = tilt.at(0.0);
-        let buoy_base_mass = adapt_inertias(&mut mechanism, &brmc, mass_kg)?;
+        let buoy_base_mass = adapt_inertias(&mut mechanism, &brmc, hfw.as_ref(), mass_kg)?;
         let buoy_body_mass = buoy_base_mass + added_mass_along_kg(&hydro, beta0);
 
         let fk = mechanism.forward_kinematics(|j| if j == "tilt" { beta0 } else { 0.0 });
@@ -199,25 +209,39 @@ impl MultibodyModel {
         );
 
         // Gears. The output shaft carries the flywheel and brake rotor (fixed joints).
-        let (gears, gear_inertia, fixed_offsets, output_body) =
-            insert_gears(&mut world, frame, ground, &mechanism, &world_of)?;
-        let mut inertia = [0.0; NQ];
+        let turning: Vec<(&str, &str)> = GEAR_LINKS
+            .iter()
+            .copied()
+            .zip(GEAR_JOINTS)
+            .chain(
+                hfw.iter()
+                    .flat_map(|_| HFW_LINKS.iter().copied().zip(HFW_JOINTS)),
+            )
+            .collect();
+        let placed = insert_gears(&mut world, frame, &mechanism, &world_of, &turning)?;
+        let gears = placed.bodies;
+        // Coordinates of parts the mechanism does not have stay at rest with unit inertia.
+        let mut inertia = [1.0; NQ];
         inertia[L] = buoy_body_mass;
-        inertia[1..].copy_from_slice(&gear_inertia);
+        inertia[1..=placed.inertia.len()].copy_from_slice(&placed.inertia);
         // The output joint turns about −y: its coordinate θ is the angle about that axis.
         let weights = {
             let mut w = vec![(frame, frame_link.mass_kg)];
-            for (k, ln) in GEAR_LINKS.iter().enumerate() {
+            for (k, (ln, _)) in turning.iter().enumerate() {
                 let m = mechanism.link(ln).map(|l| l.mass_kg).unwrap_or(0.0);
                 w.push((gears[k], m));
             }
             w
         };
-        let couplings = coupling::mechanism_couplings(&params, &brmc.losses, r_p, r_d, r_n);
+        let mut couplings = coupling::mechanism_couplings(&params, &brmc.losses, r_p, r_d, r_n);
+        if let Some(radii) = hfw_radii {
+            [couplings[coupling::HFW_RACK], couplings[coupling::HFW_GEAR]] =
+                coupling::hfw_couplings(&params, &brmc.losses, radii);
+        }
         let r_sphere = shaft_j.parent_from_joint.translation.vector.z;
         let frame_pivot_z_m = tilt_j.parent_from_joint.translation.vector.z;
         let memory = hydro.discrete_radiation(params.dt_s);
-        let rotations_prev = [UnitQuaternion::identity(); 5];
+        let rotations_prev = [UnitQuaternion::identity(); GEARS_MAX];
         let mut model = Self {
             world,
             frame,
@@ -245,12 +269,13 @@ impl MultibodyModel {
                 ..Default::default()
             },
             impacts: 0,
-            open: [false; 4],
+            open: [false; coupling::MESHES.len()],
             weights,
             frame_pivot_z_m,
             mechanism,
-            fixed_offsets,
-            output_body,
+            fixed_offsets: placed.fixed_offsets,
+            output_body: placed.output_body,
+            hfw: hfw.zip(placed.chamber).map(|(h, (l, a))| (h, l, a)),
             steps: 0,
             counters: Default::default(),
             sprag_engaged: [false; 2],
@@ -276,9 +301,9 @@ impl MultibodyModel {
         Ok(model)
     }
 
-    pub(super) fn relative_rotations(&self) -> [UnitQuaternion<f64>; 5] {
+    pub(super) fn relative_rotations(&self) -> [UnitQuaternion<f64>; GEARS_MAX] {
         let f = iso_of(self.world.bodies[self.frame].position());
-        let mut out = [UnitQuaternion::identity(); 5];
+        let mut out = [UnitQuaternion::identity(); GEARS_MAX];
         for (k, h) in self.gears.iter().enumerate() {
             let b = iso_of(self.world.bodies[*h].position());
             out[k] = f.rotation.inverse() * b.rotation;
@@ -317,6 +342,27 @@ impl MultibodyModel {
             }
             self.q[k + 1] = phi;
         }
+        // The HFW branch turns with the rack: its pinion as pinion_up, its chamber k_h
+        // times faster about −y.
+        if let Some((h, ..)) = self.hfw {
+            let fpose = iso_of(self.world.bodies[self.frame].position());
+            let phi = position_m / h.pinion_radius_m;
+            let w = velocity_m_s / h.pinion_radius_m;
+            for (k, angle, rate) in [
+                (HP - 1, phi, w),
+                (HC - 1, -h.gear_ratio * phi, -h.gear_ratio * w),
+            ] {
+                if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
+                    let cur = iso_of(b.position());
+                    let rot =
+                        fpose.rotation * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), angle);
+                    b.set_position(pose_of(&Isometry3::from_parts(cur.translation, rot)), true);
+                    b.set_angvel(v(&(fpose.rotation * Vector3::y() * rate)), true);
+                }
+            }
+            self.q[HP] = phi;
+            self.q[HC] = h.gear_ratio * phi;
+        }
         self.q[L] = position_m;
         self.rotations_prev = self.relative_rotations();
         // The clutches start free: their springs rest at the initial relative angles.
@@ -328,67 +374,49 @@ impl MultibodyModel {
     }
 }
 
-/// Inserts the pinions, drive gears and the output shaft (merged with the flywheel and
-/// brake rotor it carries) on revolute joints to the frame. Returns their bodies, their
-/// inertias about their axes, and the flywheel's and brake rotor's offsets on the
-/// output shaft.
-#[allow(clippy::type_complexity)]
+/// The turning bodies [`insert_gears`] placed.
+struct PlacedGears {
+    bodies: Vec<RigidBodyHandle>,
+    /// Their inertias about their axes.
+    inertia: Vec<f64>,
+    /// The flywheel's and brake rotor's offsets on the output shaft.
+    fixed_offsets: [Isometry3<f64>; 2],
+    /// The output shaft's merged link and its axis.
+    output_body: (Link, Vector3<f64>),
+    /// The HFW chamber's link and axis, when it is among them.
+    chamber: Option<(Link, Vector3<f64>)>,
+}
+
+/// Inserts the turning links `names` (link, joint): pinions, drive gears, the output
+/// shaft (merged with the flywheel and brake rotor it carries) and, with the HFW branch,
+/// its pinion and chamber, on revolute joints to the frame.
 fn insert_gears(
     world: &mut PhysicsWorld,
     frame: RigidBodyHandle,
-    ground: RigidBodyHandle,
     mechanism: &Mechanism,
     world_of: &dyn Fn(&str) -> Isometry3<f64>,
-) -> Result<(
-    [RigidBodyHandle; 5],
-    [f64; 5],
-    [Isometry3<f64>; 2],
-    (Link, Vector3<f64>),
-)> {
-    let mut gears = [ground; 5];
-    let mut output_body = (link_of(mechanism, "output_shaft")?, Vector3::y());
-    let mut inertia = [0.0; 5];
-    let mut fixed_offsets = [Isometry3::identity(); 2];
-    for (k, (ln, jn)) in GEAR_LINKS.iter().zip(GEAR_JOINTS).enumerate() {
+    names: &[(&str, &str)],
+) -> Result<PlacedGears> {
+    let mut placed = PlacedGears {
+        bodies: Vec::with_capacity(names.len()),
+        inertia: Vec::with_capacity(names.len()),
+        fixed_offsets: [Isometry3::identity(); 2],
+        output_body: (link_of(mechanism, "output_shaft")?, Vector3::y()),
+        chamber: None,
+    };
+    for (ln, jn) in names {
         let mut l = link_of(mechanism, ln)?;
         let j = joint_of(mechanism, jn)?;
         if *ln == "output_shaft" {
-            // Merge the fixed children into one body.
-            let mut total_m = l.mass_kg;
-            let mut mom = l.com_m * l.mass_kg;
-            let mut parts = vec![(l.mass_kg, l.com_m, l.inertia_kg_m2)];
-            for (i, (child, cj)) in [
-                ("flywheel", "flywheel_joint"),
-                ("brake_rotor", "brake_joint"),
-            ]
-            .iter()
-            .enumerate()
-            {
-                let c = link_of(mechanism, child)?;
-                let fj = joint_of(mechanism, cj)?;
-                fixed_offsets[i] = fj.parent_from_joint;
-                let com = fj.parent_from_joint * nalgebra::Point3::from(c.com_m);
-                let rot = fj.parent_from_joint.rotation.to_rotation_matrix();
-                let ic = rot.matrix() * c.inertia_kg_m2 * rot.matrix().transpose();
-                total_m += c.mass_kg;
-                mom += com.coords * c.mass_kg;
-                parts.push((c.mass_kg, com.coords, ic));
-            }
-            let com = mom / total_m;
-            let mut itot = nalgebra::Matrix3::zeros();
-            for (m, c, i) in parts {
-                let d = c - com;
-                itot += i + m * (nalgebra::Matrix3::identity() * d.dot(&d) - d * d.transpose());
-            }
-            l.mass_kg = total_m;
-            l.com_m = com;
-            l.inertia_kg_m2 = itot;
+            merge_fixed_children(mechanism, &mut l, &mut placed.fixed_offsets)?;
         }
         let axis_local = j.parent_from_joint.rotation * j.axis.into_inner();
         // Inertia about the joint axis (through the anchor).
         let d = l.com_m - l.com_m.dot(&j.axis) * j.axis.into_inner();
-        inertia[k] = (j.axis.transpose() * l.inertia_kg_m2 * j.axis.into_inner())[(0, 0)]
-            + l.mass_kg * d.norm_squared();
+        placed.inertia.push(
+            (j.axis.transpose() * l.inertia_kg_m2 * j.axis.into_inner())[(0, 0)]
+                + l.mass_kg * d.norm_squared(),
+        );
         let body = world.bodies.insert(
             RigidBodyBuilder::dynamic()
                 .pose(pose_of(&world_of(ln)))
@@ -403,19 +431,68 @@ fn insert_gears(
             .local_anchor1(v(&j.parent_from_joint.translation.vector))
             .local_anchor2(Vector::ZERO);
         world.impulse_joints.insert(frame, body, rev, true);
-        gears[k] = body;
+        placed.bodies.push(body);
         if *ln == "output_shaft" {
-            output_body = (l, j.axis.into_inner());
+            placed.output_body = (l, j.axis.into_inner());
+        } else if *ln == HFW_LINKS[1] {
+            placed.chamber = Some((l, j.axis.into_inner()));
         }
     }
-    Ok((gears, inertia, fixed_offsets, output_body))
+    Ok(placed)
+}
+
+/// Merges the output shaft's fixed children (flywheel, brake rotor) into its link `l`,
+/// writing their offsets on the shaft.
+fn merge_fixed_children(
+    mechanism: &Mechanism,
+    l: &mut Link,
+    fixed_offsets: &mut [Isometry3<f64>; 2],
+) -> Result<()> {
+    let mut total_m = l.mass_kg;
+    let mut mom = l.com_m * l.mass_kg;
+    let mut parts = vec![(l.mass_kg, l.com_m, l.inertia_kg_m2)];
+    for (i, (child, cj)) in [
+        ("flywheel", "flywheel_joint"),
+        ("brake_rotor", "brake_joint"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let c = link_of(mechanism, child)?;
+        let fj = joint_of(mechanism, cj)?;
+        fixed_offsets[i] = fj.parent_from_joint;
+        let com = fj.parent_from_joint * nalgebra::Point3::from(c.com_m);
+        let rot = fj.parent_from_joint.rotation.to_rotation_matrix();
+        let ic = rot.matrix() * c.inertia_kg_m2 * rot.matrix().transpose();
+        total_m += c.mass_kg;
+        mom += com.coords * c.mass_kg;
+        parts.push((c.mass_kg, com.coords, ic));
+    }
+    let com = mom / total_m;
+    let mut itot = nalgebra::Matrix3::zeros();
+    for (m, c, i) in parts {
+        let d = c - com;
+        itot += i + m * (nalgebra::Matrix3::identity() * d.dot(&d) - d * d.transpose());
+    }
+    l.mass_kg = total_m;
+    l.com_m = com;
+    l.inertia_kg_m2 = itot;
+    Ok(())
 }
 
 /// Makes the output-side inertia consistent with the lumped I_fl (the flywheel carries
 /// what the output shaft, brake rotor and both drive gears, through k_g, do not) and
 /// returns the buoy body's mass without added mass: the buoy's, less the pinions'
 /// equivalent mass (they turn with the rack and are part of the lumped model's M_b).
-fn adapt_inertias(mechanism: &mut Mechanism, brmc: &Brmc, mass_kg: f64) -> Result<f64> {
+///
+/// With the HFW branch, the chamber link's inertia about its axis is the branch's I_hfw,
+/// and its pinion (with its gear) is part of M_b as the PTO's pinions are.
+fn adapt_inertias(
+    mechanism: &mut Mechanism,
+    brmc: &Brmc,
+    hfw: Option<&HfwBranch>,
+    mass_kg: f64,
+) -> Result<f64> {
     let (r_p, k_g) = (brmc.pinion_radius_m, brmc.gear_ratio);
     let link_iyy =
         |m: &Mechanism, n: &str| m.link(n).map(|l| l.inertia_kg_m2[(1, 1)]).unwrap_or(0.0);
@@ -437,7 +514,14 @@ fn adapt_inertias(mechanism: &mut Mechanism, brmc: &Brmc, mass_kg: f64) -> Resul
     }
     // The pinions turn with the rack: their inertia is part of the moving mass the
     // lumped model calls M_b, so the buoy body carries the rest.
-    let pinion_equiv = 2.0 * link_iyy(mechanism, "pinion_up") / (r_p * r_p);
+    let mut pinion_equiv = 2.0 * link_iyy(mechanism, "pinion_up") / (r_p * r_p);
+    if let Some(h) = hfw {
+        pinion_equiv += link_iyy(mechanism, HFW_LINKS[0]) / h.pinion_radius_m.powi(2);
+        if let Some(c) = mechanism.link_mut(HFW_LINKS[1]) {
+            let s = h.inertia_kg_m2 / c.inertia_kg_m2[(1, 1)];
+            c.inertia_kg_m2 *= s;
+        }
+    }
     let buoy_body_mass = mass_kg - pinion_equiv;
     if buoy_body_mass <= 0.0 {
         return Err(MultibodyError::Parameter(format!(
@@ -525,6 +609,7 @@ pub fn build_with_mechanism(
         scn.pto.flywheel_inertia_kg_m2,
         scn.buoy.radius_m,
         scn.draft_m()?,
+        setup::hfw_branch(scn).is_some(),
     );
     let params = CouplingParams {
         backlash_m: scn.pto.backlash_m,
@@ -540,6 +625,7 @@ pub fn build_with_mechanism(
         scn.buoy.mass_kg,
         tilt_profile(scn),
         params,
+        setup::hfw_branch(scn),
     )?;
     model.set_end_stops(Some(crate::pto::EndStops::of_buoy(&scn.buoy)));
     if setup.hydro.config().froude_krylov == crate::hydro::force::FroudeKrylovChoice::Mesh {

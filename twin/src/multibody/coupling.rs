@@ -1,13 +1,27 @@
 //! The couplings Rapier has no joint for: rack–pinion and gear meshes with backlash,
 //! and the one-way clutches, as implicit spring–dampers on joint coordinates.
 
-use super::{CouplingParams, DD, DU, L, NQ, PD, PU, TH};
+use super::{CouplingParams, DD, DU, HC, HP, L, NQ, PD, PU, TH};
 use crate::pto::MechanismLosses;
 
-/// The couplings: two rack–pinion meshes, two sprags, two gear meshes, the end-stops.
-pub(super) const COUPLINGS: usize = 7;
+/// The couplings: two rack–pinion meshes, two sprags, two gear meshes, the end-stops,
+/// and the HFW branch's rack mesh and gear mesh (inert without the branch).
+pub(super) const COUPLINGS: usize = 9;
 /// The index of the shaft's end-stops among the couplings.
 pub(super) const END_STOP: usize = 6;
+/// The HFW branch's rack–pinion mesh and its gear mesh.
+pub(super) const HFW_RACK: usize = 7;
+pub(super) const HFW_GEAR: usize = 8;
+/// The meshes (couplings with teeth: impacts and penetration are judged on them) and
+/// their names.
+pub(super) const MESHES: [(usize, &str); 6] = [
+    (0, "up-stroke rack–pinion"),
+    (1, "down-stroke rack–pinion"),
+    (4, "up-stroke drive–driven gear"),
+    (5, "down-stroke drive–driven gear"),
+    (HFW_RACK, "HFW rack–pinion"),
+    (HFW_GEAR, "HFW gear"),
+];
 
 /// One implicit coupling: a unilateral (or two-sided with a gap) spring–damper on a
 /// generalized deflection δ = J·q between joint coordinates.
@@ -782,8 +796,14 @@ impl Coupling {
         let terms = [(L, 1.0), (L, 0.0)];
         match stops {
             Some(e) => Self::mesh(terms, e.stiffness_n_m, e.damping_n_s_m, e.stroke_m, 1.0),
-            None => Self::mesh(terms, 0.0, 0.0, f64::MAX, 1.0),
+            None => Self::inert(),
         }
+    }
+
+    /// A coupling that never acts (a part the mechanism does not have): no stiffness, a
+    /// dead zone no motion leaves, on the shaft coordinate alone.
+    pub(super) fn inert() -> Self {
+        Self::mesh([(L, 1.0), (L, 0.0)], 0.0, 0.0, f64::MAX, 1.0)
     }
 
     /// A one-way clutch: carries torque only while it drives the gear forward.
@@ -832,6 +852,37 @@ pub(super) fn mechanism_couplings(
         Coupling::mesh([(DU, r_d), (TH, -r_n)], k_gear, c_gear, half, eta_g),
         Coupling::mesh([(DD, r_d), (TH, -r_n)], k_gear, c_gear, half, eta_g),
         Coupling::end_stop(None),
+        Coupling::inert(),
+        Coupling::inert(),
+    ]
+}
+
+/// The HFW branch's couplings: its pinion (radius `r_h`) on the rack, and its gear
+/// (radius `r_g`) on the chamber's driven gear (radius `r_c`), with the PTO's mesh
+/// stiffness, damping, backlash and efficiencies.
+pub(super) fn hfw_couplings(
+    params: &CouplingParams,
+    losses: &MechanismLosses,
+    (r_h, r_g, r_c): (f64, f64, f64),
+) -> [Coupling; 2] {
+    let half = 0.5 * params.backlash_m;
+    [
+        // δ = l − r_h φ_h (on the rack's +x side, as pinion_up).
+        Coupling::mesh(
+            [(L, 1.0), (HP, -r_h)],
+            params.rack_stiffness_n_m,
+            params.rack_damping_n_s_m,
+            half,
+            losses.rack_mesh_efficiency,
+        ),
+        // δ = R_g φ_h − R_c θ_c (the chamber turns about −y, as the output shaft).
+        Coupling::mesh(
+            [(HP, r_g), (HC, -r_c)],
+            params.gear_stiffness_n_m,
+            params.gear_damping_n_s_m,
+            half,
+            losses.gear_mesh_efficiency,
+        ),
     ]
 }
 

@@ -192,20 +192,27 @@ fn iso_of(p: &Pose) -> Isometry3<f64> {
 }
 
 /// Generalized coordinates: l, φ_pinion_up, φ_pinion_down, φ_drive_up, φ_drive_down, θ.
-const NQ: usize = 6;
+const NQ: usize = 8;
 const L: usize = 0;
 const PU: usize = 1;
 const PD: usize = 2;
 const DU: usize = 3;
 const DD: usize = 4;
 const TH: usize = 5;
+/// The HFW branch's pinion and chamber (at rest, with unit inertia, without the branch).
+const HP: usize = 6;
+const HC: usize = 7;
+/// Most turning bodies: the five of the rectifier and the HFW's two.
+const GEARS_MAX: usize = 7;
 
 /// The multibody model of one scenario.
 pub struct MultibodyModel {
     world: PhysicsWorld,
     frame: RigidBodyHandle,
     buoy: RigidBodyHandle,
-    gears: [RigidBodyHandle; 5],
+    /// The turning bodies: [`GEAR_LINKS`], then the HFW branch's (body k has coordinate
+    /// k + 1).
+    gears: Vec<RigidBodyHandle>,
     tilt_joint: Option<ImpulseJointHandle>,
     /// The buoy's prismatic joint on the frame (its reaction is the side load).
     shaft_joint: ImpulseJointHandle,
@@ -224,7 +231,7 @@ pub struct MultibodyModel {
     fk_clock: Option<crate::hydro::mesh::FkClock>,
     q: [f64; NQ],
     inertia: [f64; NQ],
-    rotations_prev: [UnitQuaternion<f64>; 5],
+    rotations_prev: [UnitQuaternion<f64>; GEARS_MAX],
     /// Time.
     pub t_s: f64,
     /// Work of every force element and loss so far (the ledger's integrals; its time,
@@ -234,7 +241,7 @@ pub struct MultibodyModel {
     pub last: MechanismState,
     /// Impacts: times a mesh came into contact after being open.
     pub impacts: u64,
-    open: [bool; 4],
+    open: [bool; coupling::MESHES.len()],
     weights: Vec<(RigidBodyHandle, f64)>,
     frame_pivot_z_m: f64,
     /// The mechanism description (poses are taken through it).
@@ -243,6 +250,9 @@ pub struct MultibodyModel {
     /// The output shaft's merged link (with flywheel and brake rotor) and its axis in the
     /// body's frame: the mass properties a change of flywheel inertia rewrites.
     output_body: (crate::mechanism::Link, Vector3<f64>),
+    /// The HFW branch (its chamber's inertia now) and the chamber's link and axis: the
+    /// mass properties a change of the HFW's inertia rewrites.
+    hfw: Option<(crate::pto::HfwBranch, crate::mechanism::Link, Vector3<f64>)>,
     /// Steps taken (the clock is steps × dt).
     steps: u64,
     counters: crate::model::Counters,

@@ -8,11 +8,12 @@ use rapier3d_f64::prelude::JointAxis;
 use super::coupling::{self, END_STOP};
 use super::{
     iso_of, n3, v, CoordinateFriction, CouplingParams, FrictionShares, MultibodyError,
-    MultibodyModel, Result, Solution, GEAR_LINKS, L, NQ, TH,
+    MultibodyModel, Result, Solution, GEAR_LINKS, HC, HP, L, NQ, TH,
 };
 use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::{HullPose, Wrench};
+use crate::mechanism::HFW_LINKS;
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::signals::{MechanismState, Sample};
 
@@ -53,6 +54,50 @@ impl MultibodyModel {
         self.brmc.flywheel_inertia_kg_m2 = inertia_kg_m2;
         self.end_state = self.peek_coordinates();
         self.stored_energy_j() - e0
+    }
+}
+
+impl MultibodyModel {
+    /// Changes the HFW chamber's inertia about its axis to `inertia_kg_m2`, keeping the
+    /// chamber's angular momentum about its axis relative to the frame (its speed scales
+    /// by I_old / I_new; its meshes then share the change with pinion and buoy). Returns
+    /// the change of stored energy (the actuator's work).
+    fn change_hfw_inertia(&mut self, inertia_kg_m2: f64) -> f64 {
+        let Some((h, link, axis)) = self.hfw.as_mut() else {
+            return 0.0;
+        };
+        self.coordinates_current = false;
+        let delta = inertia_kg_m2 - h.inertia_kg_m2;
+        h.inertia_kg_m2 = inertia_kg_m2;
+        link.inertia_kg_m2 += *axis * axis.transpose() * delta;
+        let props = super::build::mass_props(link);
+        let e0 = self.stored_energy_j();
+        let old_axial = self.inertia[HC];
+        let new_axial = old_axial + delta;
+        let frame = &self.world.bodies[self.frame];
+        let fw = n3(frame.angvel());
+        let y = iso_of(frame.position()).rotation * Vector3::y();
+        if let Some(b) = self.world.bodies.get_mut(self.gears[HC - 1]) {
+            b.set_additional_mass_properties(props, true);
+            b.recompute_mass_properties_from_colliders(&self.world.colliders);
+            let w = n3(b.angvel());
+            let spin = (w - fw).dot(&y);
+            let w_new = w + y * (spin * old_axial / new_axial - spin);
+            b.set_angvel(v(&w_new), true);
+        }
+        self.inertia[HC] = new_axial;
+        self.end_state = self.peek_coordinates();
+        self.stored_energy_j() - e0
+    }
+}
+
+/// The sign of turning body k's coordinate about the frame's y: the output shaft and the
+/// HFW chamber turn about −y.
+fn about_y(k: usize) -> f64 {
+    if k + 1 == TH || k + 1 == HC {
+        -1.0
+    } else {
+        1.0
     }
 }
 
@@ -127,13 +172,13 @@ impl MultibodyModel {
         let frame_vel_at = fv + fw.cross(&(p - fc));
         u[L] = (n3(bb.linvel()) - frame_vel_at).dot(&e);
         let rots = self.relative_rotations();
-        for k in 0..5 {
+        for k in 0..self.gears.len() {
             let delta = self.rotations_prev[k].inverse() * rots[k];
             // Angle of the incremental rotation about the body's axis (local y; the output
-            // shaft's coordinate is about −y).
+            // shaft's and the HFW chamber's coordinates are about −y).
             let sa = delta.scaled_axis();
             let inc = sa.y;
-            let sign = if k == 4 { -1.0 } else { 1.0 };
+            let sign = about_y(k);
             q[k + 1] += sign * inc;
             let w = n3(self.world.bodies[self.gears[k]].angvel());
             u[k + 1] = sign * (w - fw).dot(&y);
@@ -184,7 +229,7 @@ impl MultibodyModel {
         // Apply.
         for h in std::iter::once(self.buoy)
             .chain(std::iter::once(self.frame))
-            .chain(self.gears)
+            .chain(self.gears.iter().copied())
         {
             if let Some(b) = self.world.bodies.get_mut(h) {
                 b.reset_forces(true);
@@ -316,13 +361,16 @@ impl MultibodyModel {
                 true,
             );
         }
-        let rack_linear = [-(lambda[0]), -(lambda[1])];
-        for k in 0..5 {
-            let sign = if k == 4 { -1.0 } else { 1.0 };
+        for k in 0..self.gears.len() {
+            let sign = about_y(k);
             if let Some(b) = self.world.bodies.get_mut(self.gears[k]) {
                 b.apply_torque_impulse(v(&(y * (sign * gen[k + 1]))), true);
+                // The rack meshes' linear reaction on their pinions (the bearings pass it
+                // to the frame).
                 if k < 2 {
-                    b.apply_impulse(v(&(e * rack_linear[k] - x_f * separating[k])), true);
+                    b.apply_impulse(v(&(-e * lambda[k] - x_f * separating[k])), true);
+                } else if k + 1 == HP {
+                    b.apply_impulse(v(&(-e * lambda[coupling::HFW_RACK])), true);
                 }
             }
         }
@@ -465,7 +513,7 @@ impl MultibodyModel {
             .unwrap_or(0.0);
         self.energies.control_j += motor_impulse * self.frame_rate_rad_s();
         let st = self.end_of_step_state(&sol, &q1, motor_impulse, h);
-        self.count_impacts(&st, &q1);
+        self.count_impacts(&q1);
         self.last = st;
         let bad = !q1.iter().chain(u1.iter()).all(|x| x.is_finite()) || q1[L].abs() > 10.0;
         if bad {
@@ -542,14 +590,14 @@ impl MultibodyModel {
         st
     }
 
-    /// Counts the mesh impacts of the step that ended with the state `st` at `q1`.
-    fn count_impacts(&mut self, st: &MechanismState, q1: &[f64; NQ]) {
+    /// Counts the mesh impacts of the step that ended at `q1`.
+    fn count_impacts(&mut self, q1: &[f64; NQ]) {
         // An impact: a mesh closes after its teeth had separated by at least a tenth of
         // the backlash (with no backlash there are none: the teeth never part).
-        for m in 0..4 {
-            let c = &self.couplings[if m < 2 { m } else { m + 2 }];
+        for (m, &(i, _)) in coupling::MESHES.iter().enumerate() {
+            let c = &self.couplings[i];
             let delta = c.terms[0].1 * q1[c.terms[0].0] + c.terms[1].1 * q1[c.terms[1].0] - c.rest;
-            let closed = st.mesh_force_n[m] != 0.0;
+            let closed = self.last_solution.lambda[i] != 0.0;
             if c.half_gap > 0.0 {
                 if closed && self.open[m] {
                     self.impacts += 1;
@@ -620,13 +668,7 @@ impl MultibodyModel {
     /// more than [`MESH_PENETRATION_LIMIT_M`] beyond the backlash at coordinates `q`:
     /// its name, the overlap and the mesh stiffness.
     fn mesh_penetration(&self, q: &[f64; NQ]) -> Option<(&'static str, f64, f64)> {
-        const MESHES: [(usize, &str); 4] = [
-            (0, "up-stroke rack–pinion"),
-            (1, "down-stroke rack–pinion"),
-            (4, "up-stroke drive–driven gear"),
-            (5, "down-stroke drive–driven gear"),
-        ];
-        MESHES
+        coupling::MESHES
             .iter()
             .map(|&(i, name)| {
                 let c = &self.couplings[i];
@@ -765,7 +807,7 @@ impl MultibodyModel {
         let mut e = 0.0;
         for h in std::iter::once(self.buoy)
             .chain(std::iter::once(self.frame))
-            .chain(self.gears)
+            .chain(self.gears.iter().copied())
         {
             let b = &self.world.bodies[h];
             let vlin = n3(b.linvel());
@@ -808,7 +850,8 @@ impl MultibodyModel {
                 iso_of(self.world.bodies[self.buoy].position()),
             ),
         ];
-        for (k, n) in GEAR_LINKS.iter().enumerate() {
+        let hfw_links = self.hfw.iter().flat_map(|_| HFW_LINKS);
+        for (k, n) in GEAR_LINKS.iter().copied().chain(hfw_links).enumerate() {
             out.push((
                 n.to_string(),
                 iso_of(self.world.bodies[self.gears[k]].position()),
@@ -963,6 +1006,11 @@ impl Model for MultibodyModel {
             output_angle_rad: q[TH],
             ..Sample::default()
         };
+        if self.hfw.is_some() {
+            s.hfw_speed_rad_s = u[HC];
+            s.hfw_pinion_angle_rad = q[HP];
+            s.hfw_chamber_angle_rad = q[HC];
+        }
         self.fill_forces(&mut s);
         s
     }
@@ -997,6 +1045,7 @@ impl Model for MultibodyModel {
             load_coefficient: true,
             flywheel_inertia: true,
             buoy_force: true,
+            hfw_inertia: self.hfw.is_some(),
         }
     }
 
@@ -1005,6 +1054,7 @@ impl Model for MultibodyModel {
             load_coefficient_n_m_s_rad: self.brmc.brake.load_coefficient_n_m_s_rad,
             flywheel_inertia_kg_m2: self.brmc.flywheel_inertia_kg_m2,
             buoy_force_n: self.control_force_n,
+            hfw_inertia_kg_m2: self.hfw.as_ref().map_or(0.0, |h| h.0.inertia_kg_m2),
         }
     }
 
@@ -1015,6 +1065,10 @@ impl Model for MultibodyModel {
         self.control_force_n = next.buoy_force_n;
         if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
             let work = self.change_flywheel_inertia(next.flywheel_inertia_kg_m2);
+            self.energies.control_j += work;
+        }
+        if next.hfw_inertia_kg_m2 != now.hfw_inertia_kg_m2 {
+            let work = self.change_hfw_inertia(next.hfw_inertia_kg_m2);
             self.energies.control_j += work;
         }
         Ok(())

@@ -59,6 +59,21 @@ pub enum InertiaMode {
     Seek,
 }
 
+/// Where the HFW sits in the mechanism (`control.inertia.branch`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HfwBranchPlace {
+    /// On its own pinion, always meshed with the rack, before the rectifier (`"rack"`,
+    /// the default; the study's layout, MODEL.md §6): it turns both ways with the buoy
+    /// and is mass m_s = I·(k_h/r_h)² in every phase of the motion.
+    #[default]
+    Rack,
+    /// In place of the conventional flywheel, on the output shaft behind the one-way
+    /// clutches (`"output"`): the layout of the twin's earlier releases, kept to compare
+    /// with; its inertia counts only while a clutch is engaged.
+    Output,
+}
+
 /// The supplementary-inertia controller (`[control.inertia]`, MODEL.md §6).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InertiaControl {
@@ -73,6 +88,15 @@ pub struct InertiaControl {
     /// The buoy's largest displacement the controller allows as a share of
     /// `buoy.stroke_m` (in (0, 1], default 0.8): above it the desired mass is reduced.
     pub stroke_margin: f64,
+    /// Where the HFW sits (`rack` or `output`, default `rack`).
+    pub branch: HfwBranchPlace,
+    /// r_h, the pitch radius of the HFW's pinion on the rack, m (> 0, default 0.05: the
+    /// PTO's pinions, so the third pinion rides the same rack teeth).
+    pub pinion_radius_m: f64,
+    /// k_h, the HFW's gear stage (chamber speed = k_h × pinion speed; > 0, default 4:
+    /// the BRMC's stage, which the chamber's reach in mass, 112 to 1,136 kg at the
+    /// default chamber, was sized for: the study's tuned masses lie inside it).
+    pub gear_ratio: f64,
     /// The variable-inertia flywheel's chamber (`[control.inertia.chamber]`).
     pub chamber: HfwChamberParams,
     /// Its electro-hydrostatic actuator (`[control.inertia.eha]`).
@@ -86,9 +110,21 @@ impl Default for InertiaControl {
             mode: InertiaMode::Rule,
             update_interval_s: 2.0,
             stroke_margin: 0.8,
+            branch: HfwBranchPlace::Rack,
+            pinion_radius_m: 0.05,
+            gear_ratio: 4.0,
             chamber: HfwChamberParams::default(),
             eha: EhaParams::default(),
         }
+    }
+}
+
+impl InertiaControl {
+    /// The HFW branch on the rack, when the scenario has one: the controller is enabled
+    /// with `branch = "rack"`.
+    pub fn rack_branch(&self) -> Option<(f64, f64)> {
+        (self.enabled && self.branch == HfwBranchPlace::Rack)
+            .then_some((self.pinion_radius_m, self.gear_ratio))
     }
 }
 
@@ -124,6 +160,19 @@ pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
                 "the interval between choices of the desired mass in s",
             )?,
             stroke_margin: margin,
+            branch: i.branch.unwrap_or(d.branch),
+            pinion_radius_m: positive(
+                ctx,
+                "control.inertia.pinion_radius_m",
+                i.pinion_radius_m.unwrap_or(d.pinion_radius_m),
+                "the HFW pinion's pitch radius in m",
+            )?,
+            gear_ratio: positive(
+                ctx,
+                "control.inertia.gear_ratio",
+                i.gear_ratio.unwrap_or(d.gear_ratio),
+                "the HFW's gear ratio (chamber speed over pinion speed)",
+            )?,
             chamber: i.chamber.unwrap_or_default(),
             eha: i.eha.unwrap_or_default(),
         },

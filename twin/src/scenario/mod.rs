@@ -43,7 +43,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use buoy::{Buoy, HullShape};
-pub use control::{Control, InertiaControl, InertiaMode, StiffnessControl, StiffnessMode};
+pub use control::{
+    Control, HfwBranchPlace, InertiaControl, InertiaMode, StiffnessControl, StiffnessMode,
+};
 pub use error::ScenarioError;
 pub use frame::Frame;
 pub use hydraulic_params::{CsmParams, EhaParams, HfwChamberParams};

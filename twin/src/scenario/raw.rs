@@ -42,6 +42,9 @@ pub(super) struct RawInertiaControl {
     pub(super) mode: Option<super::control::InertiaMode>,
     pub(super) update_interval_s: Option<f64>,
     pub(super) stroke_margin: Option<f64>,
+    pub(super) branch: Option<super::control::HfwBranchPlace>,
+    pub(super) pinion_radius_m: Option<f64>,
+    pub(super) gear_ratio: Option<f64>,
     pub(super) chamber: Option<super::hydraulic_params::HfwChamberParams>,
     pub(super) eha: Option<super::hydraulic_params::EhaParams>,
 }
