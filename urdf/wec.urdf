@@ -319,21 +319,22 @@
     <child link="brake_rotor"/>
     <origin xyz="0 0.38 0" rpy="0 0 0"/>
   </joint>
-  <!-- The HFW pinion on the rack's +x pitch line, 8 rack pitches (8 pi 5 mm) below
-       pinion_up, so both meet the rack in the same phase; its gear turns the chamber's
+  <!-- The HFW pinion on the rack's +x pitch line, 8 rack pitches (8 pi 5 mm) above
+       pinion_up, so both meet the rack in the same phase (below it the HFW gear would
+       cut the frame's plate); its gear turns the chamber's
        shaft, 0.10 m = 0.08 + 0.02 along +x, about -y as the output shaft turns. Both
        gears are in the plane y = -0.12 m, on the far side of the rack from the BRMC's. -->
   <joint name="hfw_pinion_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="hfw_pinion"/>
-    <origin xyz="0.058 0 0.7412" rpy="0 0 0"/>
+    <origin xyz="0.058 0 0.9926" rpy="0 0 0"/>
     <axis xyz="0 1 0"/>
   </joint>
 
   <joint name="hfw_chamber_joint" type="continuous">
     <parent link="tilt_frame"/>
     <child link="hfw_chamber"/>
-    <origin xyz="0.158 0 0.7412" rpy="0 0 0"/>
+    <origin xyz="0.158 0 0.9926" rpy="0 0 0"/>
     <axis xyz="0 -1 0"/>
   </joint>
 </robot>

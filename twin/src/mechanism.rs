@@ -790,7 +790,16 @@ mod tests {
         let m = Mechanism::load(&default_urdf()).unwrap();
         assert_eq!(m.joints[0].name, "tilt");
         let fk = m.forward_kinematics(|_| 0.0);
-        assert_eq!(fk.len(), 9);
+        assert_eq!(fk.len(), 11);
+        // A rig without the HFW's rack branch has none of its links.
+        let mut without = m.clone();
+        without.adapt(78.0, 0.0175, 0.6, 0.2169, false);
+        assert_eq!(without.forward_kinematics(|_| 0.0).len(), 9);
+        assert!(HFW_LINKS.iter().all(|l| without.link(l).is_none()));
+        let mut with = m.clone();
+        with.adapt(78.0, 0.0175, 0.6, 0.2169, true);
+        with.check_hfw(0.05, 4.0).unwrap();
+        assert!(with.check_hfw(0.05, 3.0).is_err());
         let pinion = fk.iter().find(|(n, ..)| n == "pinion_up").unwrap();
         assert!((pinion.3.translation.vector - Vector3::new(0.058, 0.0, 1.25)).norm() < 1e-12);
         // The buoy's sphere centre rests a − d = 0.3831 m above the water (78 kg).

@@ -27,7 +27,9 @@ fn mass_loop_tracks_the_step_to_the_tuned_mass() {
     let out = run_ch4(ModelKind::Lumped, &[]);
     let first = &out.samples[0];
     assert!((first.supplementary_mass_kg - 112.0).abs() < 1e-6);
-    let late: Vec<_> = out.samples.iter().filter(|s| s.time_s >= 40.0).collect();
+    // On the rack branch the tuned buoy's own mode, at nearly the wave's frequency, beats
+    // with the forced motion after the step for some 30 s; by 50 s it has died away.
+    let late: Vec<_> = out.samples.iter().filter(|s| s.time_s >= 50.0).collect();
     for s in &late {
         assert!(
             (s.identified_frequency_rad_s - 2.618).abs() < 0.01 * 2.618,
@@ -317,23 +319,24 @@ fn seek_csm_reaches_the_best_fixed_force_from_any_start_in_both_models() {
 }
 
 /// `control.inertia.mode = "seek"` finds by itself the best locked inertia (the yardstick:
-/// the rig without the controller and a flywheel of each inertia, the HFW's place in the
-/// present layout, on a grid refined around its best), within 5 % of its net power, and
-/// does at least as well as the rule; both models agree on its gain within 3 %.
+/// the HFW on its rack branch locked at each inertia of the chamber's reach, on a grid
+/// refined around its best), within 5 % of its net power, and does at least as well as
+/// the rule; both models agree on its gain over the uncontrolled rig (the HFW locked
+/// empty) within 3 %.
 #[test]
 fn seek_hfw_reaches_the_best_locked_inertia_in_both_models() {
     let ch4 = |kind, set: &[&str], duration_s| net_power_w(run_ch4, kind, set, duration_s, 60.0);
     let locked = |i: f64| {
-        let inertia = format!("pto.flywheel_inertia_kg_m2={i}");
+        let inertia = format!("control.inertia.chamber.inertia_empty_kg_m2={i}");
         ch4(
             ModelKind::Lumped,
-            &["control.inertia.enabled=false", inertia.as_str()],
+            &["control.inertia.mode=locked", inertia.as_str()],
             120.0,
         )
     };
-    let grid: Vec<f64> = (1..=8).map(|k| 0.025 * k as f64).collect();
-    let (i_grid, best_w) = best_on_grid(&grid, &[-0.0125, 0.0, 0.0125], locked);
-    assert!(i_grid > 0.025 && i_grid < 0.2, "{i_grid}");
+    let grid: Vec<f64> = (1..=8).map(|k| 0.02 * k as f64).collect();
+    let (i_grid, best_w) = best_on_grid(&grid, &[-0.01, 0.0, 0.01], locked);
+    assert!(i_grid > 0.02 && i_grid < 0.16, "{i_grid}");
     let seek_w = ch4(ModelKind::Lumped, &["control.inertia.mode=seek"], 300.0);
     let rule_w = ch4(ModelKind::Lumped, &["control.inertia.mode=rule"], 300.0);
     eprintln!(
@@ -346,7 +349,7 @@ fn seek_hfw_reaches_the_best_locked_inertia_in_both_models() {
     assert!(seek_w > 0.99 * rule_w, "seek {seek_w} W, rule {rule_w} W");
     let gain = |kind| {
         ch4(kind, &["control.inertia.mode=seek"], 300.0)
-            / ch4(kind, &["control.inertia.enabled=false"], 300.0)
+            / ch4(kind, &["control.inertia.mode=locked"], 300.0)
     };
     let (lumped, multibody) = (gain(ModelKind::Lumped), gain(ModelKind::Multibody));
     eprintln!("HFW seek gains: lumped {lumped:.3}, multibody {multibody:.3}");

@@ -283,7 +283,7 @@ fn urdf_passes_an_independent_parser() {
         return;
     }
     assert!(out.status.success(), "{stderr}");
-    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "10 9");
+    assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "12 11");
 }
 
 /// The transmission's geometry is the URDF's: a scenario whose gear ratio disagrees with
@@ -302,7 +302,8 @@ fn gear_ratio_must_match_the_urdf() {
 }
 
 /// The 5 ms step against 2 ms: the generated energy within 0.2 % on the study's cases
-/// with the ideal mechanism and with a 0.25 mm backlash (measured: 0.04–0.16 %; the
+/// (0.4 % with ch4's HFW branch) with the ideal mechanism and with a 0.25 mm backlash
+/// (measured: 0.04–0.16 %; the
 /// fixed step places clutch hand-overs, stick–slip and impacts on its grid), and both
 /// audits closed to 1e-4.
 #[test]
@@ -337,8 +338,12 @@ fn the_5_ms_step_generates_what_the_2_ms_step_does() {
         let (fine, coarse) = (at(2e-3), at(5e-3));
         assert_eq!(coarse.multibody.unwrap().dt_s, 5e-3);
         let de = rel(coarse.generated_energy_j, fine.generated_energy_j);
+        // Ch4's rig has the HFW on the rack (locked here at its empty 112 kg): its rack
+        // mesh rings at √(k (1/m_s + 1/(M + A))) ≈ 250 rad/s, ω·h = 1.25 at 5 ms, and
+        // the fixed step costs 0.3 % (measured 566.6 J against 564.9 J).
+        let tolerance = if case.starts_with("ch4") { 4e-3 } else { 2e-3 };
         assert!(
-            de < 2e-3,
+            de < tolerance,
             "{case} {set:?}: {} J at 5 ms, {} J at 2 ms",
             coarse.generated_energy_j,
             fine.generated_energy_j

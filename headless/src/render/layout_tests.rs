@@ -17,8 +17,18 @@ use super::{mesh_phases, offset_key};
 use crate::meshes;
 
 /// Pairs of links whose parts touch by design, and why.
-const TOUCHING: [(&str, &str, &str); 12] = [
+const TOUCHING: [(&str, &str, &str); 14] = [
     ("buoy", "pinion_up", "rack teeth mesh with the pinion"),
+    (
+        "buoy",
+        "hfw_pinion",
+        "rack teeth mesh with the HFW's pinion",
+    ),
+    (
+        "hfw_pinion",
+        "hfw_chamber",
+        "the HFW's gear meshes with the chamber's driven gear",
+    ),
     ("buoy", "pinion_down", "rack teeth mesh with the pinion"),
     (
         "drive_gear_up",

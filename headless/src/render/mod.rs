@@ -324,6 +324,8 @@ pub(crate) fn mesh_phases(m: &Mechanism) -> HashMap<String, Isometry3<f64>> {
     let pp = pitch(g.pinion_radius_m);
     out.insert("pinion_up".to_string(), rot_y(0.5 * pp));
     out.insert("pinion_down".to_string(), rot_y(0.5 * pp));
+    // The HFW pinion is a whole number of rack pitches from pinion_up: the same phase.
+    out.insert("hfw_pinion".to_string(), rot_y(0.5 * pp));
     // Rack: a tooth at the pinions' height in the buoy frame.
     let p = PI * meshes::MODULE_M;
     let contact = origin("pinion_up_joint").z - origin("shaft").z;
@@ -836,7 +838,8 @@ fn cylinder_between(a: Point3<f64>, b: Point3<f64>, radius: f64) -> Matrix4<f64>
 }
 
 impl Renderer {
-    /// The controllers' draws: the HFW's oil on the flywheel, the CSM's cylinders from
+    /// The controllers' draws: the HFW's oil on its chamber (on the rack branch; on the
+    /// flywheel where the chamber is the output shaft's flywheel), the CSM's cylinders from
     /// the hull (pinned on the buoy) to a collar on the frame's column at the rest
     /// height, so they are horizontal at rest and tilt as the buoy heaves.
     fn control_draws(
@@ -853,8 +856,24 @@ impl Renderer {
             marker: [0.0; 4],
         };
         if scene.controls.hfw {
-            if let Some(fw) = pose.link("flywheel") {
-                let world = fw.world_from_link.to_homogeneous();
+            // The rim the oil fills: the chamber's drum (its flywheel-shaped visual) on the
+            // rack branch, else the flywheel.
+            let rim = ["hfw_chamber", "flywheel"].iter().find_map(|name| {
+                let at = pose.link(name)?;
+                let drum = scene
+                    .mechanism
+                    .link(name)?
+                    .visuals
+                    .iter()
+                    .find(|v| {
+                        matches!(&v.shape, VisualShape::Mesh { path, .. }
+                            if path.file_stem().is_some_and(|f| f == "flywheel"))
+                    })
+                    .map_or_else(Isometry3::identity, |v| v.link_from_visual);
+                Some(at.world_from_link * drum)
+            });
+            if let Some(rim) = rim {
+                let world = rim.to_homogeneous();
                 for band in self
                     .controls
                     .oil_bands

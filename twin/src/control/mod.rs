@@ -23,7 +23,7 @@ pub mod stiffness;
 
 use crate::model::{Actuators, Hooks, ModelError, NoHooks};
 use crate::pto::PtoModel;
-use crate::scenario::StiffnessMode;
+use crate::scenario::{InertiaMode, StiffnessMode};
 use crate::setup::{self, Setup};
 use crate::signals::Sample;
 
@@ -62,15 +62,17 @@ pub fn hooks_for(setup: &Setup) -> Result<Box<dyn Hooks>, ModelError> {
     let c = &setup.scenario.control;
     let inertia = c.inertia.enabled;
     let stiffness = c.stiffness.mode != StiffnessMode::Off;
-    if !inertia && !stiffness {
-        return Ok(Box::new(NoHooks));
-    }
     if inertia && !matches!(setup::pto_model(&setup.scenario), PtoModel::Brmc(_)) {
         return Err(ModelError::Actuator(
             "control.inertia.enabled = true needs the rig's PTO (pto.enabled = true, no \
              pto.linear_damping_n_s_m): the inertia acts through the flywheel"
                 .into(),
         ));
+    }
+    // A locked HFW is part of the rig (its branch is the model's), with no controller.
+    let inertia = inertia && c.inertia.mode != InertiaMode::Locked;
+    if !inertia && !stiffness {
+        return Ok(Box::new(NoHooks));
     }
     let mut all: Vec<Box<dyn Hooks>> = Vec::new();
     if inertia {

@@ -57,6 +57,10 @@ pub enum InertiaMode {
     /// the mean generated power net of the pump work over whole identified wave periods,
     /// within the chamber's reach and the stroke margin.
     Seek,
+    /// The chamber held at its empty inertia (`control.inertia.chamber.inertia_empty_kg_m2`)
+    /// with the EHA off and no pump work (`"locked"`): the uncontrolled rig with its HFW,
+    /// and a fixed inertia to search over with `wec optimize`.
+    Locked,
 }
 
 /// Where the HFW sits in the mechanism (`control.inertia.branch`).
