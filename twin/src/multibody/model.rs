@@ -39,18 +39,7 @@ impl MultibodyModel {
         let (link, axis) = &mut self.output_body;
         link.inertia_kg_m2 += *axis * axis.transpose() * delta;
         let props = super::build::mass_props(link);
-        let frame = &self.world.bodies[self.frame];
-        let fw = n3(frame.angvel());
-        let y = iso_of(frame.position()).rotation * Vector3::y();
-        if let Some(b) = self.world.bodies.get_mut(self.gears[4]) {
-            b.set_additional_mass_properties(props, true);
-            b.recompute_mass_properties_from_colliders(&self.world.colliders);
-            let w = n3(b.angvel());
-            let spin = (w - fw).dot(&y);
-            let w_new = w + y * (spin * old_axial / new_axial - spin);
-            b.set_angvel(v(&w_new), true);
-        }
-        self.inertia[TH] = new_axial;
+        self.set_axial_inertia(TH, props, new_axial);
         self.brmc.flywheel_inertia_kg_m2 = inertia_kg_m2;
         self.end_state = self.peek_coordinates();
         self.stored_energy_j() - e0
@@ -58,6 +47,30 @@ impl MultibodyModel {
 }
 
 impl MultibodyModel {
+    /// Gives the turning body of coordinate `coord` the mass properties `props`, whose
+    /// inertia about its axis is `new_axial`, at constant angular momentum about that
+    /// axis relative to the frame (its spin scales by I_old / I_new).
+    fn set_axial_inertia(
+        &mut self,
+        coord: usize,
+        props: rapier3d_f64::prelude::MassProperties,
+        new_axial: f64,
+    ) {
+        let old_axial = self.inertia[coord];
+        let frame = &self.world.bodies[self.frame];
+        let fw = n3(frame.angvel());
+        let y = iso_of(frame.position()).rotation * Vector3::y();
+        if let Some(b) = self.world.bodies.get_mut(self.gears[coord - 1]) {
+            b.set_additional_mass_properties(props, true);
+            b.recompute_mass_properties_from_colliders(&self.world.colliders);
+            let w = n3(b.angvel());
+            let spin = (w - fw).dot(&y);
+            let w_new = w + y * (spin * old_axial / new_axial - spin);
+            b.set_angvel(v(&w_new), true);
+        }
+        self.inertia[coord] = new_axial;
+    }
+
     /// Changes the HFW chamber's inertia about its axis to `inertia_kg_m2`, keeping the
     /// chamber's angular momentum about its axis relative to the frame (its speed scales
     /// by I_old / I_new; its meshes then share the change with pinion and buoy). Returns
@@ -74,18 +87,7 @@ impl MultibodyModel {
         let e0 = self.stored_energy_j();
         let old_axial = self.inertia[HC];
         let new_axial = old_axial + delta;
-        let frame = &self.world.bodies[self.frame];
-        let fw = n3(frame.angvel());
-        let y = iso_of(frame.position()).rotation * Vector3::y();
-        if let Some(b) = self.world.bodies.get_mut(self.gears[HC - 1]) {
-            b.set_additional_mass_properties(props, true);
-            b.recompute_mass_properties_from_colliders(&self.world.colliders);
-            let w = n3(b.angvel());
-            let spin = (w - fw).dot(&y);
-            let w_new = w + y * (spin * old_axial / new_axial - spin);
-            b.set_angvel(v(&w_new), true);
-        }
-        self.inertia[HC] = new_axial;
+        self.set_axial_inertia(HC, props, new_axial);
         self.end_state = self.peek_coordinates();
         self.stored_energy_j() - e0
     }
