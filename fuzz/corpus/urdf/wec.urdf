@@ -185,6 +185,67 @@
     </visual>
   </link>
 
+  <!-- The variable-inertia flywheel's branch (HFW, MODEL.md §6), before the rectifier:
+       its own pinion on the rack (pitch radius r_h = 0.05 m, like the PTO's), always
+       meshed, with its gear (radius 0.08 m) on the same shaft, which turns the chamber's
+       driven gear (radius 0.02 m: k_h = 4). The chamber turns both ways with the buoy.
+       Present in the model when control.inertia is enabled with branch = "rack"; the
+       model rewrites the chamber's iyy to the chamber's inertia I_hfw (empty chamber
+       and oil) as the controller moves its oil. The visual drum is drawn at the
+       flywheel's size; the chamber's rim channel is control.inertia.chamber's. -->
+  <link name="hfw_pinion">
+    <inertial>
+      <origin xyz="0 -0.06 0" rpy="0 0 0"/>
+      <mass value="1.4"/>
+      <inertia ixx="0.0030" ixy="0" ixz="0" iyy="0.00331" iyz="0" izz="0.0030"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><mesh filename="../assets/meshes/pinion.obj"/></geometry>
+      <material name="pinion"><color rgba="0.25 0.45 0.85 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.12 0" rpy="0 0 0"/>
+      <geometry><mesh filename="../assets/meshes/drive_gear.obj"/></geometry>
+      <material name="gear"><color rgba="0.55 0.55 0.60 1"/></material>
+    </visual>
+    <!-- Pitch cylinder of the pinion on the rack: r_h = 0.05 m. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.024"/></geometry>
+    </collision>
+    <!-- Pitch cylinder of its gear: 0.08 m, in the plane y = -0.12 m. -->
+    <collision name="gear_pitch_circle">
+      <origin xyz="0 -0.12 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.08" length="0.02"/></geometry>
+    </collision>
+  </link>
+
+  <link name="hfw_chamber">
+    <!-- The chamber on its shaft, with the driven gear; iyy is I_hfw (rewritten). The
+         link's axes are the frame's; the joint turns it about -y. -->
+    <inertial>
+      <origin xyz="0 -0.25 0" rpy="0 0 0"/>
+      <mass value="3.0"/>
+      <inertia ixx="0.0090" ixy="0" ixz="0" iyy="0.0175" iyz="0" izz="0.0090"/>
+    </inertial>
+    <visual>
+      <origin xyz="0 -0.12 0" rpy="0 0 3.141592653589793"/>
+      <geometry><mesh filename="../assets/meshes/output_shaft.obj"/></geometry>
+      <material name="steel"><color rgba="0.70 0.72 0.75 1"/></material>
+    </visual>
+    <visual>
+      <origin xyz="0 -0.25 0" rpy="0 0 0"/>
+      <geometry><mesh filename="../assets/meshes/flywheel.obj"/></geometry>
+      <material name="hfw"><color rgba="0.55 0.30 0.70 1"/></material>
+    </visual>
+    <!-- Pitch cylinder of the chamber's driven gear: 0.02 m, in the HFW gear's plane. -->
+    <collision name="pitch_circle">
+      <origin xyz="0 -0.12 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.02" length="0.03"/></geometry>
+    </collision>
+  </link>
+
   <!-- Tilt about the horizontal axis normal to the waves, driven by the linear
        actuator (position-controlled); 15 degrees is the rig's mechanical limit. -->
   <joint name="tilt" type="revolute">
@@ -257,5 +318,23 @@
     <parent link="output_shaft"/>
     <child link="brake_rotor"/>
     <origin xyz="0 0.38 0" rpy="0 0 0"/>
+  </joint>
+  <!-- The HFW pinion on the rack's +x pitch line, 8 rack pitches (8 pi 5 mm) above
+       pinion_up, so both meet the rack in the same phase (below it the HFW gear would
+       cut the frame's plate); its gear turns the chamber's
+       shaft, 0.10 m = 0.08 + 0.02 along +x, about -y as the output shaft turns. Both
+       gears are in the plane y = -0.12 m, on the far side of the rack from the BRMC's. -->
+  <joint name="hfw_pinion_joint" type="continuous">
+    <parent link="tilt_frame"/>
+    <child link="hfw_pinion"/>
+    <origin xyz="0.058 0 0.9926" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+  </joint>
+
+  <joint name="hfw_chamber_joint" type="continuous">
+    <parent link="tilt_frame"/>
+    <child link="hfw_chamber"/>
+    <origin xyz="0.158 0 0.9926" rpy="0 0 0"/>
+    <axis xyz="0 -1 0"/>
   </joint>
 </robot>
