@@ -38,6 +38,19 @@
       <geometry><mesh filename="../assets/meshes/tilt_frame.obj"/></geometry>
       <material name="frame"><color rgba="0.45 0.47 0.50 1"/></material>
     </visual>
+    <!-- The shaft's guide: two linear bushings on the frame, centred on the shaft axis
+         (their z is the bushing's position along the shaft above the pivot). The lower
+         one is the pair of guide rollers on the frame's plate, the upper one the square
+         bushing under the top beams. They carry every load across the shaft; its
+         friction is pto.losses.guide_friction_coefficient times |N_lower| + |N_upper|. -->
+    <collision name="guide_bushing_lower">
+      <origin xyz="0 0 0.7219" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.06 0.05"/></geometry>
+    </collision>
+    <collision name="guide_bushing_upper">
+      <origin xyz="0 0 1.4669" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.09 0.14"/></geometry>
+    </collision>
   </link>
 
   <link name="buoy">

@@ -44,6 +44,14 @@
       <geometry><mesh filename="../../assets/meshes/tilt_frame.obj"/></geometry>
       <material name="frame"><color rgba="0.45 0.47 0.50 1"/></material>
     </visual>
+    <collision name="guide_bushing_lower">
+      <origin xyz="0 0 0.7219" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.06 0.05"/></geometry>
+    </collision>
+    <collision name="guide_bushing_upper">
+      <origin xyz="0 0 1.4669" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.09 0.14"/></geometry>
+    </collision>
   </link>
 
   <link name="buoy">

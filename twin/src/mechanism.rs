@@ -135,6 +135,24 @@ pub const HFW_GEAR_PITCH_CIRCLE: &str = "gear_pitch_circle";
 /// Name of the buoy's collision box whose x faces are the rack's pitch lines and whose z
 /// extent is the rack's toothed span.
 pub const RACK_PITCH_LINES: &str = "rack_pitch_lines";
+/// Names of the tilt frame's collision boxes that are the shaft guide's two linear
+/// bushings (lower, upper), centred on the shaft axis.
+pub const GUIDE_BUSHINGS: [&str; 2] = ["guide_bushing_lower", "guide_bushing_upper"];
+
+/// Where the loads across the shaft act, along the shaft axis (the tilt frame's z) from
+/// the buoy's sphere centre at rest (the shaft joint's origin), m: what the guide's two
+/// bushing reactions follow from ([`crate::pto::Guide`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GuideGeometry {
+    /// The two bushings (lower, upper), fixed on the frame.
+    pub bushings_m: [f64; 2],
+    /// The moving link's centre of mass from the sphere centre (the buoy link's
+    /// inertial origin z; it moves with the shaft).
+    pub centre_of_mass_m: f64,
+    /// The pinions' contact with the rack (the pinion joints' z), fixed on the frame:
+    /// where the separating forces act.
+    pub pinion_contact_m: f64,
+}
 
 /// A rigid link.
 #[derive(Debug, Clone, PartialEq)]
@@ -617,6 +635,64 @@ impl Mechanism {
     pub fn rack_span_m(&self) -> Result<(f64, f64)> {
         let (c, h) = self.rack_box()?;
         Ok((c.z - h.z, c.z + h.z))
+    }
+
+    /// The shaft guide's geometry: the bushings from the tilt frame's collision boxes
+    /// [`GUIDE_BUSHINGS`] (unrotated, centred on the shaft axis, the lower one below
+    /// the upper), the buoy link's centre of mass, the pinions' height.
+    pub fn guide_geometry(&self) -> Result<GuideGeometry> {
+        let err = |message: String| element_error(&self.source, "link tilt_frame".into(), message);
+        let frame = self
+            .link("tilt_frame")
+            .ok_or_else(|| err("missing; the shaft's guide is on it".into()))?;
+        let mut bushings_m = [0.0; 2];
+        for (k, name) in GUIDE_BUSHINGS.iter().enumerate() {
+            let c = frame
+                .collisions
+                .iter()
+                .find(|c| c.name == *name)
+                .ok_or_else(|| {
+                    err(format!(
+                        "no collision named {name}; the shaft guide's bushings are given as \
+                         <collision name=\"{name}\"><origin xyz=\"0 0 Z\"/><geometry><box \
+                         size=\"…\"/></geometry></collision>, Z their position along the shaft \
+                         (needed by pto.losses.guide_friction_coefficient > 0)"
+                    ))
+                })?;
+            let t = c.link_from_collision.translation.vector;
+            let on_axis = t.x.abs() < 1e-9 && t.y.abs() < 1e-9;
+            if !(matches!(c.shape, VisualShape::Box { .. })
+                && on_axis
+                && t.z.is_finite()
+                && c.link_from_collision.rotation.angle() == 0.0)
+            {
+                return Err(err(format!(
+                    "collision {name} must be an unrotated box centred on the shaft axis \
+                     (origin x = y = 0), found {:?} at {:?}",
+                    c.shape,
+                    [t.x, t.y, t.z]
+                )));
+            }
+            bushings_m[k] = t.z;
+        }
+        if bushings_m[1] <= bushings_m[0] {
+            return Err(err(format!(
+                "collision {} (z = {} m) must be below {} (z = {} m): the bushings carry the \
+                 shaft at two distinct points",
+                GUIDE_BUSHINGS[0], bushings_m[0], GUIDE_BUSHINGS[1], bushings_m[1]
+            )));
+        }
+        let buoy = self
+            .link("buoy")
+            .ok_or_else(|| element_error(&self.source, "link buoy".into(), "missing".into()))?;
+        let [up, down] = self.pinion_offsets_m()?;
+        // Along the shaft from the sphere centre at rest (the shaft joint's origin).
+        let rest = self.joint_origin_m("shaft")?.z;
+        Ok(GuideGeometry {
+            bushings_m: bushings_m.map(|u| u - rest),
+            centre_of_mass_m: buoy.com_m.z,
+            pinion_contact_m: 0.5 * (up.z + down.z) - rest,
+        })
     }
 
     /// The origin of a joint in its parent's frame.

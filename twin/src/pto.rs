@@ -2,6 +2,8 @@
 //! bidirectional rotary motion converter (rack, pinions, one-way clutches, gear, flywheel).
 //! The laws are written once here; the lumped and the multibody models both use them.
 
+use crate::mechanism::GuideGeometry;
+
 /// Friction of the PTO mechanism on the thrust shaft (MODEL.md 3.17): Armstrong-type
 /// Coulomb + Stribeck + viscous, with true stiction at zero speed (see [`Self::breakaway_n`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -204,6 +206,54 @@ impl MechanismLosses {
     /// Whether any loss is on (a lossless mechanism skips their bookkeeping).
     pub fn any(&self) -> bool {
         *self != Self::NONE
+    }
+}
+
+/// The shaft's guide: two linear bushings on the frame that carry every load across the
+/// shaft in the tilt plane, at their positions along it ([`GuideGeometry`], from the
+/// URDF). The shaft cannot turn or move across in them, so the two reactions N₁, N₂
+/// balance the across loads and their moment exactly (the shaft's inertia acts along
+/// it); their friction is μ_g·(|N₁| + |N₂|).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Guide {
+    /// Where the loads act and the bushings are.
+    pub geometry: GuideGeometry,
+    /// μ_g.
+    pub friction_coefficient: f64,
+}
+
+/// The loads across the shaft (+ along the frame's x axis, normal to the shaft in the
+/// tilt plane) at their points of action, N.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct AcrossLoads {
+    /// At the buoy's sphere centre (moving with the shaft): the pressure forces, which
+    /// on a sphere all pass through its centre (hydrostatic, excitation, radiation), and
+    /// the drag.
+    pub at_centre_n: f64,
+    /// At the moving link's centre of mass: its weight's component, M·g·sin β.
+    pub at_mass_n: f64,
+    /// At the pinions' contact (fixed on the frame): the rack meshes' separating forces.
+    pub at_pinions_n: f64,
+}
+
+impl Guide {
+    /// The bushings' reactions on the shaft (lower, upper; + along the frame's x) when
+    /// the sphere centre is at `position_m` along the shaft: N₁ + N₂ = −F and
+    /// u₁·N₁ + u₂·N₂ = −M, F the across loads' sum and M their moment Σ uᵢ·Fᵢ.
+    pub fn reactions_n(&self, position_m: f64, loads: &AcrossLoads) -> [f64; 2] {
+        let g = &self.geometry;
+        let [u1, u2] = g.bushings_m;
+        let force = loads.at_centre_n + loads.at_mass_n + loads.at_pinions_n;
+        let moment = position_m * loads.at_centre_n
+            + (position_m + g.centre_of_mass_m) * loads.at_mass_n
+            + g.pinion_contact_m * loads.at_pinions_n;
+        let d = u2 - u1;
+        [(moment - u2 * force) / d, (u1 * force - moment) / d]
+    }
+
+    /// μ_g·(|N₁| + |N₂|).
+    pub fn friction_n(&self, reactions_n: [f64; 2]) -> f64 {
+        self.friction_coefficient * (reactions_n[0].abs() + reactions_n[1].abs())
     }
 }
 

@@ -13,7 +13,8 @@ use crate::hydro::force::{
 };
 use crate::hydro::mesh::HullMesh;
 use crate::hydro::{self, memory, BuoyQuery, Dof, HydroDatabase, HydroError};
-use crate::pto::{BrakeLaw, Brmc, HfwBranch, MechanismLosses, PtoModel, ShaftFriction};
+use crate::mechanism::{Mechanism, MechanismError};
+use crate::pto::{BrakeLaw, Brmc, Guide, HfwBranch, MechanismLosses, PtoModel, ShaftFriction};
 use crate::scenario::{self, Scenario, ScenarioError};
 use crate::waves::{self, WaveError, WaveField};
 
@@ -207,6 +208,31 @@ pub fn hfw_branch(scn: &Scenario) -> Option<HfwBranch> {
         inertia_kg_m2: scn.control.inertia.chamber.inertia_empty_kg_m2,
         efficiency: l.rack_mesh_efficiency * l.gear_mesh_efficiency,
     })
+}
+
+/// The shaft guide of a scenario with a BRMC: its bushings from the mechanism
+/// description (`frame.urdf`, or `urdf/wec.urdf`) and `pto.losses.guide_friction_coefficient`.
+/// `None` without a BRMC, or when the URDF gives no bushings and μ_g = 0 (then nothing
+/// depends on them); with μ_g > 0 a URDF without them is an error naming the file.
+pub fn guide(scn: &Scenario) -> std::result::Result<Option<Guide>, MechanismError> {
+    if !matches!(pto_model(scn), PtoModel::Brmc(_)) {
+        return Ok(None);
+    }
+    let mu = scn.pto.losses.guide_friction_coefficient;
+    let path = scn
+        .frame
+        .urdf
+        .clone()
+        .unwrap_or_else(crate::mechanism::default_urdf);
+    let mech = Mechanism::load(&path)?;
+    match mech.guide_geometry() {
+        Ok(geometry) => Ok(Some(Guide {
+            geometry,
+            friction_coefficient: mu,
+        })),
+        Err(_) if mu == 0.0 => Ok(None),
+        Err(e) => Err(e),
+    }
 }
 
 /// The losses of a `[pto.losses]` table.

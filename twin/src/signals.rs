@@ -143,7 +143,7 @@ signal_table! {
     drive_gear_down_angle_rad: f64, "rad", Continuous, "down-stroke drive gear angle (joint drive_gear_down_joint)";
     output_angle_rad: f64, "rad", Continuous, "output shaft angle (joint output_joint)";
     side_load_n: f64, "N", Continuous, "force across the shaft that its linear bearings carry (in the tilt plane, + along the frame's x)";
-    guide_friction_force_n: f64, "N", Continuous, "friction of the shaft's linear bearings from the side load";
+    guide_friction_force_n: f64, "N", Continuous, "friction of the shaft's linear bearings, μ_g·(|N_lower| + |N_upper|) against the motion";
     identified_frequency_rad_s: f64, "rad/s", Continuous, "wave frequency the controller identified from the buoy's motion (0 before it has one)";
     desired_mass_kg: f64, "kg", Continuous, "supplementary mass the inertia controller asks for (reflected at the rack)";
     supplementary_mass_kg: f64, "kg", Continuous, "the HFW's inertia reflected at the rack: I_hfw·(k_h/r_h)² on its rack branch (in every phase), I_fl·(k_g/r_p)² on the output shaft (while a clutch is engaged)";
@@ -164,6 +164,8 @@ signal_table! {
     hfw_speed_rad_s: f64, "rad/s", Continuous, "speed of the variable-inertia flywheel's chamber on its rack branch (turns both ways; 0 without the branch)";
     hfw_pinion_angle_rad: f64, "rad", Continuous, "HFW pinion angle (joint hfw_pinion_joint)";
     hfw_chamber_angle_rad: f64, "rad", Continuous, "HFW chamber angle (joint hfw_chamber_joint)";
+    bushing_lower_n: f64, "N", Continuous, "reaction of the shaft guide's lower bushing on the shaft (+ along the frame's x; 0 without bushings in the URDF)";
+    bushing_upper_n: f64, "N", Continuous, "reaction of the shaft guide's upper bushing on the shaft (+ along the frame's x)";
 }
 
 impl Sample {

@@ -33,8 +33,9 @@ impl LumpedEquations {
         let threshold = match self.brmc() {
             Some(b) => {
                 let hold = b.holding_force_n(y[idx::FLYWHEEL_SPEED] <= 0.0);
-                if b.losses.guide_friction_coefficient > 0.0 {
-                    hold + b.losses.guide_friction_n(f.side_load_n)
+                let mu = b.losses.guide_friction_coefficient;
+                if mu > 0.0 {
+                    hold + self.guide_friction_n(mu, &f)
                 } else {
                     hold
                 }

@@ -9,9 +9,10 @@ use nalgebra::{UnitQuaternion, Vector3};
 use crate::hydro::force::FroudeKrylovChoice;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::{FkClock, HullPose};
+use crate::mechanism::GuideGeometry;
 use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
 use crate::pose::JointValues;
-use crate::pto::{Brmc, EndStops, HfwBranch, PtoModel};
+use crate::pto::{AcrossLoads, Brmc, EndStops, Guide, HfwBranch, PtoModel};
 use crate::setup::{self, Setup};
 use crate::signals::Sample;
 
@@ -106,8 +107,13 @@ pub struct Forces {
     /// linear bearings carry: the hydrodynamic and hydrostatic forces' component, plus
     /// the engaged rack mesh's separating force.
     pub side_load_n: f64,
-    /// Friction of the linear bearings from the side load, μ_g·|N| against the motion.
+    /// Friction of the linear bearings from their reactions, μ_g·(|N₁| + |N₂|) against
+    /// the motion.
     pub guide_n: f64,
+    /// The guide's bushing reactions on the shaft (lower, upper; + along the frame's x).
+    pub bushing_n: [f64; 2],
+    /// The across-shaft loads at their points of action, without the separating forces.
+    pub across: AcrossLoads,
     /// Net force of the over-running clutches' drag on the rack.
     pub clutch_drag_n: f64,
     /// Force of the end-stop in contact along the shaft.
@@ -134,41 +140,60 @@ struct BrmcRates {
     losses_w: [f64; 4],
 }
 
-/// The engaged shaft's equation with the guide friction: m·l̈ = F − sign(l̇)·μ·|N|, the
-/// side load N = N₀ + k·|F_A| carrying the engaged rack mesh's separating force, k the
-/// signed separating ratio and F_A = a₁·l̈ + a₀ that mesh's force.
-struct GuideTerms {
+/// The engaged shaft's equation with the guide friction: m·l̈ = F − sign(l̇)·μ·(|N₁| +
+/// |N₂|), the bushing reactions N₁, N₂ balancing the across loads, among them the
+/// separating force S = S₀ + k·|F_A| at the pinions, k the signed separating ratio and
+/// F_A = a₁·l̈ + a₀ the engaged rack mesh's force.
+struct GuideTerms<'a> {
     mass_kg: f64,
     force_n: f64,
     sign_v: f64,
-    mu: f64,
-    side_n: f64,
+    guide: &'a Guide,
+    position_m: f64,
+    across: AcrossLoads,
+    separating_n: f64,
     sep_per_force: f64,
     mesh_force_n: [f64; 2],
 }
 
-/// Solves [`GuideTerms`] for (l̈, N): the equation is piecewise linear and increasing in
-/// l̈ (the friction's slope μ·k·a₁ is far below the mass), so one of the four sign
-/// combinations of F_A and N is consistent.
-fn guide_solve(g: &GuideTerms) -> (f64, f64) {
+/// Solves [`GuideTerms`] for (l̈, [N₁, N₂]): the reactions are linear in S, so the
+/// equation is piecewise linear and increasing in l̈ (the friction's slope is far below
+/// the mass), and one of the eight sign combinations of F_A, N₁ and N₂ is consistent.
+fn guide_solve(g: &GuideTerms) -> (f64, [f64; 2]) {
     let [a1, a0] = g.mesh_force_n;
+    let mu = g.guide.friction_coefficient;
     let mut first = None;
     for sf in [1.0, -1.0] {
-        for sn in [1.0, -1.0] {
-            // N = c + d·l̈ on this branch.
-            let c = g.side_n + g.sep_per_force * sf * a0;
-            let d = g.sep_per_force * sf * a1;
-            let k = g.sign_v * g.mu * sn;
-            let acc = (g.force_n - k * c) / (g.mass_kg + k * d);
-            let n = c + d * acc;
-            let out = (acc, n);
-            first.get_or_insert(out);
-            if sf * (a1 * acc + a0) >= 0.0 && sn * n >= 0.0 {
-                return out;
+        // N = c + d·l̈ on this branch of F_A's sign.
+        let c = g.guide.reactions_n(
+            g.position_m,
+            &AcrossLoads {
+                at_pinions_n: g.separating_n + g.sep_per_force * sf * a0,
+                ..g.across
+            },
+        );
+        let d = g.guide.reactions_n(
+            g.position_m,
+            &AcrossLoads {
+                at_pinions_n: g.sep_per_force * sf * a1,
+                ..AcrossLoads::default()
+            },
+        );
+        for s1 in [1.0, -1.0] {
+            for s2 in [1.0, -1.0] {
+                let k = g.sign_v * mu;
+                let acc = (g.force_n - k * (s1 * c[0] + s2 * c[1]))
+                    / (g.mass_kg + k * (s1 * d[0] + s2 * d[1]));
+                let n = [c[0] + d[0] * acc, c[1] + d[1] * acc];
+                let out = (acc, n);
+                first.get_or_insert(out);
+                if sf * (a1 * acc + a0) >= 0.0 && s1 * n[0] >= 0.0 && s2 * n[1] >= 0.0 {
+                    return out;
+                }
             }
         }
     }
-    first.unwrap_or((g.force_n / g.mass_kg, g.side_n))
+    first.unwrap_or((g.force_n / g.mass_kg, [0.0; 2]))
 }
 
 /// The lumped model: the force element, the PTO, the frame tilt, the buoy mass.
@@ -191,6 +216,8 @@ pub struct LumpedEquations {
     /// The HFW's branch on the rack (`None`: no branch): its reflected mass moves with
     /// the buoy in every mode, free, engaged and stuck.
     pub hfw: Option<HfwBranch>,
+    /// The shaft's guide (`None`: no bushings known, and no guide friction).
+    pub guide: Option<Guide>,
     /// The wave's phases at the last two instants evaluated.
     phases: crate::waves::PhaseCache,
     pub(crate) sin_b: f64,
@@ -246,6 +273,7 @@ impl LumpedEquations {
             end_stops: None,
             fk_clock: None,
             hfw: None,
+            guide: None,
             phases: Default::default(),
             sin_b,
             cos_b,
@@ -392,6 +420,7 @@ impl LumpedEquations {
             let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
             let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
             f.side_load_n = surge * self.cos_b - heave * self.sin_b;
+            self.split_across(y[idx::POSITION], f);
             return;
         }
         // The hull mesh's wrenches at the buoy's pose (tilted with the frame); only their
@@ -408,6 +437,31 @@ impl LumpedEquations {
         let surge = f.excitation_dof_n[SURGE] + rad[SURGE] + drag[SURGE] + hs.x;
         let heave = f.excitation_dof_n[HEAVE] + rad[HEAVE] + drag[HEAVE] + hs.z;
         f.side_load_n = surge * self.cos_b - heave * self.sin_b;
+        self.split_across(y[idx::POSITION], f);
+    }
+
+    /// Splits the side load (hydrodynamic and hydrostatic forces with the weight, net of
+    /// buoyancy) into the weight's component at the centre of mass, M·g·sin β, and the
+    /// rest at the sphere centre, and sets the bushings' reactions to them.
+    fn split_across(&self, position_m: f64, f: &mut Forces) {
+        let weight = self.mass_kg * self.hydro.config().gravity_m_s2 * self.sin_b;
+        f.across = AcrossLoads {
+            at_centre_n: f.side_load_n - weight,
+            at_mass_n: weight,
+            at_pinions_n: 0.0,
+        };
+        if let Some(g) = &self.guide {
+            f.bushing_n = g.reactions_n(position_m, &f.across);
+        }
+    }
+
+    /// The linear bearings' friction μ_g·(|N₁| + |N₂|) on the reactions `bushing_n`, or
+    /// μ_g·|side load| for a guide of unknown bushings.
+    pub(crate) fn guide_friction_n(&self, mu: f64, f: &Forces) -> f64 {
+        match &self.guide {
+            Some(g) => g.friction_n(f.bushing_n),
+            None => mu * f.side_load_n.abs(),
+        }
     }
 
     pub(crate) fn external_sum(f: &Forces) -> f64 {
@@ -429,12 +483,13 @@ impl LumpedEquations {
     fn brmc_derivative(
         &self,
         b: &Brmc,
-        v: f64,
+        y: &[f64],
         w_fly: f64,
         mode: Mode,
         f_ext: f64,
         f: &mut Forces,
     ) -> BrmcRates {
+        let (v, position_m) = (y[idx::VELOCITY], y[idx::POSITION]);
         let r = b.ratio_rad_per_m();
         let l = &b.losses;
         let inertia = b.flywheel_inertia_kg_m2;
@@ -485,24 +540,43 @@ impl LumpedEquations {
                     let g = f_ext + f.friction_n + f.load_n + f.clutch_drag_n;
                     f.side_load_n = side0;
                     f.guide_n = 0.0;
+                    // The over-running clutch's pinion pushes the rack the other way
+                    // with its drag's mesh force.
+                    let separating0 =
+                        s * l.separating_ratio * l.clutch_drag_torque_n_m / b.pinion_radius_m;
                     let accel = if mode.stuck {
                         0.0
                     } else if sliding && mu > 0.0 {
+                        let fallback;
+                        let guide = match &self.guide {
+                            Some(guide) => guide,
+                            None => {
+                                // Unknown bushings: one reaction, the whole side load.
+                                fallback = Guide {
+                                    geometry: GuideGeometry {
+                                        bushings_m: [0.0, 1.0],
+                                        centre_of_mass_m: 0.0,
+                                        pinion_contact_m: 0.0,
+                                    },
+                                    friction_coefficient: mu,
+                                };
+                                &fallback
+                            }
+                        };
                         let (a, n) = guide_solve(&GuideTerms {
                             mass_kg: m,
                             force_n: g,
                             sign_v: v.signum(),
-                            mu,
-                            // The over-running clutch's pinion pushes the rack the other
-                            // way with its drag's mesh force.
-                            side_n: side0
-                                + s * l.separating_ratio * l.clutch_drag_torque_n_m
-                                    / b.pinion_radius_m,
+                            guide,
+                            position_m,
+                            across: f.across,
+                            separating_n: separating0,
                             sep_per_force: -s * l.separating_ratio,
                             mesh_force_n: [rf * inertia * r * s, rf * t0],
                         });
-                        f.side_load_n = n;
-                        f.guide_n = -v.signum() * mu * n.abs();
+                        f.side_load_n = -(n[0] + n[1]);
+                        f.bushing_n = n;
+                        f.guide_n = -v.signum() * guide.friction_n(n);
                         a
                     } else {
                         g / m
@@ -527,10 +601,20 @@ impl LumpedEquations {
                     b.engaged_force_per_torque_per_m()
                 };
                 if !(mu > 0.0 && sliding) {
-                    f.side_load_n += s
+                    let separating = s
                         * l.separating_ratio
                         * (l.clutch_drag_torque_n_m / b.pinion_radius_m
                             - (rf * f.clutch_torque_n_m).abs());
+                    f.side_load_n += separating;
+                    if let Some(g) = &self.guide {
+                        f.bushing_n = g.reactions_n(
+                            position_m,
+                            &AcrossLoads {
+                                at_pinions_n: separating,
+                                ..f.across
+                            },
+                        );
+                    }
                 }
                 out.accel_m_s2 = accel;
                 out.w_fly_rad_s = w;
@@ -563,7 +647,7 @@ impl LumpedEquations {
                     0.0
                 };
                 if sliding && mu > 0.0 {
-                    f.guide_n = -v.signum() * mu * f.side_load_n.abs();
+                    f.guide_n = -v.signum() * self.guide_friction_n(mu, f);
                 }
                 let push = f_ext + f.friction_n + f.guide_n;
                 let hfw_m = self.hfw_mass_kg(push, v);
@@ -611,7 +695,7 @@ impl LumpedEquations {
                 load_only_power = load_power;
             }
             PtoModel::Brmc(b) => {
-                let p = self.brmc_derivative(b, v, w_fly, mode, f_ext, &mut f);
+                let p = self.brmc_derivative(b, y, w_fly, mode, f_ext, &mut f);
                 accel = p.accel_m_s2;
                 w_dot = p.w_dot_rad_s2;
                 w_fly = p.w_fly_rad_s;
@@ -710,6 +794,7 @@ impl Lumped {
         );
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
         equations.hfw = setup::hfw_branch(scn);
+        equations.guide = setup::guide(scn).map_err(|e| ModelError::Mechanism(e.to_string()))?;
         if setup.hydro.config().froude_krylov == FroudeKrylovChoice::Mesh {
             equations.fk_clock = FkClock::new(scn.hydro.mesh_dt_s, scn.simulation.dt_s);
         }
@@ -862,6 +947,8 @@ impl Model for Lumped {
             generated_energy_j: state.y[idx::E_BRAKE],
             side_load_n: f.side_load_n,
             guide_friction_force_n: f.guide_n,
+            bushing_lower_n: f.bushing_n[0],
+            bushing_upper_n: f.bushing_n[1],
             end_stop_force_n: f.end_stop_n,
             ..Sample::default()
         };

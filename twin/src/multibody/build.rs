@@ -174,6 +174,15 @@ impl MultibodyModel {
         let r_d = mechanism.drive_gear_radius_m()?;
         let r_n = mechanism.driven_gear_radius_m()?;
         let beta0 = tilt.at(0.0);
+        let mu = brmc.losses.guide_friction_coefficient;
+        let guide = match mechanism.guide_geometry() {
+            Ok(geometry) => Some(crate::pto::Guide {
+                geometry,
+                friction_coefficient: mu,
+            }),
+            Err(_) if mu == 0.0 => None,
+            Err(e) => return Err(e.into()),
+        };
         let buoy_base_mass = adapt_inertias(&mut mechanism, &brmc, hfw.as_ref(), mass_kg)?;
         let buoy_body_mass = buoy_base_mass + added_mass_along_kg(&hydro, beta0);
 
@@ -289,6 +298,9 @@ impl MultibodyModel {
             last_solution: Default::default(),
             friction_shares: Default::default(),
             side_load_n: 0.0,
+            guide,
+            bushing_n: [0.0; 2],
+            explicit_bushing_n: [0.0; 2],
             explicit_side_n: 0.0,
         };
         // A step of zero length makes Rapier compute the bodies' mass properties and

@@ -281,6 +281,13 @@ pub struct MultibodyModel {
     friction_shares: FrictionShares,
     /// Side load on the shaft's linear bearings after the last step (N, + frame x).
     side_load_n: f64,
+    /// The shaft guide's bushings (`None`: the URDF gives none, and μ_g = 0).
+    guide: Option<crate::pto::Guide>,
+    /// Their reactions on the shaft after the last step (lower, upper; N, + frame x),
+    /// from the prismatic joint's force and torque.
+    bushing_n: [f64; 2],
+    /// The bushings' reactions to the explicit forces at the start of the last step.
+    explicit_bushing_n: [f64; 2],
     /// Side load of the explicit forces at the start of the last step (the first step's
     /// estimate, before the joint has a reaction).
     explicit_side_n: f64,

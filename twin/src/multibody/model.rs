@@ -223,11 +223,14 @@ impl MultibodyModel {
             exc[HEAVE] + rad[HEAVE] + drag[HEAVE],
         ) + hs.force_n
             + fk.force_n;
-        // The pressure moments about the buoy's origin, moved to its centre of mass
-        // (where the forces act); the shaft joint takes what it does not allow.
+        // Every hydrodynamic force acts at the buoy's origin, its sphere centre (through
+        // which a sphere's pressure forces pass; the mesh's pressure moments about it are
+        // added), the buoy's weight (which the net buoyancy carries) at its centre of
+        // mass: moved there, the buoyancy and the rest make a moment the shaft joint takes.
         let pressure = hs + fk;
         let com = n3(self.world.bodies[self.buoy].center_of_mass());
-        let torque = pressure.moment_n_m + (p - com).cross(&pressure.force_n);
+        let weight = Vector3::new(0.0, 0.0, -self.mass_kg * self.hydro.config().gravity_m_s2);
+        let torque = pressure.moment_n_m + (p - com).cross(&(f_hydro - weight));
         // Apply.
         for h in std::iter::once(self.buoy)
             .chain(std::iter::once(self.frame))
@@ -267,6 +270,19 @@ impl MultibodyModel {
         let along_n = f_hydro.dot(&e) + control;
         self.net_shaft_force_n = along_n;
         self.explicit_side_n = f_hydro.dot(&x_f);
+        if let Some(g) = &self.guide {
+            // The first step's estimate of the bushings' reactions.
+            let local = f.inverse_transform_point(&nalgebra::Point3::from(p));
+            let l = local.z - (self.sphere_rest_z_m - self.frame_pivot_z_m);
+            self.explicit_bushing_n = g.reactions_n(
+                l,
+                &crate::pto::AcrossLoads {
+                    at_centre_n: (f_hydro - weight).dot(&x_f),
+                    at_mass_n: weight.dot(&x_f),
+                    at_pinions_n: 0.0,
+                },
+            );
+        }
         let world = |a: [f64; 2]| Vector3::new(a[SURGE], 0.0, a[HEAVE]);
         StepLoads {
             along_n,
@@ -279,15 +295,15 @@ impl MultibodyModel {
         }
     }
 
-    /// The implicit frictions of a step of `h` from rates `u`, with side load `side_n`:
-    /// the shaft's (3.17) plus the guide friction μ_g|N|, and the output's brake (3.16)
+    /// The implicit frictions of a step of `h` from rates `u`, with the guide friction
+    /// `guide` (μ_g·(|N₁| + |N₂|), or μ_g·|N| without bushings): the shaft's (3.17)
+    /// plus it, and the output's brake (3.16)
     /// plus bearings. Each holds its coordinate up to its break-away and slides with the
     /// law at the step's end speed, linearised about its start speed (the law's limit at
     /// rest when it starts from rest).
-    fn frictions(&mut self, u: &[f64; NQ], side_n: f64, h: f64) -> [CoordinateFriction; 2] {
+    fn frictions(&mut self, u: &[f64; NQ], guide: f64, h: f64) -> [CoordinateFriction; 2] {
         let fr = &self.brmc.friction;
         let losses = &self.brmc.losses;
-        let guide = losses.guide_friction_n(side_n);
         let (law, law_slope) = if u[L] == 0.0 {
             (fr.breakaway_force_n, 0.0)
         } else {
@@ -357,11 +373,22 @@ impl MultibodyModel {
             [0.0; 2]
         };
         let p_buoy = n3(self.world.bodies[self.buoy].translation());
+        // The separating impulses act where the pinions meet the rack (on the shaft
+        // axis at the pinions' height; at the centre of mass for a guide of unknown
+        // geometry, which only needs their sum).
+        let p_contact = self.guide.map(|g| {
+            let rest = self.sphere_rest_z_m - self.frame_pivot_z_m;
+            f * nalgebra::Point3::new(0.0, 0.0, rest + g.geometry.pinion_contact_m)
+        });
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            b.apply_impulse(
-                v(&(e * gen[L] + x_f * (separating[0] + separating[1]))),
-                true,
-            );
+            let sep = x_f * (separating[0] + separating[1]);
+            match p_contact {
+                Some(pc) if sep != Vector3::zeros() => {
+                    b.apply_impulse(v(&(e * gen[L])), true);
+                    b.apply_impulse_at_point(v(&sep), v(&pc.coords), true);
+                }
+                _ => b.apply_impulse(v(&(e * gen[L] + sep)), true),
+            }
         }
         for k in 0..self.gears.len() {
             let sign = about_y(k);
@@ -387,21 +414,54 @@ impl MultibodyModel {
         }
     }
 
+    /// The guide friction's magnitude on the bushings' reactions `bushing_n`, or on the
+    /// side load `side_n` for a guide without bushings.
+    fn guide_friction_n(&self, side_n: f64, bushing_n: [f64; 2]) -> f64 {
+        match &self.guide {
+            Some(g) => g.friction_n(bushing_n),
+            None => self.brmc.losses.guide_friction_n(side_n),
+        }
+    }
+
     /// The side load the shaft's linear bearings carried over the last step, from the
-    /// prismatic joint's reaction (+ along the frame's x).
-    fn measured_side_load_n(&self) -> f64 {
+    /// prismatic joint's reaction (+ along the frame's x; the load on the bearings, as
+    /// the lumped model's), and the two bushings' reactions on the shaft that make up
+    /// the joint's force F across the shaft and its moment T about the sphere centre
+    /// (where Rapier applies the force, the buoy's joint anchor): N₁ + N₂ = F,
+    /// (u₁ − l)·N₁ + (u₂ − l)·N₂ = T.
+    fn measured_reactions_n(&self) -> (f64, [f64; 2]) {
         let h = self.params.dt_s;
         let Some(j) = self.world.impulse_joints.get(self.shaft_joint) else {
-            return 0.0;
+            return (0.0, [0.0; 2]);
         };
-        let frame1 =
-            iso_of(self.world.bodies[self.frame].position()) * iso_of(&j.data.local_frame1);
-        let x_f = iso_of(self.world.bodies[self.frame].position()).rotation * Vector3::x();
+        let fr = iso_of(self.world.bodies[self.frame].position());
+        let frame1 = fr * iso_of(&j.data.local_frame1);
+        let x_f = fr.rotation * Vector3::x();
+        let y_f = fr.rotation * Vector3::y();
         let r = frame1.rotation.to_rotation_matrix();
-        (0..3)
-            .map(|i| j.impulses[i] * r.matrix().column(i).dot(&x_f))
+        let axes = r.matrix();
+        let force = (0..3)
+            .map(|i| j.impulses[i] * axes.column(i).dot(&x_f))
             .sum::<f64>()
-            / h
+            / h;
+        // The angular rows' Jacobian is half the joint frame's axes (the derivative of
+        // the relative rotation's quaternion).
+        let torque = 0.5
+            * (0..3)
+                .map(|i| j.impulses[3 + i] * axes.column(i).dot(&y_f))
+                .sum::<f64>()
+            / h;
+        let Some(g) = &self.guide else {
+            return (force, [0.0; 2]);
+        };
+        let p = nalgebra::Point3::from(n3(self.world.bodies[self.buoy].translation()));
+        let l = fr.inverse_transform_point(&p).z - (self.sphere_rest_z_m - self.frame_pivot_z_m);
+        let [u1, u2] = g.geometry.bushings_m.map(|u| u - l);
+        // The impulses are the joint's on the frame: the bushings' on the shaft are their
+        // opposite.
+        let (f_shaft, t_shaft) = (-force, -torque);
+        let n2 = (t_shaft - u1 * f_shaft) / (u2 - u1);
+        (force, [f_shaft - n2, n2])
     }
 
     /// Keeps the buoy body's added mass along the shaft that of the frame's current tilt,
@@ -458,12 +518,13 @@ impl MultibodyModel {
         u_star[L] += h * loads.along_n / self.inertia[L];
         // The side load: the joint's reaction over the last step (before the first step,
         // the explicit forces across the shaft).
-        let side_n = if self.steps == 0 {
-            self.explicit_side_n
+        let (side_n, bushing_n) = if self.steps == 0 {
+            (self.explicit_side_n, self.explicit_bushing_n)
         } else {
-            self.side_load_n
+            (self.side_load_n, self.bushing_n)
         };
-        self.frictions = self.frictions(&u, side_n, h);
+        let guide = self.guide_friction_n(side_n, bushing_n);
+        self.frictions = self.frictions(&u, guide, h);
         let sol = coupling::solve(
             &mut self.couplings,
             &self.frictions,
@@ -486,7 +547,7 @@ impl MultibodyModel {
         }
         self.world.step();
         self.t_s += h;
-        self.side_load_n = self.measured_side_load_n();
+        (self.side_load_n, self.bushing_n) = self.measured_reactions_n();
         // Radiation memory: over the step the buoy moves with the velocity Rapier ends it
         // with (the positions advance by h × that velocity).
         let vel_after = n3(self.world.bodies[self.buoy].linvel());
@@ -930,6 +991,8 @@ impl MultibodyModel {
         let sol = &self.last_solution;
         let sh = self.friction_shares;
         s.side_load_n = self.side_load_n;
+        s.bushing_lower_n = self.bushing_n[0];
+        s.bushing_upper_n = self.bushing_n[1];
         if sol.held[0] {
             let shaft_n = sol.friction[0] / h;
             s.friction_force_n = shaft_n * (1.0 - sh.guide_held);
@@ -939,7 +1002,7 @@ impl MultibodyModel {
             s.guide_friction_force_n = if u[L] == 0.0 {
                 0.0
             } else {
-                -u[L].signum() * self.brmc.losses.guide_friction_n(self.side_load_n)
+                -u[L].signum() * self.guide_friction_n(self.side_load_n, self.bushing_n)
             };
         }
         let w = u[TH];
