@@ -196,6 +196,47 @@ fn guide_solve(g: &GuideTerms) -> (f64, [f64; 2]) {
     first.unwrap_or((g.force_n / g.mass_kg, [0.0; 2]))
 }
 
+/// The frame tilt each path of the tilt's effect sees (rad): all the frame's tilt in a
+/// run, one at a time in [`LumpedEquations::set_path_tilts`]'s analysis of which path
+/// moves the energy. The geometry (hull pose, heave and surge, the load across the
+/// shaft) always follows the frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathTilts {
+    /// Hydrostatic restoring force: z = l·cos β, projected with cos β (S·cos²β).
+    pub hydrostatic_rad: f64,
+    /// Excitation: F₁·sin β + F₃·cos β.
+    pub excitation_rad: f64,
+    /// Radiation memory: the velocity's surge and heave parts and the force's
+    /// projection.
+    pub radiation_rad: f64,
+    /// Drag: the same for the Morison drag.
+    pub drag_rad: f64,
+    /// Added mass along the shaft, A₁·sin²β + A₃·cos²β.
+    pub added_mass_rad: f64,
+}
+
+impl PathTilts {
+    /// Every path at the frame's tilt.
+    pub fn all(tilt_rad: f64) -> Self {
+        PathTilts {
+            hydrostatic_rad: tilt_rad,
+            excitation_rad: tilt_rad,
+            radiation_rad: tilt_rad,
+            drag_rad: tilt_rad,
+            added_mass_rad: tilt_rad,
+        }
+    }
+}
+
+/// (sin, cos) of each path's tilt.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PathTrig {
+    hydrostatic: (f64, f64),
+    excitation: (f64, f64),
+    radiation: (f64, f64),
+    drag: (f64, f64),
+}
+
 /// The lumped model: the force element, the PTO, the frame tilt, the buoy mass.
 #[derive(Debug, Clone)]
 pub struct LumpedEquations {
@@ -222,6 +263,7 @@ pub struct LumpedEquations {
     phases: crate::waves::PhaseCache,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
+    pub(crate) paths: PathTrig,
     /// Whether the state carries the surge radiation memory: not on a vertical shaft
     /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest.
     pub(crate) surge_memory: bool,
@@ -264,6 +306,7 @@ impl LumpedEquations {
         let (sin_b, cos_b) = tilt_rad.sin_cos();
         let a = hydro.added_mass_kg();
         let mass_eff_kg = mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
+        let t = (sin_b, cos_b);
         Self {
             hydro,
             pto,
@@ -277,9 +320,32 @@ impl LumpedEquations {
             phases: Default::default(),
             sin_b,
             cos_b,
+            paths: PathTrig {
+                hydrostatic: t,
+                excitation: t,
+                radiation: t,
+                drag: t,
+            },
             surge_memory: sin_b != 0.0,
             mass_eff_kg,
         }
+    }
+
+    /// Gives each path of the tilt's effect its own tilt (an analysis: a run with one
+    /// path tilted and the others vertical isolates that path's share). Before the first
+    /// state is made; the surge memory is carried whenever the frame or the radiation
+    /// path is tilted.
+    pub fn set_path_tilts(&mut self, p: PathTilts) {
+        let a = self.hydro.added_mass_kg();
+        let (sa, ca) = p.added_mass_rad.sin_cos();
+        self.mass_eff_kg = self.mass_kg + a[SURGE] * sa * sa + a[HEAVE] * ca * ca;
+        self.paths = PathTrig {
+            hydrostatic: p.hydrostatic_rad.sin_cos(),
+            excitation: p.excitation_rad.sin_cos(),
+            radiation: p.radiation_rad.sin_cos(),
+            drag: p.drag_rad.sin_cos(),
+        };
+        self.surge_memory = self.sin_b != 0.0 || self.paths.radiation.0 != 0.0;
     }
 
     /// Largest step RK4 stays stable at for the fastest radiation pole (|λ·dt| ≤ 2.5).
@@ -394,11 +460,18 @@ impl LumpedEquations {
     /// Forces acting on the shaft other than the PTO, at time t with state y.
     pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
         let v = y[idx::VELOCITY];
-        let vel = [v * self.sin_b, v * self.cos_b];
-        let rad = self
-            .hydro
-            .radiation_of_n(&y[idx::RADIATION..], vel, self.surge_memory);
-        let z = y[idx::POSITION] * self.cos_b;
+        let PathTrig {
+            hydrostatic: (_, ch),
+            excitation: (se, ce),
+            radiation: (sr, cr),
+            drag: (sd, cd),
+            ..
+        } = self.paths;
+        let rad =
+            self.hydro
+                .radiation_of_n(&y[idx::RADIATION..], [v * sr, v * cr], self.surge_memory);
+        let vel = [v * sd, v * cd];
+        let z = y[idx::POSITION] * cd;
         let (exc, drag) = self.phases.with(self.hydro.wave(), t_s, |p| {
             (
                 self.hydro.excitation_from_phases_n(p),
@@ -406,16 +479,16 @@ impl LumpedEquations {
             )
         });
         f.excitation_dof_n = exc;
-        f.excitation_n = exc[SURGE] * self.sin_b + exc[HEAVE] * self.cos_b;
-        f.radiation_n = rad[SURGE] * self.sin_b + rad[HEAVE] * self.cos_b;
-        f.drag_n = drag[SURGE] * self.sin_b + drag[HEAVE] * self.cos_b;
+        f.excitation_n = exc[SURGE] * se + exc[HEAVE] * ce;
+        f.radiation_n = rad[SURGE] * sr + rad[HEAVE] * cr;
+        f.drag_n = drag[SURGE] * sd + drag[HEAVE] * cd;
         f.control_n = self.control_force_n;
         if let (Some(e), side @ (1 | -1)) = (self.end_stops, mode_stop) {
             f.end_stop_n = e.contact_force_n(side, y[idx::POSITION], v);
         }
         if self.hydro.mesh.is_none() {
-            let buoyancy = self.hydro.buoyancy_net_n(z);
-            f.hydrostatic_n = buoyancy * self.cos_b;
+            let buoyancy = self.hydro.buoyancy_net_n(y[idx::POSITION] * ch);
+            f.hydrostatic_n = buoyancy * ch;
             // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
             let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
             let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
@@ -724,7 +797,8 @@ impl LumpedEquations {
             Some(e) if mode.end_stop != 0 => e.damping_n_s_m * v * v,
             _ => 0.0,
         };
-        let vel = [v * self.sin_b, v * self.cos_b];
+        let (sr, cr) = self.paths.radiation;
+        let vel = [v * sr, v * cr];
         self.hydro.radiation_derivative_of(
             &y[idx::RADIATION..],
             vel,
@@ -743,7 +817,8 @@ impl LumpedEquations {
                 self.hydro
                     .potential_energy_at_j(&self.hull_pose(s.position_m()))
             } else {
-                self.hydro.potential_energy_j(s.position_m() * self.cos_b)
+                self.hydro
+                    .potential_energy_j(s.position_m() * self.paths.hydrostatic.1)
             };
         if let Some(b) = self.brmc() {
             let w = s.flywheel_speed_rad_s();
@@ -785,6 +860,17 @@ impl Lumped {
     /// The lumped model of a prepared scenario, at rest in equilibrium displaced by the
     /// scenario's initial position and velocity.
     pub fn new(setup: &Setup) -> Result<Self> {
+        Self::build(setup, None)
+    }
+
+    /// The lumped model of a prepared scenario with each path of the tilt's effect at
+    /// its own tilt ([`PathTilts`]; the frame at the scenario's): the analysis of which
+    /// path moves the energy.
+    pub fn with_path_tilts(setup: &Setup, paths: PathTilts) -> Result<Self> {
+        Self::build(setup, Some(paths))
+    }
+
+    fn build(setup: &Setup, paths: Option<PathTilts>) -> Result<Self> {
         let scn = &setup.scenario;
         let mut equations = LumpedEquations::new(
             setup.hydro.clone(),
@@ -792,6 +878,9 @@ impl Lumped {
             scn.buoy.mass_kg,
             scn.frame.tilt_deg.to_radians(),
         );
+        if let Some(p) = paths {
+            equations.set_path_tilts(p);
+        }
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
         equations.hfw = setup::hfw_branch(scn);
         equations.guide = setup::guide(scn).map_err(|e| ModelError::Mechanism(e.to_string()))?;

@@ -87,6 +87,33 @@ pub struct ChiSquareTerm {
 }
 
 impl ChiSquareTerm {
+    /// A one-sided term: the study's value is a bound (`measured`), the twin's counts
+    /// only on the wrong side of it, (twin − bound)/tolerance there, 0 on the right side
+    /// (below the bound when `below`, else above). Passes on the right side.
+    fn one_sided(
+        name: String,
+        unit: &str,
+        bound: f64,
+        tolerance: f64,
+        twin: f64,
+        below: bool,
+    ) -> Self {
+        let wrong = if below { twin > bound } else { twin < bound };
+        ChiSquareTerm {
+            name,
+            unit: unit.into(),
+            measured: bound,
+            tolerance,
+            twin,
+            deviation: if wrong {
+                (twin - bound) / tolerance
+            } else {
+                0.0
+            },
+            pass: !wrong,
+        }
+    }
+
     fn new(name: String, unit: &str, measured: f64, tolerance: f64, twin: f64) -> Self {
         ChiSquareTerm {
             name,
@@ -113,6 +140,9 @@ pub struct ChiSquareObjective {
     pub cases: Vec<Setup>,
     /// The mass test's heaviest buoy.
     pub heaviest: Setup,
+    /// Per tilt case of the protocol, its wave at the first and the last tilt (M1, the
+    /// protocol's load).
+    pub tilted: Vec<[Setup; 2]>,
     /// The model that runs.
     pub model: ModelKind,
     protocol: Protocol,
@@ -131,9 +161,29 @@ impl ChiSquareObjective {
         let mass_case = super::calibration::mass_case(protocol)?;
         let m3 = protocol.mass.masses_kg.last().copied().unwrap_or(f64::NAN);
         let heaviest = mass_setup(protocol, overrides, mass_case, m3)?;
+        let mut tilted = Vec::with_capacity(protocol.tilt_cases.len());
+        if let (Some(&first), Some(&last)) = (protocol.tilts_deg.first(), protocol.tilts_deg.last())
+        {
+            for &ci in &protocol.tilt_cases {
+                let Some(case) = protocol.cases.get(ci) else {
+                    continue;
+                };
+                let at = |tilt: f64| -> Result<Setup> {
+                    let mut sets = overrides.to_vec();
+                    sets.push(format!("frame.tilt_deg={tilt:?}"));
+                    let scn = crate::scenario::Scenario::load(&case.scenario, &sets)?;
+                    Ok(with_load(
+                        &crate::run::setup(&scn)?,
+                        protocol.amplitude_load_n_m_s_rad,
+                    ))
+                };
+                tilted.push([at(first)?, at(last)?]);
+            }
+        }
         Ok(Self {
             cases,
             heaviest,
+            tilted,
             model,
             protocol: protocol.clone(),
         })
@@ -195,6 +245,32 @@ impl ChiSquareObjective {
             pct(tol.efficiency),
             pct(cwr),
         ));
+        let span = match (p.tilts_deg.first(), p.tilts_deg.last()) {
+            (Some(a), Some(b)) => format!("{a}° → {b}°"),
+            _ => String::new(),
+        };
+        for ((&ci, &rises), [flat, tilted]) in
+            p.tilt_cases.iter().zip(&p.tilt_rises).zip(&self.tilted)
+        {
+            let e0 = run_model(self.model, &applied.apply(flat))?
+                .summary
+                .mean_generated_power_w;
+            let e1 = run_model(self.model, &applied.apply(tilted))?
+                .summary
+                .mean_generated_power_w;
+            let name = p.cases.get(ci).map_or("", |c| c.name.as_str());
+            terms.push(ChiSquareTerm::one_sided(
+                format!(
+                    "energy change with tilt {span}, {name} ({} in the tank)",
+                    if rises { "rose" } else { "fell" }
+                ),
+                "%",
+                0.0,
+                pct(tol.tilt_change),
+                pct(e1 / e0 - 1.0),
+                !rises,
+            ));
+        }
         Ok(terms)
     }
 }

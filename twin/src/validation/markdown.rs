@@ -271,7 +271,9 @@ fn write_calibration(m: &mut String, c: &Calibration, report: &Report) {
     m.push_str(&format!(
         "χ² = Σ ((twin − measured)/tolerance)² over every quantitative observation of \
          MODEL.md §5 whose value depends on the parameters (the three M1 amplitude ratios; \
-         generated and absorbed power, PTO efficiency and capture width ratio of M3), each \
+         generated and absorbed power, PTO efficiency and capture width ratio of M3; the \
+         relative change of energy from the first to the last tilt in the two tilt cases, \
+         one-sided: zero on the tank's side of 0, (change)/tolerance on the other), each \
          tolerance taken as one standard uncertainty; computed with the {} model. \
          ½·P_c depends on the wave only and is left out.\n\n",
         c.model

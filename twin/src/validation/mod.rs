@@ -15,11 +15,15 @@
 //!   chapter-5 re-run of the same rig — a recorded height, not one fitted to the 37.5 W.
 //! - **Energy** of a test is that of the study's records: the mean generated power over
 //!   the steady-state window (whole wave periods) × 10 s.
-//! - **Tilt trend.** Cases 2 and 3 (M1, R_u = 0.1) at β = 0, 5, 10, 15°.
+//! - **Tilt trend.** Cases 2 and 3 (M1, R_u = 0.1) at β = 0, 5, 10, 15°: two
+//!   observations (the tank's case-2 energy fell at every step, case 3's rose), and two
+//!   one-sided χ² terms on the relative change of energy from 0 to 15° (zero on the
+//!   tank's side, (change)/1 % on the wrong one).
 //!
 //! Calibration (`calibrate = true`, `fit`): χ² = Σ ((twin − measured)/tolerance)² over
-//! the three M1 amplitude ratios and the M3 generated and absorbed power, PTO efficiency
-//! and capture width ratio, each tolerance one standard uncertainty; minimised with the
+//! the three M1 amplitude ratios, the M3 generated and absorbed power, PTO efficiency
+//! and capture width ratio, and the two tilt terms, each tolerance one standard
+//! uncertainty; minimised with the
 //! lumped model over C_d, the mesh efficiency, the guide friction coefficient and the
 //! clutch drag torque within the bounds of [`Protocol::parameters`] (a start grid and a
 //! projected compass search, [`optimise`]), once per flywheel hypothesis; a profile and
@@ -160,6 +164,7 @@ fn model_report(
         )?));
     }
     let applied_setups: Vec<Setup> = setups.iter().map(|s| applied.apply(s)).collect();
+    let tilt_trend = trend::tilt_trend(protocol, model, overrides, applied)?;
     let observations = observations::observations(&Evidence {
         protocol,
         setups: &applied_setups,
@@ -169,8 +174,8 @@ fn model_report(
         mass_case,
         mass: &mass,
         sensitivity: &sensitivity,
+        tilt: &tilt_trend,
     })?;
-    let tilt_trend = trend::tilt_trend(protocol, model, overrides, applied)?;
     let loss_breakdown = match (&mass.heaviest_summary, mass.records.last()) {
         (Some(s), Some((name, r))) => Some(trend::loss_breakdown(
             &format!("{name} = {} kg, {}", r.mass_kg, mass_case.name),

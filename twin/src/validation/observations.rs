@@ -7,6 +7,7 @@ use serde_json::{json, Value};
 use crate::run::Setup;
 
 use super::calibration::{same_load, LoadSweep, MassOutcome};
+use super::trend::TiltPoint;
 use super::{
     pct, Protocol, Result, RunRecord, Sensitivity, ValidationError, WaveCase,
     CHAPTER5_FLYWHEEL_KG_M2,
@@ -118,6 +119,8 @@ pub(super) struct Evidence<'a> {
     pub(super) mass: &'a MassOutcome,
     /// The diagnostic runs of the heaviest buoy.
     pub(super) sensitivity: &'a [Sensitivity],
+    /// The tilt trend's runs.
+    pub(super) tilt: &'a [TiltPoint],
 }
 
 /// Every observation of MODEL.md §5, in the report's order.
@@ -140,7 +143,59 @@ pub(super) fn observations(e: &Evidence) -> Result<Vec<Observation>> {
     if let Some((_, m3)) = e.mass.records.last() {
         observations.extend(heaviest_mass_observations(e, m3)?);
     }
+    for (&ci, &rises) in protocol.tilt_cases.iter().zip(&protocol.tilt_rises) {
+        if let Some(case) = protocol.cases.get(ci) {
+            observations.push(tilt_observation(e, case, rises));
+        }
+    }
     Ok(observations)
+}
+
+/// Whether the energy of a tilt case moves with the tilt as it did in the tank: falls
+/// (or rises) at every step of the tilts tried.
+fn tilt_observation(e: &Evidence, case: &WaveCase, rises: bool) -> Observation {
+    let points: Vec<&TiltPoint> = e.tilt.iter().filter(|p| p.case == case.name).collect();
+    let energies: Vec<f64> = points.iter().map(|p| p.record_energy_j).collect();
+    let word = |up: bool| {
+        if up {
+            "rises monotonically"
+        } else {
+            "falls monotonically"
+        }
+    };
+    let twin = if energies.windows(2).all(|w| w[1] > w[0]) {
+        word(true)
+    } else if energies.windows(2).all(|w| w[1] < w[0]) {
+        word(false)
+    } else {
+        "neither"
+    };
+    let detail = points
+        .iter()
+        .map(|p| format!("{:.1} J at {}°", p.record_energy_j, p.tilt_deg))
+        .collect::<Vec<_>>()
+        .join(", ");
+    let change = match (energies.first(), energies.last()) {
+        (Some(a), Some(b)) if *a != 0.0 => pct(b / a - 1.0),
+        _ => f64::NAN,
+    };
+    Observation::qualitative(
+        &format!(
+            "energy vs frame tilt, {} (R_u = {})",
+            case.name, e.protocol.amplitude_load_n_m_s_rad
+        ),
+        json!(word(rises)),
+        json!(twin),
+        "same (strictly, at every step of the tilts tried; a χ² term on the change from \
+         the first to the last tilt, one-sided)",
+    )
+    .note(format!("{detail}; change {change:+.2} %"))
+    .cause_if_off(
+        "The twin's tilt paths (restoring force S·cos²β, excitation and radiation projected \
+         on the shaft, the weight's couple on the guide's bushings) move the energy of both \
+         cases the same way at the admissible parameters; see docs/validation/tilt.md for \
+         each path's share and what no admissible parameter set reproduces.",
+    )
 }
 
 /// The M1 amplitude ratio of wave case `ci` at the protocol's load (the calibration

@@ -64,6 +64,9 @@ pub struct Tolerances {
     pub half_available_fraction: f64,
     /// Efficiencies and capture width ratio, absolute (fraction).
     pub efficiency: f64,
+    /// The relative change of energy from the first to the last tilt, one-sided
+    /// (fraction): a change of the wrong sign counts by its size in these units.
+    pub tilt_change: f64,
 }
 
 /// The test protocol of MODEL.md §5.
@@ -95,6 +98,8 @@ pub struct Protocol {
     pub tilts_deg: Vec<f64>,
     /// Indices into [`Protocol::cases`] of the tilt trend's waves.
     pub tilt_cases: Vec<usize>,
+    /// Per tilt case, whether the tank's energy rose with the tilt (else it fell).
+    pub tilt_rises: Vec<bool>,
 }
 
 /// A parameter of the calibration.
@@ -168,7 +173,7 @@ pub fn default_scenario_dir() -> PathBuf {
 }
 
 /// Why each tolerance is what it is (shown in the report).
-pub const TOLERANCE_BASIS: [(&str, &str); 6] = [
+pub const TOLERANCE_BASIS: [(&str, &str); 7] = [
     (
         "amplitude ratio",
         "±10 percentage points: the study gives the ratios to one significant figure (≈ 60 / \
@@ -193,6 +198,15 @@ pub const TOLERANCE_BASIS: [(&str, &str); 6] = [
     (
         "efficiency",
         "±10 percentage points: ratios of two of the powers above, each uncertain by ~5–15 %",
+    ),
+    (
+        "tilt trend",
+        "the study gives the direction only (case 2 fell, case 3 rose over 0/5/10/15°): the \
+         observation passes when the twin's energy moves the same way at every step; in the \
+         calibration the relative change from 0 to 15° is a one-sided term, zero on the \
+         right side and (change)/1 % on the wrong one, 1 % being the scatter of a 10 s \
+         record's energy in a steady regular wave (the height, repeatable to ~0.5 %, enters \
+         squared)",
     ),
     (
         "in the calibration",
@@ -314,6 +328,7 @@ impl Protocol {
                 power_fraction: 0.15,
                 half_available_fraction: 0.03,
                 efficiency: 0.10,
+                tilt_change: 0.01,
             },
             parameters: parameters(),
             fixed: vec![FixedParameter {
@@ -342,6 +357,9 @@ impl Protocol {
             profile_points: 9,
             tilts_deg: vec![0.0, 5.0, 10.0, 15.0],
             tilt_cases: vec![1, 2],
+            // MODEL.md §5 (4): case 2's energy fell as β rose 0 → 5 → 10 → 15°, case 3's
+            // rose.
+            tilt_rises: vec![false, true],
         }
     }
 
