@@ -154,3 +154,40 @@ fn the_guide_friction_in_the_ledger_is_mu_times_both_reactions_along_the_path() 
         );
     }
 }
+
+#[test]
+fn a_larger_guide_friction_lowers_the_tilt_gain_within_the_couples_bound() {
+    // The tilt adds the weight's couple |M_c| = |c|·M·g·sin β to the bushings, ±|M_c|/d
+    // each: with μ_g the guide's extra loss at 15° over 0° is at most μ_g·2|M_c|/d times
+    // the shaft's path ∫|l̇| dt, and it lowers the energy gained by tilting as μ_g grows.
+    let g = Mechanism::load(&default_urdf())
+        .unwrap()
+        .guide_geometry()
+        .unwrap();
+    let d = g.bushings_m[1] - g.bushings_m[0];
+    let couple = g.centre_of_mass_m.abs() * 78.0 * 9.81 * 15f64.to_radians().sin();
+    let mut gains = Vec::new();
+    for mu in [0.0, 0.1, 0.3] {
+        let mu_set = format!("pto.losses.guide_friction_coefficient={mu}");
+        let at = |tilt: &str| run(ModelKind::Lumped, &[tilt, mu_set.as_str()]);
+        let (flat, tilted) = (at("frame.tilt_deg=0"), at("frame.tilt_deg=15"));
+        let (e0, e1) = (&flat.summary, &tilted.summary);
+        gains.push(e1.mean_generated_power_w / e0.mean_generated_power_w - 1.0);
+        let path_m = tilted
+            .samples
+            .windows(2)
+            .filter(|p| p[0].time_s >= e1.window_start_s - 1e-9)
+            .map(|p| {
+                0.5 * (p[0].buoy_velocity_m_s.abs() + p[1].buoy_velocity_m_s.abs())
+                    * (p[1].time_s - p[0].time_s)
+            })
+            .sum::<f64>();
+        let extra = e1.window_energy.guide_friction_j - e0.window_energy.guide_friction_j;
+        let bound = mu * 2.0 * couple / d * path_m;
+        assert!(
+            extra >= 0.0 && extra <= bound,
+            "μ_g = {mu}: {extra} J, bound {bound} J"
+        );
+    }
+    assert!(gains[0] > gains[1] && gains[1] > gains[2], "{gains:?}");
+}
