@@ -27,6 +27,8 @@ pub const URDF: &str = "builtin:urdf/wec.urdf";
 pub const HYDRO_DATABASE: &str = "builtin:hydro/buoy_r0.6_h1.2";
 /// The study's scenarios.
 pub const THESIS_SCENARIOS: &str = "builtin:scenarios/thesis";
+/// The scenarios of the identification tests (`wec validate --experiments`).
+pub const EXPERIMENT_SCENARIOS: &str = "builtin:scenarios/experiments";
 
 macro_rules! scenario {
     ($name:literal) => {
@@ -56,7 +58,7 @@ macro_rules! draft {
 }
 
 /// Every built-in file: (name without the prefix, bytes).
-static FILES: [(&str, &[u8]); 10] = [
+static FILES: [(&str, &[u8]); 11] = [
     (
         "urdf/wec.urdf",
         include_bytes!("../../urdf/wec.urdf").as_slice(),
@@ -70,6 +72,10 @@ static FILES: [(&str, &[u8]); 10] = [
     scenario!("ch5-case2.toml"),
     scenario!("ch5-case3.toml"),
     scenario!("free-decay.toml"),
+    (
+        "scenarios/experiments/spin-down.toml",
+        include_bytes!("../../assets/scenarios/experiments/spin-down.toml").as_slice(),
+    ),
 ];
 
 /// The database folder's files, five per draft.
@@ -302,6 +308,7 @@ mod tests {
         for (dir, builtin_dir) in [
             ("assets/hydro/buoy_r0.6_h1.2", HYDRO_DATABASE),
             ("assets/scenarios/thesis", THESIS_SCENARIOS),
+            ("assets/scenarios/experiments", EXPERIMENT_SCENARIOS),
         ] {
             let mut disk: Vec<String> = std::fs::read_dir(repo().join(dir))
                 .unwrap()

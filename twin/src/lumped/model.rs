@@ -327,9 +327,21 @@ impl LumpedEquations {
     /// The initial state at rest in equilibrium, displaced by `position_m` and moving at
     /// `velocity_m_s` along the shaft.
     pub fn initial_state(&self, position_m: f64, velocity_m_s: f64) -> State {
+        self.initial_state_spinning(position_m, velocity_m_s, 0.0)
+    }
+
+    /// [`Self::initial_state`] with the flywheel turning at `flywheel_rad_s` ≥ 0
+    /// (`pto.initial_flywheel_speed_rad_s`).
+    pub fn initial_state_spinning(
+        &self,
+        position_m: f64,
+        velocity_m_s: f64,
+        flywheel_rad_s: f64,
+    ) -> State {
         let mut y = vec![0.0; self.state_len()];
         y[idx::POSITION] = position_m;
         y[idx::VELOCITY] = velocity_m_s;
+        y[idx::FLYWHEEL_SPEED] = flywheel_rad_s;
         let mut s = State {
             t_s: 0.0,
             y,
@@ -716,8 +728,11 @@ impl Lumped {
         let dt_s = scn.simulation.dt_s;
         equations.check_dt(dt_s)?;
         let integrator = Integrator::new(&equations);
-        let state =
-            equations.initial_state(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
+        let state = equations.initial_state_spinning(
+            scn.buoy.initial_position_m,
+            scn.buoy.initial_velocity_m_s,
+            scn.pto.initial_flywheel_speed_rad_s,
+        );
         Ok(Self {
             equations,
             state,

@@ -632,5 +632,8 @@ pub fn build_with_mechanism(
         model.fk_clock = crate::hydro::mesh::FkClock::new(scn.hydro.mesh_dt_s, params.dt_s);
     }
     model.set_initial(scn.buoy.initial_position_m, scn.buoy.initial_velocity_m_s);
+    if scn.pto.initial_flywheel_speed_rad_s > 0.0 {
+        model.set_output_speed(scn.pto.initial_flywheel_speed_rad_s);
+    }
     Ok(model)
 }

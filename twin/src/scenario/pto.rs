@@ -17,6 +17,9 @@ pub struct Pto {
     pub gear_ratio: f64,
     /// Flywheel inertia I_fl, kg·m² (> 0, default 0.0175).
     pub flywheel_inertia_kg_m2: f64,
+    /// Speed θ̇ of the flywheel (output shaft) at the start, rad/s (≥ 0, default 0): a
+    /// spin-down starts from it with the clutches over-running a buoy at rest.
+    pub initial_flywheel_speed_rad_s: f64,
     /// Resistive load coefficient R_u of the brake, N·m·s/rad (≥ 0, default 0.1).
     pub load_coefficient: f64,
     /// Gear backlash along the rack, m (≥ 0, default 0; used by the multibody model).
@@ -39,6 +42,7 @@ impl Default for Pto {
             pinion_radius_m: 0.05,
             gear_ratio: 4.0,
             flywheel_inertia_kg_m2: 0.0175,
+            initial_flywheel_speed_rad_s: 0.0,
             load_coefficient: 0.1,
             backlash_m: 0.0,
             linear_damping_n_s_m: None,
@@ -245,6 +249,13 @@ pub(super) fn build_pto(ctx: &Ctx, raw: RawPto) -> Result<Pto> {
             raw.flywheel_inertia_kg_m2
                 .unwrap_or(d.flywheel_inertia_kg_m2),
             "the flywheel inertia in kg·m²",
+        )?,
+        initial_flywheel_speed_rad_s: non_negative(
+            ctx,
+            "pto.initial_flywheel_speed_rad_s",
+            raw.initial_flywheel_speed_rad_s
+                .unwrap_or(d.initial_flywheel_speed_rad_s),
+            "the flywheel's initial speed in rad/s (the output shaft turns one way only)",
         )?,
         load_coefficient: non_negative(
             ctx,

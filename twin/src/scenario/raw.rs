@@ -148,6 +148,7 @@ pub(super) struct RawPto {
     pub(super) pinion_radius_m: Option<f64>,
     pub(super) gear_ratio: Option<f64>,
     pub(super) flywheel_inertia_kg_m2: Option<f64>,
+    pub(super) initial_flywheel_speed_rad_s: Option<f64>,
     pub(super) load_coefficient: Option<f64>,
     pub(super) backlash_m: Option<f64>,
     pub(super) linear_damping_n_s_m: Option<f64>,
