@@ -93,7 +93,8 @@ enum Command {
     /// Reproduce the study's tank tests (MODEL.md §5) in both models side by side:
     /// writes DIR/validation.md, DIR/validation.json and SVG plots; with --calibrate, C_d
     /// and the mechanism's losses are first fitted within admissible bounds
-    /// (DIR/calibrated.toml).
+    /// (DIR/calibrated.toml); with --experiments, the plan of the tests that would
+    /// identify them (DIR/experiments.json, DIR/experiments.md).
     Validate {
         /// Which model: lumped, multibody or both.
         #[arg(long, default_value = "both", value_parser = crate::commands::validate::model_choice)]
@@ -103,6 +104,13 @@ enum Command {
         /// without it the scenario files' values are used as they are.
         #[arg(long)]
         calibrate: bool,
+        /// Also write DIR/experiments.json and DIR/experiments.md: the standard tests
+        /// that would identify each parameter (spin-down, free decay, tilt, two loads),
+        /// simulated at the values in use, with their expected signals, sensitivities and
+        /// the sensor resolutions needed, and the clutch drag recovered from the
+        /// simulated spin-down.
+        #[arg(long)]
+        experiments: bool,
         /// Override a key of every protocol scenario, e.g. --set simulation.dt_s=0.0025
         /// (repeatable); with --calibrate an override of a fitted key holds it fixed. The
         /// keys the protocol sets (loads, masses, waves) cannot be overridden.
@@ -172,9 +180,10 @@ fn run(cli: Cli) -> CliResult<()> {
         Command::Validate {
             model,
             calibrate,
+            experiments,
             set,
             out,
-        } => crate::commands::validate::run(&model.0, calibrate, &set, out),
+        } => crate::commands::validate::run(&model.0, calibrate, experiments, &set, out),
         Command::Render(args) => args.run(),
         Command::Demo(args) => args.run(),
         Command::Plot(args) => args.run(),

@@ -1,7 +1,8 @@
 //! `wec validate`: the test protocol of the source study (MODEL.md §5) through one or
 //! both models side by side, optionally after calibrating C_d and the mechanism's losses
-//! within admissible bounds, to `validation.json`, `validation.md`, SVG plots and (with
-//! `--calibrate`) `calibrated.toml`.
+//! within admissible bounds, to `validation.json`, `validation.md`, SVG plots, (with
+//! `--calibrate`) `calibrated.toml` and (with `--experiments`) the identification tests'
+//! plan, `experiments.json` and `experiments.md`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -42,6 +43,7 @@ pub fn model_choice(value: &str) -> Result<ModelChoice, String> {
 pub fn run(
     models: &[ModelKind],
     calibrate: bool,
+    experiments: bool,
     set: &[String],
     out_dir: Option<PathBuf>,
 ) -> CliResult<()> {
@@ -50,8 +52,14 @@ pub fn run(
     let json_path = out_dir.join("validation.json");
     let md_path = out_dir.join("validation.md");
     let toml_path = out_dir.join("calibrated.toml");
+    let plan_json_path = out_dir.join("experiments.json");
+    let plan_md_path = out_dir.join("experiments.md");
+    let mut stale = vec![&json_path, &md_path, &toml_path];
+    if experiments {
+        stale.extend([&plan_json_path, &plan_md_path]);
+    }
     // A previous report must not pass for this one if this one fails.
-    for p in [&json_path, &md_path, &toml_path] {
+    for p in stale {
         if p.exists() {
             std::fs::remove_file(p).map_err(|e| {
                 CliError::bad(format!(
@@ -84,12 +92,53 @@ pub fn run(
         write_atomic(&toml_path, toml.as_bytes())?;
         written.push(toml_path);
     }
+    let plan = if experiments {
+        let plan = validation::experiments::plan(&protocol, models, set, &report.applied)?;
+        let mut v = serde_json::to_value(&plan)
+            .map_err(|e| CliError::Failed(format!("cannot format the plan: {e}")))?;
+        if let Some(obj) = v.as_object_mut() {
+            obj.insert("overrides".into(), Value::from(set.to_vec()));
+            obj.insert("wec_version".into(), Value::from(env!("CARGO_PKG_VERSION")));
+        }
+        let text = serde_json::to_string_pretty(&v)
+            .map_err(|e| CliError::Failed(format!("cannot format the plan: {e}")))?;
+        write_atomic(&plan_md_path, plan.to_markdown().as_bytes())?;
+        write_atomic(&plan_json_path, text.as_bytes())?;
+        Some(plan)
+    } else {
+        None
+    };
     write_atomic(&md_path, markdown(&report, set).as_bytes())?;
     write_atomic(&json_path, text.as_bytes())?;
     written.push(md_path);
     written.push(json_path);
+    if plan.is_some() {
+        written.push(plan_md_path);
+        written.push(plan_json_path);
+    }
     print_summary(&report, &written, elapsed_s);
+    if let Some(plan) = &plan {
+        print_plan(plan);
+    }
     Ok(())
+}
+
+/// The plan's estimates and identifiability verdicts, one line each.
+fn print_plan(plan: &validation::experiments::ExperimentPlan) {
+    let mut w = std::io::stdout().lock();
+    for r in &plan.spin_down_estimates {
+        let _ = writeln!(
+            w,
+            "spin-down ({}): clutch drag {} N·m, recovered {}",
+            r.model,
+            r.true_clutch_drag_n_m,
+            r.fit.map_or("—".to_string(), |f| format!(
+                "{:.5} N·m ({:+.2} %)",
+                f.clutch_drag_n_m,
+                100.0 * r.relative_error.unwrap_or(f64::NAN)
+            ))
+        );
+    }
 }
 
 /// Writes the plots: the first model's records, the tilt trend and the profiles.
@@ -344,6 +393,21 @@ fn print_summary(report: &Report, files: &[PathBuf], elapsed_s: f64) {
             ))
         );
     }
+    let id = &report.identifiability;
+    let verdicts: Vec<String> = id
+        .verdicts
+        .iter()
+        .map(|v| format!("{} {}", v.parameter, v.verdict))
+        .collect();
+    let _ = writeln!(
+        w,
+        "identifiability: condition number {}, rank {} of {}; {}",
+        id.condition_number
+            .map_or("∞".to_string(), |c| format!("{c:.3e}")),
+        id.rank,
+        id.parameters.len(),
+        verdicts.join(", ")
+    );
     let names: Vec<&str> = report.models.iter().map(|m| m.model.as_str()).collect();
     let passes: Vec<String> = report
         .models

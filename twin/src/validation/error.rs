@@ -30,6 +30,14 @@ pub enum ValidationError {
         /// The scenario file.
         scenario: String,
     },
+    /// An identification test cannot be run with the values given.
+    #[error("{key}: {reason}")]
+    BadExperiment {
+        /// The scenario key.
+        key: String,
+        /// Why.
+        reason: String,
+    },
     /// A run produced no value for a figure the protocol needs.
     #[error("{run}: the run gave no {figure}")]
     MissingFigure {
@@ -48,7 +56,8 @@ impl ValidationError {
             ValidationError::Scenario(_)
             | ValidationError::Wave(_)
             | ValidationError::ReservedKey { .. }
-            | ValidationError::NotRegular { .. } => true,
+            | ValidationError::NotRegular { .. }
+            | ValidationError::BadExperiment { .. } => true,
             ValidationError::MissingFigure { .. } => false,
         }
     }

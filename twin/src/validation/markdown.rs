@@ -2,6 +2,7 @@
 //! disagreements, the tilt trend, the loss breakdown, the runs and the tolerances.
 
 use super::fit::Calibration;
+use super::identify::Identifiability;
 use super::report::{cell, difference_text, pct_text, tolerance_text, value_text};
 use super::{ModelReport, Observation, Report};
 
@@ -31,6 +32,7 @@ impl Report {
         self.write_observations(&mut m);
         self.write_parameters(&mut m);
         write_calibration(&mut m, &self.calibration, self);
+        write_identifiability(&mut m, &self.identifiability);
         for r in &self.models {
             write_disagreements(&mut m, r);
         }
@@ -552,4 +554,111 @@ fn write_tolerances_and_plots(m: &mut String, report: &Report) {
     if report.calibration.fitted {
         m.push_str("- `profile_1.svg` … : the profile χ² of each fitted parameter.\n");
     }
+}
+
+/// A number in the identifiability tables: 3 significant figures, "—" when undefined.
+fn sig(x: f64) -> String {
+    if !x.is_finite() {
+        "—".into()
+    } else if x == 0.0 {
+        "0".into()
+    } else if x.abs() >= 1e4 || x.abs() < 1e-3 {
+        format!("{x:.2e}")
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+fn write_identifiability(m: &mut String, id: &Identifiability) {
+    m.push_str("\n## Identifiability of the calibration\n\n");
+    m.push_str(
+        "At the values in use, the change of each χ² term per parameter by finite \
+         differences (step 2 % of the bound range, central, one-sided inward at a bound), \
+         normalised: J = ∂twin/∂p · range / tolerance, the change in tolerances over the \
+         whole range. F = JᵀJ is the Fisher matrix of the parameters scaled by their \
+         ranges.\n\n| term | tolerance |",
+    );
+    for p in &id.parameters {
+        m.push_str(&format!(" {} |", cell(&p.name)));
+    }
+    m.push_str("\n|---|---|");
+    m.push_str(&"---|".repeat(id.parameters.len()));
+    m.push('\n');
+    for t in &id.sensitivities {
+        m.push_str(&format!(
+            "| {} | {} |",
+            cell(&t.name),
+            with_unit(t.tolerance, 2, &t.unit)
+        ));
+        for x in &t.normalised {
+            m.push_str(&format!(" {} |", sig(*x)));
+        }
+        m.push('\n');
+    }
+    m.push_str("\n| parameter | value | step | difference |\n|---|---|---|---|\n");
+    for p in &id.parameters {
+        m.push_str(&format!(
+            "| {} | {} | {} | {} |\n",
+            cell(&p.name),
+            with_unit(p.value, digits(p.range), &p.unit),
+            sig(p.step),
+            p.scheme
+        ));
+    }
+    let eig: Vec<String> = id.eigenvalues.iter().map(|l| sig(*l)).collect();
+    m.push_str(&format!(
+        "\nEigenvalues of F: {}. Condition number λ_max/λ_min = **{}**; rank {} of {}.\n",
+        eig.join(", "),
+        id.condition_number.map_or("∞".to_string(), sig),
+        id.rank,
+        id.parameters.len()
+    ));
+    if id.unidentified_directions.is_empty() {
+        m.push_str("\nNo unidentified direction (every eigenvalue ≥ 1e-12 × the largest).\n");
+    } else {
+        m.push_str(
+            "\nUnidentified directions (eigenvalue < 1e-12 × the largest; no term changes \
+             along them, in parameters scaled by their ranges):\n\n",
+        );
+        for d in &id.unidentified_directions {
+            m.push_str(&format!(
+                "- {} (eigenvalue {})\n",
+                d.combination,
+                sig(d.eigenvalue)
+            ));
+        }
+    }
+    m.push_str("\nCorrelations (pseudo-inverse of F):\n\n| |");
+    for p in &id.parameters {
+        m.push_str(&format!(" {} |", cell(&p.name)));
+    }
+    m.push_str("\n|---|");
+    m.push_str(&"---|".repeat(id.parameters.len()));
+    m.push('\n');
+    for (p, row) in id.parameters.iter().zip(&id.correlation) {
+        m.push_str(&format!("| {} |", cell(&p.name)));
+        for c in row {
+            m.push_str(&format!(
+                " {} |",
+                c.map_or("—".to_string(), |x| format!("{x:+.3}"))
+            ));
+        }
+        m.push('\n');
+    }
+    m.push_str("\n| parameter | σ (1σ half-width) | 2σ / range | verdict |\n|---|---|---|---|\n");
+    for (v, p) in id.verdicts.iter().zip(&id.parameters) {
+        m.push_str(&format!(
+            "| {} | {} | {} | **{}** |\n",
+            cell(&v.parameter),
+            v.standard_error
+                .map_or("unbounded".to_string(), |s| with_unit(
+                    s,
+                    digits(p.range),
+                    &p.unit
+                )),
+            v.interval_fraction.map_or("—".to_string(), sig),
+            v.verdict
+        ));
+    }
+    m.push_str(&format!("\nRule: {}.\n", id.rule));
 }

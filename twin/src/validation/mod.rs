@@ -27,6 +27,31 @@
 //! point came. Every model then runs the protocol at the favoured fit. Without it the
 //! scenario files' values are used as they are.
 //!
+//! Identifiability (`identify`, `validation.json` → `identifiability`, a section of
+//! `validation.md`): at the values in use (the fit with `calibrate`, else the scenario
+//! values), the sensitivity S_ij = ∂twin_i/∂p_j of every χ² term to every fitted
+//! parameter by finite differences (step 2 % of the bound range, central, one-sided
+//! inward within a step of a bound), normalised to J_ij = S_ij·range_j/tolerance_i; the
+//! Fisher matrix F = JᵀJ in range-scaled units, its eigenvalues and condition number;
+//! eigenvalues below 1e-12 × the largest are unidentified directions, reported with
+//! their eigenvectors and left out of the pseudo-inverse that gives the correlations and
+//! each parameter's 1σ half-width σ_j; a parameter is "identified" when 2σ_j ≤ 20 % of
+//! its range, "weakly identified" when 2σ_j ≤ its range, "not identified" beyond or
+//! when it lies in an unidentified direction. It works on whatever terms
+//! [`ChiSquareObjective::terms`] returns.
+//!
+//! Identification tests (`experiments`, `wec validate --experiments` →
+//! `experiments.json`, `experiments.md`): the standard tests that would pin down each
+//! parameter, each simulated at the values in use — a flywheel spin-down with the brake
+//! off (`scenarios/experiments/spin-down.toml`, `pto.initial_flywheel_speed_rad_s`:
+//! clutch drag and bearing drag), a heave free decay with the PTO engaged (C_d and the
+//! shaft's Coulomb friction, from the undershoot and the rest offset), a tilt test at 0
+//! and 15° in wave case 2 (guide friction) and a two-load efficiency test (mesh
+//! efficiency) — with the expected signal, its change for a change of the parameter
+//! of 10 % of its range (or value), and the sensor resolution needed (half that change);
+//! and the clutch drag recovered by least squares on the deceleration law from the simulated
+//! spin-down record, against the true value.
+//!
 //! Observation convention (`validation.json`): a numeric observation has numbers for
 //! `measured`, `twin` and `tolerance` (absolute, in `unit`; ratios and efficiencies in %,
 //! powers in W, loads in N·m·s/rad) and passes when |twin − measured| ≤ tolerance; a
@@ -34,14 +59,18 @@
 //! criterion for `tolerance`, and passes when they are equal.
 //!
 //! Parts: `protocol` (the test protocol, tolerances and parameter bounds), `optimise`
-//! (bounded minimisation and profiles), `fit` (χ² and the calibration), `calibration`
+//! (bounded minimisation and profiles), `fit` (χ² and the calibration), `identify`
+//! (sensitivities, Fisher matrix, verdicts), `experiments` (the identification tests'
+//! plan and the spin-down estimator), `calibration`
 //! (the runs of the protocol), `trend` (tilt trend, loss breakdown), `observations` (the
 //! checks of MODEL.md §5), `report` (records, `validation.json`, `calibrated.toml`),
 //! `markdown` (`validation.md`); [`validate`] runs them in turn.
 
 mod calibration;
 mod error;
+pub mod experiments;
 mod fit;
+pub mod identify;
 mod markdown;
 mod observations;
 pub mod optimise;
@@ -58,6 +87,7 @@ pub use error::{Result, ValidationError};
 pub use fit::{
     chi_square, Applied, Calibration, ChiSquareObjective, ChiSquareTerm, Hypothesis, Profile, Reach,
 };
+pub use identify::Identifiability;
 pub use observations::{within_tolerance, Observation};
 pub use protocol::{
     default_scenario_dir, FixedParameter, MassTest, ParameterKind, ParameterSpec, Protocol,
@@ -119,7 +149,10 @@ pub fn validate(
         protocol::regular(&objective.heaviest.scenario)?,
     )?;
     let reference = applied.apply(&objective.heaviest);
+    let identifiability = identifiability_at(protocol, &objective, &applied)?;
     Ok(Report {
+        identifiability,
+        applied,
         drag_coefficient: reference.scenario.buoy.drag_coefficient,
         parameters: parameter_records(protocol, &reference, &record),
         calibration: record,
@@ -130,6 +163,33 @@ pub fn validate(
             .map(|(k, v)| [k.to_string(), v.to_string()])
             .collect(),
         models: parts,
+    })
+}
+
+/// The identifiability of the calibration ([`identify`]) at the values `applied` (the
+/// first wave case's values where `applied` gives none).
+fn identifiability_at(
+    protocol: &Protocol,
+    objective: &ChiSquareObjective,
+    applied: &Applied,
+) -> Result<Identifiability> {
+    let base = objective
+        .cases
+        .first()
+        .ok_or_else(|| ValidationError::MissingFigure {
+            run: "identifiability".into(),
+            figure: "wave case".into(),
+        })?;
+    let reference = applied.apply(base);
+    let values: Vec<f64> = protocol
+        .parameters
+        .iter()
+        .map(|p| fit::get_parameter(&reference, p.kind))
+        .collect();
+    identify::identify(&protocol.parameters, &values, |x| {
+        let mut at = applied.clone();
+        at.0.extend(protocol.parameters.iter().zip(x).map(|(p, &v)| (p.kind, v)));
+        objective.terms(&at)
     })
 }
 

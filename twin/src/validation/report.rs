@@ -7,7 +7,8 @@ use serde_json::Value;
 
 use crate::run::{RunOutput, Sample, Setup};
 
-use super::fit::Calibration;
+use super::fit::{Applied, Calibration};
+use super::identify::Identifiability;
 use super::protocol::regular;
 use super::trend::{LossBreakdown, TiltPoint};
 use super::{pct, Observation, Result, Sensitivity, ValidationError};
@@ -197,6 +198,10 @@ pub struct Report {
     pub tolerance_basis: Vec<[String; 2]>,
     /// One part per model, in the order asked for (at least one).
     pub models: Vec<ModelReport>,
+    /// What the χ² terms can tell apart at the values in use.
+    pub identifiability: Identifiability,
+    /// The values every chapter-3 run used (none: the scenario files').
+    pub applied: Applied,
 }
 
 /// A value as JSON (null when it cannot be one).
@@ -219,7 +224,9 @@ impl Report {
     /// "twin", "tolerance", "pass", …}] (the first model's), "model", "calibration",
     /// "mass_test", "runs", "record_s", "tolerance_basis", "sensitivity", "parameters",
     /// "models": {"lumped": {"observations", …}, …}, "tilt_trend": {model: […]},
-    /// "loss_breakdown": {model: {…}}}`.
+    /// "loss_breakdown": {model: {…}}, "identifiability": {"parameters",
+    /// "sensitivities", "fisher", "eigenvalues", "eigenvectors", "condition_number",
+    /// "rank", "unidentified_directions", "correlation", "verdicts", "rule"}}`.
     pub fn to_json(&self) -> Value {
         let first = self.first();
         let mut models = serde_json::Map::new();
@@ -244,6 +251,7 @@ impl Report {
             "models": models,
             "tilt_trend": tilt,
             "loss_breakdown": losses,
+            "identifiability": to_value(&self.identifiability),
         })
     }
 
