@@ -121,8 +121,8 @@ pub struct Identifiability {
     pub fisher: Vec<Vec<f64>>,
     /// Eigenvalues of F, largest first.
     pub eigenvalues: Vec<f64>,
-    /// The unit eigenvectors, in the order of the eigenvalues (largest component
-    /// positive).
+    /// The unit eigenvectors, in the order of the eigenvalues (the first component of at
+    /// least 1e-6 of the largest positive).
     pub eigenvectors: Vec<Vec<f64>>,
     /// λ_max / λ_min (`None`: infinite, λ_min ≤ 0).
     pub condition_number: Option<f64>,
@@ -258,11 +258,14 @@ fn analyse(sensitivities: &[TermSensitivity], names: &[String]) -> Identifiabili
         .iter()
         .map(|&k| {
             let v: Vec<f64> = eig.eigenvectors.column(k).iter().copied().collect();
-            let big = v
-                .iter()
-                .copied()
-                .fold(0.0_f64, |a, x| if x.abs() > a.abs() { x } else { a });
-            let sign = if big < 0.0 { -1.0 } else { 1.0 };
+            // The sign: the first component of at least 1e-6 of the largest positive.
+            let big = v.iter().fold(0.0_f64, |a, x| a.max(x.abs()));
+            let first = v.iter().copied().find(|x| x.abs() >= 1e-6 * big);
+            let sign = if first.is_some_and(|x| x < 0.0) {
+                -1.0
+            } else {
+                1.0
+            };
             v.iter().map(|x| sign * x).collect()
         })
         .collect();
