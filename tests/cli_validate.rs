@@ -43,7 +43,7 @@ fn validate_writes_both_reports_and_the_plots() {
     assert_eq!(v["observations"], v["models"]["lumped"]["observations"]);
     for model in ["lumped", "multibody"] {
         let obs = v["models"][model]["observations"].as_array().unwrap();
-        assert_eq!(obs.len(), 16, "{model}");
+        assert_eq!(obs.len(), 18, "{model}");
         for o in obs {
             for key in ["name", "measured", "twin", "tolerance", "pass"] {
                 assert!(o.get(key).is_some(), "{key} missing in {o}");

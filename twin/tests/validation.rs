@@ -30,7 +30,7 @@ fn lumped() -> &'static ModelReport {
 }
 
 /// The observations MODEL.md §5 lists, by a word each of their names.
-const EXPECTED: [&str; 16] = [
+const EXPECTED: [&str; 18] = [
     "M1 amplitude ratio, case 1",
     "M1 amplitude ratio, case 2",
     "M1 amplitude ratio, case 3",
@@ -47,6 +47,8 @@ const EXPECTED: [&str; 16] = [
     "available power ½·P_c",
     "PTO efficiency P_g/P_a, M3",
     "capture width ratio P_a/P_c, M3",
+    "energy vs frame tilt, case 2",
+    "energy vs frame tilt, case 3",
 ];
 
 #[test]
@@ -97,14 +99,29 @@ fn json_has_the_documented_shape_and_every_observation() {
     // χ² is the sum of the squared deviations of its terms, and the terms are the
     // lumped model's quantitative observations.
     let terms = cal["terms"].as_array().unwrap();
-    assert_eq!(terms.len(), 7);
+    assert_eq!(terms.len(), 9);
     let chi2: f64 = terms
         .iter()
         .map(|t| t["deviation"].as_f64().unwrap().powi(2))
         .sum();
     assert!((chi2 - cal["chi_square"].as_f64().unwrap()).abs() < 1e-9);
     let obs = v["observations"].as_array().unwrap();
-    for t in terms {
+    // The tilt terms: the change of energy from 0 to 15° of the tilt trend's runs.
+    for (t, case) in terms[7..].iter().zip(["case 2", "case 3"]) {
+        let trend = v["tilt_trend"]["lumped"].as_array().unwrap();
+        let at = |tilt: f64| {
+            trend
+                .iter()
+                .find(|p| p["case"] == case && p["tilt_deg"].as_f64() == Some(tilt))
+                .unwrap()["record_energy_j"]
+                .as_f64()
+                .unwrap()
+        };
+        let change = 100.0 * (at(15.0) / at(0.0) - 1.0);
+        assert!((t["twin"].as_f64().unwrap() - change).abs() < 1e-9, "{t}");
+        assert!(t["name"].as_str().unwrap().contains(case), "{t}");
+    }
+    for t in &terms[..7] {
         let o = obs
             .iter()
             .find(|o| {
@@ -310,7 +327,7 @@ fn a_short_calibration_stays_in_bounds_and_reports_both_hypotheses() {
         }
     }
     // Reach: every term, and the closest point is at least as close as the fit.
-    assert_eq!(c.reach.len(), 7);
+    assert_eq!(c.reach.len(), 9);
     for x in &c.reach {
         assert!(x.closest_deviation <= ((x.twin_at_fit - x.measured) / x.tolerance).abs() + 1e-12);
         assert_eq!(
@@ -380,7 +397,7 @@ fn chi_square_terms_follow_the_observation_tables() {
     let p = protocol();
     let objective = ChiSquareObjective::new(&p, ModelKind::Lumped, &[]).unwrap();
     let terms = objective.terms(&Applied::default()).unwrap();
-    assert_eq!(terms.len(), 7);
+    assert_eq!(terms.len(), 9);
     let tol = [10.0, 10.0, 10.0, 3.75, 0.15 * 31.1, 10.0, 10.0];
     let measured = [60.0, 100.0, 80.0, 25.0, 31.1, 80.4, 41.6];
     for ((t, tol), m) in terms.iter().zip(tol).zip(measured) {
@@ -389,6 +406,15 @@ fn chi_square_terms_follow_the_observation_tables() {
         assert_eq!(t.pass, within_tolerance(t.twin, t.measured, t.tolerance));
         assert!((t.deviation - (t.twin - t.measured) / t.tolerance).abs() < 1e-12);
     }
+    // The tilt terms, one-sided about 0 with 1 %: case 2 (fell in the tank) counts a
+    // rise, case 3 (rose) a fall; the twin rises in both at the scenario values.
+    let (fell, rose) = (&terms[7], &terms[8]);
+    for t in [fell, rose] {
+        assert_eq!((t.measured, t.tolerance), (0.0, 1.0), "{}", t.name);
+        assert!(t.twin > 0.0, "{}: {}", t.name, t.twin);
+    }
+    assert!((fell.deviation - fell.twin).abs() < 1e-12 && !fell.pass);
+    assert!(rose.deviation == 0.0 && rose.pass);
     // Runs are deterministic: the same terms as the shared report's.
     assert_eq!(terms, report().calibration.terms);
 }
