@@ -173,28 +173,48 @@ fn write_plots(report: &Report, out_dir: &Path) -> CliResult<Vec<PathBuf>> {
         write_atomic(&path, svg.as_bytes())?;
         written.push(path);
     }
+    // The change of each case's power from its first tilt, against the tank's direction
+    // (its amplitudes were not printed): below the zero line where the tank's fell,
+    // above where it rose.
     let mut tilt_lines = Vec::new();
     for r in &report.models {
         let mut cases: Vec<&str> = r.tilt_trend.iter().map(|p| p.case.as_str()).collect();
         cases.dedup();
         for c in cases {
+            let points: Vec<&validation::TiltPoint> =
+                r.tilt_trend.iter().filter(|p| p.case == c).collect();
+            let Some(p0) = points.first().map(|p| p.mean_generated_power_w) else {
+                continue;
+            };
+            let tank = r
+                .observations
+                .iter()
+                .find(|o| o.name.starts_with("energy vs frame tilt") && o.name.contains(c))
+                .and_then(|o| o.measured.as_str())
+                .map(|m| {
+                    if m.starts_with("falls") {
+                        "fell"
+                    } else {
+                        "rose"
+                    }
+                })
+                .unwrap_or("not observed");
             tilt_lines.push(Line {
-                label: format!("{}, {c}", r.model),
-                points: r
-                    .tilt_trend
+                label: format!("{}, {c} (tank: {tank})", r.model),
+                points: points
                     .iter()
-                    .filter(|p| p.case == c)
-                    .map(|p| (p.tilt_deg, p.mean_generated_power_w))
+                    .map(|p| (p.tilt_deg, 100.0 * (p.mean_generated_power_w / p0 - 1.0)))
                     .collect(),
             });
         }
     }
     let svg = xy_svg(
-        "Mean generated power against frame tilt (M1, R_u = 0.1)",
+        "Change of mean generated power with frame tilt from 0° (M1, R_u = 0.1), against the tank's directions",
         "frame tilt β (°)",
-        "mean generated power (W)",
+        "change of mean generated power (%)",
         &tilt_lines,
-        None,
+        Some((0.0, "0: the tank fell below, rose above")),
+        SeriesLabelPosition::LowerRight,
     )?;
     let path = out_dir.join(PLOT_FILES[3]);
     write_atomic(&path, svg.as_bytes())?;
@@ -223,7 +243,8 @@ fn write_plots(report: &Report, out_dir: &Path) -> CliResult<Vec<PathBuf>> {
             &x_label,
             "χ²",
             &[line],
-            Some(min + 1.0),
+            Some((min + 1.0, "χ²_min + 1")),
+            SeriesLabelPosition::UpperRight,
         )?;
         let path = out_dir.join(format!("profile_{}.svg", i + 1));
         write_atomic(&path, svg.as_bytes())?;
@@ -255,7 +276,8 @@ fn xy_svg(
     x_label: &str,
     y_label: &str,
     lines: &[Line],
-    level: Option<f64>,
+    level: Option<(f64, &str)>,
+    legend: SeriesLabelPosition,
 ) -> CliResult<String> {
     let all = lines
         .iter()
@@ -270,7 +292,7 @@ fn xy_svg(
     for &(x, y) in all {
         (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
     }
-    if let Some(l) = level {
+    if let Some((l, _)) = level {
         (y0, y1) = (y0.min(l), y1.max(l));
     }
     if !(x0.is_finite() && y0.is_finite()) {
@@ -296,7 +318,7 @@ fn xy_svg(
             .light_line_style(WHITE.mix(0.0))
             .draw()
             .map_err(plot_err)?;
-        if let Some(l) = level {
+        if let Some((l, level_label)) = level {
             chart
                 .draw_series(DashedLineSeries::new(
                     [(x0 - xp, l), (x1 + xp, l)],
@@ -305,7 +327,7 @@ fn xy_svg(
                     RGBColor(120, 120, 120).stroke_width(1),
                 ))
                 .map_err(plot_err)?
-                .label("χ²_min + 1")
+                .label(level_label)
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], RGBColor(120, 120, 120))
                 });
@@ -332,7 +354,7 @@ fn xy_svg(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
+            .position(legend)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()

@@ -551,7 +551,7 @@ fn write_tolerances_and_plots(m: &mut String, report: &Report) {
          model).\n\
          - `energy.svg`: generated energy from the start of that record, same layout.\n\
          - `mass.svg`: the mass test, displacement above and generated energy below.\n\
-         - `tilt.svg`: mean generated power against frame tilt, per case and model.\n"
+         - `tilt.svg`: the change of mean generated power from 0° with frame tilt, per case and model, against the tank's directions.\n"
     ));
     if report.calibration.fitted {
         m.push_str("- `profile_1.svg` … : the profile χ² of each fitted parameter.\n");
