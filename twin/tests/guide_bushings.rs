@@ -191,3 +191,38 @@ fn a_larger_guide_friction_lowers_the_tilt_gain_within_the_couples_bound() {
     }
     assert!(gains[0] > gains[1] && gains[1] > gains[2], "{gains:?}");
 }
+
+#[test]
+fn both_models_load_the_bushings_alike_in_waves() {
+    // Two implementations of the same reactions (lumped: the loads at their points of
+    // action; multibody: the prismatic joint's force and torque): the guide's energy and
+    // the mean of |N₁| + |N₂| over the window agree at 0 and 15°.
+    for tilt in ["frame.tilt_deg=0", "frame.tilt_deg=15"] {
+        let set = [tilt, "pto.losses.guide_friction_coefficient=0.11"];
+        let [l, m] = [ModelKind::Lumped, ModelKind::Multibody].map(|k| run(k, &set));
+        let mean_n = |o: &RunOutput| {
+            let w: Vec<_> = o
+                .samples
+                .iter()
+                .filter(|s| s.time_s >= o.summary.window_start_s)
+                .collect();
+            w.iter()
+                .map(|s| s.bushing_lower_n.abs() + s.bushing_upper_n.abs())
+                .sum::<f64>()
+                / w.len() as f64
+        };
+        let (gl, gm) = (
+            l.summary.window_energy.guide_friction_j,
+            m.summary.window_energy.guide_friction_j,
+        );
+        assert!(
+            (gl - gm).abs() < 0.02 * gl,
+            "{tilt}: guide energy {gl} J lumped, {gm} J multibody"
+        );
+        let (nl, nm) = (mean_n(&l), mean_n(&m));
+        assert!(
+            (nl - nm).abs() < 0.02 * nl,
+            "{tilt}: mean |N1|+|N2| {nl} N lumped, {nm} N multibody"
+        );
+    }
+}

@@ -366,7 +366,7 @@ impl MultibodyModel {
         let lambda = &sol.lambda;
         let losses = &self.brmc.losses;
         // pinion_up (+x of the rack) pushes it toward −x, pinion_down toward +x.
-        let separating = if losses.guide_friction_coefficient > 0.0 {
+        let separating = if losses.guide_friction_coefficient > 0.0 || self.guide.is_some() {
             let t = losses.separating_ratio;
             [-t * lambda[0].abs(), t * lambda[1].abs()]
         } else {
@@ -426,9 +426,8 @@ impl MultibodyModel {
     /// The side load the shaft's linear bearings carried over the last step, from the
     /// prismatic joint's reaction (+ along the frame's x; the load on the bearings, as
     /// the lumped model's), and the two bushings' reactions on the shaft that make up
-    /// the joint's force F across the shaft and its moment T about the sphere centre
-    /// (where Rapier applies the force, the buoy's joint anchor): N₁ + N₂ = F,
-    /// (u₁ − l)·N₁ + (u₂ − l)·N₂ = T.
+    /// the joint's force F across the shaft and its moment M about the sphere centre:
+    /// N₁ + N₂ = F, (u₁ − l)·N₁ + (u₂ − l)·N₂ = M.
     fn measured_reactions_n(&self) -> (f64, [f64; 2]) {
         let h = self.params.dt_s;
         let Some(j) = self.world.impulse_joints.get(self.shaft_joint) else {
@@ -458,9 +457,15 @@ impl MultibodyModel {
         let l = fr.inverse_transform_point(&p).z - (self.sphere_rest_z_m - self.frame_pivot_z_m);
         let [u1, u2] = g.geometry.bushings_m.map(|u| u - l);
         // The impulses are the joint's on the frame: the bushings' on the shaft are their
-        // opposite.
+        // opposite. The solver applies the linear rows at the buoy's centre of mass (the
+        // torque rows carry the rest: T = (c − p)·F for a force through the sphere
+        // centre p, to the last digit), so their moment about the sphere centre adds the
+        // force's about it.
         let (f_shaft, t_shaft) = (-force, -torque);
-        let n2 = (t_shaft - u1 * f_shaft) / (u2 - u1);
+        let com = n3(self.world.bodies[self.buoy].center_of_mass());
+        let c = (com - p.coords).dot(&(fr.rotation * Vector3::z()));
+        let moment = t_shaft + c * f_shaft;
+        let n2 = (moment - u1 * f_shaft) / (u2 - u1);
         (force, [f_shaft - n2, n2])
     }
 

@@ -577,7 +577,10 @@ pub fn plan(
         keys: vec![tilt_keys(0.0), tilt_keys(15.0)],
         measure: "the mean generated power P_g = T_u·θ̇ (brake torque and flywheel speed) \
                   over whole wave periods at β = 0 and 15°: the guide friction acts on the \
-                  side load, which the tilt creates, so P_g(15°) − P_g(0°) carries μ_g"
+                  bushings' reactions, to which the tilt adds the weight's couple \
+                  c·M·g·sin β, so P_g(15°) − P_g(0°) carries μ_g (besides the tilt's \
+                  other paths, the same at any μ_g); the bushing reactions themselves, \
+                  from strain gauges on the guide, give it directly"
             .into(),
         signals: vec![
             Signal {
