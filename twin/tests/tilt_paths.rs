@@ -91,6 +91,10 @@ fn excitation_along_the_shaft_is_the_projection_of_surge_and_heave_with_their_ph
             (c1 * beta.sin() + c3 * beta.cos()) * scale,
         );
         let amplitude = re.hypot(im);
+        println!(
+            "{tilt}°: surge − heave excitation phase {:.1}°",
+            (c1.atan2(s1) - c3.atan2(s3)).to_degrees()
+        );
         assert!(
             (peak - amplitude).abs() < 2e-3 * amplitude,
             "{tilt}°: {peak} vs {amplitude}"
