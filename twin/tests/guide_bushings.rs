@@ -226,3 +226,45 @@ fn both_models_load_the_bushings_alike_in_waves() {
         );
     }
 }
+
+#[test]
+fn the_tilt_actuator_brings_the_frame_to_its_angle_and_the_bushings_to_its_couple() {
+    // Multibody: the frame's linear actuator (a position servo) ramps the tilt from 0 to
+    // 10° over 1–3 s in still water; at the end the frame is at 10° and the bushings
+    // carry the static couple of 10°.
+    let g = Mechanism::load(&default_urdf())
+        .unwrap()
+        .guide_geometry()
+        .unwrap();
+    let d = g.bushings_m[1] - g.bushings_m[0];
+    let out = run(
+        ModelKind::Multibody,
+        &[
+            "wave.kind=still",
+            "simulation.duration_s=8",
+            "simulation.window_s=2",
+            "pto.losses.guide_friction_coefficient=0.1",
+            "frame.tilt_deg=0",
+            "frame.tilt_final_deg=10",
+            "frame.tilt_ramp_start_s=1",
+            "frame.tilt_ramp_end_s=3",
+        ],
+    );
+    let last = out.samples.last().unwrap();
+    let beta = 10f64.to_radians();
+    assert!(
+        (last.frame_tilt_rad - beta).abs() < 1e-3,
+        "{}",
+        last.frame_tilt_rad
+    );
+    let couple = g.centre_of_mass_m * 78.0 * 9.81 * last.frame_tilt_rad.sin();
+    for (got, want) in [
+        (last.bushing_lower_n, couple / d),
+        (last.bushing_upper_n, -couple / d),
+    ] {
+        assert!(
+            (got - want).abs() <= 0.02 * want.abs(),
+            "{got} N against {want} N"
+        );
+    }
+}

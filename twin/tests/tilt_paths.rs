@@ -205,3 +205,46 @@ fn each_paths_share_of_the_tilts_energy_change() {
         assert_eq!(names[largest], "hydrostatic", "{case}: {shares:?}");
     }
 }
+
+#[test]
+fn radiation_damping_and_drag_along_a_tilted_shaft_are_their_projections() {
+    // Constant coefficients (the study's (3.7)–(3.8)): F_r along the shaft =
+    // −(B₁ sin²β + B₃ cos²β)·l̇. Morison drag on the absolute velocity at the rest
+    // areas ((3.10)–(3.11)): ẋ = l̇ sin β, ż = l̇ cos β, so along the shaft
+    // −½ρC_d(A_d1 sin³β + A_d3 cos³β)·l̇|l̇|.
+    let beta = 15f64.to_radians();
+    let (s, c) = beta.sin_cos();
+    let eq = equations(
+        15.0,
+        &[
+            "wave.kind=still",
+            "hydro.radiation=constant",
+            "hydro.drag_velocity=absolute",
+            "hydro.drag_area=rest",
+            "buoy.drag_coefficient=1.0",
+        ],
+    );
+    let twin::hydro::force::Radiation::Constant { damping_n_s_m, .. } = eq.hydro.radiation else {
+        panic!("constant radiation expected");
+    };
+    let area = eq.hydro.drag_area_m2;
+    for v in [-0.4, -0.05, 0.1, 0.3] {
+        let mut y = eq.initial_state(0.0, 0.0).y;
+        y[idx::VELOCITY] = v;
+        let mut dy = vec![0.0; y.len()];
+        let f = eq.derivative(0.0, &y, FREE, &mut dy);
+        let rad = -(damping_n_s_m[SURGE] * s * s + damping_n_s_m[HEAVE] * c * c) * v;
+        assert!(
+            (f.radiation_n - rad).abs() < 1e-9 * rad.abs(),
+            "{v}: {} vs {rad}",
+            f.radiation_n
+        );
+        let drag =
+            -0.5 * 1000.0 * (area[SURGE] * s.powi(3) + area[HEAVE] * c.powi(3)) * v * v.abs();
+        assert!(
+            (f.drag_n - drag).abs() < 1e-9 * drag.abs(),
+            "{v}: {} vs {drag}",
+            f.drag_n
+        );
+    }
+}
