@@ -16,8 +16,12 @@ RUNS = 40
 
 def test_sigint_stops_a_sweep_with_keyboard_interrupt(tmp_path):
     out = tmp_path / "sweep"
+    # Python's own Ctrl-C handler in the child, whatever it inherited (a suite started
+    # in the background from a non-interactive shell passes SIGINT on as ignored, and
+    # Python then installs no handler).
     child = textwrap.dedent(f"""
-        import sys, wec_twin
+        import signal, sys, wec_twin
+        signal.signal(signal.SIGINT, signal.default_int_handler)
         scenario = wec_twin.Scenario.load({str(CASE)!r})
         try:
             wec_twin.sweep({{"pto.load_coefficient": {{"from": 0.05, "to": 1.0, "count": {RUNS}}}}},
