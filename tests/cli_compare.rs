@@ -33,6 +33,11 @@ fn compare_writes_both_summaries_and_their_differences() {
             .unwrap();
     assert_eq!(v["lumped"]["model"], "lumped");
     assert_eq!(v["multibody"]["model"], "multibody");
+    // The figure, SVG and PNG, with the ledgers' waterfall: both models' excitation bars.
+    let svg = std::fs::read_to_string(t.path().join("compare.svg")).unwrap();
+    assert!(svg.contains("where the excitation work of the window goes"));
+    let png = std::fs::read(t.path().join("compare.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let de = v["generated_energy_rel_diff"].as_f64().unwrap();
     let da = v["buoy_amplitude_rel_diff"].as_f64().unwrap();
     assert!(de.abs() < 0.02 && da.abs() < 0.02, "{de} {da}");

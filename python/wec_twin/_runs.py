@@ -210,7 +210,7 @@ class Comparison:
 
     def save(self, out_dir: str | os.PathLike) -> pathlib.Path:
         """Writes the comparison into ``out_dir`` as ``wec compare --out out_dir`` does:
-        each run's folder, compare.svg, control.svg/png (with controllers) and compare.json
+        each run's folder, compare.svg/png (motion, energy and the ledger's waterfall), control.svg/png (with controllers) and compare.json
         (last). Returns the folder."""
         first, second = (self.runs[k] for k in self.labels)
         _native.save_comparison(os.fspath(out_dir), _native.scenario_stem(first.scenario),

@@ -166,7 +166,8 @@ pub fn compare_runs(
 }
 
 /// Writes a comparison into `out_dir` as `wec compare` does: each run's folder under its
-/// label, `compare.json` (last), `compare.svg` and, when a scenario enables controllers,
+/// label, `compare.json` (last), `compare.svg` and `compare.png` (the windows' motion,
+/// energy and ledger) and, when a scenario enables controllers,
 /// `control.svg` and `control.png`; `name` (the scenario file's stem) titles the figures.
 /// Returns compare.json's path.
 pub fn write_comparison(
@@ -212,7 +213,9 @@ pub fn write_comparison(
 }
 
 /// The two runs' steady-state windows, displacement (with the wave) and generated
-/// energy, one line each (`DIR/compare.svg`).
+/// energy, one line each, and where each window's excitation work goes, a waterfall of
+/// the ledger with the second run's difference on every step (`DIR/compare.svg`,
+/// `DIR/compare.png`).
 fn write_plot(
     path: &Path,
     name: &str,
@@ -235,15 +238,23 @@ fn write_plot(
             crate::plots::trace_of(labels[1], &window(b)),
         ],
     };
-    let svg = crate::plots::render_svg(
+    let mut figure = crate::plots::traces_figure(
         &format!("{name}: {} and {}", labels[0], labels[1]),
         &[
             (&group, crate::plots::Quantity::Displacement),
             (&group, crate::plots::Quantity::Energy),
         ],
-    )
-    .map_err(CliError::Failed)?;
-    write_atomic(path, svg.as_bytes())
+    );
+    figure.panels.push(crate::plots::breakdown::panel(
+        "where the excitation work of the window goes (Δ: the second run's difference)",
+        &labels,
+        &[&a.summary, &b.summary],
+    ));
+    figure.panel_px = (1280, 300);
+    let svg = figure.svg().map_err(CliError::Failed)?;
+    write_atomic(path, svg.as_bytes())?;
+    let png = figure.png().map_err(CliError::Failed)?;
+    write_atomic(&path.with_extension("png"), &png)
 }
 
 fn opt(x: Option<f64>, scale: f64) -> String {

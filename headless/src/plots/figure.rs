@@ -62,6 +62,40 @@ pub struct Heatmap {
     pub cells: Vec<Option<f64>>,
 }
 
+/// A waterfall: along x the steps of a ledger, per step one floating bar per series
+/// (side by side), from the running total before the step to the one after it.
+#[derive(Debug, Clone)]
+pub struct Waterfall {
+    /// The steps, left to right (the x axis's labels).
+    pub steps: Vec<String>,
+    /// The series (models), each with one bar per step.
+    pub series: Vec<WaterfallSeries>,
+    /// Per step, a text above its bars (e.g. the series' difference); may be empty.
+    pub step_notes: Vec<String>,
+}
+
+/// One series of a waterfall.
+#[derive(Debug, Clone)]
+pub struct WaterfallSeries {
+    /// Legend text.
+    pub label: String,
+    /// Colour.
+    pub colour: RGBColor,
+    /// Per step, (from, to) in the panel's units.
+    pub bars: Vec<(f64, f64)>,
+}
+
+impl Waterfall {
+    /// The x extent of series `k`'s bar at step `i` (cell units): the bars of a step
+    /// share 0.8 of its cell, side by side.
+    pub fn bar_x(&self, i: usize, k: usize) -> (f64, f64) {
+        let m = self.series.len().max(1) as f64;
+        let w = 0.8 / m;
+        let x0 = i as f64 - 0.4 + w * k as f64;
+        (x0, x0 + w)
+    }
+}
+
 /// What a panel shows.
 #[derive(Debug, Clone)]
 pub enum Content {
@@ -69,6 +103,8 @@ pub enum Content {
     Lines(Vec<Series>),
     /// A heat map (coloured on the figure's colour bar).
     Heatmap(Heatmap),
+    /// Floating bars of a ledger.
+    Waterfall(Waterfall),
 }
 
 /// Where a panel's legend goes.
@@ -272,6 +308,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Resu
         match &panel.content {
             Content::Lines(series) => draw_lines(area, panel, series)?,
             Content::Heatmap(map) => draw_heatmap(area, panel, map, range.unwrap_or((0.0, 1.0)))?,
+            Content::Waterfall(w) => draw_waterfall(area, panel, w)?,
         }
     }
     if let Some((area, bar)) = bar {
@@ -519,6 +556,91 @@ fn draw_heatmap<DB: DrawingBackend>(
             let (x, y) = (i as f64, j as f64);
             Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], colour.filled())
         }))
+        .map_err(err)?;
+    Ok(())
+}
+
+fn draw_waterfall<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    panel: &Panel,
+    w: &Waterfall,
+) -> Result<(), String> {
+    let n = w.steps.len();
+    let (y_lo, y_hi) = padded_range(
+        w.series
+            .iter()
+            .flat_map(|s| s.bars.iter().flat_map(|&(a, b)| [a, b]))
+            .chain([0.0]),
+        0.08,
+    );
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FAMILY, 16))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(Cells::new(n), y_lo..y_hi)
+        .map_err(err)?;
+    let cells = Cells::new(n);
+    let x_label = |v: &f64| {
+        cells
+            .index_of(*v)
+            .and_then(|i| w.steps.get(i).cloned())
+            .unwrap_or_default()
+    };
+    chart
+        .configure_mesh()
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .x_desc(panel.x_label.as_str())
+        .y_desc(panel.y_label.as_str())
+        .x_label_formatter(&x_label)
+        .light_line_style(WHITE.mix(0.0))
+        .draw()
+        .map_err(err)?;
+    for (k, s) in w.series.iter().enumerate() {
+        let colour = s.colour;
+        chart
+            .draw_series(s.bars.iter().enumerate().map(|(i, &(a, b))| {
+                let (x0, x1) = w.bar_x(i, k);
+                Rectangle::new([(x0, a.min(b)), (x1, a.max(b))], colour.filled())
+            }))
+            .map_err(err)?
+            .label(s.label.as_str())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 16, y + 5)], colour.filled()));
+    }
+    for (i, note) in w.step_notes.iter().enumerate() {
+        if note.is_empty() {
+            continue;
+        }
+        let top = w
+            .series
+            .iter()
+            .filter_map(|s| s.bars.get(i))
+            .map(|&(a, b)| a.max(b))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if top.is_finite() {
+            let style = TextStyle::from((FAMILY, 11).into_font()).color(&BLACK).pos(
+                plotters::style::text_anchor::Pos::new(
+                    plotters::style::text_anchor::HPos::Center,
+                    plotters::style::text_anchor::VPos::Bottom,
+                ),
+            );
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    note.clone(),
+                    (i as f64, top),
+                    style,
+                )))
+                .map_err(err)?;
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font((FAMILY, 14))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
         .map_err(err)?;
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! by one function onto plotters' SVG or bitmap backend (PNG); text uses the embedded
 //! Noto Sans, so no system font is needed.
 
+pub mod breakdown;
 pub mod control;
 pub mod figure;
 pub mod run;

@@ -101,7 +101,7 @@ pub use report::{
     value_text, HeightCheck, MassTestRecord, ModelReport, ParameterRecord, Report, RunRecord,
     Trace, TraceGroup,
 };
-pub use trend::{LossBreakdown, LossItem, TiltPoint};
+pub use trend::{loss_breakdown, LossBreakdown, LossItem, TiltPoint};
 
 use fit::Calibrated;
 use observations::Evidence;

@@ -91,7 +91,7 @@ pub struct LossBreakdown {
 
 /// The loss breakdown of a run from its summary (`Summary::window_energy`, the load
 /// part from the mean load power, the audit from `energy_audit`).
-pub(super) fn loss_breakdown(run: &str, s: &Summary) -> LossBreakdown {
+pub fn loss_breakdown(run: &str, s: &Summary) -> LossBreakdown {
     let w = &s.window_energy;
     let window_s = s.window_end_s - s.window_start_s;
     let load_j = s.mean_load_power_w * window_s;
@@ -106,6 +106,7 @@ pub(super) fn loss_breakdown(run: &str, s: &Summary) -> LossBreakdown {
         ("clutch drag", w.clutch_drag_j),
         ("bearings", w.bearing_drag_j),
         ("coupling damping", w.coupling_j),
+        ("end-stops", w.end_stop_j),
         ("brake Coulomb part (brake − load)", w.brake_j - load_j),
         ("generated load R_u·θ̇²", load_j),
         ("stored change", w.stored_change_j),
