@@ -423,13 +423,7 @@ fn draw_lines<DB: DrawingBackend>(
                 .legend(move |c| legend_mark(mark, colour, c));
         }
     }
-    let position = match panel.legend {
-        Legend::None => None,
-        Legend::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
-        Legend::UpperRight => Some(SeriesLabelPosition::UpperRight),
-        Legend::LowerRight => Some(SeriesLabelPosition::LowerRight),
-    };
-    if let Some(position) = position {
+    if let Some(position) = legend_position(panel.legend) {
         chart
             .configure_series_labels()
             .position(position)
@@ -634,15 +628,27 @@ fn draw_waterfall<DB: DrawingBackend>(
                 .map_err(err)?;
         }
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font((FAMILY, 14))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(err)?;
+    if let Some(position) = legend_position(panel.legend) {
+        chart
+            .configure_series_labels()
+            .position(position)
+            .label_font((FAMILY, 14))
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(err)?;
+    }
     Ok(())
+}
+
+/// Where plotters puts a panel's legend.
+fn legend_position(legend: Legend) -> Option<SeriesLabelPosition> {
+    match legend {
+        Legend::None => None,
+        Legend::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
+        Legend::UpperRight => Some(SeriesLabelPosition::UpperRight),
+        Legend::LowerRight => Some(SeriesLabelPosition::LowerRight),
+    }
 }
 
 fn draw_colour_bar<DB: DrawingBackend>(

@@ -636,10 +636,11 @@ impl LumpedEquations {
                         let guide = match &self.guide {
                             Some(guide) => guide,
                             None => {
-                                // Unknown bushings: one reaction, the whole side load.
+                                // Unknown bushings: every load at the middle of two,
+                                // so that |N₁| + |N₂| is the whole side load.
                                 fallback = Guide {
                                     geometry: GuideGeometry {
-                                        bushings_m: [0.0, 1.0],
+                                        bushings_m: [-1.0, 1.0],
                                         centre_of_mass_m: 0.0,
                                         pinion_contact_m: 0.0,
                                     },
@@ -653,14 +654,20 @@ impl LumpedEquations {
                             force_n: g,
                             sign_v: v.signum(),
                             guide,
-                            position_m,
+                            position_m: if self.guide.is_some() {
+                                position_m
+                            } else {
+                                0.0
+                            },
                             across: f.across,
                             separating_n: separating0,
                             sep_per_force: -s * l.separating_ratio,
                             mesh_force_n: [rf * inertia * r * s, rf * t0],
                         });
                         f.side_load_n = -(n[0] + n[1]);
-                        f.bushing_n = n;
+                        if self.guide.is_some() {
+                            f.bushing_n = n;
+                        }
                         f.guide_n = -v.signum() * guide.friction_n(n);
                         a
                     } else {

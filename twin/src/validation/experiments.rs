@@ -850,25 +850,16 @@ mod tests {
 
     #[test]
     fn a_spin_down_without_speed_names_the_key() {
-        let e = spin_down_setup(
-            &["pto.initial_flywheel_speed_rad_s=0".into()],
-            &Applied::default(),
-        )
-        .unwrap_err();
-        assert!(
-            e.to_string().contains("pto.initial_flywheel_speed_rad_s"),
-            "{e}"
-        );
-        assert!(e.is_bad_input());
-        let e = spin_down_setup(
-            &["pto.initial_flywheel_speed_rad_s=-3".into()],
-            &Applied::default(),
-        )
-        .unwrap_err();
-        assert!(
-            e.to_string().contains("pto.initial_flywheel_speed_rad_s"),
-            "{e}"
-        );
-        assert!(e.is_bad_input());
+        for set in [
+            "pto.initial_flywheel_speed_rad_s=0",
+            "pto.initial_flywheel_speed_rad_s=-3",
+        ] {
+            let e = spin_down_setup(&[set.into()], &Applied::default()).unwrap_err();
+            assert!(
+                e.to_string().contains("pto.initial_flywheel_speed_rad_s"),
+                "{e}"
+            );
+            assert!(e.is_bad_input());
+        }
     }
 }
