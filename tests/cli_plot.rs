@@ -6,7 +6,7 @@
 
 mod common;
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use common::wec;
@@ -728,6 +728,325 @@ fn plots_are_the_same_bytes_every_time() {
                 std::fs::read(a.join(&name)).unwrap(),
                 std::fs::read(b.join(&name)).unwrap(),
                 "{name}"
+            );
+        }
+    }
+}
+
+/// The axes of a reduced backlash × tilt sweep of both models (two backlashes, three
+/// tilts, two wave cases, two replicates; 12 s runs): the maps `wec plot` draws of it.
+const BACKLASH_TILT_AXES: &str = r#"
+[axes]
+"pto.backlash_m" = [0.0, 0.001]
+"frame.tilt_deg" = [0.0, 5.0, 10.0]
+
+[pairs]
+"wave.height_m" = [0.084, 0.17]
+"wave.frequency_rad_s" = [3.142, 2.618]
+
+[replicates]
+"buoy.initial_position_m" = [0.0, 1e-6]
+"#;
+
+/// results.csv as rows of cells by column name.
+fn csv_rows(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+/// A cell of the maps: (wave height, backlash, tilt) as results.csv writes them.
+type CellKey = (String, String, String);
+
+/// A cell's replicates: 100 (E_mb − E_l)/E_l and the impact loss of each.
+#[derive(Default)]
+struct Replicates {
+    relative: Vec<f64>,
+    impact: Vec<f64>,
+}
+
+/// A cell read back from a map's SVG: (column, row from the bottom), its value through
+/// the colour bar, its text.
+#[derive(Debug)]
+struct MapCell {
+    at: (usize, usize),
+    value: f64,
+    text: String,
+}
+
+/// The expected cells of the maps from results.csv, computed here: per (case, backlash,
+/// tilt) the mean and the spread (max − min) over the replicates of 100 (E_mb − E_l)/E_l,
+/// each multibody row paired with the lumped row of the same axis values, and the mean
+/// multibody figure `impact` over the replicates.
+fn expected_cells(
+    rows: &[BTreeMap<String, String>],
+    impact: &str,
+) -> BTreeMap<CellKey, (f64, f64, f64)> {
+    let axes = ["wave.height_m", "pto.backlash_m", "frame.tilt_deg"];
+    let rep = "replicate:buoy.initial_position_m";
+    let energy = |r: &BTreeMap<String, String>| -> f64 { r["generated_energy_j"].parse().unwrap() };
+    let mut per: BTreeMap<CellKey, Replicates> = BTreeMap::new();
+    for m in rows.iter().filter(|r| r["model"] == "multibody") {
+        let lumped: Vec<_> = rows
+            .iter()
+            .filter(|l| l["model"] == "lumped")
+            .filter(|l| {
+                axes.iter()
+                    .chain([&rep, &"wave.frequency_rad_s"])
+                    .all(|k| l[*k] == m[*k])
+            })
+            .collect();
+        assert_eq!(lumped.len(), 1, "{m:?}");
+        let key = (m[axes[0]].clone(), m[axes[1]].clone(), m[axes[2]].clone());
+        let e = per.entry(key).or_default();
+        e.relative
+            .push(100.0 * (energy(m) - energy(lumped[0])) / energy(lumped[0]));
+        e.impact.push(m[impact].parse().unwrap());
+    }
+    per.into_iter()
+        .map(
+            |(
+                k,
+                Replicates {
+                    relative: d,
+                    impact: i,
+                },
+            )| {
+                let mean = d.iter().sum::<f64>() / d.len() as f64;
+                let spread = d.iter().copied().fold(f64::MIN, f64::max)
+                    - d.iter().copied().fold(f64::MAX, f64::min);
+                (k, (mean, spread, i.iter().sum::<f64>() / i.len() as f64))
+            },
+        )
+        .collect()
+}
+
+/// The cells of a map read back from its SVG: per panel (left to right, `panels` of 460
+/// px) the cells by (column, row from the bottom), each with its value read through the
+/// figure's colour bar (the bar's step of the nearest colour, placed by the bar's tick
+/// labels) and the text written in it.
+fn map_cells(svg: &Svg, panels: usize) -> (Vec<Vec<MapCell>>, f64) {
+    let bar_x = panels as f64 * 460.0;
+    let steps: Vec<&(String, f64, f64, f64, f64)> = svg
+        .rects
+        .iter()
+        .filter(|r| r.1 >= bar_x && r.0.starts_with('#') && r.0 != "#FFFFFF")
+        .collect();
+    assert_eq!(steps.len(), 64, "the colour bar's steps");
+    let ticks: Vec<(f64, f64)> = svg
+        .texts
+        .iter()
+        .filter(|t| t.0 >= bar_x && t.2 == "end")
+        .filter_map(|t| t.3.parse::<f64>().ok().map(|v| (v, t.1)))
+        .collect();
+    assert!(ticks.len() >= 3, "colour bar labels {ticks:?}");
+    let bar = Affine::fit(&ticks);
+    let rgb = |fill: &str| -> [i32; 3] {
+        let h = |i: usize| i32::from_str_radix(&fill[i..i + 2], 16).unwrap();
+        [h(1), h(3), h(5)]
+    };
+    let value_of = |fill: &str| -> f64 {
+        let c = rgb(fill);
+        let d = |s: &str| (0..3).map(|k| (rgb(s)[k] - c[k]).pow(2)).sum::<i32>();
+        let step = steps.iter().min_by_key(|r| d(&r.0)).unwrap();
+        bar.value(step.2 + step.4 / 2.0)
+    };
+    let step_value = (bar.value(steps[0].2) - bar.value(steps[0].2 + steps[0].4)).abs();
+    let cells = (0..panels)
+        .map(|p| {
+            let (x0, x1) = (p as f64 * 460.0, (p + 1) as f64 * 460.0);
+            let cells: Vec<_> = svg
+                .rects
+                .iter()
+                .filter(|r| r.4 > 20.0 && r.0.starts_with('#') && r.0 != "#FFFFFF")
+                .filter(|r| r.1 + r.3 / 2.0 >= x0 && r.1 + r.3 / 2.0 < x1)
+                .collect();
+            let xs: Vec<i64> = cells
+                .iter()
+                .map(|r| r.1 as i64)
+                .collect::<BTreeSet<_>>()
+                .into_iter()
+                .collect();
+            let ys: Vec<i64> = cells
+                .iter()
+                .map(|r| r.2 as i64)
+                .collect::<BTreeSet<_>>()
+                .into_iter()
+                .rev()
+                .collect();
+            cells
+                .iter()
+                .map(|r| {
+                    let i = xs.iter().position(|&x| x == r.1 as i64).unwrap();
+                    let j = ys.iter().position(|&y| y == r.2 as i64).unwrap();
+                    let text: Vec<&str> = svg
+                        .texts
+                        .iter()
+                        .filter(|t| t.0 > r.1 && t.0 < r.1 + r.3 && t.1 > r.2 && t.1 < r.2 + r.4)
+                        .map(|t| t.3.as_str())
+                        .collect();
+                    MapCell {
+                        at: (i, j),
+                        value: value_of(&r.0),
+                        text: text.join("\n"),
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    (cells, step_value)
+}
+
+/// Whether every drawn cell is its expected value (`pick` of the expected triple): its
+/// colour within one step of the colour bar, its first line of text to its printed
+/// digits. `Err` names the first cell that is not.
+fn check_map(
+    cells: &[Vec<MapCell>],
+    step: f64,
+    expected: &BTreeMap<CellKey, (f64, f64, f64)>,
+    pick: fn(&(f64, f64, f64)) -> f64,
+) -> Result<(), String> {
+    let cases = ["0.084", "0.17"];
+    let backlash = ["0", "0.001"];
+    let tilts = ["0", "5", "10"];
+    for ((h, b, t), v) in expected {
+        let want = pick(v);
+        let p = cases.iter().position(|c| c == h).unwrap();
+        let i = backlash.iter().position(|c| c == b).unwrap();
+        let j = tilts.iter().position(|c| c == t).unwrap();
+        let Some(MapCell {
+            value: got, text, ..
+        }) = cells[p].iter().find(|c| c.at == (i, j))
+        else {
+            return Err(format!("H = {h}, backlash {b}, tilt {t}: no cell"));
+        };
+        if (got - want).abs() > step {
+            return Err(format!(
+                "H = {h}, backlash {b}, tilt {t}: the colour reads {got}, results.csv gives {want}"
+            ));
+        }
+        let written: f64 = text
+            .lines()
+            .next()
+            .unwrap_or("")
+            .trim_end_matches('%')
+            .parse()
+            .map_err(|_| format!("H = {h}, backlash {b}, tilt {t}: text {text:?}"))?;
+        if (written - want).abs() > 0.006 * want.abs().max(1.0) {
+            return Err(format!(
+                "H = {h}, backlash {b}, tilt {t}: the text is {written}, results.csv gives {want}"
+            ));
+        }
+    }
+    Ok(())
+}
+
+#[test]
+fn a_backlash_tilt_sweep_gives_difference_maps_that_read_back_to_results_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("backlash-tilt.toml");
+    let text = format!("{}{BACKLASH_TILT_AXES}", common::SHORT_SWEEP_OF_BOTH_MODELS);
+    std::fs::write(&file, text).unwrap();
+    let dir = tmp.path().join("out");
+    let (code, out, err) = common::wec_env(
+        &[
+            "sweep",
+            file.to_str().unwrap(),
+            "--out",
+            dir.to_str().unwrap(),
+        ],
+        &[("WEC_CACHE_DIR", tmp.path().join("cache").to_str().unwrap())],
+    );
+    assert_eq!(code, 0, "{out}{err}");
+    let (code, out, err) = wec(&["plot", dir.to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}{err}");
+    let plots = dir.join("plots");
+    for stem in [
+        "difference_map",
+        "difference_spread_map",
+        "impact_loss_map",
+        "lumped_tilt",
+    ] {
+        for ext in ["svg", "png"] {
+            let p = plots.join(format!("{stem}.{ext}"));
+            assert!(out.contains(&p.display().to_string()), "{out}");
+        }
+    }
+    // No load axis: none of the study's figures.
+    assert!(!plots.join("efficiency_heatmap.svg").exists());
+    check_png(&plots.join("difference_map.png"), (2, 1), &[]);
+
+    let rows = csv_rows(&dir.join("results.csv"));
+    assert_eq!(rows.len(), 2 * 2 * 3 * 2 * 2);
+    // The impact loss the map draws (one name in the plot code; its column here).
+    let impact = "multibody.coupling_loss_j";
+    let expected = expected_cells(&rows, impact);
+    assert_eq!(expected.len(), 2 * 2 * 3);
+    for (stem, pick) in [
+        (
+            "difference_map",
+            (|v: &(f64, f64, f64)| v.0) as fn(&(f64, f64, f64)) -> f64,
+        ),
+        ("difference_spread_map", |v| v.1),
+        ("impact_loss_map", |v| v.2),
+    ] {
+        let svg = parse_svg(&plots.join(format!("{stem}.svg")));
+        let (cells, step) = map_cells(&svg, 2);
+        assert_eq!(
+            cells.iter().map(Vec::len).collect::<Vec<_>>(),
+            [6, 6],
+            "{stem}"
+        );
+        check_map(&cells, step, &expected, pick).unwrap_or_else(|e| panic!("{stem}: {e}"));
+        if stem == "difference_map" {
+            // A wrong cell is caught: a fifth of the scale off, and a written value off.
+            let mut wrong = expected.clone();
+            let first = wrong.values_mut().next().unwrap();
+            first.0 += 12.8 * step;
+            let e = check_map(&cells, step, &wrong, pick).unwrap_err();
+            assert!(e.contains("the colour reads"), "{e}");
+            assert!(svg.has_text("H = 0.084 m, ω = 3.142 rad/s"));
+            assert!(
+                cells[0].iter().all(|c| c.text.contains("Δ ")),
+                "{:?}",
+                cells[0]
+            );
+        }
+    }
+
+    // The lumped baseline against tilt: a curve per case through the mean of its rows.
+    let svg = parse_svg(&plots.join("lumped_tilt.svg"));
+    let (x, y) = svg.axes((0.0, 0.0, 560.0, 1e4));
+    for (k, h) in ["0.084", "0.17"].into_iter().enumerate() {
+        let colour = hex([RED, BLUE][k]);
+        let curve = svg
+            .polylines
+            .iter()
+            .find(|p| p.0 == colour && p.1.len() == 3 && p.1[0].0 < 560.0)
+            .unwrap_or_else(|| panic!("no curve for H = {h}"));
+        for (n, t) in ["0", "5", "10"].into_iter().enumerate() {
+            let e: Vec<f64> = rows
+                .iter()
+                .filter(|r| r["model"] == "lumped" && r["wave.height_m"] == h)
+                .filter(|r| r["frame.tilt_deg"] == t)
+                .map(|r| r["generated_energy_j"].parse::<f64>().unwrap())
+                .collect();
+            let want = e.iter().sum::<f64>() / e.len() as f64;
+            let (px, py) = curve.1[n];
+            assert!((x.value(px) - t.parse::<f64>().unwrap()).abs() < 1.5 / x.b.abs());
+            assert!(
+                (y.value(py) - want).abs() < 1.5 / y.b.abs(),
+                "H = {h}, tilt {t}: drawn {}, results.csv {want}",
+                y.value(py)
             );
         }
     }

@@ -371,6 +371,18 @@ fn bad_sweep_files_are_bad_input_and_leave_results_alone() {
         ),
         (SMALL.replace("format = 1", "format = 7"), "format"),
         (SMALL.replace("ch3-case2", "no-such-case"), "no-such-case"),
+        (
+            format!("{SMALL}[replicates]\n\"buoy.initial_position_m\" = [0.0, 1e-6]\n\"wave.seed\" = [1]\n"),
+            "bad7.toml:14: wave.seed: [replicates] takes one key",
+        ),
+        (
+            format!("{SMALL}[replicates]\n\"buoy.initial_position_m\" = []\n"),
+            "bad8.toml:13: buoy.initial_position_m: the replicate list is empty",
+        ),
+        (
+            format!("{SMALL}[replicates]\n\"buoy.initial_positon_m\" = [0.0, 1e-6]\n"),
+            "bad9.toml:13: buoy.initial_positon_m = 0",
+        ),
     ];
     for (i, (text, what)) in cases.iter().enumerate() {
         let f = s.file(&format!("bad{i}.toml"), text);
@@ -586,4 +598,134 @@ fn optimize_searches_one_key_and_refuses_bad_input() {
         assert_eq!(code, 2, "{args:?}: {err}");
         assert!(err.contains(what), "{args:?}: {err}");
     }
+}
+
+/// Both models at two backlashes, each run under three replicates of the start position
+/// (after [`common::SHORT_SWEEP_OF_BOTH_MODELS`]).
+const REPLICATED_AXES: &str = r#"
+[axes]
+"pto.backlash_m" = [0.0, 0.001]
+
+[replicates]
+"buoy.initial_position_m" = [0.0, 1e-6, 2e-6]
+"#;
+
+#[test]
+fn replicates_run_every_point_under_each_value_and_resume_and_merge_by_identity() {
+    let s = Setup::new();
+    let text = format!("{}{REPLICATED_AXES}", common::SHORT_SWEEP_OF_BOTH_MODELS);
+    let sweep = s.file("replicated.toml", &text);
+    let dir = s.dir("rep");
+    let out = s.sweep_ok(&["sweep", &sweep, "--out", &dir]);
+    assert!(out.contains("12 runs (12 now, 0 finished before)"), "{out}");
+    let results = read(Path::new(&dir).join("results.csv"));
+    let (header, rows) = table(&results);
+    // The replicate key is the last of the keys, marked, before the figures.
+    assert_eq!(
+        header[..5],
+        [
+            "run",
+            "model",
+            "pto.backlash_m",
+            "replicate:buoy.initial_position_m",
+            "amplitude_ratio"
+        ]
+    );
+    assert_eq!(rows.len(), 12);
+    let cells = |k: &str| -> Vec<String> { rows.iter().map(|r| r[k].clone()).collect() };
+    assert_eq!(
+        cells("replicate:buoy.initial_position_m")[..6],
+        ["0", "0.000001", "0.000002", "0", "0.000001", "0.000002"]
+    );
+    assert_eq!(
+        cells("pto.backlash_m")[..6],
+        ["0", "0", "0", "0.001", "0.001", "0.001"]
+    );
+    assert_eq!(cells("model")[5..7], ["lumped", "multibody"]);
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(Path::new(&dir).join("summary.json"))).unwrap();
+    assert_eq!(summary["replicates"]["key"], "buoy.initial_position_m");
+    assert_eq!(
+        summary["replicates"]["values"],
+        serde_json::json!([0.0, 1e-6, 2e-6])
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(Path::new(&dir).join("sweep.json"))).unwrap();
+    assert_eq!(manifest["keys"][1], "replicate:buoy.initial_position_m");
+
+    // A replicate is the run of its scenario: the start position applied.
+    let (code, _, err) = s.wec(&[
+        "run",
+        "builtin:scenarios/thesis/ch3-case2.toml",
+        "--model",
+        "multibody",
+        "--no-record",
+        "--set",
+        "simulation.duration_s=12.0",
+        "--set",
+        "simulation.ramp_s=4.0",
+        "--set",
+        "simulation.window_s=4.8",
+        "--set",
+        "pto.backlash_m=0.001",
+        "--set",
+        "buoy.initial_position_m=2e-6",
+        "--out",
+        &s.dir("single"),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let single: serde_json::Value =
+        serde_json::from_str(&read(s.root.join("single/summary.json"))).unwrap();
+    assert_eq!(
+        rows[11]["generated_energy_j"],
+        single["generated_energy_j"].to_string()
+    );
+    assert_eq!(
+        rows[11]["multibody.mesh_impacts"],
+        single["multibody"]["mesh_impacts"].to_string()
+    );
+    // The smooth runs (the lumped model, the multibody model without backlash) keep
+    // their window energy through the micrometre starts (measured: below 1e-6 here).
+    let energy = |i: usize| rows[i]["generated_energy_j"].parse::<f64>().unwrap();
+    for first in [0, 3, 6] {
+        for i in first + 1..first + 3 {
+            let rel = (energy(i) / energy(first) - 1.0).abs();
+            assert!(rel < 1e-5, "run {i} against {first}: {rel}");
+        }
+    }
+
+    // Resuming finds the replicates' rows by identity; the same bytes come out.
+    for r in ["00001.json", "00010.json"] {
+        std::fs::remove_file(Path::new(&dir).join("rows").join(r)).unwrap();
+    }
+    let out = s.sweep_ok(&["sweep", &sweep, "--out", &dir]);
+    assert!(out.contains("12 runs (2 now, 10 finished before)"), "{out}");
+    assert_eq!(read(Path::new(&dir).join("results.csv")), results);
+    // Shards of a replicated sweep merge into the same table.
+    let shards: Vec<String> = (1..=2).map(|k| s.dir(&format!("rep{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        s.sweep_ok(&[
+            "sweep",
+            &sweep,
+            "--shard",
+            &format!("{}/2", k + 1),
+            "--out",
+            d,
+        ]);
+    }
+    let merged = s.dir("merged");
+    s.sweep_ok(&["sweep", "merge", &shards[0], &shards[1], "--out", &merged]);
+    assert_eq!(read(Path::new(&merged).join("results.csv")), results);
+    // Other replicate values are another sweep: refused in this folder, left as it was.
+    let changed = s.file(
+        "changed.toml",
+        &text.replace("[0.0, 1e-6, 2e-6]", "[0.0, 1e-6, 3e-6]"),
+    );
+    let (code, _, err) = s.wec(&["sweep", &changed, "--out", &dir]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("of another sweep") && err.contains("rows/00002.json"),
+        "{err}"
+    );
+    assert_eq!(read(Path::new(&dir).join("results.csv")), results);
 }

@@ -31,8 +31,10 @@ fn native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(runs::signal_tables, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep, m)?)?;
     m.add_function(wrap_pyfunction!(sweep::sweep_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep::sweep_differences, m)?)?;
     m.add_function(wrap_pyfunction!(hydro::load_database, m)?)?;
     m.add_function(wrap_pyfunction!(hydro::scenario_database, m)?)?;
+    m.add("IMPACT_LOSS_COLUMN", wec::plots::sweep::maps::IMPACT_LOSS)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

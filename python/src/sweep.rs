@@ -55,15 +55,17 @@ fn lines_of(mapping: &Bound<'_, PyDict>, what: &str) -> PyResult<Vec<(String, to
 
 /// The text of a sweep file (format 1) over `scenario`: its file, its overrides and
 /// `set` as `[set]`, `axes` as `[axes]` (each a list of values or a `{from, to, step}` /
-/// `{from, to, count}` dict, the last varying fastest), `pairs` as `[pairs]`.
+/// `{from, to, count}` dict, the last varying fastest), `pairs` as `[pairs]`,
+/// `replicates` (one key) as `[replicates]`.
 #[pyfunction]
-#[pyo3(signature = (scenario, axes, pairs=None, models=None, set=None))]
+#[pyo3(signature = (scenario, axes, pairs=None, models=None, set=None, replicates=None))]
 pub(crate) fn sweep_toml(
     scenario: &PyScenario,
     axes: &Bound<'_, PyDict>,
     pairs: Option<&Bound<'_, PyDict>>,
     models: Option<Vec<String>>,
     set: Option<&Bound<'_, PyDict>>,
+    replicates: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<String> {
     let Some(file) = scenario.file() else {
         return Err(PyValueError::new_err(
@@ -120,10 +122,12 @@ pub(crate) fn sweep_toml(
     for (k, v) in lines_of(axes, "axes")? {
         text.push_str(&format!("{} = {v}\n", quoted(&k)));
     }
-    if let Some(p) = pairs {
-        text.push_str("\n[pairs]\n");
-        for (k, v) in lines_of(p, "pairs")? {
-            text.push_str(&format!("{} = {v}\n", quoted(&k)));
+    for (table, mapping) in [("pairs", pairs), ("replicates", replicates)] {
+        if let Some(m) = mapping {
+            text.push_str(&format!("\n[{table}]\n"));
+            for (k, v) in lines_of(m, table)? {
+                text.push_str(&format!("{} = {v}\n", quoted(&k)));
+            }
         }
     }
     Ok(text)
@@ -182,4 +186,45 @@ pub(crate) fn sweep(
             Err(e) => Err(Failure::from(e)),
         }
     })
+}
+
+/// The lumped-vs-multibody table of a sweep's results.csv (`path`), as `wec plot` maps
+/// it (`wec::plots::sweep::maps::differences`): one dict per (case, backlash, tilt), the
+/// case's columns as text; `None` when the table has not both models over
+/// `pto.backlash_m` and `frame.tilt_deg`.
+#[pyfunction]
+pub(crate) fn sweep_differences<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<Option<Vec<Bound<'py, PyDict>>>> {
+    use wec::plots::sweep::maps;
+    let cells = raise(
+        py,
+        wec::plots::table::Table::read(&path)
+            .and_then(|t| maps::differences(&t))
+            .map_err(Failure::from),
+    )?;
+    let Some(cells) = cells else {
+        return Ok(None);
+    };
+    let rows: PyResult<Vec<Bound<'py, PyDict>>> = cells
+        .iter()
+        .map(|c| {
+            let d = PyDict::new(py);
+            for (k, v) in &c.case {
+                d.set_item(k, v)?;
+            }
+            d.set_item(maps::BACKLASH, c.backlash_m)?;
+            d.set_item(maps::TILT, c.tilt_deg)?;
+            d.set_item("replicates", c.replicates)?;
+            d.set_item("lumped_energy_j", c.lumped_energy_j)?;
+            d.set_item("multibody_energy_j", c.multibody_energy_j)?;
+            d.set_item("relative_difference", c.relative_difference)?;
+            d.set_item("relative_difference_spread", c.relative_difference_spread)?;
+            d.set_item("impact_loss_j", c.impact_loss_j)?;
+            d.set_item("impact_loss_spread_j", c.impact_loss_spread_j)?;
+            Ok(d)
+        })
+        .collect();
+    rows.map(Some)
 }

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import tomllib
+
 import pandas as pd
 import pytest
 
@@ -81,3 +83,69 @@ def test_a_database_that_does_not_fit_a_run_is_a_hydro_error_before_any_run(tmp_
                        out=tmp_path / "f")
     assert not (tmp_path / "f" / "results.csv").exists()
     assert not (tmp_path / "f" / "rows").exists()
+
+
+def test_sweep_differences_pair_the_models_by_every_axis_and_replicate(wec_bin, tmp_path):
+    """A small backlash × tilt sweep with replicates: its rows and columns, and the
+    difference table against the rows of results.csv, paired here by hand."""
+    base = wec_twin.Scenario.load(CASE).set({"simulation.duration_s": 12.0,
+                                            "simulation.ramp_s": 4.0,
+                                            "simulation.window_s": 4.8})
+    out = tmp_path / "bt"
+    results = wec_twin.sweep({"pto.backlash_m": [0.0, 0.001], "frame.tilt_deg": [0.0, 10.0]},
+                             2, scenario=base, models=["lumped", "multibody"],
+                             pairs={"wave.height_m": [0.084, 0.17],
+                                    "wave.frequency_rad_s": [3.142, 2.618]},
+                             replicates={"buoy.initial_position_m": [0.0, 1e-6, 2e-6]},
+                             out=out)
+    rep = "replicate:buoy.initial_position_m"
+    assert len(results) == 2 * 2 * 2 * 2 * 3
+    assert list(results.columns[:8]) == ["run", "model", "pto.backlash_m", "frame.tilt_deg",
+                                         "wave.height_m", "wave.frequency_rad_s", rep,
+                                         "amplitude_ratio"]
+    assert list(results[rep][:4]) == [0.0, 1e-6, 2e-6, 0.0]
+    assert results.attrs["sweep"]["replicates"]["key"] == "buoy.initial_position_m"
+    # The sweep file written for the call has the table.
+    written = tomllib.loads((out / "sweep.toml").read_text())
+    assert written["replicates"] == {"buoy.initial_position_m": [0.0, 1e-6, 2e-6]}
+
+    table = wec_twin.sweep_differences(results)
+    pd.testing.assert_frame_equal(table, wec_twin.sweep_differences(out))
+    pd.testing.assert_frame_equal(table, wec_twin.sweep_differences(out / "results.csv"))
+    assert len(table) == 2 * 2 * 2
+    assert list(table.columns) == [
+        "wave.height_m", "wave.frequency_rad_s", "pto.backlash_m", "frame.tilt_deg",
+        "replicates", "lumped_energy_j", "multibody_energy_j", "relative_difference",
+        "relative_difference_spread", "impact_loss_j", "impact_loss_spread_j"]
+    impact = table.attrs["impact_loss_column"]
+    assert impact.startswith("multibody.")
+    axes = ["wave.height_m", "wave.frequency_rad_s", "pto.backlash_m", "frame.tilt_deg", rep]
+    lumped = results[results["model"] == "lumped"].set_index(axes)
+    multibody = results[results["model"] == "multibody"].set_index(axes)
+    relative = ((multibody["generated_energy_j"] - lumped["generated_energy_j"])
+                / lumped["generated_energy_j"])
+    cells = ["wave.height_m", "pto.backlash_m", "frame.tilt_deg"]
+    by_cell = relative.groupby(level=cells)
+    for _, row in table.iterrows():
+        key = tuple(row[c] for c in cells)
+        d = by_cell.get_group(key)
+        assert row["replicates"] == 3
+        assert row["relative_difference"] == pytest.approx(d.mean(), rel=1e-12, abs=1e-15)
+        assert row["relative_difference_spread"] == pytest.approx(d.max() - d.min(), abs=1e-15)
+        m = multibody.xs(key, level=cells)
+        assert row["multibody_energy_j"] == pytest.approx(m["generated_energy_j"].mean(),
+                                                          rel=1e-12)
+        assert row["impact_loss_j"] == pytest.approx(m[impact].mean(), rel=1e-12, abs=1e-15)
+        # The lumped runs keep their energy through the micrometre starts (7e-6 at
+        # most in these short runs, whose start has not settled; 2e-8 in 30 s runs).
+        lr = lumped.xs(key, level=cells)["generated_energy_j"]
+        assert lr.max() - lr.min() <= 1e-4 * lr.mean()
+    # Backlash costs the multibody runs energy against the lumped model.
+    at = table.set_index(cells)["relative_difference"]
+    for h in (0.084, 0.17):
+        for t in (0.0, 10.0):
+            assert at[(h, 0.001, t)] < at[(h, 0.0, t)]
+    with pytest.raises(ValueError, match="no lumped and multibody runs"):
+        wec_twin.sweep_differences(results[results["model"] == "lumped"])
+    with pytest.raises(wec_twin.WecError, match="cannot read"):
+        wec_twin.sweep_differences(tmp_path / "nowhere")

@@ -8,7 +8,8 @@ tables.
 * ``run(scenario, model="lumped" | "multibody") -> Run`` (``.summary``, ``.signals``,
   ``.audit``, ``.mechanism``, ``.to_pandas()``, ``.save(dir)``);
 * ``compare(scenario, against=None, model="lumped") -> Comparison``;
-* ``sweep(sweep_file_or_axes, jobs=N) -> pandas.DataFrame``;
+* ``sweep(sweep_file_or_axes, jobs=N) -> pandas.DataFrame``,
+  ``sweep_differences(results)`` (lumped against multibody over backlash × tilt);
 * ``hydro.load(path)``, ``hydro.from_capytaine(dataset, out_dir, ...)``;
 * exceptions ``WecError`` and its ``ScenarioError``, ``HydroError``, ``SimulationError``,
   ``SweepError``, with ``.file``, ``.key`` and ``.line``.
@@ -20,13 +21,13 @@ run or a sweep with KeyboardInterrupt. See python/README.md.
 from . import errors
 from ._native import Scenario, __version__
 from ._runs import MECHANISM_SIGNALS, SIGNALS, Comparison, Run, Signal, compare, run
-from ._sweep import sweep
+from ._sweep import sweep, sweep_differences
 from . import hydro
 from .errors import HydroError, ScenarioError, SimulationError, SweepError, WecError
 
 __all__ = [
     "Scenario", "Run", "Comparison", "Signal", "SIGNALS", "MECHANISM_SIGNALS",
-    "run", "compare", "sweep", "hydro", "errors",
+    "run", "compare", "sweep", "sweep_differences", "hydro", "errors",
     "WecError", "ScenarioError", "HydroError", "SimulationError", "SweepError",
     "__version__",
 ]

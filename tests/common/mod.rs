@@ -49,3 +49,15 @@ pub fn text(o: &Output) -> String {
         String::from_utf8_lossy(&o.stderr)
     )
 }
+
+/// The head of a sweep file of both models over ch3-case2 in short runs (a 4 s wave
+/// ramp, 12 s, the last 4.8 s the window); a test adds its axes.
+pub const SHORT_SWEEP_OF_BOTH_MODELS: &str = r#"format = 1
+scenario = "builtin:scenarios/thesis/ch3-case2.toml"
+models = ["lumped", "multibody"]
+
+[set]
+"simulation.duration_s" = 12.0
+"simulation.ramp_s" = 4.0
+"simulation.window_s" = 4.8
+"#;

@@ -350,6 +350,7 @@ pub fn sweep(
         "set": sweep.set.iter().map(|(k, v, _)| format!("{k}={}", v.toml_literal())).collect::<Vec<_>>(),
         "axes": sweep.axes,
         "pairs": sweep.pairs,
+        "replicates": sweep.replicates,
         "sweep_hash": manifest.sweep_hash,
         "shard": shard.to_string(),
         "jobs": jobs,
@@ -450,7 +451,7 @@ fn default_dir(path: &Path, shard: Shard) -> PathBuf {
 
 /// The manifest of a sweep's planned runs (what a resumed sweep must match).
 fn manifest_of(path: &Path, sweep: &Sweep, planned: &[Planned]) -> Manifest {
-    let keys: Vec<String> = sweep.keys().into_iter().map(str::to_string).collect();
+    let keys: Vec<String> = sweep.columns();
     let figure_columns = figures::columns(&sweep.models);
     let run_hashes: Vec<String> = planned.iter().map(|p| p.hash.clone()).collect();
     Manifest {
@@ -461,7 +462,7 @@ fn manifest_of(path: &Path, sweep: &Sweep, planned: &[Planned]) -> Manifest {
         models: sweep.models.iter().map(|m| m.name().to_string()).collect(),
         keys,
         figures: figure_columns,
-        axes: json!({ "axes": sweep.axes, "pairs": sweep.pairs }),
+        axes: json!({ "axes": sweep.axes, "pairs": sweep.pairs, "replicates": sweep.replicates }),
         runs: sweep.len(),
         run_hashes,
     }
@@ -684,7 +685,7 @@ fn optimum_loads(
     let mut csv = String::from("model");
     for k in optima::other_keys(sweep) {
         csv.push(',');
-        csv.push_str(&csv_field(k));
+        csv.push_str(&csv_field(&k));
     }
     csv.push_str(",grid_best_load_coefficient,grid_best_power_w,best_load_coefficient,best_power_w,evaluations\n");
     for line in lines.into_iter().flatten() {

@@ -60,6 +60,9 @@ pub struct Heatmap {
     pub y_values: Vec<f64>,
     /// Cell values, `cells[j * x_values.len() + i]`; `None` is drawn grey.
     pub cells: Vec<Option<f64>>,
+    /// Text written in each cell, indexed as `cells` (lines split at `\n`; empty, or
+    /// shorter than `cells`: no text), black or white as the cell's colour needs.
+    pub notes: Vec<String>,
 }
 
 /// A waterfall: along x the steps of a ledger, per step one floating bar per series
@@ -551,7 +554,41 @@ fn draw_heatmap<DB: DrawingBackend>(
             Rectangle::new([(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)], colour.filled())
         }))
         .map_err(err)?;
+    let cell_px = chart.plotting_area().dim_in_pixel().1 as f64 / ny.max(1) as f64;
+    for (k, note) in map.notes.iter().enumerate().take(nx * ny) {
+        let lines: Vec<&str> = note.lines().filter(|l| !l.is_empty()).collect();
+        if lines.is_empty() {
+            continue;
+        }
+        let (i, j) = (k % nx, k / nx);
+        let ink = match map.cells.get(k).copied().flatten() {
+            Some(v) if v.is_finite() && luminance(scale_colour(v, range)) < 0.45 => WHITE,
+            _ => BLACK,
+        };
+        let style = TextStyle::from((FAMILY, NOTE_PX).into_font())
+            .color(&ink)
+            .pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Center,
+                plotters::style::text_anchor::VPos::Center,
+            ));
+        let step = (NOTE_PX as f64 + 3.0) / cell_px.max(1.0);
+        let mid = (lines.len() as f64 - 1.0) / 2.0;
+        chart
+            .draw_series(lines.iter().enumerate().map(|(n, line)| {
+                let y = j as f64 + (mid - n as f64) * step;
+                Text::new(line.to_string(), (i as f64, y), style.clone())
+            }))
+            .map_err(err)?;
+    }
     Ok(())
+}
+
+/// Height of a heat map cell's text, px.
+const NOTE_PX: u32 = 12;
+
+/// Relative luminance of a colour (0 black, 1 white), to pick the ink of a cell's text.
+fn luminance(c: RGBColor) -> f64 {
+    (0.2126 * c.0 as f64 + 0.7152 * c.1 as f64 + 0.0722 * c.2 as f64) / 255.0
 }
 
 fn draw_waterfall<DB: DrawingBackend>(
@@ -668,6 +705,22 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..1.0, lo..hi)
         .map_err(err)?;
+    // Plotters' own labels stop at five decimals, which repeats the labels of a tiny
+    // scale (a spread of 1e-5): such a scale is labelled in scientific notation, any
+    // other as plotters labels it.
+    let tiny = lo.abs().max(hi.abs()) < 1e-3;
+    let label = |v: &f64| {
+        if tiny {
+            format!("{v:.1e}")
+        } else {
+            plotters::data::float::FloatPrettyPrinter {
+                allow_scientific: false,
+                min_decimal: 1,
+                max_decimal: 5,
+            }
+            .print(*v)
+        }
+    };
     chart
         .configure_mesh()
         .label_style((FAMILY, 14))
@@ -675,6 +728,7 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .disable_mesh()
         .disable_x_axis()
         .y_desc(bar.label.as_str())
+        .y_label_formatter(&label)
         .draw()
         .map_err(err)?;
     let step = (hi - lo) / STEPS as f64;

@@ -9,6 +9,12 @@
 //! after `model` up to the first summary figure (the serialised `twin::energy::Summary`,
 //! nested objects flattened with dots). An axis other than the plotted ones with several
 //! values — `model` included — gives one set of figures per combination of its values.
+//!
+//! A sweep with both models over `pto.backlash_m` and `frame.tilt_deg` gets the
+//! lumped-vs-multibody maps of [`maps`] (besides the figures above when it also has the
+//! load and period axes).
+
+pub mod maps;
 
 use std::collections::{BTreeSet, HashMap};
 use std::path::Path;
@@ -289,9 +295,23 @@ struct AxisCols {
 }
 
 /// The sweep figures of `dir`: (file stem, figure), from results.csv and, when present,
-/// optima.csv.
+/// optima.csv: the study's figures when results.csv has the load and period axes, the
+/// lumped-vs-multibody maps when it has both models over backlash and tilt (one of the
+/// two is needed).
 pub fn sweep_figures(dir: &Path) -> CliResult<Vec<(String, Figure)>> {
     let table = Table::read(&dir.join("results.csv"))?;
+    let maps = maps::map_figures(&table)?;
+    if maps.is_empty() || (table.find(LOAD).is_some() && table.find(PERIOD).is_some()) {
+        let mut figures = study_figures(dir, &table)?;
+        figures.extend(maps);
+        return Ok(figures);
+    }
+    Ok(maps)
+}
+
+/// The study's figures of results.csv (and optima.csv): curves against R_u, the
+/// efficiency heat map, the optimum loads.
+fn study_figures(dir: &Path, table: &Table) -> CliResult<Vec<(String, Figure)>> {
     let cols = AxisCols {
         load: table.column(LOAD, "the x axis of the sweep figures")?,
         period: table.column(PERIOD, "a curve per wave period")?,
@@ -303,7 +323,7 @@ pub fn sweep_figures(dir: &Path) -> CliResult<Vec<(String, Figure)>> {
         values.push(table.column(q.column, "a summary figure the sweep figures plot")?);
     }
     let plotted = [Some(cols.load), Some(cols.period), cols.mass, cols.height];
-    let mut others: Vec<usize> = axis_columns(&table)
+    let mut others: Vec<usize> = axis_columns(table)
         .into_iter()
         .filter(|c| !plotted.contains(&Some(*c)))
         .collect();
@@ -311,13 +331,13 @@ pub fn sweep_figures(dir: &Path) -> CliResult<Vec<(String, Figure)>> {
         others.insert(0, m);
     }
     let mut figures = Vec::new();
-    for group in groups(&table, &others) {
-        let grid = Grid::new(&table, &group, &cols)?;
+    for group in groups(table, &others) {
+        let grid = Grid::new(table, &group, &cols)?;
         for (q, &col) in QUANTITIES.iter().zip(&values) {
-            let fig = curves_figure(&table, &grid, &group, q, col)?;
+            let fig = curves_figure(table, &grid, &group, q, col)?;
             figures.push((format!("{}{}", q.file, group.suffix()), fig));
         }
-        let fig = heatmap_figure(&table, &grid, &group, values[2])?;
+        let fig = heatmap_figure(table, &grid, &group, values[2])?;
         figures.push((format!("efficiency_heatmap{}", group.suffix()), fig));
     }
     let optima = dir.join("optima.csv");
@@ -400,20 +420,12 @@ fn heatmap_figure(table: &Table, grid: &Grid, group: &Group, col: usize) -> CliR
                 x_values: grid.loads.clone(),
                 y_values: grid.periods_s.clone(),
                 cells,
+                notes: Vec::new(),
             }),
             legend: Legend::None,
         });
     }
-    let finite = || all.iter().copied().filter(|v: &f64| v.is_finite());
-    let range = (
-        finite().fold(f64::INFINITY, f64::min),
-        finite().fold(f64::NEG_INFINITY, f64::max),
-    );
-    let range = if range.0.is_finite() {
-        range
-    } else {
-        (0.0, 1.0)
-    };
+    let range = colour_range(&all);
     Ok(Figure {
         title: format!(
             "Heave-mode efficiency P_g / (½·P_c) over wave period × R_u{}",
@@ -427,6 +439,21 @@ fn heatmap_figure(table: &Table, grid: &Grid, group: &Group, col: usize) -> CliR
             range,
         }),
     })
+}
+
+/// The colour scale of heat maps: the finite values' smallest to largest ((0, 1) for
+/// none).
+fn colour_range(values: &[f64]) -> (f64, f64) {
+    let finite = || values.iter().copied().filter(|v| v.is_finite());
+    let range = (
+        finite().fold(f64::INFINITY, f64::min),
+        finite().fold(f64::NEG_INFINITY, f64::max),
+    );
+    if range.0.is_finite() {
+        range
+    } else {
+        (0.0, 1.0)
+    }
 }
 
 /// The columns of optima.csv that are not axes.
@@ -535,7 +562,9 @@ pub fn optima_figures(table: &Table) -> CliResult<Vec<(String, Figure)>> {
 
 #[cfg(test)]
 mod tests {
+    #![allow(clippy::unwrap_used)]
     use super::*;
+    use crate::plots::figure::scale_colour;
 
     #[test]
     fn summary_columns_are_the_serialised_names_flattened() {
@@ -568,5 +597,345 @@ mod tests {
         assert_eq!(g.len(), 2);
         assert_eq!(g[0].rows, vec![0, 2]);
         assert_eq!(g[1].suffix(), "-frame.tilt_deg=10");
+    }
+
+    /// An expected cell: (case, backlash_m, tilt_deg), the mean and spread of
+    /// (E_mb − E_l)/E_l in %, the mean impact loss in J.
+    #[derive(Debug, Clone, Copy)]
+    struct Expected {
+        at: (usize, f64, f64),
+        mean: f64,
+        spread: f64,
+        impact: f64,
+    }
+
+    /// A cell read back from a map's SVG: (column, row from the bottom), its value
+    /// through the colour scale, its text.
+    #[derive(Debug)]
+    struct Drawn {
+        at: (usize, usize),
+        value: f64,
+        text: String,
+    }
+
+    /// A results.csv of both models over backlash × tilt × two cases × three replicates:
+    /// the lumped energy a closed form of tilt and case (backlash ignored, the
+    /// replicates within 1e-9), the multibody one losing 4 %/mm of backlash and, from
+    /// 1 mm, spreading by a replicate-dependent 2 % (the chaotic runs). Returns the
+    /// expected cells.
+    fn backlash_tilt_results(path: &Path) -> Vec<Expected> {
+        let backlash_m = [0.0, 0.0005, 0.001, 0.002];
+        let tilt_deg = [0.0, 10.0];
+        let cases = [("0.084", "3.142"), ("0.17", "2.618")];
+        let replicates = [0.0, 1e-6, 2e-6];
+        let mut text = format!(
+            "run,model,pto.backlash_m,frame.tilt_deg,wave.height_m,wave.frequency_rad_s,\
+             replicate:buoy.initial_position_m,sim_time_s,{},{}\n",
+            maps::ENERGY,
+            maps::IMPACT_LOSS
+        );
+        let lumped = |c: usize, t: f64, r: usize| {
+            (40.0 + 160.0 * c as f64) * (1.0 + 0.002 * t) * (1.0 + 1e-9 * r as f64)
+        };
+        let multibody = |c: usize, b: f64, t: f64, r: usize| {
+            let chaos = if b >= 0.001 {
+                0.02 * (r as f64 - 1.0)
+            } else {
+                0.0
+            };
+            lumped(c, t, 0) * (1.0 - 40.0 * b) * (1.0 - 0.001 * t) * (1.0 + chaos)
+        };
+        let impact = |c: usize, b: f64, t: f64, r: usize| {
+            1500.0 * b * (1.0 + c as f64) * (1.0 + 0.01 * t) + 0.01 * r as f64
+        };
+        let mut run = 0;
+        for (model, mb) in [("lumped", false), ("multibody", true)] {
+            for &b in &backlash_m {
+                for &t in &tilt_deg {
+                    for (c, (h, w)) in cases.iter().enumerate() {
+                        for (r, x0) in replicates.iter().enumerate() {
+                            let (e, i) = if mb {
+                                (multibody(c, b, t, r), impact(c, b, t, r).to_string())
+                            } else {
+                                (lumped(c, t, r), String::new())
+                            };
+                            text.push_str(&format!(
+                                "{run},{model},{b},{t},{h},{w},{x0},30,{e},{i}\n"
+                            ));
+                            run += 1;
+                        }
+                    }
+                }
+            }
+        }
+        std::fs::write(path, text).unwrap();
+        let mut expected = Vec::new();
+        for &b in &backlash_m {
+            for &t in &tilt_deg {
+                for c in 0..cases.len() {
+                    let d: Vec<f64> = (0..replicates.len())
+                        .map(|r| {
+                            100.0 * (multibody(c, b, t, r) - lumped(c, t, r)) / lumped(c, t, r)
+                        })
+                        .collect();
+                    let mean = d.iter().sum::<f64>() / d.len() as f64;
+                    let spread = d.iter().copied().fold(f64::MIN, f64::max)
+                        - d.iter().copied().fold(f64::MAX, f64::min);
+                    let i = (0..replicates.len())
+                        .map(|r| impact(c, b, t, r))
+                        .sum::<f64>()
+                        / replicates.len() as f64;
+                    expected.push(Expected {
+                        at: (c, b, t),
+                        mean,
+                        spread,
+                        impact: i,
+                    });
+                }
+            }
+        }
+        expected
+    }
+
+    /// The cells of a heat-map figure's SVG read back through its colour scale (the
+    /// nearest colour of the scale, `range` as the figure's colour bar): per panel (left
+    /// to right) the values by (column, row from the bottom), with the text drawn in each.
+    fn read_cells(svg: &str, panels: usize, range: (f64, f64)) -> Vec<Vec<Drawn>> {
+        use quick_xml::events::Event;
+        let mut reader = quick_xml::Reader::from_str(svg);
+        let mut rects: Vec<(String, f64, f64, f64, f64)> = Vec::new();
+        let mut texts: Vec<(f64, f64, String)> = Vec::new();
+        let mut open: Option<(f64, f64, String)> = None;
+        let attr = |e: &quick_xml::events::BytesStart<'_>, k: &str| -> String {
+            e.attributes()
+                .flatten()
+                .find(|a| a.key.as_ref() == k.as_bytes())
+                .map(|a| a.unescape_value().unwrap().into_owned())
+                .unwrap_or_default()
+        };
+        let num = |e: &quick_xml::events::BytesStart<'_>, k: &str| -> f64 {
+            attr(e, k).parse().unwrap_or(f64::NAN)
+        };
+        loop {
+            match reader.read_event().unwrap() {
+                Event::Start(e) if e.name().as_ref() == b"text" => {
+                    open = Some((num(&e, "x"), num(&e, "y"), String::new()));
+                }
+                Event::Text(t) => {
+                    if let Some(o) = open.as_mut() {
+                        o.2.push_str(t.decode().unwrap().trim());
+                    }
+                }
+                Event::End(e) if e.name().as_ref() == b"text" => texts.extend(open.take()),
+                Event::Empty(e) if e.name().as_ref() == b"rect" => rects.push((
+                    attr(&e, "fill"),
+                    num(&e, "x"),
+                    num(&e, "y"),
+                    num(&e, "width"),
+                    num(&e, "height"),
+                )),
+                Event::Eof => break,
+                _ => {}
+            }
+        }
+        let scale: Vec<(f64, [i32; 3])> = (0..=20_000)
+            .map(|k| {
+                let v = range.0 + (range.1 - range.0) * k as f64 / 20_000.0;
+                let c = scale_colour(v, range);
+                (v, [c.0 as i32, c.1 as i32, c.2 as i32])
+            })
+            .collect();
+        let value_of = |fill: &str| -> f64 {
+            let hex = |i: usize| i32::from_str_radix(&fill[i..i + 2], 16).unwrap();
+            let c = [hex(1), hex(3), hex(5)];
+            let d = |s: &[i32; 3]| (0..3).map(|k| (s[k] - c[k]).pow(2)).sum::<i32>();
+            scale
+                .iter()
+                .min_by_key(|(_, s)| d(s))
+                .map(|(v, _)| *v)
+                .unwrap()
+        };
+        (0..panels)
+            .map(|p| {
+                let (x0, x1) = (p as f64 * 460.0, (p + 1) as f64 * 460.0);
+                let cells: Vec<_> = rects
+                    .iter()
+                    .filter(|r| r.4 > 20.0 && r.0 != "#FFFFFF" && r.0 != "none")
+                    .filter(|r| r.1 + r.3 / 2.0 >= x0 && r.1 + r.3 / 2.0 < x1)
+                    .collect();
+                let xs: BTreeSet<i64> = cells.iter().map(|r| r.1 as i64).collect();
+                let ys: BTreeSet<i64> = cells.iter().map(|r| r.2 as i64).collect();
+                let xs: Vec<i64> = xs.into_iter().collect();
+                let ys: Vec<i64> = ys.into_iter().rev().collect();
+                cells
+                    .iter()
+                    .map(|r| {
+                        let i = xs.iter().position(|&x| x == r.1 as i64).unwrap();
+                        let j = ys.iter().position(|&y| y == r.2 as i64).unwrap();
+                        let inside: Vec<&str> = texts
+                            .iter()
+                            .filter(|t| {
+                                t.0 > r.1 && t.0 < r.1 + r.3 && t.1 > r.2 && t.1 < r.2 + r.4
+                            })
+                            .map(|t| t.2.as_str())
+                            .collect();
+                        Drawn {
+                            at: (i, j),
+                            value: value_of(&r.0),
+                            text: inside.join("\n"),
+                        }
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// Whether the drawn cells (read back) are the expected values (case → panel,
+    /// backlash → column, tilt → row) within a share `tol` of the colour scale, and each
+    /// cell's text starts with the value; `Err` names the first cell that is not.
+    fn check_cells(
+        drawn: &[Vec<Drawn>],
+        expected: &[((usize, f64, f64), f64)],
+        backlash_m: &[f64],
+        tilt_deg: &[f64],
+        range: (f64, f64),
+        tol: f64,
+    ) -> Result<(), String> {
+        for &((c, b, t), want) in expected {
+            let i = backlash_m.iter().position(|&x| x == b).unwrap();
+            let j = tilt_deg.iter().position(|&x| x == t).unwrap();
+            let Some(Drawn {
+                value: got, text, ..
+            }) = drawn[c].iter().find(|d| d.at == (i, j))
+            else {
+                return Err(format!("case {c}, {b} m, {t}°: no cell drawn"));
+            };
+            if (got - want).abs() > tol * (range.1 - range.0) {
+                return Err(format!(
+                    "case {c}, {b} m, {t}°: drawn {got}, results.csv gives {want}"
+                ));
+            }
+            let first = text.lines().next().unwrap_or("").trim_end_matches('%');
+            let written: f64 = first.parse().map_err(|_| format!("cell text {text:?}"))?;
+            if (written - want).abs() > 0.006 * want.abs().max(1.0) {
+                return Err(format!(
+                    "case {c}, {b} m, {t}°: written {written}, results.csv gives {want}"
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn backlash_tilt_maps_draw_the_paired_differences_of_results_csv() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        let expected = backlash_tilt_results(&path);
+        let table = Table::read(&path).unwrap();
+        // No load axis: the maps alone.
+        let figures = sweep_figures(dir.path()).unwrap();
+        let stems: Vec<&str> = figures.iter().map(|(s, _)| s.as_str()).collect();
+        assert_eq!(
+            stems,
+            [
+                "difference_map",
+                "difference_spread_map",
+                "impact_loss_map",
+                "lumped_tilt"
+            ]
+        );
+        // The cells as data: each the mean (and spread) over the three paired replicates.
+        let cells = maps::differences(&table).unwrap().unwrap();
+        assert_eq!(cells.len(), expected.len());
+        for (cell, e) in cells.iter().zip(&expected) {
+            let ((c, b, t), mean, spread, impact) = (e.at, e.mean, e.spread, e.impact);
+            assert_eq!((cell.backlash_m, cell.tilt_deg, cell.replicates), (b, t, 3));
+            assert_eq!(cell.case[0].1, ["0.084", "0.17"][c]);
+            assert!(
+                (100.0 * cell.relative_difference - mean).abs() < 1e-9,
+                "{cell:?}"
+            );
+            assert!((100.0 * cell.relative_difference_spread - spread).abs() < 1e-9);
+            assert!((cell.impact_loss_j - impact).abs() < 1e-9);
+        }
+        assert!(cells.iter().any(|c| c.relative_difference_spread > 0.03));
+        // The drawn map: every cell read back through the colour scale and its text.
+        let (_, fig) = &figures[0];
+        let range = fig.colour_bar.as_ref().unwrap().range;
+        let svg = fig.svg().unwrap();
+        let drawn = read_cells(&svg, 2, range);
+        assert_eq!(drawn.iter().map(Vec::len).collect::<Vec<_>>(), [8, 8]);
+        let backlash_m = [0.0, 0.0005, 0.001, 0.002];
+        let tilt_deg = [0.0, 10.0];
+        let means: Vec<((usize, f64, f64), f64)> =
+            expected.iter().map(|e| (e.at, e.mean)).collect();
+        check_cells(&drawn, &means, &backlash_m, &tilt_deg, range, 0.01).unwrap();
+        // The spread is written below the value in the chaotic cells.
+        let chaotic = drawn[1].iter().find(|d| d.at == (3, 1)).unwrap();
+        let spread: f64 = chaotic.text.split("Δ ").nth(1).unwrap().parse().unwrap();
+        let want = expected.iter().find(|e| e.at == (1, 0.002, 10.0)).unwrap();
+        assert!(
+            want.spread > 3.0 && (spread - want.spread).abs() < 0.006,
+            "{chaotic:?}"
+        );
+        // A wrong cell fails the check.
+        let mut wrong = means.clone();
+        wrong[5].1 += 0.2 * (range.1 - range.0);
+        let e = check_cells(&drawn, &wrong, &backlash_m, &tilt_deg, range, 0.01).unwrap_err();
+        assert!(e.contains("drawn"), "{e}");
+        // The impact-loss map and the spread map through their own scales.
+        for (k, pick) in [(1usize, 2usize), (2, 3)] {
+            let fig = &figures[k].1;
+            let range = fig.colour_bar.as_ref().unwrap().range;
+            let drawn = read_cells(&fig.svg().unwrap(), 2, range);
+            let want: Vec<((usize, f64, f64), f64)> = expected
+                .iter()
+                .map(|e| (e.at, [e.mean, e.spread, e.impact][pick - 1]))
+                .collect();
+            check_cells(&drawn, &want, &backlash_m, &tilt_deg, range, 0.01)
+                .unwrap_or_else(|e| panic!("{}: {e}", figures[k].0));
+        }
+    }
+
+    #[test]
+    fn the_maps_pair_runs_of_one_scenario_and_refuse_an_ambiguous_table() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("results.csv");
+        // One multibody run has no lumped partner (another replicate value): its cell
+        // takes the one pair; a cell with none is missing.
+        std::fs::write(
+            &path,
+            format!(
+                "run,model,pto.backlash_m,frame.tilt_deg,replicate:buoy.initial_position_m,{},{}\n\
+                 0,lumped,0,0,0,100,\n1,lumped,0.001,0,0,100,\n2,multibody,0,0,0,99,0.1\n\
+                 3,multibody,0,0,0.000001,50,0.3\n4,multibody,0.001,0,0.000002,90,1\n",
+                maps::ENERGY,
+                maps::IMPACT_LOSS
+            ),
+        )
+        .unwrap();
+        let cells = maps::differences(&Table::read(&path).unwrap())
+            .unwrap()
+            .unwrap();
+        assert_eq!(cells.len(), 2);
+        assert_eq!(cells[0].replicates, 1);
+        assert!((cells[0].relative_difference + 0.01).abs() < 1e-12);
+        assert!((cells[0].impact_loss_j - 0.2).abs() < 1e-12);
+        assert_eq!(cells[1].replicates, 0);
+        assert!(cells[1].relative_difference.is_nan());
+        // Two lumped rows with the same axis values: which is the baseline is unknown.
+        let text = std::fs::read_to_string(&path).unwrap();
+        std::fs::write(&path, text.replace("1,lumped,0.001", "1,lumped,0")).unwrap();
+        let e = maps::differences(&Table::read(&path).unwrap())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("results.csv: lines 2 and 3"), "{e}");
+        // One model only: no maps, and no load axis is bad input as before.
+        std::fs::write(&path, text.replace("multibody", "lumped")).unwrap();
+        assert!(maps::differences(&Table::read(&path).unwrap())
+            .unwrap()
+            .is_none());
+        let e = sweep_figures(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("no column `pto.load_coefficient`"), "{e}");
     }
 }

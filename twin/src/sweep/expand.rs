@@ -1,8 +1,10 @@
 //! The runs of a sweep in their one order, their scenarios, their identities, and shards.
 //!
 //! Run `i` is found by mixed radix: the model is the slowest digit, then each axis in the
-//! order written, then the pairing. So the order depends only on the sweep file, never
-//! on how many threads or machines run it.
+//! order written, then the pairing, then the replicate (the fastest: a grid point's
+//! replicates are neighbours). So the order depends only on the sweep file, never on how
+//! many threads or machines run it; a sweep without `[replicates]` numbers its runs as
+//! before replicates existed.
 
 use std::str::FromStr;
 
@@ -20,7 +22,8 @@ pub struct Run {
     pub model: ModelKind,
     /// The value of every key of [`Sweep::keys`], in that order.
     pub values: Vec<Value>,
-    /// The position of each value in its axis (pair keys: the pairing's number).
+    /// The position of each value in its axis (pair keys: the pairing's number; the
+    /// replicate key: the replicate's number).
     pub digits: Vec<usize>,
 }
 
@@ -30,6 +33,7 @@ impl Sweep {
         self.models.len()
             * self.axes.iter().map(|a| a.values.len()).product::<usize>()
             * self.pairings()
+            * self.replicate_count()
     }
 
     /// Whether the sweep has no run (never, once checked; for completeness).
@@ -41,6 +45,8 @@ impl Sweep {
     pub fn run(&self, index: usize) -> Run {
         let pairings = self.pairings();
         let mut rest = index;
+        let replicate = rest % self.replicate_count();
+        rest /= self.replicate_count();
         let pairing = rest % pairings;
         rest /= pairings;
         let mut axis_digits = vec![0; self.axes.len()];
@@ -60,6 +66,10 @@ impl Sweep {
         if let Some(p) = &self.pairs {
             values.extend(p.pairings[pairing].iter().cloned());
             digits.extend(std::iter::repeat_n(pairing, p.keys.len()));
+        }
+        if let Some(r) = &self.replicates {
+            values.push(r.values[replicate].clone());
+            digits.push(replicate);
         }
         Run {
             index,
@@ -122,9 +132,9 @@ impl Sweep {
         parts.join(", ")
     }
 
-    /// Checks every key of `[set]`, `[axes]` and `[pairs]` against the base scenario:
-    /// each key alone, at each of its values, over `[set]`, must make a valid scenario.
-    /// So a key the scenario does not have, or a value out of its range, is reported
+    /// Checks every key of `[set]`, `[axes]`, `[pairs]` and `[replicates]` against the
+    /// base scenario: each key alone, at each of its values, over `[set]`, must make a
+    /// valid scenario. So a key the scenario does not have, or a value out of its range, is reported
     /// with the key's line before any run is made.
     pub fn check_keys(&self) -> Result<()> {
         let origin = self.source.display().to_string();
@@ -165,6 +175,9 @@ impl Sweep {
             for (i, k) in p.keys.iter().enumerate() {
                 columns.push((k.as_str(), p.pairings.iter().map(|row| &row[i]).collect()));
             }
+        }
+        if let Some(r) = &self.replicates {
+            columns.push((r.key.as_str(), r.values.iter().collect()));
         }
         for (key, values) in columns {
             for v in values {
@@ -282,6 +295,51 @@ mod tests {
         let all: Vec<usize> = s.runs().map(|r| r.index).collect();
         assert_eq!(all, (0..24).collect::<Vec<_>>());
         assert_eq!(s.run(23).digits, [1, 2, 1]);
+    }
+
+    #[test]
+    fn replicates_are_the_fastest_digit_and_each_is_its_own_run() {
+        let s = sweep(
+            "models = [\"lumped\", \"multibody\"]\n[axes]\n\"frame.tilt_deg\" = [0, 5]\n\
+             [pairs]\n\"wave.height_m\" = [0.1, 0.2]\n\
+             [replicates]\n\"buoy.initial_position_m\" = [0.0, 1e-6, 2e-6]\n",
+        );
+        assert_eq!(s.len(), 2 * 2 * 2 * 3);
+        let cells = |i: usize| -> Vec<String> {
+            let r = s.run(i);
+            let mut v = vec![r.model.name().to_string()];
+            v.extend(r.values.iter().map(Value::cell));
+            v
+        };
+        assert_eq!(cells(0), ["lumped", "0", "0.1", "0"]);
+        assert_eq!(cells(1), ["lumped", "0", "0.1", "0.000001"]);
+        assert_eq!(cells(3), ["lumped", "0", "0.2", "0"]);
+        assert_eq!(cells(6), ["lumped", "5", "0.1", "0"]);
+        assert_eq!(cells(23), ["multibody", "5", "0.2", "0.000002"]);
+        assert_eq!(s.run(23).digits, [1, 1, 2]);
+        // Each replicate is a run of its own: its scenario and identity carry the value.
+        let scn = |i: usize| s.scenario(&s.run(i), None).unwrap();
+        assert_eq!(scn(1).buoy.initial_position_m, 1e-6);
+        let ids: std::collections::BTreeSet<String> = (0..3)
+            .map(|i| run_identity(ModelKind::Lumped, &scn(i)))
+            .collect();
+        assert_eq!(ids.len(), 3);
+        assert!(s
+            .describe(&s.run(2))
+            .ends_with("buoy.initial_position_m = 0.000002"));
+        // An unknown replicate key, or a value the scenario refuses, names its line.
+        let bad = sweep("[replicates]\n\"buoy.initial_positon_m\" = [0.0, 1e-6]\n");
+        let e = bad.check_keys().unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.toml:4: buoy.initial_positon_m = 0: "),
+            "{e}"
+        );
+        let bad = sweep("[replicates]\n\"buoy.initial_position_m\" = [0.0, 5.0]\n");
+        let e = bad.check_keys().unwrap_err().to_string();
+        assert!(
+            e.starts_with("s.toml:4: buoy.initial_position_m = 5: "),
+            "{e}"
+        );
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //!
 //! Top-level keys: `format` (must be 1), `scenario` (a path relative to the sweep file's
 //! folder, an absolute path, or a `builtin:` name), `models` (default `["lumped"]`), and
-//! the tables `[set]`, `[axes]`, `[pairs]`. Keys inside the tables are dotted scenario
+//! the tables `[set]`, `[axes]`, `[pairs]`, `[replicates]`. Keys inside the tables are dotted scenario
 //! keys, best quoted (`"wave.height_m" = …`); unquoted dotted keys work too and keep the
 //! order they are written in.
 //!
@@ -13,7 +13,10 @@
 //! significant digits, so `0.05 + 2 × 0.05` is 0.15. An empty axis, a zero or negative
 //! step or a count below 1 is an error. `[set]` gives one value per key; `[pairs]` gives
 //! lists of one common length P: each grid point runs P times, the j-th time with every
-//! pair key at its j-th value.
+//! pair key at its j-th value. `[replicates]` gives one key and a list (or range) of R
+//! values: each grid point and pairing runs R times, the r-th time with the key at its
+//! r-th value — a perturbation that shows how far a chaotic run's figures spread, not a
+//! design axis. results.csv names its column [`REPLICATE_PREFIX`] + key.
 
 use std::collections::BTreeSet;
 use std::ops::Range;
@@ -29,7 +32,21 @@ use crate::scenario::line_of_offset;
 pub const FORMAT: i64 = 1;
 
 /// The top-level keys of a sweep file.
-const TOP_KEYS: [&str; 6] = ["format", "scenario", "models", "set", "axes", "pairs"];
+const TOP_KEYS: [&str; 7] = [
+    "format",
+    "scenario",
+    "models",
+    "set",
+    "axes",
+    "pairs",
+    "replicates",
+];
+
+/// How results.csv (and optima.csv) mark the column of the replicate key:
+/// `replicate:buoy.initial_position_m`. The mark travels with the table (merged shards,
+/// a copied CSV, pandas), so a reader tells a replicate from a design axis from the
+/// table alone.
+pub const REPLICATE_PREFIX: &str = "replicate:";
 
 /// Most runs a sweep may have.
 pub const MAX_RUNS: usize = 1_000_000;
@@ -130,6 +147,9 @@ pub struct Sweep {
     pub axes: Vec<Axis>,
     /// The pairings (none: one pairing with no keys).
     pub pairs: Option<Pairs>,
+    /// The replicates: one key and its values, every grid point and pairing run under
+    /// each (none: one run).
+    pub replicates: Option<Axis>,
 }
 
 fn model_names<S: serde::Serializer>(
@@ -500,6 +520,51 @@ fn pairs_of(
     })
 }
 
+/// The `[replicates]` table: one key and its values (`once` refuses a key given twice in
+/// the file).
+fn replicates_of(
+    r: &Reader,
+    root: &toml_edit::Table,
+    once: &mut dyn FnMut(&Leaf) -> Result<()>,
+) -> Result<Option<Axis>> {
+    let leaves = r.table_leaves(root, "replicates")?;
+    let Some(leaf) = leaves.first() else {
+        if root.contains_key("replicates") {
+            return Err(r.err(
+                key_start(root, "replicates"),
+                "replicates",
+                "the table is empty: give one dotted scenario key and its values, e.g. \
+                 \"buoy.initial_position_m\" = [0.0, 1e-6, 2e-6]",
+            ));
+        }
+        return Ok(None);
+    };
+    if let Some(second) = leaves.get(1) {
+        return Err(r.err(
+            Some(second.start),
+            &second.key,
+            format!(
+                "[replicates] takes one key (the perturbation every run is repeated under), \
+                 it already has {}; vary more keys with [axes] or [pairs]",
+                leaf.key
+            ),
+        ));
+    }
+    once(leaf)?;
+    if leaf.item.as_array().is_some_and(|a| a.is_empty()) {
+        return Err(r.err(
+            Some(leaf.start),
+            &leaf.key,
+            "the replicate list is empty: give at least one value",
+        ));
+    }
+    Ok(Some(Axis {
+        key: leaf.key.clone(),
+        values: r.values(leaf)?,
+        line: r.line(leaf.start),
+    }))
+}
+
 impl Sweep {
     /// Reads and checks a sweep file (a path, or a `builtin:` name).
     pub fn load(path: &Path) -> Result<Sweep> {
@@ -546,7 +611,7 @@ impl Sweep {
                 return Err(r.err(
                     Some(leaf.start),
                     &leaf.key,
-                    "the key is given twice (in [set], [axes] or [pairs])",
+                    "the key is given twice (in [set], [axes], [pairs] or [replicates])",
                 ));
             }
             Ok(())
@@ -570,6 +635,7 @@ impl Sweep {
             });
         }
         let pairs = pairs_of(&r, root, &mut once)?;
+        let replicates = replicates_of(&r, root, &mut once)?;
         let sweep = Sweep {
             source: path.to_path_buf(),
             scenario,
@@ -577,6 +643,7 @@ impl Sweep {
             set,
             axes,
             pairs,
+            replicates,
         };
         let runs = sweep
             .axes
@@ -584,7 +651,8 @@ impl Sweep {
             .map(|a| a.values.len() as f64)
             .product::<f64>()
             * sweep.models.len() as f64
-            * sweep.pairings() as f64;
+            * sweep.pairings() as f64
+            * sweep.replicate_count() as f64;
         if runs > MAX_RUNS as f64 {
             return Err(r.err(
                 None,
@@ -608,13 +676,38 @@ impl Sweep {
         self.pairs.as_ref().map_or(1, |p| p.pairings.len())
     }
 
-    /// The keys that vary, as results.csv has them: the axes, then the pair keys.
+    /// Number of replicates (1 without `[replicates]`).
+    pub fn replicate_count(&self) -> usize {
+        self.replicates.as_ref().map_or(1, |r| r.values.len())
+    }
+
+    /// The scenario keys that vary, in a run's order of values: the axes, the pair keys,
+    /// then the replicate key.
     pub fn keys(&self) -> Vec<&str> {
         let mut keys: Vec<&str> = self.axes.iter().map(|a| a.key.as_str()).collect();
         if let Some(p) = &self.pairs {
             keys.extend(p.keys.iter().map(String::as_str));
         }
+        if let Some(r) = &self.replicates {
+            keys.push(r.key.as_str());
+        }
         keys
+    }
+
+    /// The columns of [`Sweep::keys`] as results.csv names them: the replicate key
+    /// marked with [`REPLICATE_PREFIX`], the others as they are.
+    pub fn columns(&self) -> Vec<String> {
+        let replicate = self.replicates.as_ref().map(|r| r.key.as_str());
+        self.keys()
+            .into_iter()
+            .map(|k| {
+                if Some(k) == replicate {
+                    format!("{REPLICATE_PREFIX}{k}")
+                } else {
+                    k.to_string()
+                }
+            })
+            .collect()
     }
 
     /// Line of a key in the sweep file.
@@ -624,6 +717,9 @@ impl Sweep {
         }
         if let Some((_, _, l)) = self.set.iter().find(|(k, _, _)| k == key) {
             return *l;
+        }
+        if let Some(r) = self.replicates.as_ref().filter(|r| r.key == key) {
+            return r.line;
         }
         let p = self.pairs.as_ref()?;
         let i = p.keys.iter().position(|k| k == key)?;
@@ -741,7 +837,7 @@ mod tests {
 
     #[test]
     fn bad_files_name_the_line_and_key() {
-        let cases: [(&str, &str, &str); 9] = [
+        let cases: [(&str, &str, &str); 14] = [
             (
                 "[axes]\n\"wave.height_m\" = []\n",
                 "dir/s.toml:4: wave.height_m",
@@ -779,6 +875,23 @@ mod tests {
                 ":6: a.b",
                 "given twice",
             ),
+            (
+                "[replicates]\n\"buoy.initial_position_m\" = [0.0, 1e-6]\n\"wave.height_m\" = [0.1, 0.2]\n",
+                "dir/s.toml:5: wave.height_m",
+                "takes one key",
+            ),
+            (
+                "[replicates]\n\"buoy.initial_position_m\" = []\n",
+                "dir/s.toml:4: buoy.initial_position_m",
+                "replicate list is empty",
+            ),
+            ("[replicates]\n", "dir/s.toml:3: replicates", "the table is empty"),
+            ("replicates = 3\n", "dir/s.toml:3: replicates", "expected a table"),
+            (
+                "[axes]\n\"buoy.initial_position_m\" = [0.0]\n[replicates]\n\"buoy.initial_position_m\" = [0.0, 1e-6]\n",
+                "dir/s.toml:6: buoy.initial_position_m",
+                "given twice",
+            ),
         ];
         for (body, at, what) in cases {
             let e = parse(&format!("{BASE}{body}")).unwrap_err().to_string();
@@ -792,6 +905,36 @@ mod tests {
         assert!(e.contains("format 2"), "{e}");
         let e = parse("format = 1\n").unwrap_err().to_string();
         assert!(e.contains("scenario"), "{e}");
+    }
+
+    #[test]
+    fn replicates_take_one_key_after_the_pairs() {
+        let s = parse(&format!(
+            "{BASE}[axes]\n\"frame.tilt_deg\" = [0, 5]\n[pairs]\n\"wave.height_m\" = [0.1, 0.2]\n\
+             [replicates]\n\"buoy.initial_position_m\" = [0.0, 1e-6, 2e-6]\n"
+        ))
+        .unwrap();
+        let r = s.replicates.as_ref().unwrap();
+        assert_eq!(r.key, "buoy.initial_position_m");
+        assert_eq!(r.values.len(), 3);
+        assert_eq!(r.line, Some(8));
+        assert_eq!(s.replicate_count(), 3);
+        assert_eq!(
+            s.keys(),
+            ["frame.tilt_deg", "wave.height_m", "buoy.initial_position_m"]
+        );
+        assert_eq!(
+            s.columns(),
+            [
+                "frame.tilt_deg",
+                "wave.height_m",
+                "replicate:buoy.initial_position_m"
+            ]
+        );
+        assert_eq!(s.line_of("buoy.initial_position_m"), Some(8));
+        // Without the table: one replicate, no column.
+        let s = parse(&format!("{BASE}[axes]\n\"frame.tilt_deg\" = [0, 5]\n")).unwrap();
+        assert_eq!((s.replicate_count(), s.columns().len()), (1, 1));
     }
 
     #[test]

@@ -18,12 +18,26 @@
 //!
 //! [pairs]                              # optional: each grid point runs under each
 //! "control.inertia.enabled" = [true, false]   # pairing j, every key at its j-th value
+//!
+//! [replicates]                         # optional, one key: every grid point and pairing
+//! "buoy.initial_position_m" = [0.0, 1e-6, 2e-6]   # runs again at each value
 //! ```
 //!
 //! Runs are numbered from 0: the model varies slowest, then the axes in the order
-//! written (the last fastest), then the pairing. See [`file`] for the values an axis
-//! takes, [`expand`] for the runs, shards and their identities, [`figures`] for the
-//! results' columns and [`optima`] for the best load of each combination.
+//! written (the last fastest), then the pairing, then the replicate. See [`file`] for the
+//! values an axis takes, [`expand`] for the runs, shards and their identities, [`figures`]
+//! for the results' columns and [`optima`] for the best load of each combination.
+//!
+//! Replicates are not a design axis: they repeat every run under a small perturbation
+//! (a micrometre of start position, say) to show how far a chaotic run's figures spread
+//! — a multibody run with gear backlash — where a smooth one does not move. Each
+//! replicate is a run of its own (its scenario, and so its identity, carries the value);
+//! results.csv gives the key its column after the axes and pair keys, named
+//! `replicate:KEY` ([`file::REPLICATE_PREFIX`]), so whatever reads the table (`wec
+//! plot`, pandas, a merged shard) tells a replicate from an axis by the table alone;
+//! summary.json and sweep.json carry the table as `replicates`. A replicates table with
+//! more than one key, an empty list or a key the scenario does not have is bad input
+//! naming the file, the line and the key.
 
 pub mod expand;
 pub mod figures;

@@ -54,12 +54,13 @@ pub struct Optimum {
     pub evaluations: usize,
 }
 
-/// The keys of a sweep other than the load, in results.csv's order.
-pub fn other_keys(sweep: &Sweep) -> Vec<&str> {
+/// The columns of a sweep other than the load, in results.csv's order and naming (a
+/// replicate key marked, [`Sweep::columns`]): each replicate has its own optimum.
+pub fn other_keys(sweep: &Sweep) -> Vec<String> {
     sweep
-        .keys()
+        .columns()
         .into_iter()
-        .filter(|k| *k != LOAD_KEY)
+        .filter(|k| k != LOAD_KEY)
         .collect()
 }
 
