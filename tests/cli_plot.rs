@@ -333,8 +333,8 @@ fn a_run_folder_gives_the_run_figure_with_the_half_capture_line() {
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(run.join("summary.json")).unwrap()).unwrap();
     let half_pc_w = 0.5 * summary["available_power_w"].as_f64().unwrap();
-    // The lowest of the three panels (below the second's tick labels, whatever the
-    // title takes).
+    // The third panel, energy (below the second's tick labels, whatever the title
+    // takes; the window's ledger is the fourth, below it).
     let band = (0.0, 0.7 * 950.0, 1000.0, 950.0);
     let (x, y) = svg.axes(band);
     // The dashes of the line rise; the legend's sample dashes are level.
@@ -368,6 +368,19 @@ fn a_run_folder_gives_the_run_figure_with_the_half_capture_line() {
         (y.value(end.1) - e_end).abs() < tol_j,
         "{} vs {e_end}",
         y.value(end.1)
+    );
+    // The window's ledger: its steps, the excitation work with its share, as summary.json
+    // has it (the bars themselves are read back in the waterfall's unit test).
+    assert!(svg.has_text("where the excitation work of the steady-state window goes"));
+    for step in ["excitation", "radiated", "shaft friction", "generated"] {
+        assert!(svg.has_text(step), "no ledger step {step:?}");
+    }
+    let ex = summary["window_energy"]["excitation_work_j"]
+        .as_f64()
+        .unwrap();
+    assert!(
+        svg.has_text(&format!("{ex:.1} J, 100.0 %")),
+        "no excitation note of {ex:.1} J"
     );
 }
 

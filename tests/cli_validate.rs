@@ -28,6 +28,7 @@ fn validate_writes_both_reports_and_the_plots() {
         "energy.svg",
         "mass.svg",
         "tilt.svg",
+        "loss_breakdown.svg",
     ] {
         let p = out.join(f);
         assert!(p.is_file(), "{f} is missing");

@@ -115,6 +115,31 @@ pub fn write_mechanism_row(
     w.write_all(&line)
 }
 
+/// The window's impacts and engagements priced one by one (events.csv): when each began,
+/// its kind, the mesh or clutch, the energy its episode dissipated in the window, and
+/// whether it began before the window.
+pub fn write_events_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
+    w.write_all(b"time_s,kind,element,energy_j,continued\n")?;
+    for e in &out.priced_events {
+        let mut line = Vec::with_capacity(64);
+        crate::shortest::push_f64(&mut line, e.time_s);
+        line.extend_from_slice(format!(",{},{},", e.kind.name(), e.element).as_bytes());
+        crate::shortest::push_f64(&mut line, e.energy_j);
+        line.extend_from_slice(format!(",{}\n", e.continued).as_bytes());
+        w.write_all(&line)?;
+    }
+    Ok(())
+}
+
+/// Writes events.csv into `dir` for a run that priced events (a model with a
+/// mechanism).
+pub fn write_events(dir: &Path, out: &RunOutput) -> CliResult<()> {
+    if out.priced_events.is_empty() && out.summary.multibody.is_none() {
+        return Ok(());
+    }
+    write_atomic_with(&dir.join("events.csv"), true, |w| write_events_csv(out, w))
+}
+
 /// The CSV text of a run's samples (timeseries.csv), written to `w` row by row.
 pub fn write_timeseries_csv(out: &RunOutput, w: &mut dyn Write) -> std::io::Result<()> {
     write_timeseries_header(w)?;

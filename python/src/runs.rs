@@ -51,6 +51,17 @@ impl NativeRun {
         self.model.name()
     }
 
+    /// The window's impacts and engagements priced one by one (events.csv's rows) as
+    /// JSON; `None` for a model without a mechanism.
+    fn priced_events_json(&self) -> PyResult<Option<String>> {
+        if self.output.summary.multibody.is_none() {
+            return Ok(None);
+        }
+        serde_json::to_string(&self.output.priced_events)
+            .map(Some)
+            .map_err(|e| PyValueError::new_err(format!("cannot format the events: {e}")))
+    }
+
     /// summary.json's text, as `wec run` writes it.
     fn summary_json(&self) -> PyResult<String> {
         serde_json::to_string(&wec::outputs::summary_json(&self.output, &self.scenario))

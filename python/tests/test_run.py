@@ -39,9 +39,9 @@ def test_save_writes_the_files_of_wec_run(wec_bin, tmp_path, short):
     run = wec_twin.run(short, "multibody")
     assert run.save(py_dir) == py_dir
     names = sorted(p.name for p in cli_dir.iterdir())
-    assert names == ["mechanism.csv", "run.mcap", "summary.json", "timeseries.csv"]
+    assert names == ["events.csv", "mechanism.csv", "run.mcap", "summary.json", "timeseries.csv"]
     assert sorted(p.name for p in py_dir.iterdir()) == names
-    for name in ("timeseries.csv", "mechanism.csv", "run.mcap"):
+    for name in ("timeseries.csv", "mechanism.csv", "events.csv", "run.mcap"):
         assert (py_dir / name).read_bytes() == (cli_dir / name).read_bytes(), name
     assert without_wall_time(json.loads((py_dir / "summary.json").read_text())) == \
         without_wall_time(json.loads((cli_dir / "summary.json").read_text()))
@@ -150,3 +150,39 @@ def test_compare_is_wec_compare(wec_bin, tmp_path, short):
     both = wec_twin.compare(short)
     assert both.labels == ("lumped", "multibody")
     assert both["multibody"].model == "multibody" and both["lumped"].mechanism is None
+
+
+def test_breakdown_is_the_ledger_and_the_events_are_its_coupling_loss(wec_bin, tmp_path, short):
+    backlash = short.set({"pto.backlash_m": 0.001})
+    both = wec_twin.compare(backlash)
+    table = both.breakdown()
+    assert list(table.columns[:3]) == ["lumped", "multibody", "difference_j"]
+    assert table.index[0] == "excitation"
+    for label in both.labels:
+        # The sinks (the residual and the control's work in among them) close the ledger.
+        sinks = table[label].drop("excitation").sum()
+        assert sinks == pytest.approx(table.loc["excitation", label], rel=1e-9)
+        assert table.loc["excitation", f"{label}_share_pct"] == pytest.approx(100.0)
+        window = both[label].summary["window_energy"]
+        assert table.loc["radiated", label] == window["radiated_j"]
+        assert table.loc["coupling damping", label] == window["coupling_j"]
+    assert table.loc["generated load R_u·θ̇²", "difference_j"] == pytest.approx(
+        table.loc["generated load R_u·θ̇²", "multibody"]
+        - table.loc["generated load R_u·θ̇²", "lumped"])
+    # The multibody run's impacts and engagements, one by one, hold its coupling loss.
+    events = both["multibody"].events()
+    assert both["lumped"].events() is None
+    coupling = both["multibody"].summary["window_energy"]["coupling_j"]
+    assert coupling > 0.5
+    assert events["energy_j"].sum() == pytest.approx(coupling, rel=1e-9)
+    began = events[~events["continued"]]
+    assert (began["kind"] == "impact").sum() == both["multibody"].summary["multibody"]["mesh_impacts"]
+    assert set(events["kind"]) <= {"impact", "engagement", "continuous"}
+    # The same as `wec compare` writes.
+    cli_dir = tmp_path / "cli"
+    wec(wec_bin, "compare", str(CASE), "--out", str(cli_dir),
+        *[a for s in SHORT_SET for a in ("--set", s)], "--set", "pto.backlash_m=0.001")
+    cli = json.loads((cli_dir / "compare.json").read_text())
+    assert cli["loss_breakdown"] == both.summary["loss_breakdown"]
+    written = pd.read_csv(cli_dir / "multibody" / "events.csv")
+    assert written["energy_j"].sum() == pytest.approx(events["energy_j"].sum(), rel=1e-12)

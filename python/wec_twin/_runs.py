@@ -134,6 +134,22 @@ class Run:
             self._mechanism = _columns(data, names, set())
         return self._mechanism
 
+    def events(self):
+        """The steady-state window's backlash impacts and clutch engagements priced one
+        by one (the multibody model; ``None`` for the lumped model), as events.csv has
+        them: a pandas DataFrame with ``time_s`` (when each began), ``kind`` (``impact``,
+        ``engagement``, or ``continuous`` for a branch's losses before its first event),
+        ``element`` (the mesh or clutch), ``energy_j`` (the coupling damping of its
+        episode in the window) and ``continued`` (it began before the window). The
+        energies sum to the window's coupling loss, ``summary["window_energy"]["coupling_j"]``."""
+        import pandas as pd
+
+        text = self._native.priced_events_json()
+        if text is None:
+            return None
+        columns = ["time_s", "kind", "element", "energy_j", "continued"]
+        return pd.DataFrame(json.loads(text), columns=columns)
+
     def to_pandas(self, table: str = "signals"):
         """The signals (``table="signals"``) or the mechanism signals (``"mechanism"``) as a
         pandas DataFrame with the columns of timeseries.csv (mechanism.csv)."""
@@ -169,8 +185,9 @@ def run(scenario: Scenario | str | os.PathLike, model: str = "lumped") -> Run:
 class Comparison:
     """Two runs side by side, as ``wec compare`` makes them: ``runs`` by label
     (``lumped``/``multibody``, or ``base``/``against``), ``summary`` (compare.json as a dict:
-    both summaries and the relative differences), ``to_pandas()`` (the figures side by
-    side), ``save(dir)`` (the files of ``wec compare --out dir``)."""
+    both summaries, their loss breakdowns, the priced events and the relative
+    differences), ``to_pandas()`` (the figures side by side), ``breakdown()`` (where the
+    energy goes, element × run), ``save(dir)`` (the files of ``wec compare --out dir``)."""
 
     def __init__(self, labels: tuple[str, str], first: Run, second: Run, paired: bool) -> None:
         self.labels = labels
@@ -207,6 +224,33 @@ class Comparison:
         first, second = numeric[self.labels[0]], numeric[self.labels[1]]
         numeric["rel_diff"] = (second - first) / first.where(first != 0)
         return numeric
+
+    def breakdown(self):
+        """Where the excitation work of each run's steady-state window goes, as
+        compare.svg's waterfall draws it: a pandas DataFrame with one row per element of
+        the ledger (``excitation``, then every sink — radiated, drag, frictions, mesh,
+        clutch drag, bearings, coupling damping, end-stops, the brake's Coulomb part, the
+        generated load R_u·θ̇², the stored change, the control's work in as a negative
+        sink, the residual) and one column per run (J), then ``difference_j`` (the second
+        run's minus the first's) and each run's share of its excitation work
+        (``<label>_share_pct``). The sinks sum to the excitation work (the residual closes
+        it)."""
+        import pandas as pd
+
+        losses = self.summary["loss_breakdown"]
+        rows = {}
+        for label in self.labels:
+            b = losses[label]
+            column = {"excitation": b["excitation_j"]}
+            column.update({item["name"]: item["energy_j"] for item in b["items"]})
+            rows[label] = column
+        table = pd.DataFrame(rows)
+        table.index.name = "element"
+        first, second = self.labels
+        table["difference_j"] = table[second] - table[first]
+        for label in self.labels:
+            table[f"{label}_share_pct"] = 100.0 * table[label] / table.loc["excitation", label]
+        return table
 
     def save(self, out_dir: str | os.PathLike) -> pathlib.Path:
         """Writes the comparison into ``out_dir`` as ``wec compare --out out_dir`` does:

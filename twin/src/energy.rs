@@ -1,14 +1,16 @@
 //! Energy bookkeeping: the figures of MODEL.md §3 over the steady-state window, and the
 //! energy audit of a whole run.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::scenario;
 use crate::setup::Setup;
 use crate::signals::MechanismState;
 
-/// Work and energy terms of a run (J), all integrated with the motion.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+/// Work and energy terms of a run (J), all integrated with the motion. Read back from a
+/// summary.json, a term it lacks is 0.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct EnergyAudit {
     /// Work done on the buoy by wave excitation.
     pub excitation_work_j: f64,
@@ -176,6 +178,13 @@ pub struct MultibodyFigures {
     pub peak_actuator_torque_n_m: f64,
     /// Energy lost in mesh and clutch damping over the window.
     pub coupling_loss_j: f64,
+    /// Its part the backlash impacts dissipated, each impact's episode until its
+    /// branch's next event ([`crate::impacts`]).
+    pub impact_loss_j: f64,
+    /// Its part the clutch engagements dissipated.
+    pub engagement_loss_j: f64,
+    /// Its part in branches before their first event (teeth that never part).
+    pub continuous_coupling_loss_j: f64,
     /// Step of the multibody integration.
     pub dt_s: f64,
 }

@@ -5,7 +5,8 @@
 //! - leaves: [`signals`] (the signal table), [`scenario`], [`waves`], [`hydro`], [`pto`],
 //!   [`mechanism`], [`pose`];
 //! - [`setup`] (a scenario prepared for a model), [`energy`] (ledger, window figures,
-//!   audit), [`model`] (the `Model` and `Hooks` contract);
+//!   audit), [`impacts`] (impacts and engagements priced one by one), [`model`] (the
+//!   `Model` and `Hooks` contract);
 //! - the models: [`lumped`], [`multibody`] (neither knows the other);
 //! - [`run`] (the one driver), then its users [`validation`], [`sweep`] and [`regress`];
 //! - [`search`] (bounded search of one parameter) is a leaf any layer may use.
@@ -16,6 +17,7 @@ pub mod divergence;
 pub mod energy;
 pub mod fuzz_entry;
 pub mod hydro;
+pub mod impacts;
 pub mod lumped;
 pub mod mechanism;
 pub mod model;

@@ -258,6 +258,12 @@ pub trait Model {
     fn shaft_position_m(&self) -> f64;
     /// Whether a clutch is engaged now.
     fn clutch_engaged(&self) -> bool;
+    /// The impacts and engagements since the last call, each with the coupling damping
+    /// its episode took since then ([`crate::impacts`]); none for a model without a
+    /// mechanism.
+    fn take_priced_events(&mut self) -> Vec<crate::impacts::PricedEvent> {
+        Vec::new()
+    }
     /// The mechanism's internal forces now (models that have them).
     fn mechanism_state(&self) -> Option<MechanismState> {
         None

@@ -124,6 +124,9 @@ pub struct RunOutput {
     /// Mesh forces, clutch torques, backlash gaps and actuator effort at each sample
     /// (models with a mechanism; empty for the lumped model).
     pub mechanism: Vec<MechanismState>,
+    /// The window's impacts and engagements priced one by one (models with a
+    /// mechanism; an event that began before the window with the part inside it).
+    pub priced_events: Vec<crate::impacts::PricedEvent>,
 }
 
 /// The model of a kind for a prepared scenario (the multibody model with its default
@@ -231,12 +234,21 @@ impl Books {
         self.stats.sticks = counts.sticks - counts0.sticks;
         self.stats.impacts = counts.impacts - counts0.impacts;
         self.stats.end_stop_hits = counts.end_stop_hits - counts0.end_stop_hits;
+        let priced_events = model.take_priced_events();
+        let mut summary = self.summary(model, hooks, setup, complete);
+        if let Some(f) = &mut summary.multibody {
+            let t = crate::impacts::EventTotals::of(&priced_events);
+            f.impact_loss_j = t.impact_j;
+            f.engagement_loss_j = t.engagement_j;
+            f.continuous_coupling_loss_j = t.continuous_j;
+        }
         RunOutput {
-            summary: self.summary(model, hooks, setup, complete),
+            summary,
             samples,
             hydro_source: setup.database.source.clone(),
             radiation: setup.radiation.clone(),
             mechanism,
+            priced_events,
         }
     }
 }
@@ -302,6 +314,8 @@ pub fn drive(
         }
         if k == window_start_step {
             books.window_start = model.ledger();
+            // The window's events are those booked from here on.
+            model.take_priced_events();
             books.drawn_start_j = hooks.energy_drawn_j();
             books.stats = WindowStats::start(model.shaft_position_m(), dt, has_mechanism);
             counts0 = model.counters();

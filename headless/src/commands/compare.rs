@@ -23,7 +23,29 @@ pub fn compare_json(
     lumped: &RunOutput,
     multibody: &RunOutput,
 ) -> serde_json::Value {
+    let mut events = serde_json::Map::new();
+    for (label, out) in labels.iter().zip([lumped, multibody]) {
+        if out.summary.multibody.is_some() {
+            events.insert(
+                (*label).to_string(),
+                crate::plots::events::priced_json(out, scn),
+            );
+        }
+    }
+    let losses: serde_json::Map<String, serde_json::Value> = labels
+        .iter()
+        .zip([lumped, multibody])
+        .map(|(label, out)| {
+            let b = twin::validation::loss_breakdown(label, &out.summary);
+            (
+                (*label).to_string(),
+                serde_json::to_value(b).unwrap_or(serde_json::Value::Null),
+            )
+        })
+        .collect();
     serde_json::json!({
+        "loss_breakdown": losses,
+        "priced_events": events,
         "scenario": scn.source.as_ref().map(|p| p.display().to_string()),
         labels[0]: summary_json(lumped, scn),
         labels[1]: summary_json(multibody, scn),
@@ -80,6 +102,7 @@ fn write_run(dir: &Path, out: &RunOutput, scn: &Scenario) -> CliResult<()> {
             crate::outputs::write_mechanism_csv(out, w)
         })?;
     }
+    crate::outputs::write_events(dir, out)?;
     let text = serde_json::to_string_pretty(&summary_json(out, scn))
         .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
     write_atomic(&dir.join("summary.json"), text.as_bytes())
@@ -189,7 +212,13 @@ pub fn write_comparison(
         [scn, other.unwrap_or(scn)],
         [first, second],
     )?;
-    write_plot(&out_dir.join("compare.svg"), name, labels, first, second)?;
+    write_plot(
+        &out_dir.join("compare.svg"),
+        name,
+        labels,
+        (first, second),
+        twin::impacts::wave_period_s(scn),
+    )?;
     if let Some(figure) = crate::plots::control::control_figure(
         &format!(
             "{name}: {} and {}, with their controllers",
@@ -220,8 +249,8 @@ fn write_plot(
     path: &Path,
     name: &str,
     labels: [&str; 2],
-    a: &RunOutput,
-    b: &RunOutput,
+    (a, b): (&RunOutput, &RunOutput),
+    period_s: Option<f64>,
 ) -> CliResult<()> {
     let window = |o: &RunOutput| -> Vec<twin::run::Sample> {
         let start = o.summary.window_start_s;
@@ -249,6 +278,10 @@ fn write_plot(
         "where the excitation work of the window goes (Δ: the second run's difference)",
         &labels,
         &[&a.summary, &b.summary],
+    ));
+    figure.panels.extend(crate::plots::events::panels(
+        &[(labels[0], a), (labels[1], b)],
+        period_s,
     ));
     figure.panel_px = (1280, 300);
     let svg = figure.svg().map_err(CliError::Failed)?;
@@ -341,12 +374,23 @@ fn print_table(labels: [&str; 2], l: &RunOutput, m: &RunOutput, path: &Path) {
         opt(a.pto_efficiency, 100.0),
         opt(b.pto_efficiency, 100.0)
     );
-    if let Some(f) = &b.multibody {
-        let _ = writeln!(
-            w,
-            "  multibody: peak rack mesh force {:.1} N, peak gear mesh force {:.1} N, {} mesh impacts, mesh/clutch damping {:.2} J",
-            f.peak_rack_mesh_force_n, f.peak_gear_mesh_force_n, f.mesh_impacts, f.coupling_loss_j
-        );
+    for (label, s) in labels.iter().zip([a, b]) {
+        if let Some(f) = &s.multibody {
+            let _ = writeln!(
+                w,
+                "  {label}: peak rack mesh force {:.1} N, peak gear mesh force {:.1} N, {} mesh impacts, mesh/clutch damping {:.2} J",
+                f.peak_rack_mesh_force_n, f.peak_gear_mesh_force_n, f.mesh_impacts, f.coupling_loss_j
+            );
+            let _ = writeln!(
+                w,
+                "  {label}: of it, impacts {:.2} J ({} impacts), engagements {:.2} J ({} engagements), teeth that never part {:.2} J",
+                f.impact_loss_j,
+                f.mesh_impacts,
+                f.engagement_loss_j,
+                s.clutch_engagements,
+                f.continuous_coupling_loss_j
+            );
+        }
     }
     let _ = writeln!(w, "  wrote {}", path.display());
 }

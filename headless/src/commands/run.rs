@@ -102,10 +102,11 @@ pub fn run_live(
 
 /// The files of a run in its folder: those of a finished run, and those a failed one
 /// leaves (`*.incomplete.*`); the recording's are `crate::record`'s.
-pub const RUN_FILES: [&str; 6] = [
+pub const RUN_FILES: [&str; 7] = [
     "summary.json",
     "timeseries.csv",
     "mechanism.csv",
+    "events.csv",
     "summary.incomplete.json",
     "timeseries.incomplete.csv",
     "mechanism.incomplete.csv",
@@ -124,9 +125,9 @@ fn clear_previous(out_dir: &Path) -> CliResult<()> {
     crate::record::remove_stale(out_dir)
 }
 
-/// Writes a finished run's files into `out_dir`: timeseries.csv, mechanism.csv (a model
-/// with a mechanism), the recording `observer` has made (finished with the summary),
-/// and summary.json last. Returns the recording's path.
+/// Writes a finished run's files into `out_dir`: timeseries.csv, mechanism.csv and
+/// events.csv (a model with a mechanism), the recording `observer` has made (finished
+/// with the summary), and summary.json last. Returns the recording's path.
 fn write_outputs(
     out_dir: &Path,
     scn: &Scenario,
@@ -135,6 +136,7 @@ fn write_outputs(
 ) -> CliResult<Option<PathBuf>> {
     // The observer streamed the CSVs while the run went on.
     observer.finish_csv()?;
+    crate::outputs::write_events(out_dir, output)?;
     let json = summary_json(output, scn);
     let recording = observer.finish(&json)?;
     let text = serde_json::to_string_pretty(&json)

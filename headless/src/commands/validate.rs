@@ -22,7 +22,13 @@ type Panel<'a> = (&'a TraceGroup, Quantity);
 
 /// The plots every validation writes, in the order they are written (then
 /// `profile_N.svg` per fitted parameter with `--calibrate`).
-pub const PLOT_FILES: [&str; 4] = ["displacement.svg", "energy.svg", "mass.svg", "tilt.svg"];
+pub const PLOT_FILES: [&str; 5] = [
+    "displacement.svg",
+    "energy.svg",
+    "mass.svg",
+    "tilt.svg",
+    "loss_breakdown.svg",
+];
 
 /// The models of `--model`: one, or both.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -219,6 +225,32 @@ fn write_plots(report: &Report, out_dir: &Path) -> CliResult<Vec<PathBuf>> {
     let path = out_dir.join(PLOT_FILES[3]);
     write_atomic(&path, svg.as_bytes())?;
     written.push(path);
+    // The loss breakdown of the mass test's heaviest buoy, per model, as a waterfall.
+    let (labels, ledgers): (Vec<&str>, Vec<validation::LossBreakdown>) = report
+        .models
+        .iter()
+        .filter_map(|m| Some((m.model.as_str(), m.loss_breakdown.clone()?)))
+        .unzip();
+    if let Some(run) = ledgers.first().map(|l| l.run.clone()) {
+        let title = if labels.len() == 2 {
+            format!(
+                "{run}: where the window's excitation work goes (Δ: {} against {})",
+                labels[1], labels[0]
+            )
+        } else {
+            format!("{run}: where the window's excitation work goes")
+        };
+        let figure = plots::figure::Figure {
+            title: "Loss breakdown of the mass test's heaviest buoy".into(),
+            columns: 1,
+            panel_px: (1280, 420),
+            panels: vec![plots::breakdown::panel_of(&title, &labels, &ledgers)],
+            colour_bar: None,
+        };
+        let path = out_dir.join(PLOT_FILES[4]);
+        write_atomic(&path, figure.svg().map_err(CliError::Failed)?.as_bytes())?;
+        written.push(path);
+    }
     let c = &report.calibration;
     for (i, p) in c.profiles.iter().enumerate() {
         if p.points.is_empty() {

@@ -4,6 +4,7 @@
 //! runs side by side.
 
 use twin::energy::Summary;
+use twin::validation::LossBreakdown;
 
 use super::figure::{Content, Legend, Panel, Waterfall, WaterfallSeries, COLOURS};
 
@@ -26,14 +27,20 @@ fn short(name: &str) -> &str {
     }
 }
 
-/// The steps of the waterfall: (name, energy per run, J). The first is the excitation
-/// work, the last the generated load; between them every sink a run has (lines zero in
-/// every run are left out).
+/// The steps of the waterfall of the runs' summaries ([`steps_of`] their loss
+/// breakdowns).
 pub fn steps(runs: &[&Summary]) -> Vec<(String, Vec<f64>)> {
     let ledgers: Vec<_> = runs
         .iter()
         .map(|s| twin::validation::loss_breakdown("", s))
         .collect();
+    steps_of(&ledgers)
+}
+
+/// The steps of the waterfall: (name, energy per run, J). The first is the excitation
+/// work, the last the generated load; between them every sink a run has (lines zero in
+/// every run are left out).
+pub fn steps_of(ledgers: &[LossBreakdown]) -> Vec<(String, Vec<f64>)> {
     let mut out = vec![(
         "excitation".to_string(),
         ledgers.iter().map(|l| l.excitation_j).collect::<Vec<_>>(),
@@ -119,13 +126,22 @@ pub fn waterfall(labels: &[&str], steps: &[(String, Vec<f64>)]) -> Waterfall {
 
 /// The breakdown panel of the runs (`labels`, their summaries).
 pub fn panel(title: &str, labels: &[&str], runs: &[&Summary]) -> Panel {
+    steps_panel(title, labels, &steps(runs))
+}
+
+/// The breakdown panel of loss breakdowns (`labels`, e.g. the validation's models).
+pub fn panel_of(title: &str, labels: &[&str], ledgers: &[LossBreakdown]) -> Panel {
+    steps_panel(title, labels, &steps_of(ledgers))
+}
+
+fn steps_panel(title: &str, labels: &[&str], steps: &[(String, Vec<f64>)]) -> Panel {
     Panel {
         title: title.to_string(),
         x_label: String::new(),
         y_label: "energy over the window (J)".into(),
         x_range: None,
         x_markers: Vec::new(),
-        content: Content::Waterfall(waterfall(labels, &steps(runs))),
+        content: Content::Waterfall(waterfall(labels, steps)),
         legend: Legend::UpperRight,
     }
 }

@@ -1,6 +1,7 @@
 //! The controlled and uncontrolled responses as the study shows them (MODEL.md §6–§7):
 //! buoy displacement and generated energy of both runs (gross, and net of the control's
-//! energy for a controlled run), then each controller's own trajectories — the HFW-EHA's
+//! energy for a controlled run), the window's ledger of both as a waterfall, then each
+//! controller's own trajectories — the HFW-EHA's
 //! supplementary and desired mass, motor speed, chamber fill and pressures; the CSM's
 //! cylinder force with its set-point, pressures and pump/valve command. `wec compare`
 //! writes it as `control.{svg,png}`.
@@ -95,6 +96,14 @@ pub fn control_figure(heading: &str, runs: &[LabelledRun<'_>]) -> Option<Figure>
         displacement,
     ));
     panels.push(panel("generated energy".into(), "energy (J)", energy));
+    // Where each run's excitation work goes, the control's work in as a negative sink.
+    let labels: Vec<&str> = runs.iter().map(|(l, _, _)| *l).collect();
+    let summaries: Vec<&twin::energy::Summary> = runs.iter().map(|(_, _, o)| &o.summary).collect();
+    panels.push(super::breakdown::panel(
+        "where the excitation work of the window goes, the controllers' work in (Δ: the second run's difference)",
+        &labels,
+        &summaries,
+    ));
     for (label, _, out) in runs.iter().filter(|(_, scn, _)| has_hfw(scn)) {
         let s = &out.samples;
         panels.push(panel(

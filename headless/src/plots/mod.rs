@@ -6,6 +6,7 @@
 
 pub mod breakdown;
 pub mod control;
+pub mod events;
 pub mod figure;
 pub mod run;
 pub mod sweep;

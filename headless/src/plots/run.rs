@@ -2,7 +2,8 @@
 //! displacement, flywheel speed, and generated energy with the ½·P_c line — the energy a
 //! heave-only absorber could take at most (MODEL.md §3: the study's heave-mode efficiency
 //! is P_g / (½·P_c)), so the ratio of the two slopes in the steady-state window is that
-//! efficiency.
+//! efficiency — and where the window's excitation work goes, the ledger's waterfall
+//! ([`super::breakdown`]).
 
 use std::path::Path;
 
@@ -21,6 +22,9 @@ pub struct RunFacts {
     pub window_start_s: Option<f64>,
     /// The model that ran.
     pub model: Option<String>,
+    /// The window's ledger, as far as the loss breakdown needs it (absent from a summary
+    /// without `window_energy`: no breakdown panel).
+    pub window: Option<twin::energy::Summary>,
 }
 
 /// Reads the figures the run plot needs from `DIR/summary.json`.
@@ -47,7 +51,46 @@ pub fn read_facts(dir: &Path) -> CliResult<RunFacts> {
             .get("model")
             .and_then(|v| v.as_str())
             .map(str::to_string),
+        window: window_ledger(&json, &path)?,
     })
+}
+
+/// The figures of summary.json the loss breakdown reads: the window's energies, its
+/// bounds and the mean load power; `None` when it has no `window_energy`.
+fn window_ledger(
+    json: &serde_json::Value,
+    path: &Path,
+) -> CliResult<Option<twin::energy::Summary>> {
+    let Some(w) = json.get("window_energy") else {
+        return Ok(None);
+    };
+    // A term written as null (not finite) is left out, as one the summary lacks.
+    let mut w = w.clone();
+    if let Some(obj) = w.as_object_mut() {
+        obj.retain(|_, v| !v.is_null());
+    }
+    let window_energy: twin::energy::EnergyAudit = serde_json::from_value(w).map_err(|e| {
+        CliError::bad(format!(
+            "{}: window_energy: {e}; expected the energies (J) of the summary.json of `wec run`",
+            path.display()
+        ))
+    })?;
+    let number = |key: &str| -> CliResult<f64> {
+        json.get(key).and_then(|v| v.as_f64()).ok_or_else(|| {
+            CliError::bad(format!(
+                "{}: no number `{key}` (with window_energy, for the loss breakdown); \
+                 expected the summary.json of `wec run`",
+                path.display()
+            ))
+        })
+    };
+    Ok(Some(twin::energy::Summary {
+        window_energy,
+        window_start_s: number("window_start_s")?,
+        window_end_s: number("window_end_s")?,
+        mean_load_power_w: number("mean_load_power_w")?,
+        ..Default::default()
+    }))
 }
 
 /// The run figure: three panels stacked, time on x.
@@ -128,11 +171,24 @@ pub fn run_figure(label: &str, samples: &[Sample], facts: &RunFacts) -> Figure {
         .as_deref()
         .map(|m| format!(" ({m})"))
         .unwrap_or_default();
+    let mut panels = vec![motion, flywheel, energy];
+    if let Some(w) = &facts.window {
+        panels.push(super::breakdown::panel(
+            "where the excitation work of the steady-state window goes",
+            &[facts.model.as_deref().unwrap_or(label)],
+            &[w],
+        ));
+    }
+    let title = if facts.window.is_some() {
+        "wave and buoy, flywheel, generated energy, the window's ledger"
+    } else {
+        "wave and buoy, flywheel, generated energy"
+    };
     Figure {
-        title: format!("{label}{model}: wave and buoy, flywheel, generated energy"),
+        title: format!("{label}{model}: {title}"),
         columns: 1,
         panel_px: (1000, 300),
-        panels: vec![motion, flywheel, energy],
+        panels,
         colour_bar: None,
     }
 }

@@ -279,6 +279,7 @@ impl MultibodyModel {
             },
             impacts: 0,
             open: [false; coupling::MESHES.len()],
+            pricer: Default::default(),
             weights,
             frame_pivot_z_m,
             mechanism,

@@ -769,7 +769,7 @@ pub(super) fn generalized(
 
 impl Coupling {
     /// A mesh: two-sided contact across a dead zone of half width `half_gap`.
-    fn mesh(
+    pub(super) fn mesh(
         terms: [(usize, f64); 2],
         stiffness: f64,
         damping: f64,

@@ -40,6 +40,7 @@ pub use crate::signals::MechanismState;
 mod build;
 mod coupling;
 mod model;
+mod pricing;
 
 use crate::hydro::memory::DiscreteStateSpace;
 pub use build::{build, build_with_mechanism, tilt_profile};
@@ -242,6 +243,8 @@ pub struct MultibodyModel {
     /// Impacts: times a mesh came into contact after being open.
     pub impacts: u64,
     open: [bool; coupling::MESHES.len()],
+    /// The impacts and engagements priced one by one.
+    pricer: pricing::Pricer,
     weights: Vec<(RigidBodyHandle, f64)>,
     frame_pivot_z_m: f64,
     /// The mechanism description (poses are taken through it).

@@ -6,6 +6,7 @@ use rapier3d_f64::math::Vector;
 use rapier3d_f64::prelude::JointAxis;
 
 use super::coupling::{self, END_STOP};
+use super::pricing;
 use super::{
     iso_of, n3, v, CoordinateFriction, CouplingParams, FrictionShares, MultibodyError,
     MultibodyModel, Result, Solution, GEAR_LINKS, HC, HP, L, NQ, TH,
@@ -572,7 +573,7 @@ impl MultibodyModel {
         if loads.control_n != 0.0 {
             en.control_j += h * loads.control_n * 0.5 * (u[L] + u1[L]);
         }
-        self.book_implicit_losses(&sol, &q, &u, &q1, &u1);
+        let damping = self.book_implicit_losses(&sol, &q, &u, &q1, &u1);
         // Actuator: motor impulse × frame angular velocity.
         let motor_impulse = self
             .tilt_joint
@@ -581,7 +582,7 @@ impl MultibodyModel {
             .unwrap_or(0.0);
         self.energies.control_j += motor_impulse * self.frame_rate_rad_s();
         let st = self.end_of_step_state(&sol, &q1, motor_impulse, h);
-        self.count_impacts(&q1);
+        let closed = self.count_impacts(&q1);
         self.last = st;
         let bad = !q1.iter().chain(u1.iter()).all(|x| x.is_finite()) || q1[L].abs() > 10.0;
         if bad {
@@ -608,7 +609,12 @@ impl MultibodyModel {
                 limit_s: f64::INFINITY,
             });
         }
-        let events = self.count_events(impacts_before);
+        let (events, engaged) = self.count_events(impacts_before);
+        self.pricer.step(
+            self.t_s,
+            &pricing::Pricer::starts(closed, engaged),
+            &damping,
+        );
         self.end_state = (q1, u1);
         self.coordinates_current = true;
         self.steps += 1;
@@ -658,23 +664,18 @@ impl MultibodyModel {
         st
     }
 
-    /// Counts the mesh impacts of the step that ended at `q1`.
-    fn count_impacts(&mut self, q1: &[f64; NQ]) {
-        // An impact: a mesh closes after its teeth had separated by at least a tenth of
-        // the backlash (with no backlash there are none: the teeth never part).
+    /// Counts the mesh impacts of the step that ended at `q1`; returns which meshes
+    /// closed ([`pricing::impact`]).
+    fn count_impacts(&mut self, q1: &[f64; NQ]) -> [bool; coupling::MESHES.len()] {
+        let mut closed = [false; coupling::MESHES.len()];
         for (m, &(i, _)) in coupling::MESHES.iter().enumerate() {
             let c = &self.couplings[i];
-            let delta = c.terms[0].1 * q1[c.terms[0].0] + c.terms[1].1 * q1[c.terms[1].0] - c.rest;
-            let closed = self.last_solution.lambda[i] != 0.0;
-            if c.half_gap > 0.0 {
-                if closed && self.open[m] {
-                    self.impacts += 1;
-                    self.open[m] = false;
-                } else if !closed && delta.abs() < 0.9 * c.half_gap {
-                    self.open[m] = true;
-                }
+            if pricing::impact(c, self.last_solution.lambda[i], q1, &mut self.open[m]) {
+                self.impacts += 1;
+                closed[m] = true;
             }
         }
+        closed
     }
 
     /// Books the implicit elements' work over the step. A coupling's impulse P changes
@@ -683,10 +684,11 @@ impl MultibodyModel {
     /// coefficients it was applied with (J, with η on a receiving mesh member): of that
     /// work, P·Σ (J_k − b_k)·ū_k is the mesh's tooth friction, the drag impulse's part
     /// the clutch drag, and what the spring does not store (its energy at `q` and `q1`)
-    /// the coupling's damping. This stays consistent through impacts and gear rattle,
-    /// where the rates change most inside a step (booking h·c·(J u1)² there lost a tenth
-    /// of the energy in a rattling 2 mm backlash). Then the frictions (shaft and guide,
-    /// brake with its load part, bearings) with the end-of-step rates.
+    /// the coupling's damping ([`pricing::step_losses`]). This stays consistent through
+    /// impacts and gear rattle, where the rates change most inside a step (booking
+    /// h·c·(J u1)² there lost a tenth of the energy in a rattling 2 mm backlash). Then
+    /// the frictions (shaft and guide, brake with its load part, bearings) with the
+    /// end-of-step rates. Returns each coupling's damping loss (the end-stops' is theirs).
     fn book_implicit_losses(
         &mut self,
         sol: &Solution,
@@ -694,23 +696,24 @@ impl MultibodyModel {
         u0: &[f64; NQ],
         q1: &[f64; NQ],
         u1: &[f64; NQ],
-    ) {
+    ) -> [f64; coupling::COUPLINGS] {
         let en = &mut self.energies;
+        let mut damping = [0.0; coupling::COUPLINGS];
         for (i, c) in self.couplings.iter().enumerate() {
-            let mean = |k: usize| 0.5 * (u0[c.terms[k].0] + u1[c.terms[k].0]);
-            let ju: f64 = (0..2).map(|k| c.terms[k].1 * mean(k)).sum();
-            let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
-            let stored = c.spring_energy_j(q1) - c.spring_energy_j(q);
             let lambda = sol.lambda[i];
+            let (loss, tooth) = pricing::step_losses(c, lambda, q, u0, q1, u1);
             if i == END_STOP {
-                en.end_stop_j += -lambda * ju - stored;
-            } else if lambda != 0.0 || stored != 0.0 {
-                en.coupling_j += -lambda * ju - stored;
-                if bu != ju {
-                    en.mesh_j += lambda * (ju - bu);
+                en.end_stop_j += loss;
+            } else if lambda != 0.0 || c.spring_energy_j(q1) != c.spring_energy_j(q) {
+                en.coupling_j += loss;
+                damping[i] = loss;
+                if tooth != 0.0 {
+                    en.mesh_j += tooth;
                 }
             }
             if sol.drag[i] != 0.0 {
+                let mean = |k: usize| 0.5 * (u0[c.terms[k].0] + u1[c.terms[k].0]);
+                let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
                 en.clutch_drag_j -= sol.drag[i] * bu;
             }
         }
@@ -726,6 +729,7 @@ impl MultibodyModel {
             en.load_j += out * sh.load;
             en.bearing_j += out * (1.0 - sh.brake);
         }
+        damping
     }
 
     /// Clutch engagements and releases (a sprag that starts or stops carrying torque),
@@ -747,15 +751,18 @@ impl MultibodyModel {
             .max_by(|a, b| a.1.total_cmp(&b.1))
     }
 
-    fn count_events(&mut self, impacts_before: u64) -> u64 {
+    /// Returns the step's events and which sprags began to carry torque.
+    fn count_events(&mut self, impacts_before: u64) -> (u64, [bool; 2]) {
         let mut events = self.impacts - impacts_before;
         self.counters.impacts = self.impacts;
+        let mut began = [false; 2];
         for (k, engaged) in self.sprag_engaged.iter_mut().enumerate() {
             let now = self.last.clutch_torque_n_m[k] > 0.0;
             if now != *engaged {
                 events += 1;
                 if now {
                     self.counters.engagements += 1;
+                    began[k] = true;
                 }
             }
             *engaged = now;
@@ -774,7 +781,7 @@ impl MultibodyModel {
         self.stuck = stuck;
         self.counters.events += events;
         self.counters.steps += 1;
-        events
+        (events, began)
     }
 
     /// Coordinates without advancing the unwrapping state.
@@ -1092,6 +1099,10 @@ impl Model for MultibodyModel {
             flywheel_angle_rad: self.end_state.0[TH],
             ..self.energies
         }
+    }
+
+    fn take_priced_events(&mut self) -> Vec<crate::impacts::PricedEvent> {
+        self.pricer.take()
     }
 
     fn counters(&self) -> Counters {

@@ -99,7 +99,8 @@ mod tests {
         assert!(!lumped.iter().any(|c| c.starts_with("multibody.")));
         let both = columns(&[ModelKind::Lumped, ModelKind::Multibody]);
         assert!(both.contains(&"multibody.peak_rack_mesh_force_n".to_string()));
-        assert_eq!(both.len(), lumped.len() + 7);
+        assert!(both.contains(&"multibody.impact_loss_j".to_string()));
+        assert_eq!(both.len(), lumped.len() + 10);
         // Every column is unique.
         let mut sorted = both.clone();
         sorted.sort();

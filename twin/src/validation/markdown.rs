@@ -207,7 +207,8 @@ impl Report {
         m.push_str(
             "Where the excitation work of the steady-state window goes (`window_energy` of \
              the run's summary; the brake's Coulomb part is the brake's energy minus the \
-             controlled load R_u·θ̇²; the residual is the window's audit residual).\n\n",
+             controlled load R_u·θ̇²; the residual is the window's audit residual; plot: \
+             `loss_breakdown.svg`).\n\n",
         );
         m.push_str("| sink |");
         for r in &self.models {
@@ -551,7 +552,8 @@ fn write_tolerances_and_plots(m: &mut String, report: &Report) {
          model).\n\
          - `energy.svg`: generated energy from the start of that record, same layout.\n\
          - `mass.svg`: the mass test, displacement above and generated energy below.\n\
-         - `tilt.svg`: the change of mean generated power from 0° with frame tilt, per case and model, against the tank's directions.\n"
+         - `tilt.svg`: the change of mean generated power from 0° with frame tilt, per case and model, against the tank's directions.\n\
+         - `loss_breakdown.svg`: the loss breakdown above as a waterfall from the excitation work to the generated load, the models side by side.\n"
     ));
     if report.calibration.fitted {
         m.push_str("- `profile_1.svg` … : the profile χ² of each fitted parameter.\n");
