@@ -1001,7 +1001,7 @@ fn a_backlash_tilt_sweep_gives_difference_maps_that_read_back_to_results_csv() {
     let rows = csv_rows(&dir.join("results.csv"));
     assert_eq!(rows.len(), 2 * 2 * 3 * 2 * 2);
     // The impact loss the map draws (one name in the plot code; its column here).
-    let impact = "multibody.coupling_loss_j";
+    let impact = "multibody.impact_loss_j";
     let expected = expected_cells(&rows, impact);
     assert_eq!(expected.len(), 2 * 2 * 3);
     for (stem, pick) in [

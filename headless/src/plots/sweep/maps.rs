@@ -7,8 +7,8 @@
 //!   scale; each cell the mean over the replicates, its spread (max − min) written below;
 //! - `difference_spread_map` (with replicates): that spread alone, where the runs are
 //!   chaotic;
-//! - `impact_loss_map`: the multibody runs' impact loss over the window ([`IMPACT_LOSS`]),
-//!   the same layout;
+//! - `impact_loss_map`: the energy the multibody runs' backlash impacts dissipate over the
+//!   window ([`IMPACT_LOSS`]), the same layout;
 //! - `lumped_tilt`: the lumped baseline's generated energy against tilt, a curve per case,
 //!   and its change from the smallest tilt.
 //!
@@ -38,9 +38,9 @@ pub const BACKLASH: &str = "pto.backlash_m";
 pub const TILT: &str = "frame.tilt_deg";
 /// The figure the models are compared on: the window's generated energy.
 pub const ENERGY: &str = "generated_energy_j";
-/// The figure of the impact-loss map: what the multibody model's mesh and clutch
-/// contacts dissipate over the window.
-pub const IMPACT_LOSS: &str = "multibody.coupling_loss_j";
+/// The figure of the impact-loss map: the part of the multibody model's coupling loss
+/// over the window that its backlash impacts dissipated (`twin::impacts`).
+pub const IMPACT_LOSS: &str = "multibody.impact_loss_j";
 
 /// A wave case: (column, value) of every axis column other than backlash, tilt and the
 /// replicate.
@@ -532,7 +532,7 @@ pub fn map_figures(table: &Table) -> CliResult<Vec<(String, Figure)>> {
             &layout,
             &MapKind {
                 title: format!(
-                    "Multibody impact loss over the window ({IMPACT_LOSS}){of_replicates}"
+                    "Energy the multibody runs' backlash impacts dissipate over the window ({IMPACT_LOSS}){of_replicates}"
                 ),
                 bar: "impact loss (J)",
                 value: |c| c.impact_loss_j,
