@@ -426,17 +426,7 @@ fn draw_lines<DB: DrawingBackend>(
                 .legend(move |c| legend_mark(mark, colour, c));
         }
     }
-    if let Some(position) = legend_position(panel.legend) {
-        chart
-            .configure_series_labels()
-            .position(position)
-            .label_font((FAMILY, 14))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(err)?;
-    }
-    Ok(())
+    draw_legend(&mut chart, panel.legend)
 }
 
 /// A legend entry: a short line, dashes, a dot on a line or a ring, as the series is
@@ -665,7 +655,15 @@ fn draw_waterfall<DB: DrawingBackend>(
                 .map_err(err)?;
         }
     }
-    if let Some(position) = legend_position(panel.legend) {
+    draw_legend(&mut chart, panel.legend)
+}
+
+/// Draws the legend of a panel's series where `legend` puts it (nowhere for none).
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    legend: Legend,
+) -> Result<(), String> {
+    if let Some(position) = legend_position(legend) {
         chart
             .configure_series_labels()
             .position(position)

@@ -701,20 +701,18 @@ impl MultibodyModel {
         let mut damping = [0.0; coupling::COUPLINGS];
         for (i, c) in self.couplings.iter().enumerate() {
             let lambda = sol.lambda[i];
-            let (loss, tooth) = pricing::step_losses(c, lambda, q, u0, q1, u1);
+            let l = pricing::step_losses(c, lambda, q, u0, q1, u1);
             if i == END_STOP {
-                en.end_stop_j += loss;
+                en.end_stop_j += l.damping_j;
             } else if lambda != 0.0 || c.spring_energy_j(q1) != c.spring_energy_j(q) {
-                en.coupling_j += loss;
-                damping[i] = loss;
-                if tooth != 0.0 {
-                    en.mesh_j += tooth;
+                en.coupling_j += l.damping_j;
+                damping[i] = l.damping_j;
+                if l.tooth_j != 0.0 {
+                    en.mesh_j += l.tooth_j;
                 }
             }
             if sol.drag[i] != 0.0 {
-                let mean = |k: usize| 0.5 * (u0[c.terms[k].0] + u1[c.terms[k].0]);
-                let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
-                en.clutch_drag_j -= sol.drag[i] * bu;
+                en.clutch_drag_j -= sol.drag[i] * l.applied_rate;
             }
         }
         let sh = self.friction_shares;

@@ -21,11 +21,22 @@ fn branch(i: usize) -> Option<usize> {
     }
 }
 
-/// The coupling damping coupling `c` took over a step (its impulse `lambda`'s work on
-/// the deflection's mean rate, minus what its spring stored), and the tooth friction of a
-/// mesh whose receiving member got η × the impulse: (damping, tooth friction), J. The
-/// rates are the members' before (`u0`, with the explicit forces) and after (`u1`) the
-/// step, the coordinates `q` and `q1`.
+/// What coupling `c`'s impulses did over a step ([`step_losses`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct StepLosses {
+    /// The damping: its impulse's work on the deflection's mean rate, minus what its
+    /// spring stored, J.
+    pub(super) damping_j: f64,
+    /// The tooth friction of a mesh whose receiving member got η × the impulse, J.
+    pub(super) tooth_j: f64,
+    /// Σ b_k·ū_k: the mean rate its impulses were applied with (a clutch's drag impulse
+    /// times it is the drag's work).
+    pub(super) applied_rate: f64,
+}
+
+/// The losses of coupling `c` over a step with impulse `lambda`. The rates are the
+/// members' before (`u0`, with the explicit forces) and after (`u1`) the step, the
+/// coordinates `q` and `q1`.
 pub(super) fn step_losses(
     c: &Coupling,
     lambda: f64,
@@ -33,12 +44,16 @@ pub(super) fn step_losses(
     u0: &[f64; NQ],
     q1: &[f64; NQ],
     u1: &[f64; NQ],
-) -> (f64, f64) {
+) -> StepLosses {
     let mean = |k: usize| 0.5 * (u0[c.terms[k].0] + u1[c.terms[k].0]);
     let ju: f64 = (0..2).map(|k| c.terms[k].1 * mean(k)).sum();
     let bu: f64 = (0..2).map(|k| c.applied[k] * mean(k)).sum();
     let stored = c.spring_energy_j(q1) - c.spring_energy_j(q);
-    (-lambda * ju - stored, lambda * (ju - bu))
+    StepLosses {
+        damping_j: -lambda * ju - stored,
+        tooth_j: lambda * (ju - bu),
+        applied_rate: bu,
+    }
 }
 
 /// Whether mesh `c` (of dead zone `c.half_gap`) closed in the step that ended at `q1`
@@ -212,7 +227,7 @@ mod tests {
                     q1[j] += h * u1[j];
                 }
                 let mut losses = [0.0; COUPLINGS];
-                losses[0] = step_losses(&couplings[0], sol.lambda[0], &q, &u, &q1, &u1).0;
+                losses[0] = step_losses(&couplings[0], sol.lambda[0], &q, &u, &q1, &u1).damping_j;
                 ledger += losses[0];
                 let mut closed = [false; MESHES.len()];
                 closed[0] = impact(&couplings[0], sol.lambda[0], &q1, &mut open);
