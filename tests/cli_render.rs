@@ -173,6 +173,7 @@ fn flywheel_angle_in_the_image_follows_the_simulated_angle() {
     let mut checked = 0;
     let mut moved = 0.0f64;
     let mut previous: Option<f64> = None;
+    let mut seen = Vec::new();
     for k in 0..20 {
         let t = from + k as f64 / f64::from(fps);
         let expected = sample_at(&samples, t).flywheel_angle_rad;
@@ -198,6 +199,15 @@ fn flywheel_angle_in_the_image_follows_the_simulated_angle() {
         }
         if n < 15 {
             // Hidden behind the caliper or a pedestal at this instant.
+            continue;
+        }
+        seen.push((k, t, n, sx, sy, expected));
+    }
+    // A spoke partly hidden (behind the caliper) has its visible part's centroid off its
+    // axis: judged only where most of it shows.
+    let most = seen.iter().map(|f| f.2).max().unwrap_or(0);
+    for &(k, t, n, sx, sy, expected) in &seen {
+        if 10 * n < 7 * most {
             continue;
         }
         // Seen from +y with z up, screen right is −x: the spoke at world angle θ (from +x

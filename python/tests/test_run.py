@@ -174,7 +174,9 @@ def test_breakdown_is_the_ledger_and_the_events_are_its_coupling_loss(wec_bin, t
     assert both["lumped"].events() is None
     coupling = both["multibody"].summary["window_energy"]["coupling_j"]
     assert coupling > 0.5
-    assert events["energy_j"].sum() == pytest.approx(coupling, rel=1e-9)
+    # The window starts inside a step (its ledger interpolated there), the events from
+    # that step's start: they differ by that part of one step's coupling loss.
+    assert events["energy_j"].sum() == pytest.approx(coupling, rel=1e-6)
     began = events[~events["continued"]]
     assert (began["kind"] == "impact").sum() == both["multibody"].summary["multibody"]["mesh_impacts"]
     assert set(events["kind"]) <= {"impact", "engagement", "continuous"}

@@ -1,6 +1,7 @@
 //! 60 s of the chapter-3 case 2 with the lumped model (the setup — database resolution
-//! and state-space fit — is timed separately), and 90 s of chapter 4's regular case 2
-//! with the supplementary-inertia controller on and off. Real-time factor = simulated
+//! and state-space fit — is timed separately), 300 s of chapter 4's irregular sea, and
+//! 90 s of chapter 4's regular case 2 with the supplementary-inertia controller on and
+//! off. Real-time factor = simulated
 //! time / time per run.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -51,6 +52,44 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // The study's irregular sea (200 components) without its controller: the cost of
+    // the wave's sums (README, speed).
+    let irregular = run::setup(&scenario_file(
+        "ch4-irregular-pm.toml",
+        &["control.inertia.enabled=false"],
+    ))
+    .unwrap();
+    g.sample_size(10);
+    g.bench_function("ch4-irregular-pm 300 s control off", |b| {
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &irregular,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    // The same sea at the regular waves' 10 ms step (without the controller the step
+    // meets the accuracy rule there: README, speed).
+    let irregular_10ms = run::setup(&scenario_file(
+        "ch4-irregular-pm.toml",
+        &["control.inertia.enabled=false", "simulation.dt_s=0.01"],
+    ))
+    .unwrap();
+    g.bench_function("ch4-irregular-pm 300 s control off, 10 ms step", |b| {
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &irregular_10ms,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap()
+        })
+    });
+    g.sample_size(30);
     for (name, file, set) in [
         (
             "ch4-regular-case2 90 s control on",

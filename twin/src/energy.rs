@@ -230,6 +230,30 @@ pub struct Ledger {
 }
 
 impl Ledger {
+    /// The ledger a fraction `frac` of the way from this one to `next` (each entry and
+    /// the time linearly).
+    pub fn lerp(&self, next: &Ledger, frac: f64) -> Ledger {
+        let f = |a: f64, b: f64| a + (b - a) * frac;
+        Ledger {
+            time_s: f(self.time_s, next.time_s),
+            excitation_j: f(self.excitation_j, next.excitation_j),
+            brake_j: f(self.brake_j, next.brake_j),
+            load_j: f(self.load_j, next.load_j),
+            friction_j: f(self.friction_j, next.friction_j),
+            radiated_j: f(self.radiated_j, next.radiated_j),
+            drag_j: f(self.drag_j, next.drag_j),
+            coupling_j: f(self.coupling_j, next.coupling_j),
+            mesh_j: f(self.mesh_j, next.mesh_j),
+            clutch_drag_j: f(self.clutch_drag_j, next.clutch_drag_j),
+            bearing_j: f(self.bearing_j, next.bearing_j),
+            guide_j: f(self.guide_j, next.guide_j),
+            end_stop_j: f(self.end_stop_j, next.end_stop_j),
+            control_j: f(self.control_j, next.control_j),
+            stored_j: f(self.stored_j, next.stored_j),
+            flywheel_angle_rad: f(self.flywheel_angle_rad, next.flywheel_angle_rad),
+        }
+    }
+
     /// The energy audit from `initial` (the ledger at t = 0) to this one.
     pub fn audit(&self, initial: &Ledger) -> EnergyAudit {
         EnergyAudit {
@@ -261,8 +285,8 @@ pub struct WindowStats {
     pub min_position_m: f64,
     /// Highest shaft displacement.
     pub max_position_m: f64,
-    /// Steps that ended with a clutch engaged.
-    pub engaged_steps: u64,
+    /// Time a clutch was engaged (the model's own account within its steps).
+    pub engaged_time_s: f64,
     /// The model's step.
     pub dt_s: f64,
     /// Clutch engagements in the window.
@@ -283,7 +307,7 @@ impl WindowStats {
         Self {
             min_position_m: position_m,
             max_position_m: position_m,
-            engaged_steps: 0,
+            engaged_time_s: 0.0,
             dt_s,
             engagements: 0,
             sticks: 0,
@@ -296,13 +320,17 @@ impl WindowStats {
         }
     }
 
-    /// Takes in the state after a step.
-    pub fn after_step(&mut self, position_m: f64, engaged: bool, mech: Option<&MechanismState>) {
-        self.min_position_m = self.min_position_m.min(position_m);
-        self.max_position_m = self.max_position_m.max(position_m);
-        if engaged {
-            self.engaged_steps += 1;
-        }
+    /// Takes in a step: the lowest and highest shaft position within it, the time a
+    /// clutch was engaged in it, and the mechanism's state at its end.
+    pub fn after_step(
+        &mut self,
+        (low_m, high_m): (f64, f64),
+        engaged_s: f64,
+        mech: Option<&MechanismState>,
+    ) {
+        self.min_position_m = self.min_position_m.min(low_m);
+        self.max_position_m = self.max_position_m.max(high_m);
+        self.engaged_time_s += engaged_s;
         if let (Some(f), Some(st)) = (self.mechanism.as_mut(), mech) {
             f.peak_rack_mesh_force_n = f
                 .peak_rack_mesh_force_n
@@ -375,7 +403,7 @@ impl Summary {
             buoy_amplitude_m: buoy_amp,
             amplitude_ratio: ratio(buoy_amp, wave_amp),
             flywheel_mean_speed_rad_s: (end.flywheel_angle_rad - start.flywheel_angle_rad) / t_w,
-            clutch_engaged_fraction: stats.engaged_steps as f64 * stats.dt_s / t_w,
+            clutch_engaged_fraction: stats.engaged_time_s / t_w,
             clutch_engagements: stats.engagements,
             stiction_events: stats.sticks,
             end_stop_hits: stats.end_stop_hits,

@@ -258,6 +258,22 @@ pub trait Model {
     fn shaft_position_m(&self) -> f64;
     /// Whether a clutch is engaged now.
     fn clutch_engaged(&self) -> bool;
+    /// The lowest and highest shaft position within the last step (the figures' buoy
+    /// amplitude): by default its end's, which a model that knows its turning points
+    /// inside the step refines.
+    fn step_position_range_m(&self) -> (f64, f64) {
+        let p = self.shaft_position_m();
+        (p, p)
+    }
+    /// The time a clutch was engaged during the last step: by default the whole step
+    /// when it ends engaged, which a model that locates its engagements refines.
+    fn step_engaged_time_s(&self) -> f64 {
+        if self.clutch_engaged() {
+            self.dt_s()
+        } else {
+            0.0
+        }
+    }
     /// The impacts and engagements since the last call, each with the coupling damping
     /// its episode took since then ([`crate::impacts`]); none for a model without a
     /// mechanism.

@@ -27,6 +27,19 @@ impl ShaftFriction {
         viscous_coefficient_n_s_m: 0.0,
     };
 
+    /// The sliding branch's magnitude F_c + (F_br − F_c)·e^(−c_vf·s) + f_v·s at speed
+    /// `s` along the sliding direction, and its slope d|F|/ds: the one place the law is
+    /// written. For s < 0 (an integration stage beyond the velocity's zero) it is the
+    /// branch continued analytically.
+    fn branch_n(&self, s: f64) -> (f64, f64) {
+        let stribeck = (self.breakaway_force_n - self.coulomb_force_n)
+            * (-self.velocity_coefficient_s_m * s).exp();
+        (
+            self.coulomb_force_n + stribeck + self.viscous_coefficient_n_s_m * s,
+            -self.velocity_coefficient_s_m * stribeck + self.viscous_coefficient_n_s_m,
+        )
+    }
+
     /// Friction force on the shaft while it slides at `velocity_m_s` (opposes the motion):
     /// −[(F_c + (F_br − F_c)·e^(−c_vf|v|))·sign(v) + f_v·v]. Zero at v = 0: the static
     /// case is handled by the caller's stick/slip logic.
@@ -34,23 +47,27 @@ impl ShaftFriction {
         if velocity_m_s == 0.0 {
             return 0.0;
         }
-        let v = velocity_m_s;
-        let mag = self.coulomb_force_n
-            + (self.breakaway_force_n - self.coulomb_force_n)
-                * (-self.velocity_coefficient_s_m * v.abs()).exp();
-        -(mag * v.signum() + self.viscous_coefficient_n_s_m * v)
+        self.sliding_force_toward_n(velocity_m_s, velocity_m_s.signum())
+    }
+
+    /// The sliding force at `velocity_m_s` on a shaft moving (or, at v = 0, leaving rest)
+    /// in direction `direction` (±1): the law's limit from that side, so that a shaft
+    /// leaving rest meets the break-away force at once, not zero (the law itself is
+    /// discontinuous at rest, and a step that starts there must see the side it goes to).
+    /// A velocity of the other sign (an integration stage beyond the zero) gets this
+    /// branch continued analytically, so that the stage sees one smooth law.
+    pub fn sliding_force_toward_n(&self, velocity_m_s: f64, direction: f64) -> f64 {
+        if direction == 0.0 {
+            return self.sliding_force_n(velocity_m_s);
+        }
+        let d = direction.signum();
+        -d * self.branch_n(d * velocity_m_s).0
     }
 
     /// The sliding force's magnitude at speed |v| and its slope d|F|/d|v| (for an
     /// implicit step that evaluates the law at the step's end speed).
     pub fn sliding_magnitude_and_slope(&self, speed_m_s: f64) -> (f64, f64) {
-        let v = speed_m_s.abs();
-        let stribeck = (self.breakaway_force_n - self.coulomb_force_n)
-            * (-self.velocity_coefficient_s_m * v).exp();
-        (
-            self.coulomb_force_n + stribeck + self.viscous_coefficient_n_s_m * v,
-            -self.velocity_coefficient_s_m * stribeck + self.viscous_coefficient_n_s_m,
-        )
+        self.branch_n(speed_m_s.abs())
     }
 
     /// The force the net load must exceed for the shaft to leave rest.
@@ -59,17 +76,27 @@ impl ShaftFriction {
     }
 }
 
-/// T_c + (T_br − T_c)·e^(−x), the Stribeck part of a friction law, to the bit, without the
-/// exp where a cheap bound shows its term below a quarter of T_c's spacing: the sum then
+/// T_c + (T_br − T_c)·e^(−x), the Stribeck part of a friction law (the brake's, in
+/// [`BrakeLaw`]'s one form), to the bit, without the exp where a cheap bound shows its term below a quarter of T_c's spacing: the sum then
 /// rounds to T_c whatever the term. The bound takes q = ulp(T_c)/(4·|T_br − T_c|) ≥ 2^e
 /// (e its binary exponent) and needs x·log₂e ≥ 1 − e, so e^(−x) ≤ 2^(e−1) < q with a
 /// factor 2 to spare for the rounding of x·log₂e and of exp. (The brake at the engaged
 /// speeds, c_vt·θ̇ of 40–1000, is the case; the shaft friction's decay rarely is.)
+#[cfg(test)]
 pub(crate) fn stribeck(coulomb: f64, breakaway: f64, x: f64) -> f64 {
-    if stribeck_term_negligible(coulomb, breakaway, x) {
-        return coulomb;
+    match stribeck_term(coulomb, breakaway, x) {
+        0.0 => coulomb,
+        term => coulomb + term,
     }
-    coulomb + (breakaway - coulomb) * (-x).exp()
+}
+
+/// The Stribeck term (T_br − T_c)·e^(−x) of [`stribeck`], zero where its bound shows it
+/// cannot move T_c.
+fn stribeck_term(coulomb: f64, breakaway: f64, x: f64) -> f64 {
+    if stribeck_term_negligible(coulomb, breakaway, x) {
+        return 0.0;
+    }
+    (breakaway - coulomb) * (-x).exp()
 }
 
 /// The bound of [`stribeck`]: true when (T_br − T_c)·e^(−x) cannot move T_c.
@@ -110,17 +137,29 @@ impl BrakeLaw {
         load_coefficient_n_m_s_rad: 0.0,
     };
 
+    /// The turning branch's torque T_c + (T_br − T_c)·e^(−c_vt·θ̇) + R_u·θ̇ at any
+    /// `omega_rad_s` and its slope dT/dθ̇: the one place the law is written (below zero,
+    /// the branch continued analytically). The Stribeck term goes through [`stribeck`]'s
+    /// bound, so the torque is the plain law's to the bit.
+    fn branch_n_m(&self, omega_rad_s: f64) -> (f64, f64) {
+        let (t_c, t_b, c) = (
+            self.coulomb_torque_n_m,
+            self.breakaway_torque_n_m,
+            self.velocity_coefficient_s_rad,
+        );
+        let term = stribeck_term(t_c, t_b, c * omega_rad_s);
+        let r = self.load_coefficient_n_m_s_rad;
+        let torque = if term == 0.0 { t_c } else { t_c + term };
+        (torque + r * omega_rad_s, -c * term + r)
+    }
+
     /// Resisting torque at output speed `omega_rad_s` > 0 (zero at rest: the shaft at rest
     /// is held by the caller's stick logic up to [`Self::breakaway_n_m`]).
     pub fn torque_n_m(&self, omega_rad_s: f64) -> f64 {
         if omega_rad_s <= 0.0 {
             return 0.0;
         }
-        stribeck(
-            self.coulomb_torque_n_m,
-            self.breakaway_torque_n_m,
-            self.velocity_coefficient_s_rad * omega_rad_s,
-        ) + self.load_coefficient_n_m_s_rad * omega_rad_s
+        self.branch_n_m(omega_rad_s).0
     }
 
     /// The torque at `omega_rad_s` > 0 and its slope dT/dθ̇ (zero and zero at rest).
@@ -128,12 +167,15 @@ impl BrakeLaw {
         if omega_rad_s <= 0.0 {
             return (0.0, 0.0);
         }
-        let stribeck = (self.breakaway_torque_n_m - self.coulomb_torque_n_m)
-            * (-self.velocity_coefficient_s_rad * omega_rad_s).exp();
-        (
-            self.coulomb_torque_n_m + stribeck + self.load_coefficient_n_m_s_rad * omega_rad_s,
-            -self.velocity_coefficient_s_rad * stribeck + self.load_coefficient_n_m_s_rad,
-        )
+        self.branch_n_m(omega_rad_s)
+    }
+
+    /// The torque of the turning branch at any `omega_rad_s`: the law for θ̇ > 0, its
+    /// limit T_br at θ̇ = 0 (a shaft starting to turn), and the law continued
+    /// analytically below (an integration stage beyond the speed's zero, so that the
+    /// stage sees one smooth law).
+    pub fn torque_continued_n_m(&self, omega_rad_s: f64) -> f64 {
+        self.branch_n_m(omega_rad_s).0
     }
 
     /// The part of the torque that is the generator load R_u·θ̇ (the useful output).
@@ -196,6 +238,15 @@ impl MechanismLosses {
         } else {
             self.bearing_drag_torque_n_m + self.bearing_viscous_n_m_s_rad * omega_rad_s
         }
+    }
+
+    /// The bearing drag of the turning branch at any `omega_rad_s` (its limit at rest,
+    /// continued below; see [`BrakeLaw::torque_continued_n_m`]).
+    pub fn bearing_torque_continued_n_m(&self, omega_rad_s: f64) -> f64 {
+        if omega_rad_s > 0.0 {
+            return self.bearing_torque_n_m(omega_rad_s);
+        }
+        self.bearing_drag_torque_n_m + self.bearing_viscous_n_m_s_rad * omega_rad_s
     }
 
     /// Magnitude of the linear bearings' friction for a side load `normal_n` (either sign).
@@ -352,13 +403,23 @@ impl Brmc {
         self.losses.clutch_drag_torque_n_m / self.gear_ratio
     }
 
-    /// The force a resting shaft must exceed to move: the break-away friction, plus the
-    /// brake's break-away torque reflected to the rack through the engaged path when the
-    /// flywheel rests too (starting the shaft then starts the flywheel).
+    /// The force a resting shaft must exceed to move: the break-away friction, plus,
+    /// when the flywheel rests too (starting the shaft then starts the output through
+    /// the engaged path), everything the engaged equations resist with at zero speed:
+    /// the brake's break-away torque, the output bearings' drag and the other clutch's
+    /// outer race, reflected to the rack, and that clutch's inner race on the rack. The
+    /// threshold is then the engaged motion's own resistance as it starts, so a shaft let
+    /// go accelerates the way the net force pushes it (a smaller threshold would free a
+    /// shaft that the equations then stop at once, step after step).
     pub fn holding_force_n(&self, flywheel_at_rest: bool) -> f64 {
+        let l = &self.losses;
         self.friction.breakaway_n()
             + if flywheel_at_rest {
-                self.engaged_force_per_torque_per_m() * self.brake.breakaway_n_m()
+                self.engaged_force_per_torque_per_m()
+                    * (self.brake.breakaway_n_m()
+                        + l.bearing_torque_continued_n_m(0.0)
+                        + l.clutch_drag_torque_n_m / self.gear_ratio)
+                    + l.clutch_drag_torque_n_m / self.pinion_radius_m
             } else {
                 0.0
             }

@@ -14,7 +14,7 @@ use crate::setup::SetupError;
 use crate::signals::MechanismState;
 
 pub use crate::setup::{
-    default_database, pto_model, wave_field, window_steps, Preparation, PreparationKey,
+    default_database, pto_model, wave_field, window_length_s, Preparation, PreparationKey,
     Preparations, RadiationInfo, Setup,
 };
 pub use crate::signals::{Sample, SAMPLE_COLUMNS};
@@ -269,8 +269,22 @@ pub fn drive(
     let dt = model.dt_s();
     let n_steps = (scn.simulation.duration_s / dt).round() as u64;
     let stride = ((scn.simulation.output_interval_s / dt).round() as u64).max(1);
-    let window = (window_steps(scn) as f64 * scn.simulation.dt_s / dt).round() as u64;
-    let window_start_step = n_steps.saturating_sub(window);
+    // The window starts at its exact time, inside the step `window_start_step` at the
+    // fraction `window_start_frac` of it: the ledgers at that step's two ends are
+    // interpolated there (linearly: the energies are integrals, smooth across a step, so
+    // the error is h²/8 of the power's rate, ~1e-6 of a window's energy at 10 ms).
+    let window_start_s = (n_steps as f64 * dt - window_length_s(scn)).max(0.0);
+    let steps_before = window_start_s / dt;
+    let mut window_start_step = (steps_before + 1e-9).floor() as u64;
+    let mut window_start_frac = steps_before - window_start_step as f64;
+    if window_start_frac < 1e-9 {
+        window_start_frac = 0.0;
+    }
+    if window_start_step >= n_steps {
+        window_start_step = n_steps.saturating_sub(1);
+        window_start_frac = 0.0;
+    }
+    let mut window_before: Option<(Ledger, f64)> = None;
     let has_mechanism = model.mechanism_state().is_some();
     let watch = crate::divergence::Watch::new(setup, dt);
     let initial = model.ledger();
@@ -314,6 +328,9 @@ pub fn drive(
         }
         if k == window_start_step {
             books.window_start = model.ledger();
+            if window_start_frac > 0.0 {
+                window_before = Some((books.window_start, hooks.energy_drawn_j()));
+            }
             // The window's events are those booked from here on.
             model.take_priced_events();
             books.drawn_start_j = hooks.energy_drawn_j();
@@ -353,10 +370,20 @@ pub fn drive(
                 output: Box::new(output),
             });
         }
+        if let Some((before, drawn_before_j)) = window_before.take() {
+            let after = model.ledger();
+            books.window_start = before.lerp(&after, window_start_frac);
+            books.drawn_start_j += (hooks.energy_drawn_j() - drawn_before_j) * window_start_frac;
+        }
         let mech = model.mechanism_state();
+        let in_window = if k == window_start_step {
+            1.0 - window_start_frac
+        } else {
+            1.0
+        };
         books.stats.after_step(
-            model.shaft_position_m(),
-            model.clutch_engaged(),
+            model.step_position_range_m(),
+            model.step_engaged_time_s() * in_window,
             mech.as_ref(),
         );
         if (k + 1) % stride == 0 {

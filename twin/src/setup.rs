@@ -527,11 +527,12 @@ pub fn setup_prepared(scn: &Scenario, prep: &Preparation) -> Result<Setup> {
     })
 }
 
-/// Steps in the steady-state window. For a regular wave the window is shortened to a
+/// The steady-state window's length. For a regular wave the window is shortened to a
 /// whole number of wave periods (at least one), so that mean powers carry no part-cycle
-/// bias; otherwise it is `simulation.window_s`.
-pub fn window_steps(scn: &Scenario) -> u64 {
-    let dt = scn.simulation.dt_s;
+/// bias; otherwise it is `simulation.window_s`. It ends with the run; the driver takes
+/// its start between two steps where it falls (the ledgers interpolated), so that its
+/// figures do not depend on the step.
+pub fn window_length_s(scn: &Scenario) -> f64 {
     let mut window = scn.simulation.window_s;
     if let scenario::Wave::Regular {
         frequency_rad_s, ..
@@ -543,7 +544,7 @@ pub fn window_steps(scn: &Scenario) -> u64 {
             window = n * period;
         }
     }
-    (window / dt).round() as u64
+    window
 }
 
 /// Refuses a buoy its mesh hull cannot float (the mesh models' hull: `buoy.mesh`, or the

@@ -624,7 +624,7 @@ fn clamp_to_water(z_m: f64, depth_m: f64) -> f64 {
 
 /// Vertical profiles (cosh k(z+h) / sinh kh, sinh k(z+h) / sinh kh), z clamped to [−h, 0];
 /// written with exponentials for kh ≥ 20 (and infinite depth), where they are e^{kz}.
-fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
+pub(crate) fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
     let z = clamp_to_water(z_m, depth_m);
     let kh = k_rad_m * depth_m;
     if kh < 20.0 {
@@ -636,72 +636,6 @@ fn depth_profiles(k_rad_m: f64, z_m: f64, depth_m: f64) -> (f64, f64) {
         let e_down = (-k_rad_m * (z + 2.0 * depth_m)).exp();
         let d = 1.0 - (-2.0 * kh).exp();
         ((e_up + e_down) / d, (e_up - e_down) / d)
-    }
-}
-
-/// What the wave gives at the buoy's mean position (x = 0) at one instant, shared by
-/// everything evaluated there: the sine and cosine of each component's phase θ = ωt + φ,
-/// in the components' order. [`PhaseCache`] keeps the last two instants, so a model's
-/// force evaluations at the same time (the RK4 stages at t + h/2, a step's end and the
-/// next one's start) take one sine and cosine per component.
-#[derive(Debug, Clone, Default)]
-pub struct Phases {
-    /// (sin θ, cos θ) per component.
-    pub sin_cos: Vec<(f64, f64)>,
-    /// The ramp factor at that instant.
-    pub ramp: f64,
-    /// sinh kh per component (0 for kh ≥ 20, where the deep-water form is used): a
-    /// constant of the field, kept with the phases so the profiles need one exp each.
-    pub sinh_kh: Vec<f64>,
-}
-
-/// The last two instants' [`Phases`] of a wave field (per model: it holds interior
-/// state, so a shared setup never carries one).
-#[derive(Debug, Clone, Default)]
-pub struct PhaseCache {
-    slots: std::cell::RefCell<[(u64, bool, Phases); 2]>,
-    next: std::cell::Cell<usize>,
-}
-
-impl PhaseCache {
-    /// Calls `f` with the phases of `wave` at `t_s`, computing them only when neither
-    /// of the last two instants is `t_s`.
-    pub fn with<R>(&self, wave: &WaveField, t_s: f64, f: impl FnOnce(&Phases) -> R) -> R {
-        let key = t_s.to_bits();
-        let mut slots = self.slots.borrow_mut();
-        let i = match slots.iter().position(|(k, full, _)| *full && *k == key) {
-            Some(i) => i,
-            None => {
-                let i = self.next.get();
-                self.next.set(1 - i);
-                let slot = &mut slots[i];
-                slot.0 = key;
-                slot.1 = true;
-                slot.2.sin_cos.clear();
-                slot.2.sin_cos.extend(
-                    wave.components
-                        .iter()
-                        .map(|c| (c.omega_rad_s * t_s + c.phase_rad).sin_cos()),
-                );
-                slot.2.ramp = wave.ramp(t_s);
-                if slot.2.sinh_kh.len() != wave.components.len() {
-                    slot.2.sinh_kh = wave
-                        .components
-                        .iter()
-                        .map(|c| {
-                            let kh = c.wave_number_rad_m * wave.depth_m;
-                            if kh < 20.0 {
-                                kh.sinh()
-                            } else {
-                                0.0
-                            }
-                        })
-                        .collect();
-                }
-                i
-            }
-        };
-        f(&slots[i].2)
     }
 }
 
@@ -925,39 +859,6 @@ impl WaveField {
         } else {
             0.0
         }
-    }
-
-    /// Free-surface elevation at x = 0 from the phases of that instant (the same value
-    /// as [`Self::elevation_m`] at x = 0).
-    pub fn elevation_at_origin_m(&self, p: &Phases) -> f64 {
-        let eta: f64 = self
-            .components
-            .iter()
-            .zip(&p.sin_cos)
-            .map(|(c, (_, cos))| c.amplitude_m * cos)
-            .sum();
-        p.ramp * eta
-    }
-
-    /// Water-particle velocity (u, w) at x = 0 and depth `z_m` from the phases of that
-    /// instant ([`Self::particle_velocity_m_s`] at x = 0, to rounding: the finite-depth
-    /// profiles cosh and sinh of k(z + h) from one exponential, over the stored sinh kh).
-    pub fn particle_velocity_at_origin_m_s(&self, p: &Phases, z_m: f64) -> (f64, f64) {
-        let (mut u, mut w) = (0.0, 0.0);
-        let z = clamp_to_water(z_m, self.depth_m);
-        for ((c, (sin, cos)), s) in self.components.iter().zip(&p.sin_cos).zip(&p.sinh_kh) {
-            let (ch, sh) = if *s > 0.0 {
-                let e = (c.wave_number_rad_m * (z + self.depth_m)).exp();
-                let inv = 1.0 / e;
-                (0.5 * (e + inv) / s, 0.5 * (e - inv) / s)
-            } else {
-                depth_profiles(c.wave_number_rad_m, z_m, self.depth_m)
-            };
-            let a_omega = c.amplitude_m * c.omega_rad_s;
-            u += a_omega * ch * cos;
-            w -= a_omega * sh * sin;
-        }
-        (p.ramp * u, p.ramp * w)
     }
 
     /// Free-surface elevation η(x, t) (m), ramp included.

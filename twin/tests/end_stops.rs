@@ -1,7 +1,7 @@
 //! The shaft's end-stops in both models: a contact's restitution against the closed form
 //! of the linear spring–dashpot that lets go at zero force, the audits closing with the
-//! end-stops' losses, the two models agreeing on contacts and energy, and a step too large
-//! for the contact refused naming the keys.
+//! end-stops' losses, the two models agreeing on contacts and energy, and a contact
+//! shorter than the step resolved by the lumped model's sub-steps.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -9,8 +9,8 @@ mod common_paths;
 
 use common_paths::scenario;
 use twin::lumped::Lumped;
-use twin::model::{ModelError, ModelKind};
-use twin::run::{self, NoObserver, RunError};
+use twin::model::ModelKind;
+use twin::run::{self, NoObserver};
 
 /// Restitution of a linear spring–dashpot contact (mass m, stiffness k, damping c) that
 /// ends when its force returns to zero (Schwager & Pöschel 2007, Phys. Rev. E 75,
@@ -159,18 +159,45 @@ fn both_models_hit_the_same_end_stops_and_close_their_audits() {
     assert_eq!(free.energy_audit.end_stop_j, 0.0);
 }
 
-/// A step the lumped model cannot resolve the contact with is refused, naming the step
-/// and the stiffness.
+/// A step longer than a contact lasts is split inside the contact, so the lumped model
+/// resolves a stiff bumper at any step: with 1e9 N/m (ω ≈ 2,340 rad/s, a contact of about
+/// 1.3 ms) the scenario's 10 ms step gives the hits, the end-stops' energy and the
+/// generated energy of a 0.25 ms step, and the audit closes.
 #[test]
-fn a_step_too_large_for_the_end_stops_is_refused() {
-    let scn = scenario(
-        "thesis/ch3-case2.toml",
-        &["buoy.end_stop_stiffness_n_m=1e9"],
+fn a_contact_shorter_than_the_step_is_resolved_by_sub_steps() {
+    let set = ["buoy.end_stop_stiffness_n_m=1e9", "buoy.stroke_m=0.04"];
+    let coarse = run::run(
+        ModelKind::Lumped,
+        &scenario("thesis/ch3-case2.toml", &set),
+        &mut NoObserver,
+    )
+    .unwrap()
+    .summary;
+    let mut fine_set = set.to_vec();
+    fine_set.push("simulation.dt_s=0.00025");
+    let fine = run::run(
+        ModelKind::Lumped,
+        &scenario("thesis/ch3-case2.toml", &fine_set),
+        &mut NoObserver,
+    )
+    .unwrap()
+    .summary;
+    assert!(coarse.end_stop_hits >= 40, "{} hits", coarse.end_stop_hits);
+    assert_eq!(coarse.end_stop_hits, fine.end_stop_hits);
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    let (e, e_fine) = (
+        coarse.window_energy.end_stop_j,
+        fine.window_energy.end_stop_j,
     );
-    let err = run::run(ModelKind::Lumped, &scn, &mut NoObserver).unwrap_err();
-    let RunError::Model(ModelError::StepTooLarge(msg)) = &err else {
-        panic!("{err}");
-    };
-    assert!(msg.contains("simulation.dt_s"), "{msg}");
-    assert!(msg.contains("buoy.end_stop_stiffness_n_m"), "{msg}");
+    assert!(
+        rel(e, e_fine) < 1e-3,
+        "end-stops {e} J, {e_fine} J at 0.25 ms"
+    );
+    assert!(
+        rel(coarse.generated_energy_j, fine.generated_energy_j) < 1e-4,
+        "{} J, {} J at 0.25 ms",
+        coarse.generated_energy_j,
+        fine.generated_energy_j
+    );
+    assert!(coarse.energy_audit.residual_fraction < 1e-4);
 }

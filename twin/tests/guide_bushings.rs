@@ -128,6 +128,7 @@ fn the_guide_friction_in_the_ledger_is_mu_times_both_reactions_along_the_path() 
                 "pto.losses.guide_friction_coefficient=0.2",
                 "simulation.duration_s=30",
                 "simulation.window_s=10",
+                "simulation.dt_s=0.005",
                 "simulation.output_interval_s=0.005",
             ],
         );

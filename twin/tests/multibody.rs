@@ -319,7 +319,11 @@ fn the_5_ms_step_generates_what_the_2_ms_step_does() {
         ("ch3-case2", &["pto.backlash_m=0.00025"]),
     ];
     for (case, set) in cases {
-        let setup = run::setup(&scenario(&format!("thesis/{case}.toml"), set)).unwrap();
+        // The scenario's step bounds the coupling solve's: 5 ms here (ch4's files take
+        // 2.5 ms for the lumped model's controller).
+        let mut set = set.to_vec();
+        set.push("simulation.dt_s=0.005");
+        let setup = run::setup(&scenario(&format!("thesis/{case}.toml"), &set)).unwrap();
         let at = |dt_s: f64| {
             let params = CouplingParams {
                 dt_s,

@@ -153,7 +153,7 @@ fn chapter3_cases_match_the_table() {
         assert_eq!(s.water.depth_m, Depth::Finite(1.2));
         assert_eq!(s.simulation.duration_s, 60.0);
         assert_eq!(s.simulation.window_s, 25.0);
-        assert_eq!(s.simulation.dt_s, 0.005);
+        assert_eq!(s.simulation.dt_s, 0.01);
         assert_eq!(s.simulation.ramp_s, 10.0);
         assert_eq!(s.hydro.radiation, Radiation::Memory);
         assert_eq!(s.hydro.hydrostatics, Hydrostatics::SphereCap);

@@ -25,6 +25,8 @@ const FREE: Mode = Mode {
     clutch: Clutch::Free,
     stuck: false,
     end_stop: 0,
+    slide: 0,
+    hfw_power: 0,
 };
 
 #[test]

@@ -73,6 +73,9 @@ pub struct InertiaController {
     stroke_limit_m: f64,
     update_interval_s: f64,
     next_update_s: f64,
+    /// The sample period and the index of the next sample.
+    sample_interval_s: f64,
+    next_sample: u64,
     reach_kg: (f64, f64),
     desired_kg: f64,
     frequency_rad_s: f64,
@@ -138,6 +141,8 @@ impl InertiaController {
             stroke_limit_m: scn.control.inertia.stroke_margin * scn.buoy.stroke_m,
             update_interval_s: scn.control.inertia.update_interval_s,
             next_update_s: 0.0,
+            sample_interval_s: scn.control.inertia.sample_interval_s,
+            next_sample: 0,
             reach_kg,
             desired_kg: reach_kg.0,
             frequency_rad_s: 0.0,
@@ -233,6 +238,13 @@ impl Hooks for InertiaController {
             self.choose_target();
             self.next_update_s = time_s + self.update_interval_s;
         }
+        // A sampled-data controller: the mass loop and the EHA act at its own sample
+        // times (k·T, within rounding of the step grid); between them the actuator holds.
+        let tick_s = self.next_sample as f64 * self.sample_interval_s;
+        if time_s + 1e-9 * self.sample_interval_s < tick_s {
+            return;
+        }
+        self.next_sample = (time_s / self.sample_interval_s + 1e-9).floor() as u64 + 1;
         let Some(t0) = self.last_time_s.replace(time_s) else {
             return;
         };

@@ -497,30 +497,13 @@ impl BuoyHydro {
         [f[SURGE] * ramp, f[HEAVE] * ramp]
     }
 
-    /// The excitation (surge, heave) from the wave's phases at the instant (the
-    /// [`Self::excitation_n`] of that time, to rounding: Re(X·a·e^{iθ}) with θ = ωt + φ
-    /// rather than Re(X·a·e^{iφ}·e^{iωt})).
-    pub fn excitation_from_phases_n(&self, p: &crate::waves::Phases) -> [f64; 2] {
-        if p.ramp == 0.0 {
-            return [0.0, 0.0];
-        }
-        let mut f = [0.0, 0.0];
-        for c in &self.excitation {
-            let (sin, cos) = p.sin_cos[c.wave_index];
-            for (k, x) in c.force_per_phase_n.iter().enumerate() {
-                f[k] += x.re * cos - x.im * sin;
-            }
-        }
-        [f[SURGE] * p.ramp, f[HEAVE] * p.ramp]
-    }
-
-    /// Morison drag as [`Self::drag_n`], the water's velocity from the wave's phases at
-    /// the instant.
-    pub fn drag_from_phases_n(
+    /// Morison drag as [`Self::drag_n`], the water's velocity at the mid-draft depth z
+    /// given by `water(z)` (called only by the relative-velocity law).
+    pub fn drag_with_water_n(
         &self,
-        p: &crate::waves::Phases,
         heave_m: f64,
         velocity_m_s: [f64; 2],
+        water: impl FnOnce(f64) -> (f64, f64),
     ) -> [f64; 2] {
         let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
         if k == 0.0 {
@@ -529,7 +512,7 @@ impl BuoyHydro {
         let area = self.drag_areas_m2(heave_m);
         let w = if self.config.drag_law.relative_velocity {
             let d = (self.draft_m - heave_m).clamp(0.0, self.max_draft_m());
-            let (u, wz) = self.wave.particle_velocity_at_origin_m_s(p, -0.5 * d);
+            let (u, wz) = water(-0.5 * d);
             [velocity_m_s[SURGE] - u, velocity_m_s[HEAVE] - wz]
         } else {
             velocity_m_s
@@ -538,6 +521,25 @@ impl BuoyHydro {
             -k * area[SURGE] * w[SURGE] * w[SURGE].abs(),
             -k * area[HEAVE] * w[HEAVE] * w[HEAVE].abs(),
         ]
+    }
+
+    /// The excitation's coefficients X·a per wave component (by the component's index;
+    /// F(t) = Re(X·a·e^{iθ}) with its phase θ at the instant).
+    pub fn excitation_per_component(
+        &self,
+    ) -> impl Iterator<Item = (usize, [Complex<f64>; 2])> + '_ {
+        self.excitation
+            .iter()
+            .map(|c| (c.wave_index, c.force_per_phase_n))
+    }
+
+    /// The depths the relative-velocity drag takes the water's velocity at: the rest
+    /// mid-draft and the deepest mid-draft; `None` when the drag does not (no drag, or
+    /// the buoy's own velocity).
+    pub fn drag_water_depth_m(&self) -> Option<(f64, f64)> {
+        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
+        (k != 0.0 && self.config.drag_law.relative_velocity)
+            .then(|| (-0.5 * self.draft_m, -0.5 * self.max_draft_m()))
     }
 
     /// Number of radiation states (surge first, then heave).
@@ -652,19 +654,9 @@ impl BuoyHydro {
     /// form, 3.10–3.11) or its velocity relative to the water particles, per
     /// [`DragLaw`].
     pub fn drag_n(&self, t_s: f64, heave_m: f64, velocity_m_s: [f64; 2]) -> [f64; 2] {
-        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
-        let area = self.drag_areas_m2(heave_m);
-        let w = if self.config.drag_law.relative_velocity {
-            let d = (self.draft_m - heave_m).clamp(0.0, self.max_draft_m());
-            let (u, wz) = self.wave.particle_velocity_m_s(0.0, -0.5 * d, t_s);
-            [velocity_m_s[SURGE] - u, velocity_m_s[HEAVE] - wz]
-        } else {
-            velocity_m_s
-        };
-        [
-            -k * area[SURGE] * w[SURGE] * w[SURGE].abs(),
-            -k * area[HEAVE] * w[HEAVE] * w[HEAVE].abs(),
-        ]
+        self.drag_with_water_n(heave_m, velocity_m_s, |z_mid| {
+            self.wave.particle_velocity_m_s(0.0, z_mid, t_s)
+        })
     }
 
     /// The deepest draft the hull displaces more water at, m ([`HullShape::max_draft_m`]).

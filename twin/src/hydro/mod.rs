@@ -16,6 +16,7 @@ pub mod hydrostatics;
 pub mod load;
 pub mod memory;
 pub mod mesh;
+pub mod sums;
 pub mod wamit;
 
 pub use database::{Dimensions, HydroDatabase, ModeCoefficients};

@@ -15,6 +15,8 @@ pub(crate) enum Event {
     EndStopContact(i8),
     /// The end-stop in contact stops pushing.
     EndStopRelease,
+    /// The HFW branch's power l̈·l̇ changes sign (its mass law changes branch).
+    HfwPowerReverses,
 }
 
 impl LumpedEquations {
@@ -54,6 +56,8 @@ impl LumpedEquations {
                 clutch: Clutch::Free,
                 stuck: false,
                 end_stop: s.mode.end_stop,
+                slide: 0,
+                hfw_power: 0,
             };
             return;
         };
@@ -74,6 +78,8 @@ impl LumpedEquations {
                     clutch: Clutch::Free,
                     stuck: true,
                     end_stop: s.mode.end_stop,
+                    slide: 0,
+                    hfw_power: 0,
                 };
                 return;
             }
@@ -153,9 +159,8 @@ impl LumpedEquations {
     }
 
     /// Event functions of the current mode: (event, value). Each event fires when its
-    /// value crosses zero from negative to non-negative. The flywheel's events exist
-    /// only while it turns; the integrator pairs the two ends of a step by kind, so an
-    /// event missing at the end (the flywheel stopped inside the step) cannot fire.
+    /// value crosses zero from negative to non-negative (the integrator pairs the two
+    /// ends of a step by kind).
     /// `forces` are the forces at (t, y, mode) when the caller has them (the engaged
     /// clutch's event needs its torque); else they are evaluated here.
     #[allow(clippy::too_many_arguments)]
@@ -188,10 +193,19 @@ impl LumpedEquations {
         if mode.stuck {
             let (net, threshold) = self.static_balance(t_s, y);
             out.push((Event::BreakAway, net.abs() - threshold));
-            if y[idx::FLYWHEEL_SPEED] > 0.0 {
-                out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
-            }
+            // At both ends, as free: a flywheel that stops inside the sub-step is seen to.
+            out.push((Event::FlywheelStops, -y[idx::FLYWHEEL_SPEED]));
             return;
+        }
+        if self.hfw.is_some_and(|h| h.efficiency != 1.0) && mode.hfw_power != 0 {
+            let f = match forces {
+                Some(f) => *f,
+                None => self.derivative(t_s, y, mode, scratch),
+            };
+            out.push((
+                Event::HfwPowerReverses,
+                -f64::from(mode.hfw_power) * f.acceleration_m_s2 * v,
+            ));
         }
         match mode.clutch {
             Clutch::Engaged(d) => {
@@ -206,11 +220,12 @@ impl LumpedEquations {
                 out.push((Event::VelocityZero, -f64::from(d) * v));
             }
             Clutch::Free => {
+                // Both at both ends of every sub-step: a flywheel that stops inside one is
+                // seen to (−w crosses zero), and an input that turns while the flywheel
+                // rests engages at once (r|v| − 0 > 0 at the sub-step's start).
                 let w = y[idx::FLYWHEEL_SPEED];
-                if w > 0.0 {
-                    out.push((Event::Engage, r * v.abs() - w));
-                    out.push((Event::FlywheelStops, -w));
-                }
+                out.push((Event::Engage, r * v.abs() - w));
+                out.push((Event::FlywheelStops, -w));
                 if v_sign0 != 0.0 {
                     out.push((Event::VelocityZero, -v_sign0 * v));
                 }

@@ -23,11 +23,120 @@ pub struct Integrator {
     ev1: Vec<(Event, f64)>,
     /// Counters of the run.
     pub counters: Counters,
+    /// What the last step covered: the lowest and highest shaft position within it and
+    /// the time its clutch was engaged.
+    pub last_step: StepCoverage,
     velocity_sign: f64,
     recent: [Option<(f64, Event)>; 6],
     /// The derivative at the end of the last sub-step, with its time, mode and state:
     /// the next sub-step's k1 and its engaged event function are that evaluation.
     memo: Memo,
+}
+
+/// What a step covered, from its sub-steps between events.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepCoverage {
+    /// Lowest shaft position in the step.
+    pub low_m: f64,
+    /// Highest shaft position in the step.
+    pub high_m: f64,
+    /// Time a clutch was engaged in the step.
+    pub engaged_s: f64,
+}
+
+impl StepCoverage {
+    fn start(position_m: f64) -> Self {
+        Self {
+            low_m: position_m,
+            high_m: position_m,
+            engaged_s: 0.0,
+        }
+    }
+
+    /// Takes in a sub-step of `h` in `mode` from `y0` to `y1`. A turning point inside it
+    /// (the velocity changing sign without an event, as without a clutch) is the extremum
+    /// of the cubic Hermite interpolant of its two ends, fourth-order accurate as RK4.
+    fn sub_step(&mut self, y0: &[f64], y1: &[f64], h: f64, mode: Mode) {
+        let (x0, v0) = (y0[idx::POSITION], y0[idx::VELOCITY]);
+        let (x1, v1) = (y1[idx::POSITION], y1[idx::VELOCITY]);
+        self.low_m = self.low_m.min(x1);
+        self.high_m = self.high_m.max(x1);
+        if v0 * v1 < 0.0 && h > 0.0 {
+            if let Some(x) = hermite_turning_point_m(x0, v0, x1, v1, h) {
+                self.low_m = self.low_m.min(x);
+                self.high_m = self.high_m.max(x);
+            }
+        }
+        if matches!(mode.clutch, Clutch::Engaged(_)) && !mode.stuck {
+            self.engaged_s += h;
+        }
+    }
+}
+
+/// The position where the cubic Hermite interpolant of (x0, v0) and (x1, v1) over `h`
+/// has zero velocity, for end velocities of opposite signs (one root in the step).
+pub(crate) fn hermite_turning_point_m(x0: f64, v0: f64, x1: f64, v1: f64, h: f64) -> Option<f64> {
+    // x(s) = h00 x0 + h10 h v0 + h01 x1 + h11 h v1, s ∈ [0, 1]; x'(s)/h is the quadratic
+    // a s² + b s + c with these coefficients.
+    let d = (x1 - x0) / h;
+    let a = 3.0 * (v0 + v1) - 6.0 * d;
+    let b = 6.0 * d - 4.0 * v0 - 2.0 * v1;
+    let c = v0;
+    let s = if a.abs() < 1e-14 * (b.abs() + c.abs()) {
+        -c / b
+    } else {
+        let disc = (b * b - 4.0 * a * c).max(0.0).sqrt();
+        // The root in [0, 1] (the velocity changes sign once): the stable forms.
+        let q = -0.5 * (b + b.signum() * disc);
+        let r1 = q / a;
+        let r2 = if q != 0.0 { c / q } else { r1 };
+        if (0.0..=1.0).contains(&r1) {
+            r1
+        } else {
+            r2
+        }
+    };
+    if !(0.0..=1.0).contains(&s) {
+        return None;
+    }
+    let (s2, s3) = (s * s, s * s * s);
+    let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+    let h10 = s3 - 2.0 * s2 + s;
+    let h01 = -2.0 * s3 + 3.0 * s2;
+    let h11 = s3 - s2;
+    Some(h00 * x0 + h10 * h * v0 + h01 * x1 + h11 * h * v1)
+}
+
+/// The interior maximum (s ∈ (0, 1), value) of the cubic Hermite through (0, g0) and
+/// (1, g1) with slopes m0 and m1 (per unit s), when it has one.
+fn hermite_peak(g0: f64, m0: f64, g1: f64, m1: f64) -> Option<(f64, f64)> {
+    // p'(s) = a s² + b s + c.
+    let a = 6.0 * g0 + 3.0 * m0 - 6.0 * g1 + 3.0 * m1;
+    let b = -6.0 * g0 - 4.0 * m0 + 6.0 * g1 - 2.0 * m1;
+    let c = m0;
+    let p = |s: f64| {
+        let (s2, s3) = (s * s, s * s * s);
+        (2.0 * s3 - 3.0 * s2 + 1.0) * g0
+            + (s3 - 2.0 * s2 + s) * m0
+            + (-2.0 * s3 + 3.0 * s2) * g1
+            + (s3 - s2) * m1
+    };
+    let roots: [Option<f64>; 2] = if a.abs() < 1e-300 {
+        [(b != 0.0).then(|| -c / b), None]
+    } else {
+        let disc = b * b - 4.0 * a * c;
+        if disc < 0.0 {
+            return None;
+        }
+        let q = -0.5 * (b + b.signum() * disc.sqrt());
+        [Some(q / a), (q != 0.0).then(|| c / q)]
+    };
+    roots
+        .into_iter()
+        .flatten()
+        .filter(|s| *s > 0.0 && *s < 1.0)
+        .map(|s| (s, p(s)))
+        .max_by(|x, y| x.1.total_cmp(&y.1))
 }
 
 /// One derivative evaluation kept for reuse (see [`Integrator::invalidate`]).
@@ -68,6 +177,7 @@ impl Integrator {
             ev0: Vec::new(),
             ev1: Vec::new(),
             counters: Counters::default(),
+            last_step: StepCoverage::default(),
             velocity_sign: 0.0,
             recent: [None; 6],
             memo: Memo {
@@ -76,6 +186,12 @@ impl Integrator {
                 ..Memo::default()
             },
         }
+    }
+
+    /// The last events applied, oldest first, with their times.
+    #[cfg(test)]
+    pub(crate) fn recent_events(&self) -> impl Iterator<Item = (f64, Event)> + '_ {
+        self.recent.iter().flatten().copied()
     }
 
     /// Forgets the kept derivative: the equations changed (an actuator, a force clock).
@@ -183,6 +299,7 @@ impl Integrator {
     /// and handling every event on the way.
     pub fn step_to(&mut self, m: &LumpedEquations, s: &mut State, t_end: f64) -> Result<()> {
         let h = t_end - s.t_s;
+        self.last_step = StepCoverage::start(s.position_m());
         let mut guard = 0;
         loop {
             let remaining = t_end - s.t_s;
@@ -205,9 +322,42 @@ impl Integrator {
             }
             let mut y0 = std::mem::take(&mut self.y0);
             y0.copy_from_slice(&s.y);
+            // The sub-step slides the way its start's velocity says (at rest, the way
+            // the net force says: the derivative's own choice at slide 0).
+            let v0 = y0[idx::VELOCITY];
+            s.mode.slide = if v0 > 0.0 {
+                1
+            } else if v0 < 0.0 {
+                -1
+            } else {
+                0
+            };
+            let f0 = self.first_stage(m, s.t_s, &y0, s.mode);
+            // The side the shaft moves to: at rest (v = 0, which `signum` would call +1)
+            // the side it accelerates to.
+            self.velocity_sign = if v0 != 0.0 {
+                v0.signum()
+            } else if f0.acceleration_m_s2 != 0.0 {
+                f0.acceleration_m_s2.signum()
+            } else {
+                0.0
+            };
+            if s.mode.slide == 0 && !s.mode.stuck {
+                s.mode.slide = self.velocity_sign as i8;
+            }
+            // The HFW branch's power sign, held over the sub-step from its start (kept
+            // across sub-steps; an event that changes the motion lets it be taken anew).
+            if s.mode.hfw_power == 0 && m.hfw.is_some() && !s.mode.stuck {
+                let p = f0.acceleration_m_s2 * v0;
+                s.mode.hfw_power = if p > 0.0 {
+                    1
+                } else if p < 0.0 {
+                    -1
+                } else {
+                    0
+                };
+            }
             let mode = s.mode;
-            self.velocity_sign = y0[idx::VELOCITY].signum();
-            let f0 = self.first_stage(m, s.t_s, &y0, mode);
             m.event_values(
                 s.t_s,
                 &y0,
@@ -231,17 +381,30 @@ impl Integrator {
                 self.y0 = y0;
                 continue;
             }
-            self.rk4_from_k1(m, s.t_s, &y0, mode, remaining);
+            // In an end-stop's contact the sub-steps resolve the bumper's ringing (ω·h ≤ ¼,
+            // `LumpedEquations::max_end_stop_dt_s`); elsewhere one sub-step runs to the
+            // step's end.
+            let limit = m.max_end_stop_dt_s();
+            let (h_sub, sub_end) = if mode.end_stop != 0 && remaining > limit {
+                let h_sub = remaining / (remaining / limit).ceil();
+                (h_sub, s.t_s + h_sub)
+            } else {
+                (remaining, t_end)
+            };
+            self.rk4_from_k1(m, s.t_s, &y0, mode, h_sub);
             let mut y1 = std::mem::take(&mut self.y1);
             y1.copy_from_slice(&self.y_try);
-            // Engaged, the event function needs the forces at the end, which are the
-            // next sub-step's first stage: evaluate them once and keep them.
-            let f1 = match mode.clutch {
-                Clutch::Engaged(_) if !mode.stuck => Some(self.keep(m, t_end, &y1, mode)),
-                _ => None,
+            // The derivative at the end is the next sub-step's first stage: evaluated
+            // once and kept. Engaged, the event function needs its forces; free, the
+            // rates of the event functions at both ends show a crossing and its return
+            // inside the sub-step (below).
+            let f1 = if mode.stuck {
+                None
+            } else {
+                Some(self.keep(m, sub_end, &y1, mode))
             };
             m.event_values(
-                t_end,
+                sub_end,
                 &y1,
                 mode,
                 self.velocity_sign,
@@ -249,26 +412,60 @@ impl Integrator {
                 &mut self.scratch,
                 &mut self.ev1,
             );
-            let mut fired: [Option<Event>; 6] = [None; 6];
-            let crossed = self.ev0.iter().filter(|(e, v0)| {
-                *v0 < 0.0 && self.ev1.iter().any(|(e1, v1)| e1 == e && *v1 >= 0.0)
-            });
-            for (slot, (e, _)) in fired.iter_mut().zip(crossed) {
-                *slot = Some(*e);
+            // Each event that fired, with the right end of its bracket and its value
+            // there: a sign change over the sub-step, or a crossing and return inside it
+            // (both ends negative, the function's cubic through the ends' values and
+            // rates positive in between, and an RK4 sub-step to that point confirming).
+            let mut fired: [Option<(Event, f64, f64)>; 6] = [None; 6];
+            let mut n_fired = 0;
+            for &(e, g0) in &self.ev0 {
+                if g0 >= 0.0 || n_fired == fired.len() {
+                    continue;
+                }
+                if let Some(&(_, g1)) = self.ev1.iter().find(|(e1, _)| *e1 == e) {
+                    if g1 >= 0.0 {
+                        fired[n_fired] = Some((e, h_sub, g1));
+                        n_fired += 1;
+                    }
+                }
             }
-            if fired[0].is_none() {
+            if n_fired == 0 && f1.is_some() {
+                let graze = self.grazing(m, mode, h_sub);
+                if let Some((e, s_max)) = graze {
+                    let tau = s_max * h_sub;
+                    let g = self.event_value(m, s.t_s, &y0, mode, tau, e);
+                    if g >= 0.0 {
+                        fired[0] = Some((e, tau, g));
+                        n_fired = 1;
+                    }
+                }
+            }
+            if n_fired == 0 {
+                self.last_step.sub_step(&y0, &y1, h_sub, mode);
                 s.y.copy_from_slice(&y1);
-                s.t_s = t_end;
+                s.t_s = sub_end;
                 self.y0 = y0;
                 self.y1 = y1;
-                break;
+                if sub_end == t_end {
+                    break;
+                }
+                // A contact's sub-step is not a mode switch.
+                guard -= 1;
+                continue;
             }
             // Locate the earliest event.
             let mut best: Option<(f64, Event)> = None;
             // Whether `y_try` holds the sub-step to the best τ (the last one located).
             let mut held = false;
-            for ev in fired.into_iter().flatten() {
-                let (tau, at_tau) = self.locate(m, s.t_s, &y0, mode, remaining, ev);
+            for (ev, right, g_right) in fired.into_iter().flatten() {
+                let fa = self
+                    .ev0
+                    .iter()
+                    .find(|(e, _)| *e == ev)
+                    .map_or(-1.0, |(_, v)| *v);
+                let (tau, at_tau) = self.illinois((0.0, fa), (right, g_right), |me, c| {
+                    me.event_value(m, s.t_s, &y0, mode, c, ev)
+                });
                 if best.is_none_or(|(bt, _)| tau < bt) {
                     best = Some((tau, ev));
                     held = at_tau;
@@ -285,6 +482,7 @@ impl Integrator {
                 // k1 at (t, y0) is still in `k[0]`: the stages never write it.
                 self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
             }
+            self.last_step.sub_step(&y0, &self.y_try, tau, mode);
             s.y.copy_from_slice(&self.y_try);
             s.t_s += tau;
             self.y0 = y0;
@@ -397,29 +595,50 @@ impl Integrator {
         (b, at_b)
     }
 
-    /// The sub-step τ at which event `ev` fires in the sub-step (t, y0, h) whose ends'
-    /// event values are in `ev0` and `ev1`: Illinois regula falsi on full RK4 sub-steps.
-    /// Also whether `y_try` holds the sub-step to τ (its last evaluation was there).
-    fn locate(
-        &mut self,
-        m: &LumpedEquations,
-        t: f64,
-        y0: &[f64],
-        mode: Mode,
-        h: f64,
-        ev: Event,
-    ) -> (f64, bool) {
-        let value = |evs: &[(Event, f64)], missing: f64| {
-            evs.iter()
-                .find(|(e, _)| *e == ev)
-                .map_or(missing, |(_, v)| *v)
+    /// An event whose function is negative at both ends of the sub-step of `h` (rates
+    /// from `k[0]` and the kept derivative at the end) but whose cubic through
+    /// the ends' values and rates rises above zero in between: a brief engagement, a
+    /// velocity that touches zero and turns back, missed by the ends' signs alone. The
+    /// event and the fraction of the sub-step where its cubic peaks.
+    fn grazing(&self, m: &LumpedEquations, mode: Mode, h: f64) -> Option<(Event, f64)> {
+        let (dy0, dy1) = (&self.k[0], &self.memo.dy);
+        let r = m.brmc().map_or(0.0, |b| b.ratio_rad_per_m());
+        let sign = self.velocity_sign;
+        let rate = |e: Event, dy: &[f64]| -> Option<f64> {
+            match e {
+                Event::Engage => Some(r * sign * dy[idx::VELOCITY] - dy[idx::FLYWHEEL_SPEED]),
+                Event::FlywheelStops => Some(-dy[idx::FLYWHEEL_SPEED]),
+                Event::VelocityZero => Some(match mode.clutch {
+                    Clutch::Engaged(d) => -f64::from(d) * dy[idx::VELOCITY],
+                    Clutch::Free => -sign * dy[idx::VELOCITY],
+                }),
+                Event::EndStopContact(side) => Some(f64::from(side) * dy[idx::POSITION]),
+                _ => None,
+            }
         };
-        // The end's value is the sub-step's own (a full RK4 of h), already evaluated.
-        let fa = value(&self.ev0, -1.0);
-        let fb = value(&self.ev1, 0.0);
-        self.illinois((0.0, fa), (h, fb), |me, c| {
-            me.event_value(m, t, y0, mode, c, ev)
-        })
+        let mut best: Option<(Event, f64, f64)> = None;
+        for &(e, g0) in &self.ev0 {
+            let Some(&(_, g1)) = self.ev1.iter().find(|(e1, _)| *e1 == e) else {
+                continue;
+            };
+            if !(g0 < 0.0 && g1 < 0.0) {
+                continue;
+            }
+            let (Some(r0), Some(r1)) = (rate(e, dy0), rate(e, dy1)) else {
+                continue;
+            };
+            // A positive interior maximum needs the function rising at the start and
+            // falling at the end.
+            if !(r0 > 0.0 && r1 < 0.0) {
+                continue;
+            }
+            if let Some((s_peak, g_peak)) = hermite_peak(g0, h * r0, g1, h * r1) {
+                if g_peak > 0.0 && best.is_none_or(|(_, bs, _)| s_peak < bs) {
+                    best = Some((e, s_peak, g_peak));
+                }
+            }
+        }
+        best.map(|(e, s_peak, _)| (e, s_peak))
     }
 
     /// The shaft at rest: free clutch, held if the static balance says so.
@@ -436,6 +655,13 @@ impl Integrator {
     /// Switches the mode at an event.
     fn apply(&mut self, m: &LumpedEquations, s: &mut State, ev: Event) {
         let before = s.mode;
+        // The HFW's power sign turns at its own event; any other event takes it anew at
+        // the next sub-step's start.
+        s.mode.hfw_power = if ev == Event::HfwPowerReverses {
+            -s.mode.hfw_power
+        } else {
+            0
+        };
         self.recent.rotate_left(1);
         self.recent[self.recent.len() - 1] = Some((s.t_s, ev));
         match ev {
@@ -476,7 +702,7 @@ impl Integrator {
                     self.counters.end_stop_hits += 1;
                 }
             }
-            Event::EndStopRelease => {}
+            Event::EndStopRelease | Event::HfwPowerReverses => {}
         }
         m.settle(s);
         if ev == Event::Release {

@@ -37,6 +37,18 @@ pub struct Mode {
     pub stuck: bool,
     /// The end-stop in contact: +1 the top one, −1 the bottom one, 0 none.
     pub end_stop: i8,
+    /// The direction the shaft slides in over the sub-step (±1; 0 where the state's own
+    /// velocity, or at rest the net force, says): the friction laws keep this side's
+    /// branch, smoothly continued, at every RK4 stage, also at a stage beyond the
+    /// velocity's zero. The sub-step that crosses is then seen to cross at its end and
+    /// located, instead of taking part of the other branch into its stages (which cost
+    /// the integration its order: O(h) at every stroke reversal).
+    pub slide: i8,
+    /// The sign of the HFW branch's power l̈·l̇ over the sub-step (+1 the chamber speeds
+    /// up and the rack feels m_s/η_h, −1 it gives back and the rack feels m_s·η_h; 0
+    /// where the state's forces say): held, like the sliding direction, so that each
+    /// stage keeps one branch of the mass law, and its reversal is an event.
+    pub hfw_power: i8,
 }
 
 /// Index of each continuous state.
@@ -259,8 +271,10 @@ pub struct LumpedEquations {
     pub hfw: Option<HfwBranch>,
     /// The shaft's guide (`None`: no bushings known, and no guide friction).
     pub guide: Option<Guide>,
-    /// The wave's phases at the last two instants evaluated.
-    phases: crate::waves::PhaseCache,
+    /// The wave's sums at the buoy per instant of the step's grid (tables), and the
+    /// instants made (see [`crate::hydro::sums`]).
+    sums: crate::hydro::sums::WaveSums,
+    sums_cache: crate::hydro::sums::SumsCache,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
     pub(crate) paths: PathTrig,
@@ -307,6 +321,7 @@ impl LumpedEquations {
         let a = hydro.added_mass_kg();
         let mass_eff_kg = mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
         let t = (sin_b, cos_b);
+        let sums = crate::hydro::sums::WaveSums::new(&hydro, 0.0);
         Self {
             hydro,
             pto,
@@ -317,7 +332,8 @@ impl LumpedEquations {
             fk_clock: None,
             hfw: None,
             guide: None,
-            phases: Default::default(),
+            sums,
+            sums_cache: Default::default(),
             sin_b,
             cos_b,
             paths: PathTrig {
@@ -329,6 +345,13 @@ impl LumpedEquations {
             surge_memory: sin_b != 0.0,
             mass_eff_kg,
         }
+    }
+
+    /// Sets the fixed step the integrator takes: the wave's sums are then made once per
+    /// instant of its half-step grid, phases by rotation (see [`crate::hydro::sums`]).
+    pub fn set_step(&mut self, dt_s: f64) {
+        self.sums = crate::hydro::sums::WaveSums::new(&self.hydro, 0.5 * dt_s);
+        self.sums_cache = Default::default();
     }
 
     /// Gives each path of the tilt's effect its own tilt (an analysis: a run with one
@@ -358,30 +381,18 @@ impl LumpedEquations {
         }
     }
 
-    /// Largest step that resolves an end-stop contact of the free buoy (ω·dt ≤ 1 with
-    /// ω = √(k/m), m the buoy with its added mass: about six steps per contact, where
-    /// RK4's energy error per contact stays below 0.1 %).
+    /// Largest sub-step that resolves an end-stop contact of the free buoy (ω·dt ≤ ¼
+    /// with ω = √(k/m), m the buoy with its added mass: about a dozen sub-steps per
+    /// contact, where its energy agrees with a 40 times finer step to 0.1 %).
     pub fn max_end_stop_dt_s(&self) -> f64 {
         self.end_stops.map_or(f64::INFINITY, |e| {
-            1.0 / e.contact_frequency_rad_s(self.mass_eff_kg)
+            0.25 / e.contact_frequency_rad_s(self.mass_eff_kg)
         })
     }
 
-    /// Checks a time step against [`Self::max_stable_dt_s`] and
-    /// [`Self::max_end_stop_dt_s`].
+    /// Checks a time step against [`Self::max_stable_dt_s`] (an end-stop's contact is
+    /// sub-stepped by the integrator to [`Self::max_end_stop_dt_s`], whatever the step).
     pub fn check_dt(&self, dt_s: f64) -> Result<()> {
-        let stop = self.max_end_stop_dt_s();
-        if dt_s > stop {
-            let k = self.end_stops.map_or(0.0, |e| e.stiffness_n_m);
-            return Err(ModelError::StepTooLarge(format!(
-                "simulation.dt_s = {dt_s} s is too large for the end-stops: \
-                 buoy.end_stop_stiffness_n_m = {k} N/m on the buoy's {:.1} kg (with added \
-                 mass) rings at {:.1} rad/s, so the step must be at most {stop:.5} s \
-                 (or lower the stiffness)",
-                self.mass_eff_kg,
-                1.0 / stop
-            )));
-        }
         let max = self.max_stable_dt_s();
         if dt_s > max {
             return Err(ModelError::StepTooLarge(format!(
@@ -403,6 +414,15 @@ impl LumpedEquations {
     /// up, m_s·η_h while it gives its energy back (0 without the branch).
     fn hfw_mass_kg(&self, force_n: f64, v: f64) -> f64 {
         self.hfw.map_or(0.0, |h| h.effective_mass_kg(force_n * v))
+    }
+
+    /// The HFW branch's mass in `mode`: the held sign of its power, or where none is
+    /// held the sign of `force_n`·`v` ([`Self::hfw_mass_kg`]).
+    fn hfw_mass_for(&self, mode: Mode, force_n: f64, v: f64) -> f64 {
+        match (self.hfw, mode.hfw_power) {
+            (Some(h), p) if p != 0 => h.effective_mass_kg(f64::from(p)),
+            _ => self.hfw_mass_kg(force_n, v),
+        }
     }
 
     /// The branch's mesh loss at acceleration `accel` and velocity `v` with the mass
@@ -440,6 +460,8 @@ impl LumpedEquations {
             t_s: 0.0,
             y,
             mode: Mode {
+                slide: 0,
+                hfw_power: 0,
                 clutch: Clutch::Free,
                 stuck: false,
                 end_stop: 0,
@@ -484,11 +506,12 @@ impl LumpedEquations {
                 .radiation_of_n(&y[idx::RADIATION..], [v * sr, v * cr], self.surge_memory);
         let vel = [v * sd, v * cd];
         let z = y[idx::POSITION] * cd;
-        let (exc, drag) = self.phases.with(self.hydro.wave(), t_s, |p| {
-            (
-                self.hydro.excitation_from_phases_n(p),
-                self.hydro.drag_from_phases_n(p, z, vel),
-            )
+        let wave = self.hydro.wave();
+        let exc = self.sums_cache.excitation_n(&self.sums, wave, t_s);
+        let drag = self.hydro.drag_with_water_n(z, vel, |z_mid| {
+            self.sums_cache
+                .water_velocity_m_s(&self.sums, wave, t_s, z_mid)
+                .unwrap_or_else(|| wave.particle_velocity_m_s(0.0, z_mid, t_s))
         });
         f.excitation_dof_n = exc;
         f.excitation_n = exc[SURGE] * se + exc[HEAVE] * ce;
@@ -579,17 +602,36 @@ impl LumpedEquations {
         let l = &b.losses;
         let inertia = b.flywheel_inertia_kg_m2;
         let mu = l.guide_friction_coefficient;
-        let sliding = !mode.stuck && v != 0.0;
+        // The direction the shaft slides in: at v = 0 (a step that starts where it left
+        // rest) the one it leaves in, so that every law discontinuous at rest is taken
+        // from that side and the step sees one smooth vector field (RK4 keeps its order).
+        let direction = if mode.stuck {
+            0.0
+        } else {
+            match mode.clutch {
+                Clutch::Engaged(s) => f64::from(s),
+                Clutch::Free if mode.slide != 0 => f64::from(mode.slide),
+                Clutch::Free if v != 0.0 => v.signum(),
+                Clutch::Free if f_ext != 0.0 => f_ext.signum(),
+                Clutch::Free => 0.0,
+            }
+        };
+        let sliding = direction != 0.0;
         if !mode.stuck {
-            f.friction_n = b.friction.sliding_force_n(v);
+            f.friction_n = b.friction.sliding_force_toward_n(v, direction);
         }
         let mut out = BrmcRates::default();
         match mode.clutch {
             Clutch::Engaged(s) => {
                 let s = f64::from(s);
-                let w = (r * s * v).max(0.0);
-                let tu = b.brake.torque_n_m(w);
-                let tb = l.bearing_torque_n_m(w);
+                // Engaged, the output turns with the shaft (its laws continued smoothly
+                // to a stage beyond the velocity's zero, as the friction's).
+                let w_ext = r * s * v;
+                let w = w_ext.max(0.0);
+                let (tu, tb) = (
+                    b.brake.torque_continued_n_m(w_ext),
+                    l.bearing_torque_continued_n_m(w_ext),
+                );
                 // Torque the output demands besides the flywheel's inertia: brake,
                 // bearings, and the other clutch's outer race dragged along.
                 let t0 = tu + tb + l.clutch_drag_torque_n_m / b.gear_ratio;
@@ -606,8 +648,8 @@ impl LumpedEquations {
                 // The branch's mass follows the sign of l̈·l̇, which the guide's friction
                 // may turn: guessed from the forces without it, checked after the solve.
                 let mut hfw_guess = f_ext + f.friction_n + f.clutch_drag_n - s * r * t0;
-                let mut hfw_m = self.hfw_mass_kg(hfw_guess, v);
-                let mut hfw_checked = self.hfw.is_none();
+                let mut hfw_m = self.hfw_mass_for(mode, hfw_guess, v);
+                let mut hfw_checked = self.hfw.is_none() || mode.hfw_power != 0;
                 let accel = loop {
                     let rf = if eta == 1.0 {
                         r
@@ -652,7 +694,7 @@ impl LumpedEquations {
                         let (a, n) = guide_solve(&GuideTerms {
                             mass_kg: m,
                             force_n: g,
-                            sign_v: v.signum(),
+                            sign_v: direction,
                             guide,
                             position_m: if self.guide.is_some() {
                                 position_m
@@ -668,7 +710,7 @@ impl LumpedEquations {
                         if self.guide.is_some() {
                             f.bushing_n = n;
                         }
-                        f.guide_n = -v.signum() * guide.friction_n(n);
+                        f.guide_n = -direction * guide.friction_n(n);
                         a
                     } else {
                         g / m
@@ -723,26 +765,41 @@ impl LumpedEquations {
                 }
             }
             Clutch::Free => {
-                let tu = b.brake.torque_n_m(w_fly);
-                f.brake_torque_n_m = tu;
-                let (tb, drag) = if w_fly > 0.0 {
+                // A resting flywheel is at exactly zero; a negative speed is an
+                // integration stage beyond the stop, where the turning laws go on,
+                // continued smoothly (the stop is then seen at the sub-step's end and
+                // located, as the friction's reversal is).
+                let w_raw = y[idx::FLYWHEEL_SPEED];
+                let turning = w_raw != 0.0;
+                let tu = if turning {
+                    b.brake.torque_continued_n_m(w_raw)
+                } else {
+                    0.0
+                };
+                f.brake_torque_n_m = if w_fly > 0.0 { tu } else { 0.0 };
+                let (tb, drag) = if turning {
                     (
-                        l.bearing_torque_n_m(w_fly),
+                        l.bearing_torque_continued_n_m(w_raw),
                         2.0 * l.clutch_drag_torque_n_m / b.gear_ratio,
                     )
                 } else {
                     (0.0, 0.0)
                 };
-                out.w_dot_rad_s2 = if w_fly > 0.0 {
+                out.w_dot_rad_s2 = if turning {
                     -(tu + tb + drag) / inertia
                 } else {
                     0.0
                 };
+                let (tu, tb, drag) = if w_fly > 0.0 {
+                    (tu, tb, drag)
+                } else {
+                    (0.0, 0.0, 0.0)
+                };
                 if sliding && mu > 0.0 {
-                    f.guide_n = -v.signum() * self.guide_friction_n(mu, f);
+                    f.guide_n = -direction * self.guide_friction_n(mu, f);
                 }
                 let push = f_ext + f.friction_n + f.guide_n;
-                let hfw_m = self.hfw_mass_kg(push, v);
+                let hfw_m = self.hfw_mass_for(mode, push, v);
                 out.accel_m_s2 = if mode.stuck {
                     0.0
                 } else {
@@ -865,7 +922,7 @@ pub struct Lumped {
     pub equations: LumpedEquations,
     /// The state.
     pub state: State,
-    integrator: Integrator,
+    pub(crate) integrator: Integrator,
     dt_s: f64,
     steps: u64,
     /// Work done by changing the flywheel inertia (booked as control work).
@@ -908,6 +965,7 @@ impl Lumped {
         }
         let dt_s = scn.simulation.dt_s;
         equations.check_dt(dt_s)?;
+        equations.set_step(dt_s);
         let integrator = Integrator::new(&equations);
         let state = equations.initial_state_spinning(
             scn.buoy.initial_position_m,
@@ -1112,6 +1170,15 @@ impl Model for Lumped {
         matches!(self.state.mode.clutch, Clutch::Engaged(_))
     }
 
+    fn step_position_range_m(&self) -> (f64, f64) {
+        let c = self.integrator.last_step;
+        (c.low_m, c.high_m)
+    }
+
+    fn step_engaged_time_s(&self) -> f64 {
+        self.integrator.last_step.engaged_s
+    }
+
     fn declared_actuators(&self) -> ActuatorSet {
         let brmc = matches!(self.equations.pto, PtoModel::Brmc(_));
         ActuatorSet {
@@ -1142,14 +1209,22 @@ impl Model for Lumped {
         if let PtoModel::Brmc(b) = &mut self.equations.pto {
             b.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
         }
-        if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
+        let flywheel_changed = next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2;
+        if flywheel_changed {
             self.inertia_work_j += self.change_inertia(next.flywheel_inertia_kg_m2);
         }
         if next.hfw_inertia_kg_m2 != now.hfw_inertia_kg_m2 {
             self.inertia_work_j += self.change_hfw_inertia(next.hfw_inertia_kg_m2);
         }
         self.equations.control_force_n = next.buoy_force_n;
-        self.equations.settle(&mut self.state);
+        // A new flywheel speed may engage or free the clutch at once. Any other change
+        // (a load, a force, the HFW's mass with the speed it shares) is met by the mode's
+        // events, which the next sub-step's start finds violated if it is: settling here
+        // would also re-decide a tie the last event resolved (a clutch just released
+        // engaged again, to be released at the next step's start, unlocated).
+        if flywheel_changed {
+            self.equations.settle(&mut self.state);
+        }
         Ok(())
     }
 }

@@ -1,5 +1,5 @@
-//! The integrator's shortcuts against the long way: the surge radiation memory left out
-//! of an upright shaft's state.
+//! The integrator's shortcuts against the long way (the surge radiation memory left out
+//! of an upright shaft's state), and its located events against closed forms.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -8,8 +8,13 @@ use super::Integrator;
 use crate::model::Model;
 
 fn ch3_case2(set: &[&str]) -> Lumped {
+    scenario("thesis/ch3-case2.toml", set)
+}
+
+fn scenario(name: &str, set: &[&str]) -> Lumped {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../assets/scenarios/thesis/ch3-case2.toml");
+        .join("../assets/scenarios")
+        .join(name);
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
     let scn = crate::scenario::Scenario::load(&path, &set).unwrap();
     let setup = crate::run::setup(&scn).unwrap();
@@ -62,4 +67,44 @@ fn an_upright_shaft_without_the_surge_memory_is_the_run_with_it() {
         bits(&b.y[r + n_surge..]),
         "heave memory states"
     );
+}
+
+/// A free flywheel spinning down against a Coulomb torque T₀ and a viscous R: I·ω̇ =
+/// −(T₀ + R·ω), so it stops at t* = (I/R)·ln(1 + R·ω₀/T₀). The stop is an event located
+/// inside a step of the scenario's own 10 ms: within 1e-6 s of t*, and the flywheel at
+/// rest after it.
+#[test]
+fn a_free_flywheel_stops_at_the_closed_form_time() {
+    let (i, w0, r, t_c): (f64, f64, f64, f64) = (0.175, 20.0, 0.1, 0.11);
+    let mut lumped = scenario(
+        "experiments/spin-down.toml",
+        &[
+            "pto.load_coefficient=0.1",
+            "pto.brake.coulomb_torque_n_m=0.11",
+            "pto.brake.breakaway_torque_n_m=0.11",
+        ],
+    );
+    // T₀: the brake's Coulomb torque, the output bearings' drag and both over-running
+    // clutches' drag, reflected to the output shaft (the scenario's losses).
+    let t0 = t_c + 0.01 + 2.0 * 0.05 / 4.0;
+    let expected_s = i / r * (1.0 + r * w0 / t0).ln();
+    let dt = lumped.dt_s();
+    assert_eq!(dt, 0.01, "the scenario's step");
+    let mut stopped_at = None;
+    for _ in 0..((expected_s + 1.0) / dt) as usize {
+        lumped.step().unwrap();
+        if stopped_at.is_none() {
+            stopped_at = lumped
+                .integrator
+                .recent_events()
+                .find(|(_, e)| *e == super::events::Event::FlywheelStops)
+                .map(|(t, _)| t);
+        }
+    }
+    let t = stopped_at.expect("the flywheel stopped");
+    assert!(
+        (t - expected_s).abs() < 1e-6,
+        "stopped at {t:.9} s, closed form {expected_s:.9} s"
+    );
+    assert_eq!(lumped.state.flywheel_speed_rad_s(), 0.0);
 }

@@ -801,6 +801,7 @@ impl MultibodyModel {
         let body = &self.world.bodies[self.buoy];
         let heave = body.translation().z - self.sphere_rest_z_m;
         let vel2 = [vel.x, vel.z];
+        let wave = self.hydro.wave();
         // The FK wrench's power is F·v_origin + M_origin·ω (a wrench about the origin).
         let froude_krylov = match (&self.fk_clock, &self.hydro.mesh) {
             (Some(c), _) => c.at(t_s),
@@ -809,12 +810,16 @@ impl MultibodyModel {
         };
         BuoyForces {
             froude_krylov,
-            excitation_n: self.hydro.excitation_n(t_s),
+            excitation_n: self.sums_cache.excitation_n(&self.sums, wave, t_s),
             radiation_n: match &self.memory {
                 Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
                 None => self.hydro.radiation_n(&[], vel2),
             },
-            drag_n: self.hydro.drag_n(t_s, heave, vel2),
+            drag_n: self.hydro.drag_with_water_n(heave, vel2, |z_mid| {
+                self.sums_cache
+                    .water_velocity_m_s(&self.sums, wave, t_s, z_mid)
+                    .unwrap_or_else(|| wave.particle_velocity_m_s(0.0, z_mid, t_s))
+            }),
         }
     }
 

@@ -89,6 +89,10 @@ pub struct InertiaControl {
     /// default 2): the identifier's estimate moves slowly, and the mass loop between
     /// updates tracks a steady target.
     pub update_interval_s: f64,
+    /// The controller's sample period, s (> 0, default 0.005: 200 Hz): the mass loop's
+    /// PID and the EHA's model act once per period, whatever the integration step (the
+    /// actuator holds between samples), so a run's answer converges with the step.
+    pub sample_interval_s: f64,
     /// The buoy's largest displacement the controller allows as a share of
     /// `buoy.stroke_m` (in (0, 1], default 0.8): above it the desired mass is reduced.
     pub stroke_margin: f64,
@@ -113,6 +117,7 @@ impl Default for InertiaControl {
             enabled: false,
             mode: InertiaMode::Rule,
             update_interval_s: 2.0,
+            sample_interval_s: 0.005,
             stroke_margin: 0.8,
             branch: HfwBranchPlace::Rack,
             pinion_radius_m: 0.05,
@@ -162,6 +167,12 @@ pub(super) fn build_control(ctx: &Ctx, raw: RawControl) -> Result<Control> {
                 "control.inertia.update_interval_s",
                 i.update_interval_s.unwrap_or(d.update_interval_s),
                 "the interval between choices of the desired mass in s",
+            )?,
+            sample_interval_s: positive(
+                ctx,
+                "control.inertia.sample_interval_s",
+                i.sample_interval_s.unwrap_or(d.sample_interval_s),
+                "the controller's sample period in s",
             )?,
             stroke_margin: margin,
             branch: i.branch.unwrap_or(d.branch),

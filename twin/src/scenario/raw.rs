@@ -41,6 +41,7 @@ pub(super) struct RawInertiaControl {
     pub(super) enabled: Option<bool>,
     pub(super) mode: Option<super::control::InertiaMode>,
     pub(super) update_interval_s: Option<f64>,
+    pub(super) sample_interval_s: Option<f64>,
     pub(super) stroke_margin: Option<f64>,
     pub(super) branch: Option<super::control::HfwBranchPlace>,
     pub(super) pinion_radius_m: Option<f64>,

@@ -1,0 +1,493 @@
+//! The wave's sums at the buoy, made once per instant of the integration's grid.
+//!
+//! Every force evaluation needs the excitation Σᵢ Re(Xᵢ·aᵢ·e^{iθᵢ}) and, for the relative
+//! velocity drag, the water's velocity at the buoy's mid-draft, Σᵢ aᵢωᵢ·P(kᵢ, z)·(cos θᵢ,
+//! −sin θᵢ) with θᵢ = ωᵢt + φᵢ and P the depth profiles, over every component of the sea
+//! (200 in the study's irregular runs). Three things make them cheap, each exact to
+//! rounding:
+//!
+//! - **Phases by rotation.** The fixed-step integrator evaluates the forces on a grid of
+//!   half steps δ (the RK4 stages at t, t + h/2, t + h). On that grid θᵢ advances by ωᵢδ
+//!   each time, so (sin θ, cos θ) at grid point m is the one at m − 1 turned by the
+//!   constant rotation (sin ωᵢδ, cos ωᵢδ): four products per component instead of a sine
+//!   and a cosine. Every [`ANCHOR_EVERY`] grid points the phases are taken afresh, so a
+//!   grid point's phases are a function of its index alone (the same bits whichever
+//!   points were asked before), within a few ulps of the direct sine and cosine.
+//! - **The depth profile as a Taylor series.** P(k, z) for z near the rest mid-draft z₀
+//!   is Σₙ kⁿ·P⁽ⁿ⁾(k, z₀)·(z − z₀)ⁿ/n!, where P⁽ⁿ⁾ alternates between the cosh and sinh
+//!   profiles (in finite and infinite depth alike). The moments Uₙ(t) = Σᵢ aᵢωᵢkᵢⁿ·P⁽ⁿ⁾·cos θᵢ
+//!   depend on time only: made once per instant, to the order the displacement needs
+//!   (the remainder below 1e-16 of the velocity's scale), they give the velocity at any
+//!   draft by Horner's rule, without an exponential per component.
+//! - **Once per instant.** The two stages at t + h/2, and a step's end and the next
+//!   step's start, share one instant's sums.
+//!
+//! Instants off the grid (inside a step, where an event is located) take their phases
+//! directly.
+
+use std::cell::RefCell;
+
+use super::force::BuoyHydro;
+use crate::waves::WaveField;
+
+/// Grid points between fresh phases: the rotation's rounding grows by about an ulp per
+/// point, so the phases stay within ~64 ulp of the direct ones.
+pub const ANCHOR_EVERY: i64 = 64;
+
+/// Highest order of the depth profile's series (a displacement that would need more
+/// takes the profiles directly).
+const MAX_ORDER: usize = 40;
+
+/// The fewest components the depth series is used for (see [`WaveSums::new`]).
+const SERIES_MIN_COMPONENTS: usize = 8;
+
+/// The remainder of the depth series allowed, relative to the velocity's scale.
+const SERIES_TOLERANCE: f64 = 1e-16;
+
+/// The constant tables of a wave field's sums at the buoy, for a grid of `grid_s`.
+#[derive(Debug, Clone)]
+pub struct WaveSums {
+    /// The instants' spacing δ (half the model's step).
+    grid_s: f64,
+    omega_rad_s: Vec<f64>,
+    phase_rad: Vec<f64>,
+    /// (sin ωδ, cos ωδ) per component.
+    rotation: Vec<(f64, f64)>,
+    /// The excitation's coefficients per component: surge (Re, Im), heave (Re, Im) of
+    /// X·a, F = Re·cos θ − Im·sin θ.
+    excitation: [Vec<f64>; 4],
+    /// The depth series, when the drag takes the water's velocity: the coefficients of
+    /// the moments per order, up to [`MAX_ORDER`].
+    depth: Option<DepthSeries>,
+    /// sinh kh per component (0 for kh ≥ 20, where the deep-water form is used).
+    sinh_kh: Vec<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct DepthSeries {
+    /// z₀, the rest mid-draft the series is about.
+    z0_m: f64,
+    /// The largest wave number (the series' ratio is k_max·|z − z₀|).
+    k_max_rad_m: f64,
+    /// aᵢωᵢkᵢⁿ·(cosh or sinh profile at z₀) per order n, for u (cos θ).
+    u: Vec<Vec<f64>>,
+    /// The same for w (−sin θ), the profiles swapped.
+    w: Vec<Vec<f64>>,
+}
+
+impl WaveSums {
+    /// The tables of `hydro`'s wave and excitation for instants `grid_s` apart.
+    pub fn new(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        let wave = hydro.wave();
+        let n = wave.components.len();
+        let mut excitation: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
+        for (i, x) in hydro.excitation_per_component() {
+            excitation[0][i] += x[0].re;
+            excitation[1][i] += x[0].im;
+            excitation[2][i] += x[1].re;
+            excitation[3][i] += x[1].im;
+        }
+        // The series pays for itself from a few components on: for fewer, the profiles'
+        // exponentials per evaluation cost less than its moments per instant.
+        let depth = if n >= SERIES_MIN_COMPONENTS {
+            hydro
+                .drag_water_depth_m()
+                .and_then(|(z0, z_low)| DepthSeries::new(wave, z0, z_low))
+        } else {
+            None
+        };
+        Self {
+            grid_s,
+            omega_rad_s: wave.components.iter().map(|c| c.omega_rad_s).collect(),
+            phase_rad: wave.components.iter().map(|c| c.phase_rad).collect(),
+            rotation: wave
+                .components
+                .iter()
+                .map(|c| (c.omega_rad_s * grid_s).sin_cos())
+                .collect(),
+            excitation,
+            depth,
+            sinh_kh: wave
+                .components
+                .iter()
+                .map(|c| {
+                    let kh = c.wave_number_rad_m * wave.depth_m;
+                    if kh < 20.0 {
+                        kh.sinh()
+                    } else {
+                        0.0
+                    }
+                })
+                .collect(),
+        }
+    }
+
+    /// The grid index of `t_s` when it is a grid point (within 1e-9 of the spacing).
+    fn grid_index(&self, t_s: f64) -> Option<i64> {
+        if self.grid_s.is_nan() || self.grid_s <= 0.0 || !t_s.is_finite() {
+            return None;
+        }
+        let x = t_s / self.grid_s;
+        if !(0.0..1e15).contains(&x) {
+            return None;
+        }
+        // Rounded by truncation of x + ½ (x ≥ 0): one instruction, where `round` is a
+        // library call on the baseline x86-64.
+        let m = (x + 0.5) as i64;
+        ((t_s - m as f64 * self.grid_s).abs() <= 1e-9 * self.grid_s).then_some(m)
+    }
+}
+
+impl DepthSeries {
+    /// The series about mid-draft `z0_m` for mid-drafts down to `z_low_m`; `None` when
+    /// the water column would clamp them (the profiles are then not entire in z).
+    fn new(wave: &WaveField, z0_m: f64, z_low_m: f64) -> Option<Self> {
+        if z_low_m <= -wave.depth_m || z0_m > 0.0 || z_low_m.is_nan() || z0_m.is_nan() {
+            return None;
+        }
+        let k_max_rad_m = wave
+            .components
+            .iter()
+            .map(|c| c.wave_number_rad_m)
+            .fold(0.0, f64::max);
+        let n = wave.components.len();
+        let mut u = vec![vec![0.0; n]; MAX_ORDER + 1];
+        let mut w = vec![vec![0.0; n]; MAX_ORDER + 1];
+        for (i, c) in wave.components.iter().enumerate() {
+            let (ch, sh) = crate::waves::depth_profiles(c.wave_number_rad_m, z0_m, wave.depth_m);
+            let mut scale = c.amplitude_m * c.omega_rad_s;
+            for order in 0..=MAX_ORDER {
+                let even = order % 2 == 0;
+                u[order][i] = scale * if even { ch } else { sh };
+                w[order][i] = scale * if even { sh } else { ch };
+                scale *= c.wave_number_rad_m;
+            }
+        }
+        Some(Self {
+            z0_m,
+            k_max_rad_m,
+            u,
+            w,
+        })
+    }
+
+    /// The order that keeps the remainder at `dz_m` from z₀ below the tolerance, or
+    /// `None` beyond [`MAX_ORDER`].
+    fn order_for(&self, dz_m: f64) -> Option<usize> {
+        let r = self.k_max_rad_m * dz_m.abs();
+        // The remainder Σ_{n>K} rⁿ/n! ≤ r^{K+1}/(K+1)!·e^r.
+        let bound = SERIES_TOLERANCE * (-r).exp();
+        let mut term = 1.0;
+        for order in 0..=MAX_ORDER {
+            term *= r / (order + 1) as f64;
+            if term <= bound {
+                return Some(order);
+            }
+        }
+        None
+    }
+}
+
+/// One instant's phases and sums.
+#[derive(Debug, Clone, Default)]
+struct Instant {
+    /// t's bits, or the grid index for a grid point.
+    key: Key,
+    ramp: f64,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    excitation: Option<[f64; 2]>,
+    /// The depth moments (U₀.., W₀..) made so far.
+    u: Vec<f64>,
+    w: Vec<f64>,
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+enum Key {
+    #[default]
+    Empty,
+    Grid(i64),
+    Time(u64),
+}
+
+impl Instant {
+    fn reset(&mut self, key: Key, ramp: f64) {
+        self.key = key;
+        self.ramp = ramp;
+        self.excitation = None;
+        self.u.clear();
+        self.w.clear();
+    }
+
+    /// The phases at time `t_s`, directly.
+    fn direct(&mut self, sums: &WaveSums, t_s: f64) {
+        self.sin.clear();
+        self.cos.clear();
+        for (w, p) in sums.omega_rad_s.iter().zip(&sums.phase_rad) {
+            let (s, c) = (w * t_s + p).sin_cos();
+            self.sin.push(s);
+            self.cos.push(c);
+        }
+    }
+
+    /// The phases one grid point after `prev`'s.
+    fn rotated(&mut self, sums: &WaveSums, prev_sin: &[f64], prev_cos: &[f64]) {
+        self.sin.clear();
+        self.cos.clear();
+        for ((s, c), (rs, rc)) in prev_sin.iter().zip(prev_cos).zip(&sums.rotation) {
+            self.sin.push(s * rc + c * rs);
+            self.cos.push(c * rc - s * rs);
+        }
+    }
+
+    fn excitation_n(&mut self, sums: &WaveSums) -> [f64; 2] {
+        if let Some(f) = self.excitation {
+            return f;
+        }
+        let [sr, si, hr, hi] = &sums.excitation;
+        let (mut fs, mut fh) = (0.0, 0.0);
+        for i in 0..self.sin.len().min(sr.len()) {
+            let (s, c) = (self.sin[i], self.cos[i]);
+            fs += sr[i] * c - si[i] * s;
+            fh += hr[i] * c - hi[i] * s;
+        }
+        let f = [fs * self.ramp, fh * self.ramp];
+        self.excitation = Some(f);
+        f
+    }
+
+    /// The moments up to `order`.
+    fn moments(&mut self, series: &DepthSeries, order: usize) {
+        while self.u.len() <= order {
+            let n = self.u.len();
+            let (cu, cw) = (&series.u[n], &series.w[n]);
+            let (mut u, mut w) = (0.0, 0.0);
+            for i in 0..self.cos.len().min(cu.len()) {
+                u += cu[i] * self.cos[i];
+                w -= cw[i] * self.sin[i];
+            }
+            self.u.push(u);
+            self.w.push(w);
+        }
+    }
+}
+
+/// A model's instants: the last two grid points and the last two instants off the grid
+/// (interior state: one per model, never shared).
+#[derive(Debug, Clone, Default)]
+pub struct SumsCache {
+    slots: RefCell<Slots>,
+}
+
+#[derive(Debug, Clone, Default)]
+struct Slots {
+    grid: [Instant; 2],
+    off: [Instant; 2],
+    next_off: usize,
+}
+
+impl SumsCache {
+    /// Calls `f` with the instant `t_s` of `wave` (made when it is not kept).
+    fn with<R>(
+        &self,
+        sums: &WaveSums,
+        wave: &WaveField,
+        t_s: f64,
+        f: impl FnOnce(&mut Instant) -> R,
+    ) -> R {
+        let mut slots = self.slots.borrow_mut();
+        let Slots {
+            grid,
+            off,
+            next_off,
+        } = &mut *slots;
+        match sums.grid_index(t_s) {
+            Some(m) => {
+                let key = Key::Grid(m);
+                if let Some(i) = grid.iter().position(|s| s.key == key) {
+                    return f(&mut grid[i]);
+                }
+                let prev = grid.iter().position(|s| s.key == Key::Grid(m - 1));
+                // The slot not holding m − 1 takes m.
+                let i = match prev {
+                    Some(p) => 1 - p,
+                    None => 0,
+                };
+                let ramp = wave.ramp(m as f64 * sums.grid_s);
+                let [a, b] = grid;
+                let (slot, other) = if i == 0 { (a, b) } else { (b, a) };
+                match prev {
+                    Some(_) if m.rem_euclid(ANCHOR_EVERY) != 0 => {
+                        slot.rotated(sums, &other.sin, &other.cos);
+                    }
+                    _ => {
+                        // From the anchor at or before m, rotated up to m: the same bits
+                        // as the chain of rotations through every point.
+                        let anchor = m - m.rem_euclid(ANCHOR_EVERY);
+                        slot.direct(sums, anchor as f64 * sums.grid_s);
+                        let mut scratch = Instant::default();
+                        for _ in anchor..m {
+                            scratch.rotated(sums, &slot.sin, &slot.cos);
+                            std::mem::swap(&mut slot.sin, &mut scratch.sin);
+                            std::mem::swap(&mut slot.cos, &mut scratch.cos);
+                        }
+                    }
+                }
+                slot.reset(key, ramp);
+                f(slot)
+            }
+            None => {
+                let key = Key::Time(t_s.to_bits());
+                if let Some(i) = off.iter().position(|s| s.key == key) {
+                    return f(&mut off[i]);
+                }
+                let i = *next_off;
+                *next_off = 1 - i;
+                let slot = &mut off[i];
+                slot.direct(sums, t_s);
+                slot.reset(key, wave.ramp(t_s));
+                f(slot)
+            }
+        }
+    }
+
+    /// The excitation (surge, heave) at `t_s`, ramp included.
+    pub fn excitation_n(&self, sums: &WaveSums, wave: &WaveField, t_s: f64) -> [f64; 2] {
+        self.with(sums, wave, t_s, |i| i.excitation_n(sums))
+    }
+
+    /// The water's velocity (u, w) at x = 0 and depth `z_m` at `t_s`, ramp included, from
+    /// the depth series (or, for a few components, each one's profiles); `None` outside
+    /// the water column or where the series does not reach (the caller takes the
+    /// profiles directly).
+    pub fn water_velocity_m_s(
+        &self,
+        sums: &WaveSums,
+        wave: &WaveField,
+        t_s: f64,
+        z_m: f64,
+    ) -> Option<(f64, f64)> {
+        if z_m <= -wave.depth_m || z_m > 0.0 || z_m.is_nan() {
+            return None;
+        }
+        let Some(series) = sums.depth.as_ref() else {
+            // Few components: each one's profiles (one exponential over the stored
+            // sinh kh), with the instant's phases.
+            return Some(self.with(sums, wave, t_s, |inst| {
+                let (mut u, mut w) = (0.0, 0.0);
+                let comps = wave.components.iter().zip(&sums.sinh_kh);
+                for ((c, sinh_kh), (s, co)) in comps.zip(inst.sin.iter().zip(&inst.cos)) {
+                    let (ch, sh) = if *sinh_kh > 0.0 {
+                        let e = (c.wave_number_rad_m * (z_m + wave.depth_m)).exp();
+                        let inv = 1.0 / e;
+                        (0.5 * (e + inv) / sinh_kh, 0.5 * (e - inv) / sinh_kh)
+                    } else {
+                        crate::waves::depth_profiles(c.wave_number_rad_m, z_m, wave.depth_m)
+                    };
+                    let a_omega = c.amplitude_m * c.omega_rad_s;
+                    u += a_omega * ch * co;
+                    w -= a_omega * sh * s;
+                }
+                (inst.ramp * u, inst.ramp * w)
+            }));
+        };
+        let dz = z_m - series.z0_m;
+        let order = series.order_for(dz)?;
+        Some(self.with(sums, wave, t_s, |inst| {
+            inst.moments(series, order);
+            // Horner on Σ Mₙ·dzⁿ/n!.
+            let (mut u, mut w) = (0.0, 0.0);
+            for n in (0..=order).rev() {
+                let c = dz / (n + 1) as f64;
+                u = inst.u[n] + c * u;
+                w = inst.w[n] + c * w;
+            }
+            (inst.ramp * u, inst.ramp * w)
+        }))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+
+    use super::*;
+
+    fn irregular() -> (BuoyHydro, f64) {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../assets/scenarios/thesis/ch4-irregular-pm.toml");
+        let scn = crate::scenario::Scenario::load(&path, &[]).unwrap();
+        let setup = crate::run::setup(&scn).unwrap();
+        (setup.hydro, scn.simulation.dt_s)
+    }
+
+    /// The excitation and the water's velocity from the rotated phases and the depth
+    /// series equal the direct sums (a sine and cosine and an exponential per component)
+    /// to rounding, on the grid, between anchors, off the grid, and over the whole reach
+    /// of the mid-draft.
+    #[test]
+    fn the_sums_by_rotation_and_series_are_the_direct_sums() {
+        let (hydro, dt) = irregular();
+        let wave = hydro.wave();
+        assert_eq!(wave.components.len(), 200);
+        let sums = WaveSums::new(&hydro, 0.5 * dt);
+        let cache = SumsCache::default();
+        let scale_f = hydro.excitation_n(200.0)[1].abs().max(1.0);
+        let (z0, z_low) = hydro.drag_water_depth_m().expect("relative drag");
+        let mut worst = (0.0f64, 0.0f64);
+        // A long run of grid points (several anchors), then points off the grid.
+        for m in 0..(3 * ANCHOR_EVERY as usize + 7) {
+            let t = 40.0 + m as f64 * 0.5 * dt;
+            let f = cache.excitation_n(&sums, wave, t);
+            let d = hydro.excitation_n(t);
+            worst.0 = worst
+                .0
+                .max((f[0] - d[0]).abs().max((f[1] - d[1]).abs()) / scale_f);
+            for z in [z0, 0.5 * (z0 + z_low), z_low, 0.0] {
+                let (u, w) = cache.water_velocity_m_s(&sums, wave, t, z).unwrap();
+                let (ud, wd) = wave.particle_velocity_m_s(0.0, z, t);
+                worst.1 = worst.1.max((u - ud).abs().max((w - wd).abs()));
+            }
+        }
+        for t in [12.345_678, 99.000_1, 250.5e0 + 1e-4] {
+            let f = cache.excitation_n(&sums, wave, t);
+            let d = hydro.excitation_n(t);
+            worst.0 = worst.0.max((f[1] - d[1]).abs() / scale_f);
+        }
+        assert!(
+            worst.0 < 1e-12,
+            "excitation off by {:e} of its scale",
+            worst.0
+        );
+        assert!(worst.1 < 1e-12, "water velocity off by {:e} m/s", worst.1);
+    }
+
+    /// A grid point's sums are a function of its index alone: asked in any order (as
+    /// after an event's sub-steps), they are the same bits.
+    #[test]
+    fn a_grid_points_sums_do_not_depend_on_the_order_asked() {
+        let (hydro, dt) = irregular();
+        let wave = hydro.wave();
+        let sums = WaveSums::new(&hydro, 0.5 * dt);
+        let (z0, _) = hydro.drag_water_depth_m().unwrap();
+        let at = |cache: &SumsCache, m: i64| {
+            let t = m as f64 * 0.5 * dt;
+            let f = cache.excitation_n(&sums, wave, t);
+            let u = cache.water_velocity_m_s(&sums, wave, t, z0 - 0.01).unwrap();
+            [f[0].to_bits(), f[1].to_bits(), u.0.to_bits(), u.1.to_bits()]
+        };
+        let chain = SumsCache::default();
+        let mut in_order = Vec::new();
+        for m in 1000..1200 {
+            in_order.push(at(&chain, m));
+        }
+        let jumps = SumsCache::default();
+        for (k, m) in [1199, 1000, 1063, 1064, 1130, 1001].into_iter().enumerate() {
+            assert_eq!(
+                at(&jumps, m),
+                in_order[(m - 1000) as usize],
+                "point {m} (ask {k})"
+            );
+        }
+    }
+}

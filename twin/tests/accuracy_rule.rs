@@ -1,0 +1,189 @@
+//! The accuracy rule of the lumped model's default numerics (README, "Speed"): on every
+//! shipped thesis scenario and every regression case's lumped run, the scenario's own
+//! step gives the window's generated energy, absorbed power and buoy amplitude within
+//! 1e-4 of a converged reference, with the same clutch engagements, and an energy audit
+//! that closes (with the inertia controller on, whose runs move by 2e-4 for a one-ulp
+//! change of their input, within 1e-3 and the engagements within 2 %). The
+//! reference is computed here, not stored: the same model at 1/32 of
+//! the step, itself checked converged against 1/16 (within 2e-5: the inertia
+//! controller's discrete decisions, its lock band and fuzzy rules, keep the controlled
+//! runs from converging further; the others agree to 1e-8 and better).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+
+use twin::energy::Summary;
+use twin::run::{self, NoObserver};
+use twin::scenario::Scenario;
+
+/// The default step's largest relative difference from the reference.
+const RULE: f64 = 1e-4;
+/// The same with the inertia controller on: its discrete decisions (the lock band, the
+/// fuzzy rules) make its runs move by up to 2.1e-4 for a one-ulp change of the wave
+/// height (ch4-control-on), so they are judged as the regression suite judges them, at
+/// several times that.
+const RULE_CONTROLLED: f64 = 1e-3;
+/// How close the reference is to its own halving.
+const REFERENCE_CONVERGED: f64 = 2e-5;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn run(path: &Path, set: &[String]) -> Summary {
+    let scn = Scenario::load(path, set).unwrap();
+    let setup = run::setup(&scn).unwrap();
+    let mut hooks = run::scenario_hooks(&setup).unwrap();
+    run::run_setup(
+        twin::ModelKind::Lumped,
+        &setup,
+        hooks.as_mut(),
+        &mut NoObserver,
+    )
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    .summary
+}
+
+/// The `*.toml` files of a folder of the repository, sorted.
+fn tomls(dir: &str) -> Vec<PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(root().join(dir))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
+/// (name, scenario file, overrides) of every case the rule covers: the thesis scenarios,
+/// and the regression cases' lumped runs (read as `wec regress` reads them).
+fn cases() -> Vec<(String, PathBuf, Vec<String>)> {
+    let mut out = Vec::new();
+    for f in tomls("assets/scenarios/thesis") {
+        let name = f.file_stem().unwrap().to_string_lossy().into_owned();
+        out.push((name, f, Vec::new()));
+    }
+    for f in tomls("tests/regression") {
+        let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
+        let case = twin::regress::Case::load(&f, &stem).unwrap();
+        if !case
+            .models
+            .iter()
+            .any(|m| m.model == twin::ModelKind::Lumped)
+        {
+            continue;
+        }
+        out.push((format!("regression {stem}"), case.scenario, case.overrides));
+    }
+    out
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    if b == 0.0 {
+        a.abs()
+    } else {
+        ((a - b) / b).abs()
+    }
+}
+
+struct Row {
+    name: String,
+    dt_s: f64,
+    controlled: bool,
+    default: Summary,
+    fine: Summary,
+    finer: Summary,
+}
+
+fn figures(s: &Summary) -> [(&'static str, f64); 3] {
+    [
+        ("generated energy", s.generated_energy_j),
+        ("absorbed power", s.mean_absorbed_power_w),
+        ("buoy amplitude", s.buoy_amplitude_m),
+    ]
+}
+
+#[test]
+fn the_default_step_is_within_1e_4_of_a_converged_reference() {
+    let cases = cases();
+    assert!(
+        cases.len() >= 15,
+        "the thesis scenarios and regression cases"
+    );
+    // Two at a time (the machine's cores), in a fixed order of results.
+    let rows: Vec<Row> = std::thread::scope(|scope| {
+        let chunks: Vec<_> = cases.chunks(cases.len().div_ceil(2)).collect();
+        let handles: Vec<_> = chunks
+            .into_iter()
+            .map(|chunk| {
+                scope.spawn(move || {
+                    chunk
+                        .iter()
+                        .map(|(name, path, set)| {
+                            let scn = Scenario::load(path, set).unwrap();
+                            let dt = scn.simulation.dt_s;
+                            let with = |div: f64| {
+                                let mut s = set.clone();
+                                s.push(format!("simulation.dt_s={}", dt / div));
+                                run(path, &s)
+                            };
+                            Row {
+                                name: name.clone(),
+                                dt_s: dt,
+                                controlled: scn.control.inertia.enabled,
+                                default: run(path, set),
+                                fine: with(16.0),
+                                finer: with(32.0),
+                            }
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().unwrap())
+            .collect()
+    });
+    let mut failures = Vec::new();
+    for r in &rows {
+        let mut line = format!("{:40} dt {:>7}:", r.name, r.dt_s);
+        for ((what, d), ((_, f), (_, g))) in figures(&r.default)
+            .into_iter()
+            .zip(figures(&r.fine).into_iter().zip(figures(&r.finer)))
+        {
+            let (err, conv) = (rel(d, g), rel(f, g));
+            line += &format!(" {what} {err:.1e} (ref {conv:.1e})");
+            let rule = if r.controlled { RULE_CONTROLLED } else { RULE };
+            if err > rule {
+                failures.push(format!("{}: {what} {err:.2e} off the reference", r.name));
+            }
+            if conv > REFERENCE_CONVERGED {
+                failures.push(format!(
+                    "{}: the reference's {what} moves {conv:.2e} when halved",
+                    r.name
+                ));
+            }
+        }
+        eprintln!("{line}");
+        // The same engagements; with the inertia controller on, within 2 % (its discrete
+        // decisions move one or two of the irregular sea's 170).
+        let (n, n_ref) = (r.default.clutch_engagements, r.finer.clutch_engagements);
+        let allowed = if r.controlled { n_ref / 50 } else { 0 };
+        if n.abs_diff(n_ref) > allowed {
+            failures.push(format!(
+                "{}: {} engagements, the reference {}",
+                r.name, r.default.clutch_engagements, r.finer.clutch_engagements
+            ));
+        }
+        let audit = &r.default.energy_audit;
+        if audit.residual_fraction > 1e-4 {
+            failures.push(format!(
+                "{}: the audit leaves {:.2e} of the energy",
+                r.name, audit.residual_fraction
+            ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
