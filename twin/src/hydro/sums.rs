@@ -19,10 +19,16 @@
 //!   depend on time only: made once per instant, to the order the displacement needs
 //!   (the remainder below 1e-16 of the velocity's scale), they give the velocity at any
 //!   draft by Horner's rule, without an exponential per component.
+//!   The moments are made four orders at a time, each block in one pass over the
+//!   components (independent sums, so the pass is bound by throughput, not by the
+//!   latency of one running sum).
 //! - **Once per instant.** The two stages at t + h/2, and a step's end and the next
-//!   step's start, share one instant's sums.
+//!   step's start, share one instant's sums; the sample's wave elevation at the buoy
+//!   (Σᵢ aᵢ·cos θᵢ) takes the same instant's phases.
 //!
 //! Instants off the grid (inside a step, where an event is located) take their phases
+//! from the nearest grid point when it is at hand, turned by the short angle ωᵢτ
+//! (|τ| ≤ δ/2; sin and cos of it from a few terms of their series, to 1e-17), else
 //! directly.
 
 use std::cell::RefCell;
@@ -36,7 +42,12 @@ pub const ANCHOR_EVERY: i64 = 64;
 
 /// Highest order of the depth profile's series (a displacement that would need more
 /// takes the profiles directly).
-const MAX_ORDER: usize = 40;
+const MAX_ORDER: usize = 43;
+
+const _: () = assert!(
+    (MAX_ORDER + 1).is_multiple_of(BLOCK),
+    "whole blocks of orders"
+);
 
 /// The fewest components the depth series is used for (see [`WaveSums::new`]).
 const SERIES_MIN_COMPONENTS: usize = 8;
@@ -61,6 +72,40 @@ pub struct WaveSums {
     depth: Option<DepthSeries>,
     /// sinh kh per component (0 for kh ≥ 20, where the deep-water form is used).
     sinh_kh: Vec<f64>,
+    /// The amplitude per component (the elevation at x = 0 is Σ a·cos θ).
+    amplitude_m: Vec<f64>,
+    /// The terms of the sine's and cosine's series that turn a phase by ωτ within 1e-17
+    /// for |τ| up to the spacing and every ω (`None` when the spacing turns a phase by
+    /// more than [`SHORT_TURN_MAX_RAD`]: the phases are then taken directly).
+    short_turn_terms: Option<usize>,
+}
+
+/// The largest angle turned by a series ([`WaveSums::short_turn_terms`]).
+const SHORT_TURN_MAX_RAD: f64 = 0.5;
+
+/// The most terms of the short turn's series after the first.
+const SHORT_TURN_MAX_TERMS: usize = 12;
+
+/// (−1)ᵏ/(2k+1)! and (−1)ᵏ/(2k)!, k = 0..=[`SHORT_TURN_MAX_TERMS`].
+const SIN_SERIES: [f64; SHORT_TURN_MAX_TERMS + 1] = series_coefficients(1);
+const COS_SERIES: [f64; SHORT_TURN_MAX_TERMS + 1] = series_coefficients(0);
+
+const fn series_coefficients(odd: u64) -> [f64; SHORT_TURN_MAX_TERMS + 1] {
+    let mut c = [0.0; SHORT_TURN_MAX_TERMS + 1];
+    let mut k = 0;
+    while k <= SHORT_TURN_MAX_TERMS {
+        // (2k + odd)! as a float (exact up to 22!, within an ulp beyond).
+        let mut factorial = 1.0;
+        let mut j = 2;
+        while j <= 2 * k as u64 + odd {
+            factorial *= j as f64;
+            j += 1;
+        }
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        c[k] = sign / factorial;
+        k += 1;
+    }
+    c
 }
 
 #[derive(Debug, Clone)]
@@ -69,11 +114,19 @@ struct DepthSeries {
     z0_m: f64,
     /// The largest wave number (the series' ratio is k_max·|z − z₀|).
     k_max_rad_m: f64,
-    /// aᵢωᵢkᵢⁿ·(cosh or sinh profile at z₀) per order n, for u (cos θ).
-    u: Vec<Vec<f64>>,
+    /// aᵢωᵢkᵢⁿ·(cosh or sinh profile at z₀) for u (cos θ), in blocks of [`BLOCK`] orders:
+    /// order n = b·BLOCK + j of component i at ((b·N + i)·BLOCK + j), so one block's pass
+    /// over the components reads its coefficients in order.
+    u: Vec<f64>,
     /// The same for w (−sin θ), the profiles swapped.
-    w: Vec<Vec<f64>>,
+    w: Vec<f64>,
 }
+
+/// The orders of one component in [`DepthSeries`]'s tables.
+const ORDERS: usize = MAX_ORDER + 1;
+
+/// The moments made together (one pass over the components per block).
+const BLOCK: usize = 4;
 
 impl WaveSums {
     /// The tables of `hydro`'s wave and excitation for instants `grid_s` apart.
@@ -119,7 +172,29 @@ impl WaveSums {
                     }
                 })
                 .collect(),
+            amplitude_m: wave.components.iter().map(|c| c.amplitude_m).collect(),
+            short_turn_terms: short_turn_terms(
+                wave.components
+                    .iter()
+                    .map(|c| c.omega_rad_s.abs())
+                    .fold(0.0, f64::max)
+                    * grid_s,
+            ),
         }
+    }
+
+    /// The grid point nearest `t_s` (off the grid) and the time from it, when there is a
+    /// grid.
+    fn near_grid_index(&self, t_s: f64) -> Option<(i64, f64)> {
+        if self.grid_s.is_nan() || self.grid_s <= 0.0 || !t_s.is_finite() {
+            return None;
+        }
+        let x = t_s / self.grid_s;
+        if !(0.0..1e15).contains(&x) {
+            return None;
+        }
+        let m = (x + 0.5) as i64;
+        Some((m, t_s - m as f64 * self.grid_s))
     }
 
     /// The grid index of `t_s` when it is a grid point (within 1e-9 of the spacing).
@@ -138,6 +213,24 @@ impl WaveSums {
     }
 }
 
+/// The terms of sin x's and cos x's series (Horner, [`Instant::turned`]) that keep the
+/// remainder below 1e-17 for |x| ≤ `x_max_rad`; `None` beyond [`SHORT_TURN_MAX_RAD`].
+fn short_turn_terms(x_max_rad: f64) -> Option<usize> {
+    if !(x_max_rad.is_finite() && x_max_rad <= SHORT_TURN_MAX_RAD) {
+        return None;
+    }
+    // With k terms the last one kept is x^(2k+1)/(2k+1)! (the sine's; the cosine's,
+    // x^(2k)/(2k)!, and the terms left out are smaller still for |x| < 1).
+    let mut term = x_max_rad;
+    for k in 1..=SHORT_TURN_MAX_TERMS {
+        term *= x_max_rad * x_max_rad / ((2 * k) * (2 * k + 1)) as f64;
+        if term <= 1e-17 {
+            return Some(k);
+        }
+    }
+    None
+}
+
 impl DepthSeries {
     /// The series about mid-draft `z0_m` for mid-drafts down to `z_low_m`; `None` when
     /// the water column would clamp them (the profiles are then not entire in z).
@@ -151,15 +244,16 @@ impl DepthSeries {
             .map(|c| c.wave_number_rad_m)
             .fold(0.0, f64::max);
         let n = wave.components.len();
-        let mut u = vec![vec![0.0; n]; MAX_ORDER + 1];
-        let mut w = vec![vec![0.0; n]; MAX_ORDER + 1];
+        let mut u = vec![0.0; n * ORDERS];
+        let mut w = vec![0.0; n * ORDERS];
         for (i, c) in wave.components.iter().enumerate() {
             let (ch, sh) = crate::waves::depth_profiles(c.wave_number_rad_m, z0_m, wave.depth_m);
             let mut scale = c.amplitude_m * c.omega_rad_s;
-            for order in 0..=MAX_ORDER {
+            for order in 0..ORDERS {
                 let even = order % 2 == 0;
-                u[order][i] = scale * if even { ch } else { sh };
-                w[order][i] = scale * if even { sh } else { ch };
+                let at = ((order / BLOCK) * n + i) * BLOCK + order % BLOCK;
+                u[at] = scale * if even { ch } else { sh };
+                w[at] = scale * if even { sh } else { ch };
                 scale *= c.wave_number_rad_m;
             }
         }
@@ -230,13 +324,51 @@ impl Instant {
         }
     }
 
+    /// The phases a time `tau_s` (|τ| ≤ the grid's spacing) after `base`'s: each turned by
+    /// x = ωτ, with sin x and cos x from their Taylor series to the terms
+    /// [`WaveSums::short_turn_terms`] found enough.
+    fn turned(&mut self, sums: &WaveSums, base_sin: &[f64], base_cos: &[f64], tau_s: f64) {
+        let n = base_sin
+            .len()
+            .min(base_cos.len())
+            .min(sums.omega_rad_s.len());
+        let terms = sums.short_turn_terms.unwrap_or(0).min(SHORT_TURN_MAX_TERMS);
+        let (cs, cc) = (&SIN_SERIES[..=terms], &COS_SERIES[..=terms]);
+        self.sin.resize(n, 0.0);
+        self.cos.resize(n, 0.0);
+        let (omega, sin, cos) = (
+            &sums.omega_rad_s[..n],
+            &mut self.sin[..n],
+            &mut self.cos[..n],
+        );
+        for i in 0..n {
+            let x = omega[i] * tau_s;
+            let x2 = x * x;
+            // Horner in x² on sin x = x·Σ (−1)ᵏx²ᵏ/(2k+1)!, cos x = Σ (−1)ᵏx²ᵏ/(2k)!.
+            let (mut ps, mut pc) = (0.0, 0.0);
+            for (a, b) in cs.iter().rev().zip(cc.iter().rev()) {
+                ps = a + x2 * ps;
+                pc = b + x2 * pc;
+            }
+            let (rs, rc) = (x * ps, pc);
+            let (s, c) = (base_sin[i], base_cos[i]);
+            sin[i] = s * rc + c * rs;
+            cos[i] = c * rc - s * rs;
+        }
+    }
+
     /// The phases one grid point after `prev`'s.
     fn rotated(&mut self, sums: &WaveSums, prev_sin: &[f64], prev_cos: &[f64]) {
-        self.sin.clear();
-        self.cos.clear();
-        for ((s, c), (rs, rc)) in prev_sin.iter().zip(prev_cos).zip(&sums.rotation) {
-            self.sin.push(s * rc + c * rs);
-            self.cos.push(c * rc - s * rs);
+        let n = prev_sin.len();
+        self.sin.resize(n, 0.0);
+        self.cos.resize(n, 0.0);
+        let rot = &sums.rotation[..n];
+        let (prev_cos, sin, cos) = (&prev_cos[..n], &mut self.sin[..n], &mut self.cos[..n]);
+        for i in 0..n {
+            let (s, c) = (prev_sin[i], prev_cos[i]);
+            let (rs, rc) = rot[i];
+            sin[i] = s * rc + c * rs;
+            cos[i] = c * rc - s * rs;
         }
     }
 
@@ -244,10 +376,17 @@ impl Instant {
         if let Some(f) = self.excitation {
             return f;
         }
+        let n = self
+            .sin
+            .len()
+            .min(self.cos.len())
+            .min(sums.excitation[0].len());
         let [sr, si, hr, hi] = &sums.excitation;
+        let (sr, si, hr, hi) = (&sr[..n], &si[..n], &hr[..n], &hi[..n]);
+        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
         let (mut fs, mut fh) = (0.0, 0.0);
-        for i in 0..self.sin.len().min(sr.len()) {
-            let (s, c) = (self.sin[i], self.cos[i]);
+        for i in 0..n {
+            let (s, c) = (sin[i], cos[i]);
             fs += sr[i] * c - si[i] * s;
             fh += hr[i] * c - hi[i] * s;
         }
@@ -256,18 +395,41 @@ impl Instant {
         f
     }
 
-    /// The moments up to `order`.
+    /// The elevation at x = 0, ramp included.
+    fn elevation_m(&self, sums: &WaveSums) -> f64 {
+        let n = self.cos.len().min(sums.amplitude_m.len());
+        let (a, cos) = (&sums.amplitude_m[..n], &self.cos[..n]);
+        let mut eta = 0.0;
+        for i in 0..n {
+            eta += a[i] * cos[i];
+        }
+        self.ramp * eta
+    }
+
+    /// The moments up to `order` (≤ [`MAX_ORDER`]), the missing ones made [`BLOCK`] orders
+    /// at a time, each block in one pass over the components. Each moment is its own sum
+    /// over the components in their order, so it has the same bits whichever orders were
+    /// made before it or beside it.
     fn moments(&mut self, series: &DepthSeries, order: usize) {
-        while self.u.len() <= order {
-            let n = self.u.len();
-            let (cu, cw) = (&series.u[n], &series.w[n]);
-            let (mut u, mut w) = (0.0, 0.0);
-            for i in 0..self.cos.len().min(cu.len()) {
-                u += cu[i] * self.cos[i];
-                w -= cw[i] * self.sin[i];
+        let n = series.u.len() / ORDERS;
+        let (sin, cos) = (
+            &self.sin[..n.min(self.sin.len())],
+            &self.cos[..n.min(self.cos.len())],
+        );
+        while self.u.len() <= order.min(MAX_ORDER) {
+            let block = self.u.len() / BLOCK;
+            let range = block * n * BLOCK..(block + 1) * n * BLOCK;
+            let (cu, cw) = (&series.u[range.clone()], &series.w[range]);
+            let (mut u, mut w) = ([0.0; BLOCK], [0.0; BLOCK]);
+            let coefficients = cu.chunks_exact(BLOCK).zip(cw.chunks_exact(BLOCK));
+            for ((cu, cw), (s, c)) in coefficients.zip(sin.iter().zip(cos)) {
+                for j in 0..BLOCK {
+                    u[j] += cu[j] * c;
+                    w[j] -= cw[j] * s;
+                }
             }
-            self.u.push(u);
-            self.w.push(w);
+            self.u.extend_from_slice(&u);
+            self.w.extend_from_slice(&w);
         }
     }
 }
@@ -344,7 +506,18 @@ impl SumsCache {
                 let i = *next_off;
                 *next_off = 1 - i;
                 let slot = &mut off[i];
-                slot.direct(sums, t_s);
+                // From a grid point at hand within a spacing, turned by the short angle
+                // ω·τ (a few terms of its series); else directly.
+                let near = sums.near_grid_index(t_s).and_then(|(m, tau_s)| {
+                    let g = grid.iter().position(|s| s.key == Key::Grid(m))?;
+                    Some((g, tau_s))
+                });
+                match near {
+                    Some((g, tau_s)) if sums.short_turn_terms.is_some() => {
+                        slot.turned(sums, &grid[g].sin, &grid[g].cos, tau_s);
+                    }
+                    _ => slot.direct(sums, t_s),
+                }
                 slot.reset(key, wave.ramp(t_s));
                 f(slot)
             }
@@ -354,6 +527,12 @@ impl SumsCache {
     /// The excitation (surge, heave) at `t_s`, ramp included.
     pub fn excitation_n(&self, sums: &WaveSums, wave: &WaveField, t_s: f64) -> [f64; 2] {
         self.with(sums, wave, t_s, |i| i.excitation_n(sums))
+    }
+
+    /// The free-surface elevation at x = 0 (the buoy's mean position) at `t_s`, ramp
+    /// included: [`WaveField::elevation_m`] from the instant's phases.
+    pub fn elevation_m(&self, sums: &WaveSums, wave: &WaveField, t_s: f64) -> f64 {
+        self.with(sums, wave, t_s, |i| i.elevation_m(sums))
     }
 
     /// The water's velocity (u, w) at x = 0 and depth `z_m` at `t_s`, ramp included, from
@@ -423,8 +602,9 @@ mod tests {
 
     /// The excitation and the water's velocity from the rotated phases and the depth
     /// series equal the direct sums (a sine and cosine and an exponential per component)
-    /// to rounding, on the grid, between anchors, off the grid, and over the whole reach
-    /// of the mid-draft.
+    /// to rounding, on the grid, between anchors, off the grid (turned from a grid point
+    /// at hand, and far from one), and over the whole reach of the mid-draft; the
+    /// elevation at the buoy equals [`WaveField::elevation_m`].
     #[test]
     fn the_sums_by_rotation_and_series_are_the_direct_sums() {
         let (hydro, dt) = irregular();
@@ -434,7 +614,7 @@ mod tests {
         let cache = SumsCache::default();
         let scale_f = hydro.excitation_n(200.0)[1].abs().max(1.0);
         let (z0, z_low) = hydro.drag_water_depth_m().expect("relative drag");
-        let mut worst = (0.0f64, 0.0f64);
+        let mut worst = (0.0f64, 0.0f64, 0.0f64);
         // A long run of grid points (several anchors), then points off the grid.
         for m in 0..(3 * ANCHOR_EVERY as usize + 7) {
             let t = 40.0 + m as f64 * 0.5 * dt;
@@ -448,6 +628,22 @@ mod tests {
                 let (ud, wd) = wave.particle_velocity_m_s(0.0, z, t);
                 worst.1 = worst.1.max((u - ud).abs().max((w - wd).abs()));
             }
+            // Off the grid, within half a spacing of the point just made (turned from it).
+            for frac in [0.37, -0.49, 0.5] {
+                let t_off = t + frac * 0.5 * dt;
+                let f = cache.excitation_n(&sums, wave, t_off);
+                let d = hydro.excitation_n(t_off);
+                worst.0 = worst
+                    .0
+                    .max((f[0] - d[0]).abs().max((f[1] - d[1]).abs()) / scale_f);
+                let (u, w) = cache.water_velocity_m_s(&sums, wave, t_off, z0).unwrap();
+                let (ud, wd) = wave.particle_velocity_m_s(0.0, z0, t_off);
+                worst.1 = worst.1.max((u - ud).abs().max((w - wd).abs()));
+                let e = cache.elevation_m(&sums, wave, t_off);
+                worst.2 = worst.2.max((e - wave.elevation_m(0.0, t_off)).abs());
+            }
+            let e = cache.elevation_m(&sums, wave, t);
+            worst.2 = worst.2.max((e - wave.elevation_m(0.0, t)).abs());
         }
         for t in [12.345_678, 99.000_1, 250.5e0 + 1e-4] {
             let f = cache.excitation_n(&sums, wave, t);
@@ -460,6 +656,7 @@ mod tests {
             worst.0
         );
         assert!(worst.1 < 1e-12, "water velocity off by {:e} m/s", worst.1);
+        assert!(worst.2 < 1e-13, "elevation off by {:e} m", worst.2);
     }
 
     /// A grid point's sums are a function of its index alone: asked in any order (as

@@ -1093,7 +1093,7 @@ impl Model for Lumped {
         let (r_p, k_g) = self.kinematics;
         let mut s = Sample {
             time_s: state.t_s,
-            wave_elevation_m: m.hydro.wave().elevation_m(0.0, state.t_s),
+            wave_elevation_m: m.sums_cache.elevation_m(&m.sums, m.hydro.wave(), state.t_s),
             buoy_position_m: state.position_m(),
             buoy_velocity_m_s: state.velocity_m_s(),
             flywheel_speed_rad_s: state.flywheel_speed_rad_s(),

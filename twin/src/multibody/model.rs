@@ -1064,7 +1064,11 @@ impl Model for MultibodyModel {
         };
         let mut s = Sample {
             time_s: self.t_s,
-            wave_elevation_m: self.hydro().wave().elevation_m(0.0, self.t_s),
+            wave_elevation_m: self.sums_cache.elevation_m(
+                &self.sums,
+                self.hydro().wave(),
+                self.t_s,
+            ),
             buoy_position_m: q[L],
             buoy_velocity_m_s: u[L],
             flywheel_speed_rad_s: u[TH],
