@@ -372,13 +372,14 @@ fn exact(
                         continue;
                     }
                 }
-                // λ + g J·Δu = −h k (δ − offset) − g J·u, g = h (k h/2 + c).
-                let g = h * (0.5 * c.stiffness * h + c.damping);
+                // The whole step's law with J·(u + Δu) as the end rate:
+                // λ + g J·Δu = −h k (δ − offset) − g J·u.
+                let law = WholeStep::new(h, c.stiffness, c.damping);
                 for m in 0..n {
-                    a[r][m] = g * rate(c, &columns[m]);
+                    a[r][m] = law.g * rate(c, &columns[m]);
                 }
                 a[r][r] += 1.0;
-                b[r] = -h * c.stiffness * (c.deflection(q) - offset) - g * rate(c, &u_fixed);
+                b[r] = -law.hk * (c.deflection(q) - offset) - law.g * rate(c, &u_fixed);
             }
             Unknown::DragStop { coupling } => {
                 // J·(u + Δu) = 0.
@@ -589,9 +590,8 @@ fn coupling_update(
     let u_now = [u_star[j0] + du[j0], u_star[j1] + du[j1]];
     let k = c.stiffness;
     let cd = c.damping;
-    let solve = |offset: f64, w: f64| -> f64 {
-        -h * (k * (delta - offset) + (0.5 * k * h + cd) * ju0) / (1.0 + h * (0.5 * k * h + cd) * w)
-    };
+    let law = WholeStep::new(h, k, cd);
+    let solve = |offset: f64, w: f64| -> f64 { law.impulse(delta - offset, ju0, w) };
     let mut new = 0.0;
     let mut applied = [a0, a1];
     if c.half_gap > 0.0 {
@@ -673,6 +673,33 @@ fn commit(
     d
 }
 
+/// A spring–damper k x + c ẋ over a whole step of `h`, x taken linear over the step
+/// (trapezoidal in x, the rate at the step's end): its impulse Q obeys
+/// Q = −h·k·x₀ − g·r₁, g = h·(k·h/2 + c), with x₀ the deflection at the step's start and
+/// r₁ its rate at the end. The one law that the sweeps, the exact solve and the contacts
+/// apply.
+#[derive(Debug, Clone, Copy)]
+struct WholeStep {
+    /// h·k (N·s/m).
+    hk: f64,
+    /// g = h·(k·h/2 + c) (N·s²/m).
+    g: f64,
+}
+
+impl WholeStep {
+    fn new(h: f64, k: f64, c: f64) -> Self {
+        Self {
+            hk: h * k,
+            g: h * (0.5 * k * h + c),
+        }
+    }
+
+    /// The impulse when the end rate is r₁ = r_free + w·Q.
+    fn impulse(self, x0: f64, r_free: f64, w: f64) -> f64 {
+        -(self.hk * x0 + self.g * r_free) / (1.0 + self.g * w)
+    }
+}
+
 /// The impulse of a one-sided contact over a step of `h`, in its penetration coordinate
 /// x (penetration x0 at the step's start, rate r_free without the impulse, r = r_free +
 /// w·Q with it): the spring–damper k x + c ẋ integrated over the part of the step the
@@ -687,8 +714,8 @@ fn contact_impulse(x0: f64, r_free: f64, w: f64, h: f64, k: f64, c: f64) -> (f64
     }
     if x0 >= 0.0 {
         // In contact at the start: the whole step, if it still pushes at its end.
-        let g = h * (0.5 * k * h + c);
-        let q = -(h * k * x0 + g * r_free) / (1.0 + g * w);
+        let law = WholeStep::new(h, k, c);
+        let (g, q) = (law.g, law.impulse(x0, r_free, w));
         let r = r_free + w * q;
         let qa = 2.0 * k / w - c * c;
         if k * (x0 + h * r) + c * r >= 0.0 || qa <= 0.0 {
