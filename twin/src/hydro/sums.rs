@@ -19,7 +19,7 @@
 //!   depend on time only: made once per instant, to the order the displacement needs
 //!   (the remainder below 1e-16 of the velocity's scale), they give the velocity at any
 //!   draft by Horner's rule, without an exponential per component.
-//!   The moments are made four orders at a time, each block in one pass over the
+//!   The moments are made eight orders at a time, each block in one pass over the
 //!   components (independent sums, so the pass is bound by throughput, not by the
 //!   latency of one running sum).
 //! - **Once per instant.** The two stages at t + h/2, and a step's end and the next
@@ -42,7 +42,7 @@ pub const ANCHOR_EVERY: i64 = 64;
 
 /// Highest order of the depth profile's series (a displacement that would need more
 /// takes the profiles directly).
-const MAX_ORDER: usize = 43;
+const MAX_ORDER: usize = 47;
 
 const _: () = assert!(
     (MAX_ORDER + 1).is_multiple_of(BLOCK),
@@ -126,7 +126,7 @@ struct DepthSeries {
 const ORDERS: usize = MAX_ORDER + 1;
 
 /// The moments made together (one pass over the components per block).
-const BLOCK: usize = 4;
+const BLOCK: usize = 8;
 
 impl WaveSums {
     /// The tables of `hydro`'s wave and excitation for instants `grid_s` apart.
@@ -385,10 +385,33 @@ impl Instant {
         let (sr, si, hr, hi) = (&sr[..n], &si[..n], &hr[..n], &hi[..n]);
         let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
         let (mut fs, mut fh) = (0.0, 0.0);
-        for i in 0..n {
-            let (s, c) = (sin[i], cos[i]);
-            fs += sr[i] * c - si[i] * s;
-            fh += hr[i] * c - hi[i] * s;
+        match sums.depth.as_ref().filter(|d| self.u.is_empty() && d.u.len() >= n * BLOCK) {
+            // With the drag's first block of moments in the same pass: the excitation's two
+            // running sums then wait on the additions of the moments' sixteen, not on
+            // their own (each sum keeps its terms and order, so its bits).
+            Some(series) => {
+                let (cu, cw) = (&series.u[..n * BLOCK], &series.w[..n * BLOCK]);
+                let (mut u, mut w) = ([0.0; BLOCK], [0.0; BLOCK]);
+                let coefficients = cu.chunks_exact(BLOCK).zip(cw.chunks_exact(BLOCK));
+                for (i, (cu, cw)) in coefficients.enumerate() {
+                    let (s, c) = (sin[i], cos[i]);
+                    fs += sr[i] * c - si[i] * s;
+                    fh += hr[i] * c - hi[i] * s;
+                    for j in 0..BLOCK {
+                        u[j] += cu[j] * c;
+                        w[j] -= cw[j] * s;
+                    }
+                }
+                self.u.extend_from_slice(&u);
+                self.w.extend_from_slice(&w);
+            }
+            None => {
+                for i in 0..n {
+                    let (s, c) = (sin[i], cos[i]);
+                    fs += sr[i] * c - si[i] * s;
+                    fh += hr[i] * c - hi[i] * s;
+                }
+            }
         }
         let f = [fs * self.ramp, fh * self.ramp];
         self.excitation = Some(f);
