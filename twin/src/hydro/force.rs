@@ -100,13 +100,19 @@ pub struct DragLaw {
 /// in flat arrays (the layout the lumped model's RK4 stages read without strides or
 /// bounds checks; the same numbers as the state space, summed in the same order as
 /// [`StateSpace::derivative_slice`]).
+/// The part of RK4's stability region a step may use (along each radiation pole's ray).
+pub const RK4_STABILITY_MARGIN: f64 = 0.95;
+
 #[derive(Debug, Clone)]
 pub struct RadiationMemory {
     /// The continuous-time model (μ = C z + D v); the lumped model integrates its
     /// derivative, the multibody model steps its [`DiscreteStateSpace`].
     pub state_space: StateSpace,
-    /// The fastest pole (rad/s), which bounds an explicit integrator's step.
+    /// The fastest pole (rad/s).
     pub fastest_pole_rad_s: f64,
+    /// The largest step RK4 is stable at with a margin, [`RK4_STABILITY_MARGIN`] of its
+    /// stability region along every pole's ray ([`StateSpace::rk4_stable_dt_s`]).
+    pub rk4_stable_dt_s: f64,
     /// Order.
     pub order: usize,
     /// Fit error of the model against the database.
@@ -128,6 +134,7 @@ impl RadiationMemory {
         Self {
             state_space: ss.clone(),
             fastest_pole_rad_s: ss.fastest_pole_rad_s(),
+            rk4_stable_dt_s: ss.rk4_stable_dt_s(RK4_STABILITY_MARGIN),
             order: n,
             fit_error,
             a_cols: ss.a.as_slice().to_vec(),
@@ -626,7 +633,18 @@ impl BuoyHydro {
         }
     }
 
-    /// The fastest radiation pole (rad/s), 0 without memory.
+    /// The largest step RK4 is stable at on the radiation memory (infinite without it):
+    /// [`RadiationMemory::rk4_stable_dt_s`] of both models.
+    pub fn rk4_stable_dt_s(&self) -> f64 {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => {
+                models[0].rk4_stable_dt_s.min(models[1].rk4_stable_dt_s)
+            }
+            _ => f64::INFINITY,
+        }
+    }
+
+    /// The fastest radiation pole (rad/s; 0 without memory).
     pub fn fastest_pole_rad_s(&self) -> f64 {
         match &self.radiation {
             Radiation::Memory { models, .. } => models[0]

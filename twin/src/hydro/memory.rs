@@ -220,6 +220,42 @@ pub struct StateSpace {
     pub d: f64,
 }
 
+/// Where RK4's stability region ends along the ray at angle `phi_rad` from the positive
+/// real axis: the first r with |R(r·e^{iφ})| > 1, R RK4's amplification, by a scan in
+/// steps of 1e-2 refined by bisection to 1e-9 (0 for rays into the right half-plane).
+pub fn rk4_stability_radius(phi_rad: f64) -> f64 {
+    let amplification = |r: f64| {
+        let z = Complex::from_polar(r, phi_rad);
+        (Complex::new(1.0, 0.0) + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0).norm()
+    };
+    let mut lo = 0.0;
+    let mut hi = f64::NAN;
+    let mut r = 1e-2;
+    while r <= 4.0 {
+        if amplification(r) > 1.0 {
+            hi = r;
+            break;
+        }
+        lo = r;
+        r += 1e-2;
+    }
+    if hi.is_nan() {
+        return lo;
+    }
+    if lo == 0.0 && amplification(1e-9) > 1.0 {
+        return 0.0;
+    }
+    while hi - lo > 1e-9 {
+        let mid = 0.5 * (lo + hi);
+        if amplification(mid) > 1.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    lo
+}
+
 impl StateSpace {
     /// Model order.
     pub fn order(&self) -> usize {
@@ -291,6 +327,18 @@ impl StateSpace {
     /// The modulus of the fastest pole (rad/s), which bounds an explicit integrator's step.
     pub fn fastest_pole_rad_s(&self) -> f64 {
         self.poles().iter().map(|p| p.norm()).fold(0.0, f64::max)
+    }
+
+    /// The largest step at which classical RK4 keeps every pole p inside a `margin` (< 1)
+    /// of its stability region along p's ray: `margin`·r(arg p)/|p|, where r(φ) is where
+    /// |R(r·e^{iφ})| first exceeds 1, R(z) = 1 + z + z²/2 + z³/6 + z⁴/24 (r = 2.785 on the
+    /// negative real axis, 2.73 at 137°). Infinite without poles.
+    pub fn rk4_stable_dt_s(&self, margin: f64) -> f64 {
+        self.poles()
+            .iter()
+            .filter(|p| p.norm() > 0.0)
+            .map(|p| margin * rk4_stability_radius(p.arg()) / p.norm())
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// The same model in real modal form: A block-diagonal, a 1×1 block [p] per real pole
@@ -1019,6 +1067,28 @@ mod tests {
         let a_inv = ss.a.clone().try_inverse().unwrap();
         let dc = ss.d - ss.c.dot(&(a_inv * &ss.b));
         assert!((discrete.output(velocity) - dc).abs() < 1e-3 * dc.abs());
+    }
+
+    /// RK4's stability region where it is known in closed form: 2.785 29 on the negative
+    /// real axis (the real root of 1 − r + r²/2 − r³/6 + r⁴/24 = 1), 2√2 on the
+    /// imaginary axis (|R(iy)|² = 1 − y⁶/72 + y⁸/576); and a step just inside the bound
+    /// keeps a pole's amplification ≤ 1, just outside it does not.
+    #[test]
+    fn rk4_stability_radius_is_the_regions_edge() {
+        let real = rk4_stability_radius(std::f64::consts::PI);
+        assert!((real - 2.785_293_563_405_282).abs() < 1e-8, "{real}");
+        let imag = rk4_stability_radius(std::f64::consts::FRAC_PI_2);
+        assert!((imag - 8f64.sqrt()).abs() < 1e-8, "{imag}");
+        // A right-half-plane ray is never stable.
+        assert_eq!(rk4_stability_radius(0.3), 0.0);
+        let amplification = |z: Complex<f64>| {
+            (Complex::new(1.0, 0.0) + z + z * z / 2.0 + z * z * z / 6.0 + z * z * z * z / 24.0)
+                .norm()
+        };
+        let p = Complex::new(-93.138_945_818_420_13, 85.494_425_549_308_72);
+        let h = rk4_stability_radius(p.arg()) / p.norm();
+        assert!(amplification(p * (h * (1.0 - 1e-6))) <= 1.0);
+        assert!(amplification(p * (h * (1.0 + 1e-6))) > 1.0);
     }
 
     #[test]

@@ -385,7 +385,11 @@ impl Instant {
         let (sr, si, hr, hi) = (&sr[..n], &si[..n], &hr[..n], &hi[..n]);
         let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
         let (mut fs, mut fh) = (0.0, 0.0);
-        match sums.depth.as_ref().filter(|d| self.u.is_empty() && d.u.len() >= n * BLOCK) {
+        match sums
+            .depth
+            .as_ref()
+            .filter(|d| self.u.is_empty() && d.u.len() >= n * BLOCK)
+        {
             // With the drag's first block of moments in the same pass: the excitation's two
             // running sums then wait on the additions of the moments' sixteen, not on
             // their own (each sum keeps its terms and order, so its bits).

@@ -371,14 +371,11 @@ impl LumpedEquations {
         self.surge_memory = self.sin_b != 0.0 || self.paths.radiation.0 != 0.0;
     }
 
-    /// Largest step RK4 stays stable at for the fastest radiation pole (|λ·dt| ≤ 2.5).
+    /// Largest step RK4 stays stable at on the radiation memory: every pole within 95 %
+    /// of the stability region along its ray ([`BuoyHydro::rk4_stable_dt_s`]; for the
+    /// study's buoy the surge pair −93 ± 85i rad/s gives 20.5 ms).
     pub fn max_stable_dt_s(&self) -> f64 {
-        let p = self.hydro.fastest_pole_rad_s();
-        if p > 0.0 {
-            2.5 / p
-        } else {
-            f64::INFINITY
-        }
+        self.hydro.rk4_stable_dt_s()
     }
 
     /// Largest sub-step that resolves an end-stop contact of the free buoy (ω·dt ≤ ¼
@@ -397,7 +394,8 @@ impl LumpedEquations {
         if dt_s > max {
             return Err(ModelError::StepTooLarge(format!(
                 "simulation.dt_s = {dt_s} s is too large for stability: the radiation memory's \
-                 fastest pole is {:.1} rad/s, so the step must be at most {max:.5} s",
+                 fastest pole is {:.1} rad/s, which keeps RK4 stable (with a 5 % margin) only \
+                 for dt_s ≤ {max:.5} s",
                 self.hydro.fastest_pole_rad_s()
             )));
         }
