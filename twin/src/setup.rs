@@ -224,14 +224,53 @@ pub fn guide(scn: &Scenario) -> std::result::Result<Option<Guide>, MechanismErro
         .urdf
         .clone()
         .unwrap_or_else(crate::mechanism::default_urdf);
-    let mech = Mechanism::load(&path)?;
-    match mech.guide_geometry() {
-        Ok(geometry) => Ok(Some(Guide {
-            geometry,
-            friction_coefficient: mu,
-        })),
+    let text = crate::builtin::read_to_string(&path).map_err(|e| MechanismError::Read {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let geometry = match known_guide(&path, &text) {
+        Some(g) => Ok(g),
+        None => Mechanism::from_str(&text, &path).and_then(|m| m.guide_geometry()),
+    };
+    match geometry {
+        Ok(geometry) => {
+            remember_guide(&path, &text, geometry);
+            Ok(Some(Guide {
+                geometry,
+                friction_coefficient: mu,
+            }))
+        }
         Err(_) if mu == 0.0 => Ok(None),
         Err(e) => Err(e),
+    }
+}
+
+/// The guide geometries of the mechanism files read so far in this process, by path and
+/// text (a sweep's runs share one file: parsing the URDF again for each cost about as
+/// much as a 60 s run). An edited file has another text, so it is read afresh.
+static GUIDES: std::sync::Mutex<Vec<(PathBuf, String, crate::mechanism::GuideGeometry)>> =
+    std::sync::Mutex::new(Vec::new());
+
+/// The most mechanism files kept in [`GUIDES`].
+const GUIDES_KEPT: usize = 8;
+
+fn known_guide(path: &Path, text: &str) -> Option<crate::mechanism::GuideGeometry> {
+    let guides = GUIDES.lock().ok()?;
+    guides
+        .iter()
+        .find(|(p, t, _)| p == path && t == text)
+        .map(|(.., g)| *g)
+}
+
+fn remember_guide(path: &Path, text: &str, geometry: crate::mechanism::GuideGeometry) {
+    if let Ok(mut guides) = GUIDES.lock() {
+        if guides.iter().any(|(p, t, _)| p == path && t == text) {
+            return;
+        }
+        if guides.len() >= GUIDES_KEPT {
+            guides.remove(0);
+        }
+        guides.push((path.to_path_buf(), text.to_string(), geometry));
     }
 }
 
