@@ -713,11 +713,21 @@ pub fn water_half_length_m(radius_m: f64) -> f64 {
 
 /// The water surface: a strip of triangles along x (the waves are long-crested, so the
 /// elevation does not change along y), following the wave field.
+///
+/// The points and the components drawn are fixed, so the elevation at the points is a
+/// table product: η(x_j, t) = ramp(t)·Σ_c a_c cos(ω_c t + φ_c − k_c x_j)
+/// = ramp(t)·Σ_c [a_c cos(ω_c t + φ_c)·cos k_c x_j + a_c sin(ω_c t + φ_c)·sin k_c x_j],
+/// the spatial phasors (cos k_c x_j, sin k_c x_j) tabulated once: a message costs one
+/// `sin_cos` per component and two multiply-adds per component and point.
 #[derive(Debug, Clone)]
 pub struct Water {
     wave: WaveField,
     x_m: Vec<f64>,
     indices: Vec<u32>,
+    /// cos k_c x_j, one row of the points per component (component-major).
+    cos_kx: Vec<f64>,
+    /// sin k_c x_j, laid out as `cos_kx`.
+    sin_kx: Vec<f64>,
 }
 
 /// Components of a sea state drawn at most (the strongest, holding ≥ 99.9 % of its
@@ -766,29 +776,76 @@ impl Water {
             let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
             indices.extend_from_slice(&[a, b, c, a, c, d]);
         }
-        Self { wave, x_m, indices }
+        let cells = wave.components.len() * x_m.len();
+        let mut cos_kx = Vec::with_capacity(cells);
+        let mut sin_kx = Vec::with_capacity(cells);
+        for c in &wave.components {
+            for &x in &x_m {
+                let (s, co) = (c.wave_number_rad_m * x).sin_cos();
+                cos_kx.push(co);
+                sin_kx.push(s);
+            }
+        }
+        Self {
+            wave,
+            x_m,
+            indices,
+            cos_kx,
+            sin_kx,
+        }
+    }
+
+    /// The x of the surface's points (m), from −half-length to +half-length.
+    #[cfg(test)]
+    pub fn x_m(&self) -> &[f64] {
+        &self.x_m
+    }
+
+    /// The elevation (m, ramp included, not rounded) at every point of [`Water::x_m`] at
+    /// time `t_s`, into `out` (resized to the points).
+    pub fn elevations_m(&self, t_s: f64, out: &mut Vec<f64>) {
+        let n = self.x_m.len();
+        out.clear();
+        out.resize(n, 0.0);
+        if n == 0 {
+            return;
+        }
+        let rows = self.cos_kx.chunks_exact(n).zip(self.sin_kx.chunks_exact(n));
+        for (c, (cos_kx, sin_kx)) in self.wave.components.iter().zip(rows) {
+            let (sin_wt, cos_wt) = (c.omega_rad_s * t_s + c.phase_rad).sin_cos();
+            let (re, im) = (c.amplitude_m * cos_wt, c.amplitude_m * sin_wt);
+            for ((z, &ck), &sk) in out.iter_mut().zip(cos_kx).zip(sin_kx) {
+                *z += re * ck + im * sk;
+            }
+        }
+        let ramp = self.wave.ramp(t_s);
+        for z in out.iter_mut() {
+            *z *= ramp;
+        }
     }
 
     /// The water entity at time `t_s`.
     pub fn update(&self, t_s: f64, stamp: Stamp) -> SceneUpdate {
+        let mut z_m = Vec::new();
+        self.elevations_m(t_s, &mut z_m);
         let mut points = Vec::with_capacity(2 * self.x_m.len());
-        for &x in &self.x_m {
-            let z = round(self.wave.elevation_m(x, t_s));
+        for (&x, &z) in self.x_m.iter().zip(&z_m) {
+            let z = round(z);
             points.push(v3(x, -WATER_HALF_WIDTH_M, z));
             points.push(v3(x, WATER_HALF_WIDTH_M, z));
         }
+        self.message(points, stamp)
+    }
+
+    /// The water entity with `points`.
+    fn message(&self, points: Vec<V3>, stamp: Stamp) -> SceneUpdate {
         let mut e = Entity::new("water", "world", stamp);
         e.frame_locked = false;
         e.metadata.clear();
         e.triangles.push(Triangles {
             pose: at(0.0, 0.0, 0.0, IDENTITY),
             points,
-            color: Color {
-                r: 0.15,
-                g: 0.45,
-                b: 0.75,
-                a: 0.55,
-            },
+            color: WATER_COLOUR,
             colors: Vec::new(),
             indices: self.indices.clone(),
         });
@@ -796,5 +853,74 @@ impl Water {
             deletions: Vec::new(),
             entities: vec![e],
         }
+    }
+}
+
+/// The water's colour.
+const WATER_COLOUR: Color = Color {
+    r: 0.15,
+    g: 0.45,
+    b: 0.75,
+    a: 0.55,
+};
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use twin::waves::{Band, Spectrum};
+
+    /// The table's elevations are the wave field's, point by point, within
+    /// 1e-12·Σ|a_c| (the two round the phase differently), ramp included.
+    fn check_table(wave: &WaveField) {
+        let water = Water::new(wave, 0.6);
+        let scale: f64 = water
+            .wave
+            .components
+            .iter()
+            .map(|c| c.amplitude_m.abs())
+            .sum();
+        assert!(scale > 0.0);
+        let mut z = Vec::new();
+        for t in [0.0, 0.37, 4.2, 9.99, 61.3, 123.456, 299.99] {
+            water.elevations_m(t, &mut z);
+            assert_eq!(z.len(), water.x_m().len());
+            for (&x, &zj) in water.x_m().iter().zip(&z) {
+                let exact = water.wave.elevation_m(x, t);
+                assert!(
+                    (zj - exact).abs() <= 1e-12 * scale,
+                    "t = {t}, x = {x}: {zj} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_phasor_table_gives_the_wave_fields_elevation() {
+        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
+        check_table(&regular);
+        let band = Band {
+            omega_min_rad_s: 1.5,
+            omega_max_rad_s: 4.0,
+            components: 200,
+        };
+        let spectrum = Spectrum::PiersonMoskowitzWind {
+            wind_speed_m_s: 3.0,
+        };
+        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        let drawn = Water::new(&irregular, 0.6);
+        assert!(
+            drawn.wave.components.len() > 100,
+            "{}",
+            drawn.wave.components.len()
+        );
+        assert!(drawn.x_m().len() > 50, "{}", drawn.x_m().len());
+        check_table(&irregular);
+        // Still water: no component, a flat surface.
+        let still = Water::new(&WaveField::still(1.2, 9.81), 0.6);
+        let mut z = vec![1.0];
+        still.elevations_m(3.0, &mut z);
+        assert!(z.len() == still.x_m().len() && z.iter().all(|&v| v == 0.0));
     }
 }
