@@ -83,8 +83,10 @@ pub fn run_live(
             &mut crate::live::Both(&mut observer, server),
         ),
         None => run::drive(built.as_mut(), &setup, hooks.as_mut(), &mut observer),
-    }
-    .map(|mut output| {
+    };
+    // The writer threads write the samples' files: the wall time covers them.
+    observer.catch_up();
+    let result = result.map(|mut output| {
         output.summary.wall_time_s = wall.elapsed().as_secs_f64();
         output
     });

@@ -31,6 +31,7 @@ mod reader;
 mod scene;
 mod schema;
 mod session;
+mod worker;
 mod writer;
 
 pub use compare::{write_compare, ComparedRun, SIDE_BY_SIDE_M};

@@ -15,6 +15,7 @@ use crate::error::CliError;
 use crate::interrupt::Interrupt;
 
 use super::identity::DatabaseIdentity;
+use super::worker::{Stopped, Worker};
 use super::writer::{Recorder, RecordingInfo, RunStatus};
 use super::{FILE_NAME, INCOMPLETE_FILE_NAME, PARTIAL_FILE_NAME};
 
@@ -32,20 +33,26 @@ pub struct RunObserver {
 }
 
 /// The run's CSVs written while it goes on, under temporary names
-/// ([`crate::outputs::temporary_path`]), so that the run keeps no sample in memory.
+/// ([`crate::outputs::temporary_path`]), so that the run keeps no sample in memory. The
+/// rows are formatted and written on a writer thread ([`Worker`]), in order.
 #[derive(Debug)]
 struct CsvStreams {
     dir: PathBuf,
-    timeseries: Option<std::io::BufWriter<std::fs::File>>,
-    mechanism: Option<std::io::BufWriter<std::fs::File>>,
+    worker: Option<Worker<CsvRow, CsvFiles, CliError>>,
     error: Option<CliError>,
 }
 
-impl CsvStreams {
-    fn path(&self, name: &str) -> PathBuf {
-        crate::outputs::temporary_path(&self.dir.join(name))
-    }
+/// A sample's rows: timeseries.csv's and, for a model with a mechanism, mechanism.csv's.
+type CsvRow = (Sample, Option<MechanismState>);
 
+/// The streamed CSVs, on the writer thread; each opened at its first row.
+struct CsvFiles {
+    dir: PathBuf,
+    timeseries: Option<std::io::BufWriter<std::fs::File>>,
+    mechanism: Option<std::io::BufWriter<std::fs::File>>,
+}
+
+impl CsvFiles {
     fn open(
         path: &Path,
         header: fn(&mut dyn Write) -> std::io::Result<()>,
@@ -55,52 +62,127 @@ impl CsvStreams {
         Ok(w)
     }
 
-    /// Writes one sample's rows; false (and the error kept) when a write failed.
+    /// Writes one sample's rows; the error names the file.
+    fn write(&mut self, (sample, mech): CsvRow) -> Result<(), CliError> {
+        let path = temporary(&self.dir, "timeseries.csv");
+        let written = match &mut self.timeseries {
+            Some(w) => crate::outputs::write_timeseries_row(w, &sample),
+            None => Self::open(&path, crate::outputs::write_timeseries_header).and_then(|mut w| {
+                crate::outputs::write_timeseries_row(&mut w, &sample)?;
+                self.timeseries = Some(w);
+                Ok(())
+            }),
+        };
+        written.map_err(|e| crate::outputs::io_err(&path, e))?;
+        let Some(m) = mech else { return Ok(()) };
+        let path = temporary(&self.dir, "mechanism.csv");
+        let written = match &mut self.mechanism {
+            Some(w) => crate::outputs::write_mechanism_row(w, sample.time_s, &m),
+            None => Self::open(&path, crate::outputs::write_mechanism_header).and_then(|mut w| {
+                crate::outputs::write_mechanism_row(&mut w, sample.time_s, &m)?;
+                self.mechanism = Some(w);
+                Ok(())
+            }),
+        };
+        written.map_err(|e| crate::outputs::io_err(&path, e))
+    }
+}
+
+/// The temporary name `name` is streamed under in `dir`.
+fn temporary(dir: &Path, name: &str) -> PathBuf {
+    crate::outputs::temporary_path(&dir.join(name))
+}
+
+impl CsvStreams {
+    fn start(dir: &Path) -> Result<Self, CliError> {
+        let files = CsvFiles {
+            dir: dir.to_path_buf(),
+            timeseries: None,
+            mechanism: None,
+        };
+        let worker = Worker::spawn("wec-csv", files, |f: &mut CsvFiles, row: CsvRow| {
+            f.write(row)
+        })
+        .map_err(|e| CliError::Failed(format!("cannot start the CSV writer thread: {e}")))?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            worker: Some(worker),
+            error: None,
+        })
+    }
+
+    /// The writer thread's error, once it has stopped (it is joined and kept).
+    fn stopped(&mut self) {
+        let e = match self.worker.take().map(Worker::finish) {
+            Some(Err(Stopped::Failed(e))) => e,
+            Some(Err(Stopped::Panicked(m))) => CliError::Failed(format!(
+                "{}: {m}",
+                temporary(&self.dir, "timeseries.csv").display()
+            )),
+            Some(Ok(_)) | None => CliError::Failed(format!(
+                "{}: the CSV writer thread stopped",
+                temporary(&self.dir, "timeseries.csv").display()
+            )),
+        };
+        self.error = Some(e);
+    }
+
+    /// Queues one sample's rows; false (and the error kept) when the writer thread has
+    /// stopped on an error.
     fn write(&mut self, sample: &Sample, mech: Option<&MechanismState>) -> bool {
         if self.error.is_some() {
             return false;
         }
-        let result = (|| {
-            if self.timeseries.is_none() {
-                let p = self.path("timeseries.csv");
-                self.timeseries = Some(Self::open(&p, crate::outputs::write_timeseries_header)?);
-            }
-            if let Some(w) = &mut self.timeseries {
-                crate::outputs::write_timeseries_row(w, sample)?;
-            }
-            if let Some(m) = mech {
-                if self.mechanism.is_none() {
-                    let p = self.path("mechanism.csv");
-                    self.mechanism = Some(Self::open(&p, crate::outputs::write_mechanism_header)?);
-                }
-                if let Some(w) = &mut self.mechanism {
-                    crate::outputs::write_mechanism_row(w, sample.time_s, m)?;
-                }
-            }
-            Ok(())
-        })();
-        match result {
-            Ok(()) => true,
-            Err(e) => {
-                self.error = Some(crate::outputs::io_err(&self.path("timeseries.csv"), e));
-                false
-            }
+        let row = (*sample, mech.copied());
+        if self.worker.as_mut().is_some_and(|w| w.push(row)) {
+            return true;
         }
+        self.stopped();
+        false
+    }
+
+    /// Waits until every row queued so far is written; false (and the error kept) when
+    /// the writer thread has stopped.
+    fn catch_up(&mut self) -> bool {
+        if self.error.is_some() {
+            return false;
+        }
+        if self.worker.as_mut().is_some_and(Worker::sync) {
+            return true;
+        }
+        self.stopped();
+        false
     }
 
     /// Flushes the streams and renames them to `timeseries<suffix>.csv` and
     /// `mechanism<suffix>.csv` (suffix "" or ".incomplete").
     fn finish(&mut self, suffix: &str) -> Result<(), CliError> {
-        if let Some(e) = self.error.take() {
-            self.discard();
-            return Err(e);
+        if self.error.is_none() {
+            match self.worker.take().map(Worker::finish) {
+                Some(Ok(files)) => return self.rename(files, suffix),
+                Some(Err(Stopped::Failed(e))) => self.error = Some(e),
+                Some(Err(Stopped::Panicked(m))) => {
+                    self.error = Some(CliError::Failed(format!(
+                        "{}: {m}",
+                        temporary(&self.dir, "timeseries.csv").display()
+                    )));
+                }
+                // Finished already.
+                None => return Ok(()),
+            }
         }
+        let e = self.error.take();
+        self.discard();
+        e.map_or(Ok(()), Err)
+    }
+
+    fn rename(&mut self, files: CsvFiles, suffix: &str) -> Result<(), CliError> {
         for (name, stream) in [
-            ("timeseries", self.timeseries.take()),
-            ("mechanism", self.mechanism.take()),
+            ("timeseries", files.timeseries),
+            ("mechanism", files.mechanism),
         ] {
             let Some(w) = stream else { continue };
-            let tmp = self.path(&format!("{name}.csv"));
+            let tmp = temporary(&self.dir, &format!("{name}.csv"));
             let path = self.dir.join(format!("{name}{suffix}.csv"));
             let done = w
                 .into_inner()
@@ -116,13 +198,14 @@ impl CsvStreams {
         Ok(())
     }
 
-    /// Removes what was streamed.
+    /// Removes what was streamed (the writer thread ended first).
     fn discard(&mut self) {
-        for name in ["timeseries.csv", "mechanism.csv"] {
-            let _ = std::fs::remove_file(self.path(name));
+        if let Some(w) = self.worker.take() {
+            let _ = w.finish();
         }
-        self.timeseries = None;
-        self.mechanism = None;
+        for name in ["timeseries.csv", "mechanism.csv"] {
+            let _ = std::fs::remove_file(temporary(&self.dir, name));
+        }
     }
 }
 
@@ -179,6 +262,7 @@ impl RunObserver {
             density_kg_m3: scn.water.density_kg_m3,
         };
         let hydro_source = hydro::resolve(&db_path, &query)?.source;
+        let csv = CsvStreams::start(dir)?;
         let recorder = if record {
             let mech = mechanism_for(scn)?;
             let database = DatabaseIdentity::of(&hydro_source, &db_path);
@@ -199,12 +283,7 @@ impl RunObserver {
             interrupt,
             started: Instant::now(),
             scenario: scn.clone(),
-            csv: CsvStreams {
-                dir: dir.to_path_buf(),
-                timeseries: None,
-                mechanism: None,
-                error: None,
-            },
+            csv,
         })
     }
 
@@ -217,6 +296,16 @@ impl RunObserver {
             .as_ref()
             .and_then(|r| r.error())
             .map(|e| CliError::BadInput(e.to_string()))
+    }
+
+    /// Waits until the writer threads have written every sample given so far (so that
+    /// the run's wall time covers its outputs); an error they met is kept for
+    /// [`RunObserver::recording_error`] and the finishing calls.
+    pub fn catch_up(&mut self) {
+        self.csv.catch_up();
+        if let Some(r) = &mut self.recorder {
+            let _ = r.catch_up();
+        }
     }
 
     /// Finishes the streamed timeseries.csv and mechanism.csv of a complete run.

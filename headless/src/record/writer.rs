@@ -18,6 +18,7 @@ use twin::waves::WaveField;
 use super::identity::DatabaseIdentity;
 use super::scene::{self, FrameTransform, FrameTransforms, Stamp, Water};
 use super::schema;
+use super::worker::{Stopped, Worker};
 use super::{
     time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, INCOMPLETE_FILE_NAME,
     PARTIAL_FILE_NAME, SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA,
@@ -97,7 +98,20 @@ struct Channels {
 /// renames it `run.mcap`. As an [`Observer`] it records every sample it is given and stops
 /// the run (returns `false`) when the file cannot be written; the error is kept for
 /// [`Recorder::error`].
+///
+/// The encoding (JSON, the water surface, the transforms) and the writing (MCAP, zstd)
+/// are done on a writer thread ([`Worker`]) the samples are queued to, in order, so the
+/// file's bytes do not depend on the timing; the simulation waits only when the thread
+/// has fallen [`super::worker::BATCHES_QUEUED`] batches behind.
 pub struct Recorder {
+    worker: Option<Worker<Sample, Encoder, RecordError>>,
+    partial_path: PathBuf,
+    error: Option<RecordError>,
+    samples: u64,
+}
+
+/// What the writer thread owns: the file and everything a sample is encoded with.
+struct Encoder {
     writer: Writer<BufWriter<File>>,
     partial_path: PathBuf,
     final_path: PathBuf,
@@ -110,7 +124,6 @@ pub struct Recorder {
     water_slot: Option<i64>,
     last_ns: u64,
     buf: Vec<u8>,
-    error: Option<RecordError>,
     samples: u64,
     scene_written: bool,
     scenario: Scenario,
@@ -121,6 +134,7 @@ impl fmt::Debug for Recorder {
         f.debug_struct("Recorder")
             .field("path", &self.partial_path)
             .field("samples", &self.samples)
+            .field("worker", &self.worker)
             .finish_non_exhaustive()
     }
 }
@@ -258,9 +272,9 @@ impl Recorder {
             writer.write_metadata(m).map_err(|e| err(&e))?;
         }
         writer.flush().map_err(|e| err(&e))?;
-        Ok(Self {
+        let encoder = Encoder {
             writer,
-            partial_path,
+            partial_path: partial_path.clone(),
             final_path,
             mechanism: info.mechanism.clone(),
             water: Water::new(info.wave, scn.buoy.radius_m),
@@ -270,11 +284,27 @@ impl Recorder {
             tf_slot: None,
             water_slot: None,
             last_ns: 0,
-            buf: Vec::with_capacity(1 << 14),
-            error: None,
+            buf: Vec::with_capacity(1 << 16),
             samples: 0,
             scene_written: false,
             scenario: scn.clone(),
+        };
+        let worker = Worker::spawn("wec-recorder", encoder, |e: &mut Encoder, s: Sample| {
+            e.record(&s)
+        });
+        let worker = match worker {
+            Ok(w) => w,
+            Err(e) => {
+                let e = err(&e);
+                let _ = std::fs::remove_file(&partial_path);
+                return Err(e);
+            }
+        };
+        Ok(Self {
+            worker: Some(worker),
+            partial_path,
+            error: None,
+            samples: 0,
         })
     }
 
@@ -290,17 +320,91 @@ impl Recorder {
 
     /// Gives the recording up after a write error: removes the partial file, so that
     /// nothing half-written is left (the error says what failed).
-    pub fn discard(self) {
-        let partial = self.partial_path.clone();
-        drop(self);
-        let _ = std::fs::remove_file(partial);
+    pub fn discard(mut self) {
+        if let Some(w) = self.worker.take() {
+            let _ = w.finish();
+        }
+        let _ = std::fs::remove_file(&self.partial_path);
     }
 
-    /// Samples recorded.
+    /// Samples recorded (queued to the writer thread).
     pub fn samples(&self) -> u64 {
         self.samples
     }
 
+    /// The writer thread's error, once it has stopped (it is joined).
+    fn stopped(&mut self) -> RecordError {
+        let e = match self.worker.take().map(Worker::finish) {
+            Some(Err(Stopped::Failed(e))) => e,
+            Some(Err(Stopped::Panicked(m))) => RecordError {
+                path: self.partial_path.clone(),
+                message: m,
+            },
+            Some(Ok(_)) | None => RecordError {
+                path: self.partial_path.clone(),
+                message: "the writer thread stopped".into(),
+            },
+        };
+        self.error = Some(e.clone());
+        e
+    }
+
+    /// Records one sample: its signals, and (at their rates) the transforms and the water.
+    /// The sample is queued; an error the writer thread met with an earlier one is
+    /// returned now.
+    pub fn record(&mut self, sample: &Sample) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        if self.worker.as_mut().is_some_and(|w| w.push(*sample)) {
+            self.samples += 1;
+            return Ok(());
+        }
+        Err(self.stopped())
+    }
+
+    /// Waits until every sample queued so far is written (to the file's buffers; chunks
+    /// are flushed as they close); the error, if the writer thread stopped.
+    pub fn catch_up(&mut self) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        if self.worker.as_mut().is_some_and(Worker::sync) {
+            return Ok(());
+        }
+        Err(self.stopped())
+    }
+
+    /// Finishes the file: the summary message (when given), the `run_status` metadata, the
+    /// summary section; then renames it `run.mcap`. Returns the final path.
+    pub fn finish(
+        mut self,
+        summary: Option<&serde_json::Value>,
+        status: &RunStatus,
+    ) -> Result<PathBuf, RecordError> {
+        let partial = self.partial_path.clone();
+        let finished = match (self.error.take(), self.worker.take().map(Worker::finish)) {
+            (Some(e), _) => Err(e),
+            (None, Some(Ok(encoder))) => encoder.finish(summary, status),
+            (None, Some(Err(Stopped::Failed(e)))) => Err(e),
+            (None, Some(Err(Stopped::Panicked(m)))) => Err(RecordError {
+                path: partial.clone(),
+                message: m,
+            }),
+            (None, None) => Err(RecordError {
+                path: partial.clone(),
+                message: "the writer thread stopped".into(),
+            }),
+        };
+        if finished.is_err() {
+            // A full disk: no half-written recording is left (the error says so).
+            let _ = std::fs::remove_file(partial);
+        }
+        finished
+    }
+}
+
+impl Encoder {
     fn err(&self, e: &dyn fmt::Display) -> RecordError {
         RecordError {
             path: self.partial_path.clone(),
@@ -320,11 +424,9 @@ impl Recorder {
         r.map_err(|e| self.err(&e))
     }
 
-    /// Records one sample: its signals, and (at their rates) the transforms and the water.
-    pub fn record(&mut self, sample: &Sample) -> Result<(), RecordError> {
-        if let Some(e) = &self.error {
-            return Err(e.clone());
-        }
+    /// Encodes and writes one sample: its signals, and (at their rates) the transforms
+    /// and the water.
+    fn record(&mut self, sample: &Sample) -> Result<(), RecordError> {
         let t = sample.time_s;
         let ns = time_ns(t).max(self.last_ns);
         self.last_ns = ns;
@@ -374,21 +476,7 @@ impl Recorder {
 
     /// Finishes the file: the summary message (when given), the `run_status` metadata, the
     /// summary section; then renames it `run.mcap`. Returns the final path.
-    pub fn finish(
-        self,
-        summary: Option<&serde_json::Value>,
-        status: &RunStatus,
-    ) -> Result<PathBuf, RecordError> {
-        let partial = self.partial_path.clone();
-        let finished = self.finish_through(summary, status);
-        if finished.is_err() {
-            // A full disk: no half-written recording is left (the error says so).
-            let _ = std::fs::remove_file(partial);
-        }
-        finished
-    }
-
-    fn finish_through(
+    fn finish(
         mut self,
         summary: Option<&serde_json::Value>,
         status: &RunStatus,
@@ -446,13 +534,7 @@ impl Recorder {
 
 impl Observer for Recorder {
     fn sample(&mut self, sample: &Sample) -> bool {
-        match self.record(sample) {
-            Ok(()) => true,
-            Err(e) => {
-                self.error = Some(e);
-                false
-            }
-        }
+        self.record(sample).is_ok()
     }
 }
 
