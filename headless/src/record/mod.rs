@@ -27,6 +27,7 @@
 
 mod compare;
 mod identity;
+mod json;
 mod reader;
 mod scene;
 mod schema;

@@ -728,6 +728,69 @@ pub struct Water {
     cos_kx: Vec<f64>,
     /// sin k_c x_j, laid out as `cos_kx`.
     sin_kx: Vec<f64>,
+    /// The message's constant bytes (`None`: serialised whole, never expected).
+    json: Option<WaterJson>,
+    /// The elevations of the last message (scratch).
+    z_m: Vec<f64>,
+}
+
+/// The `/scene/water` message's bytes that do not change, around its time stamp and its
+/// points' z: what serde_json writes for [`Water::update`], cut at those places.
+#[derive(Debug, Clone)]
+struct WaterJson {
+    /// Up to the entity's time stamp.
+    head: Vec<u8>,
+    /// From after the time stamp to the first point.
+    middle: Vec<u8>,
+    /// Every point's bytes up to its z value (`{"x":…,"y":…,"z":`), one after another;
+    /// point i's end at `point_ends[i]`.
+    points: Vec<u8>,
+    point_ends: Vec<usize>,
+    /// After the last point's z (its `}`, the colour, the indices …).
+    tail: Vec<u8>,
+}
+
+impl WaterJson {
+    /// Cuts the message of no points at time 0 (serialised by serde_json) at the stamp
+    /// and the points; `None` if the layout is not the expected one.
+    fn new(empty: &[u8], x_m: &[f64]) -> Option<Self> {
+        let find = |hay: &[u8], needle: &[u8]| hay.windows(needle.len()).position(|w| w == needle);
+        let stamp: &[u8] = br#"{"sec":0,"nsec":0}"#;
+        let at = find(empty, stamp)?;
+        let rest = &empty[at + stamp.len()..];
+        let points: &[u8] = br#""points":["#;
+        let p = find(rest, points)? + points.len();
+        if rest.get(p) != Some(&b']') {
+            return None;
+        }
+        let mut bytes = Vec::new();
+        let mut point_ends = Vec::with_capacity(2 * x_m.len());
+        for (i, &x) in x_m.iter().enumerate() {
+            for y in [-WATER_HALF_WIDTH_M, WATER_HALF_WIDTH_M] {
+                if i > 0 || y > 0.0 {
+                    bytes.extend_from_slice(b"},");
+                }
+                bytes.extend_from_slice(b"{\"x\":");
+                super::json::f64(&mut bytes, x);
+                bytes.extend_from_slice(b",\"y\":");
+                super::json::f64(&mut bytes, y);
+                bytes.extend_from_slice(b",\"z\":");
+                point_ends.push(bytes.len());
+            }
+        }
+        let mut tail = Vec::new();
+        if !x_m.is_empty() {
+            tail.push(b'}');
+        }
+        tail.extend_from_slice(&rest[p..]);
+        Some(Self {
+            head: empty[..at].to_vec(),
+            middle: rest[..p].to_vec(),
+            points: bytes,
+            point_ends,
+            tail,
+        })
+    }
 }
 
 /// Components of a sea state drawn at most (the strongest, holding ≥ 99.9 % of its
@@ -786,13 +849,20 @@ impl Water {
                 sin_kx.push(s);
             }
         }
-        Self {
+        let mut water = Self {
             wave,
             x_m,
             indices,
             cos_kx,
             sin_kx,
-        }
+            json: None,
+            z_m: Vec::new(),
+        };
+        let empty = serde_json::to_vec(&water.message(Vec::new(), Stamp::ZERO));
+        water.json = empty
+            .ok()
+            .and_then(|bytes| WaterJson::new(&bytes, &water.x_m));
+        water
     }
 
     /// The x of the surface's points (m), from −half-length to +half-length.
@@ -853,6 +923,34 @@ impl Water {
             deletions: Vec::new(),
             entities: vec![e],
         }
+    }
+
+    /// Appends the JSON of [`Water::update`] at `t_s` to `out` (the same bytes): the
+    /// message's constant parts copied, each distinct z formatted once.
+    pub fn write_update(&mut self, out: &mut Vec<u8>, t_s: f64, stamp: Stamp) {
+        let Some(json) = &self.json else {
+            // Not expected (the layout is serde_json's); the same bytes the slow way.
+            let _ = serde_json::to_writer(&mut *out, &self.update(t_s, stamp));
+            return;
+        };
+        let mut z_m = std::mem::take(&mut self.z_m);
+        self.elevations_m(t_s, &mut z_m);
+        out.reserve(json.head.len() + json.points.len() + json.tail.len() + 24 * z_m.len() + 64);
+        out.extend_from_slice(&json.head);
+        super::json::stamp(out, stamp);
+        out.extend_from_slice(&json.middle);
+        let mut start = 0;
+        for (&z, ends) in z_m.iter().zip(json.point_ends.chunks_exact(2)) {
+            out.extend_from_slice(&json.points[start..ends[0]]);
+            let digits = out.len();
+            super::json::f64(out, round(z));
+            let digits = digits..out.len();
+            out.extend_from_slice(&json.points[ends[0]..ends[1]]);
+            out.extend_from_within(digits);
+            start = ends[1];
+        }
+        out.extend_from_slice(&json.tail);
+        self.z_m = z_m;
     }
 }
 
@@ -922,5 +1020,30 @@ mod tests {
         let mut z = vec![1.0];
         still.elevations_m(3.0, &mut z);
         assert!(z.len() == still.x_m().len() && z.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn the_water_message_is_serde_jsons_bytes() {
+        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
+        let band = Band {
+            omega_min_rad_s: 1.5,
+            omega_max_rad_s: 4.0,
+            components: 200,
+        };
+        let spectrum = Spectrum::PiersonMoskowitzWind {
+            wind_speed_m_s: 3.0,
+        };
+        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        for wave in [regular, irregular, WaveField::still(1.2, 9.81)] {
+            let mut water = Water::new(&wave, 0.6);
+            assert!(water.json.is_some());
+            for t in [0.0, 0.04, 3.0, 9.99, 12.34, 299.96] {
+                let stamp = Stamp::from_ns(crate::record::time_ns(t));
+                let mut ours = Vec::new();
+                water.write_update(&mut ours, t, stamp);
+                let reference = serde_json::to_string(&water.update(t, stamp)).unwrap();
+                assert_eq!(String::from_utf8(ours).unwrap(), reference, "t = {t}");
+            }
+        }
     }
 }

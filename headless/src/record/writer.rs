@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
-use serde::ser::{SerializeMap, Serializer};
 use twin::mechanism::Mechanism;
 use twin::run::{Observer, Sample};
 use twin::scenario::Scenario;
@@ -16,7 +15,8 @@ use twin::signals::{SignalKind, SIGNALS};
 use twin::waves::WaveField;
 
 use super::identity::DatabaseIdentity;
-use super::scene::{self, FrameTransform, FrameTransforms, Stamp, Water};
+use super::json;
+use super::scene::{self, Stamp, Water};
 use super::schema;
 use super::worker::{Stopped, Worker};
 use super::{
@@ -460,8 +460,8 @@ impl Encoder {
         let w = slot(t, SCENE_RATE_HZ);
         if self.water_slot.is_none_or(|s| w > s) {
             self.water_slot = Some(w);
-            let update = self.water.update(t, stamp);
-            self.encode(&update)?;
+            self.buf.clear();
+            self.water.write_update(&mut self.buf, t, stamp);
             self.put(3, self.channels.water, ns)?;
         }
         self.samples += 1;
@@ -538,9 +538,8 @@ impl Observer for Recorder {
     }
 }
 
-/// Writes a sample as the `/wec/signals` JSON object: the columns of timeseries.csv in
-/// order, floats in their shortest round-trip form, flags as integers.
-/// The `foxglove.FrameTransforms` JSON of a sample's link poses (what `/tf` carries).
+/// The `foxglove.FrameTransforms` JSON of a sample's link poses (what `/tf` carries):
+/// the bytes serde_json writes for [`scene::FrameTransforms`], written field by field.
 pub fn write_transforms(
     out: &mut Vec<u8>,
     mechanism: &Mechanism,
@@ -550,36 +549,155 @@ pub fn write_transforms(
     let frame = sample
         .joints()
         .frame(mechanism, sample.time_s, sample.clutch_direction);
-    let transforms = FrameTransforms {
-        transforms: frame
-            .links
-            .iter()
-            .map(|l| {
-                let p = scene::Pose::of_transform(&l.parent_from_link);
-                FrameTransform {
-                    timestamp: stamp,
-                    parent_frame_id: &l.parent,
-                    child_frame_id: &l.name,
-                    translation: p.position,
-                    rotation: p.orientation,
-                }
-            })
-            .collect(),
-    };
-    serde_json::to_writer(out, &transforms)
+    out.extend_from_slice(b"{\"transforms\":[");
+    for (i, l) in frame.links.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        let p = scene::Pose::of_transform(&l.parent_from_link);
+        out.extend_from_slice(b"{\"timestamp\":");
+        json::stamp(out, stamp);
+        out.extend_from_slice(b",\"parent_frame_id\":");
+        json::string(out, &l.parent)?;
+        out.extend_from_slice(b",\"child_frame_id\":");
+        json::string(out, &l.name)?;
+        out.extend_from_slice(b",\"translation\":");
+        json::v3(out, p.position);
+        out.extend_from_slice(b",\"rotation\":");
+        json::quat(out, p.orientation);
+        out.push(b'}');
+    }
+    out.extend_from_slice(b"]}");
+    Ok(())
 }
 
+/// Writes a sample as the `/wec/signals` JSON object: the columns of timeseries.csv in
+/// order, floats in their shortest round-trip form (`null` for a NaN or an infinity),
+/// flags as integers: the bytes of a serde_json map of them, written value by value.
 pub fn write_signals(out: &mut Vec<u8>, sample: &Sample) -> serde_json::Result<()> {
     let values = sample.values();
-    let mut ser = serde_json::Serializer::new(out);
-    let mut map = ser.serialize_map(Some(values.len()))?;
-    for (sig, v) in SIGNALS.iter().zip(values.iter()) {
+    out.reserve(32 * values.len());
+    out.push(b'{');
+    for (k, (sig, v)) in SIGNALS.iter().zip(values.iter()).enumerate() {
+        if k > 0 {
+            out.push(b',');
+        }
+        // The names are Rust identifiers: nothing to escape.
+        out.push(b'"');
+        out.extend_from_slice(sig.name.as_bytes());
+        out.extend_from_slice(b"\":");
         if sig.kind == SignalKind::Discrete && v.fract() == 0.0 && v.abs() < 1e15 {
-            map.serialize_entry(sig.name, &(*v as i64))?;
+            json::i64(out, *v as i64);
         } else {
-            map.serialize_entry(sig.name, v)?;
+            json::f64(out, *v);
         }
     }
-    map.end()?;
+    out.push(b'}');
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use serde::ser::{SerializeMap, Serializer};
+
+    use super::*;
+
+    /// The signals as serde_json writes a map of them (what the recordings held before
+    /// the hand-written encoder).
+    fn serde_signals(sample: &Sample) -> Vec<u8> {
+        let mut out = Vec::new();
+        let values = sample.values();
+        let mut ser = serde_json::Serializer::new(&mut out);
+        let mut map = ser.serialize_map(Some(values.len())).unwrap();
+        for (sig, v) in SIGNALS.iter().zip(values.iter()) {
+            if sig.kind == SignalKind::Discrete && v.fract() == 0.0 && v.abs() < 1e15 {
+                map.serialize_entry(sig.name, &(*v as i64)).unwrap();
+            } else {
+                map.serialize_entry(sig.name, v).unwrap();
+            }
+        }
+        map.end().unwrap();
+        out
+    }
+
+    #[test]
+    fn the_signals_are_serde_jsons_bytes() {
+        let mut values = [0.0; twin::signals::SIGNAL_COUNT];
+        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+        for round in 0..200 {
+            for v in values.iter_mut() {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                *v = match round % 4 {
+                    0 => f64::from_bits(x),
+                    1 => (x % 2001) as f64 / 1000.0 - 1.0,
+                    2 => [0.0, -0.0, 1.0, -1.0, f64::NAN, f64::INFINITY, 1e300, 5e-324]
+                        [(x % 8) as usize],
+                    _ => (x as f64) * 1e-12,
+                };
+            }
+            let s = Sample::from_values(&values);
+            let mut ours = Vec::new();
+            write_signals(&mut ours, &s).unwrap();
+            assert_eq!(
+                String::from_utf8(ours).unwrap(),
+                String::from_utf8(serde_signals(&s)).unwrap()
+            );
+        }
+    }
+
+    #[test]
+    fn the_transforms_are_serde_jsons_bytes() {
+        let scn = twin::scenario::Scenario::load(
+            &std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("../assets/scenarios/thesis/ch3-case2.toml"),
+            &[],
+        )
+        .unwrap();
+        let mech = crate::record::mechanism_for(&scn).unwrap();
+        for k in 0..50 {
+            let t = 0.37 * f64::from(k);
+            let s = Sample {
+                time_s: t,
+                buoy_position_m: 0.1 * t.sin(),
+                frame_tilt_rad: 0.01 * f64::from(k % 7),
+                pinion_up_angle_rad: 3.0 * t,
+                pinion_down_angle_rad: -3.0 * t,
+                drive_gear_up_angle_rad: 1.1 * t,
+                drive_gear_down_angle_rad: -1.1 * t,
+                output_angle_rad: 40.0 * t,
+                hfw_pinion_angle_rad: 0.5 * t,
+                hfw_chamber_angle_rad: 0.25 * t,
+                clutch_direction: (k % 3) as i8 - 1,
+                ..Sample::default()
+            };
+            let stamp = Stamp::from_ns(time_ns(t));
+            let frame = s.joints().frame(&mech, t, s.clutch_direction);
+            let reference = scene::FrameTransforms {
+                transforms: frame
+                    .links
+                    .iter()
+                    .map(|l| {
+                        let p = scene::Pose::of_transform(&l.parent_from_link);
+                        scene::FrameTransform {
+                            timestamp: stamp,
+                            parent_frame_id: &l.parent,
+                            child_frame_id: &l.name,
+                            translation: p.position,
+                            rotation: p.orientation,
+                        }
+                    })
+                    .collect(),
+            };
+            let mut ours = Vec::new();
+            write_transforms(&mut ours, &mech, &s).unwrap();
+            assert_eq!(
+                String::from_utf8(ours).unwrap(),
+                serde_json::to_string(&reference).unwrap()
+            );
+        }
+    }
 }
