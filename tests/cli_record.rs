@@ -78,6 +78,55 @@ fn run_records_every_signal_bit_for_bit_with_transforms_scene_and_metadata() {
             assert_eq!(a.to_bits(), b.to_bits(), "t = {}", s.time_s);
         }
     }
+    // And so are the messages' own bytes, decoded by the `mcap` crate and serde_json
+    // rather than the project's reader: every column of the CSV's header in its order,
+    // each value the same f64 (NaN written `NaN` in the CSV, `null` in the JSON), the
+    // flags integers; the message's time is the sample's.
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    assert_eq!(header, twin::signals::SAMPLE_COLUMNS);
+    let bytes = std::fs::read(&mcap).unwrap();
+    let mut k = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        if m.channel.topic != "/wec/signals" {
+            continue;
+        }
+        let json: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        let object = json.as_object().unwrap();
+        assert_eq!(object.len(), header.len());
+        let text = std::str::from_utf8(&m.data).unwrap();
+        let mut at = 0;
+        for ((name, csv), sig) in header.iter().zip(&rows[k]).zip(&twin::signals::SIGNALS) {
+            // The keys in the CSV's order; each number's text read by Rust's exact
+            // parser (serde_json's own may be an ulp off without `float_roundtrip`).
+            let key = format!("\"{name}\":");
+            at += text[at..]
+                .find(&key)
+                .unwrap_or_else(|| panic!("{name} out of order"));
+            at += key.len();
+            let token = &text[at..at + text[at..].find([',', '}']).unwrap()];
+            assert!(!object[*name].is_string(), "{name}: {token}");
+            if csv.is_nan() {
+                assert_eq!(token, "null", "{name} at sample {k}");
+            } else if sig.kind == twin::signals::SignalKind::Discrete {
+                assert_eq!(
+                    token.parse::<i64>().unwrap() as f64,
+                    *csv,
+                    "{name} at sample {k}"
+                );
+            } else {
+                assert_eq!(
+                    token.parse::<f64>().unwrap().to_bits(),
+                    csv.to_bits(),
+                    "{name} at sample {k}: {token} vs {csv}"
+                );
+            }
+        }
+        assert_eq!(m.log_time, record::time_ns(rows[k][0]));
+        k += 1;
+    }
+    assert_eq!(k, rows.len());
     // The recorded summary is summary.json's, less the wall time.
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -149,6 +198,41 @@ fn run_records_every_signal_bit_for_bit_with_transforms_scene_and_metadata() {
         "hydro_database.sha256",
     ] {
         assert!(out.contains(needle), "{needle} not in\n{out}");
+    }
+}
+
+/// A write that fails in the middle of a run (the CSV's writer thread meets a full disk)
+/// stops the run with that file's error, exit code 2, and leaves nothing that passes for
+/// a finished run: no summary, no CSV, no recording under any name.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_write_failing_mid_run_stops_it_with_the_files_error() {
+    let t = tempfile::tempdir().unwrap();
+    let dir = t.path().join("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    // The stream opens its temporary name: here /dev/full, which fails every write once
+    // the first 64 KiB buffer fills.
+    std::os::unix::fs::symlink("/dev/full", dir.join("timeseries.csv.partial")).unwrap();
+    let (code, out, err) = wec(&[
+        "run",
+        CASE,
+        "--set",
+        "simulation.duration_s=60",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{out}{err}");
+    assert!(err.contains("timeseries.csv"), "{err}");
+    assert!(err.to_lowercase().contains("space"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for name in [
+        "summary.json",
+        "timeseries.csv",
+        "run.mcap",
+        "run.partial.mcap",
+        "run.incomplete.mcap",
+    ] {
+        assert!(!dir.join(name).exists(), "{name} left");
     }
 }
 

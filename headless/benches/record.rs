@@ -1,5 +1,10 @@
-//! Cost of recording a run: the chapter-3 case 2 over 20 s (2001 samples at 100 Hz) run
-//! without an observer, recorded from its samples alone, and run while recording.
+//! Cost of recording a run, in a regular and an irregular sea: the run without an
+//! observer, its samples recorded alone (queued to the recorder's writer thread, the file
+//! finished: the encoding and writing's whole cost), and the run while recording.
+//!
+//! - ch3-case2 over 20 s (2001 samples at 100 Hz), a regular wave;
+//! - ch4-irregular-pm over 60 s (6001 samples) with the inertia controller off, 200
+//!   components: the water surface's costliest sea.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -10,22 +15,16 @@ use twin::run::{self, Observer};
 use twin::scenario::Scenario;
 use wec::record::{mechanism_for, DatabaseIdentity, Recorder, RecordingInfo, RunStatus};
 
-fn scenario() -> Scenario {
-    let path =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml");
-    Scenario::load(
-        &path,
-        &[
-            "simulation.duration_s=20".into(),
-            "simulation.window_s=5".into(),
-        ],
-    )
-    .unwrap()
+fn scenario(file: &str, set: &[&str]) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../assets/scenarios/thesis")
+        .join(file);
+    let set: Vec<String> = set.iter().map(|s| (*s).to_string()).collect();
+    Scenario::load(&path, &set).unwrap()
 }
 
-fn bench(c: &mut Criterion) {
-    let scn = scenario();
-    let setup = run::setup(&scn).unwrap();
+fn case(c: &mut Criterion, name: &str, scn: &Scenario) {
+    let setup = run::setup(scn).unwrap();
     let samples = run::run_setup(
         twin::ModelKind::Lumped,
         &setup,
@@ -34,17 +33,17 @@ fn bench(c: &mut Criterion) {
     )
     .unwrap()
     .samples;
-    let mech = mechanism_for(&scn).unwrap();
+    let mech = mechanism_for(scn).unwrap();
     let db = DatabaseIdentity::of(&setup.database.source, &run::default_database());
     let info = RecordingInfo {
-        scenario: &scn,
+        scenario: scn,
         model: "lumped",
         database: &db,
         wave: &setup.wave,
         mechanism: &mech,
     };
     let dir = tempfile::tempdir().unwrap();
-    let mut g = c.benchmark_group("ch3-case2 20 s");
+    let mut g = c.benchmark_group(name);
     g.sample_size(10);
     g.bench_function("run, no recording", |b| {
         b.iter(|| {
@@ -57,7 +56,7 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
-    g.bench_function("record 2001 samples", |b| {
+    g.bench_function(format!("record {} samples", samples.len()), |b| {
         b.iter(|| {
             let mut r = Recorder::create(dir.path(), &info).unwrap();
             for s in &samples {
@@ -80,6 +79,23 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.finish();
+}
+
+fn bench(c: &mut Criterion) {
+    let regular = scenario(
+        "ch3-case2.toml",
+        &["simulation.duration_s=20", "simulation.window_s=5"],
+    );
+    case(c, "ch3-case2 20 s", &regular);
+    let irregular = scenario(
+        "ch4-irregular-pm.toml",
+        &[
+            "simulation.duration_s=60",
+            "simulation.window_s=30",
+            "control.inertia.enabled=false",
+        ],
+    );
+    case(c, "ch4-irregular-pm 60 s, inertia off", &irregular);
 }
 
 criterion_group!(benches, bench);

@@ -24,6 +24,10 @@
 //! simulated time and flushed to the file as they close, so a killed process leaves a
 //! file that readers read up to its last complete chunk. The file is written as
 //! `run.partial.mcap` and renamed to `run.mcap` once finished.
+//!
+//! The recorder encodes and writes on its own thread (`worker.rs`), the samples queued to
+//! it in order, so the simulation does not wait for the file and the bytes do not depend
+//! on the timing; see docs/recording.md for what a recording costs.
 
 mod compare;
 mod identity;
