@@ -47,7 +47,9 @@ type CsvRow = (Sample, Option<MechanismState>);
 
 /// The streamed CSVs, on the writer thread; each opened at its first row.
 struct CsvFiles {
-    dir: PathBuf,
+    /// The temporary names of timeseries.csv and mechanism.csv.
+    timeseries_path: PathBuf,
+    mechanism_path: PathBuf,
     timeseries: Option<std::io::BufWriter<std::fs::File>>,
     mechanism: Option<std::io::BufWriter<std::fs::File>>,
 }
@@ -64,27 +66,27 @@ impl CsvFiles {
 
     /// Writes one sample's rows; the error names the file.
     fn write(&mut self, (sample, mech): CsvRow) -> Result<(), CliError> {
-        let path = temporary(&self.dir, "timeseries.csv");
+        let path = &self.timeseries_path;
         let written = match &mut self.timeseries {
             Some(w) => crate::outputs::write_timeseries_row(w, &sample),
-            None => Self::open(&path, crate::outputs::write_timeseries_header).and_then(|mut w| {
+            None => Self::open(path, crate::outputs::write_timeseries_header).and_then(|mut w| {
                 crate::outputs::write_timeseries_row(&mut w, &sample)?;
                 self.timeseries = Some(w);
                 Ok(())
             }),
         };
-        written.map_err(|e| crate::outputs::io_err(&path, e))?;
+        written.map_err(|e| crate::outputs::io_err(path, e))?;
         let Some(m) = mech else { return Ok(()) };
-        let path = temporary(&self.dir, "mechanism.csv");
+        let path = &self.mechanism_path;
         let written = match &mut self.mechanism {
             Some(w) => crate::outputs::write_mechanism_row(w, sample.time_s, &m),
-            None => Self::open(&path, crate::outputs::write_mechanism_header).and_then(|mut w| {
+            None => Self::open(path, crate::outputs::write_mechanism_header).and_then(|mut w| {
                 crate::outputs::write_mechanism_row(&mut w, sample.time_s, &m)?;
                 self.mechanism = Some(w);
                 Ok(())
             }),
         };
-        written.map_err(|e| crate::outputs::io_err(&path, e))
+        written.map_err(|e| crate::outputs::io_err(path, e))
     }
 }
 
@@ -96,7 +98,8 @@ fn temporary(dir: &Path, name: &str) -> PathBuf {
 impl CsvStreams {
     fn start(dir: &Path) -> Result<Self, CliError> {
         let files = CsvFiles {
-            dir: dir.to_path_buf(),
+            timeseries_path: temporary(dir, "timeseries.csv"),
+            mechanism_path: temporary(dir, "mechanism.csv"),
             timeseries: None,
             mechanism: None,
         };
