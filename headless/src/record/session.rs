@@ -313,7 +313,20 @@ impl RunObserver {
 
     /// Finishes the streamed timeseries.csv and mechanism.csv of a complete run.
     pub fn finish_csv(&mut self) -> Result<(), CliError> {
-        self.csv.finish("")
+        self.finish_csv_as("")
+    }
+
+    /// Finishes the CSVs as `timeseries<suffix>.csv` …; when they fail (a write error
+    /// the writer thread met, a rename), the recording is given up too, so that no
+    /// recording is left of a run whose outputs are not whole.
+    fn finish_csv_as(&mut self, suffix: &str) -> Result<(), CliError> {
+        let finished = self.csv.finish(suffix);
+        if finished.is_err() {
+            if let Some(r) = self.recorder.take() {
+                r.discard();
+            }
+        }
+        finished
     }
 
     /// Finishes the recording of a complete run (`summary` is the summary.json document);
@@ -395,7 +408,7 @@ impl RunObserver {
         mut output: RunOutput,
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        self.csv.finish(".incomplete")?;
+        self.finish_csv_as(".incomplete")?;
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("error".into(), serde_json::json!(error.to_string()));
@@ -438,7 +451,7 @@ impl RunObserver {
         reason: &str,
     ) -> Result<(), CliError> {
         output.summary.wall_time_s = self.started.elapsed().as_secs_f64();
-        self.csv.finish("")?;
+        self.finish_csv_as("")?;
         let mut json = crate::outputs::summary_json(&output, &self.scenario);
         if let Some(obj) = json.as_object_mut() {
             obj.insert("interrupted_at_s".into(), serde_json::json!(at_s));
