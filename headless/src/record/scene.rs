@@ -713,11 +713,84 @@ pub fn water_half_length_m(radius_m: f64) -> f64 {
 
 /// The water surface: a strip of triangles along x (the waves are long-crested, so the
 /// elevation does not change along y), following the wave field.
+///
+/// The points and the components drawn are fixed, so the elevation at the points is a
+/// table product: η(x_j, t) = ramp(t)·Σ_c a_c cos(ω_c t + φ_c − k_c x_j)
+/// = ramp(t)·Σ_c [a_c cos(ω_c t + φ_c)·cos k_c x_j + a_c sin(ω_c t + φ_c)·sin k_c x_j],
+/// the spatial phasors (cos k_c x_j, sin k_c x_j) tabulated once: a message costs one
+/// `sin_cos` per component and two multiply-adds per component and point.
 #[derive(Debug, Clone)]
 pub struct Water {
     wave: WaveField,
     x_m: Vec<f64>,
     indices: Vec<u32>,
+    /// cos k_c x_j, one row of the points per component (component-major).
+    cos_kx: Vec<f64>,
+    /// sin k_c x_j, laid out as `cos_kx`.
+    sin_kx: Vec<f64>,
+    /// The message's constant bytes (`None`: serialised whole, never expected).
+    json: Option<WaterJson>,
+    /// The elevations of the last message (scratch).
+    z_m: Vec<f64>,
+}
+
+/// The `/scene/water` message's bytes that do not change, around its time stamp and its
+/// points' z: what serde_json writes for [`Water::update`], cut at those places.
+#[derive(Debug, Clone)]
+struct WaterJson {
+    /// Up to the entity's time stamp.
+    head: Vec<u8>,
+    /// From after the time stamp to the first point.
+    middle: Vec<u8>,
+    /// Every point's bytes up to its z value (`{"x":…,"y":…,"z":`), one after another;
+    /// point i's end at `point_ends[i]`.
+    points: Vec<u8>,
+    point_ends: Vec<usize>,
+    /// After the last point's z (its `}`, the colour, the indices …).
+    tail: Vec<u8>,
+}
+
+impl WaterJson {
+    /// Cuts the message of no points at time 0 (serialised by serde_json) at the stamp
+    /// and the points; `None` if the layout is not the expected one.
+    fn new(empty: &[u8], x_m: &[f64]) -> Option<Self> {
+        let find = |hay: &[u8], needle: &[u8]| hay.windows(needle.len()).position(|w| w == needle);
+        let stamp: &[u8] = br#"{"sec":0,"nsec":0}"#;
+        let at = find(empty, stamp)?;
+        let rest = &empty[at + stamp.len()..];
+        let points: &[u8] = br#""points":["#;
+        let p = find(rest, points)? + points.len();
+        if rest.get(p) != Some(&b']') {
+            return None;
+        }
+        let mut bytes = Vec::new();
+        let mut point_ends = Vec::with_capacity(2 * x_m.len());
+        for (i, &x) in x_m.iter().enumerate() {
+            for y in [-WATER_HALF_WIDTH_M, WATER_HALF_WIDTH_M] {
+                if i > 0 || y > 0.0 {
+                    bytes.extend_from_slice(b"},");
+                }
+                bytes.extend_from_slice(b"{\"x\":");
+                super::json::f64(&mut bytes, x);
+                bytes.extend_from_slice(b",\"y\":");
+                super::json::f64(&mut bytes, y);
+                bytes.extend_from_slice(b",\"z\":");
+                point_ends.push(bytes.len());
+            }
+        }
+        let mut tail = Vec::new();
+        if !x_m.is_empty() {
+            tail.push(b'}');
+        }
+        tail.extend_from_slice(&rest[p..]);
+        Some(Self {
+            head: empty[..at].to_vec(),
+            middle: rest[..p].to_vec(),
+            points: bytes,
+            point_ends,
+            tail,
+        })
+    }
 }
 
 /// Components of a sea state drawn at most (the strongest, holding ≥ 99.9 % of its
@@ -766,35 +839,211 @@ impl Water {
             let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
             indices.extend_from_slice(&[a, b, c, a, c, d]);
         }
-        Self { wave, x_m, indices }
+        let cells = wave.components.len() * x_m.len();
+        let mut cos_kx = Vec::with_capacity(cells);
+        let mut sin_kx = Vec::with_capacity(cells);
+        for c in &wave.components {
+            for &x in &x_m {
+                let (s, co) = (c.wave_number_rad_m * x).sin_cos();
+                cos_kx.push(co);
+                sin_kx.push(s);
+            }
+        }
+        let mut water = Self {
+            wave,
+            x_m,
+            indices,
+            cos_kx,
+            sin_kx,
+            json: None,
+            z_m: Vec::new(),
+        };
+        let empty = serde_json::to_vec(&water.message(Vec::new(), Stamp::ZERO));
+        water.json = empty
+            .ok()
+            .and_then(|bytes| WaterJson::new(&bytes, &water.x_m));
+        water
+    }
+
+    /// The x of the surface's points (m), from −half-length to +half-length.
+    #[cfg(test)]
+    pub fn x_m(&self) -> &[f64] {
+        &self.x_m
+    }
+
+    /// The elevation (m, ramp included, not rounded) at every point of [`Water::x_m`] at
+    /// time `t_s`, into `out` (resized to the points).
+    pub fn elevations_m(&self, t_s: f64, out: &mut Vec<f64>) {
+        let n = self.x_m.len();
+        out.clear();
+        out.resize(n, 0.0);
+        if n == 0 {
+            return;
+        }
+        let rows = self.cos_kx.chunks_exact(n).zip(self.sin_kx.chunks_exact(n));
+        for (c, (cos_kx, sin_kx)) in self.wave.components.iter().zip(rows) {
+            let (sin_wt, cos_wt) = (c.omega_rad_s * t_s + c.phase_rad).sin_cos();
+            let (re, im) = (c.amplitude_m * cos_wt, c.amplitude_m * sin_wt);
+            for ((z, &ck), &sk) in out.iter_mut().zip(cos_kx).zip(sin_kx) {
+                *z += re * ck + im * sk;
+            }
+        }
+        let ramp = self.wave.ramp(t_s);
+        for z in out.iter_mut() {
+            *z *= ramp;
+        }
     }
 
     /// The water entity at time `t_s`.
     pub fn update(&self, t_s: f64, stamp: Stamp) -> SceneUpdate {
+        let mut z_m = Vec::new();
+        self.elevations_m(t_s, &mut z_m);
         let mut points = Vec::with_capacity(2 * self.x_m.len());
-        for &x in &self.x_m {
-            let z = round(self.wave.elevation_m(x, t_s));
+        for (&x, &z) in self.x_m.iter().zip(&z_m) {
+            let z = round(z);
             points.push(v3(x, -WATER_HALF_WIDTH_M, z));
             points.push(v3(x, WATER_HALF_WIDTH_M, z));
         }
+        self.message(points, stamp)
+    }
+
+    /// The water entity with `points`.
+    fn message(&self, points: Vec<V3>, stamp: Stamp) -> SceneUpdate {
         let mut e = Entity::new("water", "world", stamp);
         e.frame_locked = false;
         e.metadata.clear();
         e.triangles.push(Triangles {
             pose: at(0.0, 0.0, 0.0, IDENTITY),
             points,
-            color: Color {
-                r: 0.15,
-                g: 0.45,
-                b: 0.75,
-                a: 0.55,
-            },
+            color: WATER_COLOUR,
             colors: Vec::new(),
             indices: self.indices.clone(),
         });
         SceneUpdate {
             deletions: Vec::new(),
             entities: vec![e],
+        }
+    }
+
+    /// Appends the JSON of [`Water::update`] at `t_s` to `out` (the same bytes): the
+    /// message's constant parts copied, each distinct z formatted once.
+    pub fn write_update(&mut self, out: &mut Vec<u8>, t_s: f64, stamp: Stamp) {
+        let Some(json) = &self.json else {
+            // Not expected (the layout is serde_json's); the same bytes the slow way.
+            let _ = serde_json::to_writer(&mut *out, &self.update(t_s, stamp));
+            return;
+        };
+        let mut z_m = std::mem::take(&mut self.z_m);
+        self.elevations_m(t_s, &mut z_m);
+        out.reserve(json.head.len() + json.points.len() + json.tail.len() + 24 * z_m.len() + 64);
+        out.extend_from_slice(&json.head);
+        super::json::stamp(out, stamp);
+        out.extend_from_slice(&json.middle);
+        let mut start = 0;
+        for (&z, ends) in z_m.iter().zip(json.point_ends.chunks_exact(2)) {
+            out.extend_from_slice(&json.points[start..ends[0]]);
+            let digits = out.len();
+            super::json::f64(out, round(z));
+            let digits = digits..out.len();
+            out.extend_from_slice(&json.points[ends[0]..ends[1]]);
+            out.extend_from_within(digits);
+            start = ends[1];
+        }
+        out.extend_from_slice(&json.tail);
+        self.z_m = z_m;
+    }
+}
+
+/// The water's colour.
+const WATER_COLOUR: Color = Color {
+    r: 0.15,
+    g: 0.45,
+    b: 0.75,
+    a: 0.55,
+};
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+    use twin::waves::{Band, Spectrum};
+
+    /// The table's elevations are the wave field's, point by point, within
+    /// 1e-12·Σ|a_c| (the two round the phase differently), ramp included.
+    fn check_table(wave: &WaveField) {
+        let water = Water::new(wave, 0.6);
+        let scale: f64 = water
+            .wave
+            .components
+            .iter()
+            .map(|c| c.amplitude_m.abs())
+            .sum();
+        assert!(scale > 0.0);
+        let mut z = Vec::new();
+        for t in [0.0, 0.37, 4.2, 9.99, 61.3, 123.456, 299.99] {
+            water.elevations_m(t, &mut z);
+            assert_eq!(z.len(), water.x_m().len());
+            for (&x, &zj) in water.x_m().iter().zip(&z) {
+                let exact = water.wave.elevation_m(x, t);
+                assert!(
+                    (zj - exact).abs() <= 1e-12 * scale,
+                    "t = {t}, x = {x}: {zj} vs {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_phasor_table_gives_the_wave_fields_elevation() {
+        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
+        check_table(&regular);
+        let band = Band {
+            omega_min_rad_s: 1.5,
+            omega_max_rad_s: 4.0,
+            components: 200,
+        };
+        let spectrum = Spectrum::PiersonMoskowitzWind {
+            wind_speed_m_s: 3.0,
+        };
+        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        let drawn = Water::new(&irregular, 0.6);
+        assert!(
+            drawn.wave.components.len() > 100,
+            "{}",
+            drawn.wave.components.len()
+        );
+        assert!(drawn.x_m().len() > 50, "{}", drawn.x_m().len());
+        check_table(&irregular);
+        // Still water: no component, a flat surface.
+        let still = Water::new(&WaveField::still(1.2, 9.81), 0.6);
+        let mut z = vec![1.0];
+        still.elevations_m(3.0, &mut z);
+        assert!(z.len() == still.x_m().len() && z.iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn the_water_message_is_serde_jsons_bytes() {
+        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
+        let band = Band {
+            omega_min_rad_s: 1.5,
+            omega_max_rad_s: 4.0,
+            components: 200,
+        };
+        let spectrum = Spectrum::PiersonMoskowitzWind {
+            wind_speed_m_s: 3.0,
+        };
+        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        for wave in [regular, irregular, WaveField::still(1.2, 9.81)] {
+            let mut water = Water::new(&wave, 0.6);
+            assert!(water.json.is_some());
+            for t in [0.0, 0.04, 3.0, 9.99, 12.34, 299.96] {
+                let stamp = Stamp::from_ns(crate::record::time_ns(t));
+                let mut ours = Vec::new();
+                water.write_update(&mut ours, t, stamp);
+                let reference = serde_json::to_string(&water.update(t, stamp)).unwrap();
+                assert_eq!(String::from_utf8(ours).unwrap(), reference, "t = {t}");
+            }
         }
     }
 }
