@@ -376,7 +376,25 @@ impl Integrator {
                 .iter()
                 .find(|(e, v)| *v > 0.0 && !matches!(e, Event::EndStopContact(_)))
             {
-                self.apply(m, s, ev);
+                // A free shaft at its turning point, its speed within rounding of zero
+                // (an event located there leaves |v| ~ 1e-22 m/s of either sign): its
+                // sign would engage the clutch on a stopped flywheel, turn the sliding
+                // friction and the HFW's power sign at every sub-step of no length. It
+                // rests instead, held if the static balance says so, and leaves the way
+                // the net force says.
+                let n = m
+                    .brmc()
+                    .map_or(f64::INFINITY, |b| b.imposed_speed_rad_s(v0));
+                if s.mode.clutch == Clutch::Free
+                    && !s.mode.stuck
+                    && v0 != 0.0
+                    && n < REST_SPEED_RAD_S
+                {
+                    self.come_to_rest(m, s);
+                    s.mode.hfw_power = 0;
+                } else {
+                    self.apply(m, s, ev);
+                }
                 self.counters.events += 1;
                 self.y0 = y0;
                 continue;

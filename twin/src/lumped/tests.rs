@@ -108,3 +108,71 @@ fn a_free_flywheel_stops_at_the_closed_form_time() {
     );
     assert_eq!(lumped.state.flywheel_speed_rad_s(), 0.0);
 }
+
+/// A free shaft at its turning point with its speed within rounding of zero (6e-26 m/s,
+/// as the event located there left it) and the flywheel stopped, the state a 3 h run of
+/// `ch4-irregular-pm` (its inertia control on, the HFW chamber at 0.149 kg·m²) reached at
+/// t = 520.66 s: it rests, held by the static friction or leaving the way the net force
+/// says, instead of engaging the clutch on the stopped flywheel and turning the sliding
+/// friction and the HFW's power sign at every sub-step of no length until the step gave
+/// up ("more than 64 mode switches in one step").
+#[test]
+fn a_shaft_at_rest_within_rounding_rests() {
+    let lumped = scenario("thesis/ch4-irregular-pm.toml", &[]);
+    let mut m = lumped.equations.clone();
+    if let Some(h) = m.hfw.as_mut() {
+        h.inertia_kg_m2 = 0.148_780_154_077_706_28;
+    }
+    let y = [
+        -0.003310100397948788,
+        6.381161725032036e-26,
+        0.0,
+        2852.626250836421,
+        6735.852557559753,
+        2997.4831802687954,
+        899.7175473076561,
+        1061.361952316993,
+        97.80209132223891,
+        2683.671239470803,
+        0.0,
+        1570.9618072747064,
+        71.31565627090961,
+        28.52626250836345,
+        0.0,
+        0.0,
+        -0.013112539199796472,
+        -0.002225780305954433,
+        -0.7445132885789079,
+        -1.733371641016496,
+        0.02989252257412485,
+        0.0317178497415492,
+        -0.0026481119271737612,
+    ];
+    let dt = lumped.dt_s();
+    let t0 = 520.655_914_932_230_4;
+    for v0 in [6.381161725032036e-26, -3.880_438_102_908_077e-22] {
+        let mut integ = Integrator::new(&m);
+        let mut s = m.initial_state(y[idx::POSITION], v0);
+        assert_eq!(s.y.len(), y.len(), "the scenario's state");
+        s.y.copy_from_slice(&y);
+        s.y[idx::VELOCITY] = v0;
+        s.t_s = t0;
+        s.mode.clutch = super::model::Clutch::Free;
+        s.mode.stuck = false;
+        s.mode.slide = if v0 > 0.0 { 1 } else { -1 };
+        s.mode.hfw_power = -1;
+        let mut t_end = (t0 / dt).ceil() * dt;
+        for _ in 0..20 {
+            integ
+                .step_to(&m, &mut s, t_end)
+                .unwrap_or_else(|e| panic!("v0 = {v0:e}: {e}"));
+            s.t_s = t_end;
+            t_end += dt;
+        }
+        assert!(
+            integ.counters.events < 20,
+            "v0 = {v0:e}: {} mode switches in 20 steps",
+            integ.counters.events
+        );
+    }
+}
