@@ -994,10 +994,8 @@ mod tests {
         }
     }
 
-    #[test]
-    fn the_phasor_table_gives_the_wave_fields_elevation() {
-        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
-        check_table(&regular);
+    /// ch4-irregular-pm's sea: Pierson–Moskowitz at 3 m/s, 200 components in 1.5–4 rad/s.
+    fn pm_sea() -> WaveField {
         let band = Band {
             omega_min_rad_s: 1.5,
             omega_max_rad_s: 4.0,
@@ -1006,7 +1004,14 @@ mod tests {
         let spectrum = Spectrum::PiersonMoskowitzWind {
             wind_speed_m_s: 3.0,
         };
-        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap()
+    }
+
+    #[test]
+    fn the_phasor_table_gives_the_wave_fields_elevation() {
+        let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
+        check_table(&regular);
+        let irregular = pm_sea();
         let drawn = Water::new(&irregular, 0.6);
         assert!(
             drawn.wave.components.len() > 100,
@@ -1025,15 +1030,7 @@ mod tests {
     #[test]
     fn the_water_message_is_serde_jsons_bytes() {
         let regular = WaveField::regular(0.1, 2.5, 1.2, 9.81, 10.0).unwrap();
-        let band = Band {
-            omega_min_rad_s: 1.5,
-            omega_max_rad_s: 4.0,
-            components: 200,
-        };
-        let spectrum = Spectrum::PiersonMoskowitzWind {
-            wind_speed_m_s: 3.0,
-        };
-        let irregular = WaveField::from_spectrum(&spectrum, band, 1.2, 9.81, 10.0, 1).unwrap();
+        let irregular = pm_sea();
         for wave in [regular, irregular, WaveField::still(1.2, 9.81)] {
             let mut water = Water::new(&wave, 0.6);
             assert!(water.json.is_some());

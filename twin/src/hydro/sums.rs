@@ -193,23 +193,16 @@ impl WaveSums {
         if !(0.0..1e15).contains(&x) {
             return None;
         }
+        // Rounded by truncation of x + ½ (x ≥ 0): one instruction, where `round` is a
+        // library call on the baseline x86-64.
         let m = (x + 0.5) as i64;
         Some((m, t_s - m as f64 * self.grid_s))
     }
 
     /// The grid index of `t_s` when it is a grid point (within 1e-9 of the spacing).
     fn grid_index(&self, t_s: f64) -> Option<i64> {
-        if self.grid_s.is_nan() || self.grid_s <= 0.0 || !t_s.is_finite() {
-            return None;
-        }
-        let x = t_s / self.grid_s;
-        if !(0.0..1e15).contains(&x) {
-            return None;
-        }
-        // Rounded by truncation of x + ½ (x ≥ 0): one instruction, where `round` is a
-        // library call on the baseline x86-64.
-        let m = (x + 0.5) as i64;
-        ((t_s - m as f64 * self.grid_s).abs() <= 1e-9 * self.grid_s).then_some(m)
+        let (m, tau_s) = self.near_grid_index(t_s)?;
+        (tau_s.abs() <= 1e-9 * self.grid_s).then_some(m)
     }
 }
 
