@@ -394,8 +394,8 @@ impl LumpedEquations {
         if dt_s > max {
             return Err(ModelError::StepTooLarge(format!(
                 "simulation.dt_s = {dt_s} s is too large for stability: the radiation memory's \
-                 fastest pole is {:.1} rad/s, which keeps RK4 stable (with a 5 % margin) only \
-                 for dt_s ≤ {max:.5} s",
+                 fastest pole is {:.1} rad/s, so the step must be at most {max:.5} s (95 % of \
+                 RK4's stability region along each pole's ray)",
                 self.hydro.fastest_pole_rad_s()
             )));
         }
