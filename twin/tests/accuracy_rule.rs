@@ -33,16 +33,9 @@ fn root() -> PathBuf {
 
 fn run(path: &Path, set: &[String]) -> Summary {
     let scn = Scenario::load(path, set).unwrap();
-    let setup = run::setup(&scn).unwrap();
-    let mut hooks = run::scenario_hooks(&setup).unwrap();
-    run::run_setup(
-        twin::ModelKind::Lumped,
-        &setup,
-        hooks.as_mut(),
-        &mut NoObserver,
-    )
-    .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-    .summary
+    run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .summary
 }
 
 /// The `*.toml` files of a folder of the repository, sorted.
