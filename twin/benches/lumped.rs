@@ -40,6 +40,18 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // The same run for its summary alone, as `wec sweep` runs it: no sample computed.
+    g.bench_function("ch3-case2 60 s figures only", |b| {
+        b.iter(|| {
+            run::run_setup(
+                twin::ModelKind::Lumped,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut run::FiguresOnly,
+            )
+            .unwrap()
+        })
+    });
     let constant = run::setup(&scenario(&["hydro.radiation=constant"])).unwrap();
     g.bench_function("ch3-case2 60 s constant radiation", |b| {
         b.iter(|| {
@@ -89,6 +101,27 @@ fn bench(c: &mut Criterion) {
             .unwrap()
         })
     });
+    // At the regular waves' 20 ms step (within 1e-5 of the converged reference
+    // without the controller: README, speed), for the summary alone.
+    let irregular_20ms = run::setup(&scenario_file(
+        "ch4-irregular-pm.toml",
+        &["control.inertia.enabled=false", "simulation.dt_s=0.02"],
+    ))
+    .unwrap();
+    g.bench_function(
+        "ch4-irregular-pm 300 s control off, 20 ms step, figures only",
+        |b| {
+            b.iter(|| {
+                run::run_setup(
+                    twin::ModelKind::Lumped,
+                    &irregular_20ms,
+                    &mut twin::model::NoHooks,
+                    &mut run::FiguresOnly,
+                )
+                .unwrap()
+            })
+        },
+    );
     g.sample_size(30);
     for (name, file, set) in [
         (

@@ -155,7 +155,7 @@ mod tests {
             .unwrap_err();
         let text = e.to_string();
         assert!(text.contains("runaway energy residual"), "{text}");
-        assert!(text.contains("try simulation.dt_s = 0.002"), "{text}");
+        assert!(text.contains("try simulation.dt_s = 0.005"), "{text}");
         // Between two checks the residual is not looked at.
         assert!(watch
             .after_step(watch.every + 1, model.as_mut(), &wrong)

@@ -250,6 +250,17 @@ pub trait Model {
     fn step(&mut self) -> Result<StepReport, ModelError>;
     /// The output sample at the current time.
     fn sample(&mut self) -> Sample;
+    /// Keeps, from now on, what each step needs for [`Model::sample_inside`] (its
+    /// dense output); false when the model has none (it is then sampled only at the
+    /// ends of its steps).
+    fn keep_dense_output(&mut self) -> bool {
+        false
+    }
+    /// The output sample at `time_s` inside the last step (from its start to its end),
+    /// from the step's dense output; `None` without one.
+    fn sample_inside(&mut self, _time_s: f64) -> Option<Sample> {
+        None
+    }
     /// Cumulative work of every force element and loss, and the stored energy, now.
     fn ledger(&mut self) -> Ledger;
     /// Running counts since t = 0.
@@ -305,6 +316,12 @@ pub trait Hooks {
     fn samples_every_step(&self) -> bool {
         false
     }
+    /// Whether [`Hooks::before_step`] reads the sample it is given (by default it
+    /// does). Hooks that do not, with an observer that reads none
+    /// ([`crate::run::Observer::reads_samples`]), let the driver compute no sample.
+    fn reads_samples(&self) -> bool {
+        true
+    }
     /// Energy the hooks have drawn from outside the mechanism since t = 0 (a
     /// controller's pump work), J; the driver reports it and the net generated energy.
     fn energy_drawn_j(&self) -> f64 {
@@ -323,7 +340,11 @@ pub trait Hooks {
 /// Hooks that do nothing: the passive rig.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NoHooks;
-impl Hooks for NoHooks {}
+impl Hooks for NoHooks {
+    fn reads_samples(&self) -> bool {
+        false
+    }
+}
 
 /// A load coefficient that steps to a new value at a given time (a scheduled change of
 /// the brake's set point).
@@ -336,6 +357,9 @@ pub struct LoadStep {
 }
 
 impl Hooks for LoadStep {
+    fn reads_samples(&self) -> bool {
+        false
+    }
     fn before_step(&mut self, time_s: f64, _sample: &Sample, actuators: &mut Actuators) {
         if time_s >= self.at_s {
             actuators.load_coefficient_n_m_s_rad = self.load_coefficient_n_m_s_rad;

@@ -104,11 +104,38 @@ pub trait Observer {
     fn keeps_samples(&self) -> bool {
         true
     }
+
+    /// Whether the observer reads the samples (by default it does). One that reads
+    /// none and keeps none (a sweep's runs, which need only the summary's figures) is
+    /// asked [`Observer::go_on`] at each output instant instead; with hooks that read
+    /// none either ([`crate::model::Hooks::reads_samples`]) the driver then computes no
+    /// sample.
+    fn reads_samples(&self) -> bool {
+        true
+    }
+
+    /// Whether the run goes on, asked at each output instant of an observer that
+    /// reads no samples.
+    fn go_on(&mut self) -> bool {
+        true
+    }
 }
 
-/// An observer that keeps nothing.
+/// An observer that looks at nothing itself (the run's output keeps every sample).
 pub struct NoObserver;
 impl Observer for NoObserver {}
+
+/// An observer for the summary's figures alone: it reads no sample and the run's output
+/// keeps none.
+pub struct FiguresOnly;
+impl Observer for FiguresOnly {
+    fn keeps_samples(&self) -> bool {
+        false
+    }
+    fn reads_samples(&self) -> bool {
+        false
+    }
+}
 
 /// The result of a run.
 #[derive(Debug, Clone)]
@@ -253,6 +280,14 @@ impl Books {
     }
 }
 
+/// A model without dense output asked for samples between its steps.
+fn no_dense_output(kind: ModelKind, dt_s: f64, output_s: f64) -> RunError {
+    RunError::Model(ModelError::StepTooLarge(format!(
+        "the {kind} model has no output inside its steps of {dt_s} s: expected \
+         simulation.output_interval_s ≥ {dt_s} s (got {output_s} s)"
+    )))
+}
+
 /// Drives a model through the scenario's duration: `hooks` before every step, every
 /// output sample to `observer`. The summary's figures are over the steady-state window
 /// (the last `simulation.window_s`, whole wave periods for a regular wave); the energy
@@ -268,7 +303,13 @@ pub fn drive(
     let scn = &setup.scenario;
     let dt = model.dt_s();
     let n_steps = (scn.simulation.duration_s / dt).round() as u64;
-    let stride = ((scn.simulation.output_interval_s / dt).round() as u64).max(1);
+    let output_s = scn.simulation.output_interval_s;
+    let stride = ((output_s / dt).round() as u64).max(1);
+    // Output more often than the model steps: the samples inside each step come from
+    // its dense output, at every multiple of the output interval.
+    let dense = output_s < dt * (1.0 - 1e-9);
+    let instant_tol_s = 1e-9 * output_s;
+    let mut next_instant: u64 = 1;
     // The window starts at its exact time, inside the step `window_start_step` at the
     // fraction `window_start_frac` of it: the ledgers at that step's two ends are
     // interpolated there (linearly: the energies are integrals, smooth across a step, so
@@ -303,9 +344,16 @@ pub fn drive(
     let mut counts0 = model.counters();
     let mut actuators = model.actuators();
     let declared = model.declared_actuators();
-    let mut latest = model.sample();
-    hooks.fill_sample(&mut latest);
     let keeping = observer.keeps_samples();
+    // Samples are computed when someone reads them: the observer, the output, or hooks
+    // that read the latest one.
+    let sampling = keeping || observer.reads_samples() || hooks.reads_samples();
+    let mut latest = if sampling {
+        model.sample()
+    } else {
+        Sample::default()
+    };
+    hooks.fill_sample(&mut latest);
     // Hands a sample (and the mechanism's state) to the observer, and keeps them unless
     // the observer writes them away itself; false when the observer stops the run.
     let take = |s: Sample,
@@ -313,6 +361,9 @@ pub fn drive(
                 observer: &mut dyn Observer,
                 samples: &mut Vec<Sample>,
                 mech: &mut Vec<MechanismState>| {
+        if !sampling {
+            return observer.go_on();
+        }
         let st = m.mechanism_state();
         let go_on = observer.sample_with_mechanism(&s, st.as_ref());
         if keeping {
@@ -321,7 +372,11 @@ pub fn drive(
         }
         go_on
     };
+    if dense && sampling && !model.keep_dense_output() {
+        return Err(no_dense_output(model.kind(), dt, output_s));
+    }
     let mut stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
+    let mut stopped_at_s = model.time_s();
     for k in 0..n_steps {
         if stopped {
             break;
@@ -386,16 +441,43 @@ pub fn drive(
             model.step_engaged_time_s() * in_window,
             mech.as_ref(),
         );
-        if (k + 1) % stride == 0 {
-            latest = model.sample();
-            hooks.fill_sample(&mut latest);
+        if dense {
+            let t_end_s = model.time_s();
+            loop {
+                let t_s = next_instant as f64 * output_s;
+                if t_s > t_end_s + instant_tol_s || stopped {
+                    break;
+                }
+                next_instant += 1;
+                if t_end_s - t_s <= instant_tol_s {
+                    if sampling {
+                        latest = model.sample();
+                        hooks.fill_sample(&mut latest);
+                    }
+                } else if sampling {
+                    let Some(s) = model.sample_inside(t_s) else {
+                        return Err(no_dense_output(model.kind(), dt, output_s));
+                    };
+                    latest = s;
+                    hooks.fill_sample(&mut latest);
+                }
+                stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
+                stopped_at_s = t_s.min(t_end_s);
+            }
+        } else if (k + 1) % stride == 0 {
+            if sampling {
+                latest = model.sample();
+                hooks.fill_sample(&mut latest);
+            }
             stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
+            stopped_at_s = model.time_s();
         }
     }
     let output = books.output(model, hooks, setup, counts0, samples, mechanism, !stopped);
     if stopped {
+        // The instant of the last sample (inside the last step with dense output).
         return Err(RunError::Interrupted {
-            time_s: model.time_s(),
+            time_s: stopped_at_s,
             output: Box::new(output),
         });
     }

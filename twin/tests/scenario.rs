@@ -153,7 +153,7 @@ fn chapter3_cases_match_the_table() {
         assert_eq!(s.water.depth_m, Depth::Finite(1.2));
         assert_eq!(s.simulation.duration_s, 60.0);
         assert_eq!(s.simulation.window_s, 25.0);
-        assert_eq!(s.simulation.dt_s, 0.01);
+        assert_eq!(s.simulation.dt_s, 0.02);
         assert_eq!(s.simulation.ramp_s, 10.0);
         assert_eq!(s.hydro.radiation, Radiation::Memory);
         assert_eq!(s.hydro.hydrostatics, Hydrostatics::SphereCap);
@@ -815,17 +815,26 @@ fn simulation_grid_checks() {
         "simulation.dt_s",
         &["duration_s"],
     );
-    // Output sampled faster than the step.
+    // Output sampled faster than the step is accepted (samples inside the steps).
     let text = minimal_with(
         "window_s = 25.0",
         "window_s = 25.0\noutput_interval_s = 0.001",
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.toml");
+    std::fs::write(&path, &text).unwrap();
+    let scn = Scenario::load(&path, &[]).unwrap();
+    assert!(scn.simulation.output_interval_s < scn.simulation.dt_s);
+    let text = minimal_with(
+        "window_s = 25.0",
+        "window_s = 25.0\noutput_interval_s = -0.01",
     );
     assert_in_file(
         "out.toml",
         &text,
         "output_interval_s",
         "simulation.output_interval_s",
-        &["dt_s"],
+        &["> 0"],
     );
     let text = minimal_with("window_s = 25.0", "window_s = 25.0\nramp_s = -1.0");
     assert_in_file("ramp.toml", &text, "ramp_s", "simulation.ramp_s", &["≥ 0"]);

@@ -8,12 +8,13 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde_json::json;
-use twin::run::{self, Observer, Preparations, RunError, Sample};
+use twin::run::{self, Preparations, RunError};
 use twin::scenario::Scenario;
 use twin::search::{maximise_bounded, minimise_bounded, ScalarOptions};
 use twin::sweep::figures;
 use twin::ModelKind;
 
+use crate::commands::sweep::FiguresUntilSignal;
 use crate::error::{CliError, CliResult};
 use crate::fit_cache::DiskFitCache;
 use crate::interrupt::Interrupt;
@@ -67,14 +68,6 @@ fn parse_range(s: &str) -> CliResult<(f64, f64)> {
     Ok((a, b))
 }
 
-struct StopOnSignal<'a>(&'a Interrupt);
-
-impl Observer for StopOnSignal<'_> {
-    fn sample(&mut self, _sample: &Sample) -> bool {
-        self.0.received().is_none()
-    }
-}
-
 impl OptimizeArgs {
     /// Runs the search.
     pub fn run(self) -> CliResult<()> {
@@ -108,16 +101,21 @@ impl OptimizeArgs {
         let model = self.model;
         let mut objective = |x: f64| -> CliResult<f64> {
             let scn = load(x)?;
-            let out = run::run_prepared(model, &scn, &preparations, &mut StopOnSignal(&interrupt))
-                .map_err(|e| match e {
-                    RunError::Interrupted { .. } => CliError::Interrupted {
-                        message: format!("search stopped by {}", interrupt.name()),
-                        code: interrupt.received().unwrap_or(130),
-                    },
-                    other => {
-                        CliError::Failed(format!("the run at {} = {x} failed: {other}", self.param))
-                    }
-                })?;
+            let out = run::run_prepared(
+                model,
+                &scn,
+                &preparations,
+                &mut FiguresUntilSignal(&interrupt),
+            )
+            .map_err(|e| match e {
+                RunError::Interrupted { .. } => CliError::Interrupted {
+                    message: format!("search stopped by {}", interrupt.name()),
+                    code: interrupt.received().unwrap_or(130),
+                },
+                other => {
+                    CliError::Failed(format!("the run at {} = {x} failed: {other}", self.param))
+                }
+            })?;
             figures::flatten(&out.summary)
                 .into_iter()
                 .find(|(k, _)| *k == figure)

@@ -104,11 +104,27 @@ fn default_jobs() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
-/// An observer that stops a run when a signal came.
+/// An observer that stops a run when a signal came (the run's output keeps its samples).
 pub struct StopOnSignal<'a>(pub &'a Interrupt);
 
 impl Observer for StopOnSignal<'_> {
     fn sample(&mut self, _sample: &Sample) -> bool {
+        self.0.received().is_none()
+    }
+}
+
+/// The same for a run whose summary alone is used (a sweep's runs, a search's): no
+/// sample is computed or kept.
+pub struct FiguresUntilSignal<'a>(pub &'a Interrupt);
+
+impl Observer for FiguresUntilSignal<'_> {
+    fn keeps_samples(&self) -> bool {
+        false
+    }
+    fn reads_samples(&self) -> bool {
+        false
+    }
+    fn go_on(&mut self) -> bool {
         self.0.received().is_none()
     }
 }
@@ -230,7 +246,7 @@ fn run_one(
                 p.run.model,
                 &setup,
                 hooks.as_mut(),
-                &mut StopOnSignal(interrupt),
+                &mut FiguresUntilSignal(interrupt),
             );
             cost.simulate_s = t1.elapsed().as_secs_f64();
             r
@@ -738,7 +754,12 @@ fn run_at_load(
     let Ok(scn) = sweep.scenario(run, Some((LOAD_KEY, &Value::Float(load)))) else {
         return AtLoad::Failed;
     };
-    match run::run_prepared(run.model, &scn, preparations, &mut StopOnSignal(interrupt)) {
+    match run::run_prepared(
+        run.model,
+        &scn,
+        preparations,
+        &mut FiguresUntilSignal(interrupt),
+    ) {
         Ok(out) => AtLoad::Power(out.summary.mean_generated_power_w),
         Err(RunError::Interrupted { .. }) => AtLoad::Interrupted,
         Err(_) => AtLoad::Failed,

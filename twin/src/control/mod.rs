@@ -43,6 +43,9 @@ impl Hooks for Controllers {
     fn samples_every_step(&self) -> bool {
         self.0.iter().any(|h| h.samples_every_step())
     }
+    fn reads_samples(&self) -> bool {
+        self.0.iter().any(|h| h.reads_samples())
+    }
     fn energy_drawn_j(&self) -> f64 {
         self.0.iter().map(|h| h.energy_drawn_j()).sum()
     }

@@ -31,6 +31,72 @@ pub struct Integrator {
     /// The derivative at the end of the last sub-step, with its time, mode and state:
     /// the next sub-step's k1 and its engaged event function are that evaluation.
     memo: Memo,
+    /// The last step's sub-steps, kept when output is wanted between steps.
+    dense: Dense,
+}
+
+/// One sub-step of the last step, from `t0_s` over `h_s` in `mode`: its two ends and
+/// their derivatives, the cubic Hermite interpolant's data (dense output).
+#[derive(Debug, Clone, Default)]
+struct Piece {
+    t0_s: f64,
+    h_s: f64,
+    mode: Option<Mode>,
+    y0: Vec<f64>,
+    y1: Vec<f64>,
+    dy0: Vec<f64>,
+    dy1: Vec<f64>,
+    /// Whether `dy1` is the derivative at the end (a sub-step cut at an event, or one
+    /// held at rest, did not evaluate it: it is evaluated when a sample needs it).
+    dy1_known: bool,
+}
+
+/// The sub-steps of the last step (buffers reused from step to step).
+#[derive(Debug, Clone, Default)]
+struct Dense {
+    enabled: bool,
+    pieces: Vec<Piece>,
+    len: usize,
+}
+
+impl Dense {
+    /// Keeps a sub-step (when enabled).
+    #[allow(clippy::too_many_arguments)]
+    fn keep(
+        &mut self,
+        t0_s: f64,
+        h_s: f64,
+        mode: Mode,
+        y0: &[f64],
+        y1: &[f64],
+        dy0: &[f64],
+        dy1: Option<&[f64]>,
+    ) {
+        if !self.enabled {
+            return;
+        }
+        if self.len == self.pieces.len() {
+            self.pieces.push(Piece {
+                y0: vec![0.0; y0.len()],
+                y1: vec![0.0; y0.len()],
+                dy0: vec![0.0; y0.len()],
+                dy1: vec![0.0; y0.len()],
+                ..Piece::default()
+            });
+        }
+        let p = &mut self.pieces[self.len];
+        self.len += 1;
+        p.t0_s = t0_s;
+        p.h_s = h_s;
+        p.mode = Some(mode);
+        p.y0.copy_from_slice(y0);
+        p.y1.copy_from_slice(y1);
+        p.dy0.copy_from_slice(dy0);
+        p.dy1_known = dy1.is_some();
+        if let Some(d) = dy1 {
+            p.dy1.copy_from_slice(d);
+        }
+    }
 }
 
 /// What a step covered, from its sub-steps between events.
@@ -185,7 +251,48 @@ impl Integrator {
                 dy: vec![0.0; n],
                 ..Memo::default()
             },
+            dense: Dense::default(),
         }
+    }
+
+    /// Keeps every sub-step of each step from now on, for [`Integrator::state_at`].
+    pub fn keep_dense_output(&mut self) {
+        self.dense.enabled = true;
+    }
+
+    /// The state at `t_s` inside the last step, into `y`, with the mode of the sub-step
+    /// it falls in (an instant at an event belongs to the sub-step that ends there): the
+    /// cubic Hermite interpolant of the sub-step's ends and derivatives, fourth-order
+    /// accurate as RK4's own step, with the mode's constraints. `None` when dense output
+    /// is off or `t_s` is outside the last step.
+    pub fn state_at(&mut self, m: &LumpedEquations, t_s: f64, y: &mut [f64]) -> Option<Mode> {
+        let d = &mut self.dense;
+        let tol = EVENT_TIME_TOL_S;
+        let p = d.pieces[..d.len]
+            .iter_mut()
+            .find(|p| t_s <= p.t0_s + p.h_s + tol && t_s >= p.t0_s - tol)?;
+        let mode = p.mode?;
+        if !p.dy1_known {
+            m.derivative(p.t0_s + p.h_s, &p.y1, mode, &mut p.dy1);
+            p.dy1_known = true;
+        }
+        let h = p.h_s;
+        let s = if h > 0.0 {
+            ((t_s - p.t0_s) / h).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = (s3 - 2.0 * s2 + s) * h;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = (s3 - s2) * h;
+        for ((((out, a), b), da), db) in y.iter_mut().zip(&p.y0).zip(&p.y1).zip(&p.dy0).zip(&p.dy1)
+        {
+            *out = h00 * a + h10 * da + h01 * b + h11 * db;
+        }
+        Self::mode_constraints(m, mode, &p.y0, y);
+        Some(mode)
     }
 
     /// The last events applied, oldest first, with their times.
@@ -300,6 +407,7 @@ impl Integrator {
     pub fn step_to(&mut self, m: &LumpedEquations, s: &mut State, t_end: f64) -> Result<()> {
         let h = t_end - s.t_s;
         self.last_step = StepCoverage::start(s.position_m());
+        self.dense.len = 0;
         let mut guard = 0;
         loop {
             let remaining = t_end - s.t_s;
@@ -460,6 +568,9 @@ impl Integrator {
             }
             if n_fired == 0 {
                 self.last_step.sub_step(&y0, &y1, h_sub, mode);
+                let dy1 = f1.is_some().then_some(&self.memo.dy[..]);
+                self.dense
+                    .keep(s.t_s, h_sub, mode, &y0, &y1, &self.k[0], dy1);
                 s.y.copy_from_slice(&y1);
                 s.t_s = sub_end;
                 self.y0 = y0;
@@ -501,6 +612,8 @@ impl Integrator {
                 self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
             }
             self.last_step.sub_step(&y0, &self.y_try, tau, mode);
+            self.dense
+                .keep(s.t_s, tau, mode, &y0, &self.y_try, &self.k[0], None);
             s.y.copy_from_slice(&self.y_try);
             s.t_s += tau;
             self.y0 = y0;

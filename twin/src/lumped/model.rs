@@ -913,6 +913,25 @@ impl LumpedEquations {
     }
 }
 
+/// The longest step the CSM's force is held over (its hooks act between steps, and its
+/// force is a spring's, of the heave): the step the CSM's results were made at.
+pub const CSM_MAX_DT_S: f64 = 0.01;
+
+/// The lumped model's step: the scenario's `simulation.dt_s`, at most the mesh
+/// Froude–Krylov force's interval (`hydro.mesh_dt_s`, over which it is extrapolated
+/// linearly) when that force is the mesh's, and at most [`CSM_MAX_DT_S`] with the CSM
+/// on. The samples keep the output interval either way.
+pub fn step_s(scn: &crate::scenario::Scenario, mesh_froude_krylov: bool) -> f64 {
+    let mut dt_s = scn.simulation.dt_s;
+    if mesh_froude_krylov && scn.hydro.mesh_dt_s > 0.0 {
+        dt_s = dt_s.min(scn.hydro.mesh_dt_s);
+    }
+    if scn.control.stiffness.mode != crate::scenario::StiffnessMode::Off {
+        dt_s = dt_s.min(CSM_MAX_DT_S);
+    }
+    dt_s
+}
+
 /// The lumped model of a scenario with its state: what the driver steps.
 #[derive(Debug, Clone)]
 pub struct Lumped {
@@ -928,6 +947,9 @@ pub struct Lumped {
     /// Pinion radius and gear ratio of the mechanism's kinematics (the joint signals),
     /// whether or not the PTO takes part.
     kinematics: (f64, f64),
+    /// Scratch state and derivative of the samples inside a step.
+    dense_y: Vec<f64>,
+    dense_dy: Vec<f64>,
 }
 
 impl Lumped {
@@ -958,10 +980,11 @@ impl Lumped {
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
         equations.hfw = setup::hfw_branch(scn);
         equations.guide = setup::guide(scn).map_err(|e| ModelError::Mechanism(e.to_string()))?;
-        if setup.hydro.config().froude_krylov == FroudeKrylovChoice::Mesh {
-            equations.fk_clock = FkClock::new(scn.hydro.mesh_dt_s, scn.simulation.dt_s);
+        let mesh_fk = setup.hydro.config().froude_krylov == FroudeKrylovChoice::Mesh;
+        let dt_s = step_s(scn, mesh_fk);
+        if mesh_fk {
+            equations.fk_clock = FkClock::new(scn.hydro.mesh_dt_s, dt_s);
         }
-        let dt_s = scn.simulation.dt_s;
         equations.check_dt(dt_s)?;
         equations.set_step(dt_s);
         let integrator = Integrator::new(&equations);
@@ -978,6 +1001,8 @@ impl Lumped {
             steps: 0,
             inertia_work_j: 0.0,
             kinematics: (scn.pto.pinion_radius_m, scn.pto.gear_ratio),
+            dense_y: Vec::new(),
+            dense_dy: Vec::new(),
         })
     }
 
@@ -1076,62 +1101,27 @@ impl Model for Lumped {
         let (f, dy) = self
             .integrator
             .derivative_kept(m, state.t_s, &state.y, state.mode);
-        let generated_power_w = dy[idx::E_BRAKE];
-        let (heave, surge) = m.heave_surge_m(state.position_m());
-        let (input, dir) = match &m.pto {
-            PtoModel::Brmc(b) => (
-                b.imposed_speed_rad_s(state.velocity_m_s()),
-                match state.mode.clutch {
-                    Clutch::Engaged(d) => d,
-                    Clutch::Free => 0,
-                },
-            ),
-            _ => (0.0, 0),
-        };
-        let (r_p, k_g) = self.kinematics;
-        let mut s = Sample {
-            time_s: state.t_s,
-            wave_elevation_m: m.sums_cache.elevation_m(&m.sums, m.hydro.wave(), state.t_s),
-            buoy_position_m: state.position_m(),
-            buoy_velocity_m_s: state.velocity_m_s(),
-            flywheel_speed_rad_s: state.flywheel_speed_rad_s(),
-            input_speed_rad_s: input,
-            clutch_engaged: u8::from(dir != 0),
-            clutch_direction: dir,
-            brake_torque_n_m: f.brake_torque_n_m,
-            pto_force_n: f.pto_n(),
-            excitation_force_n: f.excitation_n,
-            radiation_force_n: f.radiation_n,
-            generated_power_w,
-            hydrostatic_force_n: f.hydrostatic_n,
-            drag_force_n: f.drag_n,
-            friction_force_n: f.friction_n,
-            clutch_torque_n_m: f.clutch_torque_n_m,
-            flywheel_angle_rad: state.flywheel_angle_rad(),
-            shaft_stuck: u8::from(state.mode.stuck),
-            heave_m: heave,
-            surge_m: surge,
-            generated_energy_j: state.y[idx::E_BRAKE],
-            side_load_n: f.side_load_n,
-            guide_friction_force_n: f.guide_n,
-            bushing_lower_n: f.bushing_n[0],
-            bushing_upper_n: f.bushing_n[1],
-            end_stop_force_n: f.end_stop_n,
-            ..Sample::default()
-        };
-        let mut joints = JointValues::rigid(
-            m.tilt_rad,
-            state.position_m(),
-            state.flywheel_angle_rad(),
-            r_p,
-            k_g,
-        );
-        if let Some(h) = m.hfw {
-            joints = joints.with_hfw(h.pinion_radius_m, h.gear_ratio);
-            s.hfw_speed_rad_s = h.ratio_rad_per_m() * state.velocity_m_s();
-        }
-        s.set_joints(&joints);
-        s
+        sample_of(m, self.kinematics, state.t_s, &state.y, state.mode, &f, dy)
+    }
+
+    fn keep_dense_output(&mut self) -> bool {
+        self.integrator.keep_dense_output();
+        true
+    }
+
+    fn sample_inside(&mut self, time_s: f64) -> Option<Sample> {
+        let m = &self.equations;
+        let mut y = std::mem::take(&mut self.dense_y);
+        y.resize(self.state.y.len(), 0.0);
+        let mut dy = std::mem::take(&mut self.dense_dy);
+        dy.resize(self.state.y.len(), 0.0);
+        let sample = self.integrator.state_at(m, time_s, &mut y).map(|mode| {
+            let f = m.derivative(time_s, &y, mode, &mut dy);
+            sample_of(m, self.kinematics, time_s, &y, mode, &f, &dy)
+        });
+        self.dense_y = y;
+        self.dense_dy = dy;
+        sample
     }
 
     fn ledger(&mut self) -> Ledger {
@@ -1225,4 +1215,73 @@ impl Model for Lumped {
         }
         Ok(())
     }
+}
+
+/// The output sample of the state `y` in `mode` at `t_s`, with the forces `f` and the
+/// derivative `dy` there: at a step's end or, from the dense output, inside a step.
+fn sample_of(
+    m: &LumpedEquations,
+    kinematics: (f64, f64),
+    t_s: f64,
+    y: &[f64],
+    mode: Mode,
+    f: &Forces,
+    dy: &[f64],
+) -> Sample {
+    let generated_power_w = dy[idx::E_BRAKE];
+    let (heave, surge) = m.heave_surge_m(y[idx::POSITION]);
+    let (input, dir) = match &m.pto {
+        PtoModel::Brmc(b) => (
+            b.imposed_speed_rad_s(y[idx::VELOCITY]),
+            match mode.clutch {
+                Clutch::Engaged(d) => d,
+                Clutch::Free => 0,
+            },
+        ),
+        _ => (0.0, 0),
+    };
+    let (r_p, k_g) = kinematics;
+    let mut s = Sample {
+        time_s: t_s,
+        wave_elevation_m: m.sums_cache.elevation_m(&m.sums, m.hydro.wave(), t_s),
+        buoy_position_m: y[idx::POSITION],
+        buoy_velocity_m_s: y[idx::VELOCITY],
+        flywheel_speed_rad_s: y[idx::FLYWHEEL_SPEED],
+        input_speed_rad_s: input,
+        clutch_engaged: u8::from(dir != 0),
+        clutch_direction: dir,
+        brake_torque_n_m: f.brake_torque_n_m,
+        pto_force_n: f.pto_n(),
+        excitation_force_n: f.excitation_n,
+        radiation_force_n: f.radiation_n,
+        generated_power_w,
+        hydrostatic_force_n: f.hydrostatic_n,
+        drag_force_n: f.drag_n,
+        friction_force_n: f.friction_n,
+        clutch_torque_n_m: f.clutch_torque_n_m,
+        flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],
+        shaft_stuck: u8::from(mode.stuck),
+        heave_m: heave,
+        surge_m: surge,
+        generated_energy_j: y[idx::E_BRAKE],
+        side_load_n: f.side_load_n,
+        guide_friction_force_n: f.guide_n,
+        bushing_lower_n: f.bushing_n[0],
+        bushing_upper_n: f.bushing_n[1],
+        end_stop_force_n: f.end_stop_n,
+        ..Sample::default()
+    };
+    let mut joints = JointValues::rigid(
+        m.tilt_rad,
+        y[idx::POSITION],
+        y[idx::FLYWHEEL_ANGLE],
+        r_p,
+        k_g,
+    );
+    if let Some(h) = m.hfw {
+        joints = joints.with_hfw(h.pinion_radius_m, h.gear_ratio);
+        s.hfw_speed_rad_s = h.ratio_rad_per_m() * y[idx::VELOCITY];
+    }
+    s.set_joints(&joints);
+    s
 }

@@ -630,8 +630,12 @@ pub fn build_with_mechanism(
     let params = CouplingParams {
         backlash_m: scn.pto.backlash_m,
         // The coupling solve's own step, or the scenario's if that is smaller (the step
-        // a blow-up's error suggests is then one a user can set).
-        dt_s: params.dt_s.min(scn.simulation.dt_s),
+        // a blow-up's error suggests is then one a user can set), or the output
+        // interval if that is smaller still (the model has no output between steps).
+        dt_s: params
+            .dt_s
+            .min(scn.simulation.dt_s)
+            .min(scn.simulation.output_interval_s),
         ..params
     };
     let mut model = MultibodyModel::new(

@@ -18,7 +18,9 @@ pub struct Simulation {
     pub window_s: f64,
     /// Length of the wave start-up ramp, s (≥ 0, default 10).
     pub ramp_s: f64,
-    /// Sampling interval of the output time series, s (≥ dt, default 0.01).
+    /// Sampling interval of the output time series, s (default 0.01). Shorter than the
+    /// step, the lumped model samples inside its steps (dense output) and the multibody
+    /// model steps at it.
     pub output_interval_s: f64,
 }
 
@@ -74,15 +76,6 @@ pub(super) fn build_simulation(ctx: &Ctx, raw: RawSimulation) -> Result<Simulati
         raw.output_interval_s.unwrap_or(0.01),
         "the output sampling interval in s",
     )?;
-    if output_interval_s < dt_s {
-        return Err(ctx.err(
-            OUT,
-            format!(
-                "the output interval {output_interval_s} s is shorter than the time step \
-                 (dt_s = {dt_s} s); expected output_interval_s ≥ dt_s"
-            ),
-        ));
-    }
     Ok(Simulation {
         duration_s,
         dt_s,
