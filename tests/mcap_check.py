@@ -30,7 +30,7 @@ SIGNAL_COLUMNS = [
     "csm_cylinder_force_n", "csm_force_n", "csm_set_point_n", "csm_node_pressure_pa",
     "csm_low_pressure_pa", "csm_command_fraction", "end_stop_force_n",
     "hfw_speed_rad_s", "hfw_pinion_angle_rad", "hfw_chamber_angle_rad",
-    "bushing_lower_n", "bushing_upper_n",
+    "bushing_lower_n", "bushing_upper_n", "load_coefficient_n_m_s_rad",
 ]
 ENTITY_KEYS = {
     "timestamp", "frame_id", "id", "lifetime", "frame_locked", "metadata", "arrows",

@@ -12,6 +12,7 @@
 //! - [`search`] (bounded search of one parameter) is a leaf any layer may use.
 
 pub mod builtin;
+pub mod changes;
 pub mod control;
 pub mod divergence;
 pub mod energy;

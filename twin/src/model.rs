@@ -165,6 +165,10 @@ pub struct Actuators {
     /// The inertia of the variable-inertia flywheel on its rack branch (the chamber's,
     /// `control.inertia.branch = "rack"`).
     pub hfw_inertia_kg_m2: f64,
+    /// The target of the frame's tilt servo, rad (the frame follows it at
+    /// `scenario::TILT_CHANGE_RATE_RAD_S`; a model whose frame is held fixed keeps it at
+    /// its tilt and does not declare it).
+    pub frame_tilt_rad: f64,
 }
 
 impl Actuators {
@@ -194,6 +198,15 @@ impl Actuators {
                 a.hfw_inertia_kg_m2
             )));
         }
+        if a.frame_tilt_rad != self.frame_tilt_rad
+            && !(a.frame_tilt_rad.is_finite()
+                && (0.0..std::f64::consts::FRAC_PI_2).contains(&a.frame_tilt_rad))
+        {
+            return Err(ModelError::Actuator(format!(
+                "the frame's tilt must be finite, 0 ≤ β < 90°, got {} rad",
+                a.frame_tilt_rad
+            )));
+        }
         if !a.buoy_force_n.is_finite() {
             return Err(ModelError::Actuator(format!(
                 "the force on the buoy must be finite, got {} N",
@@ -215,6 +228,8 @@ pub struct ActuatorSet {
     pub buoy_force: bool,
     /// The HFW's inertia on its rack branch.
     pub hfw_inertia: bool,
+    /// The frame's tilt (a frame on its servo).
+    pub frame_tilt: bool,
 }
 
 impl ActuatorSet {
@@ -233,6 +248,9 @@ impl ActuatorSet {
         }
         if !self.hfw_inertia && next.hfw_inertia_kg_m2 != now.hfw_inertia_kg_m2 {
             return Some("hfw_inertia_kg_m2");
+        }
+        if !self.frame_tilt && next.frame_tilt_rad != now.frame_tilt_rad {
+            return Some("frame_tilt_rad");
         }
         None
     }
@@ -317,6 +335,12 @@ pub trait Hooks {
     /// run with it after [`Hooks::before_step`].
     fn failure(&self) -> Option<String> {
         None
+    }
+    /// Takes the settings of `[control]` a timed change has left (a controller's mode or
+    /// set-point, `scenario::CHANGE_KEYS`), from the next step on; `Err` says why the
+    /// hooks cannot (by default they have nothing to retune).
+    fn retune(&mut self, _control: &crate::scenario::Control) -> Result<(), String> {
+        Err("no controller of this run takes that setting".into())
     }
 }
 

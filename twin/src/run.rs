@@ -166,9 +166,11 @@ pub fn run_prepared(
     run_setup(kind, &setup, hooks.as_mut(), observer)
 }
 
-/// The controllers a scenario enables, as one set of hooks.
+/// The controllers a scenario enables, as one set of hooks, with its timed changes
+/// (`[[changes]]`, [`crate::changes`]).
 pub fn scenario_hooks(setup: &Setup) -> Result<Box<dyn Hooks>> {
-    Ok(crate::control::hooks_for(setup)?)
+    let controllers = crate::control::hooks_for(setup)?;
+    Ok(crate::changes::with_changes(&setup.scenario, controllers))
 }
 
 /// Runs a prepared scenario through a model with hooks.

@@ -166,6 +166,7 @@ signal_table! {
     hfw_chamber_angle_rad: f64, "rad", Continuous, "HFW chamber angle (joint hfw_chamber_joint)";
     bushing_lower_n: f64, "N", Continuous, "reaction of the shaft guide's lower bushing on the shaft (+ along the frame's x; 0 without bushings in the URDF)";
     bushing_upper_n: f64, "N", Continuous, "reaction of the shaft guide's upper bushing on the shaft (+ along the frame's x)";
+    load_coefficient_n_m_s_rad: f64, "N·m·s/rad", Continuous, "the brake's load coefficient R_u (its actuator's value; 0 without a brake)";
 }
 
 impl Sample {

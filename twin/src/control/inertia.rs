@@ -224,6 +224,34 @@ impl InertiaController {
 }
 
 impl Hooks for InertiaController {
+    /// `control.inertia.mode` between `rule` and `seek`: `seek` starts its search from the
+    /// mass asked for now, `rule` re-chooses at once.
+    fn retune(&mut self, control: &crate::scenario::Control) -> Result<(), String> {
+        match control.inertia.mode {
+            InertiaMode::Seek => {
+                if self.seeker.is_none() {
+                    let start = self.desired_kg.clamp(self.reach_kg.0, self.reach_kg.1);
+                    self.seeker = Some(Seeker::new(
+                        start,
+                        self.reach_kg.0,
+                        self.reach_kg.1,
+                        SeekConfig::default(),
+                    ));
+                    self.seeker_evaluations = 0;
+                }
+            }
+            InertiaMode::Rule => {
+                if self.seeker.take().is_some() {
+                    self.next_update_s = 0.0;
+                }
+            }
+            InertiaMode::Locked => {
+                return Err("control.inertia.mode: expected rule or seek during a run".into())
+            }
+        }
+        Ok(())
+    }
+
     fn before_step(&mut self, time_s: f64, sample: &Sample, actuators: &mut Actuators) {
         if self.failure.is_some() {
             return;

@@ -54,6 +54,24 @@ impl Hooks for Controllers {
     fn failure(&self) -> Option<String> {
         self.0.iter().find_map(|h| h.failure())
     }
+    /// Every controller takes the settings; the first that cannot says why (the others
+    /// have taken theirs: a change is checked before it is applied).
+    fn retune(&mut self, control: &crate::scenario::Control) -> Result<(), String> {
+        let mut first = Ok(());
+        let mut any = false;
+        for h in &mut self.0 {
+            match h.retune(control) {
+                Ok(()) => any = true,
+                Err(e) if first.is_ok() => first = Err(e),
+                Err(_) => {}
+            }
+        }
+        if any {
+            Ok(())
+        } else {
+            first
+        }
+    }
 }
 
 /// The controllers a scenario's `[control]` table enables, as hooks (the passive rig's

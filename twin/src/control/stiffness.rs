@@ -27,6 +27,8 @@ pub struct StiffnessController {
     fixed_force_n: Option<f64>,
     /// The extremum seeker of `seek`.
     seeker: Option<Seeker>,
+    /// The range `seek` searches, N (0 to the unit's maximum or the stable share).
+    seek_max_n: f64,
     set_point_n: f64,
     stiffness_n_m: f64,
     mass_kg: f64,
@@ -69,16 +71,11 @@ impl StiffnessController {
         let mass_kg =
             scn.buoy.mass_kg + a[SURGE] * beta.sin().powi(2) + a[HEAVE] * beta.cos().powi(2);
         let params = c.unit;
-        let seeker = (c.mode == StiffnessMode::Seek).then(|| {
-            let stable_n = STABLE_SHARE * setup.hydro.heave_stiffness_n_m * params.lever_radius_m
-                / f64::from(params.cylinder_count.max(1));
-            Seeker::new(
-                c.cylinder_force_n,
-                0.0,
-                params.force_max_n.min(stable_n),
-                SeekConfig::default(),
-            )
-        });
+        let stable_n = STABLE_SHARE * setup.hydro.heave_stiffness_n_m * params.lever_radius_m
+            / f64::from(params.cylinder_count.max(1));
+        let seek_max_n = params.force_max_n.min(stable_n);
+        let seeker = (c.mode == StiffnessMode::Seek)
+            .then(|| Seeker::new(c.cylinder_force_n, 0.0, seek_max_n, SeekConfig::default()));
         let initial = match (&seeker, fixed) {
             (Some(s), _) => s.value(),
             (None, f) => f.unwrap_or(0.0),
@@ -93,6 +90,7 @@ impl StiffnessController {
             .map_err(setup_error)?,
             fixed_force_n: fixed,
             seeker,
+            seek_max_n,
             set_point_n: initial,
             stiffness_n_m: setup.hydro.heave_stiffness_n_m,
             mass_kg,
@@ -116,6 +114,42 @@ impl StiffnessController {
 }
 
 impl Hooks for StiffnessController {
+    /// `control.stiffness.mode` among `fixed`, `auto` and `seek`, and the force `fixed`
+    /// holds (`seek` starts from it).
+    fn retune(&mut self, control: &crate::scenario::Control) -> Result<(), String> {
+        let c = &control.stiffness;
+        match c.mode {
+            StiffnessMode::Fixed => {
+                self.fixed_force_n = Some(c.cylinder_force_n);
+                self.seeker = None;
+                self.set_point_n = c.cylinder_force_n;
+            }
+            StiffnessMode::Auto => {
+                if self.fixed_force_n.take().is_some() | self.seeker.take().is_some() {
+                    self.next_update_s = 0.0;
+                }
+            }
+            StiffnessMode::Seek => {
+                self.fixed_force_n = None;
+                if self.seeker.is_none() {
+                    let start = c.cylinder_force_n.clamp(0.0, self.seek_max_n);
+                    self.seeker = Some(Seeker::new(
+                        start,
+                        0.0,
+                        self.seek_max_n,
+                        SeekConfig::default(),
+                    ));
+                }
+            }
+            StiffnessMode::Off => {
+                return Err(
+                    "control.stiffness.mode: expected fixed, auto or seek during a run".into(),
+                )
+            }
+        }
+        Ok(())
+    }
+
     fn before_step(&mut self, time_s: f64, sample: &Sample, actuators: &mut Actuators) {
         if self.failure.is_some() {
             return;

@@ -1117,6 +1117,10 @@ impl Model for Lumped {
             bushing_lower_n: f.bushing_n[0],
             bushing_upper_n: f.bushing_n[1],
             end_stop_force_n: f.end_stop_n,
+            load_coefficient_n_m_s_rad: match &m.pto {
+                PtoModel::Brmc(b) => b.brake.load_coefficient_n_m_s_rad,
+                _ => 0.0,
+            },
             ..Sample::default()
         };
         let mut joints = JointValues::rigid(
@@ -1184,6 +1188,7 @@ impl Model for Lumped {
             flywheel_inertia: brmc,
             buoy_force: true,
             hfw_inertia: self.equations.hfw.is_some(),
+            frame_tilt: false,
         }
     }
 
@@ -1197,6 +1202,7 @@ impl Model for Lumped {
             flywheel_inertia_kg_m2: inertia,
             buoy_force_n: self.equations.control_force_n,
             hfw_inertia_kg_m2: self.equations.hfw.map_or(0.0, |h| h.inertia_kg_m2),
+            frame_tilt_rad: self.equations.tilt_rad,
         }
     }
 

@@ -87,7 +87,7 @@ fn insert_frame(
     servo: (f64, f64),
 ) -> (RigidBodyHandle, Option<ImpulseJointHandle>) {
     let beta0 = tilt.at(0.0);
-    let constant_tilt = tilt.start_rad == tilt.end_rad || tilt.ramp_end_s <= tilt.ramp_start_s;
+    let constant_tilt = tilt.fixed();
     let frame_builder = if constant_tilt {
         RigidBodyBuilder::fixed()
     } else {
@@ -571,14 +571,19 @@ impl From<MultibodyError> for ModelError {
 /// The tilt profile of a scenario.
 pub fn tilt_profile(scn: &crate::scenario::Scenario) -> TiltProfile {
     let f = &scn.frame;
-    match f.tilt_final_deg {
+    let profile = match f.tilt_final_deg {
         Some(end) => TiltProfile {
             start_rad: f.tilt_deg.to_radians(),
             end_rad: end.to_radians(),
             ramp_start_s: f.tilt_ramp_start_s,
             ramp_end_s: f.tilt_ramp_end_s,
+            servo: false,
         },
         None => TiltProfile::constant(f.tilt_deg.to_radians()),
+    };
+    TiltProfile {
+        servo: f.tilt_servo,
+        ..profile
     }
 }
 

@@ -107,6 +107,9 @@ pub struct TiltProfile {
     pub ramp_start_s: f64,
     /// Ramp end.
     pub ramp_end_s: f64,
+    /// The frame on its servo even at a constant tilt (`frame.tilt_servo`), so its tilt
+    /// actuator can move it.
+    pub servo: bool,
 }
 
 impl TiltProfile {
@@ -117,7 +120,13 @@ impl TiltProfile {
             end_rad: rad,
             ramp_start_s: 0.0,
             ramp_end_s: 0.0,
+            servo: false,
         }
+    }
+
+    /// Whether the frame is held fixed (a constant tilt and no servo asked for).
+    pub fn fixed(&self) -> bool {
+        !self.servo && (self.start_rad == self.end_rad || self.ramp_end_s <= self.ramp_start_s)
     }
 
     /// The angle at time t.

@@ -9,7 +9,7 @@ use super::coupling::{self, END_STOP};
 use super::pricing;
 use super::{
     iso_of, n3, v, CoordinateFriction, CouplingParams, FrictionShares, MultibodyError,
-    MultibodyModel, Result, Solution, GEAR_LINKS, HC, HP, L, NQ, TH,
+    MultibodyModel, Result, Solution, TiltProfile, GEAR_LINKS, HC, HP, L, NQ, TH,
 };
 use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
@@ -1088,6 +1088,7 @@ impl Model for MultibodyModel {
             drive_gear_up_angle_rad: q[3],
             drive_gear_down_angle_rad: q[4],
             output_angle_rad: q[TH],
+            load_coefficient_n_m_s_rad: self.brmc.brake.load_coefficient_n_m_s_rad,
             ..Sample::default()
         };
         if self.hfw.is_some() {
@@ -1134,6 +1135,7 @@ impl Model for MultibodyModel {
             flywheel_inertia: true,
             buoy_force: true,
             hfw_inertia: self.hfw.is_some(),
+            frame_tilt: self.tilt_joint.is_some(),
         }
     }
 
@@ -1143,6 +1145,7 @@ impl Model for MultibodyModel {
             flywheel_inertia_kg_m2: self.brmc.flywheel_inertia_kg_m2,
             buoy_force_n: self.control_force_n,
             hfw_inertia_kg_m2: self.hfw.as_ref().map_or(0.0, |h| h.0.inertia_kg_m2),
+            frame_tilt_rad: self.tilt.end_rad,
         }
     }
 
@@ -1151,6 +1154,19 @@ impl Model for MultibodyModel {
         now.check_change(next)?;
         self.brmc.brake.load_coefficient_n_m_s_rad = next.load_coefficient_n_m_s_rad;
         self.control_force_n = next.buoy_force_n;
+        if next.frame_tilt_rad != now.frame_tilt_rad {
+            // The servo's target moves from where it is to the new tilt at a set rate.
+            let from = self.tilt.at(self.t_s);
+            let rate = crate::scenario::TILT_CHANGE_RATE_RAD_S;
+            self.tilt = TiltProfile {
+                start_rad: from,
+                end_rad: next.frame_tilt_rad,
+                ramp_start_s: self.t_s,
+                ramp_end_s: self.t_s
+                    + ((next.frame_tilt_rad - from).abs() / rate).max(self.params.dt_s),
+                servo: true,
+            };
+        }
         if next.flywheel_inertia_kg_m2 != now.flywheel_inertia_kg_m2 {
             let work = self.change_flywheel_inertia(next.flywheel_inertia_kg_m2);
             self.energies.control_j += work;

@@ -22,6 +22,10 @@ pub struct Frame {
     pub tilt_ramp_end_s: f64,
     /// Mechanism description (URDF) of the multibody model; none for `urdf/wec.urdf`.
     pub urdf: Option<PathBuf>,
+    /// The frame on its tilt servo from t = 0 even at a constant tilt (multibody), so a
+    /// timed or live change of `frame.tilt_deg` can move it (default false: a constant
+    /// tilt holds the frame fixed).
+    pub tilt_servo: bool,
 }
 
 pub(super) fn build_frame(ctx: &Ctx, raw: RawFrame, base_dir: Option<&Path>) -> Result<Frame> {
@@ -70,5 +74,6 @@ pub(super) fn build_frame(ctx: &Ctx, raw: RawFrame, base_dir: Option<&Path>) -> 
         tilt_ramp_start_s: start,
         tilt_ramp_end_s: end,
         urdf,
+        tilt_servo: raw.tilt_servo.unwrap_or(false),
     })
 }

@@ -23,6 +23,7 @@
 //! (error context and the value checks) and `overrides` (`--set` and the canonical text).
 
 mod buoy;
+mod changes;
 mod control;
 mod ctx;
 mod error;
@@ -43,6 +44,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use buoy::{Buoy, HullShape};
+pub use changes::{check_change, Change, CHANGE_KEYS, TILT_CHANGE_RATE_RAD_S};
 pub use control::{
     Control, HfwBranchPlace, InertiaControl, InertiaMode, StiffnessControl, StiffnessMode,
 };
@@ -98,6 +100,8 @@ pub struct Scenario {
     pub frame: Frame,
     /// The controllers (none by default).
     pub control: Control,
+    /// Timed changes (`[[changes]]`), in the order they apply.
+    pub changes: Vec<Change>,
     /// The file the scenario was read from (`None` when it came from a string).
     pub source: Option<PathBuf>,
     /// The scenario as run: the TOML after the overrides, re-serialised in a canonical
@@ -147,56 +151,15 @@ impl Scenario {
             ctx.overrides.push(ov);
         }
 
-        let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
-            .map_err(|e| {
-                let key = e.path().to_string();
-                ctx.serde_error(&key, e.inner().message())
-            })?;
-
-        let wave_keys: BTreeSet<String> = table
-            .get("wave")
-            .and_then(toml::Value::as_table)
-            .map(|t| t.keys().cloned().collect())
-            .unwrap_or_default();
-        let base_dir = origin.map(|p| p.parent().unwrap_or_else(|| Path::new("")));
-
-        let simulation = build_simulation(&ctx, raw.simulation.unwrap_or_default())?;
-        let water = build_water(&ctx, raw.water.unwrap_or_default())?;
-        let wave = build_wave(&ctx, raw.wave.unwrap_or_default(), &wave_keys, base_dir)?;
-        if let Wave::Regular { height_m, .. } = wave {
-            let depth_m = water.depth_m.metres();
-            if height_m > BREAKING_DEPTH_RATIO * depth_m {
-                return Err(ctx.err(
-                    "wave.height_m",
-                    format!(
-                        "a wave of {height_m} m in water.depth_m = {depth_m} m would be breaking \
-                         (depth-limited: H ≤ {BREAKING_DEPTH_RATIO} × depth, McCowan); linear \
-                         wave theory does not describe it; expected height_m ≤ {:.3} m",
-                        BREAKING_DEPTH_RATIO * depth_m
-                    ),
-                ));
-            }
+        // `[[changes]]` are read after the scenario they change (`changes.rs`).
+        let changes_item = table.remove("changes");
+        let mut scn = build(&ctx, &table, origin)?;
+        if let Some(item) = changes_item {
+            scn.changes = changes::read(&ctx, text, &table, origin, &scn, &item)?;
+            table.insert("changes".into(), item);
         }
-        let buoy = build_buoy(&ctx, raw.buoy.unwrap_or_default(), &water, base_dir)?;
-        check_start(&ctx, &buoy, simulation.dt_s)?;
-        let hydro = build_hydro(&ctx, raw.hydro.unwrap_or_default())?;
-        let pto = build_pto(&ctx, raw.pto.unwrap_or_default())?;
-        let frame = build_frame(&ctx, raw.frame.unwrap_or_default(), base_dir)?;
-        let control = control::build_control(&ctx, raw.control.unwrap_or_default())?;
-
-        let text = canonical_text(&ctx, &table)?;
-        Ok(Scenario {
-            simulation,
-            water,
-            wave,
-            buoy,
-            hydro,
-            pto,
-            frame,
-            control,
-            source: origin.map(Path::to_path_buf),
-            text,
-        })
+        scn.text = canonical_text(&ctx, &table)?;
+        Ok(scn)
     }
 
     /// Static-equilibrium draft of the buoy, m, from its mass, radius, hull and the water
@@ -227,4 +190,59 @@ impl Scenario {
             }
         })
     }
+}
+
+/// The scenario of a parsed table (overrides applied, without `[[changes]]`), its text
+/// left empty.
+fn build(ctx: &Ctx, table: &toml::Table, origin: Option<&Path>) -> Result<Scenario> {
+    let raw: RawScenario = serde_path_to_error::deserialize(toml::Value::Table(table.clone()))
+        .map_err(|e| {
+            let key = e.path().to_string();
+            ctx.serde_error(&key, e.inner().message())
+        })?;
+
+    let wave_keys: BTreeSet<String> = table
+        .get("wave")
+        .and_then(toml::Value::as_table)
+        .map(|t| t.keys().cloned().collect())
+        .unwrap_or_default();
+    let base_dir = origin.map(|p| p.parent().unwrap_or_else(|| Path::new("")));
+
+    let simulation = build_simulation(ctx, raw.simulation.unwrap_or_default())?;
+    let water = build_water(ctx, raw.water.unwrap_or_default())?;
+    let wave = build_wave(ctx, raw.wave.unwrap_or_default(), &wave_keys, base_dir)?;
+    if let Wave::Regular { height_m, .. } = wave {
+        let depth_m = water.depth_m.metres();
+        if height_m > BREAKING_DEPTH_RATIO * depth_m {
+            return Err(ctx.err(
+                "wave.height_m",
+                format!(
+                    "a wave of {height_m} m in water.depth_m = {depth_m} m would be breaking \
+                     (depth-limited: H ≤ {BREAKING_DEPTH_RATIO} × depth, McCowan); linear \
+                     wave theory does not describe it; expected height_m ≤ {:.3} m",
+                    BREAKING_DEPTH_RATIO * depth_m
+                ),
+            ));
+        }
+    }
+    let buoy = build_buoy(ctx, raw.buoy.unwrap_or_default(), &water, base_dir)?;
+    check_start(ctx, &buoy, simulation.dt_s)?;
+    let hydro = build_hydro(ctx, raw.hydro.unwrap_or_default())?;
+    let pto = build_pto(ctx, raw.pto.unwrap_or_default())?;
+    let frame = build_frame(ctx, raw.frame.unwrap_or_default(), base_dir)?;
+    let control = control::build_control(ctx, raw.control.unwrap_or_default())?;
+
+    Ok(Scenario {
+        simulation,
+        water,
+        wave,
+        buoy,
+        hydro,
+        pto,
+        frame,
+        control,
+        source: origin.map(Path::to_path_buf),
+        changes: Vec::new(),
+        text: String::new(),
+    })
 }

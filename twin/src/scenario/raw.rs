@@ -18,6 +18,9 @@ pub(super) struct RawScenario {
     pub(super) pto: Option<RawPto>,
     pub(super) frame: Option<RawFrame>,
     pub(super) control: Option<RawControl>,
+    /// Read by `changes.rs` (here for the list of allowed keys).
+    #[allow(dead_code)]
+    pub(super) changes: Option<serde::de::IgnoredAny>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -195,4 +198,5 @@ pub(super) struct RawFrame {
     pub(super) tilt_ramp_start_s: Option<f64>,
     pub(super) tilt_ramp_end_s: Option<f64>,
     pub(super) urdf: Option<String>,
+    pub(super) tilt_servo: Option<bool>,
 }
