@@ -1,44 +1,76 @@
 //! `wec run --live [--rate R]`: the run served to Foxglove while it simulates, over the
-//! Foxglove WebSocket protocol (`foxglove.websocket.v1`) on localhost, paced at R × real
-//! time.
+//! Foxglove WebSocket protocol (subprotocol `foxglove.sdk.v1`) on localhost, paced at R × real
+//! time, with the rig steered from Foxglove's Parameters panel.
 //!
-//! The server is part of the run's observer, on the simulation's thread: before the
-//! first step it waits for a client to subscribe (so nothing is missed; Ctrl-C stops the
-//! wait), and at every output sample it accepts new clients, sends the sample to every
-//! subscriber of `/wec/signals` (the recording's JSON, [`crate::record::write_signals`])
-//! and, at the recording's `/tf` rate, the link transforms to subscribers of `/tf`, then
-//! sleeps until the wall clock has caught up with simulated time / R. Clients are
-//! handled as Foxglove's app does: `serverInfo` and `advertise` on connection, their
-//! `subscribe` read then; later client messages are not read. A client that goes away is
-//! dropped; the run goes on. The simulation itself does not depend on the pacing or the
-//! clients, so its outputs are the same with `--live` as without.
+//! The server is the Foxglove SDK's (`foxglove` crate, `websocket` feature): it runs on
+//! its own threads (a tokio runtime), reads every client all the time and keeps each
+//! client's subscriptions, so panels may subscribe and unsubscribe at any time and several
+//! clients may watch at once. The run's side is an [`Observer`] on the simulation's
+//! thread: before the first step it waits for a client to subscribe to a channel (so
+//! nothing is missed; Ctrl-C stops the wait); at every output sample it logs the
+//! recording's messages (the same bytes, [`crate::record`]'s encoders) on the channels of
+//! the recording — `/wec/signals` every sample, `/tf` and `/scene/water` at their rates,
+//! `/wec/events` for each change of the running scenario — broadcasts the simulation time
+//! (the protocol's `time` capability), then sleeps until the wall clock has caught up with
+//! simulated time / R. `/scene` (the mechanism) is sent to each client when it subscribes
+//! to it, `/wec/summary` once at the end.
+//!
+//! **A slow client never holds the run up.** Logging only queues a message for each
+//! subscribed client: each client has a bounded queue of [`MESSAGE_BACKLOG`] messages, and
+//! when it is full the oldest are dropped (for that client alone). The protocol's other
+//! messages (advertisements, parameter values, status) have a queue of the same size; a
+//! client that lets that one fill is disconnected. A client that goes away is forgotten;
+//! the run goes on.
+//!
+//! **Parameters.** The keys a running scenario can change (`twin::scenario::CHANGE_KEYS`
+//! that this run has: the load coefficient, the tilt servo's target, the controllers'
+//! modes and set-points) are the server's parameters, named as `--set` names them. A value
+//! set from Foxglove is checked as `--set` checks it (a refusal is an error status with
+//! `--set`'s message, the key and what was expected) and acts at the next step through
+//! `twin::changes` (the actuators, a controller's retune); it is recorded on
+//! `/wec/events`, listed in summary.json and written to `changes.toml` as `[[changes]]`,
+//! so a scenario with those tables replays the session bit for bit.
+//!
+//! The simulation does not depend on the pacing or the clients: its outputs are the same
+//! with `--live` as without, but for the changes the clients make.
 
-use std::io::ErrorKind;
-use std::net::{TcpListener, TcpStream};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Condvar, Mutex, PoisonError};
 use std::time::{Duration, Instant};
 
-use serde_json::json;
-use tungstenite::handshake::server::{Request, Response};
-use tungstenite::{Message, WebSocket};
+use foxglove::websocket::{
+    AnyClient, Capability, ChannelView, Client, GetParametersResponder, Parameter,
+    ParameterHandler, ParameterValue, ServerListener, SetParametersResponder,
+};
+use foxglove::{
+    Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle,
+};
+use twin::changes::{Journal, Requests};
 use twin::mechanism::Mechanism;
 use twin::run::{Observer, Sample};
+use twin::scenario::{Scenario, CHANGE_KEYS};
 
 use crate::error::{CliError, CliResult};
-use crate::record::{self, FRAME_TRANSFORMS_SCHEMA, SIGNALS_SCHEMA, SIGNALS_TOPIC, TF_TOPIC};
+use crate::record::{
+    self, CHANGE_SCHEMA, EVENTS_TOPIC, FRAME_TRANSFORMS_SCHEMA, SCENE_RATE_HZ, SCENE_TOPIC,
+    SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA, SUMMARY_TOPIC, TF_RATE_HZ,
+    TF_TOPIC, WATER_TOPIC,
+};
 
-// `LiveArgs::rate` is checked by `LiveServer::bind`.
+/// The WebSocket subprotocol the server speaks: the SDK's name for the Foxglove WebSocket
+/// protocol (the same messages as `foxglove.websocket.v1`, which the SDK's server does not
+/// accept: a client that offers only that name is refused with HTTP 400).
+pub const SUBPROTOCOL: &str = "foxglove.sdk.v1";
 
-/// The WebSocket subprotocol of Foxglove's live data.
-pub const SUBPROTOCOL: &str = "foxglove.websocket.v1";
-/// Channel ids advertised.
-const SIGNALS_CHANNEL: u64 = 1;
-const TF_CHANNEL: u64 = 2;
+/// Messages queued per client before the oldest are dropped (at 100 samples per
+/// simulated second and --rate 10, about two wall-clock seconds of every channel).
+pub const MESSAGE_BACKLOG: usize = 4096;
 
-/// `--live` and `--rate` of `wec run`.
+/// `--live`, `--rate`, `--live-port` and `--live-linger` of `wec run`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct LiveArgs {
     /// Serve the run to Foxglove over its WebSocket protocol on localhost while it
-    /// simulates (waits for a client first).
+    /// simulates (waits for a client first); its Parameters panel steers the rig.
     #[arg(long)]
     pub live: bool,
     /// Pace of --live: simulated seconds per wall-clock second.
@@ -47,77 +79,206 @@ pub struct LiveArgs {
     /// Port of --live on 127.0.0.1 (0: any free port; the address is printed).
     #[arg(long, default_value_t = 8765, requires = "live")]
     pub live_port: u16,
+    /// After the run, --live keeps serving the final state and the summary until every
+    /// client has disconnected or this many seconds have passed.
+    #[arg(long, default_value_t = 5.0, requires = "live")]
+    pub live_linger: f64,
 }
 
-struct Client {
-    ws: WebSocket<TcpStream>,
-    /// Subscription ids for the signals and the transforms.
-    signals: Option<u32>,
-    tf: Option<u32>,
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// What the server's threads share with the run's.
+struct Shared {
+    /// The `/scene` channel and its message, sent to each client that subscribes.
+    scene: Arc<RawChannel>,
+    scene_message: Vec<u8>,
+    /// Simulation time of the latest sample, ns.
+    now_ns: AtomicU64,
+    /// Whether a client has subscribed to something yet.
+    subscribed: Mutex<bool>,
+    wake: Condvar,
+    /// Where changes are asked for (none when the run has no parameter to change).
+    requests: Requests,
+    /// The parameters this run serves.
+    names: Vec<&'static str>,
+}
+
+struct Listener(Arc<Shared>);
+
+impl ServerListener for Listener {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
+        if channel.topic() == SCENE_TOPIC {
+            let ns = self.0.now_ns.load(Ordering::Acquire);
+            self.0.scene.log_with_meta_to_sink(
+                &self.0.scene_message,
+                PartialMetadata::with_log_time(ns),
+                client.sink_id(),
+            );
+        }
+        *lock(&self.0.subscribed) = true;
+        self.0.wake.notify_all();
+    }
+}
+
+/// The parameter of a key in a scenario, as the Parameters panel shows it.
+fn parameter(scn: &Scenario, key: &str) -> Parameter {
+    let mode = |v: serde_json::Value| v.as_str().unwrap_or_default().to_string();
+    match key {
+        "pto.load_coefficient" => Parameter::float64(key, scn.pto.load_coefficient),
+        "frame.tilt_deg" => Parameter::float64(key, scn.frame.tilt_deg),
+        "control.stiffness.mode" => Parameter::string(
+            key,
+            mode(serde_json::to_value(scn.control.stiffness.mode).unwrap_or_default()),
+        ),
+        "control.stiffness.cylinder_force_n" => {
+            Parameter::float64(key, scn.control.stiffness.cylinder_force_n)
+        }
+        "control.inertia.mode" => Parameter::string(
+            key,
+            mode(serde_json::to_value(scn.control.inertia.mode).unwrap_or_default()),
+        ),
+        _ => Parameter::empty(key),
+    }
+}
+
+/// A parameter's value as a `--set` value.
+fn toml_value(v: &ParameterValue) -> Option<toml::Value> {
+    Some(match v {
+        ParameterValue::Float64(x) => toml::Value::Float(*x),
+        ParameterValue::Integer(n) => toml::Value::Float(*n as f64),
+        ParameterValue::Bool(b) => toml::Value::Boolean(*b),
+        ParameterValue::String(s) => toml::Value::String(s.clone()),
+        _ => return None,
+    })
+}
+
+impl Shared {
+    fn values(&self, scn: &Scenario, names: &[String]) -> Vec<Parameter> {
+        self.names
+            .iter()
+            .filter(|n| names.is_empty() || names.iter().any(|m| m == *n))
+            .map(|n| parameter(scn, n))
+            .collect()
+    }
+}
+
+struct Parameters(Arc<Shared>);
+
+impl ParameterHandler for Parameters {
+    fn get(
+        &self,
+        _client: AnyClient,
+        names: Vec<String>,
+        _request_id: Option<String>,
+        responder: GetParametersResponder,
+    ) {
+        let scn = self.0.requests.scenario();
+        responder.respond(self.0.values(&scn, &names));
+    }
+
+    fn set(
+        &self,
+        client: AnyClient,
+        parameters: Vec<Parameter>,
+        _request_id: Option<String>,
+        responder: SetParametersResponder,
+    ) {
+        let names: Vec<String> = parameters.iter().map(|p| p.name.clone()).collect();
+        let mut set = Vec::with_capacity(parameters.len());
+        for p in &parameters {
+            match p.value.as_ref().and_then(toml_value) {
+                Some(v) => set.push((p.name.clone(), v)),
+                None => {
+                    client.send_error(format!(
+                        "{}: expected a number, a string or a boolean",
+                        p.name
+                    ));
+                    let scn = self.0.requests.scenario();
+                    responder.respond(self.0.values(&scn, &names));
+                    return;
+                }
+            }
+        }
+        let scn = match self.0.requests.ask(set) {
+            Ok(scn) => scn,
+            Err(message) => {
+                client.send_error(message);
+                self.0.requests.scenario()
+            }
+        };
+        responder.respond(self.0.values(&scn, &names));
+    }
+}
+
+/// The channels of the recording, logged to.
+struct Channels {
+    signals: Arc<RawChannel>,
+    tf: Arc<RawChannel>,
+    water: Arc<RawChannel>,
+    events: Arc<RawChannel>,
+    summary: Arc<RawChannel>,
 }
 
 /// The live server (an [`Observer`]).
 pub struct LiveServer {
-    listener: TcpListener,
-    clients: Vec<Client>,
+    handle: Option<WebSocketServerHandle>,
+    /// The SDK's context of the channels (the server holds it weakly).
+    _context: Arc<Context>,
+    channels: Channels,
+    shared: Arc<Shared>,
     rate: f64,
+    linger_s: f64,
     started: Option<Instant>,
     mechanism: Mechanism,
+    water: record::WaterMessages,
     tf_slot: Option<i64>,
+    water_slot: Option<i64>,
     buf: Vec<u8>,
     interrupt: crate::interrupt::Interrupt,
+    journal: Journal,
+    journal_seen: usize,
+    last_ns: u64,
 }
 
 impl std::fmt::Debug for LiveServer {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("LiveServer")
-            .field("clients", &self.clients.len())
             .field("rate", &self.rate)
             .finish_non_exhaustive()
     }
 }
 
-/// The `advertise` message: the two channels with the recording's schemas.
-fn advertise() -> String {
-    json!({
-        "op": "advertise",
-        "channels": [
-            {
-                "id": SIGNALS_CHANNEL,
-                "topic": SIGNALS_TOPIC,
-                "encoding": "json",
-                "schemaName": SIGNALS_SCHEMA,
-                "schema": record::schema_text(SIGNALS_SCHEMA),
-                "schemaEncoding": "jsonschema",
-            },
-            {
-                "id": TF_CHANNEL,
-                "topic": TF_TOPIC,
-                "encoding": "json",
-                "schemaName": FRAME_TRANSFORMS_SCHEMA,
-                "schema": record::schema_text(FRAME_TRANSFORMS_SCHEMA),
-                "schemaEncoding": "jsonschema",
-            },
-        ],
-    })
-    .to_string()
-}
-
-/// A binary `messageData` frame: opcode 1, subscription id, timestamp (ns), payload.
-fn message_data(subscription: u32, ns: u64, payload: &[u8]) -> Vec<u8> {
-    let mut out = Vec::with_capacity(13 + payload.len());
-    out.push(1);
-    out.extend_from_slice(&subscription.to_le_bytes());
-    out.extend_from_slice(&ns.to_le_bytes());
-    out.extend_from_slice(payload);
-    out
+/// The parameters a run serves: the keys of `CHANGE_KEYS` that its model and its
+/// controllers can take.
+fn served(scn: &Scenario, requests: &Requests) -> Vec<&'static str> {
+    CHANGE_KEYS
+        .iter()
+        .map(|(k, _)| *k)
+        .filter(|k| {
+            let value = parameter(scn, k)
+                .value
+                .unwrap_or(ParameterValue::Bool(false));
+            let Some(v) = toml_value(&value) else {
+                return false;
+            };
+            // What a change to the present value would say: a key this run cannot take
+            // is refused whatever its value.
+            requests.check(vec![((*k).to_string(), v)]).is_ok()
+        })
+        .collect()
 }
 
 impl LiveServer {
-    /// Binds 127.0.0.1:`port` and prints the address on stderr.
+    /// Starts the server on 127.0.0.1:`port` and prints its address on stderr. `requests`
+    /// takes the changes from the Parameters panel, `journal` tells the changes applied.
     pub fn bind(
         args: &LiveArgs,
+        scn: &Scenario,
         mechanism: Mechanism,
+        requests: Requests,
+        journal: Journal,
         interrupt: crate::interrupt::Interrupt,
     ) -> CliResult<Self> {
         if !(args.rate.is_finite() && args.rate > 0.0) {
@@ -126,128 +287,154 @@ impl LiveServer {
                 args.rate
             )));
         }
-        let listener = TcpListener::bind(("127.0.0.1", args.live_port)).map_err(|e| {
-            CliError::bad(format!(
-                "--live-port {}: cannot listen on 127.0.0.1: {e}; choose another port",
-                args.live_port
-            ))
-        })?;
-        let addr = listener
-            .local_addr()
-            .map_err(|e| CliError::Failed(format!("live server: {e}")))?;
+        if !(args.live_linger.is_finite() && args.live_linger >= 0.0) {
+            return Err(CliError::bad(format!(
+                "--live-linger {}: expected seconds, 0 or more",
+                args.live_linger
+            )));
+        }
+        let failed = |e: &dyn std::fmt::Display| CliError::Failed(format!("live server: {e}"));
+        let ctx = Context::new();
+        let channel = |topic: &str, schema: &str| {
+            ctx.channel_builder(topic)
+                .message_encoding("json")
+                .schema(Schema::new(
+                    schema,
+                    "jsonschema",
+                    record::schema_text(schema).into_bytes(),
+                ))
+                .build_raw()
+                .map_err(|e| failed(&e))
+        };
+        let channels = Channels {
+            signals: channel(SIGNALS_TOPIC, SIGNALS_SCHEMA)?,
+            tf: channel(TF_TOPIC, FRAME_TRANSFORMS_SCHEMA)?,
+            water: channel(WATER_TOPIC, SCENE_UPDATE_SCHEMA)?,
+            events: channel(EVENTS_TOPIC, CHANGE_SCHEMA)?,
+            summary: channel(SUMMARY_TOPIC, SUMMARY_SCHEMA)?,
+        };
+        let scene = channel(SCENE_TOPIC, SCENE_UPDATE_SCHEMA)?;
+        let scene_message = record::scene_message(&mechanism, scn, 0).map_err(|e| failed(&e))?;
+        let names = served(scn, &requests);
+        let shared = Arc::new(Shared {
+            scene,
+            scene_message,
+            now_ns: AtomicU64::new(0),
+            subscribed: Mutex::new(false),
+            wake: Condvar::new(),
+            requests,
+            names,
+        });
+        let handle = WebSocketServer::new()
+            .name(format!("wec-twin {}", env!("CARGO_PKG_VERSION")))
+            .bind("127.0.0.1", args.live_port)
+            .context(&ctx)
+            .capabilities([Capability::Time])
+            .parameter_handler(Arc::new(Parameters(Arc::clone(&shared))))
+            .listener(Arc::new(Listener(Arc::clone(&shared))))
+            .message_backlog_size(MESSAGE_BACKLOG)
+            .start_blocking()
+            .map_err(|e| {
+                CliError::bad(format!(
+                    "--live-port {}: cannot listen on 127.0.0.1: {e}; choose another port",
+                    args.live_port
+                ))
+            })?;
         eprintln!(
-            "live: ws://{addr} ({SUBPROTOCOL}), {}× real time; waiting for a client to subscribe",
+            "live: ws://127.0.0.1:{} ({SUBPROTOCOL}), {}× real time; waiting for a client to subscribe",
+            handle.port(),
             args.rate
         );
+        let wave = twin::run::wave_field(scn)?;
         Ok(Self {
-            listener,
-            clients: Vec::new(),
+            handle: Some(handle),
+            _context: ctx,
+            channels,
+            shared,
             rate: args.rate,
+            linger_s: args.live_linger,
             started: None,
             mechanism,
+            water: record::WaterMessages::new(&wave, scn.buoy.radius_m),
             tf_slot: None,
-            buf: Vec::new(),
+            water_slot: None,
+            buf: Vec::with_capacity(1 << 14),
             interrupt,
+            journal,
+            journal_seen: 0,
+            last_ns: 0,
         })
     }
 
-    /// Completes the handshake of a new connection, sends `serverInfo` and `advertise`
-    /// and reads the client's subscriptions.
-    fn admit(&mut self, stream: TcpStream) -> Option<Client> {
-        stream.set_nonblocking(false).ok()?;
-        stream
-            .set_read_timeout(Some(Duration::from_secs(10)))
-            .ok()?;
-        let pick = |req: &Request, mut resp: Response| {
-            let offered = req
-                .headers()
-                .get_all("Sec-WebSocket-Protocol")
-                .iter()
-                .filter_map(|v| v.to_str().ok())
-                .any(|v| v.split(',').any(|p| p.trim() == SUBPROTOCOL));
-            if offered {
-                if let Ok(v) = SUBPROTOCOL.parse() {
-                    resp.headers_mut().insert("Sec-WebSocket-Protocol", v);
-                }
+    /// Waits for a first subscription; false when an interrupt came first.
+    fn wait_for_subscriber(&self) -> bool {
+        let mut subscribed = lock(&self.shared.subscribed);
+        while !*subscribed {
+            if self.interrupt.received().is_some() {
+                return false;
             }
-            Ok(resp)
-        };
-        let mut ws = tungstenite::accept_hdr(stream, pick).ok()?;
-        let info = json!({
-            "op": "serverInfo",
-            "name": format!("wec-twin {}", env!("CARGO_PKG_VERSION")),
-            "capabilities": [],
-            "supportedEncodings": [],
-            "metadata": {},
-        });
-        ws.send(Message::text(info.to_string())).ok()?;
-        ws.send(Message::text(advertise())).ok()?;
-        let mut client = Client {
-            ws,
-            signals: None,
-            tf: None,
-        };
-        // The subscriptions (Foxglove sends them right after the advertisement).
-        while client.signals.is_none() && client.tf.is_none() {
-            let msg = client.ws.read().ok()?;
-            let Message::Text(text) = msg else { continue };
-            let Ok(v) = serde_json::from_str::<serde_json::Value>(text.as_str()) else {
-                continue;
-            };
-            if v["op"] != "subscribe" {
-                continue;
-            }
-            for s in v["subscriptions"].as_array().into_iter().flatten() {
-                let (Some(id), Some(ch)) = (s["id"].as_u64(), s["channelId"].as_u64()) else {
-                    continue;
-                };
-                match ch {
-                    SIGNALS_CHANNEL => client.signals = Some(id as u32),
-                    TF_CHANNEL => client.tf = Some(id as u32),
-                    _ => {}
-                }
-            }
+            subscribed = self
+                .shared
+                .wake
+                .wait_timeout(subscribed, Duration::from_millis(50))
+                .map(|(g, _)| g)
+                .unwrap_or_else(|e| e.into_inner().0);
         }
-        Some(client)
+        true
     }
 
-    /// Accepts the connections waiting; when `wait`, until one has subscribed or an
-    /// interrupt came (then false).
-    fn accept(&mut self, wait: bool) -> bool {
-        if self.listener.set_nonblocking(true).is_err() {
-            return false;
+    fn log(channel: &RawChannel, payload: &[u8], ns: u64) {
+        channel.log_with_meta(payload, PartialMetadata::with_log_time(ns));
+    }
+
+    /// Logs the changes applied since the last call on `/wec/events`, and tells the
+    /// clients the parameters' new values.
+    fn changes(&mut self) {
+        let new = self.journal.since(self.journal_seen);
+        if new.is_empty() {
+            return;
         }
-        loop {
-            match self.listener.accept() {
-                Ok((stream, _)) => {
-                    if let Some(c) = self.admit(stream) {
-                        self.clients.push(c);
-                    }
-                }
-                Err(e) if e.kind() == ErrorKind::WouldBlock => {
-                    if !wait || !self.clients.is_empty() {
-                        return true;
-                    }
-                    if self.interrupt.received().is_some() {
-                        return false;
-                    }
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-                Err(_) => return !wait || !self.clients.is_empty(),
+        self.journal_seen += new.len();
+        for c in &new {
+            self.buf.clear();
+            if record::write_change(&mut self.buf, c).is_ok() {
+                let ns = record::time_ns(c.change.at_s).max(self.last_ns);
+                Self::log(&self.channels.events, &self.buf, ns);
             }
+        }
+        if let Some(h) = &self.handle {
+            let scn = self.shared.requests.scenario();
+            h.publish_parameter_values(self.shared.values(&scn, &[]));
         }
     }
 
-    /// Sends `payload` on each subscriber's subscription (`pick`), dropping clients that
-    /// went away.
-    fn send(&mut self, ns: u64, pick: fn(&Client) -> Option<u32>, payload: &[u8]) {
-        self.clients.retain_mut(|c| match pick(c) {
-            Some(id) => {
-                c.ws.send(Message::binary(message_data(id, ns, payload)))
-                    .is_ok()
-            }
-            None => true,
-        });
+    /// The run's end: the summary (summary.json's document) on `/wec/summary`; then the
+    /// server stays up until every client has disconnected, `--live-linger` has passed or
+    /// an interrupt came, and stops.
+    pub fn finish(mut self, summary: &serde_json::Value) {
+        self.changes();
+        if let Ok(msg) = record::summary_message(summary) {
+            Self::log(&self.channels.summary, &msg, self.last_ns);
+        }
+        let Some(handle) = self.handle.take() else {
+            return;
+        };
+        let until = Instant::now() + Duration::from_secs_f64(self.linger_s);
+        while handle.client_count() > 0
+            && Instant::now() < until
+            && self.interrupt.received().is_none()
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        handle.stop().wait_blocking();
+    }
+}
+
+impl Drop for LiveServer {
+    fn drop(&mut self) {
+        if let Some(h) = self.handle.take() {
+            h.stop().wait_blocking();
+        }
     }
 }
 
@@ -258,35 +445,44 @@ impl Observer for LiveServer {
     }
 
     fn sample(&mut self, sample: &Sample) -> bool {
-        let first = self.started.is_none();
-        if !self.accept(first) {
+        if self.started.is_none() && !self.wait_for_subscriber() {
             return false;
         }
         let started = *self.started.get_or_insert_with(Instant::now);
-        let ns = record::time_ns(sample.time_s);
+        let t = sample.time_s;
+        let ns = record::time_ns(t).max(self.last_ns);
+        self.last_ns = ns;
+        self.shared.now_ns.store(ns, Ordering::Release);
+        self.changes();
         self.buf.clear();
         if record::write_signals(&mut self.buf, sample).is_ok() {
-            let payload = std::mem::take(&mut self.buf);
-            self.send(ns, |c| c.signals, &payload);
-            self.buf = payload;
+            Self::log(&self.channels.signals, &self.buf, ns);
         }
-        let slot = (sample.time_s * record::TF_RATE_HZ + 1e-6).floor() as i64;
-        if self.tf_slot.is_none_or(|s| slot > s) {
-            self.tf_slot = Some(slot);
+        let tf = record::rate_slot(t, TF_RATE_HZ);
+        if self.tf_slot.is_none_or(|s| tf > s) {
+            self.tf_slot = Some(tf);
             self.buf.clear();
             if record::write_transforms(&mut self.buf, &self.mechanism, sample).is_ok() {
-                let payload = std::mem::take(&mut self.buf);
-                self.send(ns, |c| c.tf, &payload);
-                self.buf = payload;
+                Self::log(&self.channels.tf, &self.buf, ns);
             }
         }
+        let w = record::rate_slot(t, SCENE_RATE_HZ);
+        if self.water_slot.is_none_or(|s| w > s) {
+            self.water_slot = Some(w);
+            self.buf.clear();
+            self.water.write(&mut self.buf, t);
+            Self::log(&self.channels.water, &self.buf, ns);
+        }
+        if let Some(h) = &self.handle {
+            h.broadcast_time(ns);
+        }
         // Pace: simulated time / rate of wall clock since the first sample.
-        let due = Duration::from_secs_f64((sample.time_s.max(0.0)) / self.rate);
+        let due = Duration::from_secs_f64(t.max(0.0) / self.rate);
         let elapsed = started.elapsed();
         if due > elapsed {
             std::thread::sleep(due - elapsed);
         }
-        true
+        self.interrupt.received().is_none()
     }
 }
 

@@ -172,6 +172,12 @@ impl Requests {
         Ok(after)
     }
 
+    /// Checks a change as [`Requests::ask`] does, without asking for it.
+    pub fn check(&self, set: Vec<(String, toml::Value)>) -> Result<Scenario, String> {
+        let st = lock(&self.state);
+        check(&st.asked, &set, self.declared, self.model)
+    }
+
     /// The scenario as the changes applied and asked for leave it.
     pub fn scenario(&self) -> Scenario {
         lock(&self.state).asked.clone()
@@ -335,4 +341,42 @@ pub fn with_changes(scn: &Scenario, inner: Box<dyn Hooks>) -> Box<dyn Hooks> {
     } else {
         Box::new(Timed::new(scn, inner))
     }
+}
+
+/// Checks that a model with the inputs `declared` (`model` its name) can take the
+/// scenario's `[[changes]]` (a tilt change needs the multibody model's tilt servo): the
+/// error names the file, the key and the change's time.
+pub fn check_declared(
+    scn: &Scenario,
+    declared: ActuatorSet,
+    model: &str,
+) -> Result<(), ScenarioError> {
+    for c in &scn.changes {
+        for (key, _) in &c.set {
+            let missing = match key.as_str() {
+                "pto.load_coefficient" => !declared.load_coefficient,
+                "frame.tilt_deg" => !declared.frame_tilt,
+                _ => false,
+            };
+            if missing {
+                return Err(ScenarioError::Invalid {
+                    origin: scn
+                        .source
+                        .as_ref()
+                        .map(|p| p.display().to_string())
+                        .unwrap_or_else(|| crate::scenario::NO_FILE.to_string()),
+                    line: None,
+                    key: key.clone(),
+                    set: None,
+                    message: format!(
+                        "the [[changes]] at_s = {} cannot act: the {model} model of this run has \
+                         no actuator for it (the tilt servo is the multibody model's, with \
+                         frame.tilt_servo = true)",
+                        c.at_s
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
 }

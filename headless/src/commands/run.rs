@@ -55,8 +55,13 @@ pub fn run_live(
     let cache = crate::fit_cache::DiskFitCache::from_env();
     let preparations = run::Preparations::new(&cache);
     let setup = preparations.setup(&scn)?;
-    let mut hooks = run::scenario_hooks(&setup)?;
+    // The scenario's controllers under its timed changes (`[[changes]]`) and the live
+    // ones: as `run::scenario_hooks`, with the changes' journal kept.
+    let controllers = twin::control::hooks_for(&setup).map_err(run::RunError::Model)?;
+    let mut hooks = twin::changes::Timed::new(&scn, controllers);
+    let journal = hooks.journal();
     let mut built = run::build(model, &setup)?;
+    twin::changes::check_declared(&scn, built.declared_actuators(), model.name())?;
     // A previous result must not pass for this run's if this run fails.
     clear_previous(&out_dir)?;
     let interrupt = crate::interrupt::Interrupt::install().unwrap_or_else(|e| {
@@ -65,10 +70,14 @@ pub fn run_live(
     });
     let mut observer =
         crate::record::RunObserver::start(&scn, model.name(), &out_dir, record, interrupt.clone())?;
+    observer.follow(journal.clone());
     let mut live = match live.filter(|l| l.live) {
         Some(args) => Some(crate::live::LiveServer::bind(
             args,
+            &scn,
             crate::record::mechanism_for(&scn)?,
+            hooks.requests(built.declared_actuators(), model.name()),
+            journal.clone(),
             interrupt,
         )?),
         None => None,
@@ -79,10 +88,10 @@ pub fn run_live(
         Some(server) => run::drive(
             built.as_mut(),
             &setup,
-            hooks.as_mut(),
+            &mut hooks,
             &mut crate::live::Both(&mut observer, server),
         ),
-        None => run::drive(built.as_mut(), &setup, hooks.as_mut(), &mut observer),
+        None => run::drive(built.as_mut(), &setup, &mut hooks, &mut observer),
     };
     // The writer threads write the samples' files: the wall time covers them.
     observer.catch_up();
@@ -94,7 +103,17 @@ pub fn run_live(
         Ok(output) => output,
         Err(e) => return Err(observer.abandon(&out_dir, e)),
     };
-    let recording = write_outputs(&out_dir, &scn, &output, &mut observer)?;
+    let changes = journal.all();
+    let (recording, summary) = write_outputs(&out_dir, &scn, &output, &mut observer, &changes)?;
+    if changes
+        .iter()
+        .any(|c| c.origin == twin::changes::Origin::Live)
+    {
+        write_changes(&out_dir, &changes)?;
+    }
+    if let Some(server) = live {
+        server.finish(&summary);
+    }
     print_summary(&output, &out_dir);
     if let Some(p) = recording {
         let _ = writeln!(std::io::stdout().lock(), "  recorded {}", p.display());
@@ -102,10 +121,29 @@ pub fn run_live(
     Ok(())
 }
 
+/// The changes a run's scenario took (its `[[changes]]` and the live ones) as a
+/// scenario's `[[changes]]` tables: `DIR/changes.toml`. Added to the scenario as run (in
+/// place of its own `[[changes]]`), they replay the session.
+fn write_changes(out_dir: &Path, changes: &[twin::changes::Applied]) -> CliResult<()> {
+    let mut text = String::from(
+        "# The changes of a wec run --live session, at the steps they acted at: put these\n\
+         # [[changes]] tables in the scenario as run (instead of its own) to replay it.\n",
+    );
+    for c in changes {
+        text.push('\n');
+        text.push_str(&c.change.to_toml());
+    }
+    write_atomic(&out_dir.join(CHANGES_FILE), text.as_bytes())
+}
+
+/// The session's changes, written by a live run that had some.
+pub const CHANGES_FILE: &str = "changes.toml";
+
 /// The files of a run in its folder: those of a finished run, and those a failed one
 /// leaves (`*.incomplete.*`); the recording's are `crate::record`'s.
-pub const RUN_FILES: [&str; 7] = [
+pub const RUN_FILES: [&str; 8] = [
     "summary.json",
+    CHANGES_FILE,
     "timeseries.csv",
     "mechanism.csv",
     "events.csv",
@@ -135,16 +173,22 @@ fn write_outputs(
     scn: &Scenario,
     output: &RunOutput,
     observer: &mut crate::record::RunObserver,
-) -> CliResult<Option<PathBuf>> {
+    changes: &[twin::changes::Applied],
+) -> CliResult<(Option<PathBuf>, serde_json::Value)> {
     // The observer streamed the CSVs while the run went on.
     observer.finish_csv()?;
     crate::outputs::write_events(out_dir, output)?;
-    let json = summary_json(output, scn);
+    let mut json = summary_json(output, scn);
+    if !changes.is_empty() {
+        if let Some(obj) = json.as_object_mut() {
+            obj.insert("changes".into(), crate::record::changes_json(changes));
+        }
+    }
     let recording = observer.finish(&json)?;
     let text = serde_json::to_string_pretty(&json)
         .map_err(|e| CliError::Failed(format!("cannot format the summary: {e}")))?;
     write_atomic(&out_dir.join("summary.json"), text.as_bytes())?;
-    Ok(recording)
+    Ok((recording, json))
 }
 
 /// Writes a run made elsewhere (the Python package's `Run.save`) into `out_dir` as
@@ -173,7 +217,7 @@ pub fn save_run(
             }
         }
     }
-    write_outputs(out_dir, scn, output, &mut observer)
+    write_outputs(out_dir, scn, output, &mut observer, &[]).map(|(recording, _)| recording)
 }
 
 fn pct(x: Option<f64>) -> String {

@@ -11,6 +11,7 @@
 //! | `/scene` | `foxglove.SceneUpdate` (jsonschema) | once at the start: the mechanism, frame-locked to its links |
 //! | `/scene/water` | `foxglove.SceneUpdate` (jsonschema) | [`SCENE_RATE_HZ`]: the water surface around the buoy |
 //! | `/wec/summary` | `wec.Summary` (jsonschema) | once, at the end of the run |
+//! | `/wec/events` | `wec.Change` (jsonschema) | each change of the running scenario (`[[changes]]`, a live parameter) at its step |
 //!
 //! `/scene` carries the URDF's meshes, the ones the video draws, as triangle lists on
 //! their links. `wec compare` writes `compare.mcap` (`compare.rs`): both runs' signals and
@@ -47,8 +48,52 @@ pub use reader::{
 };
 pub use session::{mechanism_for, remove_stale, RunObserver};
 pub use writer::{
-    write_signals, write_transforms, RecordError, Recorder, RecordingInfo, RunStatus,
+    changes_json, write_change, write_signals, write_transforms, RecordError, Recorder,
+    RecordingInfo, RunStatus,
 };
+
+/// The `/scene` message of a recording (the mechanism, frame-locked to its links) at
+/// simulation time `ns`.
+pub fn scene_message(
+    mech: &twin::mechanism::Mechanism,
+    scn: &twin::scenario::Scenario,
+    ns: u64,
+) -> serde_json::Result<Vec<u8>> {
+    serde_json::to_vec(&scene::mechanism(mech, scn, scene::Stamp::from_ns(ns)))
+}
+
+/// The `/scene/water` messages of a recording: the water surface around the buoy.
+#[derive(Debug)]
+pub struct WaterMessages(scene::Water);
+
+impl WaterMessages {
+    /// For a wave field and a buoy of `radius_m`.
+    pub fn new(wave: &twin::waves::WaveField, radius_m: f64) -> Self {
+        Self(scene::Water::new(wave, radius_m))
+    }
+
+    /// The message at simulation time `t_s`, into `out`.
+    pub fn write(&mut self, out: &mut Vec<u8>, t_s: f64) {
+        self.0
+            .write_update(out, t_s, scene::Stamp::from_ns(time_ns(t_s)));
+    }
+}
+
+/// The `/wec/summary` message of summary.json's document: without `wall_time_s`, which
+/// would make identical runs differ.
+pub fn summary_message(summary: &serde_json::Value) -> serde_json::Result<Vec<u8>> {
+    let mut s = summary.clone();
+    if let Some(obj) = s.as_object_mut() {
+        obj.remove("wall_time_s");
+    }
+    serde_json::to_vec(&s)
+}
+
+/// The slot of `t_s` on a grid of `rate_hz` (a tolerance keeps grid times in their slot):
+/// a message at that rate is due when the slot moves on.
+pub fn rate_slot(t_s: f64, rate_hz: f64) -> i64 {
+    (t_s * rate_hz + 1e-6).floor() as i64
+}
 
 /// The JSON Schema text of a schema the recordings use, by name (empty for another).
 pub fn schema_text(name: &str) -> String {
@@ -57,6 +102,7 @@ pub fn schema_text(name: &str) -> String {
         FRAME_TRANSFORMS_SCHEMA => schema::frame_transforms(),
         SCENE_UPDATE_SCHEMA => schema::scene_update(),
         SUMMARY_SCHEMA => schema::summary(),
+        CHANGE_SCHEMA => schema::change(),
         _ => return String::new(),
     };
     v.to_string()
@@ -72,6 +118,10 @@ pub const SCENE_TOPIC: &str = "/scene";
 pub const WATER_TOPIC: &str = "/scene/water";
 /// Topic of the final summary.
 pub const SUMMARY_TOPIC: &str = "/wec/summary";
+/// Topic of the changes of the running scenario.
+pub const EVENTS_TOPIC: &str = "/wec/events";
+/// Schema of a change.
+pub const CHANGE_SCHEMA: &str = "wec.Change";
 
 /// Schema name of the signals.
 pub const SIGNALS_SCHEMA: &str = "wec.Signals";

@@ -49,6 +49,22 @@ pub fn summary() -> Value {
     })
 }
 
+/// `wec.Change`: a timed change as it was applied (`/wec/events`).
+pub fn change() -> Value {
+    json!({
+        "title": super::CHANGE_SCHEMA,
+        "description": "A change of the running scenario (a [[changes]] table of the scenario, or a parameter set from Foxglove), at the start of the step it acted at: `set` holds the scenario keys and their values as --set takes them.",
+        "type": "object",
+        "properties": {
+            "timestamp": time("simulation time of the step the change acted at"),
+            "at_s": { "type": "number", "description": "the same time, s" },
+            "origin": { "type": "string", "enum": ["scenario", "live"] },
+            "set": { "type": "object" },
+        },
+        "required": ["timestamp", "at_s", "origin", "set"],
+    })
+}
+
 fn time(description: &str) -> Value {
     json!({
         "type": "object",

@@ -30,6 +30,8 @@ pub struct RunObserver {
     scenario: Scenario,
     /// timeseries.csv and mechanism.csv, streamed as the samples come.
     csv: CsvStreams,
+    /// The run's changes, and how many of them are recorded.
+    journal: Option<(twin::changes::Journal, usize)>,
 }
 
 /// The run's CSVs written while it goes on, under temporary names
@@ -287,7 +289,14 @@ impl RunObserver {
             started: Instant::now(),
             scenario: scn.clone(),
             csv,
+            journal: None,
         })
+    }
+
+    /// Records the changes of the running scenario `journal` gets (on `/wec/events`,
+    /// each before the first sample after it acted).
+    pub fn follow(&mut self, journal: twin::changes::Journal) {
+        self.journal = Some((journal, 0));
     }
 
     /// What went wrong writing the recording, if anything did.
@@ -487,6 +496,14 @@ impl Observer for RunObserver {
             return false;
         }
         if let Some(r) = &mut self.recorder {
+            if let Some((journal, seen)) = &mut self.journal {
+                for c in journal.since(*seen) {
+                    *seen += 1;
+                    if r.record_change(&c).is_err() {
+                        return false;
+                    }
+                }
+            }
             if !r.sample(sample) {
                 return false;
             }

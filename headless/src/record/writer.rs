@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
+use twin::changes::Applied;
 use twin::mechanism::Mechanism;
 use twin::run::{Observer, Sample};
 use twin::scenario::Scenario;
@@ -20,9 +21,10 @@ use super::scene::{self, Stamp, Water};
 use super::schema;
 use super::worker::{Stopped, Worker};
 use super::{
-    time_ns, CHUNK_DURATION_S, FILE_NAME, FRAME_TRANSFORMS_SCHEMA, INCOMPLETE_FILE_NAME,
-    PARTIAL_FILE_NAME, SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA, SIGNALS_SCHEMA,
-    SIGNALS_TOPIC, SUMMARY_SCHEMA, SUMMARY_TOPIC, TF_RATE_HZ, TF_TOPIC, WATER_TOPIC,
+    time_ns, CHANGE_SCHEMA, CHUNK_DURATION_S, EVENTS_TOPIC, FILE_NAME, FRAME_TRANSFORMS_SCHEMA,
+    INCOMPLETE_FILE_NAME, PARTIAL_FILE_NAME, SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA,
+    SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA, SUMMARY_TOPIC, TF_RATE_HZ, TF_TOPIC,
+    WATER_TOPIC,
 };
 
 /// Uncompressed size at which a chunk is closed even within its second (bytes).
@@ -92,6 +94,13 @@ struct Channels {
     scene: u16,
     water: u16,
     summary: u16,
+    events: u16,
+}
+
+/// What the writer thread is given, in order.
+enum Job {
+    Sample(Sample),
+    Change(Applied),
 }
 
 /// Streams a run into `run.partial.mcap`; [`Recorder::finish`] completes the file and
@@ -104,7 +113,7 @@ struct Channels {
 /// file's bytes do not depend on the timing; the simulation waits only when the thread
 /// has fallen [`super::worker::BATCHES_QUEUED`] batches behind.
 pub struct Recorder {
-    worker: Option<Worker<Sample, Encoder, RecordError>>,
+    worker: Option<Worker<Job, Encoder, RecordError>>,
     partial_path: PathBuf,
     error: Option<RecordError>,
     samples: u64,
@@ -118,7 +127,7 @@ struct Encoder {
     mechanism: Mechanism,
     water: Water,
     channels: Channels,
-    sequence: [u32; 5],
+    sequence: [u32; 6],
     chunk_slot: Option<i64>,
     tf_slot: Option<i64>,
     water_slot: Option<i64>,
@@ -149,10 +158,7 @@ fn metadata(name: &str, pairs: &[(&str, String)]) -> Metadata {
     }
 }
 
-/// The slot of `t_s` on a grid of `rate_hz` (a tolerance keeps grid times in their slot).
-fn slot(t_s: f64, rate_hz: f64) -> i64 {
-    (t_s * rate_hz + 1e-6).floor() as i64
-}
+use super::rate_slot as slot;
 
 impl Recorder {
     /// Starts a recording in folder `dir` (as `run.partial.mcap`): the header, schemas,
@@ -197,6 +203,7 @@ impl Recorder {
             scene: add(SCENE_UPDATE_SCHEMA, scene_update.clone(), SCENE_TOPIC)?,
             water: add(SCENE_UPDATE_SCHEMA, scene_update, WATER_TOPIC)?,
             summary: add(SUMMARY_SCHEMA, schema::summary(), SUMMARY_TOPIC)?,
+            events: add(CHANGE_SCHEMA, schema::change(), EVENTS_TOPIC)?,
         };
         let scn = info.scenario;
         let source = scn
@@ -279,7 +286,7 @@ impl Recorder {
             mechanism: info.mechanism.clone(),
             water: Water::new(info.wave, scn.buoy.radius_m),
             channels,
-            sequence: [0; 5],
+            sequence: [0; 6],
             chunk_slot: None,
             tf_slot: None,
             water_slot: None,
@@ -289,9 +296,14 @@ impl Recorder {
             scene_written: false,
             scenario: scn.clone(),
         };
-        let worker = Worker::spawn("wec-recorder", encoder, |e: &mut Encoder, s: Sample| {
-            e.record(&s)
-        });
+        let worker = Worker::spawn(
+            "wec-recorder",
+            encoder,
+            |e: &mut Encoder, job: Job| match job {
+                Job::Sample(s) => e.record(&s),
+                Job::Change(c) => e.record_change(&c),
+            },
+        );
         let worker = match worker {
             Ok(w) => w,
             Err(e) => {
@@ -356,8 +368,27 @@ impl Recorder {
         if let Some(e) = &self.error {
             return Err(e.clone());
         }
-        if self.worker.as_mut().is_some_and(|w| w.push(*sample)) {
+        if self
+            .worker
+            .as_mut()
+            .is_some_and(|w| w.push(Job::Sample(*sample)))
+        {
             self.samples += 1;
+            return Ok(());
+        }
+        Err(self.stopped())
+    }
+
+    /// Records a change of the running scenario on `/wec/events` (queued as the samples).
+    pub fn record_change(&mut self, change: &Applied) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        if self
+            .worker
+            .as_mut()
+            .is_some_and(|w| w.push(Job::Change(change.clone())))
+        {
             return Ok(());
         }
         Err(self.stopped())
@@ -440,8 +471,8 @@ impl Encoder {
         let stamp = Stamp::from_ns(ns);
         if !self.scene_written {
             self.scene_written = true;
-            let update = scene::mechanism(&self.mechanism, &self.scenario, stamp);
-            self.encode(&update)?;
+            self.buf = super::scene_message(&self.mechanism, &self.scenario, ns)
+                .map_err(|e| self.err(&e))?;
             self.put(2, self.channels.scene, ns)?;
         }
 
@@ -468,10 +499,13 @@ impl Encoder {
         Ok(())
     }
 
-    fn encode<T: serde::Serialize>(&mut self, value: &T) -> Result<(), RecordError> {
+    /// Writes a change on `/wec/events` at the time of its step.
+    fn record_change(&mut self, change: &Applied) -> Result<(), RecordError> {
+        let ns = time_ns(change.change.at_s).max(self.last_ns);
+        self.last_ns = ns;
         self.buf.clear();
-        let r = serde_json::to_writer(&mut self.buf, value);
-        r.map_err(|e| self.err(&e))
+        write_change(&mut self.buf, change).map_err(|e| self.err(&e))?;
+        self.put(5, self.channels.events, ns)
     }
 
     /// Finishes the file: the summary message (when given), the `run_status` metadata, the
@@ -482,12 +516,7 @@ impl Encoder {
         status: &RunStatus,
     ) -> Result<PathBuf, RecordError> {
         if let Some(s) = summary {
-            let mut s = s.clone();
-            // The wall time would make the file differ between identical runs.
-            if let Some(obj) = s.as_object_mut() {
-                obj.remove("wall_time_s");
-            }
-            self.encode(&s)?;
+            self.buf = super::summary_message(s).map_err(|e| self.err(&e))?;
             let ns = self.last_ns;
             self.put(4, self.channels.summary, ns)?;
         }
@@ -569,6 +598,42 @@ pub fn write_transforms(
     }
     out.extend_from_slice(b"]}");
     Ok(())
+}
+
+/// The `wec.Change` JSON of a change as applied (what `/wec/events` carries).
+pub fn write_change(out: &mut Vec<u8>, change: &Applied) -> serde_json::Result<()> {
+    let ns = time_ns(change.change.at_s);
+    let set: serde_json::Map<String, serde_json::Value> = change
+        .change
+        .set
+        .iter()
+        .map(|(k, v)| Ok((k.clone(), serde_json::to_value(v)?)))
+        .collect::<serde_json::Result<_>>()?;
+    let v = serde_json::json!({
+        "timestamp": { "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 },
+        "at_s": change.change.at_s,
+        "origin": change.origin.name(),
+        "set": set,
+    });
+    serde_json::to_writer(out, &v)
+}
+
+/// The changes of a run as summary.json lists them: `[{ "at_s", "set" }]` in the order
+/// they acted (where they came from is left out, so a live session and its replay from a
+/// scenario's `[[changes]]` have the same summary).
+pub fn changes_json(changes: &[Applied]) -> serde_json::Value {
+    changes
+        .iter()
+        .map(|a| {
+            let set: serde_json::Map<String, serde_json::Value> = a
+                .change
+                .set
+                .iter()
+                .map(|(k, v)| (k.clone(), serde_json::to_value(v).unwrap_or_default()))
+                .collect();
+            serde_json::json!({ "at_s": a.change.at_s, "set": set })
+        })
+        .collect()
 }
 
 /// Writes a sample as the `/wec/signals` JSON object: the columns of timeseries.csv in
