@@ -197,6 +197,7 @@ pub(super) fn read(
     let lines = lines_of(text);
     let line_of = |i: usize, key: &str| -> Option<usize> {
         let (header, keys) = lines.get(i)?;
+        let key = key.strip_prefix("changes.").unwrap_or(key);
         keys.iter()
             .find(|(k, _)| {
                 k == key || k.ends_with(&format!(".{key}")) || k == &format!("set.{key}")

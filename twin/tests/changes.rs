@@ -1,0 +1,209 @@
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+//! Timed changes (`[[changes]]`, `twin::changes`): read and checked as `--set` checks
+//! values, applied at the first step at or after their time through the actuators and the
+//! controllers' retune, in both models; a live request is checked and queued the same way.
+
+use std::path::PathBuf;
+
+use twin::changes::Timed;
+use twin::model::{ActuatorSet, Hooks};
+use twin::run::{self, NoObserver};
+use twin::scenario::Scenario;
+use twin::ModelKind;
+
+fn path() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/thesis/ch3-case2.toml")
+}
+
+/// ch3-case2, 1 s, with `extra` TOML appended and `set` overrides.
+fn scenario(extra: &str, set: &[&str]) -> Result<Scenario, twin::scenario::ScenarioError> {
+    let text = std::fs::read_to_string(path()).unwrap();
+    let mut set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    set.extend(
+        [
+            "simulation.duration_s=1",
+            "simulation.window_s=0.5",
+            "simulation.ramp_s=0.2",
+        ]
+        .map(String::from),
+    );
+    Scenario::from_str(&format!("{text}\n{extra}"), Some(&path()), &set)
+}
+
+#[test]
+fn changes_are_read_flat_or_nested_and_in_order_of_time() {
+    let scn = scenario(
+        "[[changes]]\nat_s = 0.8\nset = { pto = { load_coefficient = 0.2 } }\n\n\
+         [[changes]]\nat_s = 0.5\nset = { \"pto.load_coefficient\" = 0.3 }\n",
+        &[],
+    )
+    .unwrap();
+    let at: Vec<f64> = scn.changes.iter().map(|c| c.at_s).collect();
+    assert_eq!(at, [0.5, 0.8]);
+    assert_eq!(scn.changes[1].set[0].0, "pto.load_coefficient");
+    assert_eq!(scn.changes[1].set[0].1.as_float(), Some(0.2));
+    // Written back as a table, they read back the same.
+    let again = scenario(
+        &scn.changes
+            .iter()
+            .map(|c| c.to_toml())
+            .collect::<Vec<_>>()
+            .join("\n"),
+        &[],
+    )
+    .unwrap();
+    assert_eq!(again.changes, scn.changes);
+}
+
+#[test]
+fn a_bad_change_names_its_line_key_and_what_was_expected() {
+    let bad = |extra: &str| scenario(extra, &[]).unwrap_err().to_string();
+    let lines = std::fs::read_to_string(path()).unwrap().lines().count();
+    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"pto.load_coefficient\" = -1.0 }\n");
+    assert!(e.contains(&format!(":{}:", lines + 4)), "{e}");
+    assert!(
+        e.contains("pto.load_coefficient") && e.contains("≥ 0; got -1"),
+        "{e}"
+    );
+    let e = bad("[[changes]]\nat_s = 2.0\nset = { \"pto.load_coefficient\" = 0.3 }\n");
+    assert!(
+        e.contains("changes.at_s") && e.contains("simulation.duration_s = 1"),
+        "{e}"
+    );
+    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"wave.height_m\" = 0.1 }\n");
+    assert!(
+        e.contains("wave.height_m") && e.contains("cannot change during a run"),
+        "{e}"
+    );
+    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"frame.tilt_deg\" = 3.0 }\n");
+    assert!(e.contains("frame.tilt_servo = true"), "{e}");
+    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"control.stiffness.mode\" = \"fixed\" }\n");
+    assert!(e.contains("the CSM is not in this run"), "{e}");
+    let e = bad("[[changes]]\nat = 0.5\nset = { \"pto.load_coefficient\" = 0.3 }\n");
+    assert!(
+        e.contains("changes.at") && e.contains("expected at_s and set"),
+        "{e}"
+    );
+}
+
+/// The load coefficient of each output sample of a run of `scn`.
+fn loads(kind: ModelKind, scn: &Scenario) -> Vec<(f64, f64)> {
+    let out = run::run(kind, scn, &mut NoObserver).unwrap();
+    out.samples
+        .iter()
+        .map(|s| (s.time_s, s.load_coefficient_n_m_s_rad))
+        .collect()
+}
+
+#[test]
+fn a_change_acts_at_the_first_step_at_or_after_its_time_in_both_models() {
+    for kind in ModelKind::ALL {
+        for (at_s, first_s) in [(0.5, 0.5), (0.505, 0.51)] {
+            let scn = scenario(
+                &format!(
+                    "[[changes]]\nat_s = {at_s}\nset = {{ \"pto.load_coefficient\" = 0.3 }}\n"
+                ),
+                &["simulation.output_interval_s=0.01"],
+            )
+            .unwrap();
+            for (t, r) in loads(kind, &scn) {
+                // The sample at a step's end shows what the step ran with.
+                let expect = if t > first_s + 1e-9 { 0.3 } else { 0.1 };
+                assert_eq!(r, expect, "{kind} at t = {t} s, change at {at_s} s");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_tilt_servo_follows_a_change_at_its_rate_and_its_work_is_booked() {
+    let scn = scenario(
+        "[[changes]]\nat_s = 0.2\nset = { \"frame.tilt_deg\" = 1.0 }\n",
+        &["frame.tilt_servo=true"],
+    )
+    .unwrap();
+    let out = run::run(ModelKind::Multibody, &scn, &mut NoObserver).unwrap();
+    let last = out.samples.last().unwrap();
+    // 1° at 1°/s: reached at 1.2 s, so 0.8° at the end (the servo lags a little).
+    let target = 0.8_f64.to_radians();
+    assert!(
+        (last.frame_tilt_rad - target).abs() < 0.05 * target,
+        "{} rad against {target}",
+        last.frame_tilt_rad
+    );
+    let audit = &out.summary.energy_audit;
+    assert!(audit.control_work_j != 0.0);
+    assert!(audit.residual_fraction < 1e-3, "{audit:?}");
+    // The lumped model's frame does not move: it refuses the change before the run.
+    let setup = run::setup(&scn).unwrap();
+    let lumped = run::build(ModelKind::Lumped, &setup).unwrap();
+    let e = twin::changes::check_declared(&scn, lumped.declared_actuators(), "lumped")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("frame.tilt_deg") && e.contains("no actuator"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_controller_takes_a_new_mode_and_set_point() {
+    let scn = scenario(
+        "[[changes]]\nat_s = 0.5\nset = { \"control.stiffness.cylinder_force_n\" = 400.0 }\n",
+        &[
+            "control.stiffness.mode=fixed",
+            "control.stiffness.cylinder_force_n=100",
+        ],
+    )
+    .unwrap();
+    let out = run::run(ModelKind::Lumped, &scn, &mut NoObserver).unwrap();
+    for s in &out.samples {
+        let expect = if s.time_s > 0.5 + 1e-9 { 400.0 } else { 100.0 };
+        assert_eq!(s.csm_set_point_n, expect, "t = {} s", s.time_s);
+    }
+}
+
+#[test]
+fn a_live_request_is_checked_as_set_and_applied_at_the_next_step() {
+    let scn = scenario("", &[]).unwrap();
+    let setup = run::setup(&scn).unwrap();
+    let mut timed = Timed::new(&scn, run::scenario_hooks(&setup).unwrap());
+    let requests = timed.requests(
+        ActuatorSet {
+            load_coefficient: true,
+            ..ActuatorSet::default()
+        },
+        "lumped",
+    );
+    let e = requests
+        .ask(vec![(
+            "pto.load_coefficient".into(),
+            toml::Value::Float(-2.0),
+        )])
+        .unwrap_err();
+    assert!(
+        e.contains("--set pto.load_coefficient=-2") && e.contains("≥ 0"),
+        "{e}"
+    );
+    let e = requests
+        .ask(vec![("buoy.mass_kg".into(), toml::Value::Float(80.0))])
+        .unwrap_err();
+    assert!(e.contains("cannot change during a run"), "{e}");
+    requests
+        .ask(vec![(
+            "pto.load_coefficient".into(),
+            toml::Value::Float(0.25),
+        )])
+        .unwrap();
+    assert_eq!(requests.scenario().pto.load_coefficient, 0.25);
+    let mut a = twin::model::Actuators {
+        load_coefficient_n_m_s_rad: 0.1,
+        ..Default::default()
+    };
+    timed.before_step(0.37, &twin::signals::Sample::default(), &mut a);
+    assert_eq!(a.load_coefficient_n_m_s_rad, 0.25);
+    let applied = timed.journal().all();
+    assert_eq!(applied.len(), 1);
+    assert_eq!(applied[0].change.at_s, 0.37);
+    assert_eq!(applied[0].origin, twin::changes::Origin::Live);
+}
