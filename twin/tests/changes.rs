@@ -98,7 +98,7 @@ fn loads(kind: ModelKind, scn: &Scenario) -> Vec<(f64, f64)> {
 #[test]
 fn a_change_acts_at_the_first_step_at_or_after_its_time_in_both_models() {
     for kind in ModelKind::ALL {
-        for (at_s, first_s) in [(0.5, 0.5), (0.505, 0.51)] {
+        for at_s in [0.5, 0.505, 0.5051] {
             let scn = scenario(
                 &format!(
                     "[[changes]]\nat_s = {at_s}\nset = {{ \"pto.load_coefficient\" = 0.3 }}\n"
@@ -106,6 +106,9 @@ fn a_change_acts_at_the_first_step_at_or_after_its_time_in_both_models() {
                 &["simulation.output_interval_s=0.01"],
             )
             .unwrap();
+            // The first step that starts at or after the change (the models' steps differ).
+            let dt = run::build(kind, &run::setup(&scn).unwrap()).unwrap().dt_s();
+            let first_s = (at_s / dt - 1e-9).ceil() * dt;
             for (t, r) in loads(kind, &scn) {
                 // The sample at a step's end shows what the step ran with.
                 let expect = if t > first_s + 1e-9 { 0.3 } else { 0.1 };
