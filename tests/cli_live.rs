@@ -396,3 +396,59 @@ fn multibody_live_messages_are_the_recorded_samples_and_its_tilt_is_steered() {
             < 1e-3
     );
 }
+
+/// The panels of a layout tree (its leaves).
+fn panels(node: &Value, out: &mut Vec<String>) {
+    match node {
+        Value::String(s) => out.push(s.clone()),
+        Value::Object(o) => {
+            for k in ["first", "second"] {
+                if let Some(n) = o.get(k) {
+                    panels(n, out);
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn the_saved_foxglove_layout_shows_what_the_server_serves() {
+    let path = common::repo().join("assets/foxglove/wec-live.json");
+    let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let config = layout["configById"].as_object().unwrap();
+    let mut leaves = Vec::new();
+    panels(&layout["layout"], &mut leaves);
+    for p in &leaves {
+        assert!(config.contains_key(p), "panel {p} has no config");
+    }
+    for kind in ["3D!", "Plot!", "Parameters!"] {
+        assert!(leaves.iter().any(|p| p.starts_with(kind)), "a {kind} panel");
+    }
+    let names: Vec<&str> = twin::signals::SIGNALS.iter().map(|s| s.name).collect();
+    let topics = [
+        wec::record::SIGNALS_TOPIC,
+        wec::record::TF_TOPIC,
+        wec::record::SCENE_TOPIC,
+        wec::record::WATER_TOPIC,
+        wec::record::EVENTS_TOPIC,
+        wec::record::SUMMARY_TOPIC,
+    ];
+    let text = layout.to_string();
+    let mut plotted = 0;
+    for (id, c) in config {
+        for p in c["paths"].as_array().into_iter().flatten() {
+            let v = p["value"].as_str().unwrap();
+            let signal = v.strip_prefix("/wec/signals.").unwrap_or_else(|| panic!("{id}: {v}"));
+            assert!(names.contains(&signal), "{id}: no signal {signal}");
+            plotted += 1;
+        }
+        for t in c["topics"].as_object().into_iter().flatten().map(|(t, _)| t) {
+            assert!(topics.contains(&t.as_str()), "{id}: no topic {t}");
+        }
+        if let Some(t) = c["topicPath"].as_str() {
+            assert!(topics.contains(&t), "{id}: no topic {t}");
+        }
+    }
+    assert!(plotted >= 4 && text.contains("/scene/water"));
+}
