@@ -439,11 +439,18 @@ fn the_saved_foxglove_layout_shows_what_the_server_serves() {
     for (id, c) in config {
         for p in c["paths"].as_array().into_iter().flatten() {
             let v = p["value"].as_str().unwrap();
-            let signal = v.strip_prefix("/wec/signals.").unwrap_or_else(|| panic!("{id}: {v}"));
+            let signal = v
+                .strip_prefix("/wec/signals.")
+                .unwrap_or_else(|| panic!("{id}: {v}"));
             assert!(names.contains(&signal), "{id}: no signal {signal}");
             plotted += 1;
         }
-        for t in c["topics"].as_object().into_iter().flatten().map(|(t, _)| t) {
+        for t in c["topics"]
+            .as_object()
+            .into_iter()
+            .flatten()
+            .map(|(t, _)| t)
+        {
             assert!(topics.contains(&t.as_str()), "{id}: no topic {t}");
         }
         if let Some(t) = c["topicPath"].as_str() {

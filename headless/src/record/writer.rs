@@ -97,7 +97,9 @@ struct Channels {
     events: u16,
 }
 
-/// What the writer thread is given, in order.
+/// What the writer thread is given, in order. (Samples are nearly every job: boxing them
+/// to shrink the rare change's would cost an allocation per sample.)
+#[allow(clippy::large_enum_variant)]
 enum Job {
     Sample(Sample),
     Change(Applied),

@@ -129,9 +129,12 @@ pub fn check_change(
     }
 }
 
-/// Lines of the `[[changes]]` tables in the text: the table's header line, and the line
-/// of each key (`at_s`, and each key of `set` by its dotted name).
-fn lines_of(text: &str) -> Vec<(Option<usize>, Vec<(String, usize)>)> {
+/// Where a `[[changes]]` table is written: its header's line, and the line of each key
+/// (`at_s`, and each key of `set` by its dotted name).
+type TableLines = (Option<usize>, Vec<(String, usize)>);
+
+/// The lines of the `[[changes]]` tables in the text.
+fn lines_of(text: &str) -> Vec<TableLines> {
     let mut out = Vec::new();
     let Ok(doc) = toml_edit::ImDocument::parse(text) else {
         return out;
