@@ -11,7 +11,7 @@
 //! recording's messages (the same bytes, [`crate::record`]'s encoders) on the channels of
 //! the recording — `/wec/signals` every sample, `/tf` and `/scene/water` at their rates,
 //! `/wec/events` for each change of the running scenario — broadcasts the simulation time
-//! (the protocol's `time` capability), then sleeps until the wall clock has caught up with
+//! (the protocol's `time` capability, at most every 10 ms of wall clock), then sleeps until the wall clock has caught up with
 //! simulated time / R. `/scene` (the mechanism) is sent to each client when it subscribes
 //! to it, `/wec/summary` once at the end.
 //!
@@ -65,6 +65,10 @@ pub const SUBPROTOCOL: &str = "foxglove.sdk.v1";
 /// Messages queued per client before the oldest are dropped (at 100 samples per
 /// simulated second and --rate 10, about two wall-clock seconds of every channel).
 pub const MESSAGE_BACKLOG: usize = 4096;
+
+/// How often the simulation time is broadcast at most, in wall-clock time (every sample
+/// at `--rate 1` and a 10 ms output interval).
+const TIME_INTERVAL: Duration = Duration::from_millis(10);
 
 /// `--live`, `--rate`, `--live-port` and `--live-linger` of `wec run`.
 #[derive(Debug, Clone, clap::Args)]
@@ -240,6 +244,8 @@ pub struct LiveServer {
     journal: Journal,
     journal_seen: usize,
     last_ns: u64,
+    /// When the simulation time was last broadcast.
+    last_time: Option<Instant>,
 }
 
 impl std::fmt::Debug for LiveServer {
@@ -363,6 +369,7 @@ impl LiveServer {
             journal,
             journal_seen: 0,
             last_ns: 0,
+            last_time: None,
         })
     }
 
@@ -473,8 +480,13 @@ impl Observer for LiveServer {
             self.water.write(&mut self.buf, t);
             Self::log(&self.channels.water, &self.buf, ns);
         }
-        if let Some(h) = &self.handle {
-            h.broadcast_time(ns);
+        // The clock, at most every TIME_INTERVAL of wall clock: a `time` message is a
+        // control message, and a client whose control queue fills is disconnected.
+        if self.last_time.is_none_or(|t| t.elapsed() >= TIME_INTERVAL) {
+            self.last_time = Some(Instant::now());
+            if let Some(h) = &self.handle {
+                h.broadcast_time(ns);
+            }
         }
         // Pace: simulated time / rate of wall clock since the first sample.
         let due = Duration::from_secs_f64(t.max(0.0) / self.rate);
