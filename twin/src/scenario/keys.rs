@@ -182,12 +182,14 @@ mod tests {
                 "tilt_final_deg",
                 "tilt_ramp_start_s",
                 "tilt_ramp_end_s",
-                "urdf"
+                "urdf",
+                "tilt_servo"
             ]
         );
         assert!(allowed_keys("wave").contains(&"frequency_rad_s"));
         assert!(allowed_keys("pto").contains(&"brake"));
-        assert_eq!(allowed_keys("").len(), 8);
+        assert_eq!(allowed_keys("").len(), 9);
+        assert!(allowed_keys("").contains(&"changes"));
     }
 
     #[test]
