@@ -183,7 +183,8 @@ fn run_records_every_signal_bit_for_bit_with_transforms_scene_and_metadata() {
             "foxglove.FrameTransforms",
             "foxglove.SceneUpdate",
             "foxglove.SceneUpdate",
-            "wec.Summary"
+            "wec.Summary",
+            "wec.Change"
         ]
     );
 
