@@ -111,12 +111,12 @@ pub fn run_live(
     {
         write_changes(&out_dir, &changes)?;
     }
-    if let Some(server) = live {
-        server.finish(&summary);
-    }
     print_summary(&output, &out_dir);
     if let Some(p) = recording {
         let _ = writeln!(std::io::stdout().lock(), "  recorded {}", p.display());
+    }
+    if let Some(server) = live {
+        server.finish(&summary);
     }
     Ok(())
 }
