@@ -105,13 +105,20 @@ pub fn run_live(
     };
     let changes = journal.all();
     let (recording, summary) = write_outputs(&out_dir, &scn, &output, &mut observer, &changes)?;
-    if changes
+    let live_changes = changes
         .iter()
-        .any(|c| c.origin == twin::changes::Origin::Live)
-    {
+        .any(|c| c.origin == twin::changes::Origin::Live);
+    if live_changes {
         write_changes(&out_dir, &changes)?;
     }
     print_summary(&output, &out_dir);
+    if live_changes {
+        let _ = writeln!(
+            std::io::stdout().lock(),
+            "  wrote {} (the session's changes as [[changes]] tables)",
+            out_dir.join(CHANGES_FILE).display()
+        );
+    }
     if let Some(p) = recording {
         let _ = writeln!(std::io::stdout().lock(), "  recorded {}", p.display());
     }
