@@ -15,6 +15,7 @@ pub mod builtin;
 pub mod control;
 pub mod divergence;
 pub mod energy;
+pub mod follow;
 pub mod fuzz_entry;
 pub mod hydro;
 pub mod impacts;

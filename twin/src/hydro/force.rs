@@ -244,6 +244,8 @@ struct ExcitationComponent {
     /// Re(X·a·e^{i(ωt + φ)}) from that component's phase at the instant.
     wave_index: usize,
     force_per_phase_n: [Complex<f64>; 2],
+    /// X(ω), the force per unit amplitude (kept for a change of the wave's amplitudes).
+    per_amplitude_n: [Complex<f64>; 2],
 }
 
 /// The hydrodynamic force element of the buoy.
@@ -379,6 +381,7 @@ impl BuoyHydro {
                 force_n: [xs * a, xh * a],
                 wave_index,
                 force_per_phase_n: [xs * comp.amplitude_m, xh * comp.amplitude_m],
+                per_amplitude_n: [xs, xh],
             });
         }
         if total_var > 0.0 && dropped_var > 0.01 * total_var {
@@ -472,6 +475,58 @@ impl BuoyHydro {
     /// can reuse one element instead of rebuilding the database and radiation fit.
     pub fn set_drag_coefficient(&mut self, drag_coefficient: f64) {
         self.config.drag_coefficient = drag_coefficient;
+    }
+
+    /// Gives the wave's components new amplitudes and phases, their frequencies kept
+    /// (an estimator's wave identified from a measured elevation): the excitation of
+    /// each component is rescaled from its transfer function X(ω), unchanged. Components
+    /// outside the database band (no excitation) take their new values in the field only.
+    ///
+    /// # Errors
+    /// [`HydroError::Parameter`] when the lengths differ from the field's components, an
+    /// amplitude is not finite and ≥ 0 or a phase not finite, or the element carries the
+    /// mesh's Froude–Krylov force (its own copy of the wave, integrated on the hull).
+    pub fn set_wave_amplitudes_phases(
+        &mut self,
+        amplitude_m: &[f64],
+        phase_rad: &[f64],
+    ) -> Result<()> {
+        let n = self.wave.components.len();
+        if amplitude_m.len() != n || phase_rad.len() != n {
+            return Err(HydroError::Parameter(format!(
+                "the wave has {n} components: got {} amplitudes and {} phases",
+                amplitude_m.len(),
+                phase_rad.len()
+            )));
+        }
+        if self.mesh.is_some() && self.config.froude_krylov == FroudeKrylovChoice::Mesh {
+            return Err(HydroError::Parameter(
+                "a wave identified from measurements needs hydro.froude_krylov = \"linear\"".into(),
+            ));
+        }
+        for (i, (&a, &p)) in amplitude_m.iter().zip(phase_rad).enumerate() {
+            if !(a.is_finite() && a >= 0.0 && p.is_finite()) {
+                return Err(HydroError::Parameter(format!(
+                    "wave component {i}: amplitude {a} m and phase {p} rad must be finite, the amplitude ≥ 0"
+                )));
+            }
+        }
+        for c in &mut self.excitation {
+            let (a, p) = (amplitude_m[c.wave_index], phase_rad[c.wave_index]);
+            let x = c.per_amplitude_n;
+            c.force_per_phase_n = x.map(|x| x * a);
+            c.force_n = x.map(|x| x * Complex::from_polar(a, p));
+        }
+        for (c, (&a, &p)) in self
+            .wave
+            .components
+            .iter_mut()
+            .zip(amplitude_m.iter().zip(phase_rad))
+        {
+            c.amplitude_m = a;
+            c.phase_rad = p;
+        }
+        Ok(())
     }
 
     /// The wave field.

@@ -129,6 +129,11 @@ const ORDERS: usize = MAX_ORDER + 1;
 const BLOCK: usize = 8;
 
 impl WaveSums {
+    /// The instants' spacing δ (half the model's step).
+    pub fn grid_s(&self) -> f64 {
+        self.grid_s
+    }
+
     /// The tables of `hydro`'s wave and excitation for instants `grid_s` apart.
     pub fn new(hydro: &BuoyHydro, grid_s: f64) -> Self {
         let wave = hydro.wave();

@@ -29,4 +29,4 @@ mod tests;
 
 pub use crate::pto::PtoModel;
 pub use integrator::Integrator;
-pub use model::{idx, Clutch, Forces, Lumped, LumpedEquations, Mode, PathTilts, State};
+pub use model::{idx, Clutch, Forces, Lumped, LumpedEquations, Mode, Parameter, PathTilts, State};

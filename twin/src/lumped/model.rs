@@ -1036,6 +1036,206 @@ impl Lumped {
     }
 }
 
+/// A parameter of the lumped model that an estimator may change between steps (the ones
+/// `wec validate --calibrate` fits, and the brake's load coefficient).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Parameter {
+    /// Morison drag coefficient C_d (`buoy.drag_coefficient`).
+    DragCoefficient,
+    /// R_u of the brake law (`pto.load_coefficient`), N·m·s/rad.
+    LoadCoefficient,
+    /// T_sd, drag torque of an over-running clutch (`pto.losses.clutch_drag_torque_n_m`).
+    ClutchDrag,
+    /// η of the rack and the gear meshes, one value for both
+    /// (`pto.losses.rack_mesh_efficiency`, `pto.losses.gear_mesh_efficiency`).
+    MeshEfficiency,
+    /// μ_g of the shaft's linear bearings (`pto.losses.guide_friction_coefficient`).
+    GuideFriction,
+}
+
+impl serde::Serialize for Parameter {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl Parameter {
+    /// Every parameter, in a stable order.
+    pub const ALL: [Parameter; 5] = [
+        Parameter::DragCoefficient,
+        Parameter::LoadCoefficient,
+        Parameter::ClutchDrag,
+        Parameter::MeshEfficiency,
+        Parameter::GuideFriction,
+    ];
+
+    /// Its name in outputs, with its unit.
+    pub fn name(self) -> &'static str {
+        match self {
+            Parameter::DragCoefficient => "drag_coefficient",
+            Parameter::LoadCoefficient => "load_coefficient_n_m_s_rad",
+            Parameter::ClutchDrag => "clutch_drag_torque_n_m",
+            Parameter::MeshEfficiency => "mesh_efficiency",
+            Parameter::GuideFriction => "guide_friction_coefficient",
+        }
+    }
+
+    /// The values the model admits: C_d ≥ 0, R_u ≥ 0, T_sd ≥ 0, 0 < η ≤ 1, μ_g ≥ 0.
+    fn admits(self, value: f64) -> bool {
+        value.is_finite()
+            && match self {
+                Parameter::MeshEfficiency => value > 0.0 && value <= 1.0,
+                _ => value >= 0.0,
+            }
+    }
+}
+
+impl Lumped {
+    /// The value of a parameter (`None` for a BRMC parameter of a model without one).
+    pub fn parameter(&self, p: Parameter) -> Option<f64> {
+        let b = self.equations.brmc();
+        match p {
+            Parameter::DragCoefficient => Some(self.equations.hydro.config().drag_coefficient),
+            Parameter::LoadCoefficient => b.map(|b| b.brake.load_coefficient_n_m_s_rad),
+            Parameter::ClutchDrag => b.map(|b| b.losses.clutch_drag_torque_n_m),
+            Parameter::MeshEfficiency => b.map(|b| b.losses.rack_mesh_efficiency),
+            Parameter::GuideFriction => b.map(|b| b.losses.guide_friction_coefficient),
+        }
+    }
+
+    /// Sets a parameter between steps; the state and its mode are kept (the next step's
+    /// events meet any change of mode it causes, as for an actuator input).
+    ///
+    /// # Errors
+    /// [`ModelError::Mechanism`] for a value the model does not admit or a BRMC
+    /// parameter of a model without one.
+    pub fn set_parameter(&mut self, p: Parameter, value: f64) -> Result<()> {
+        if !p.admits(value) {
+            return Err(ModelError::Mechanism(format!(
+                "{} = {value} is not admitted (C_d, R_u, T_sd and μ_g finite and ≥ 0, η in (0, 1])",
+                p.name()
+            )));
+        }
+        self.integrator.invalidate();
+        if p == Parameter::DragCoefficient {
+            self.equations.hydro.set_drag_coefficient(value);
+            return Ok(());
+        }
+        let PtoModel::Brmc(b) = &mut self.equations.pto else {
+            return Err(ModelError::Mechanism(format!(
+                "{} needs the BRMC power take-off",
+                p.name()
+            )));
+        };
+        match p {
+            Parameter::DragCoefficient => {}
+            Parameter::LoadCoefficient => b.brake.load_coefficient_n_m_s_rad = value,
+            Parameter::ClutchDrag => b.losses.clutch_drag_torque_n_m = value,
+            Parameter::MeshEfficiency => {
+                b.losses.rack_mesh_efficiency = value;
+                b.losses.gear_mesh_efficiency = value;
+            }
+            Parameter::GuideFriction => {
+                b.losses.guide_friction_coefficient = value;
+                if let Some(g) = self.equations.guide.as_mut() {
+                    g.friction_coefficient = value;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The number of radiation states in the continuous state.
+    pub fn radiation_state_len(&self) -> usize {
+        self.state.y.len() - idx::RADIATION
+    }
+
+    /// Sets the continuous dynamic state (shaft position and velocity, flywheel speed, the
+    /// radiation states; the flywheel angle and the energy integrals are kept) and settles
+    /// the mode from it, as at the start of a run: an input that the state says turns
+    /// faster than the flywheel engages its clutch, buoy and flywheel taking one speed
+    /// at their joint momentum (a plastic engagement, m·v + I·r·θ̇ = (m + I·r²)·v′ with
+    /// r = k_g/r_p), a clutch that would pull is freed, a shaft at rest under a force
+    /// below break-away sticks, an end-stop reached is in contact.
+    ///
+    /// # Errors
+    /// [`ModelError::Mechanism`] for a value not finite or a radiation part of another
+    /// length than [`Lumped::radiation_state_len`].
+    pub fn set_continuous_state(
+        &mut self,
+        position_m: f64,
+        velocity_m_s: f64,
+        flywheel_speed_rad_s: f64,
+        radiation: &[f64],
+    ) -> Result<()> {
+        if radiation.len() != self.radiation_state_len() {
+            return Err(ModelError::Mechanism(format!(
+                "the model has {} radiation states, got {}",
+                self.radiation_state_len(),
+                radiation.len()
+            )));
+        }
+        let finite = [position_m, velocity_m_s, flywheel_speed_rad_s]
+            .iter()
+            .chain(radiation)
+            .all(|x| x.is_finite());
+        if !finite {
+            return Err(ModelError::Mechanism(
+                "a continuous state must be finite".into(),
+            ));
+        }
+        let mut v = velocity_m_s;
+        let mut w = flywheel_speed_rad_s.max(0.0);
+        if let Some(b) = self.equations.brmc() {
+            let r = b.ratio_rad_per_m();
+            if r * v.abs() > w {
+                let m = self.equations.mass_eff_kg
+                    + self.equations.hfw.map_or(0.0, |h| h.reflected_mass_kg());
+                let i_r = b.reflected_inertia_kg();
+                let s = v.signum();
+                v = (m * v + s * r * b.flywheel_inertia_kg_m2 * w) / (m + i_r);
+                w = r * v.abs();
+            }
+        }
+        let y = &mut self.state.y;
+        y[idx::POSITION] = position_m;
+        y[idx::VELOCITY] = v;
+        y[idx::FLYWHEEL_SPEED] = w;
+        y[idx::RADIATION..].copy_from_slice(radiation);
+        self.state.mode = Mode {
+            clutch: Clutch::Free,
+            stuck: false,
+            end_stop: 0,
+            slide: 0,
+            hfw_power: 0,
+        };
+        self.equations.settle(&mut self.state);
+        self.integrator.invalidate();
+        Ok(())
+    }
+
+    /// Gives the wave new amplitudes and phases of its components, the frequencies kept
+    /// ([`BuoyHydro::set_wave_amplitudes_phases`](crate::hydro::force::BuoyHydro)), and
+    /// makes the wave's sums anew.
+    ///
+    /// # Errors
+    /// As [`crate::hydro::force::BuoyHydro::set_wave_amplitudes_phases`], as
+    /// [`ModelError::Mechanism`].
+    pub fn set_wave_amplitudes_phases(
+        &mut self,
+        amplitude_m: &[f64],
+        phase_rad: &[f64],
+    ) -> Result<()> {
+        self.equations
+            .hydro
+            .set_wave_amplitudes_phases(amplitude_m, phase_rad)
+            .map_err(|e| ModelError::Mechanism(e.to_string()))?;
+        self.equations.set_step(self.dt_s);
+        self.integrator.invalidate();
+        Ok(())
+    }
+}
+
 impl Model for Lumped {
     fn kind(&self) -> ModelKind {
         ModelKind::Lumped
