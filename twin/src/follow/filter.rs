@@ -6,11 +6,11 @@ use std::collections::VecDeque;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
 
-use super::ukf::{chi_square_upper, cross, moments, sigma_points};
+use super::ukf::{chi_square_one_upper, chi_square_upper, cross, moments, sigma_points};
 use super::wave::WaveIdentifier;
 use super::{
     Alarm, Channel, FollowConfig, FollowError, ForecastScore, ForecastScores, InnovationStats,
-    Measured, ParameterEstimate, Prior, Result, Summary,
+    Measured, ParameterEstimate, Prior, Result, Summary, WindowRecord,
 };
 use crate::hydro::force::{HEAVE, SURGE};
 use crate::lumped::{idx, Lumped};
@@ -20,6 +20,11 @@ use crate::setup::Setup;
 
 /// Dynamic states before the radiation states: position, velocity, flywheel speed.
 const DYN: usize = 3;
+
+/// A flywheel speed below which the output counts as at rest for the brake torque's
+/// prediction, rad/s (the Stribeck law's decay c_vt = 10 s/rad halves its excess torque
+/// over 0.07 rad/s).
+const REST_BAND_RAD_S: f64 = 0.05;
 
 /// One filter step's output.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -50,6 +55,8 @@ pub struct Row {
     pub excitation_force_n: f64,
     /// The estimated generated power T_u(θ̇)·θ̇, W.
     pub generated_power_w: f64,
+    /// The estimated unmodelled force on the buoy and its σ, N.
+    pub unmodelled_force_n: [f64; 2],
 }
 
 #[derive(Debug, Clone)]
@@ -57,6 +64,8 @@ struct ParamMap {
     prior: Prior,
     lo: f64,
     hi: f64,
+    /// The prior σ of the logit coordinate.
+    sigma_u: f64,
 }
 
 impl ParamMap {
@@ -115,8 +124,8 @@ struct Window {
     index: i64,
     start_s: f64,
     nis: [Sums; 3],
-    /// Per parameter: Σ Hν/S and Σ H²/S over every channel.
-    attribution: Vec<(f64, f64)>,
+    /// Per parameter and channel: Σ Hν/S and Σ H²/S.
+    attribution: Vec<[(f64, f64); 3]>,
 }
 
 /// Follows a rig from its measured samples.
@@ -131,7 +140,9 @@ pub struct Follower {
     brake: BrakeLaw,
     mean: DVector<f64>,
     cov: DMatrix<f64>,
+    /// Per step.
     q_diag: DVector<f64>,
+    force_decay: f64,
     wave: WaveIdentifier,
     next_refit_s: f64,
     wave_started: bool,
@@ -144,6 +155,7 @@ pub struct Follower {
     wave_fit: Sums,
     window: Option<Window>,
     alarms: Vec<Alarm>,
+    windows: Vec<WindowRecord>,
     forecasts: VecDeque<Forecast>,
     next_forecast_s: f64,
     forecasts_made: usize,
@@ -178,9 +190,14 @@ impl Follower {
                 )));
             }
             let [lo, hi] = p.bounds;
-            params.push(ParamMap { prior: *p, lo, hi });
+            params.push(ParamMap {
+                prior: *p,
+                lo,
+                hi,
+                sigma_u: 1.0,
+            });
         }
-        let nx = DYN + n_rad + params.len();
+        let nx = DYN + n_rad + 1 + params.len();
         let mut mean = DVector::zeros(nx);
         let mut cov = DMatrix::zeros(nx, nx);
         let mut q_diag = DVector::zeros(nx);
@@ -191,26 +208,32 @@ impl Follower {
         for (i, s) in [sp, sv, sw].iter().enumerate() {
             cov[(i, i)] = s * s;
         }
-        q_diag[0] = config.process.position_m.powi(2);
-        q_diag[1] = config.process.velocity_m_s.powi(2);
-        q_diag[2] = config.process.flywheel_rad_s.powi(2);
+        let dt_s = template.dt_s();
+        q_diag[0] = config.process.position_m.powi(2) * dt_s;
+        q_diag[1] = config.process.velocity_m_s.powi(2) * dt_s;
+        q_diag[2] = config.process.flywheel_rad_s.powi(2) * dt_s;
+        let force_decay = (-dt_s / config.process.force_time_s).exp();
+        let sf = config.process.force_n;
+        cov[(DYN + n_rad, DYN + n_rad)] = sf * sf;
+        q_diag[DYN + n_rad] = sf * sf * (1.0 - force_decay * force_decay);
         let sr = config.initial_radiation_sigma;
         for i in 0..n_rad {
             mean[DYN + i] = template.state.y[idx::RADIATION + i];
             cov[(DYN + i, DYN + i)] = sr * sr;
-            q_diag[DYN + i] = (config.process.radiation_rel * sr).powi(2);
+            q_diag[DYN + i] = (config.process.radiation_rel * sr).powi(2) * dt_s;
         }
         let mut models = Vec::with_capacity(2 * nx);
-        for (j, p) in params.iter().enumerate() {
+        for (j, p) in params.iter_mut().enumerate() {
             let w = p.hi - p.lo;
             let p0 = p.prior.mean.clamp(p.lo + 0.01 * w, p.hi - 0.01 * w);
             let u0 = p.coordinate(p0);
             // A prior σ wider than the logit's unit spans the bounds: capped there.
             let su = (p.prior.sigma / p.slope(u0)).min(1.0);
-            let k = DYN + n_rad + j;
+            p.sigma_u = su;
+            let k = DYN + n_rad + 1 + j;
             mean[k] = u0;
             cov[(k, k)] = su * su;
-            q_diag[k] = (p.prior.drift_per_sqrt_s * su).powi(2);
+            q_diag[k] = (p.prior.drift_per_sqrt_s * su).powi(2) * dt_s;
         }
         for _ in 0..2 * nx {
             models.push(template.clone());
@@ -221,8 +244,8 @@ impl Follower {
             m.set_wave_amplitudes_phases(&vec![0.0; n], &vec![0.0; n])?;
         }
         let wave = WaveIdentifier::new(&setup.wave, config.wave.noise_m, config.wave.memory_s);
-        let dt_s = template.dt_s();
         Ok(Self {
+            force_decay,
             next_forecast_s: config.alarm.warmup_s,
             config,
             dt_s,
@@ -246,6 +269,7 @@ impl Follower {
             wave_fit: Sums::default(),
             window: None,
             alarms: Vec::new(),
+            windows: Vec::new(),
             forecasts: VecDeque::new(),
             forecasts_made: 0,
             score_position: ScoreSums::default(),
@@ -302,7 +326,7 @@ impl Follower {
         if let Some(eta) = m.wave_elevation_m {
             let every = 1.0 / self.config.wave.rate_hz;
             if m.time_s - self.last_elevation_s >= every - 0.5 * self.dt_s {
-                if self.wave.updates() > 0 && m.time_s > self.config.wave.memory_s {
+                if self.wave.updates() > 0 && m.time_s > self.config.alarm.warmup_s {
                     let e = self.wave.elevation_m(m.time_s) - eta;
                     self.wave_fit.n += 1;
                     self.wave_fit.sq += e * e;
@@ -333,15 +357,25 @@ impl Follower {
         Ok(rows)
     }
 
+    /// Index of the unmodelled force in the state.
+    fn force_index(&self) -> usize {
+        DYN + self.n_rad
+    }
+
+    /// Index of the first parameter in the state.
+    fn p0(&self) -> usize {
+        DYN + self.n_rad + 1
+    }
+
     fn param_value(&self, x: &DVector<f64>, j: usize) -> f64 {
-        self.params[j].value(x[DYN + self.n_rad + j])
+        self.params[j].value(x[self.p0() + j])
     }
 
     /// The estimates of the parameters now.
     pub fn parameters(&self) -> Vec<ParameterEstimate> {
         (0..self.params.len())
             .map(|j| {
-                let k = DYN + self.n_rad + j;
+                let k = self.p0() + j;
                 let (u, su) = (self.mean[k], self.cov[(k, k)].max(0.0).sqrt());
                 let p = &self.params[j];
                 ParameterEstimate {
@@ -389,6 +423,9 @@ impl Follower {
             x[2],
             &x.as_slice()[DYN..DYN + self.n_rad],
         )?;
+        let mut a = m.actuators();
+        a.buoy_force_n = x[self.force_index()];
+        m.set_actuators(&a)?;
         Ok(())
     }
 
@@ -426,7 +463,6 @@ impl Follower {
         }
         // Prediction: every sigma point through its own model.
         let mut pts = sigma_points(&self.mean, &self.cov);
-        let n_dyn = DYN + self.n_rad;
         let mut models = std::mem::take(&mut self.models);
         let result = (|| -> Result<()> {
             for (i, m) in models.iter_mut().enumerate() {
@@ -440,6 +476,8 @@ impl Follower {
                 for r in 0..self.n_rad {
                     pts[(DYN + r, i)] = y[idx::RADIATION + r];
                 }
+                let kf = self.force_index();
+                pts[(kf, i)] *= self.force_decay;
             }
             Ok(())
         })();
@@ -449,9 +487,8 @@ impl Follower {
         let t = self.time_s();
         let (mut mean, mut cov) = moments(&pts);
         for k in 0..self.nx {
-            cov[(k, k)] += self.q_diag[k] * self.dt_s;
+            cov[(k, k)] += self.q_diag[k];
         }
-        let _ = n_dyn;
         // Update with the channels measured at t.
         let sample = self.take_sample(t);
         let mut used = Vec::new();
@@ -483,7 +520,18 @@ impl Follower {
                 z_all[(r, i)] = self.measure(&x, *c);
             }
         }
-        let (z_mean, z_cov) = moments(&z_all);
+        let (z_mean, mut z_cov) = moments(&z_all);
+        // At rest the brake's torque is whatever holds the output (up to its break-away
+        // torque, engaged or not): the share of sigma points at rest adds that
+        // uncertainty, T_br²/3, to the torque's prediction.
+        let k_torque = 2;
+        let at_rest = spts
+            .column_iter()
+            .filter(|c| c[2] <= REST_BAND_RAD_S)
+            .count() as f64
+            / spts.ncols() as f64;
+        z_cov[(k_torque, k_torque)] +=
+            at_rest * self.brake.breakaway_torque_n_m.powi(2) / 3.0;
         for k in 0..3 {
             let noise = self
                 .config
@@ -517,8 +565,8 @@ impl Follower {
                 })?;
             let gain = &pxz * &s_inv;
             // Attribution sums (before the update): H = cov(z, u_j)/var(u_j).
-            let p0 = DYN + self.n_rad;
-            let mut attrib = vec![(0.0, 0.0); self.params.len()];
+            let p0 = self.p0();
+            let mut attrib = vec![[(0.0, 0.0); 3]; self.params.len()];
             for (a, u) in used.iter().enumerate() {
                 let s_aa = s_mat[(a, a)];
                 let nis = nu[a] * nu[a] / s_aa;
@@ -533,8 +581,8 @@ impl Follower {
                     let var = cov[(p0 + j, p0 + j)];
                     if var > 0.0 {
                         let h = pxz[(p0 + j, a)] / var;
-                        at.0 += h * nu[a] / s_aa;
-                        at.1 += h * h / s_aa;
+                        at[u.0].0 += h * nu[a] / s_aa;
+                        at[u.0].1 += h * h / s_aa;
                     }
                 }
             }
@@ -576,11 +624,20 @@ impl Follower {
             measured_wave_elevation_m: sample.and_then(|s| s.wave_elevation_m),
             excitation_force_n: if self.wave_started { exc } else { 0.0 },
             generated_power_w: torque * w,
+            unmodelled_force_n: [
+                self.mean[self.force_index()],
+                self.cov[(self.force_index(), self.force_index())].max(0.0).sqrt(),
+            ],
         })
     }
 
     /// Adds a step's NIS to the alarm window of `t`, closing the previous window.
-    fn accumulate_window(&mut self, t: f64, nis: &[Option<f64>; 3], attrib: &[(f64, f64)]) {
+    fn accumulate_window(
+        &mut self,
+        t: f64,
+        nis: &[Option<f64>; 3],
+        attrib: &[[(f64, f64); 3]],
+    ) {
         let a = self.config.alarm;
         if t < a.warmup_s {
             return;
@@ -593,7 +650,7 @@ impl Follower {
             index,
             start_s: t,
             nis: [Sums::default(); 3],
-            attribution: vec![(0.0, 0.0); attrib.len()],
+            attribution: vec![[(0.0, 0.0); 3]; attrib.len()],
         });
         for (k, v) in nis.iter().enumerate() {
             if let Some(v) = v {
@@ -602,22 +659,36 @@ impl Follower {
             }
         }
         for (acc, x) in w.attribution.iter_mut().zip(attrib) {
-            acc.0 += x.0;
-            acc.1 += x.1;
+            for (a, b) in acc.iter_mut().zip(x) {
+                a.0 += b.0;
+                a.1 += b.1;
+            }
         }
     }
 
-    /// Tests the window in progress (if any) and forgets it.
+    /// Tests the window in progress (if any) and forgets it: per channel Σ NIS against
+    /// χ²(n)'s upper α quantile (the omnibus test), and, for the parameter whose
+    /// one-parameter re-estimation most reduces the NIS, that reduction (a_j²/b_j, χ²(1)
+    /// for white innovations) against χ²(1)'s upper α/p quantile (p parameters:
+    /// Bonferroni), the directed test of a parameter change.
     fn close_window(&mut self) {
         let Some(w) = self.window.take() else {
             return;
         };
         let end = self.time_s();
+        if end - w.start_s < 0.5 * self.config.alarm.window_s {
+            // The run's last scrap of a window: too short to test.
+            return;
+        }
         let alpha = self.config.alarm.false_alarm_probability;
         let total: f64 = w.nis.iter().map(|s| s.nis).sum();
-        // The parameter whose one-parameter re-estimation most reduces the NIS.
-        let best = w
+        let sums: Vec<(f64, f64)> = w
             .attribution
+            .iter()
+            .map(|ch| ch.iter().fold((0.0, 0.0), |acc, x| (acc.0 + x.0, acc.1 + x.1)))
+            .collect();
+        // The parameter whose one-parameter re-estimation most reduces the NIS.
+        let best = sums
             .iter()
             .enumerate()
             .filter(|(_, (_, b))| *b > 0.0)
@@ -626,34 +697,78 @@ impl Follower {
                 Some(y) if y.1 >= x.1 => Some(y),
                 _ => Some(x),
             });
+        let (parameter, change, reduction) = match best {
+            Some((j, red, du)) => {
+                let p = &self.params[j];
+                let u = self.mean[self.p0() + j];
+                (
+                    Some(p.prior.parameter.name()),
+                    p.value(u + du) - p.value(u),
+                    red,
+                )
+            }
+            None => (None, 0.0, 0.0),
+        };
+        let n_params = self.params.len().max(1) as f64;
+        let directed_threshold = chi_square_one_upper(alpha / n_params);
+        self.windows.push(WindowRecord {
+            window_s: [w.start_s, end],
+            mean_nis: w.nis.map(|s| if s.n > 0 { s.nis / s.n as f64 } else { 0.0 }),
+            parameter,
+            nis_reduction: reduction,
+            directed_threshold,
+        });
+        let mut alarmed = false;
         for (k, s) in w.nis.iter().enumerate() {
             if s.n < 10 {
                 continue;
             }
             let threshold = chi_square_upper(s.n as f64, alpha);
             if s.nis > threshold {
-                let (parameter, change, frac) = match best {
-                    Some((j, red, du)) => {
-                        let p = &self.params[j];
-                        let u = self.mean[DYN + self.n_rad + j];
-                        (
-                            Some(p.prior.parameter.name()),
-                            p.value(u + du) - p.value(u),
-                            if total > 0.0 { red / total } else { 0.0 },
-                        )
-                    }
-                    None => (None, 0.0, 0.0),
-                };
+                alarmed = true;
                 self.alarms.push(Alarm {
+                    test: "nis",
                     channel: Channel::ALL[k].signal(),
                     window_s: [w.start_s, end],
-                    nis_sum: s.nis,
+                    statistic: s.nis,
                     dof: s.n,
                     threshold,
                     parameter,
                     parameter_change: change,
-                    nis_reduction_fraction: frac,
+                    nis_reduction_fraction: if total > 0.0 { reduction / total } else { 0.0 },
                 });
+            }
+        }
+        if let Some((j, red, _)) = best {
+            if !alarmed && red > directed_threshold {
+                // The channel that pushes the estimate most toward that change.
+                let a = sums[j].0;
+                let k = (0..3)
+                    .max_by(|&x, &y| {
+                        (w.attribution[j][x].0 * a).total_cmp(&(w.attribution[j][y].0 * a))
+                    })
+                    .unwrap_or(0);
+                alarmed = true;
+                self.alarms.push(Alarm {
+                    test: "parameter",
+                    channel: Channel::ALL[k].signal(),
+                    window_s: [w.start_s, end],
+                    statistic: red,
+                    dof: 1,
+                    threshold: directed_threshold,
+                    parameter,
+                    parameter_change: change,
+                    nis_reduction_fraction: if total > 0.0 { red / total } else { 0.0 },
+                });
+            }
+        }
+        // The parameter that best explains an alarm is re-estimated: its σ back to its
+        // prior's (a diagonal increase: the covariance stays positive definite).
+        if let (true, Some((j, _, _))) = (alarmed, best) {
+            let k = self.p0() + j;
+            let prior = self.params[j].sigma_u.powi(2);
+            if self.cov[(k, k)] < prior {
+                self.cov[(k, k)] = prior;
             }
         }
     }
@@ -661,7 +776,9 @@ impl Follower {
     /// A forecast from the estimate at `t_s`.
     fn forecast(&mut self, t_s: f64) -> Result<()> {
         let mut m = self.models[0].clone();
-        let x = self.mean.clone();
+        let mut x = self.mean.clone();
+        // The unmodelled force is forgotten beyond its correlation time: none ahead.
+        x[self.force_index()] = 0.0;
         self.load(&mut m, &x)?;
         let n = (self.config.forecast.horizon_s / self.dt_s).round() as usize;
         let mut points = Vec::with_capacity(n);
@@ -736,6 +853,7 @@ impl Follower {
             parameters: self.parameters(),
             innovations,
             alarms: self.alarms.clone(),
+            windows: self.windows.clone(),
             forecast: ForecastScores {
                 horizon_s: self.config.forecast.horizon_s,
                 forecasts: self.forecasts_made,

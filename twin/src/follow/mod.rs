@@ -3,7 +3,9 @@
 //! tests its innovations for faults and forecasts its motion and power.
 //!
 //! - **State**: the lumped model's dynamic states (shaft position and velocity, flywheel
-//!   speed, radiation states) and the estimated [`Parameter`]s as random walks, each in a
+//!   speed, radiation states), an unmodelled force on the buoy (first-order
+//!   Gauss–Markov, applied through the model's buoy-force input: the wave input's error
+//!   is mostly this) and the estimated [`Parameter`]s as random walks, each in a
 //!   logit coordinate of its physical bounds u = ln((p − lo)/(hi − p)), so that every
 //!   sigma point is an admissible parameter.
 //! - **Prediction**: each sigma point steps its own [`Lumped`](crate::lumped::Lumped)
@@ -26,7 +28,7 @@ mod ukf;
 mod wave;
 
 pub use filter::{Follower, Row};
-pub use ukf::{chi_square_upper, normal_quantile};
+pub use ukf::{chi_square_one_upper, chi_square_upper, normal_quantile};
 pub use wave::WaveIdentifier;
 
 use serde::Serialize;
@@ -167,6 +169,12 @@ pub struct ProcessNoise {
     pub flywheel_rad_s: f64,
     /// On each radiation state, relative to its prior σ, per √s.
     pub radiation_rel: f64,
+    /// σ of the force on the buoy the twin does not model (the wave input's error
+    /// above all), N: a first-order Gauss–Markov state applied through the model's
+    /// buoy-force input.
+    pub force_n: f64,
+    /// Its correlation time, s.
+    pub force_time_s: f64,
 }
 
 /// Everything the filter is told besides the scenario.
@@ -262,6 +270,8 @@ impl FollowConfig {
                 position_m: 1e-5,
                 flywheel_rad_s: 0.05,
                 radiation_rel: 0.1,
+                force_n: 10.0,
+                force_time_s: 0.5,
             },
             alarm: AlarmConfig {
                 window_s: 10.0,
@@ -333,6 +343,8 @@ impl FollowConfig {
         non_neg("process position noise", self.process.position_m)?;
         non_neg("process flywheel noise", self.process.flywheel_rad_s)?;
         non_neg("process radiation noise", self.process.radiation_rel)?;
+        pos("unmodelled force σ", self.process.force_n)?;
+        pos("unmodelled force correlation time", self.process.force_time_s)?;
         pos("alarm window_s", self.alarm.window_s)?;
         non_neg("alarm warmup_s", self.alarm.warmup_s)?;
         let a = self.alarm.false_alarm_probability;
@@ -378,15 +390,19 @@ pub struct ParameterEstimate {
 /// A fault alarm.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Alarm {
-    /// The channel whose window failed the test.
+    /// Which test: `"nis"` (a channel's Σ NIS against χ²(n)) or `"parameter"` (the NIS
+    /// reduction of the best parameter's re-estimation against χ²(1)).
+    pub test: &'static str,
+    /// The channel whose window failed the test (for the directed test: the channel
+    /// that pushes the estimate most toward the change).
     pub channel: &'static str,
     /// The window's start and end, s.
     pub window_s: [f64; 2],
-    /// Σ NIS over the window and its degrees of freedom (samples).
-    pub nis_sum: f64,
-    /// Samples in the window.
+    /// The test's statistic.
+    pub statistic: f64,
+    /// Its degrees of freedom (the window's samples of the channel, or 1).
     pub dof: usize,
-    /// χ² threshold.
+    /// χ² threshold at the stated false-alarm probability.
     pub threshold: f64,
     /// The parameter whose re-estimation over the window most reduces the NIS of all
     /// channels, and the change it asks for, in its unit.
@@ -395,6 +411,21 @@ pub struct Alarm {
     pub parameter_change: f64,
     /// The fraction of the window's total NIS that this re-estimation removes.
     pub nis_reduction_fraction: f64,
+}
+
+/// One test window.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct WindowRecord {
+    /// Start and end, s.
+    pub window_s: [f64; 2],
+    /// Mean NIS per channel ([`Channel::ALL`]'s order; 0 where none was measured).
+    pub mean_nis: [f64; 3],
+    /// The parameter whose re-estimation most reduces the NIS.
+    pub parameter: Option<&'static str>,
+    /// That reduction.
+    pub nis_reduction: f64,
+    /// The directed test's threshold.
+    pub directed_threshold: f64,
 }
 
 /// A forecast channel's score.
@@ -451,9 +482,12 @@ pub struct Summary {
     pub innovations: Vec<(String, InnovationStats)>,
     /// Alarms.
     pub alarms: Vec<Alarm>,
+    /// Every test window.
+    pub windows: Vec<WindowRecord>,
     /// Forecast scores.
     pub forecast: ForecastScores,
-    /// RMS of identified − measured elevation at the identification's samples after the
-    /// first memory, m (the wave input's fit).
+    /// RMS of identified (before the sample) − measured elevation at the
+    /// identification's samples after the warm-up, m: the wave input's one-sample-ahead
+    /// fit, gauge noise included.
     pub wave_fit_rms_m: f64,
 }

@@ -123,6 +123,11 @@ pub fn chi_square_upper(dof: f64, alpha: f64) -> f64 {
     dof * (1.0 - v + z * v.sqrt()).powi(3)
 }
 
+/// The upper `alpha` quantile of χ² with one degree of freedom, z²_{1−α/2}.
+pub fn chi_square_one_upper(alpha: f64) -> f64 {
+    normal_quantile(1.0 - 0.5 * alpha).powi(2)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,6 +138,8 @@ mod tests {
         assert!((normal_quantile(0.001) + 3.090_232).abs() < 1e-5);
         // χ²₀.₉₉₉(100) = 149.449 (tables).
         assert!((chi_square_upper(100.0, 1e-3) - 149.449).abs() < 0.5);
+        // χ²₀.₉₉(1) = 6.635.
+        assert!((chi_square_one_upper(0.01) - 6.635).abs() < 1e-3);
     }
 
     #[test]
