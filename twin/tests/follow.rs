@@ -56,15 +56,15 @@ struct Truth {
 /// Runs the rig: its scenario with `load` and, from `fault_at_s`, the clutch drag
 /// multiplied by `fault_factor`; returns the truth and the noisy samples.
 fn rig(
+    setup: &twin::setup::Setup,
     duration_s: f64,
     load: f64,
     fault: Option<(f64, f64)>,
     config: &FollowConfig,
 ) -> (Vec<Truth>, Vec<Measured>) {
-    let scn = scenario(duration_s);
-    let setup = twin::setup::setup(&scn).expect("setup");
-    let mut m = Lumped::new(&setup).expect("rig");
-    m.set_parameter(Parameter::LoadCoefficient, load).expect("load");
+    let mut m = Lumped::new(setup).expect("rig");
+    m.set_parameter(Parameter::LoadCoefficient, load)
+        .expect("load");
     let drag0 = m.parameter(Parameter::ClutchDrag).expect("drag");
     let mut noise = Noise(7);
     let sigma = |c: Channel| {
@@ -114,10 +114,12 @@ fn rig(
     (truth, meas)
 }
 
-fn follow(duration_s: f64, config: FollowConfig, meas: &[Measured]) -> (Follower, Vec<Row>) {
-    let scn = scenario(duration_s);
-    let setup = twin::setup::setup(&scn).expect("setup");
-    let mut f = Follower::new(&setup, config).expect("follower");
+fn follow(
+    setup: &twin::setup::Setup,
+    config: FollowConfig,
+    meas: &[Measured],
+) -> (Follower, Vec<Row>) {
+    let mut f = Follower::new(setup, config).expect("follower");
     let mut rows = Vec::new();
     for m in meas {
         rows.extend(f.push(*m).expect("push"));
@@ -126,66 +128,170 @@ fn follow(duration_s: f64, config: FollowConfig, meas: &[Measured]) -> (Follower
     (f, rows)
 }
 
-#[test]
-fn explore() {
-    let d: f64 = std::env::var("FOLLOW_D").ok().and_then(|s| s.parse().ok()).unwrap_or(120.0);
-    let fault_at: f64 = std::env::var("FOLLOW_FAULT").ok().and_then(|s| s.parse().ok()).unwrap_or(1e9);
-    let scn = scenario(d);
-    let config = FollowConfig::defaults(&scn);
-    let (truth, meas) = rig(d, 0.13, Some((fault_at, 3.0)), &config);
-    let t0 = std::time::Instant::now();
-    let (f, rows) = follow(d, config, &meas);
-    eprintln!("wall {:?} for {} steps, {} sigma", t0.elapsed(), rows.len(), f.sigma_points());
-    let s = f.summary();
-    eprintln!("{}", serde_json::to_string(&s.innovations).unwrap());
-    eprintln!("{}", serde_json::to_string(&s.parameters).unwrap());
-    eprintln!("alarms {} wave fit {}", s.alarms.len(), s.wave_fit_rms_m);
-    for a in &s.alarms {
-        eprintln!("{}", serde_json::to_string(a).unwrap());
-    }
-    for w in &s.windows {
-        eprintln!("W {:?} {:?} {:?} {:.2} / {:.2}", w.window_s, w.mean_nis, w.parameter, w.nis_reduction, w.directed_threshold);
-    }
-    let mut e = [0.0f64; 4];
-    let mut cover = [0usize; 3];
-    let mut n = 0;
-    for r in rows.iter().filter(|r| r.time_s > 30.0) {
-        let tr = truth[((r.time_s / 0.02).round() as usize).saturating_sub(1)];
-        n += 1;
-        e[0] += (r.excitation_force_n - tr.excitation_n).powi(2);
-        e[1] += tr.excitation_n.powi(2);
-        e[2] += (r.wave_elevation_m - tr.elevation_m).powi(2);
-        e[3] += tr.elevation_m.powi(2);
+/// The fraction of rows after `from_s` where |estimate − truth| ≤ 2σ, for position,
+/// velocity and flywheel speed.
+fn coverage(rows: &[Row], truth: &[Truth], from_s: f64, dt_s: f64) -> [f64; 3] {
+    let mut hit = [0usize; 3];
+    let mut n = 0usize;
+    for r in rows.iter().filter(|r| r.time_s >= from_s) {
+        let tr = truth[(r.time_s / dt_s).round() as usize - 1];
         let tv = [tr.position_m, tr.velocity_m_s, tr.flywheel_rad_s];
+        n += 1;
         for k in 0..3 {
             if (r.state[k] - tv[k]).abs() <= 2.0 * r.state_sigma[k] {
-                cover[k] += 1;
+                hit[k] += 1;
             }
         }
     }
-    let mut bins = [(0usize, 0.0f64); 4];
-    for r in rows.iter().filter(|r| r.time_s > 30.0) {
-        if let Some(nu) = r.innovation[2] {
-            let w = r.state[2];
-            let b = if w < 0.05 { 0 } else if w < 1.0 { 1 } else if w < 5.0 { 2 } else { 3 };
-            bins[b].0 += 1;
-            bins[b].1 += nu * nu;
-        }
-    }
-    eprintln!("torque innovation rms by speed bin <0.05, <1, <5, >5: {:?}", bins.map(|(n, s)| (n, (s / n.max(1) as f64).sqrt())));
-    let n = n as f64;
-    eprintln!(
-        "exc err rms {:.2} of {:.2}; eta err {:.5} of {:.5}; coverage {:?}",
-        (e[0] / n).sqrt(), (e[1] / n).sqrt(), (e[2] / n).sqrt(), (e[3] / n).sqrt(),
-        cover.map(|c| c as f64 / n)
+    hit.map(|h| h as f64 / n.max(1) as f64)
+}
+
+/// 300 s of the rig at R_u = 0.13 N·m·s/rad (the twin's prior 0.1, 30 % off) with its
+/// clutch drag tripled at 200 s (0.05 → 0.15 N·m); sensors: displacement σ 1 mm,
+/// output speed σ 0.2 rad/s, brake torque σ 0.01 N·m, elevation σ 2 mm, all at 50 Hz.
+#[test]
+fn follows_a_rig_with_its_load_30_percent_off_and_alarms_a_tripled_clutch_drag() {
+    let (d, fault_s, load) = (300.0, 200.0, 0.13);
+    let scn = scenario(d);
+    let setup = twin::setup::setup(&scn).expect("setup");
+    let mut config = FollowConfig::defaults(&scn);
+    config.forecast.horizon_s = 4.0;
+    config.forecast.every_s = 10.0;
+    let (truth, meas) = rig(&setup, d, load, Some((fault_s, 3.0)), &config);
+    let (f, rows) = follow(&setup, config.clone(), &meas);
+    let s = f.summary();
+    let dt = f.dt_s();
+    assert_eq!(rows.len(), truth.len(), "a row per step");
+
+    // Innovations: the displacement's RMS within 1.5× its sensor noise.
+    let (_, pos) = s
+        .innovations
+        .iter()
+        .find(|(n, _)| n == "buoy_position_m")
+        .expect("position stats");
+    eprintln!("innovations {:?}", s.innovations);
+    assert!(
+        pos.rms_over_noise < 1.5,
+        "displacement innovation RMS {} m is {}× the noise",
+        pos.rms,
+        pos.rms_over_noise
     );
-    for r in rows.iter().step_by(1000) {
-        let tr = truth[((r.time_s / 0.02).round() as usize).saturating_sub(1)];
-        eprintln!(
-            "t {:.1} F {:.1}±{:.1} pos {:.4}/{:.4}±{:.4} v {:.4}/{:.4}±{:.4} w {:.2}/{:.2}±{:.2} exc {:.1}/{:.1} eta {:.4}/{:.4} Ru {:.4} [{:.4},{:.4}]",
-            r.time_s, r.unmodelled_force_n[0], r.unmodelled_force_n[1], r.state[0], tr.position_m, r.state_sigma[0], r.state[1], tr.velocity_m_s, r.state_sigma[1],
-            r.state[2], tr.flywheel_rad_s, r.state_sigma[2], r.excitation_force_n, tr.excitation_n,
-            r.wave_elevation_m, tr.elevation_m, r.parameters[1].value, r.parameters[1].interval_95[0], r.parameters[1].interval_95[1]
-        );
+
+    // The 2σ bands cover the true states ≥ 90 % of the time after 30 s.
+    let cover = coverage(&rows, &truth, 30.0, dt);
+    eprintln!("2σ coverage (position, velocity, flywheel speed) {cover:?}");
+    for (k, c) in cover.iter().enumerate() {
+        assert!(*c >= 0.90, "state {k}: 2σ coverage {c}");
     }
+
+    // The load coefficient, 30 % off in the prior, within 10 % from 30 s on.
+    let worst = rows
+        .iter()
+        .filter(|r| r.time_s >= 30.0)
+        .map(|r| (r.parameters[1].value / load - 1.0).abs())
+        .fold(0.0f64, f64::max);
+    eprintln!("load coefficient: worst relative error after 30 s {worst}");
+    assert_eq!(rows[0].parameters[1].parameter, Parameter::LoadCoefficient);
+    assert!(worst < 0.10, "R_u off by {worst} after 30 s");
+    let at = |t: f64| &rows[(t / dt).round() as usize - 1];
+    let r5 = at(5.0).parameters[1].value;
+    eprintln!("R_u at 5 s {r5}, at the end {}", s.parameters[1].value);
+
+    // The fault: alarmed within two windows (20 s, 9 peak periods of 2.2 s), no alarm
+    // before it, and the clutch drag named.
+    eprintln!("alarms {:?}", s.alarms);
+    assert!(
+        s.alarms.iter().all(|a| a.window_s[1] > fault_s),
+        "an alarm before the fault: {:?}",
+        s.alarms.first()
+    );
+    let first = s.alarms.first().expect("the fault is alarmed");
+    assert!(
+        first.window_s[1] <= fault_s + 20.0,
+        "alarmed late: {first:?}"
+    );
+    assert_eq!(first.parameter, Some("clutch_drag_torque_n_m"), "{first:?}");
+    assert!(first.parameter_change > 0.0, "{first:?}");
+    // And re-estimated: within 20 % of the new 0.15 N·m by the end.
+    let drag = s.parameters[2].value;
+    eprintln!("clutch drag at the end {drag}");
+    assert!((drag / 0.15 - 1.0).abs() < 0.2, "clutch drag {drag}");
+
+    // The wave input against the known wave: the identified elevation and the twin's
+    // excitation from it within 5 % RMS of the rig's after 30 s.
+    let (mut e_exc, mut s_exc, mut e_eta, mut s_eta) = (0.0, 0.0, 0.0, 0.0);
+    for r in rows.iter().filter(|r| r.time_s >= 30.0) {
+        let tr = truth[(r.time_s / dt).round() as usize - 1];
+        e_exc += (r.excitation_force_n - tr.excitation_n).powi(2);
+        s_exc += tr.excitation_n.powi(2);
+        e_eta += (r.wave_elevation_m - tr.elevation_m).powi(2);
+        s_eta += tr.elevation_m.powi(2);
+    }
+    let (rel_exc, rel_eta) = ((e_exc / s_exc).sqrt(), (e_eta / s_eta).sqrt());
+    eprintln!("wave input: excitation RMS error {rel_exc}, elevation {rel_eta} (relative)");
+    assert!(rel_exc < 0.05 && rel_eta < 0.05, "{rel_exc} {rel_eta}");
+
+    // Forecasts: 4 s ahead, the displacement's RMS error below half its RMS.
+    let fc = s.forecast;
+    eprintln!("forecast {fc:?}");
+    assert!(fc.forecasts >= 20, "{fc:?}");
+    assert!(
+        fc.buoy_position_m.rms_error < 0.5 * fc.buoy_position_m.rms_measured,
+        "{fc:?}"
+    );
+    assert!(
+        fc.generated_power_w.rms_error < fc.generated_power_w.rms_measured,
+        "{fc:?}"
+    );
+}
+
+/// The same input gives the same bits on one thread or several.
+#[test]
+fn following_is_deterministic_across_threads() {
+    let d = 12.0;
+    let scn = scenario(d);
+    let setup = twin::setup::setup(&scn).expect("setup");
+    let config = FollowConfig::defaults(&scn);
+    let (_, meas) = rig(&setup, d, 0.13, None, &config);
+    let run = |threads: usize| {
+        let mut f = Follower::new(&setup, config.clone()).expect("follower");
+        f.set_threads(threads);
+        let mut rows = Vec::new();
+        for m in &meas {
+            rows.extend(f.push(*m).expect("push"));
+        }
+        rows.extend(f.finish().expect("finish"));
+        rows
+    };
+    let (a, b) = (run(1), run(3));
+    assert_eq!(a.len(), b.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x, y, "rows differ at t = {} s", x.time_s);
+    }
+}
+
+/// Bad configurations and inputs name what is wrong.
+#[test]
+fn bad_configuration_and_input_are_named() {
+    let scn = scenario(10.0);
+    let setup = twin::setup::setup(&scn).expect("setup");
+    let mut c = FollowConfig::defaults(&scn);
+    c.channels[0].noise = 0.0;
+    let e = Follower::new(&setup, c).expect_err("zero noise");
+    assert!(e.to_string().contains("buoy_position_m: noise"), "{e}");
+    let mut c = FollowConfig::defaults(&scn);
+    c.priors[1].bounds = [0.5, 0.1];
+    let e = Follower::new(&setup, c).expect_err("bounds");
+    assert!(
+        e.to_string().contains("load_coefficient_n_m_s_rad: bounds"),
+        "{e}"
+    );
+    let mut f = Follower::new(&setup, FollowConfig::defaults(&scn)).expect("follower");
+    let m = Measured {
+        time_s: 1.0,
+        ..Measured::default()
+    };
+    f.push(m).expect("first");
+    let e = f.push(m).expect_err("time not increasing");
+    assert!(e.to_string().contains("increasing"), "{e}");
 }

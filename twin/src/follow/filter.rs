@@ -162,6 +162,82 @@ pub struct Follower {
     score_position: ScoreSums,
     score_power: ScoreSums,
     initialized: bool,
+    threads: usize,
+}
+
+/// Sets a model's parameters (the logit coordinates after the unmodelled force) and
+/// dynamic state from a state vector.
+fn load_model(params: &[ParamMap], n_rad: usize, m: &mut Lumped, x: &[f64]) -> Result<()> {
+    let p0 = DYN + n_rad + 1;
+    for (j, p) in params.iter().enumerate() {
+        m.set_parameter(p.prior.parameter, p.value(x[p0 + j]))?;
+    }
+    m.set_continuous_state(x[0], x[1], x[2], &x[DYN..DYN + n_rad])?;
+    let mut a = m.actuators();
+    a.buoy_force_n = x[DYN + n_rad];
+    m.set_actuators(&a)?;
+    Ok(())
+}
+
+/// Steps every sigma point (a column of `pts`) through its own model, in `threads`
+/// contiguous chunks: each column's result depends on that column alone, so the bits
+/// are the same whatever the threads.
+fn propagate(
+    models: &mut [Lumped],
+    pts: &mut DMatrix<f64>,
+    params: &[ParamMap],
+    n_rad: usize,
+    force_decay: f64,
+    threads: usize,
+) -> Result<()> {
+    let nx = pts.nrows();
+    let one = |m: &mut Lumped, col: &mut [f64]| -> Result<()> {
+        load_model(params, n_rad, m, col)?;
+        m.step()?;
+        let y = &m.state.y;
+        col[0] = y[idx::POSITION];
+        col[1] = y[idx::VELOCITY];
+        col[2] = y[idx::FLYWHEEL_SPEED];
+        col[DYN..DYN + n_rad].copy_from_slice(&y[idx::RADIATION..idx::RADIATION + n_rad]);
+        col[DYN + n_rad] *= force_decay;
+        Ok(())
+    };
+    // Column-major storage: column i is data[i·nx .. (i+1)·nx].
+    let data = pts.as_mut_slice();
+    let n = models.len();
+    let chunk = n.div_ceil(threads.max(1));
+    if threads <= 1 || n < 2 {
+        for (m, col) in models.iter_mut().zip(data.chunks_mut(nx)) {
+            one(m, col)?;
+        }
+        return Ok(());
+    }
+    std::thread::scope(|s| {
+        let handles: Vec<_> = models
+            .chunks_mut(chunk)
+            .zip(data.chunks_mut(chunk * nx))
+            .map(|(ms, cols)| {
+                s.spawn(move || -> Result<()> {
+                    for (m, col) in ms.iter_mut().zip(cols.chunks_mut(nx)) {
+                        one(m, col)?;
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        let mut out = Ok(());
+        for h in handles {
+            let r = h.join().unwrap_or_else(|_| {
+                Err(FollowError::Config(
+                    "a sigma point's thread panicked".into(),
+                ))
+            });
+            if out.is_ok() {
+                out = r;
+            }
+        }
+        out
+    })
 }
 
 impl Follower {
@@ -183,7 +259,10 @@ impl Follower {
         let n_rad = template.radiation_state_len();
         let mut params = Vec::new();
         for p in &config.priors {
-            if params.iter().any(|q: &ParamMap| q.prior.parameter == p.parameter) {
+            if params
+                .iter()
+                .any(|q: &ParamMap| q.prior.parameter == p.parameter)
+            {
                 return Err(FollowError::Config(format!(
                     "{} is estimated twice",
                     p.parameter.name()
@@ -275,7 +354,16 @@ impl Follower {
             score_position: ScoreSums::default(),
             score_power: ScoreSums::default(),
             initialized: false,
+            threads: std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .min(8),
         })
+    }
+
+    /// Sets the threads the sigma points are stepped on (the results are the same bits
+    /// whatever the number; default: the machine's parallelism, at most 8).
+    pub fn set_threads(&mut self, threads: usize) {
+        self.threads = threads.max(1);
     }
 
     /// The filter's step, s (the model's).
@@ -413,20 +501,8 @@ impl Follower {
     }
 
     /// Sets a model's parameters and dynamic state from a state vector.
-    fn load(&self, m: &mut Lumped, x: &DVector<f64>) -> Result<()> {
-        for (j, p) in self.params.iter().enumerate() {
-            m.set_parameter(p.prior.parameter, self.param_value(x, j))?;
-        }
-        m.set_continuous_state(
-            x[0],
-            x[1],
-            x[2],
-            &x.as_slice()[DYN..DYN + self.n_rad],
-        )?;
-        let mut a = m.actuators();
-        a.buoy_force_n = x[self.force_index()];
-        m.set_actuators(&a)?;
-        Ok(())
+    fn load(&self, m: &mut Lumped, x: &[f64]) -> Result<()> {
+        load_model(&self.params, self.n_rad, m, x)
     }
 
     fn refit_wave(&mut self) -> Result<()> {
@@ -464,23 +540,14 @@ impl Follower {
         // Prediction: every sigma point through its own model.
         let mut pts = sigma_points(&self.mean, &self.cov);
         let mut models = std::mem::take(&mut self.models);
-        let result = (|| -> Result<()> {
-            for (i, m) in models.iter_mut().enumerate() {
-                let x = pts.column(i).into_owned();
-                self.load(m, &x)?;
-                m.step()?;
-                let y = &m.state.y;
-                pts[(0, i)] = y[idx::POSITION];
-                pts[(1, i)] = y[idx::VELOCITY];
-                pts[(2, i)] = y[idx::FLYWHEEL_SPEED];
-                for r in 0..self.n_rad {
-                    pts[(DYN + r, i)] = y[idx::RADIATION + r];
-                }
-                let kf = self.force_index();
-                pts[(kf, i)] *= self.force_decay;
-            }
-            Ok(())
-        })();
+        let result = propagate(
+            &mut models,
+            &mut pts,
+            &self.params,
+            self.n_rad,
+            self.force_decay,
+            self.threads,
+        );
         self.models = models;
         result?;
         self.steps += 1;
@@ -494,10 +561,12 @@ impl Follower {
         let mut used = Vec::new();
         if let Some(s) = &sample {
             for c in &self.config.channels {
-                let k = Channel::ALL.iter().position(|x| *x == c.channel).unwrap_or(0);
+                let k = Channel::ALL
+                    .iter()
+                    .position(|x| *x == c.channel)
+                    .unwrap_or(0);
                 if let Some(v) = s.channels[k] {
-                    if v.is_finite()
-                        && t - self.last_used_s[k] >= 1.0 / c.rate_hz - 0.5 * self.dt_s
+                    if v.is_finite() && t - self.last_used_s[k] >= 1.0 / c.rate_hz - 0.5 * self.dt_s
                     {
                         used.push((k, *c, v));
                         self.last_used_s[k] = t;
@@ -530,8 +599,7 @@ impl Follower {
             .filter(|c| c[2] <= REST_BAND_RAD_S)
             .count() as f64
             / spts.ncols() as f64;
-        z_cov[(k_torque, k_torque)] +=
-            at_rest * self.brake.breakaway_torque_n_m.powi(2) / 3.0;
+        z_cov[(k_torque, k_torque)] += at_rest * self.brake.breakaway_torque_n_m.powi(2) / 3.0;
         for k in 0..3 {
             let noise = self
                 .config
@@ -626,18 +694,15 @@ impl Follower {
             generated_power_w: torque * w,
             unmodelled_force_n: [
                 self.mean[self.force_index()],
-                self.cov[(self.force_index(), self.force_index())].max(0.0).sqrt(),
+                self.cov[(self.force_index(), self.force_index())]
+                    .max(0.0)
+                    .sqrt(),
             ],
         })
     }
 
     /// Adds a step's NIS to the alarm window of `t`, closing the previous window.
-    fn accumulate_window(
-        &mut self,
-        t: f64,
-        nis: &[Option<f64>; 3],
-        attrib: &[[(f64, f64); 3]],
-    ) {
+    fn accumulate_window(&mut self, t: f64, nis: &[Option<f64>; 3], attrib: &[[(f64, f64); 3]]) {
         let a = self.config.alarm;
         if t < a.warmup_s {
             return;
@@ -685,7 +750,10 @@ impl Follower {
         let sums: Vec<(f64, f64)> = w
             .attribution
             .iter()
-            .map(|ch| ch.iter().fold((0.0, 0.0), |acc, x| (acc.0 + x.0, acc.1 + x.1)))
+            .map(|ch| {
+                ch.iter()
+                    .fold((0.0, 0.0), |acc, x| (acc.0 + x.0, acc.1 + x.1))
+            })
             .collect();
         // The parameter whose one-parameter re-estimation most reduces the NIS.
         let best = sums
@@ -713,7 +781,9 @@ impl Follower {
         let directed_threshold = chi_square_one_upper(alpha / n_params);
         self.windows.push(WindowRecord {
             window_s: [w.start_s, end],
-            mean_nis: w.nis.map(|s| if s.n > 0 { s.nis / s.n as f64 } else { 0.0 }),
+            mean_nis: w
+                .nis
+                .map(|s| if s.n > 0 { s.nis / s.n as f64 } else { 0.0 }),
             parameter,
             nis_reduction: reduction,
             directed_threshold,
@@ -779,7 +849,7 @@ impl Follower {
         let mut x = self.mean.clone();
         // The unmodelled force is forgotten beyond its correlation time: none ahead.
         x[self.force_index()] = 0.0;
-        self.load(&mut m, &x)?;
+        self.load(&mut m, x.as_slice())?;
         let n = (self.config.forecast.horizon_s / self.dt_s).round() as usize;
         let mut points = Vec::with_capacity(n);
         for _ in 0..n {

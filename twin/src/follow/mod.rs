@@ -249,11 +249,7 @@ impl FollowConfig {
                     scenario.pto.load_coefficient,
                     [0.01, 1.0],
                 ),
-                prior(
-                    Parameter::ClutchDrag,
-                    l.clutch_drag_torque_n_m,
-                    [0.0, 0.2],
-                ),
+                prior(Parameter::ClutchDrag, l.clutch_drag_torque_n_m, [0.0, 0.2]),
                 prior(
                     Parameter::MeshEfficiency,
                     l.rack_mesh_efficiency,
@@ -331,7 +327,10 @@ impl FollowConfig {
                 )));
             }
             pos(&format!("{}: sigma", p.parameter.name()), p.sigma)?;
-            non_neg(&format!("{}: drift", p.parameter.name()), p.drift_per_sqrt_s)?;
+            non_neg(
+                &format!("{}: drift", p.parameter.name()),
+                p.drift_per_sqrt_s,
+            )?;
             if !p.mean.is_finite() {
                 return Err(FollowError::Config(format!(
                     "{}: the prior mean must be finite",
@@ -344,7 +343,10 @@ impl FollowConfig {
         non_neg("process flywheel noise", self.process.flywheel_rad_s)?;
         non_neg("process radiation noise", self.process.radiation_rel)?;
         pos("unmodelled force σ", self.process.force_n)?;
-        pos("unmodelled force correlation time", self.process.force_time_s)?;
+        pos(
+            "unmodelled force correlation time",
+            self.process.force_time_s,
+        )?;
         pos("alarm window_s", self.alarm.window_s)?;
         non_neg("alarm warmup_s", self.alarm.warmup_s)?;
         let a = self.alarm.false_alarm_probability;

@@ -12,7 +12,11 @@ use nalgebra::{DMatrix, DVector};
 pub(crate) fn sigma_points(mean: &DVector<f64>, cov: &DMatrix<f64>) -> DMatrix<f64> {
     let n = mean.len();
     let sym = (cov + cov.transpose()) * 0.5;
-    let scale = sym.diagonal().iter().fold(0.0f64, |a, &d| a.max(d.abs())).max(1e-300);
+    let scale = sym
+        .diagonal()
+        .iter()
+        .fold(0.0f64, |a, &d| a.max(d.abs()))
+        .max(1e-300);
     let mut jitter = 0.0;
     let l = loop {
         let mut m = sym.clone();
@@ -22,7 +26,11 @@ pub(crate) fn sigma_points(mean: &DVector<f64>, cov: &DMatrix<f64>) -> DMatrix<f
         if let Some(c) = m.cholesky() {
             break c.l();
         }
-        jitter = if jitter == 0.0 { 1e-12 * scale } else { jitter * 10.0 };
+        jitter = if jitter == 0.0 {
+            1e-12 * scale
+        } else {
+            jitter * 10.0
+        };
         if jitter > scale {
             // Not positive definite at any reasonable jitter: the diagonal alone.
             break DMatrix::from_diagonal(&sym.diagonal().map(|d| d.max(0.0).sqrt()));
