@@ -38,6 +38,31 @@ enum Command {
         #[command(flatten)]
         live: crate::live::LiveArgs,
     },
+    /// Follow a running rig: the lumped twin estimates its state and parameters from its
+    /// measured channels (an unscented Kalman filter), flags faults and forecasts its
+    /// power; writes DIR/follow.csv, DIR/summary.json and DIR/follow.mcap.
+    Follow {
+        /// The measurements: a recording (*.mcap, `wec run`'s or a rig logger's with the
+        /// signal names) or a CSV (columns and units from --channels).
+        source: PathBuf,
+        /// The twin's scenario (TOML): geometry, wave components, prior parameters.
+        #[arg(long)]
+        scenario: PathBuf,
+        /// Override a scenario key (repeatable).
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Column map (TOML): which columns hold which signals, their units, noise σ and
+        /// rates (module docs of `wec follow`).
+        #[arg(long)]
+        channels: Option<PathBuf>,
+        /// Forecast horizon (s): the twin's motion and power that far ahead, every 10 s,
+        /// scored against what then arrives (0: none).
+        #[arg(long = "forecast-s", default_value_t = 0.0)]
+        forecast_s: f64,
+        /// Output folder (default out/<source name>-follow).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run a scenario through both models: writes DIR/compare.json (both summaries and the
     /// relative differences) and each run in DIR/lumped/, DIR/multibody/.
     Compare {
@@ -176,6 +201,21 @@ fn run(cli: Cli) -> CliResult<()> {
             model,
             out,
         } => crate::commands::compare::compare(&scenario, &set, &against, model, out),
+        Command::Follow {
+            source,
+            scenario,
+            set,
+            channels,
+            forecast_s,
+            out,
+        } => crate::commands::follow::run(&crate::commands::follow::FollowArgs {
+            source,
+            scenario,
+            set,
+            channels,
+            forecast_s,
+            out,
+        }),
         Command::Inspect { file } => crate::commands::inspect::run(&file),
         Command::Validate {
             model,

@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod demo;
+pub mod follow;
 pub mod hydro;
 pub mod inspect;
 pub mod meshes;
