@@ -496,20 +496,21 @@ fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) 
                 names.len()
             )));
         }
-        let num = |i: usize, name: &str| -> CliResult<f64> {
+        let num = |i: usize| -> CliResult<f64> {
             fields[i].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
                 CliError::bad(format!(
-                    "{}: line {line_no}: column {name:?}: {:?} is not a finite number",
+                    "{}: line {line_no}: column {:?}: {:?} is not a finite number",
                     path.display(),
+                    names[i],
                     fields[i]
                 ))
             })
         };
-        let t = num(time_col, &map.time.name)? * map.time.factor;
+        let t = num(time_col)? * map.time.factor;
         let mut vals = [None; 4];
         for (k, c) in cols.iter().enumerate() {
             if let Some((i, factor)) = c {
-                vals[k] = Some(num(*i, MAP_SIGNALS[k])? * factor);
+                vals[k] = Some(num(*i)? * factor);
             }
         }
         let m = Measured {

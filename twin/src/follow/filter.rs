@@ -325,7 +325,7 @@ impl Follower {
         let wave = WaveIdentifier::new(&setup.wave, config.wave.noise_m, config.wave.memory_s);
         Ok(Self {
             force_decay,
-            next_forecast_s: config.alarm.warmup_s,
+            next_forecast_s: config.forecast.start_s,
             config,
             dt_s,
             n_rad,

@@ -156,6 +156,8 @@ pub struct ForecastConfig {
     pub horizon_s: f64,
     /// A forecast every this many seconds.
     pub every_s: f64,
+    /// The first forecast, s (after the wave input has seen some periods).
+    pub start_s: f64,
 }
 
 /// Process noise of the dynamic states (model error), white, per √s.
@@ -277,6 +279,7 @@ impl FollowConfig {
             forecast: ForecastConfig {
                 horizon_s: 0.0,
                 every_s: 10.0,
+                start_s: 30.0,
             },
             initial_sigma: [0.02, 0.05, 1.0],
             initial_radiation_sigma: 1e-6,
@@ -357,6 +360,7 @@ impl FollowConfig {
         }
         non_neg("forecast horizon_s", self.forecast.horizon_s)?;
         pos("forecast every_s", self.forecast.every_s)?;
+        non_neg("forecast start_s", self.forecast.start_s)?;
         for (i, s) in self.initial_sigma.iter().enumerate() {
             pos(&format!("initial sigma {i}"), *s)?;
         }
