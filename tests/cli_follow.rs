@@ -123,14 +123,25 @@ fn follows_a_recording_and_a_csv_through_a_column_map() {
     let r_u = load_estimate(&s);
     assert!((r_u / 0.13 - 1.0).abs() < 0.1, "R_u {r_u}");
     assert!(s["real_time_factor"].as_f64().unwrap() > 0.0);
-    assert!(s["forecast"]["forecasts"].as_u64().unwrap() >= 1, "{}", s["forecast"]);
+    assert!(
+        s["forecast"]["forecasts"].as_u64().unwrap() >= 1,
+        "{}",
+        s["forecast"]
+    );
     let csv = std::fs::read_to_string(dir.join("follow.csv")).unwrap();
-    assert_eq!(csv.lines().count(), 1 + 2000, "a row per 20 ms step over 40 s");
+    assert_eq!(
+        csv.lines().count(),
+        1 + 2000,
+        "a row per 20 ms step over 40 s"
+    );
     let mcap = std::fs::read(dir.join("follow.mcap")).unwrap();
     assert_eq!(&mcap[..8], b"\x89MCAP0\r\n");
     let (code, out, err) = wec(&["inspect", dir.join("follow.mcap").to_str().unwrap()]);
     assert_eq!(code, 0, "{out}\n{err}");
-    assert!(out.contains("/wec/measured") && out.contains("/wec/estimate"), "{out}");
+    assert!(
+        out.contains("/wec/measured") && out.contains("/wec/estimate"),
+        "{out}"
+    );
 
     // The same data as a CSV in ms, mm and rpm.
     let csv_path = tmp.path().join("rig.csv");
@@ -151,12 +162,20 @@ fn follows_a_recording_and_a_csv_through_a_column_map() {
     assert_eq!(code, 0, "{out}\n{err}");
     let s2 = summary(&dir2, "summary.json");
     let r_u2 = load_estimate(&s2);
-    assert!((r_u2 / r_u - 1.0).abs() < 1e-3, "CSV {r_u2} against MCAP {r_u}");
+    assert!(
+        (r_u2 / r_u - 1.0).abs() < 1e-3,
+        "CSV {r_u2} against MCAP {r_u}"
+    );
 
     // A malformed line 1001 (20 s in): exit 2 naming the file and line; the 19 s
     // estimated before it kept as follow.incomplete.*.
     let bad_csv = tmp.path().join("bad.csv");
-    rig_csv(&rig.join("timeseries.csv"), &bad_csv, 999, Some("20000,abc,0,0,0"));
+    rig_csv(
+        &rig.join("timeseries.csv"),
+        &bad_csv,
+        999,
+        Some("20000,abc,0,0,0"),
+    );
     let dir3 = tmp.path().join("follow-bad");
     let (code, out, err) = wec(&[
         "follow",
@@ -176,7 +195,11 @@ fn follows_a_recording_and_a_csv_through_a_column_map() {
     assert!(!dir3.join("summary.json").exists());
     let s3 = summary(&dir3, "summary.incomplete.json");
     assert_eq!(s3["complete"], false);
-    assert!(s3["end_time_s"].as_f64().unwrap() > 15.0, "{}", s3["end_time_s"]);
+    assert!(
+        s3["end_time_s"].as_f64().unwrap() > 15.0,
+        "{}",
+        s3["end_time_s"]
+    );
     assert!(dir3.join("follow.incomplete.csv").exists());
     assert!(dir3.join("follow.incomplete.mcap").exists());
 }

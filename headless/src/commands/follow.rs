@@ -125,10 +125,14 @@ fn line_of(text: &str, needle: &str) -> usize {
 
 /// Reads a column map and applies its noises and rates to `config`.
 fn read_map(path: &Path, config: &mut FollowConfig) -> CliResult<ColumnMap> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| CliError::bad(format!("{}: cannot read the column map: {e}", path.display())))?;
-    let table: toml::Table = toml::from_str(&text)
-        .map_err(|e| CliError::bad(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        CliError::bad(format!(
+            "{}: cannot read the column map: {e}",
+            path.display()
+        ))
+    })?;
+    let table: toml::Table =
+        toml::from_str(&text).map_err(|e| CliError::bad(format!("{}: {e}", path.display())))?;
     let bad = |key: &str, what: String| {
         CliError::bad(format!(
             "{}: line {}: {key}: {what}",
@@ -138,7 +142,10 @@ fn read_map(path: &Path, config: &mut FollowConfig) -> CliResult<ColumnMap> {
     };
     for k in table.keys() {
         if k != "time" && k != "channels" {
-            return Err(bad(k, "unknown key: expected [time] or [channels.<signal>]".into()));
+            return Err(bad(
+                k,
+                "unknown key: expected [time] or [channels.<signal>]".into(),
+            ));
         }
     }
     let field_str = |t: &toml::Table, key: &str, field: &str| -> CliResult<Option<String>> {
@@ -198,7 +205,12 @@ fn read_map(path: &Path, config: &mut FollowConfig) -> CliResult<ColumnMap> {
     let mut signals: [Option<Column>; 4] = Default::default();
     let channels = match table.get("channels") {
         Some(toml::Value::Table(t)) => t.clone(),
-        Some(_) => return Err(bad("channels", "expected tables [channels.<signal>]".into())),
+        Some(_) => {
+            return Err(bad(
+                "channels",
+                "expected tables [channels.<signal>]".into(),
+            ))
+        }
         None => toml::Table::new(),
     };
     let mut measured = Vec::new();
@@ -207,7 +219,10 @@ fn read_map(path: &Path, config: &mut FollowConfig) -> CliResult<ColumnMap> {
         let Some(i) = MAP_SIGNALS.iter().position(|s| s == name) else {
             return Err(bad(
                 &key,
-                format!("unknown channel: expected one of {}", MAP_SIGNALS.join(", ")),
+                format!(
+                    "unknown channel: expected one of {}",
+                    MAP_SIGNALS.join(", ")
+                ),
             ));
         };
         let toml::Value::Table(t) = v else {
@@ -366,7 +381,15 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
     let wall_s = wall.elapsed().as_secs_f64();
     let summary = follower.summary();
     let complete = result.is_ok();
-    let doc = summary_json(&summary, &config, args, wall_s, follower.dt_s(), complete, &result);
+    let doc = summary_json(
+        &summary,
+        &config,
+        args,
+        wall_s,
+        follower.dt_s(),
+        complete,
+        &result,
+    );
     write_outputs(&out_dir, &scn, args, &gathered, &doc, complete)?;
     result?;
     let mut w = std::io::stdout().lock();
@@ -461,7 +484,12 @@ fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) 
     let header = match lines.next() {
         Some(Ok(h)) => h,
         Some(Err(e)) => return Err(CliError::bad(format!("{}: line 1: {e}", path.display()))),
-        None => return Err(CliError::bad(format!("{}: empty file: expected a header line", path.display()))),
+        None => {
+            return Err(CliError::bad(format!(
+                "{}: empty file: expected a header line",
+                path.display()
+            )))
+        }
     };
     let names: Vec<&str> = header.split(',').map(str::trim).collect();
     let find = |c: &Column| -> CliResult<usize> {
@@ -483,7 +511,8 @@ fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) 
     }
     for (n, line) in lines.enumerate() {
         let line_no = n + 2;
-        let line = line.map_err(|e| CliError::bad(format!("{}: line {line_no}: {e}", path.display())))?;
+        let line =
+            line.map_err(|e| CliError::bad(format!("{}: line {line_no}: {e}", path.display())))?;
         if line.trim().is_empty() {
             continue;
         }
@@ -497,14 +526,18 @@ fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) 
             )));
         }
         let num = |i: usize| -> CliResult<f64> {
-            fields[i].parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
-                CliError::bad(format!(
-                    "{}: line {line_no}: column {:?}: {:?} is not a finite number",
-                    path.display(),
-                    names[i],
-                    fields[i]
-                ))
-            })
+            fields[i]
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| {
+                    CliError::bad(format!(
+                        "{}: line {line_no}: column {:?}: {:?} is not a finite number",
+                        path.display(),
+                        names[i],
+                        fields[i]
+                    ))
+                })
         };
         let t = num(time_col)? * map.time.factor;
         let mut vals = [None; 4];
@@ -577,11 +610,21 @@ fn csv_header(row: Option<&Row>) -> String {
     let mut h = vec!["time_s".to_string()];
     for c in Channel::ALL {
         let n = c.signal();
-        for suffix in ["measured", "predicted", "predicted_sigma", "innovation", "nis"] {
+        for suffix in [
+            "measured",
+            "predicted",
+            "predicted_sigma",
+            "innovation",
+            "nis",
+        ] {
             h.push(format!("{n}_{suffix}"));
         }
     }
-    for n in ["buoy_position_m", "buoy_velocity_m_s", "flywheel_speed_rad_s"] {
+    for n in [
+        "buoy_position_m",
+        "buoy_velocity_m_s",
+        "flywheel_speed_rad_s",
+    ] {
         h.push(format!("{n}_estimate"));
         h.push(format!("{n}_sigma"));
     }
@@ -693,13 +736,28 @@ fn write_mcap(
         ))
         .create(BufWriter::with_capacity(1 << 16, file))
         .map_err(|e| err(&e))?;
-    let measured_fields = ["time_s", MAP_SIGNALS[0], MAP_SIGNALS[1], MAP_SIGNALS[2], MAP_SIGNALS[3]];
+    let measured_fields = [
+        "time_s",
+        MAP_SIGNALS[0],
+        MAP_SIGNALS[1],
+        MAP_SIGNALS[2],
+        MAP_SIGNALS[3],
+    ];
     let mut estimate_fields: Vec<String> = vec!["time_s".into()];
-    for n in ["buoy_position_m", "buoy_velocity_m_s", "flywheel_speed_rad_s"] {
+    for n in [
+        "buoy_position_m",
+        "buoy_velocity_m_s",
+        "flywheel_speed_rad_s",
+    ] {
         estimate_fields.push(n.into());
         estimate_fields.push(format!("{n}_sigma"));
     }
-    for n in ["brake_torque_n_m", "generated_power_w", "excitation_force_n", "wave_elevation_m"] {
+    for n in [
+        "brake_torque_n_m",
+        "generated_power_w",
+        "excitation_force_n",
+        "wave_elevation_m",
+    ] {
         estimate_fields.push(n.into());
     }
     if let Some(r) = g.rows.first() {
@@ -711,12 +769,22 @@ fn write_mcap(
     let est_refs: Vec<&str> = estimate_fields.iter().map(String::as_str).collect();
     let mut add = |name: &str, schema: Value, topic: &str| -> CliResult<u16> {
         let data = serde_json::to_vec(&schema).map_err(|e| err(&e))?;
-        let id = w.add_schema(name, "jsonschema", &data).map_err(|e| err(&e))?;
+        let id = w
+            .add_schema(name, "jsonschema", &data)
+            .map_err(|e| err(&e))?;
         w.add_channel(id, topic, "json", &BTreeMap::new())
             .map_err(|e| err(&e))
     };
-    let ch_measured = add("wec.FollowMeasured", object_schema("measured", &measured_fields), "/wec/measured")?;
-    let ch_estimate = add("wec.FollowEstimate", object_schema("estimate", &est_refs), "/wec/estimate")?;
+    let ch_measured = add(
+        "wec.FollowMeasured",
+        object_schema("measured", &measured_fields),
+        "/wec/measured",
+    )?;
+    let ch_estimate = add(
+        "wec.FollowEstimate",
+        object_schema("estimate", &est_refs),
+        "/wec/estimate",
+    )?;
     let ch_alarm = add(
         "wec.FollowAlarm",
         json!({"title": "alarm", "type": "object"}),
@@ -731,9 +799,16 @@ fn write_mcap(
         name: name.into(),
         metadata: pairs.into_iter().map(|(k, v)| (k.to_string(), v)).collect(),
     };
-    let source = scn.source.as_ref().map(|p| p.display().to_string()).unwrap_or_default();
+    let source = scn
+        .source
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
     for m in [
-        meta("scenario", vec![("source", source), ("text", scn.text.clone())]),
+        meta(
+            "scenario",
+            vec![("source", source), ("text", scn.text.clone())],
+        ),
         meta(
             "wec",
             vec![
@@ -742,12 +817,20 @@ fn write_mcap(
                 ("command", "follow".into()),
             ],
         ),
-        meta("follow", vec![("source", args.source.display().to_string())]),
+        meta(
+            "follow",
+            vec![("source", args.source.display().to_string())],
+        ),
     ] {
         w.write_metadata(&m).map_err(|e| err(&e))?;
     }
     let mut seq = [0u32; 4];
-    let mut put = |w: &mut mcap::Writer<BufWriter<File>>, which: usize, ch: u16, t: f64, v: &Value| -> CliResult<()> {
+    let mut put = |w: &mut mcap::Writer<BufWriter<File>>,
+                   which: usize,
+                   ch: u16,
+                   t: f64,
+                   v: &Value|
+     -> CliResult<()> {
         let ns = crate::record::time_ns(t);
         let data = serde_json::to_vec(v).map_err(|e| err(&e))?;
         seq[which] += 1;
@@ -779,7 +862,11 @@ fn write_mcap(
         }
         let mut v = serde_json::Map::new();
         v.insert("time_s".into(), json!(r.time_s));
-        let names = ["buoy_position_m", "buoy_velocity_m_s", "flywheel_speed_rad_s"];
+        let names = [
+            "buoy_position_m",
+            "buoy_velocity_m_s",
+            "flywheel_speed_rad_s",
+        ];
         for (k, n) in names.iter().enumerate() {
             v.insert((*n).into(), json!(r.state[k]));
             v.insert(format!("{n}_sigma"), json!(r.state_sigma[k]));
