@@ -3,6 +3,8 @@
 //! sensors' noise added here; a fault (the clutch drag tripled) injected mid-run by this
 //! test's own loop.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
 use twin::follow::{Channel, FollowConfig, Follower, Measured, Row};
 use twin::lumped::{Lumped, Parameter};
 use twin::model::Model;
@@ -294,4 +296,36 @@ fn bad_configuration_and_input_are_named() {
     f.push(m).expect("first");
     let e = f.push(m).expect_err("time not increasing");
     assert!(e.to_string().contains("increasing"), "{e}");
+}
+
+/// The estimator's narrow API leaves the model's results as they were: a model set to
+/// its own state before every step, its parameters to their own values and its wave to
+/// its own components, follows the same trajectory as one left alone.
+#[test]
+fn setting_a_model_to_its_own_state_parameters_and_wave_keeps_its_run() {
+    let scn = scenario(20.0);
+    let setup = twin::setup::setup(&scn).expect("setup");
+    let mut a = Lumped::new(&setup).expect("model");
+    let mut b = a.clone();
+    let wave = b.equations.hydro.wave().clone();
+    let amp: Vec<f64> = wave.components.iter().map(|c| c.amplitude_m).collect();
+    let phase: Vec<f64> = wave.components.iter().map(|c| c.phase_rad).collect();
+    b.set_wave_amplitudes_phases(&amp, &phase).expect("wave");
+    let mut worst = 0.0f64;
+    for _ in 0..1000 {
+        a.step().expect("a");
+        let y = b.state.y.clone();
+        let rad = y[twin::lumped::idx::RADIATION..].to_vec();
+        b.set_continuous_state(y[0], y[1], y[2], &rad).expect("state");
+        for p in Parameter::ALL {
+            let v = b.parameter(p).expect("parameter");
+            b.set_parameter(p, v).expect("set");
+        }
+        b.step().expect("b");
+        worst = worst.max((a.state.position_m() - b.state.position_m()).abs());
+    }
+    eprintln!("largest position difference over 20 s: {worst} m");
+    assert_eq!(worst, 0.0, "the same bits");
+    let (sa, sb) = (a.sample(), b.sample());
+    assert!((sa.excitation_force_n - sb.excitation_force_n).abs() < 1e-9);
 }

@@ -66,6 +66,8 @@ struct ParamMap {
     hi: f64,
     /// The prior σ of the logit coordinate.
     sigma_u: f64,
+    /// The prior mean of the logit coordinate.
+    mean_u: f64,
 }
 
 impl ParamMap {
@@ -274,6 +276,7 @@ impl Follower {
                 lo,
                 hi,
                 sigma_u: 1.0,
+                mean_u: 0.0,
             });
         }
         let nx = DYN + n_rad + 1 + params.len();
@@ -309,6 +312,7 @@ impl Follower {
             // A prior σ wider than the logit's unit spans the bounds: capped there.
             let su = (p.prior.sigma / p.slope(u0)).min(1.0);
             p.sigma_u = su;
+            p.mean_u = u0;
             let k = DYN + n_rad + 1 + j;
             mean[k] = u0;
             cov[(k, k)] = su * su;
@@ -466,11 +470,19 @@ impl Follower {
                 let k = self.p0() + j;
                 let (u, su) = (self.mean[k], self.cov[(k, k)].max(0.0).sqrt());
                 let p = &self.params[j];
+                let interval_95 = [p.value(u - 1.96 * su), p.value(u + 1.96 * su)];
+                let prior_interval_95 = [
+                    p.value(p.mean_u - 1.96 * p.sigma_u),
+                    p.value(p.mean_u + 1.96 * p.sigma_u),
+                ];
                 ParameterEstimate {
                     parameter: p.prior.parameter,
                     value: p.value(u),
-                    interval_95: [p.value(u - 1.96 * su), p.value(u + 1.96 * su)],
+                    interval_95,
                     sigma: p.slope(u) * su,
+                    prior_interval_95,
+                    interval_over_prior: (interval_95[1] - interval_95[0])
+                        / (prior_interval_95[1] - prior_interval_95[0]),
                 }
             })
             .collect()

@@ -391,6 +391,11 @@ pub struct ParameterEstimate {
     pub interval_95: [f64; 2],
     /// σ at the estimate (linearized), in the parameter's unit.
     pub sigma: f64,
+    /// The prior's 95 % interval (in the logit coordinate, mapped back).
+    pub prior_interval_95: [f64; 2],
+    /// The interval's width over the prior's: near 1 for a parameter the measurements
+    /// do not see.
+    pub interval_over_prior: f64,
 }
 
 /// A fault alarm.
