@@ -202,6 +202,55 @@ fn follows_a_recording_and_a_csv_through_a_column_map() {
     );
     assert!(dir3.join("follow.incomplete.csv").exists());
     assert!(dir3.join("follow.incomplete.mcap").exists());
+
+    // A file still being written: its first half there when `wec follow` starts, the
+    // rest appended in pieces (the last one without its newline yet); it ends 5 s after
+    // the file stops growing, with every sample followed.
+    let whole = std::fs::read_to_string(&csv_path).unwrap();
+    let lines: Vec<&str> = whole.lines().collect();
+    let grow = tmp.path().join("grow.csv");
+    std::fs::write(&grow, lines[..1000].join("\n") + "\n").unwrap();
+    let dir4 = tmp.path().join("follow-grow");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args([
+            "follow",
+            grow.to_str().unwrap(),
+            "--scenario",
+            SCENARIO,
+            "--channels",
+            map.to_str().unwrap(),
+            "--wait-s",
+            "5",
+            "--out",
+            dir4.to_str().unwrap(),
+        ])
+        .current_dir(common::repo())
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    for chunk in lines[1000..].chunks(250) {
+        std::thread::sleep(std::time::Duration::from_millis(300));
+        let mut f = std::fs::OpenOptions::new()
+            .append(true)
+            .open(&grow)
+            .unwrap();
+        use std::io::Write;
+        f.write_all((chunk.join("\n") + "\n").as_bytes()).unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0), "{}", common::text(&out));
+    let s4 = summary(&dir4, "summary.json");
+    assert_eq!(s4["wait_s"], 5.0);
+    assert_eq!(
+        s4["end_time_s"], s2["end_time_s"],
+        "every appended sample followed"
+    );
+    assert_eq!(
+        load_estimate(&s4),
+        r_u2,
+        "the same estimate as the whole file's"
+    );
 }
 
 #[test]

@@ -62,6 +62,10 @@ enum Command {
         /// Output folder (default out/<source name>-follow).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// A CSV still being written: wait this long (s) for it to grow at its end before
+        /// taking the data as ended (0: its end is the end).
+        #[arg(long = "wait-s", default_value_t = 0.0)]
+        wait_s: f64,
     },
     /// Run a scenario through both models: writes DIR/compare.json (both summaries and the
     /// relative differences) and each run in DIR/lumped/, DIR/multibody/.
@@ -208,6 +212,7 @@ fn run(cli: Cli) -> CliResult<()> {
             channels,
             forecast_s,
             out,
+            wait_s,
         } => crate::commands::follow::run(&crate::commands::follow::FollowArgs {
             source,
             scenario,
@@ -215,6 +220,7 @@ fn run(cli: Cli) -> CliResult<()> {
             channels,
             forecast_s,
             out,
+            wait_s,
         }),
         Command::Inspect { file } => crate::commands::inspect::run(&file),
         Command::Validate {

@@ -316,7 +316,8 @@ fn setting_a_model_to_its_own_state_parameters_and_wave_keeps_its_run() {
         a.step().expect("a");
         let y = b.state.y.clone();
         let rad = y[twin::lumped::idx::RADIATION..].to_vec();
-        b.set_continuous_state(y[0], y[1], y[2], &rad).expect("state");
+        b.set_continuous_state(y[0], y[1], y[2], &rad)
+            .expect("state");
         for p in Parameter::ALL {
             let v = b.parameter(p).expect("parameter");
             b.set_parameter(p, v).expect("set");

@@ -17,6 +17,10 @@
 //! rate_hz = 50.0              # samples per second used
 //! ```
 //!
+//! A CSV still being written is followed as it grows with `--wait-s T`: at its end the
+//! command waits for new lines, and takes the data as ended once the file has not grown
+//! for T seconds (the timeout, stated in the summary's `wait_s`).
+//!
 //! Outputs in `--out DIR`: `follow.csv` (a row per filter step), `summary.json`
 //! (parameter estimates with intervals, innovation RMS against the noise, alarms,
 //! forecast scores, the filter's cost) and `follow.mcap` (`/wec/measured` and
@@ -321,6 +325,9 @@ pub struct FollowArgs {
     pub forecast_s: f64,
     /// Output folder.
     pub out: Option<PathBuf>,
+    /// A CSV still being written: how long to wait for it to grow at its end, s (0: the
+    /// end of the file is the end of the data).
+    pub wait_s: f64,
 }
 
 /// What the loop gathered.
@@ -344,6 +351,12 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
         )));
     }
     config.forecast.horizon_s = args.forecast_s;
+    if !(args.wait_s.is_finite() && args.wait_s >= 0.0) {
+        return Err(CliError::bad(format!(
+            "--wait-s {}: expected a finite time ≥ 0 s",
+            args.wait_s
+        )));
+    }
     let map = match &args.channels {
         Some(p) => read_map(p, &mut config)?,
         None => default_map(),
@@ -371,7 +384,13 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
     let result = if is_mcap {
         follow_mcap(&args.source, &mut follower, &mut gathered)
     } else {
-        follow_csv(&args.source, &map, &mut follower, &mut gathered)
+        follow_csv(
+            &args.source,
+            &map,
+            args.wait_s,
+            &mut follower,
+            &mut gathered,
+        )
     };
     let result = result.and_then(|()| {
         let rows = follower.finish().map_err(follow_err)?;
@@ -477,14 +496,52 @@ fn follow_mcap(path: &Path, f: &mut Follower, g: &mut Gathered) -> CliResult<()>
     Ok(())
 }
 
-fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) -> CliResult<()> {
+/// Reads the next complete line (its newline removed). At the end of the file, with
+/// `wait_s` > 0, waits for the file to grow (polling every 50 ms) and returns `None`
+/// once it has not grown for `wait_s` seconds; a last line without its newline is
+/// taken as complete then.
+fn next_line(
+    reader: &mut BufReader<File>,
+    pending: &mut String,
+    wait_s: f64,
+) -> std::io::Result<Option<String>> {
+    let mut idle = std::time::Instant::now();
+    loop {
+        let n = reader.read_line(pending)?;
+        if pending.ends_with('\n') {
+            let line = pending.trim_end_matches(['\n', '\r']).to_string();
+            pending.clear();
+            return Ok(Some(line));
+        }
+        if n > 0 {
+            idle = std::time::Instant::now();
+        }
+        if wait_s <= 0.0 || idle.elapsed().as_secs_f64() >= wait_s {
+            if pending.is_empty() {
+                return Ok(None);
+            }
+            let line = std::mem::take(pending);
+            return Ok(Some(line));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+}
+
+fn follow_csv(
+    path: &Path,
+    map: &ColumnMap,
+    wait_s: f64,
+    f: &mut Follower,
+    g: &mut Gathered,
+) -> CliResult<()> {
     let file = File::open(path)
         .map_err(|e| CliError::bad(format!("{}: cannot read: {e}", path.display())))?;
-    let mut lines = BufReader::new(file).lines();
-    let header = match lines.next() {
-        Some(Ok(h)) => h,
-        Some(Err(e)) => return Err(CliError::bad(format!("{}: line 1: {e}", path.display()))),
-        None => {
+    let mut reader = BufReader::new(file);
+    let mut pending = String::new();
+    let header = match next_line(&mut reader, &mut pending, wait_s) {
+        Ok(Some(h)) => h,
+        Err(e) => return Err(CliError::bad(format!("{}: line 1: {e}", path.display()))),
+        Ok(None) => {
             return Err(CliError::bad(format!(
                 "{}: empty file: expected a header line",
                 path.display()
@@ -509,10 +566,19 @@ fn follow_csv(path: &Path, map: &ColumnMap, f: &mut Follower, g: &mut Gathered) 
             cols[i] = Some((find(c)?, c.factor));
         }
     }
-    for (n, line) in lines.enumerate() {
-        let line_no = n + 2;
-        let line =
-            line.map_err(|e| CliError::bad(format!("{}: line {line_no}: {e}", path.display())))?;
+    let mut line_no = 1;
+    loop {
+        line_no += 1;
+        let line = match next_line(&mut reader, &mut pending, wait_s) {
+            Ok(Some(l)) => l,
+            Ok(None) => break,
+            Err(e) => {
+                return Err(CliError::bad(format!(
+                    "{}: line {line_no}: {e}",
+                    path.display()
+                )))
+            }
+        };
         if line.trim().is_empty() {
             continue;
         }
@@ -577,6 +643,7 @@ fn summary_json(
         "error": result.as_ref().err().map(ToString::to_string),
         "source": args.source.display().to_string(),
         "scenario": args.scenario.display().to_string(),
+        "wait_s": args.wait_s,
         "model": "lumped",
         "filter": "unscented Kalman filter (2n sigma points at ±√n σ, equal weights)",
         "dt_s": dt_s,
