@@ -16,6 +16,7 @@ pub mod changes;
 pub mod control;
 pub mod divergence;
 pub mod energy;
+pub mod follow;
 pub mod fuzz_entry;
 pub mod hydro;
 pub mod impacts;
