@@ -146,6 +146,10 @@ pub struct Summary {
     pub clutch_engaged_fraction: f64,
     /// Clutch engagements in the window.
     pub clutch_engagements: u64,
+    /// The window's clutch engagements that follow at least
+    /// [`crate::model::ENGAGEMENT_CHATTER_S`] of free running (a compliant sprag's
+    /// ring-down chatter is not counted): what converges as the step shrinks.
+    pub clutch_engagement_episodes: u64,
     /// Times the shaft stuck in the window.
     pub stiction_events: u64,
     /// Times the buoy hit an end-stop of the shaft in the window.
@@ -291,6 +295,8 @@ pub struct WindowStats {
     pub dt_s: f64,
     /// Clutch engagements in the window.
     pub engagements: u64,
+    /// Of them, the engagement episodes ([`crate::model::Counters::engagement_episodes`]).
+    pub engagement_episodes: u64,
     /// Stiction onsets in the window.
     pub sticks: u64,
     /// Mesh impacts in the window.
@@ -310,6 +316,7 @@ impl WindowStats {
             engaged_time_s: 0.0,
             dt_s,
             engagements: 0,
+            engagement_episodes: 0,
             sticks: 0,
             impacts: 0,
             end_stop_hits: 0,
@@ -405,6 +412,7 @@ impl Summary {
             flywheel_mean_speed_rad_s: (end.flywheel_angle_rad - start.flywheel_angle_rad) / t_w,
             clutch_engaged_fraction: stats.engaged_time_s / t_w,
             clutch_engagements: stats.engagements,
+            clutch_engagement_episodes: stats.engagement_episodes,
             stiction_events: stats.sticks,
             end_stop_hits: stats.end_stop_hits,
             energy_audit: EnergyAudit::default(),

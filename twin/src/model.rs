@@ -136,6 +136,15 @@ pub struct StepReport {
     pub events: u64,
 }
 
+/// A clutch that engages again within this time of its release is still in the same
+/// engagement, s: a compliant sprag (the multibody model's, 2e4 N·m/rad with a damping
+/// ratio of about 0.05) rings at about 6 ms when it takes the flywheel, and a step fine
+/// enough to resolve the ring lets its torque touch zero and come back once or twice,
+/// 0.2–16 ms apart. Counted raw, its engagements then grow as the step shrinks (20, 30,
+/// 52 in ch3-case2's window at 5, 0.3125 and 0.156 ms), while its episodes stay 20. A
+/// wave's free-running intervals are hundreds of milliseconds.
+pub const ENGAGEMENT_CHATTER_S: f64 = 0.025;
+
 /// Running counts of a model since t = 0.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Counters {
@@ -145,6 +154,9 @@ pub struct Counters {
     pub events: u64,
     /// Clutch engagements.
     pub engagements: u64,
+    /// Clutch engagements that follow at least [`ENGAGEMENT_CHATTER_S`] of free running:
+    /// the engagements without the chatter of a compliant sprag's ring-down.
+    pub engagement_episodes: u64,
     /// Times the shaft stuck.
     pub sticks: u64,
     /// Mesh impacts (teeth closing after separating across the backlash).

@@ -260,6 +260,7 @@ impl Books {
     ) -> RunOutput {
         let counts = model.counters();
         self.stats.engagements = counts.engagements - counts0.engagements;
+        self.stats.engagement_episodes = counts.engagement_episodes - counts0.engagement_episodes;
         self.stats.sticks = counts.sticks - counts0.sticks;
         self.stats.impacts = counts.impacts - counts0.impacts;
         self.stats.end_stop_hits = counts.end_stop_hits - counts0.end_stop_hits;

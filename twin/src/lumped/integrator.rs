@@ -3,7 +3,7 @@
 
 use super::events::Event;
 use super::model::{idx, Clutch, Forces, LumpedEquations, Mode, Result, State};
-use crate::model::{Counters, ModelError};
+use crate::model::{Counters, ModelError, ENGAGEMENT_CHATTER_S};
 
 const EVENT_TIME_TOL_S: f64 = 1e-12;
 /// Output-shaft speed the input imposes below which a shaft whose flywheel has just
@@ -28,6 +28,9 @@ pub struct Integrator {
     pub last_step: StepCoverage,
     velocity_sign: f64,
     recent: [Option<(f64, Event)>; 6],
+    /// When the clutch last released, s (an engagement within
+    /// [`ENGAGEMENT_CHATTER_S`] of it is not a new episode).
+    last_release_s: f64,
     /// The derivative at the end of the last sub-step, with its time, mode and state:
     /// the next sub-step's k1 and its engaged event function are that evaluation.
     memo: Memo,
@@ -246,6 +249,7 @@ impl Integrator {
             last_step: StepCoverage::default(),
             velocity_sign: 0.0,
             recent: [None; 6],
+            last_release_s: f64::NEG_INFINITY,
             memo: Memo {
                 y: vec![0.0; n],
                 dy: vec![0.0; n],
@@ -844,6 +848,12 @@ impl Integrator {
         }
         if before.clutch == Clutch::Free && matches!(s.mode.clutch, Clutch::Engaged(_)) {
             self.counters.engagements += 1;
+            if s.t_s - self.last_release_s >= ENGAGEMENT_CHATTER_S {
+                self.counters.engagement_episodes += 1;
+            }
+        }
+        if matches!(before.clutch, Clutch::Engaged(_)) && s.mode.clutch == Clutch::Free {
+            self.last_release_s = s.t_s;
         }
         if !before.stuck
             && s.mode.stuck

@@ -292,6 +292,7 @@ impl MultibodyModel {
             steps: 0,
             counters: Default::default(),
             sprag_engaged: [false; 2],
+            sprag_released_s: [f64::NEG_INFINITY; 2],
             stuck: false,
             net_shaft_force_n: 0.0,
             control_force_n: 0.0,

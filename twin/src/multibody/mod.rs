@@ -274,6 +274,9 @@ pub struct MultibodyModel {
     counters: crate::model::Counters,
     /// Whether each sprag carried torque after the last step.
     sprag_engaged: [bool; 2],
+    /// When each sprag last released, s (for the engagement episodes,
+    /// [`crate::model::ENGAGEMENT_CHATTER_S`]).
+    sprag_released_s: [f64; 2],
     /// Whether the shaft is held in the friction law's stiction band.
     stuck: bool,
     /// Net force along the shaft at the start of the last step, without friction.

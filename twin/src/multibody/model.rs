@@ -760,7 +760,12 @@ impl MultibodyModel {
                 events += 1;
                 if now {
                     self.counters.engagements += 1;
+                    if self.t_s - self.sprag_released_s[k] >= crate::model::ENGAGEMENT_CHATTER_S {
+                        self.counters.engagement_episodes += 1;
+                    }
                     began[k] = true;
+                } else {
+                    self.sprag_released_s[k] = self.t_s;
                 }
             }
             *engaged = now;
