@@ -297,3 +297,384 @@ fn a_bad_column_map_names_its_file_key_and_line() {
         }
     }
 }
+
+const RIG_MULTIBODY: &str = "assets/scenarios/follow/pm-rig-multibody.toml";
+
+/// The multibody stand-in rig as users run it: `wec run --model multibody` of
+/// pm-rig-multibody.toml records its sensors' readings beside the true signals
+/// (sensors.csv, `/wec/sensors`), and `wec follow` of its recording follows the readings,
+/// as it follows the same readings from sensors.csv.
+#[test]
+fn a_multibody_rig_with_sensors_is_followed_from_its_recording() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rig = tmp.path().join("rig");
+    let (code, out, err) = wec(&[
+        "run",
+        RIG_MULTIBODY,
+        "--model",
+        "multibody",
+        "--set",
+        "simulation.duration_s=40",
+        "--set",
+        "simulation.window_s=20",
+        "--out",
+        rig.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    // The readings beside the truth: 50 Hz, the noise of [sensors.noise].
+    let sensors = std::fs::read_to_string(rig.join("sensors.csv")).unwrap();
+    let truth = std::fs::read_to_string(rig.join("timeseries.csv")).unwrap();
+    let mut lines = sensors.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "time_s,wave_elevation_m,buoy_position_m,flywheel_speed_rad_s,brake_torque_n_m",
+        "the measured signals in the signal table's order"
+    );
+    let header: Vec<&str> = truth.lines().next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (tc, xc, wc) = (
+        col("time_s"),
+        col("buoy_position_m"),
+        col("flywheel_speed_rad_s"),
+    );
+    let (mut n, mut ex, mut ew) = (0usize, 0.0, 0.0);
+    for (s, t) in lines.zip(truth.lines().skip(1)) {
+        let s: Vec<f64> = s.split(',').map(|v| v.parse().unwrap()).collect();
+        let t: Vec<f64> = t.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(s[0], t[tc], "a reading at each output sample");
+        ex += (s[1] - t[xc]).powi(2);
+        ew += (s[2] - t[wc]).powi(2);
+        n += 1;
+    }
+    assert_eq!(n, truth.lines().count() - 1, "a reading per 20 ms sample");
+    assert!(n >= 2000, "{n} readings over 40 s");
+    let (sx, sw) = ((ex / n as f64).sqrt(), (ew / n as f64).sqrt());
+    eprintln!("sensor noise: displacement {sx} m, output speed {sw} rad/s");
+    assert!(
+        (sx / 1e-3 - 1.0).abs() < 0.1 && (sw / 0.2 - 1.0).abs() < 0.1,
+        "{sx} {sw}"
+    );
+    let (code, out, err) = wec(&["inspect", rig.join("run.mcap").to_str().unwrap()]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(out.contains("/wec/sensors"), "{out}");
+
+    let dir = tmp.path().join("follow");
+    let (code, out, err) = wec(&[
+        "follow",
+        rig.join("run.mcap").to_str().unwrap(),
+        "--scenario",
+        SCENARIO,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let s = summary(&dir, "summary.json");
+    let pos = &s["innovations"]["buoy_position_m"];
+    eprintln!(
+        "followed 40 s of the multibody rig: R_u {}, displacement innovations {}× the noise, {}× real time",
+        load_estimate(&s),
+        pos["rms_over_noise"],
+        s["real_time_factor"]
+    );
+    assert!(pos["rms_over_noise"].as_f64().unwrap() < 1.5, "{pos}");
+    // The same readings from sensors.csv (columns named as the signal table): the same
+    // estimate, bit for bit.
+    let dir2 = tmp.path().join("follow-csv");
+    let (code, out, err) = wec(&[
+        "follow",
+        rig.join("sensors.csv").to_str().unwrap(),
+        "--scenario",
+        SCENARIO,
+        "--out",
+        dir2.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert_eq!(
+        load_estimate(&summary(&dir2, "summary.json")),
+        load_estimate(&s),
+        "sensors.csv and /wec/sensors hold the same readings"
+    );
+}
+
+/// 40 s of the lumped rig (R_u = 0.13) as the CSV lines of [`rig_csv`] (header first).
+fn rig_lines(tmp: &Path, seconds: u32) -> Vec<String> {
+    let rig = tmp.join(format!("rig{seconds}"));
+    let (code, out, err) = wec(&[
+        "run",
+        SCENARIO,
+        "--set",
+        "pto.load_coefficient=0.13",
+        "--set",
+        &format!("simulation.duration_s={seconds}"),
+        "--set",
+        "simulation.window_s=20",
+        "--no-record",
+        "--out",
+        rig.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let csv = tmp.join(format!("rig{seconds}.csv"));
+    rig_csv(&rig.join("timeseries.csv"), &csv, usize::MAX, None);
+    std::fs::read_to_string(csv)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect()
+}
+
+/// A rig logger on a TCP port: serves `lines` to the first client that connects, in
+/// pieces, then holds the connection `hold` before closing it.
+fn logger(lines: Vec<String>, hold: std::time::Duration) -> (u16, std::thread::JoinHandle<()>) {
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = listener.local_addr().unwrap().port();
+    let thread = std::thread::spawn(move || {
+        use std::io::Write;
+        let (mut s, _) = listener.accept().unwrap();
+        for chunk in lines.chunks(250) {
+            // A piece may end inside a line: the reader keeps it until its newline.
+            let text = chunk.join("\n") + "\n";
+            let (a, b) = text.split_at(text.len() / 2);
+            if s.write_all(a.as_bytes()).is_err() {
+                return;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(20));
+            if s.write_all(b.as_bytes()).is_err() {
+                return;
+            }
+        }
+        std::thread::sleep(hold);
+    });
+    (port, thread)
+}
+
+/// `wec follow tcp://127.0.0.1:PORT`: a rig logger's line stream (the test's writer
+/// thread serves it) in the column map's CSV gives the file's estimate bit for bit; JSON
+/// lines with a malformed line stop with exit 2 naming the line and the column, what was
+/// estimated kept; a stream that stalls is ended after --wait-s and what was estimated
+/// written.
+#[test]
+fn follows_a_line_stream_on_a_tcp_port() {
+    let tmp = tempfile::tempdir().unwrap();
+    let lines = rig_lines(tmp.path(), 40);
+    let map = tmp.path().join("map.toml");
+    std::fs::write(&map, MAP).unwrap();
+    let follow = |source: &str, out: &Path, wait: &str| {
+        wec(&[
+            "follow",
+            source,
+            "--scenario",
+            SCENARIO,
+            "--channels",
+            map.to_str().unwrap(),
+            "--wait-s",
+            wait,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+
+    // The file.
+    let csv = tmp.path().join("rig.csv");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let file_dir = tmp.path().join("file");
+    let (code, out, err) = follow(csv.to_str().unwrap(), &file_dir, "0");
+    assert_eq!(code, 0, "{out}\n{err}");
+    let file = summary(&file_dir, "summary.json");
+
+    // The same lines from a logger that closes the connection at the end.
+    let (port, writer) = logger(lines.clone(), std::time::Duration::ZERO);
+    let dir = tmp.path().join("tcp");
+    let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "5");
+    writer.join().unwrap();
+    assert_eq!(code, 0, "{out}\n{err}");
+    let s = summary(&dir, "summary.json");
+    assert_eq!(s["end"], "closed by the rig logger");
+    assert_eq!(s["end_time_s"], file["end_time_s"]);
+    assert_eq!(
+        load_estimate(&s),
+        load_estimate(&file),
+        "the file's estimate"
+    );
+
+    // JSON lines, line 1001 malformed (its x_mm not a number).
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let mut json_lines: Vec<String> = lines[1..]
+        .iter()
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            let fields: Vec<String> = header
+                .iter()
+                .zip(&v)
+                .map(|(h, x)| format!("\"{h}\": {x}"))
+                .collect();
+            format!("{{{}}}", fields.join(", "))
+        })
+        .collect();
+    json_lines[1000] = "{\"t_ms\": 20020, \"x_mm\": abc}".into();
+    let (port, writer) = logger(json_lines.clone(), std::time::Duration::ZERO);
+    let dir = tmp.path().join("tcp-json");
+    let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "5");
+    writer.join().unwrap();
+    assert_eq!(code, 2, "{out}\n{err}");
+    assert!(
+        err.contains(&format!("tcp://127.0.0.1:{port}: line 1001: column 24")),
+        "{err}"
+    );
+    let s = summary(&dir, "summary.incomplete.json");
+    assert_eq!(s["complete"], false);
+    assert!(
+        s["end_time_s"].as_f64().unwrap() > 15.0,
+        "{}",
+        s["end_time_s"]
+    );
+
+    // A stream that stalls after 20 s of data: ended 2 s later, what was estimated
+    // written.
+    let (port, writer) = logger(
+        json_lines[..1000].to_vec(),
+        std::time::Duration::from_secs(8),
+    );
+    let dir = tmp.path().join("tcp-stall");
+    let wall = std::time::Instant::now();
+    let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "2");
+    let waited = wall.elapsed().as_secs_f64();
+    assert_eq!(code, 0, "{out}\n{err}");
+    assert!(err.contains("the stream stalled"), "{err}");
+    assert!(
+        waited < 8.0,
+        "ended by its timeout, not by the logger ({waited} s)"
+    );
+    let s = summary(&dir, "summary.json");
+    assert_eq!(s["end"], "stalled: no data for --wait-s");
+    assert_eq!(s["wait_s"], 2.0);
+    assert!(
+        s["end_time_s"].as_f64().unwrap() > 17.0,
+        "{}",
+        s["end_time_s"]
+    );
+    writer.join().unwrap();
+
+    // Nobody listening: a stated error once --wait-s has passed.
+    let free = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = free.local_addr().unwrap().port();
+    drop(free);
+    let (code, _, err) = follow(
+        &format!("tcp://127.0.0.1:{port}"),
+        &tmp.path().join("none"),
+        "1",
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("cannot connect within 1 s"), "{err}");
+}
+
+/// `wec follow --live`: a Foxglove client (tests/live/follow_client.mjs, Foxglove's own
+/// protocol library) gets the measurements, the estimate and an alarm as the twin follows
+/// a rig whose displacement sensor jumps 3 cm at 70 s (after the filter's 60 s warm-up),
+/// then the summary.
+#[test]
+fn follow_live_serves_the_estimate_and_an_alarm() {
+    let client_dir = common::repo().join("tests/live");
+    assert!(
+        client_dir.join("node_modules/@foxglove/ws-protocol").is_dir(),
+        "the test client's packages are not installed: npm ci --prefix tests/live (scripts/test does)"
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let mut lines = rig_lines(tmp.path(), 90);
+    for l in lines.iter_mut().skip(1) {
+        let mut v: Vec<String> = l.split(',').map(str::to_string).collect();
+        let t_ms: f64 = v[0].parse().unwrap();
+        if t_ms >= 70_000.0 {
+            v[1] = format!("{}", v[1].parse::<f64>().unwrap() + 30.0);
+        }
+        *l = v.join(",");
+    }
+    let csv = tmp.path().join("rig.csv");
+    std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
+    let map = tmp.path().join("map.toml");
+    std::fs::write(&map, MAP).unwrap();
+    let out = tmp.path().join("follow");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_wec"))
+        .args(["follow", csv.to_str().unwrap(), "--scenario", SCENARIO])
+        .args(["--channels", map.to_str().unwrap()])
+        .args([
+            "--live",
+            "--rate",
+            "1000",
+            "--live-port",
+            "0",
+            "--live-linger",
+            "30",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .current_dir(common::repo())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::BufRead;
+    let mut stderr = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    let url = loop {
+        line.clear();
+        assert!(stderr.read_line(&mut line).unwrap() > 0, "no live address");
+        if let Some(rest) = line.strip_prefix("live: ") {
+            break rest.split_whitespace().next().unwrap().to_string();
+        }
+    };
+    std::thread::spawn(move || std::io::copy(&mut stderr, &mut std::io::sink()));
+    let node = std::process::Command::new("node")
+        .arg(client_dir.join("follow_client.mjs"))
+        .arg(&url)
+        .current_dir(&client_dir)
+        .output()
+        .expect("node (Node.js) runs the test client");
+    assert!(child.wait().unwrap().success(), "wec follow --live failed");
+    let report: serde_json::Value = serde_json::from_slice(&node.stdout).unwrap_or_else(|e| {
+        panic!(
+            "the client's report ({e}): {}{}",
+            String::from_utf8_lossy(&node.stdout),
+            String::from_utf8_lossy(&node.stderr)
+        )
+    });
+    eprintln!("{report}");
+    assert_eq!(report["failures"], serde_json::json!([]), "{report}");
+    for topic in [
+        "/wec/measured",
+        "/wec/estimate",
+        "/wec/alarms",
+        "/wec/summary",
+    ] {
+        assert!(
+            report["topics"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|t| t == topic),
+            "{topic} advertised: {report}"
+        );
+    }
+    assert!(
+        report["counts"]["/wec/estimate"].as_u64().unwrap() > 1000,
+        "{report}"
+    );
+    assert!(
+        report["counts"]["/wec/measured"].as_u64().unwrap() > 1000,
+        "{report}"
+    );
+    let est = &report["first_estimate"];
+    assert!(
+        est["buoy_position_m"].is_number() && est["load_coefficient_n_m_s_rad"].is_number(),
+        "{est}"
+    );
+    let alarm = &report["first_alarm"];
+    assert_eq!(alarm["channel"], "buoy_position_m", "{alarm}");
+    let t = report["alarm_log_time_s"].as_f64().unwrap();
+    assert!(
+        (70.0..=90.0).contains(&t),
+        "the alarm at its window's end: {t} s"
+    );
+    assert_eq!(report["summary"]["complete"], true, "{report}");
+    let s = summary(&out, "summary.json");
+    assert!(!s["alarms"].as_array().unwrap().is_empty());
+}

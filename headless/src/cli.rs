@@ -43,7 +43,8 @@ enum Command {
     /// power; writes DIR/follow.csv, DIR/summary.json and DIR/follow.mcap.
     Follow {
         /// The measurements: a recording (*.mcap, `wec run`'s or a rig logger's with the
-        /// signal names) or a CSV (columns and units from --channels).
+        /// signal names), a CSV (columns and units from --channels), or a rig logger's
+        /// line stream, tcp://HOST:PORT (CSV with its header first, or JSON lines).
         source: PathBuf,
         /// The twin's scenario (TOML): geometry, wave components, prior parameters.
         #[arg(long)]
@@ -63,9 +64,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
         /// A CSV still being written: wait this long (s) for it to grow at its end before
-        /// taking the data as ended (0: its end is the end).
+        /// taking the data as ended (0: its end is the end). A TCP stream: the time to
+        /// connect and the time without data after which it is taken as stalled and
+        /// ended (0: 10 s).
         #[arg(long = "wait-s", default_value_t = 0.0)]
         wait_s: f64,
+        /// Live view: --live [--rate R] [--live-port P] (measured and estimated side by
+        /// side, alarms as events).
+        #[command(flatten)]
+        live: crate::live::LiveArgs,
     },
     /// Run a scenario through both models: writes DIR/compare.json (both summaries and the
     /// relative differences) and each run in DIR/lumped/, DIR/multibody/.
@@ -213,6 +220,7 @@ fn run(cli: Cli) -> CliResult<()> {
             forecast_s,
             out,
             wait_s,
+            live,
         } => crate::commands::follow::run(&crate::commands::follow::FollowArgs {
             source,
             scenario,
@@ -221,6 +229,7 @@ fn run(cli: Cli) -> CliResult<()> {
             forecast_s,
             out,
             wait_s,
+            live: Some(live),
         }),
         Command::Inspect { file } => crate::commands::inspect::run(&file),
         Command::Validate {

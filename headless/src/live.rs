@@ -95,17 +95,15 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 
 /// What the server's threads share with the run's.
 struct Shared {
-    /// The `/scene` channel and its message, sent to each client that subscribes.
-    scene: Arc<RawChannel>,
-    scene_message: Vec<u8>,
+    /// The `/scene` channel and its message, sent to each client that subscribes (a
+    /// run's).
+    scene: Option<(Arc<RawChannel>, Vec<u8>)>,
     /// Simulation time of the latest sample, ns.
     now_ns: AtomicU64,
     /// Whether a client has subscribed to something yet.
     subscribed: Mutex<bool>,
     wake: Condvar,
-    /// Where changes are asked for (none when the run has no parameter to change).
-    requests: Requests,
-    /// The parameters this run serves.
+    /// The parameters this run serves (none for a followed rig).
     names: Vec<&'static str>,
 }
 
@@ -113,13 +111,15 @@ struct Listener(Arc<Shared>);
 
 impl ServerListener for Listener {
     fn on_subscribe(&self, client: Client, channel: ChannelView) {
-        if channel.topic() == SCENE_TOPIC {
-            let ns = self.0.now_ns.load(Ordering::Acquire);
-            self.0.scene.log_with_meta_to_sink(
-                &self.0.scene_message,
-                PartialMetadata::with_log_time(ns),
-                client.sink_id(),
-            );
+        if let Some((scene, message)) = &self.0.scene {
+            if channel.topic() == SCENE_TOPIC {
+                let ns = self.0.now_ns.load(Ordering::Acquire);
+                scene.log_with_meta_to_sink(
+                    message,
+                    PartialMetadata::with_log_time(ns),
+                    client.sink_id(),
+                );
+            }
         }
         *lock(&self.0.subscribed) = true;
         self.0.wake.notify_all();
@@ -168,7 +168,8 @@ impl Shared {
     }
 }
 
-struct Parameters(Arc<Shared>);
+/// The parameter handler of a run's server: where its changes are asked for.
+struct Parameters(Arc<Shared>, Requests);
 
 impl ParameterHandler for Parameters {
     fn get(
@@ -178,7 +179,7 @@ impl ParameterHandler for Parameters {
         _request_id: Option<String>,
         responder: GetParametersResponder,
     ) {
-        let scn = self.0.requests.scenario();
+        let scn = self.1.scenario();
         responder.respond(self.0.values(&scn, &names));
     }
 
@@ -199,50 +200,57 @@ impl ParameterHandler for Parameters {
                         "{}: expected a number, a string or a boolean",
                         p.name
                     ));
-                    let scn = self.0.requests.scenario();
+                    let scn = self.1.scenario();
                     responder.respond(self.0.values(&scn, &names));
                     return;
                 }
             }
         }
-        let scn = match self.0.requests.ask(set) {
+        let scn = match self.1.ask(set) {
             Ok(scn) => scn,
             Err(message) => {
                 client.send_error(message);
-                self.0.requests.scenario()
+                self.1.scenario()
             }
         };
         responder.respond(self.0.values(&scn, &names));
     }
 }
 
-/// The channels of the recording, logged to.
-struct Channels {
+/// What a run serves besides the summary: the recording's channels, logged to at its
+/// samples, and the changes of the running scenario.
+struct RunLive {
     signals: Arc<RawChannel>,
     tf: Arc<RawChannel>,
-    water: Arc<RawChannel>,
+    water_channel: Arc<RawChannel>,
     events: Arc<RawChannel>,
-    summary: Arc<RawChannel>,
-}
-
-/// The live server (an [`Observer`]).
-pub struct LiveServer {
-    handle: Option<WebSocketServerHandle>,
-    /// The SDK's context of the channels (the server holds it weakly).
-    _context: Arc<Context>,
-    channels: Channels,
-    shared: Arc<Shared>,
-    rate: f64,
-    linger_s: f64,
-    started: Option<Instant>,
     mechanism: Mechanism,
     water: record::WaterMessages,
     tf_slot: Option<i64>,
     water_slot: Option<i64>,
-    buf: Vec<u8>,
-    interrupt: crate::interrupt::Interrupt,
+    requests: Requests,
     journal: Journal,
     journal_seen: usize,
+}
+
+/// The live server: a run's (an [`Observer`] of its samples, [`LiveServer::bind`]) or a
+/// followed rig's (JSON channels logged to by [`LiveServer::log_json`],
+/// [`LiveServer::bind_channels`]).
+pub struct LiveServer {
+    handle: Option<WebSocketServerHandle>,
+    /// The SDK's context of the channels (the server holds it weakly).
+    _context: Arc<Context>,
+    summary: Arc<RawChannel>,
+    /// A run's channels and changes.
+    run: Option<RunLive>,
+    /// A followed rig's channels, by topic.
+    topics: Vec<(&'static str, Arc<RawChannel>)>,
+    shared: Arc<Shared>,
+    rate: f64,
+    linger_s: f64,
+    started: Option<Instant>,
+    buf: Vec<u8>,
+    interrupt: crate::interrupt::Interrupt,
     last_ns: u64,
     /// When the simulation time was last broadcast.
     last_time: Option<Instant>,
@@ -276,9 +284,82 @@ fn served(scn: &Scenario, requests: &Requests) -> Vec<&'static str> {
         .collect()
 }
 
+/// The checks of `--rate` and `--live-linger`.
+fn check_args(args: &LiveArgs) -> CliResult<()> {
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return Err(CliError::bad(format!(
+            "--rate {}: expected simulated seconds per wall-clock second, above 0",
+            args.rate
+        )));
+    }
+    if !(args.live_linger.is_finite() && args.live_linger >= 0.0) {
+        return Err(CliError::bad(format!(
+            "--live-linger {}: expected seconds, 0 or more",
+            args.live_linger
+        )));
+    }
+    Ok(())
+}
+
+fn failed(e: &dyn std::fmt::Display) -> CliError {
+    CliError::Failed(format!("live server: {e}"))
+}
+
+/// A JSON channel of `ctx` on `topic` with the schema `name` (`schema`'s text).
+fn json_channel(
+    ctx: &Arc<Context>,
+    topic: &str,
+    name: &str,
+    schema: Vec<u8>,
+) -> CliResult<Arc<RawChannel>> {
+    ctx.channel_builder(topic)
+        .message_encoding("json")
+        .schema(Schema::new(name, "jsonschema", schema))
+        .build_raw()
+        .map_err(|e| failed(&e))
+}
+
+/// A channel of `ctx` with one of the recording's schemas.
+fn channel(ctx: &Arc<Context>, topic: &str, schema: &str) -> CliResult<Arc<RawChannel>> {
+    json_channel(ctx, topic, schema, record::schema_text(schema).into_bytes())
+}
+
+/// Starts the SDK's server on 127.0.0.1:`port` over `ctx`, with the parameter handler of
+/// a run, and prints its address on stderr.
+fn start(
+    args: &LiveArgs,
+    ctx: &Arc<Context>,
+    shared: &Arc<Shared>,
+    parameters: Option<Requests>,
+) -> CliResult<WebSocketServerHandle> {
+    let mut server = WebSocketServer::new()
+        .name(format!("wec-twin {}", env!("CARGO_PKG_VERSION")))
+        .bind("127.0.0.1", args.live_port)
+        .context(ctx)
+        .capabilities([Capability::Time])
+        .listener(Arc::new(Listener(Arc::clone(shared))))
+        .message_backlog_size(MESSAGE_BACKLOG);
+    if let Some(requests) = parameters {
+        server = server.parameter_handler(Arc::new(Parameters(Arc::clone(shared), requests)));
+    }
+    let handle = server.start_blocking().map_err(|e| {
+        CliError::bad(format!(
+            "--live-port {}: cannot listen on 127.0.0.1: {e}; choose another port",
+            args.live_port
+        ))
+    })?;
+    eprintln!(
+        "live: ws://127.0.0.1:{} ({SUBPROTOCOL}), {}× real time; waiting for a client to subscribe",
+        handle.port(),
+        args.rate
+    );
+    Ok(handle)
+}
+
 impl LiveServer {
-    /// Starts the server on 127.0.0.1:`port` and prints its address on stderr. `requests`
-    /// takes the changes from the Parameters panel, `journal` tells the changes applied.
+    /// Starts the server of a run on 127.0.0.1:`port` and prints its address on stderr.
+    /// `requests` takes the changes from the Parameters panel, `journal` tells the
+    /// changes applied.
     pub fn bind(
         args: &LiveArgs,
         scn: &Scenario,
@@ -287,90 +368,158 @@ impl LiveServer {
         journal: Journal,
         interrupt: crate::interrupt::Interrupt,
     ) -> CliResult<Self> {
-        if !(args.rate.is_finite() && args.rate > 0.0) {
-            return Err(CliError::bad(format!(
-                "--rate {}: expected simulated seconds per wall-clock second, above 0",
-                args.rate
-            )));
-        }
-        if !(args.live_linger.is_finite() && args.live_linger >= 0.0) {
-            return Err(CliError::bad(format!(
-                "--live-linger {}: expected seconds, 0 or more",
-                args.live_linger
-            )));
-        }
-        let failed = |e: &dyn std::fmt::Display| CliError::Failed(format!("live server: {e}"));
+        check_args(args)?;
         let ctx = Context::new();
-        let channel = |topic: &str, schema: &str| {
-            ctx.channel_builder(topic)
-                .message_encoding("json")
-                .schema(Schema::new(
-                    schema,
-                    "jsonschema",
-                    record::schema_text(schema).into_bytes(),
-                ))
-                .build_raw()
-                .map_err(|e| failed(&e))
-        };
-        let channels = Channels {
-            signals: channel(SIGNALS_TOPIC, SIGNALS_SCHEMA)?,
-            tf: channel(TF_TOPIC, FRAME_TRANSFORMS_SCHEMA)?,
-            water: channel(WATER_TOPIC, SCENE_UPDATE_SCHEMA)?,
-            events: channel(EVENTS_TOPIC, CHANGE_SCHEMA)?,
-            summary: channel(SUMMARY_TOPIC, SUMMARY_SCHEMA)?,
-        };
-        let scene = channel(SCENE_TOPIC, SCENE_UPDATE_SCHEMA)?;
+        let scene = channel(&ctx, SCENE_TOPIC, SCENE_UPDATE_SCHEMA)?;
         let scene_message = record::scene_message(&mechanism, scn, 0).map_err(|e| failed(&e))?;
+        let wave = twin::run::wave_field(scn)?;
+        let run = RunLive {
+            signals: channel(&ctx, SIGNALS_TOPIC, SIGNALS_SCHEMA)?,
+            tf: channel(&ctx, TF_TOPIC, FRAME_TRANSFORMS_SCHEMA)?,
+            water_channel: channel(&ctx, WATER_TOPIC, SCENE_UPDATE_SCHEMA)?,
+            events: channel(&ctx, EVENTS_TOPIC, CHANGE_SCHEMA)?,
+            water: record::WaterMessages::new(&wave, scn.buoy.radius_m),
+            mechanism,
+            tf_slot: None,
+            water_slot: None,
+            requests: requests.clone(),
+            journal,
+            journal_seen: 0,
+        };
+        let summary = channel(&ctx, SUMMARY_TOPIC, SUMMARY_SCHEMA)?;
         let names = served(scn, &requests);
         let shared = Arc::new(Shared {
-            scene,
-            scene_message,
+            scene: Some((scene, scene_message)),
             now_ns: AtomicU64::new(0),
             subscribed: Mutex::new(false),
             wake: Condvar::new(),
-            requests,
             names,
         });
-        let handle = WebSocketServer::new()
-            .name(format!("wec-twin {}", env!("CARGO_PKG_VERSION")))
-            .bind("127.0.0.1", args.live_port)
-            .context(&ctx)
-            .capabilities([Capability::Time])
-            .parameter_handler(Arc::new(Parameters(Arc::clone(&shared))))
-            .listener(Arc::new(Listener(Arc::clone(&shared))))
-            .message_backlog_size(MESSAGE_BACKLOG)
-            .start_blocking()
-            .map_err(|e| {
-                CliError::bad(format!(
-                    "--live-port {}: cannot listen on 127.0.0.1: {e}; choose another port",
-                    args.live_port
-                ))
-            })?;
-        eprintln!(
-            "live: ws://127.0.0.1:{} ({SUBPROTOCOL}), {}× real time; waiting for a client to subscribe",
-            handle.port(),
-            args.rate
-        );
-        let wave = twin::run::wave_field(scn)?;
-        Ok(Self {
+        let handle = start(args, &ctx, &shared, Some(requests))?;
+        Ok(Self::new(
+            args,
+            ctx,
+            handle,
+            shared,
+            summary,
+            Some(run),
+            Vec::new(),
+            interrupt,
+        ))
+    }
+
+    /// Starts the server of a followed rig (`wec follow --live`): a JSON channel per
+    /// (topic, schema name, JSON Schema) of `channels`, logged to with
+    /// [`LiveServer::log_json`], and `/wec/summary`; no parameters.
+    pub fn bind_channels(
+        args: &LiveArgs,
+        channels: &[(&'static str, &'static str, serde_json::Value)],
+        interrupt: crate::interrupt::Interrupt,
+    ) -> CliResult<Self> {
+        check_args(args)?;
+        let ctx = Context::new();
+        let mut topics = Vec::with_capacity(channels.len());
+        for (topic, name, schema) in channels {
+            let text = serde_json::to_vec(schema).map_err(|e| failed(&e))?;
+            topics.push((*topic, json_channel(&ctx, topic, name, text)?));
+        }
+        let summary = json_channel(
+            &ctx,
+            SUMMARY_TOPIC,
+            "wec.FollowSummary",
+            br#"{"title":"follow summary","type":"object"}"#.to_vec(),
+        )?;
+        let shared = Arc::new(Shared {
+            scene: None,
+            now_ns: AtomicU64::new(0),
+            subscribed: Mutex::new(false),
+            wake: Condvar::new(),
+            names: Vec::new(),
+        });
+        let handle = start(args, &ctx, &shared, None)?;
+        Ok(Self::new(
+            args, ctx, handle, shared, summary, None, topics, interrupt,
+        ))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        args: &LiveArgs,
+        ctx: Arc<Context>,
+        handle: WebSocketServerHandle,
+        shared: Arc<Shared>,
+        summary: Arc<RawChannel>,
+        run: Option<RunLive>,
+        topics: Vec<(&'static str, Arc<RawChannel>)>,
+        interrupt: crate::interrupt::Interrupt,
+    ) -> Self {
+        Self {
             handle: Some(handle),
             _context: ctx,
-            channels,
+            summary,
+            run,
+            topics,
             shared,
             rate: args.rate,
             linger_s: args.live_linger,
             started: None,
-            mechanism,
-            water: record::WaterMessages::new(&wave, scn.buoy.radius_m),
-            tf_slot: None,
-            water_slot: None,
             buf: Vec::with_capacity(1 << 14),
             interrupt,
-            journal,
-            journal_seen: 0,
             last_ns: 0,
             last_time: None,
-        })
+        }
+    }
+
+    /// Logs `message` on the followed rig's channel `topic` at time `t_s` (waiting for a
+    /// first subscription before the first message), broadcasts the time and paces;
+    /// false when an interrupt came. A topic it does not serve is ignored.
+    pub fn log_json(&mut self, topic: &str, message: &serde_json::Value, t_s: f64) -> bool {
+        let Some(started) = self.begin() else {
+            return false;
+        };
+        let ns = self.now(t_s);
+        self.buf.clear();
+        if serde_json::to_writer(&mut self.buf, message).is_ok() {
+            if let Some((_, ch)) = self.topics.iter().find(|(t, _)| *t == topic) {
+                Self::log(ch, &self.buf, ns);
+            }
+        }
+        self.tick(started, t_s, ns)
+    }
+
+    /// The wall clock of the first message, waiting for a first subscription before it;
+    /// `None` when an interrupt came first.
+    fn begin(&mut self) -> Option<Instant> {
+        if self.started.is_none() && !self.wait_for_subscriber() {
+            return None;
+        }
+        Some(*self.started.get_or_insert_with(Instant::now))
+    }
+
+    /// The log time of `t_s` (never before the last), the clients' clock set to it.
+    fn now(&mut self, t_s: f64) -> u64 {
+        let ns = record::time_ns(t_s).max(self.last_ns);
+        self.last_ns = ns;
+        self.shared.now_ns.store(ns, Ordering::Release);
+        ns
+    }
+
+    /// The time broadcast (at most every [`TIME_INTERVAL`] of wall clock: a `time`
+    /// message is a control message, and a client whose control queue fills is
+    /// disconnected), then the pace: `t_s` / rate of wall clock since `started`.
+    fn tick(&mut self, started: Instant, t_s: f64, ns: u64) -> bool {
+        if self.last_time.is_none_or(|t| t.elapsed() >= TIME_INTERVAL) {
+            self.last_time = Some(Instant::now());
+            if let Some(h) = &self.handle {
+                h.broadcast_time(ns);
+            }
+        }
+        let due = Duration::from_secs_f64(t_s.max(0.0) / self.rate);
+        let elapsed = started.elapsed();
+        if due > elapsed {
+            std::thread::sleep(due - elapsed);
+        }
+        self.interrupt.received().is_none()
     }
 
     /// Waits for a first subscription; false when an interrupt came first.
@@ -397,31 +546,32 @@ impl LiveServer {
     /// Logs the changes applied since the last call on `/wec/events`, and tells the
     /// clients the parameters' new values.
     fn changes(&mut self) {
-        let new = self.journal.since(self.journal_seen);
+        let Some(run) = &mut self.run else { return };
+        let new = run.journal.since(run.journal_seen);
         if new.is_empty() {
             return;
         }
-        self.journal_seen += new.len();
+        run.journal_seen += new.len();
         for c in &new {
             self.buf.clear();
             if record::write_change(&mut self.buf, c).is_ok() {
                 let ns = record::time_ns(c.change.at_s).max(self.last_ns);
-                Self::log(&self.channels.events, &self.buf, ns);
+                Self::log(&run.events, &self.buf, ns);
             }
         }
         if let Some(h) = &self.handle {
-            let scn = self.shared.requests.scenario();
+            let scn = run.requests.scenario();
             h.publish_parameter_values(self.shared.values(&scn, &[]));
         }
     }
 
-    /// The run's end: the summary (summary.json's document) on `/wec/summary`; then the
+    /// The end: the summary (summary.json's document) on `/wec/summary`; then the
     /// server stays up until every client has disconnected, `--live-linger` has passed or
     /// an interrupt came, and stops.
     pub fn finish(mut self, summary: &serde_json::Value) {
         self.changes();
         if let Ok(msg) = record::summary_message(summary) {
-            Self::log(&self.channels.summary, &msg, self.last_ns);
+            Self::log(&self.summary, &msg, self.last_ns);
         }
         let Some(handle) = self.handle.take() else {
             return;
@@ -452,49 +602,34 @@ impl Observer for LiveServer {
     }
 
     fn sample(&mut self, sample: &Sample) -> bool {
-        if self.started.is_none() && !self.wait_for_subscriber() {
+        let Some(started) = self.begin() else {
             return false;
-        }
-        let started = *self.started.get_or_insert_with(Instant::now);
+        };
         let t = sample.time_s;
-        let ns = record::time_ns(t).max(self.last_ns);
-        self.last_ns = ns;
-        self.shared.now_ns.store(ns, Ordering::Release);
+        let ns = self.now(t);
         self.changes();
-        self.buf.clear();
-        if record::write_signals(&mut self.buf, sample).is_ok() {
-            Self::log(&self.channels.signals, &self.buf, ns);
-        }
-        let tf = record::rate_slot(t, TF_RATE_HZ);
-        if self.tf_slot.is_none_or(|s| tf > s) {
-            self.tf_slot = Some(tf);
+        if let Some(run) = &mut self.run {
             self.buf.clear();
-            if record::write_transforms(&mut self.buf, &self.mechanism, sample).is_ok() {
-                Self::log(&self.channels.tf, &self.buf, ns);
+            if record::write_signals(&mut self.buf, sample).is_ok() {
+                Self::log(&run.signals, &self.buf, ns);
+            }
+            let tf = record::rate_slot(t, TF_RATE_HZ);
+            if run.tf_slot.is_none_or(|s| tf > s) {
+                run.tf_slot = Some(tf);
+                self.buf.clear();
+                if record::write_transforms(&mut self.buf, &run.mechanism, sample).is_ok() {
+                    Self::log(&run.tf, &self.buf, ns);
+                }
+            }
+            let w = record::rate_slot(t, SCENE_RATE_HZ);
+            if run.water_slot.is_none_or(|s| w > s) {
+                run.water_slot = Some(w);
+                self.buf.clear();
+                run.water.write(&mut self.buf, t);
+                Self::log(&run.water_channel, &self.buf, ns);
             }
         }
-        let w = record::rate_slot(t, SCENE_RATE_HZ);
-        if self.water_slot.is_none_or(|s| w > s) {
-            self.water_slot = Some(w);
-            self.buf.clear();
-            self.water.write(&mut self.buf, t);
-            Self::log(&self.channels.water, &self.buf, ns);
-        }
-        // The clock, at most every TIME_INTERVAL of wall clock: a `time` message is a
-        // control message, and a client whose control queue fills is disconnected.
-        if self.last_time.is_none_or(|t| t.elapsed() >= TIME_INTERVAL) {
-            self.last_time = Some(Instant::now());
-            if let Some(h) = &self.handle {
-                h.broadcast_time(ns);
-            }
-        }
-        // Pace: simulated time / rate of wall clock since the first sample.
-        let due = Duration::from_secs_f64(t.max(0.0) / self.rate);
-        let elapsed = started.elapsed();
-        if due > elapsed {
-            std::thread::sleep(due - elapsed);
-        }
-        self.interrupt.received().is_none()
+        self.tick(started, t, ns)
     }
 }
 

@@ -9,6 +9,8 @@
 //!   `Model` and `Hooks` contract);
 //! - the models: [`lumped`], [`multibody`] (neither knows the other);
 //! - [`run`] (the one driver), then its users [`validation`], [`sweep`] and [`regress`];
+//! - [`sensors`] (a rig's sensors: seeded noise on the measured signals) sits beside the
+//!   signal table;
 //! - [`search`] (bounded search of one parameter) is a leaf any layer may use.
 
 pub mod builtin;
@@ -30,6 +32,7 @@ pub mod regress;
 pub mod run;
 pub mod scenario;
 pub mod search;
+pub mod sensors;
 pub mod setup;
 pub mod signals;
 pub mod sweep;

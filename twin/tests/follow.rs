@@ -330,3 +330,145 @@ fn setting_a_model_to_its_own_state_parameters_and_wave_keeps_its_run() {
     let (sa, sb) = (a.sample(), b.sample());
     assert!((sa.excitation_force_n - sb.excitation_force_n).abs() < 1e-9);
 }
+
+const RIG_MULTIBODY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../assets/scenarios/follow/pm-rig-multibody.toml"
+);
+
+/// The multibody stand-in rig: pm-rig-multibody.toml (R_u = 0.13, the twin's 0.1 30 %
+/// off; its `[sensors]`) for `duration_s`, with `changes` (`[[changes]]` tables, the
+/// fault case) added to its text. Returns its true samples and its sensors' readings as
+/// the follower's measurements.
+fn multibody_rig(duration_s: f64, changes: &str) -> (Vec<twin::signals::Sample>, Vec<Measured>) {
+    let path = std::path::Path::new(RIG_MULTIBODY);
+    let text = std::fs::read_to_string(path).expect("rig scenario") + changes;
+    let scn = Scenario::from_str(
+        &text,
+        Some(path),
+        &[
+            format!("simulation.duration_s={duration_s}"),
+            format!("simulation.window_s={}", duration_s.min(100.0)),
+        ],
+    )
+    .expect("rig scenario");
+    let out = twin::run::run(twin::ModelKind::Multibody, &scn, &mut twin::run::NoObserver)
+        .expect("multibody rig");
+    let mut sensors = twin::sensors::SensorNoise::of(&scn).expect("[sensors]");
+    let names = sensors.names();
+    let get = |r: &twin::sensors::Reading, n: &str| {
+        names.iter().position(|x| *x == n).map(|i| r.values[i])
+    };
+    let mut meas = Vec::new();
+    for s in &out.samples {
+        if let Some(r) = sensors.read(s) {
+            meas.push(Measured {
+                time_s: r.time_s,
+                channels: Channel::ALL.map(|c| get(&r, c.signal())),
+                wave_elevation_m: get(&r, twin::follow::ELEVATION_SIGNAL),
+            });
+        }
+    }
+    (out.samples, meas)
+}
+
+/// The true sample at `time_s` (the rig's samples are on the output grid).
+fn truth_at(samples: &[twin::signals::Sample], time_s: f64) -> &twin::signals::Sample {
+    let (t0, dt) = (samples[0].time_s, samples[1].time_s - samples[0].time_s);
+    let i = ((time_s - t0) / dt).round().max(0.0) as usize;
+    &samples[i.min(samples.len() - 1)]
+}
+
+/// Per state (position, velocity, flywheel speed) the fraction of rows after `from_s`
+/// whose 2σ band holds the rig's true state.
+fn coverage_of(rows: &[Row], samples: &[twin::signals::Sample], from_s: f64) -> [f64; 3] {
+    let mut hit = [0usize; 3];
+    let mut n = 0usize;
+    for r in rows.iter().filter(|r| r.time_s >= from_s) {
+        let s = truth_at(samples, r.time_s);
+        let tv = [
+            s.buoy_position_m,
+            s.buoy_velocity_m_s,
+            s.flywheel_speed_rad_s,
+        ];
+        n += 1;
+        for k in 0..3 {
+            if (r.state[k] - tv[k]).abs() <= 2.0 * r.state_sigma[k] {
+                hit[k] += 1;
+            }
+        }
+    }
+    hit.map(|h| h as f64 / n.max(1) as f64)
+}
+
+/// How long the multibody rig runs in the test, s (the issue's 10 minutes).
+const MULTIBODY_RIG_S: f64 = 600.0;
+
+/// The lumped twin follows the multibody rig (pm-rig-multibody.toml: R_u 30 % off, the
+/// sensors' noise of its `[sensors]`, the meshes' compliance, the sprags and the guide's
+/// stiction the twin does not model) over the PM sea, fault-free: displacement
+/// innovations within 1.5× the sensor noise, the 2σ bands over the true states ≥ 90 % of
+/// the time after 30 s, R_u within 10 % from 60 s on, and no alarm.
+///
+/// The fault case (the clutch drag tripled at 120 s) is this test with
+/// `[[changes]] at_s = 120, set = { "pto.losses.clutch_drag_torque_n_m" = 0.15 }` given
+/// to [`multibody_rig`], once the models take that change, and the lumped rig test's
+/// alarm assertions.
+#[test]
+fn follows_the_multibody_rig_with_its_load_30_percent_off() {
+    let (d, load) = (MULTIBODY_RIG_S, 0.13);
+    let wall = std::time::Instant::now();
+    let (samples, meas) = multibody_rig(d, "");
+    let rig_s = wall.elapsed().as_secs_f64();
+    let scn = scenario(d);
+    let setup = twin::setup::setup(&scn).expect("setup");
+    let config = FollowConfig::defaults(&scn);
+    let wall = std::time::Instant::now();
+    let (f, rows) = follow(&setup, config, &meas);
+    let follow_s = wall.elapsed().as_secs_f64();
+    let s = f.summary();
+    eprintln!(
+        "multibody rig: {d} s simulated in {rig_s:.1} s ({:.1}× real time); followed in \
+         {follow_s:.1} s ({:.1}× real time)",
+        d / rig_s,
+        d / follow_s
+    );
+    eprintln!("innovations {:?}", s.innovations);
+    let cover = coverage_of(&rows, &samples, 30.0);
+    eprintln!("2σ coverage (position, velocity, flywheel speed) {cover:?}");
+    let r_u = |from: f64| {
+        rows.iter()
+            .filter(|r| r.time_s >= from)
+            .map(|r| (r.parameters[1].value / load - 1.0).abs())
+            .fold(0.0f64, f64::max)
+    };
+    let settled = [30.0, 60.0, 120.0, 300.0].map(|t| (t, r_u(t)));
+    eprintln!(
+        "R_u worst relative error from t on: {settled:?}; at the end {}",
+        s.parameters[1].value
+    );
+    for p in &s.parameters {
+        eprintln!("  {} = {} {:?}", p.parameter.name(), p.value, p.interval_95);
+    }
+    eprintln!("alarms {:?}", s.alarms);
+    let (_, pos) = s
+        .innovations
+        .iter()
+        .find(|(n, _)| n == "buoy_position_m")
+        .expect("position stats");
+    assert!(
+        pos.rms_over_noise < 1.5,
+        "displacement innovation RMS {} m is {}× the noise",
+        pos.rms,
+        pos.rms_over_noise
+    );
+    for (k, c) in cover.iter().enumerate() {
+        assert!(*c >= 0.90, "state {k}: 2σ coverage {c}");
+    }
+    assert!(
+        settled[1].1 < 0.10,
+        "R_u off by {} after 60 s",
+        settled[1].1
+    );
+    assert!(s.alarms.is_empty(), "a false alarm: {:?}", s.alarms.first());
+}

@@ -3,8 +3,12 @@
 //! state and parameters, tests its innovations for faults and forecasts its power.
 //!
 //! SOURCE is a recording (`*.mcap`, written by `wec run` or by a rig logger using the
-//! signal table's names, read through [`crate::record::read_run`]) or a CSV of measured
-//! channels, its columns and units named by a column map (`--channels MAP.toml`):
+//! signal table's names, read through [`crate::record::read_run`]: a stand-in rig's run
+//! with `[sensors]` is followed from its sensors' readings on `/wec/sensors`, any other
+//! from `/wec/signals`), a CSV of measured channels, or a rig logger's line stream on a
+//! TCP port (`tcp://HOST:PORT`), their columns and units named by a column map
+//! (`--channels MAP.toml`; without one, columns named as the signal table in SI units,
+//! as `wec run`'s sensors.csv has them):
 //!
 //! ```toml
 //! [time]                      # CSV only; default column "time_s", unit "s"
@@ -21,6 +25,21 @@
 //! command waits for new lines, and takes the data as ended once the file has not grown
 //! for T seconds (the timeout, stated in the summary's `wait_s`).
 //!
+//! A TCP source is the usual rig-logger pattern: the logger serves its lines on a port
+//! to whoever connects (as `nc -l PORT < data.csv` or a DAQ's data server does) and
+//! `wec follow` connects, trying again every 100 ms for `--wait-s` seconds. The lines
+//! are a CSV with its header line first, or JSON lines (`{"t_ms": 20, "x_mm": 1.5, …}`,
+//! one object a line, keys the column map's columns, no header); a malformed line exits
+//! 2 naming the line (and for JSON the column of the fault), what was estimated kept as
+//! `*.incomplete.*`. The stream ends when the logger closes it (`"end": "closed by the
+//! rig logger"` in the summary) or when nothing has come for `--wait-s` seconds (default
+//! 10 s for a stream; `"end": "stalled: …"`, a warning, the outputs written as for a file
+//! that stopped growing).
+//!
+//! `--live` serves the measurements, the estimate and the alarms to Foxglove as they
+//! come (`wec run --live`'s server, [`crate::live::LiveServer::bind_channels`];
+//! docs/live.md).
+//!
 //! Outputs in `--out DIR`: `follow.csv` (a row per filter step), `summary.json`
 //! (parameter estimates with intervals, innovation RMS against the noise, alarms,
 //! forecast scores, the filter's cost) and `follow.mcap` (`/wec/measured` and
@@ -31,7 +50,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::io::{BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
@@ -326,23 +345,48 @@ pub struct FollowArgs {
     /// Output folder.
     pub out: Option<PathBuf>,
     /// A CSV still being written: how long to wait for it to grow at its end, s (0: the
-    /// end of the file is the end of the data).
+    /// end of the file is the end of the data); a TCP stream's timeout (0: 10 s).
     pub wait_s: f64,
+    /// `--live`: the measurements and the estimate served to Foxglove as they come.
+    pub live: Option<crate::live::LiveArgs>,
 }
 
-/// What the loop gathered.
+/// What the loop gathered, and the live view it is shown on.
 struct Gathered {
     rows: Vec<Row>,
     measured: Vec<Measured>,
+    /// The estimated parameters' names.
+    parameters: Vec<&'static str>,
+    /// `--live`: the server, and how many alarms it has been sent.
+    live: Option<(crate::live::LiveServer, usize)>,
+}
+
+impl Gathered {
+    /// Shows a measurement, the filter steps it completed and any new alarm live.
+    fn show(&mut self, m: &Measured, rows: &[Row], alarms: &[twin::follow::Alarm]) {
+        let Some((server, sent)) = &mut self.live else {
+            return;
+        };
+        server.log_json(MEASURED_TOPIC, &measured_message(m), m.time_s);
+        for r in rows {
+            server.log_json(ESTIMATE_TOPIC, &estimate_message(r), r.time_s);
+        }
+        for a in &alarms[*sent..] {
+            let v = json!(a);
+            server.log_json(ALARMS_TOPIC, &v, alarm_time_s(&v));
+        }
+        *sent = alarms.len();
+    }
 }
 
 /// Runs `wec follow`.
 pub fn run(args: &FollowArgs) -> CliResult<()> {
     let scn = Scenario::load(&args.scenario, &args.set)?;
-    let out_dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| crate::outputs::default_out_dir(&args.source, "-follow"));
+    let tcp = tcp_address(&args.source);
+    let out_dir = args.out.clone().unwrap_or_else(|| match tcp {
+        Some(a) => PathBuf::from("out").join(format!("tcp-{}-follow", a.replace(':', "-"))),
+        None => crate::outputs::default_out_dir(&args.source, "-follow"),
+    });
     let mut config = FollowConfig::defaults(&scn);
     if !(args.forecast_s.is_finite() && args.forecast_s >= 0.0) {
         return Err(CliError::bad(format!(
@@ -357,6 +401,12 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
             args.wait_s
         )));
     }
+    // A stream always has a timeout: its default when --wait-s is 0.
+    let wait_s = if tcp.is_some() && args.wait_s == 0.0 {
+        TCP_DEFAULT_WAIT_S
+    } else {
+        args.wait_s
+    };
     let map = match &args.channels {
         Some(p) => read_map(p, &mut config)?,
         None => default_map(),
@@ -373,15 +423,49 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
         }
     }
     let wall = std::time::Instant::now();
+    let parameters: Vec<&'static str> = follower
+        .parameters()
+        .iter()
+        .map(|p| p.parameter.name())
+        .collect();
+    let live = match args.live.as_ref().filter(|l| l.live) {
+        Some(l) => Some((
+            crate::live::LiveServer::bind_channels(
+                l,
+                &follow_channels(&parameters),
+                crate::interrupt::Interrupt::never(),
+            )?,
+            0,
+        )),
+        None => None,
+    };
     let mut gathered = Gathered {
         rows: Vec::new(),
         measured: Vec::new(),
+        parameters,
+        live,
     };
     let is_mcap = args
         .source
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("mcap"));
-    let result = if is_mcap {
+    let mut end = "end of the data";
+    let result = if let Some(address) = tcp_address(&args.source) {
+        let (r, how) = follow_tcp(address, &map, wait_s, &mut follower, &mut gathered);
+        end = match how {
+            StreamEnd::Closed => "closed by the rig logger",
+            StreamEnd::Stalled => {
+                eprintln!(
+                    "warning: {}: no data for {wait_s} s (--wait-s): the stream stalled; \
+                     writing what was estimated",
+                    args.source.display()
+                );
+                "stalled: no data for --wait-s"
+            }
+            StreamEnd::Open => "error",
+        };
+        r
+    } else if is_mcap {
         follow_mcap(&args.source, &mut follower, &mut gathered)
     } else {
         follow_csv(
@@ -394,6 +478,9 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
     };
     let result = result.and_then(|()| {
         let rows = follower.finish().map_err(follow_err)?;
+        if let Some(m) = gathered.measured.last().copied() {
+            gathered.show(&m, &rows, follower.alarms());
+        }
         gathered.rows.extend(rows);
         Ok(())
     });
@@ -404,12 +491,16 @@ pub fn run(args: &FollowArgs) -> CliResult<()> {
         &summary,
         &config,
         args,
+        (wait_s, end),
         wall_s,
         follower.dt_s(),
         complete,
         &result,
     );
     write_outputs(&out_dir, &scn, args, &gathered, &doc, complete)?;
+    if let Some((server, _)) = gathered.live.take() {
+        server.finish(&doc);
+    }
     result?;
     let mut w = std::io::stdout().lock();
     let _ = writeln!(
@@ -458,6 +549,7 @@ fn follow_err(e: twin::follow::FollowError) -> CliError {
 fn push(f: &mut Follower, g: &mut Gathered, m: Measured) -> Result<(), twin::follow::FollowError> {
     g.measured.push(m);
     let rows = f.push(m)?;
+    g.show(&m, &rows, f.alarms());
     g.rows.extend(rows);
     Ok(())
 }
@@ -470,22 +562,43 @@ fn follow_mcap(path: &Path, f: &mut Follower, g: &mut Gathered) -> CliResult<()>
             path.display()
         );
     }
-    if rec.samples.is_empty() {
+    // A stand-in rig's run (`[sensors]`) carries its sensors' readings beside the true
+    // signals: those are what the rig measured. A rig logger's recording has only
+    // `/wec/signals`, its measurements under the signal table's names.
+    let measured: Vec<Measured> = if rec.sensors.is_empty() {
+        rec.samples
+            .iter()
+            .map(|s| Measured {
+                time_s: s.time_s,
+                channels: [
+                    Some(s.buoy_position_m),
+                    Some(s.flywheel_speed_rad_s),
+                    Some(s.brake_torque_n_m),
+                ],
+                wave_elevation_m: Some(s.wave_elevation_m),
+            })
+            .collect()
+    } else {
+        rec.sensors
+            .iter()
+            .map(|r| Measured {
+                time_s: r.time_s,
+                channels: [
+                    r.get(MAP_SIGNALS[0]),
+                    r.get(MAP_SIGNALS[1]),
+                    r.get(MAP_SIGNALS[2]),
+                ],
+                wave_elevation_m: r.get(MAP_SIGNALS[3]),
+            })
+            .collect()
+    };
+    if measured.is_empty() {
         return Err(CliError::bad(format!(
             "{}: no samples on /wec/signals",
             path.display()
         )));
     }
-    for s in &rec.samples {
-        let m = Measured {
-            time_s: s.time_s,
-            channels: [
-                Some(s.buoy_position_m),
-                Some(s.flywheel_speed_rad_s),
-                Some(s.brake_torque_n_m),
-            ],
-            wave_elevation_m: Some(s.wave_elevation_m),
-        };
+    for m in measured {
         push(f, g, m).map_err(|e| match e {
             twin::follow::FollowError::Config(m) => {
                 CliError::bad(format!("{}: {m}", path.display()))
@@ -496,37 +609,349 @@ fn follow_mcap(path: &Path, f: &mut Follower, g: &mut Gathered) -> CliResult<()>
     Ok(())
 }
 
-/// Reads the next complete line (its newline removed). At the end of the file, with
-/// `wait_s` > 0, waits for the file to grow (polling every 50 ms) and returns `None`
-/// once it has not grown for `wait_s` seconds; a last line without its newline is
-/// taken as complete then.
-fn next_line(
-    reader: &mut BufReader<File>,
-    pending: &mut String,
-    wait_s: f64,
-) -> std::io::Result<Option<String>> {
-    let mut idle = std::time::Instant::now();
-    loop {
-        let n = reader.read_line(pending)?;
-        if pending.ends_with('\n') {
-            let line = pending.trim_end_matches(['\n', '\r']).to_string();
-            pending.clear();
-            return Ok(Some(line));
+/// Where the measured lines come from: a file (followed as it grows) or a TCP stream.
+trait Lines {
+    /// The next complete line (its newline removed), `None` at the end of the data.
+    fn next_line(&mut self) -> Result<Option<String>, LineError>;
+}
+
+/// Why a line could not be read.
+enum LineError {
+    /// Reading failed.
+    Io(std::io::Error),
+    /// Bytes that are not UTF-8.
+    NotText,
+}
+
+impl std::fmt::Display for LineError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            LineError::Io(e) => write!(f, "{e}"),
+            LineError::NotText => write!(f, "not UTF-8 text"),
         }
-        if n > 0 {
-            idle = std::time::Instant::now();
-        }
-        if wait_s <= 0.0 || idle.elapsed().as_secs_f64() >= wait_s {
-            if pending.is_empty() {
-                return Ok(None);
-            }
-            let line = std::mem::take(pending);
-            return Ok(Some(line));
-        }
-        std::thread::sleep(std::time::Duration::from_millis(50));
     }
 }
 
+/// Takes the complete line at the start of `pending` (through its newline), if any.
+fn take_line(pending: &mut Vec<u8>) -> Result<Option<String>, LineError> {
+    let Some(i) = pending.iter().position(|b| *b == b'\n') else {
+        return Ok(None);
+    };
+    let rest = pending.split_off(i + 1);
+    let line = std::mem::replace(pending, rest);
+    let text = String::from_utf8(line).map_err(|_| LineError::NotText)?;
+    Ok(Some(text.trim_end_matches(['\n', '\r']).to_string()))
+}
+
+/// A file, followed as it grows: at its end, with `wait_s` > 0, waits for it to grow
+/// (polling every 50 ms) and ends once it has not grown for `wait_s` seconds; a last
+/// line without its newline is taken as complete then.
+struct FileLines {
+    reader: BufReader<File>,
+    pending: Vec<u8>,
+    wait_s: f64,
+}
+
+impl Lines for FileLines {
+    fn next_line(&mut self) -> Result<Option<String>, LineError> {
+        let mut idle = std::time::Instant::now();
+        loop {
+            if let Some(l) = take_line(&mut self.pending)? {
+                return Ok(Some(l));
+            }
+            let n = std::io::BufRead::read_until(&mut self.reader, b'\n', &mut self.pending)
+                .map_err(LineError::Io)?;
+            if n > 0 {
+                idle = std::time::Instant::now();
+                continue;
+            }
+            if self.wait_s <= 0.0 || idle.elapsed().as_secs_f64() >= self.wait_s {
+                if self.pending.is_empty() {
+                    return Ok(None);
+                }
+                let line = String::from_utf8(std::mem::take(&mut self.pending))
+                    .map_err(|_| LineError::NotText)?;
+                return Ok(Some(line.trim_end_matches('\r').to_string()));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+    }
+}
+
+/// The scheme of a TCP source.
+const TCP_SCHEME: &str = "tcp://";
+
+/// The timeout of a TCP source when `--wait-s` is 0, s.
+pub const TCP_DEFAULT_WAIT_S: f64 = 10.0;
+
+/// How a TCP stream ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StreamEnd {
+    /// Still going (or not a stream).
+    Open,
+    /// The rig logger closed the connection.
+    Closed,
+    /// No byte came for the timeout.
+    Stalled,
+}
+
+/// A line stream from a rig logger on a TCP port: `wec follow` connects to it (the
+/// logger serves its lines to whoever connects, as `nc -l PORT` does), trying again every
+/// 100 ms until `wait_s` has passed; then a stream that sends nothing for `wait_s` is
+/// taken as stalled and ended (what was estimated is kept and written), and one the
+/// logger closes as ended.
+struct TcpLines {
+    stream: std::net::TcpStream,
+    pending: Vec<u8>,
+    wait_s: f64,
+    end: StreamEnd,
+}
+
+impl TcpLines {
+    fn connect(address: &str, wait_s: f64) -> CliResult<Self> {
+        use std::net::ToSocketAddrs;
+        let addrs: Vec<std::net::SocketAddr> = address
+            .to_socket_addrs()
+            .map_err(|e| {
+                CliError::bad(format!(
+                    "{TCP_SCHEME}{address}: not an address HOST:PORT: {e}"
+                ))
+            })?
+            .collect();
+        let start = std::time::Instant::now();
+        let stream = loop {
+            let mut failed = None;
+            let mut connected = None;
+            for a in &addrs {
+                match std::net::TcpStream::connect_timeout(a, std::time::Duration::from_secs(1)) {
+                    Ok(s) => {
+                        connected = Some(s);
+                        break;
+                    }
+                    Err(e) => failed = Some(e),
+                }
+            }
+            if let Some(s) = connected {
+                break s;
+            }
+            if start.elapsed().as_secs_f64() >= wait_s {
+                let why = failed.map_or("no address".to_string(), |e| e.to_string());
+                return Err(CliError::Failed(format!(
+                    "{TCP_SCHEME}{address}: cannot connect within {wait_s} s (--wait-s): {why}"
+                )));
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        };
+        stream
+            .set_read_timeout(Some(std::time::Duration::from_secs_f64(wait_s.max(1e-3))))
+            .map_err(|e| CliError::Failed(format!("{TCP_SCHEME}{address}: {e}")))?;
+        Ok(TcpLines {
+            stream,
+            pending: Vec::new(),
+            wait_s,
+            end: StreamEnd::Open,
+        })
+    }
+}
+
+impl Lines for TcpLines {
+    fn next_line(&mut self) -> Result<Option<String>, LineError> {
+        use std::io::Read;
+        let mut buf = [0u8; 1 << 14];
+        let mut idle = std::time::Instant::now();
+        loop {
+            if let Some(l) = take_line(&mut self.pending)? {
+                return Ok(Some(l));
+            }
+            if self.end != StreamEnd::Open {
+                return Ok(None);
+            }
+            match self.stream.read(&mut buf) {
+                Ok(0) => {
+                    self.end = StreamEnd::Closed;
+                    if !self.pending.is_empty() {
+                        let line = String::from_utf8(std::mem::take(&mut self.pending))
+                            .map_err(|_| LineError::NotText)?;
+                        return Ok(Some(line.trim_end_matches('\r').to_string()));
+                    }
+                }
+                Ok(n) => {
+                    self.pending.extend_from_slice(&buf[..n]);
+                    idle = std::time::Instant::now();
+                }
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut
+                    ) =>
+                {
+                    if idle.elapsed().as_secs_f64() >= self.wait_s {
+                        // A partial line is dropped: it never ended.
+                        self.end = StreamEnd::Stalled;
+                    }
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(LineError::Io(e)),
+            }
+        }
+    }
+}
+
+/// The columns a line source's first line names: a CSV header, or JSON lines (objects
+/// whose keys are the column names; the first line is then data).
+enum Format {
+    Csv(Vec<String>),
+    Json,
+}
+
+/// Follows the lines of `lines` (named `name` in messages): a CSV with its header line
+/// first, or JSON lines (`{"t_ms": 20, "x_mm": 1.5, …}` a line), the columns through
+/// `map`.
+fn follow_lines(
+    name: &str,
+    lines: &mut dyn Lines,
+    map: &ColumnMap,
+    f: &mut Follower,
+    g: &mut Gathered,
+) -> CliResult<()> {
+    let read = |lines: &mut dyn Lines, line_no: usize| -> CliResult<Option<String>> {
+        lines
+            .next_line()
+            .map_err(|e| CliError::bad(format!("{name}: line {line_no}: {e}")))
+    };
+    let mut line_no = 1;
+    let first = loop {
+        match read(lines, line_no)? {
+            Some(l) if l.trim().is_empty() => line_no += 1,
+            Some(l) => break l,
+            None => {
+                return Err(CliError::bad(format!(
+                    "{name}: empty: expected a header line (CSV) or JSON lines"
+                )))
+            }
+        }
+    };
+    let format = if first.trim_start().starts_with('{') {
+        Format::Json
+    } else {
+        Format::Csv(first.split(',').map(|c| c.trim().to_string()).collect())
+    };
+    let header_line = line_no;
+    // The CSV's column indices of time and each mapped signal.
+    let index = |names: &[String], c: &Column| -> CliResult<usize> {
+        names.iter().position(|n| *n == c.name).ok_or_else(|| {
+            CliError::bad(format!(
+                "{name}: line {header_line}: no column {:?} (columns: {})",
+                c.name,
+                names.join(", ")
+            ))
+        })
+    };
+    let mut cols: [Option<(usize, f64)>; 4] = [None; 4];
+    let mut time_col = 0;
+    if let Format::Csv(names) = &format {
+        time_col = index(names, &map.time)?;
+        for (i, c) in map.signals.iter().enumerate() {
+            if let Some(c) = c {
+                cols[i] = Some((index(names, c)?, c.factor));
+            }
+        }
+    }
+    let mut pending_json = match format {
+        Format::Json => Some(first),
+        Format::Csv(_) => None,
+    };
+    loop {
+        let line = match pending_json.take() {
+            Some(l) => l,
+            None => {
+                line_no += 1;
+                match read(lines, line_no)? {
+                    Some(l) => l,
+                    None => break,
+                }
+            }
+        };
+        if line.trim().is_empty() {
+            continue;
+        }
+        let bad = |what: String| CliError::bad(format!("{name}: line {line_no}: {what}"));
+        let (t, vals) = match &format {
+            Format::Csv(names) => {
+                let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+                if fields.len() != names.len() {
+                    return Err(bad(format!(
+                        "{} fields, expected {} as the header",
+                        fields.len(),
+                        names.len()
+                    )));
+                }
+                let num = |i: usize| -> CliResult<f64> {
+                    fields[i]
+                        .parse::<f64>()
+                        .ok()
+                        .filter(|x| x.is_finite())
+                        .ok_or_else(|| {
+                            bad(format!(
+                                "column {:?}: {:?} is not a finite number",
+                                names[i], fields[i]
+                            ))
+                        })
+                };
+                let t = num(time_col)? * map.time.factor;
+                let mut vals = [None; 4];
+                for (k, c) in cols.iter().enumerate() {
+                    if let Some((i, factor)) = c {
+                        vals[k] = Some(num(*i)? * factor);
+                    }
+                }
+                (t, vals)
+            }
+            Format::Json => {
+                let obj: serde_json::Map<String, Value> =
+                    serde_json::from_str(&line).map_err(|e| {
+                        bad(format!(
+                            "column {}: not a JSON object of numbers: {e}",
+                            e.column()
+                        ))
+                    })?;
+                let num = |c: &Column, required: bool| -> CliResult<Option<f64>> {
+                    match obj.get(&c.name) {
+                        None | Some(Value::Null) if !required => Ok(None),
+                        None => Err(bad(format!("no key {:?}", c.name))),
+                        Some(v) => v
+                            .as_f64()
+                            .filter(|x| x.is_finite())
+                            .map(|x| Some(x * c.factor))
+                            .ok_or_else(|| {
+                                bad(format!("column {:?}: {v} is not a finite number", c.name))
+                            }),
+                    }
+                };
+                let t = num(&map.time, true)?.unwrap_or(0.0);
+                let mut vals = [None; 4];
+                for (k, c) in map.signals.iter().enumerate() {
+                    if let Some(c) = c {
+                        vals[k] = num(c, false)?;
+                    }
+                }
+                (t, vals)
+            }
+        };
+        let m = Measured {
+            time_s: t,
+            channels: [vals[0], vals[1], vals[2]],
+            wave_elevation_m: vals[3],
+        };
+        push(f, g, m).map_err(|e| match e {
+            twin::follow::FollowError::Config(m) => bad(m),
+            e => follow_err(e),
+        })?;
+    }
+    Ok(())
+}
+
+/// Follows a CSV file (growing while `wait_s` > 0).
 fn follow_csv(
     path: &Path,
     map: &ColumnMap,
@@ -536,95 +961,33 @@ fn follow_csv(
 ) -> CliResult<()> {
     let file = File::open(path)
         .map_err(|e| CliError::bad(format!("{}: cannot read: {e}", path.display())))?;
-    let mut reader = BufReader::new(file);
-    let mut pending = String::new();
-    let header = match next_line(&mut reader, &mut pending, wait_s) {
-        Ok(Some(h)) => h,
-        Err(e) => return Err(CliError::bad(format!("{}: line 1: {e}", path.display()))),
-        Ok(None) => {
-            return Err(CliError::bad(format!(
-                "{}: empty file: expected a header line",
-                path.display()
-            )))
-        }
+    let mut lines = FileLines {
+        reader: BufReader::new(file),
+        pending: Vec::new(),
+        wait_s,
     };
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
-    let find = |c: &Column| -> CliResult<usize> {
-        names.iter().position(|n| *n == c.name).ok_or_else(|| {
-            CliError::bad(format!(
-                "{}: line 1: no column {:?} (columns: {})",
-                path.display(),
-                c.name,
-                names.join(", ")
-            ))
-        })
+    follow_lines(&path.display().to_string(), &mut lines, map, f, g)
+}
+
+/// The HOST:PORT of a `tcp://HOST:PORT` source.
+fn tcp_address(source: &Path) -> Option<&str> {
+    source.to_str().and_then(|s| s.strip_prefix(TCP_SCHEME))
+}
+
+/// Follows a TCP line stream; returns how it ended.
+fn follow_tcp(
+    address: &str,
+    map: &ColumnMap,
+    wait_s: f64,
+    f: &mut Follower,
+    g: &mut Gathered,
+) -> (CliResult<()>, StreamEnd) {
+    let mut lines = match TcpLines::connect(address, wait_s) {
+        Ok(l) => l,
+        Err(e) => return (Err(e), StreamEnd::Open),
     };
-    let time_col = find(&map.time)?;
-    let mut cols: [Option<(usize, f64)>; 4] = [None; 4];
-    for (i, c) in map.signals.iter().enumerate() {
-        if let Some(c) = c {
-            cols[i] = Some((find(c)?, c.factor));
-        }
-    }
-    let mut line_no = 1;
-    loop {
-        line_no += 1;
-        let line = match next_line(&mut reader, &mut pending, wait_s) {
-            Ok(Some(l)) => l,
-            Ok(None) => break,
-            Err(e) => {
-                return Err(CliError::bad(format!(
-                    "{}: line {line_no}: {e}",
-                    path.display()
-                )))
-            }
-        };
-        if line.trim().is_empty() {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != names.len() {
-            return Err(CliError::bad(format!(
-                "{}: line {line_no}: {} fields, expected {} as the header",
-                path.display(),
-                fields.len(),
-                names.len()
-            )));
-        }
-        let num = |i: usize| -> CliResult<f64> {
-            fields[i]
-                .parse::<f64>()
-                .ok()
-                .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    CliError::bad(format!(
-                        "{}: line {line_no}: column {:?}: {:?} is not a finite number",
-                        path.display(),
-                        names[i],
-                        fields[i]
-                    ))
-                })
-        };
-        let t = num(time_col)? * map.time.factor;
-        let mut vals = [None; 4];
-        for (k, c) in cols.iter().enumerate() {
-            if let Some((i, factor)) = c {
-                vals[k] = Some(num(*i)? * factor);
-            }
-        }
-        let m = Measured {
-            time_s: t,
-            channels: [vals[0], vals[1], vals[2]],
-            wave_elevation_m: vals[3],
-        };
-        push(f, g, m).map_err(|e| match e {
-            twin::follow::FollowError::Config(m) => {
-                CliError::bad(format!("{}: line {line_no}: {m}", path.display()))
-            }
-            e => follow_err(e),
-        })?;
-    }
-    Ok(())
+    let r = follow_lines(&format!("{TCP_SCHEME}{address}"), &mut lines, map, f, g);
+    (r, lines.end)
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -632,6 +995,7 @@ fn summary_json(
     s: &Summary,
     config: &FollowConfig,
     args: &FollowArgs,
+    (wait_s, end): (f64, &str),
     wall_s: f64,
     dt_s: f64,
     complete: bool,
@@ -643,7 +1007,8 @@ fn summary_json(
         "error": result.as_ref().err().map(ToString::to_string),
         "source": args.source.display().to_string(),
         "scenario": args.scenario.display().to_string(),
-        "wait_s": args.wait_s,
+        "wait_s": wait_s,
+        "end": end,
         "model": "lumped",
         "filter": "unscented Kalman filter (2n sigma points at ±√n σ, equal weights)",
         "dt_s": dt_s,
@@ -782,6 +1147,113 @@ fn object_schema(title: &str, fields: &[&str]) -> Value {
     json!({"title": title, "type": "object", "properties": props})
 }
 
+/// The topics of a followed rig (follow.mcap and `--live`): the measurements, the twin's
+/// estimate, the alarms, the summary.
+pub const MEASURED_TOPIC: &str = "/wec/measured";
+/// The twin's estimate, a message per filter step.
+pub const ESTIMATE_TOPIC: &str = "/wec/estimate";
+/// The alarms, each at its window's end.
+pub const ALARMS_TOPIC: &str = "/wec/alarms";
+
+/// The names of the estimate's fields: time, the states with their σ, the predicted brake
+/// torque, the power, the wave input and each parameter with its σ.
+fn estimate_fields(parameters: &[&str]) -> Vec<String> {
+    let mut fields: Vec<String> = vec!["time_s".into()];
+    for n in STATE_NAMES {
+        fields.push(n.into());
+        fields.push(format!("{n}_sigma"));
+    }
+    for n in [
+        "brake_torque_n_m",
+        "generated_power_w",
+        "excitation_force_n",
+        "wave_elevation_m",
+    ] {
+        fields.push(n.into());
+    }
+    for p in parameters {
+        fields.push((*p).into());
+        fields.push(format!("{p}_sigma"));
+    }
+    fields
+}
+
+/// The estimated states' names (as the signal table).
+const STATE_NAMES: [&str; 3] = [
+    "buoy_position_m",
+    "buoy_velocity_m_s",
+    "flywheel_speed_rad_s",
+];
+
+/// The channels of a followed rig: (topic, schema name, JSON Schema), for follow.mcap
+/// and the live server.
+fn follow_channels(parameters: &[&str]) -> Vec<(&'static str, &'static str, Value)> {
+    let measured_fields = [
+        "time_s",
+        MAP_SIGNALS[0],
+        MAP_SIGNALS[1],
+        MAP_SIGNALS[2],
+        MAP_SIGNALS[3],
+    ];
+    let est = estimate_fields(parameters);
+    let est_refs: Vec<&str> = est.iter().map(String::as_str).collect();
+    vec![
+        (
+            MEASURED_TOPIC,
+            "wec.FollowMeasured",
+            object_schema("measured", &measured_fields),
+        ),
+        (
+            ESTIMATE_TOPIC,
+            "wec.FollowEstimate",
+            object_schema("estimate", &est_refs),
+        ),
+        (
+            ALARMS_TOPIC,
+            "wec.FollowAlarm",
+            json!({"title": "alarm", "type": "object"}),
+        ),
+    ]
+}
+
+/// The `/wec/measured` message of a measurement.
+fn measured_message(m: &Measured) -> Value {
+    json!({
+        "time_s": m.time_s,
+        MAP_SIGNALS[0]: m.channels[0],
+        MAP_SIGNALS[1]: m.channels[1],
+        MAP_SIGNALS[2]: m.channels[2],
+        MAP_SIGNALS[3]: m.wave_elevation_m,
+    })
+}
+
+/// The `/wec/estimate` message of a filter step.
+fn estimate_message(r: &Row) -> Value {
+    let mut v = serde_json::Map::new();
+    v.insert("time_s".into(), json!(r.time_s));
+    for (k, n) in STATE_NAMES.iter().enumerate() {
+        v.insert((*n).into(), json!(r.state[k]));
+        v.insert(format!("{n}_sigma"), json!(r.state_sigma[k]));
+    }
+    v.insert("brake_torque_n_m".into(), json!(r.predicted[2]));
+    v.insert("generated_power_w".into(), json!(r.generated_power_w));
+    v.insert("excitation_force_n".into(), json!(r.excitation_force_n));
+    v.insert("wave_elevation_m".into(), json!(r.wave_elevation_m));
+    for p in &r.parameters {
+        v.insert(p.parameter.name().into(), json!(p.value));
+        v.insert(format!("{}_sigma", p.parameter.name()), json!(p.sigma));
+    }
+    Value::Object(v)
+}
+
+/// The time an alarm is logged at: its window's end.
+fn alarm_time_s(a: &Value) -> f64 {
+    a.get("window_s")
+        .and_then(|w| w.get(1))
+        .and_then(Value::as_f64)
+        .unwrap_or(0.0)
+}
+
 fn write_mcap(
     path: &Path,
     scn: &Scenario,
@@ -803,37 +1275,6 @@ fn write_mcap(
         ))
         .create(BufWriter::with_capacity(1 << 16, file))
         .map_err(|e| err(&e))?;
-    let measured_fields = [
-        "time_s",
-        MAP_SIGNALS[0],
-        MAP_SIGNALS[1],
-        MAP_SIGNALS[2],
-        MAP_SIGNALS[3],
-    ];
-    let mut estimate_fields: Vec<String> = vec!["time_s".into()];
-    for n in [
-        "buoy_position_m",
-        "buoy_velocity_m_s",
-        "flywheel_speed_rad_s",
-    ] {
-        estimate_fields.push(n.into());
-        estimate_fields.push(format!("{n}_sigma"));
-    }
-    for n in [
-        "brake_torque_n_m",
-        "generated_power_w",
-        "excitation_force_n",
-        "wave_elevation_m",
-    ] {
-        estimate_fields.push(n.into());
-    }
-    if let Some(r) = g.rows.first() {
-        for p in &r.parameters {
-            estimate_fields.push(p.parameter.name().into());
-            estimate_fields.push(format!("{}_sigma", p.parameter.name()));
-        }
-    }
-    let est_refs: Vec<&str> = estimate_fields.iter().map(String::as_str).collect();
     let mut add = |name: &str, schema: Value, topic: &str| -> CliResult<u16> {
         let data = serde_json::to_vec(&schema).map_err(|e| err(&e))?;
         let id = w
@@ -842,21 +1283,11 @@ fn write_mcap(
         w.add_channel(id, topic, "json", &BTreeMap::new())
             .map_err(|e| err(&e))
     };
-    let ch_measured = add(
-        "wec.FollowMeasured",
-        object_schema("measured", &measured_fields),
-        "/wec/measured",
-    )?;
-    let ch_estimate = add(
-        "wec.FollowEstimate",
-        object_schema("estimate", &est_refs),
-        "/wec/estimate",
-    )?;
-    let ch_alarm = add(
-        "wec.FollowAlarm",
-        json!({"title": "alarm", "type": "object"}),
-        "/wec/alarms",
-    )?;
+    let mut ids = Vec::new();
+    for (topic, name, schema) in follow_channels(&g.parameters) {
+        ids.push(add(name, schema, topic)?);
+    }
+    let (ch_measured, ch_estimate, ch_alarm) = (ids[0], ids[1], ids[2]);
     let ch_summary = add(
         "wec.FollowSummary",
         json!({"title": "follow summary", "type": "object"}),
@@ -917,46 +1348,15 @@ fn write_mcap(
         // The measured samples up to this step, then its estimate.
         while mi < g.measured.len() && g.measured[mi].time_s <= r.time_s + 1e-9 {
             let m = &g.measured[mi];
-            let v = json!({
-                "time_s": m.time_s,
-                MAP_SIGNALS[0]: m.channels[0],
-                MAP_SIGNALS[1]: m.channels[1],
-                MAP_SIGNALS[2]: m.channels[2],
-                MAP_SIGNALS[3]: m.wave_elevation_m,
-            });
-            put(&mut w, 0, ch_measured, m.time_s, &v)?;
+            put(&mut w, 0, ch_measured, m.time_s, &measured_message(m))?;
             mi += 1;
         }
-        let mut v = serde_json::Map::new();
-        v.insert("time_s".into(), json!(r.time_s));
-        let names = [
-            "buoy_position_m",
-            "buoy_velocity_m_s",
-            "flywheel_speed_rad_s",
-        ];
-        for (k, n) in names.iter().enumerate() {
-            v.insert((*n).into(), json!(r.state[k]));
-            v.insert(format!("{n}_sigma"), json!(r.state_sigma[k]));
-        }
-        v.insert("brake_torque_n_m".into(), json!(r.predicted[2]));
-        v.insert("generated_power_w".into(), json!(r.generated_power_w));
-        v.insert("excitation_force_n".into(), json!(r.excitation_force_n));
-        v.insert("wave_elevation_m".into(), json!(r.wave_elevation_m));
-        for p in &r.parameters {
-            v.insert(p.parameter.name().into(), json!(p.value));
-            v.insert(format!("{}_sigma", p.parameter.name()), json!(p.sigma));
-        }
-        put(&mut w, 1, ch_estimate, r.time_s, &Value::Object(v))?;
+        put(&mut w, 1, ch_estimate, r.time_s, &estimate_message(r))?;
     }
     if let Some(alarms) = doc.get("alarms").and_then(Value::as_array) {
         // Alarms at their windows' ends, after the signals (log times need not be ordered).
         for a in alarms {
-            let t = a
-                .get("window_s")
-                .and_then(|w| w.get(1))
-                .and_then(Value::as_f64)
-                .unwrap_or(0.0);
-            put(&mut w, 2, ch_alarm, t, a)?;
+            put(&mut w, 2, ch_alarm, alarm_time_s(a), a)?;
         }
     }
     let t_end = g.rows.last().map_or(0.0, |r| r.time_s);

@@ -148,15 +148,17 @@ pub const CHANGES_FILE: &str = "changes.toml";
 
 /// The files of a run in its folder: those of a finished run, and those a failed one
 /// leaves (`*.incomplete.*`); the recording's are `crate::record`'s.
-pub const RUN_FILES: [&str; 8] = [
+pub const RUN_FILES: [&str; 10] = [
     "summary.json",
     CHANGES_FILE,
     "timeseries.csv",
     "mechanism.csv",
+    "sensors.csv",
     "events.csv",
     "summary.incomplete.json",
     "timeseries.incomplete.csv",
     "mechanism.incomplete.csv",
+    "sensors.incomplete.csv",
 ];
 
 /// Removes the files a previous run left in `out_dir` (created if missing), so that

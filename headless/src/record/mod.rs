@@ -12,6 +12,7 @@
 //! | `/scene/water` | `foxglove.SceneUpdate` (jsonschema) | [`SCENE_RATE_HZ`]: the water surface around the buoy |
 //! | `/wec/summary` | `wec.Summary` (jsonschema) | once, at the end of the run |
 //! | `/wec/events` | `wec.Change` (jsonschema) | each change of the running scenario (`[[changes]]`, a live parameter) at its step |
+//! | `/wec/sensors` | `wec.Sensors` (jsonschema) | only with `[sensors]`: each reading of the rig's sensors, the measured signals (noisy) by their signal names, beside the true `/wec/signals` |
 //!
 //! `/scene` carries the URDF's meshes, the ones the video draws, as triangle lists on
 //! their links. `wec compare` writes `compare.mcap` (`compare.rs`): both runs' signals and
@@ -44,12 +45,12 @@ pub use compare::{write_compare, ComparedRun, SIDE_BY_SIDE_M};
 pub use identity::{database_files, sha256_of_files, DatabaseIdentity};
 pub use reader::{
     inspect, inspect_bytes, parse_signals, read_run, read_run_bytes, Inspection, ReadError,
-    Recording, RecordingEnd, TopicStats,
+    Recording, RecordingEnd, SensorReading, TopicStats,
 };
 pub use session::{mechanism_for, remove_stale, RunObserver};
 pub use writer::{
-    changes_json, write_change, write_signals, write_transforms, RecordError, Recorder,
-    RecordingInfo, RunStatus,
+    changes_json, write_change, write_reading, write_signals, write_transforms, RecordError,
+    Recorder, RecordingInfo, RunStatus,
 };
 
 /// The `/scene` message of a recording (the mechanism, frame-locked to its links) at
@@ -103,6 +104,7 @@ pub fn schema_text(name: &str) -> String {
         SCENE_UPDATE_SCHEMA => schema::scene_update(),
         SUMMARY_SCHEMA => schema::summary(),
         CHANGE_SCHEMA => schema::change(),
+        SENSORS_SCHEMA => schema::sensors(&[]),
         _ => return String::new(),
     };
     v.to_string()
@@ -122,6 +124,10 @@ pub const SUMMARY_TOPIC: &str = "/wec/summary";
 pub const EVENTS_TOPIC: &str = "/wec/events";
 /// Schema of a change.
 pub const CHANGE_SCHEMA: &str = "wec.Change";
+/// Topic of the rig's sensor readings (a scenario with `[sensors]`).
+pub const SENSORS_TOPIC: &str = "/wec/sensors";
+/// Schema of a sensor reading.
+pub const SENSORS_SCHEMA: &str = "wec.Sensors";
 
 /// Schema name of the signals.
 pub const SIGNALS_SCHEMA: &str = "wec.Signals";

@@ -15,7 +15,7 @@ use mcap::McapError;
 use twin::run::{Sample, SAMPLE_COLUMNS};
 use twin::signals::SIGNAL_COUNT;
 
-use super::{SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_TOPIC};
+use super::{SENSORS_TOPIC, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_TOPIC};
 
 /// Why a file cannot be read as a recording.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -107,8 +107,51 @@ pub struct Recording {
     pub metadata: BTreeMap<String, BTreeMap<String, String>>,
     /// The `/wec/summary` document (absent when the run was killed).
     pub summary: Option<serde_json::Value>,
+    /// The readings of `/wec/sensors` (a run of a scenario with `[sensors]`), in order.
+    pub sensors: Vec<SensorReading>,
     /// Whether the file is complete.
     pub end: RecordingEnd,
+}
+
+/// One `/wec/sensors` message: its time and the measured signals by name.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SensorReading {
+    /// Time of the reading, s.
+    pub time_s: f64,
+    /// The measured signals and their values, in the message's order.
+    pub values: Vec<(String, f64)>,
+}
+
+impl SensorReading {
+    /// The value of `signal`, if it was measured.
+    pub fn get(&self, signal: &str) -> Option<f64> {
+        self.values
+            .iter()
+            .find(|(n, _)| n == signal)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// Decodes one `/wec/sensors` message: a flat JSON object of numbers with `time_s`.
+fn parse_reading(data: &[u8]) -> Result<SensorReading, String> {
+    let v: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_slice(data).map_err(|e| format!("not a JSON object: {e}"))?;
+    let mut time_s = None;
+    let mut values = Vec::new();
+    for (k, x) in v {
+        let x = x
+            .as_f64()
+            .ok_or_else(|| format!("{k}: expected a number, got {x}"))?;
+        if k == "time_s" {
+            time_s = Some(x);
+        } else {
+            values.push((k, x));
+        }
+    }
+    Ok(SensorReading {
+        time_s: time_s.ok_or("no time_s")?,
+        values,
+    })
 }
 
 impl Recording {
@@ -431,9 +474,12 @@ pub fn inspect_bytes(path: &Path, bytes: &[u8]) -> Result<Inspection, ReadError>
 pub fn read_run_bytes(path: &Path, bytes: &[u8]) -> Result<Recording, ReadError> {
     let mut samples = Vec::new();
     let mut summary = None;
+    let mut sensors = Vec::new();
     let scanned = scan_bytes(path, bytes, &mut |topic, _, data| {
         if topic == SIGNALS_TOPIC {
             samples.push(parse_signals(data)?);
+        } else if topic == SENSORS_TOPIC {
+            sensors.push(parse_reading(data)?);
         } else if topic == SUMMARY_TOPIC {
             summary = Some(serde_json::from_slice(data).map_err(|e| format!("not JSON: {e}"))?);
         }
@@ -470,6 +516,7 @@ pub fn read_run_bytes(path: &Path, bytes: &[u8]) -> Result<Recording, ReadError>
         samples,
         metadata: inspection.metadata.into_iter().collect(),
         summary,
+        sensors,
         end: inspection.end,
     })
 }

@@ -31,6 +31,39 @@ pub fn signals() -> Value {
     })
 }
 
+/// The schema of `/wec/sensors`: `time_s` and the measured signals (`names`; any of the
+/// table's continuous signals when empty), in their units.
+pub fn sensors(names: &[&str]) -> Value {
+    let mut props = serde_json::Map::new();
+    props.insert(
+        "time_s".into(),
+        json!({"type": "number", "description": "time of the reading (s)", "unit": "s"}),
+    );
+    for sig in SIGNALS
+        .iter()
+        .filter(|s| s.kind == SignalKind::Continuous)
+        .filter(|s| names.is_empty() || names.contains(&s.name))
+    {
+        props.insert(
+            sig.name.into(),
+            json!({
+                "type": "number",
+                "description": format!("measured {} ({}): the signal plus its sensor's noise", sig.description, sig.unit),
+                "unit": sig.unit,
+            }),
+        );
+    }
+    let mut required = vec!["time_s"];
+    required.extend(names.iter().copied());
+    json!({
+        "title": super::SENSORS_SCHEMA,
+        "description": "A reading of the rig's sensors ([sensors] of the scenario): the measured signals with their noise, named as the signal table; the true values are on /wec/signals.",
+        "type": "object",
+        "properties": props,
+        "required": required,
+    })
+}
+
 /// The schema of `/wec/summary`: the document summary.json holds, less the wall time.
 pub fn summary() -> Value {
     json!({

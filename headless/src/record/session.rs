@@ -9,6 +9,7 @@ use twin::hydro::{self, BuoyQuery};
 use twin::mechanism::{self, Mechanism};
 use twin::run::{self, Observer, RunError, RunOutput, Sample};
 use twin::scenario::Scenario;
+use twin::sensors::{Reading, SensorNoise};
 use twin::signals::MechanismState;
 
 use crate::error::CliError;
@@ -32,6 +33,9 @@ pub struct RunObserver {
     csv: CsvStreams,
     /// The run's changes, and how many of them are recorded.
     journal: Option<(twin::changes::Journal, usize)>,
+    /// The rig's sensors (`[sensors]`): their readings go to sensors.csv and
+    /// `/wec/sensors`.
+    sensors: Option<SensorNoise>,
 }
 
 /// The run's CSVs written while it goes on, under temporary names
@@ -44,8 +48,12 @@ struct CsvStreams {
     error: Option<CliError>,
 }
 
-/// A sample's rows: timeseries.csv's and, for a model with a mechanism, mechanism.csv's.
-type CsvRow = (Sample, Option<MechanismState>);
+/// A sample's rows: timeseries.csv's, for a model with a mechanism mechanism.csv's, and
+/// the sensors' reading at it when they read (sensors.csv).
+type CsvRow = (Sample, Option<MechanismState>, Option<Reading>);
+
+/// The files streamed on the CSV writer thread (their final names).
+const STREAMED: [&str; 3] = ["timeseries.csv", "mechanism.csv", "sensors.csv"];
 
 /// The streamed CSVs, on the writer thread; each opened at its first row.
 struct CsvFiles {
@@ -54,6 +62,10 @@ struct CsvFiles {
     mechanism_path: PathBuf,
     timeseries: Option<std::io::BufWriter<std::fs::File>>,
     mechanism: Option<std::io::BufWriter<std::fs::File>>,
+    /// sensors.csv (temporary name, measured signals' names), opened at the first reading.
+    sensors_path: PathBuf,
+    sensor_names: Vec<&'static str>,
+    sensors: Option<std::io::BufWriter<std::fs::File>>,
 }
 
 impl CsvFiles {
@@ -67,7 +79,10 @@ impl CsvFiles {
     }
 
     /// Writes one sample's rows; the error names the file.
-    fn write(&mut self, (sample, mech): CsvRow) -> Result<(), CliError> {
+    fn write(&mut self, (sample, mech, reading): CsvRow) -> Result<(), CliError> {
+        if let Some(r) = reading {
+            self.write_reading(&r)?;
+        }
         let path = &self.timeseries_path;
         let written = match &mut self.timeseries {
             Some(w) => crate::outputs::write_timeseries_row(w, &sample),
@@ -90,6 +105,34 @@ impl CsvFiles {
         };
         written.map_err(|e| crate::outputs::io_err(path, e))
     }
+
+    /// One line of sensors.csv (`time_s` and the measured signals, by their names).
+    fn write_reading(&mut self, r: &Reading) -> Result<(), CliError> {
+        let path = &self.sensors_path;
+        let mut line = Vec::with_capacity(24 * (1 + r.values.len()));
+        crate::shortest::push_f64(&mut line, r.time_s);
+        for v in &r.values {
+            line.push(b',');
+            crate::shortest::push_f64(&mut line, *v);
+        }
+        line.push(b'\n');
+        let written = match &mut self.sensors {
+            Some(w) => w.write_all(&line),
+            None => std::fs::File::create(path).and_then(|f| {
+                let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+                w.write_all(b"time_s")?;
+                for n in &self.sensor_names {
+                    w.write_all(b",")?;
+                    w.write_all(n.as_bytes())?;
+                }
+                w.write_all(b"\n")?;
+                w.write_all(&line)?;
+                self.sensors = Some(w);
+                Ok(())
+            }),
+        };
+        written.map_err(|e| crate::outputs::io_err(path, e))
+    }
 }
 
 /// The temporary name `name` is streamed under in `dir`.
@@ -98,12 +141,15 @@ fn temporary(dir: &Path, name: &str) -> PathBuf {
 }
 
 impl CsvStreams {
-    fn start(dir: &Path) -> Result<Self, CliError> {
+    fn start(dir: &Path, sensor_names: Vec<&'static str>) -> Result<Self, CliError> {
         let files = CsvFiles {
             timeseries_path: temporary(dir, "timeseries.csv"),
             mechanism_path: temporary(dir, "mechanism.csv"),
             timeseries: None,
             mechanism: None,
+            sensors_path: temporary(dir, "sensors.csv"),
+            sensor_names,
+            sensors: None,
         };
         let worker = Worker::spawn("wec-csv", files, |f: &mut CsvFiles, row: CsvRow| {
             f.write(row)
@@ -134,11 +180,16 @@ impl CsvStreams {
 
     /// Queues one sample's rows; false (and the error kept) when the writer thread has
     /// stopped on an error.
-    fn write(&mut self, sample: &Sample, mech: Option<&MechanismState>) -> bool {
+    fn write(
+        &mut self,
+        sample: &Sample,
+        mech: Option<&MechanismState>,
+        reading: Option<Reading>,
+    ) -> bool {
         if self.error.is_some() {
             return false;
         }
-        let row = (*sample, mech.copied());
+        let row = (*sample, mech.copied(), reading);
         if self.worker.as_mut().is_some_and(|w| w.push(row)) {
             return true;
         }
@@ -159,8 +210,8 @@ impl CsvStreams {
         false
     }
 
-    /// Flushes the streams and renames them to `timeseries<suffix>.csv` and
-    /// `mechanism<suffix>.csv` (suffix "" or ".incomplete").
+    /// Flushes the streams and renames them to `timeseries<suffix>.csv`,
+    /// `mechanism<suffix>.csv` and `sensors<suffix>.csv` (suffix "" or ".incomplete").
     fn finish(&mut self, suffix: &str) -> Result<(), CliError> {
         if self.error.is_none() {
             match self.worker.take().map(Worker::finish) {
@@ -185,6 +236,7 @@ impl CsvStreams {
         for (name, stream) in [
             ("timeseries", files.timeseries),
             ("mechanism", files.mechanism),
+            ("sensors", files.sensors),
         ] {
             let Some(w) = stream else { continue };
             let tmp = temporary(&self.dir, &format!("{name}.csv"));
@@ -208,7 +260,7 @@ impl CsvStreams {
         if let Some(w) = self.worker.take() {
             let _ = w.finish();
         }
-        for name in ["timeseries.csv", "mechanism.csv"] {
+        for name in STREAMED {
             let _ = std::fs::remove_file(temporary(&self.dir, name));
         }
     }
@@ -267,7 +319,11 @@ impl RunObserver {
             density_kg_m3: scn.water.density_kg_m3,
         };
         let hydro_source = hydro::resolve(&db_path, &query)?.source;
-        let csv = CsvStreams::start(dir)?;
+        let sensors = SensorNoise::of(scn);
+        let csv = CsvStreams::start(
+            dir,
+            sensors.as_ref().map(SensorNoise::names).unwrap_or_default(),
+        )?;
         let recorder = if record {
             let mech = mechanism_for(scn)?;
             let database = DatabaseIdentity::of(&hydro_source, &db_path);
@@ -278,7 +334,10 @@ impl RunObserver {
                 wave: &wave,
                 mechanism: &mech,
             };
-            Some(Recorder::create(dir, &info).map_err(|e| CliError::BadInput(e.to_string()))?)
+            Some(
+                Recorder::create(dir, &info, sensors.as_ref().map(SensorNoise::names))
+                    .map_err(|e| CliError::BadInput(e.to_string()))?,
+            )
         } else {
             None
         };
@@ -290,6 +349,7 @@ impl RunObserver {
             scenario: scn.clone(),
             csv,
             journal: None,
+            sensors,
         })
     }
 
@@ -492,7 +552,8 @@ impl Observer for RunObserver {
     }
 
     fn sample_with_mechanism(&mut self, sample: &Sample, mech: Option<&MechanismState>) -> bool {
-        if !self.csv.write(sample, mech) {
+        let reading = self.sensors.as_mut().and_then(|s| s.read(sample));
+        if !self.csv.write(sample, mech, reading.clone()) {
             return false;
         }
         if let Some(r) = &mut self.recorder {
@@ -506,6 +567,11 @@ impl Observer for RunObserver {
             }
             if !r.sample(sample) {
                 return false;
+            }
+            if let Some(reading) = &reading {
+                if r.record_reading(reading).is_err() {
+                    return false;
+                }
             }
         }
         self.interrupt.received().is_none()

@@ -12,6 +12,7 @@ use twin::changes::Applied;
 use twin::mechanism::Mechanism;
 use twin::run::{Observer, Sample};
 use twin::scenario::Scenario;
+use twin::sensors::Reading;
 use twin::signals::{SignalKind, SIGNALS};
 use twin::waves::WaveField;
 
@@ -23,8 +24,8 @@ use super::worker::{Stopped, Worker};
 use super::{
     time_ns, CHANGE_SCHEMA, CHUNK_DURATION_S, EVENTS_TOPIC, FILE_NAME, FRAME_TRANSFORMS_SCHEMA,
     INCOMPLETE_FILE_NAME, PARTIAL_FILE_NAME, SCENE_RATE_HZ, SCENE_TOPIC, SCENE_UPDATE_SCHEMA,
-    SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA, SUMMARY_TOPIC, TF_RATE_HZ, TF_TOPIC,
-    WATER_TOPIC,
+    SENSORS_SCHEMA, SENSORS_TOPIC, SIGNALS_SCHEMA, SIGNALS_TOPIC, SUMMARY_SCHEMA, SUMMARY_TOPIC,
+    TF_RATE_HZ, TF_TOPIC, WATER_TOPIC,
 };
 
 /// Uncompressed size at which a chunk is closed even within its second (bytes).
@@ -87,7 +88,7 @@ pub enum RunStatus {
 }
 
 /// Channels of a recording.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Channels {
     signals: u16,
     tf: u16,
@@ -95,6 +96,8 @@ struct Channels {
     water: u16,
     summary: u16,
     events: u16,
+    /// `/wec/sensors` and the measured signals' names, with `[sensors]`.
+    sensors: Option<(u16, Vec<&'static str>)>,
 }
 
 /// What the writer thread is given, in order. (Samples are nearly every job: boxing them
@@ -103,6 +106,7 @@ struct Channels {
 enum Job {
     Sample(Sample),
     Change(Applied),
+    Reading(Reading),
 }
 
 /// Streams a run into `run.partial.mcap`; [`Recorder::finish`] completes the file and
@@ -129,7 +133,7 @@ struct Encoder {
     mechanism: Mechanism,
     water: Water,
     channels: Channels,
-    sequence: [u32; 6],
+    sequence: [u32; 7],
     chunk_slot: Option<i64>,
     tf_slot: Option<i64>,
     water_slot: Option<i64>,
@@ -165,7 +169,13 @@ use super::rate_slot as slot;
 impl Recorder {
     /// Starts a recording in folder `dir` (as `run.partial.mcap`): the header, schemas,
     /// channels and the metadata records are written at once.
-    pub fn create(dir: &Path, info: &RecordingInfo<'_>) -> Result<Self, RecordError> {
+    /// With `sensors` (the measured signals' names of a scenario with `[sensors]`), the
+    /// recording has a `/wec/sensors` channel for [`Recorder::record_reading`].
+    pub fn create(
+        dir: &Path,
+        info: &RecordingInfo<'_>,
+        sensors: Option<Vec<&'static str>>,
+    ) -> Result<Self, RecordError> {
         let partial_path = dir.join(PARTIAL_FILE_NAME);
         let final_path = dir.join(FILE_NAME);
         let err = |e: &dyn fmt::Display| RecordError {
@@ -206,6 +216,13 @@ impl Recorder {
             water: add(SCENE_UPDATE_SCHEMA, scene_update, WATER_TOPIC)?,
             summary: add(SUMMARY_SCHEMA, schema::summary(), SUMMARY_TOPIC)?,
             events: add(CHANGE_SCHEMA, schema::change(), EVENTS_TOPIC)?,
+            sensors: match sensors {
+                Some(names) => Some((
+                    add(SENSORS_SCHEMA, schema::sensors(&names), SENSORS_TOPIC)?,
+                    names,
+                )),
+                None => None,
+            },
         };
         let scn = info.scenario;
         let source = scn
@@ -288,7 +305,7 @@ impl Recorder {
             mechanism: info.mechanism.clone(),
             water: Water::new(info.wave, scn.buoy.radius_m),
             channels,
-            sequence: [0; 6],
+            sequence: [0; 7],
             chunk_slot: None,
             tf_slot: None,
             water_slot: None,
@@ -304,6 +321,7 @@ impl Recorder {
             |e: &mut Encoder, job: Job| match job {
                 Job::Sample(s) => e.record(&s),
                 Job::Change(c) => e.record_change(&c),
+                Job::Reading(r) => e.record_reading(&r),
             },
         );
         let worker = match worker {
@@ -390,6 +408,21 @@ impl Recorder {
             .worker
             .as_mut()
             .is_some_and(|w| w.push(Job::Change(change.clone())))
+        {
+            return Ok(());
+        }
+        Err(self.stopped())
+    }
+
+    /// Records a reading of the rig's sensors on `/wec/sensors` (queued as the samples).
+    pub fn record_reading(&mut self, reading: &Reading) -> Result<(), RecordError> {
+        if let Some(e) = &self.error {
+            return Err(e.clone());
+        }
+        if self
+            .worker
+            .as_mut()
+            .is_some_and(|w| w.push(Job::Reading(reading.clone())))
         {
             return Ok(());
         }
@@ -510,6 +543,19 @@ impl Encoder {
         self.put(5, self.channels.events, ns)
     }
 
+    /// Writes a sensor reading on `/wec/sensors` at its time.
+    fn record_reading(&mut self, reading: &Reading) -> Result<(), RecordError> {
+        let Some((channel, names)) = &self.channels.sensors else {
+            return Ok(());
+        };
+        let channel = *channel;
+        let ns = time_ns(reading.time_s).max(self.last_ns);
+        self.last_ns = ns;
+        self.buf.clear();
+        write_reading(&mut self.buf, names, reading).map_err(|e| self.err(&e))?;
+        self.put(6, channel, ns)
+    }
+
     /// Finishes the file: the summary message (when given), the `run_status` metadata, the
     /// summary section; then renames it `run.mcap`. Returns the final path.
     fn finish(
@@ -600,6 +646,21 @@ pub fn write_transforms(
     }
     out.extend_from_slice(b"]}");
     Ok(())
+}
+
+/// The `wec.Sensors` JSON of a reading: `time_s` and each measured signal by its name
+/// (`names`, the reading's order).
+pub fn write_reading(
+    out: &mut Vec<u8>,
+    names: &[&str],
+    reading: &Reading,
+) -> serde_json::Result<()> {
+    let mut m = serde_json::Map::new();
+    m.insert("time_s".into(), serde_json::json!(reading.time_s));
+    for (n, v) in names.iter().zip(&reading.values) {
+        m.insert((*n).to_string(), serde_json::json!(v));
+    }
+    serde_json::to_writer(out, &serde_json::Value::Object(m))
 }
 
 /// The `wec.Change` JSON of a change as applied (what `/wec/events` carries).

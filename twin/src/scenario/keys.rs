@@ -8,7 +8,7 @@ use serde::Deserialize;
 
 use super::raw::{
     RawBrake, RawBuoy, RawControl, RawFrame, RawFriction, RawHydro, RawInertiaControl, RawLosses,
-    RawPto, RawScenario, RawSimulation, RawStiffnessControl, RawWater, RawWave,
+    RawPto, RawScenario, RawSensors, RawSimulation, RawStiffnessControl, RawWater, RawWave,
 };
 
 /// The keys a table allows, as serde sees them (so the list cannot drift from the structs).
@@ -26,6 +26,7 @@ fn allowed_keys(table: &str) -> &'static [&'static str] {
         "pto.losses" => fields_of::<RawLosses>(),
         "frame" => fields_of::<RawFrame>(),
         "control" => fields_of::<RawControl>(),
+        "sensors" => fields_of::<RawSensors>(),
         "control.inertia" => fields_of::<RawInertiaControl>(),
         "control.stiffness" => fields_of::<RawStiffnessControl>(),
         "control.inertia.chamber" => fields_of::<super::HfwChamberParams>(),

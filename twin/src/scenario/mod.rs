@@ -2,7 +2,7 @@
 //!
 //! A scenario is a TOML file (see `assets/scenarios/thesis/` for the shipped ones) with the
 //! tables `[simulation]`, `[water]`, `[wave]`, `[buoy]`, `[hydro]`, `[pto]` (with
-//! `[pto.brake]`, `[pto.friction]` and `[pto.losses]`), `[frame]` and `[control]`. Key names carry their SI unit
+//! `[pto.brake]`, `[pto.friction]` and `[pto.losses]`), `[frame]`, `[control]` and `[sensors]`. Key names carry their SI unit
 //! (`height_m`, `mass_kg`, …) and are a public interface. Every key has the source study's
 //! value as its default except `simulation.duration_s`, `simulation.dt_s`,
 //! `simulation.window_s`, `wave.kind` and `buoy.mass_kg`, which are required.
@@ -34,6 +34,7 @@ mod keys;
 mod overrides;
 mod pto;
 mod raw;
+mod sensors;
 mod simulation;
 mod water;
 mod wave;
@@ -53,6 +54,7 @@ pub use frame::Frame;
 pub use hydraulic_params::{CsmParams, EhaParams, HfwChamberParams};
 pub use hydro::{DragArea, DragVelocity, FroudeKrylov, HydroOptions, Hydrostatics, Radiation};
 pub use pto::{Brake, Friction, Losses, Pto};
+pub use sensors::Sensors;
 pub use simulation::Simulation;
 pub use water::{Depth, Water};
 pub use wave::{SpectrumSpec, Wave};
@@ -100,6 +102,10 @@ pub struct Scenario {
     pub frame: Frame,
     /// The controllers (none by default).
     pub control: Control,
+    /// The rig's sensors (`[sensors]`): noisy readings recorded beside the true
+    /// signals; none by default.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensors: Option<Sensors>,
     /// Timed changes (`[[changes]]`), in the order they apply.
     pub changes: Vec<Change>,
     /// The file the scenario was read from (`None` when it came from a string).
@@ -231,6 +237,7 @@ fn build(ctx: &Ctx, table: &toml::Table, origin: Option<&Path>) -> Result<Scenar
     let pto = build_pto(ctx, raw.pto.unwrap_or_default())?;
     let frame = build_frame(ctx, raw.frame.unwrap_or_default(), base_dir)?;
     let control = control::build_control(ctx, raw.control.unwrap_or_default())?;
+    let sensors = sensors::build_sensors(ctx, raw.sensors, &simulation)?;
 
     Ok(Scenario {
         simulation,
@@ -241,6 +248,7 @@ fn build(ctx: &Ctx, table: &toml::Table, origin: Option<&Path>) -> Result<Scenar
         pto,
         frame,
         control,
+        sensors,
         source: origin.map(Path::to_path_buf),
         changes: Vec::new(),
         text: String::new(),

@@ -18,6 +18,7 @@ pub(super) struct RawScenario {
     pub(super) pto: Option<RawPto>,
     pub(super) frame: Option<RawFrame>,
     pub(super) control: Option<RawControl>,
+    pub(super) sensors: Option<RawSensors>,
     /// Read by `changes.rs` (here for the list of allowed keys).
     #[allow(dead_code)]
     pub(super) changes: Option<serde::de::IgnoredAny>,
@@ -199,4 +200,12 @@ pub(super) struct RawFrame {
     pub(super) tilt_ramp_end_s: Option<f64>,
     pub(super) urdf: Option<String>,
     pub(super) tilt_servo: Option<bool>,
+}
+
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawSensors {
+    pub(super) seed: Option<u64>,
+    pub(super) rate_hz: Option<f64>,
+    pub(super) noise: Option<std::collections::BTreeMap<String, f64>>,
 }
