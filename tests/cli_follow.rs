@@ -342,8 +342,8 @@ fn a_multibody_rig_with_sensors_is_followed_from_its_recording() {
         let s: Vec<f64> = s.split(',').map(|v| v.parse().unwrap()).collect();
         let t: Vec<f64> = t.split(',').map(|v| v.parse().unwrap()).collect();
         assert_eq!(s[0], t[tc], "a reading at each output sample");
-        ex += (s[1] - t[xc]).powi(2);
-        ew += (s[2] - t[wc]).powi(2);
+        ex += (s[2] - t[xc]).powi(2);
+        ew += (s[3] - t[wc]).powi(2);
         n += 1;
     }
     assert_eq!(n, truth.lines().count() - 1, "a reading per 20 ms sample");
@@ -517,7 +517,9 @@ fn follows_a_line_stream_on_a_tcp_port() {
     writer.join().unwrap();
     assert_eq!(code, 2, "{out}\n{err}");
     assert!(
-        err.contains(&format!("tcp://127.0.0.1:{port}: line 1001: column 24")),
+        err.contains(&format!(
+            "tcp://127.0.0.1:{port}: line 1001: column 25: not a JSON object of numbers"
+        )),
         "{err}"
     );
     let s = summary(&dir, "summary.incomplete.json");

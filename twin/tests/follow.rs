@@ -337,21 +337,22 @@ const RIG_MULTIBODY: &str = concat!(
 );
 
 /// The multibody stand-in rig: pm-rig-multibody.toml (R_u = 0.13, the twin's 0.1 30 %
-/// off; its `[sensors]`) for `duration_s`, with `changes` (`[[changes]]` tables, the
-/// fault case) added to its text. Returns its true samples and its sensors' readings as
+/// off; its `[sensors]`) for `duration_s`, with the `--set` overrides `set` and
+/// `changes` (`[[changes]]` tables, the fault case) added to its text. Returns its true samples and its sensors' readings as
 /// the follower's measurements.
-fn multibody_rig(duration_s: f64, changes: &str) -> (Vec<twin::signals::Sample>, Vec<Measured>) {
+fn multibody_rig(
+    duration_s: f64,
+    set: &[&str],
+    changes: &str,
+) -> (Vec<twin::signals::Sample>, Vec<Measured>) {
     let path = std::path::Path::new(RIG_MULTIBODY);
     let text = std::fs::read_to_string(path).expect("rig scenario") + changes;
-    let scn = Scenario::from_str(
-        &text,
-        Some(path),
-        &[
-            format!("simulation.duration_s={duration_s}"),
-            format!("simulation.window_s={}", duration_s.min(100.0)),
-        ],
-    )
-    .expect("rig scenario");
+    let mut overrides = vec![
+        format!("simulation.duration_s={duration_s}"),
+        format!("simulation.window_s={}", duration_s.min(100.0)),
+    ];
+    overrides.extend(set.iter().map(|s| s.to_string()));
+    let scn = Scenario::from_str(&text, Some(path), &overrides).expect("rig scenario");
     let out = twin::run::run(twin::ModelKind::Multibody, &scn, &mut twin::run::NoObserver)
         .expect("multibody rig");
     let mut sensors = twin::sensors::SensorNoise::of(&scn).expect("[sensors]");
@@ -404,21 +405,26 @@ fn coverage_of(rows: &[Row], samples: &[twin::signals::Sample], from_s: f64) -> 
 /// How long the multibody rig runs in the test, s (the issue's 10 minutes).
 const MULTIBODY_RIG_S: f64 = 600.0;
 
-/// The lumped twin follows the multibody rig (pm-rig-multibody.toml: R_u 30 % off, the
-/// sensors' noise of its `[sensors]`, the meshes' compliance, the sprags and the guide's
-/// stiction the twin does not model) over the PM sea, fault-free: displacement
-/// innovations within 1.5× the sensor noise, the 2σ bands over the true states ≥ 90 % of
-/// the time after 30 s, R_u within 10 % from 60 s on, and no alarm.
-///
-/// The fault case (the clutch drag tripled at 120 s) is this test with
-/// `[[changes]] at_s = 120, set = { "pto.losses.clutch_drag_torque_n_m" = 0.15 }` given
-/// to [`multibody_rig`], once the models take that change, and the lumped rig test's
-/// alarm assertions.
-#[test]
-fn follows_the_multibody_rig_with_its_load_30_percent_off() {
-    let (d, load) = (MULTIBODY_RIG_S, 0.13);
+/// What following the multibody rig measured.
+#[derive(Debug)]
+struct RigFigures {
+    /// The displacement innovations' RMS over the sensor noise.
+    position_rms_over_noise: f64,
+    /// 2σ coverage of position, velocity and flywheel speed after 30 s.
+    coverage: [f64; 3],
+    /// R_u's worst relative error from 30 s on.
+    load_error_after_30_s: f64,
+    /// The first time from which R_u stays within 10 %, s.
+    load_within_10_percent_from_s: f64,
+    alarms: Vec<twin::follow::Alarm>,
+}
+
+/// Runs the multibody rig (its scenario, `set` added, `changes` appended) and follows it
+/// with the twin's scenario; prints and returns the figures.
+fn follow_the_multibody_rig(d: f64, set: &[&str], changes: &str) -> RigFigures {
+    let load = 0.13;
     let wall = std::time::Instant::now();
-    let (samples, meas) = multibody_rig(d, "");
+    let (samples, meas) = multibody_rig(d, set, changes);
     let rig_s = wall.elapsed().as_secs_f64();
     let scn = scenario(d);
     let setup = twin::setup::setup(&scn).expect("setup");
@@ -428,23 +434,29 @@ fn follows_the_multibody_rig_with_its_load_30_percent_off() {
     let follow_s = wall.elapsed().as_secs_f64();
     let s = f.summary();
     eprintln!(
-        "multibody rig: {d} s simulated in {rig_s:.1} s ({:.1}× real time); followed in \
-         {follow_s:.1} s ({:.1}× real time)",
+        "multibody rig {set:?}: {d} s simulated in {rig_s:.1} s ({:.1}× real time); followed \
+         in {follow_s:.1} s ({:.1}× real time)",
         d / rig_s,
         d / follow_s
     );
     eprintln!("innovations {:?}", s.innovations);
-    let cover = coverage_of(&rows, &samples, 30.0);
-    eprintln!("2σ coverage (position, velocity, flywheel speed) {cover:?}");
-    let r_u = |from: f64| {
-        rows.iter()
-            .filter(|r| r.time_s >= from)
-            .map(|r| (r.parameters[1].value / load - 1.0).abs())
-            .fold(0.0f64, f64::max)
-    };
-    let settled = [30.0, 60.0, 120.0, 300.0].map(|t| (t, r_u(t)));
+    let coverage = coverage_of(&rows, &samples, 30.0);
+    eprintln!("2σ coverage (position, velocity, flywheel speed) {coverage:?}");
+    let err = |r: &Row| (r.parameters[1].value / load - 1.0).abs();
+    assert_eq!(rows[0].parameters[1].parameter, Parameter::LoadCoefficient);
+    let load_error_after_30_s = rows
+        .iter()
+        .filter(|r| r.time_s >= 30.0)
+        .map(err)
+        .fold(0.0f64, f64::max);
+    let load_within_10_percent_from_s = rows
+        .iter()
+        .rev()
+        .find(|r| err(r) >= 0.10)
+        .map_or(0.0, |r| r.time_s + f.dt_s());
     eprintln!(
-        "R_u worst relative error from t on: {settled:?}; at the end {}",
+        "R_u within 10 % from {load_within_10_percent_from_s} s on; worst error after 30 s \
+         {load_error_after_30_s}; at the end {}",
         s.parameters[1].value
     );
     for p in &s.parameters {
@@ -456,19 +468,53 @@ fn follows_the_multibody_rig_with_its_load_30_percent_off() {
         .iter()
         .find(|(n, _)| n == "buoy_position_m")
         .expect("position stats");
+    RigFigures {
+        position_rms_over_noise: pos.rms_over_noise,
+        coverage,
+        load_error_after_30_s,
+        load_within_10_percent_from_s,
+        alarms: s.alarms.clone(),
+    }
+}
+
+/// The lumped twin follows the multibody rig (pm-rig-multibody.toml: R_u 30 % off, the
+/// sensors' noise of its `[sensors]`, the meshes' compliance, the sprags and the guide's
+/// stiction the twin does not model, at a 1 ms step) over 600 s of the PM sea,
+/// fault-free: displacement innovations within 1.5× the sensor noise, the 2σ bands over
+/// the true states ≥ 90 % of the time after 30 s, R_u within 10 % from 30 s on, and no
+/// alarm.
+///
+/// The fault case (the clutch drag tripled at 120 s) is this test with `[[changes]]
+/// at_s = 120.0, set = { "pto.losses.clutch_drag_torque_n_m" = 0.15 }` as `changes`,
+/// once the scenario and the models take that change, and the lumped rig test's alarm
+/// assertions (no alarm before 120 s, the first within 20 s after it naming
+/// clutch_drag_torque_n_m, the drag re-estimated near 0.15 N·m).
+#[test]
+fn follows_the_multibody_rig_with_its_load_30_percent_off() {
+    let f = follow_the_multibody_rig(MULTIBODY_RIG_S, &[], "");
     assert!(
-        pos.rms_over_noise < 1.5,
-        "displacement innovation RMS {} m is {}× the noise",
-        pos.rms,
-        pos.rms_over_noise
+        f.position_rms_over_noise < 1.5,
+        "displacement innovation RMS {}× the noise",
+        f.position_rms_over_noise
     );
-    for (k, c) in cover.iter().enumerate() {
+    for (k, c) in f.coverage.iter().enumerate() {
         assert!(*c >= 0.90, "state {k}: 2σ coverage {c}");
     }
     assert!(
-        settled[1].1 < 0.10,
-        "R_u off by {} after 60 s",
-        settled[1].1
+        f.load_within_10_percent_from_s <= 30.0,
+        "R_u within 10 % only from {} s",
+        f.load_within_10_percent_from_s
     );
-    assert!(s.alarms.is_empty(), "a false alarm: {:?}", s.alarms.first());
+    assert!(f.alarms.is_empty(), "a false alarm: {:?}", f.alarms.first());
+}
+
+/// The same rig at the multibody model's default 5 ms step, to measure (`cargo test -p
+/// twin --test follow -- --ignored --nocapture`): its speeds are the steps' mean speeds,
+/// half a step behind its positions, and the twin, trusting the output speed, puts the
+/// displacement behind the truth (see pm-rig-multibody.toml).
+#[test]
+#[ignore = "a measurement: prints what the 5 ms rig gives"]
+fn the_multibody_rig_at_a_5_ms_step() {
+    let f = follow_the_multibody_rig(MULTIBODY_RIG_S, &["simulation.dt_s=0.005"], "");
+    eprintln!("{f:?}");
 }

@@ -910,8 +910,10 @@ fn follow_lines(
             Format::Json => {
                 let obj: serde_json::Map<String, Value> =
                     serde_json::from_str(&line).map_err(|e| {
+                        let what = e.to_string();
+                        let what = what.split(" at line ").next().unwrap_or_default();
                         bad(format!(
-                            "column {}: not a JSON object of numbers: {e}",
+                            "column {}: not a JSON object of numbers: {what}",
                             e.column()
                         ))
                     })?;

@@ -132,20 +132,30 @@ impl SensorReading {
     }
 }
 
-/// Decodes one `/wec/sensors` message: a flat JSON object of numbers with `time_s`.
+/// Decodes one `/wec/sensors` message: a flat JSON object of numbers with `time_s`,
+/// read with the correctly rounded parser of [`parse_signals`] (the same `f64` the
+/// run wrote).
 fn parse_reading(data: &[u8]) -> Result<SensorReading, String> {
-    let v: serde_json::Map<String, serde_json::Value> =
-        serde_json::from_slice(data).map_err(|e| format!("not a JSON object: {e}"))?;
+    let text = std::str::from_utf8(data).map_err(|e| format!("not UTF-8: {e}"))?;
+    let mut p = Parser { s: text, i: 0 };
     let mut time_s = None;
     let mut values = Vec::new();
-    for (k, x) in v {
-        let x = x
-            .as_f64()
-            .ok_or_else(|| format!("{k}: expected a number, got {x}"))?;
-        if k == "time_s" {
-            time_s = Some(x);
-        } else {
-            values.push((k, x));
+    p.expect('{')?;
+    if !p.eat('}') {
+        loop {
+            let key = p.string()?;
+            p.expect(':')?;
+            let value = p.number()?;
+            if key == "time_s" {
+                time_s = Some(value);
+            } else {
+                values.push((key.to_string(), value));
+            }
+            if p.eat(',') {
+                continue;
+            }
+            p.expect('}')?;
+            break;
         }
     }
     Ok(SensorReading {
