@@ -377,6 +377,14 @@ fn a_multibody_rig_with_sensors_is_followed_from_its_recording() {
         s["real_time_factor"]
     );
     assert!(pos["rms_over_noise"].as_f64().unwrap() < 1.5, "{pos}");
+    // `wec plot` of the folder: measured against the twin.
+    let (code, out, err) = wec(&["plot", dir.to_str().unwrap(), "--format", "svg"]);
+    assert_eq!(code, 0, "{out}\n{err}");
+    let svg = std::fs::read_to_string(dir.join("plots/follow.svg")).unwrap();
+    assert!(
+        svg.contains("twin") && svg.contains("measured displacement") && svg.contains("mean NIS"),
+        "the follow figure's panels"
+    );
     // The same readings from sensors.csv (columns named as the signal table): the same
     // estimate, bit for bit.
     let dir2 = tmp.path().join("follow-csv");

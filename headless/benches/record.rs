@@ -58,7 +58,7 @@ fn case(c: &mut Criterion, name: &str, scn: &Scenario) {
     });
     g.bench_function(format!("record {} samples", samples.len()), |b| {
         b.iter(|| {
-            let mut r = Recorder::create(dir.path(), &info).unwrap();
+            let mut r = Recorder::create(dir.path(), &info, None).unwrap();
             for s in &samples {
                 assert!(r.sample(s));
             }
@@ -67,7 +67,7 @@ fn case(c: &mut Criterion, name: &str, scn: &Scenario) {
     });
     g.bench_function("run while recording", |b| {
         b.iter(|| {
-            let mut r = Recorder::create(dir.path(), &info).unwrap();
+            let mut r = Recorder::create(dir.path(), &info, None).unwrap();
             run::run_setup(
                 twin::ModelKind::Lumped,
                 &setup,

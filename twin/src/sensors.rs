@@ -92,7 +92,7 @@ impl SensorNoise {
 
     /// The next output sample: its reading when the sensors read at it.
     pub fn read(&mut self, sample: &Sample) -> Option<Reading> {
-        let take = self.seen % self.every == 0;
+        let take = self.seen.is_multiple_of(self.every);
         self.seen += 1;
         if !take {
             return None;

@@ -505,6 +505,11 @@ fn follows_the_multibody_rig_with_its_load_30_percent_off() {
         "R_u within 10 % only from {} s",
         f.load_within_10_percent_from_s
     );
+    assert!(
+        f.load_error_after_30_s < 0.10,
+        "R_u off by {} after 30 s",
+        f.load_error_after_30_s
+    );
     assert!(f.alarms.is_empty(), "a false alarm: {:?}", f.alarms.first());
 }
 

@@ -1,5 +1,6 @@
-//! `wec plot DIR`: the study's figures of a run folder (what `wec run` writes) or of a
-//! sweep folder (one with `results.csv`, what `wec sweep` writes), as PNG and/or SVG.
+//! `wec plot DIR`: the study's figures of a run folder (what `wec run` writes), of a
+//! sweep folder (one with `results.csv`, what `wec sweep` writes) or of a follow folder
+//! (follow.csv, what `wec follow` writes: measured against the twin), as PNG and/or SVG.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -39,6 +40,8 @@ pub enum FolderKind {
     Run,
     /// `wec sweep`'s outputs.
     Sweep,
+    /// `wec follow`'s outputs.
+    Follow,
 }
 
 /// Tells a sweep folder (results.csv) from a run folder (summary.json and the samples).
@@ -49,12 +52,16 @@ pub fn folder_kind(dir: &Path) -> CliResult<FolderKind> {
     if dir.join("results.csv").is_file() {
         return Ok(FolderKind::Sweep);
     }
+    if dir.join("follow.csv").is_file() && dir.join("summary.json").is_file() {
+        return Ok(FolderKind::Follow);
+    }
     let samples = dir.join("timeseries.csv").is_file() || dir.join("run.mcap").is_file();
     if dir.join("summary.json").is_file() && samples {
         return Ok(FolderKind::Run);
     }
     Err(CliError::bad(format!(
-        "{}: neither a sweep folder (results.csv, as `wec sweep` writes) nor a run folder \
+        "{}: neither a sweep folder (results.csv, as `wec sweep` writes), a follow folder \
+         (follow.csv and summary.json, as `wec follow` writes) nor a run folder \
          (summary.json with timeseries.csv or run.mcap, as `wec run` writes)",
         dir.display()
     )))
@@ -62,16 +69,20 @@ pub fn folder_kind(dir: &Path) -> CliResult<FolderKind> {
 
 /// The figures of `dir`: (file stem, figure).
 pub fn figures(dir: &Path) -> CliResult<Vec<(String, Figure)>> {
+    let label = dir
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.file_name().map(|s| s.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| "run".into());
     match folder_kind(dir)? {
         FolderKind::Sweep => crate::plots::sweep::sweep_figures(dir),
+        FolderKind::Follow => Ok(vec![(
+            "follow".into(),
+            crate::plots::follow::follow_figure(dir, &label)?,
+        )]),
         FolderKind::Run => {
             let facts = crate::plots::run::read_facts(dir)?;
             let samples = crate::run_source::read_run_samples(dir)?;
-            let label = dir
-                .canonicalize()
-                .ok()
-                .and_then(|p| p.file_name().map(|s| s.to_string_lossy().into_owned()))
-                .unwrap_or_else(|| "run".into());
             Ok(vec![(
                 "run".into(),
                 crate::plots::run::run_figure(&label, &samples, &facts),

@@ -8,6 +8,7 @@ pub mod breakdown;
 pub mod control;
 pub mod events;
 pub mod figure;
+pub mod follow;
 pub mod run;
 pub mod sweep;
 pub mod table;
