@@ -431,8 +431,12 @@ fn rig_lines(tmp: &Path, seconds: u32) -> Vec<String> {
 }
 
 /// A rig logger on a TCP port: serves `lines` to the first client that connects, in
-/// pieces, then holds the connection `hold` before closing it.
-fn logger(lines: Vec<String>, hold: std::time::Duration) -> (u16, std::thread::JoinHandle<()>) {
+/// pieces, then holds the connection open until `hold` says (or its sender is dropped)
+/// before closing it.
+fn logger(
+    lines: Vec<String>,
+    hold: std::sync::mpsc::Receiver<()>,
+) -> (u16, std::thread::JoinHandle<()>) {
     let listener = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
     let port = listener.local_addr().unwrap().port();
     let thread = std::thread::spawn(move || {
@@ -450,7 +454,7 @@ fn logger(lines: Vec<String>, hold: std::time::Duration) -> (u16, std::thread::J
                 return;
             }
         }
-        std::thread::sleep(hold);
+        let _ = hold.recv_timeout(std::time::Duration::from_secs(120));
     });
     (port, thread)
 }
@@ -490,7 +494,7 @@ fn follows_a_line_stream_on_a_tcp_port() {
     let file = summary(&file_dir, "summary.json");
 
     // The same lines from a logger that closes the connection at the end.
-    let (port, writer) = logger(lines.clone(), std::time::Duration::ZERO);
+    let (port, writer) = logger(lines.clone(), std::sync::mpsc::channel().1);
     let dir = tmp.path().join("tcp");
     let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "5");
     writer.join().unwrap();
@@ -519,7 +523,7 @@ fn follows_a_line_stream_on_a_tcp_port() {
         })
         .collect();
     json_lines[1000] = "{\"t_ms\": 20020, \"x_mm\": abc}".into();
-    let (port, writer) = logger(json_lines.clone(), std::time::Duration::ZERO);
+    let (port, writer) = logger(json_lines.clone(), std::sync::mpsc::channel().1);
     let dir = tmp.path().join("tcp-json");
     let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "5");
     writer.join().unwrap();
@@ -540,20 +544,14 @@ fn follows_a_line_stream_on_a_tcp_port() {
 
     // A stream that stalls after 20 s of data: ended 2 s later, what was estimated
     // written.
-    let (port, writer) = logger(
-        json_lines[..1000].to_vec(),
-        std::time::Duration::from_secs(8),
-    );
+    let (release, hold) = std::sync::mpsc::channel();
+    let (port, writer) = logger(json_lines[..1000].to_vec(), hold);
     let dir = tmp.path().join("tcp-stall");
-    let wall = std::time::Instant::now();
     let (code, out, err) = follow(&format!("tcp://127.0.0.1:{port}"), &dir, "2");
-    let waited = wall.elapsed().as_secs_f64();
+    // The logger still holds the connection open: the follower ended by its timeout.
+    release.send(()).unwrap();
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(err.contains("the stream stalled"), "{err}");
-    assert!(
-        waited < 8.0,
-        "ended by its timeout, not by the logger ({waited} s)"
-    );
     let s = summary(&dir, "summary.json");
     assert_eq!(s["end"], "stalled: no data for --wait-s");
     assert_eq!(s["wait_s"], 2.0);

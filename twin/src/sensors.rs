@@ -130,7 +130,11 @@ mod tests {
         );
         let mut a = SensorNoise::of(&scn).unwrap();
         let mut b = SensorNoise::of(&scn).unwrap();
-        assert_eq!(a.names(), ["buoy_position_m", "wave_elevation_m"]);
+        assert_eq!(
+            a.names(),
+            ["wave_elevation_m", "buoy_position_m"],
+            "table order"
+        );
         let mut s = Sample::default();
         let mut sum2 = 0.0;
         let mut n = 0;
@@ -141,8 +145,8 @@ mod tests {
             assert_eq!(ra, rb, "the same bits");
             assert_eq!(ra.is_some(), k % 2 == 0, "every second sample at 50 Hz");
             if let Some(r) = ra {
-                assert_eq!(r.values[1], 0.25, "σ 0: the signal itself");
-                sum2 += r.values[0] * r.values[0];
+                assert_eq!(r.values[0], 0.25, "σ 0: the signal itself");
+                sum2 += r.values[1] * r.values[1];
                 n += 1;
             }
         }
@@ -190,7 +194,9 @@ mod tests {
                 .expect_err(extra)
                 .to_string();
             assert!(e.contains(key) && e.contains(phrase), "{extra}: {e}");
-            assert!(e.contains("line"), "{extra}: {e}");
+            let at = e.find("<scenario>:").map(|i| i + "<scenario>:".len());
+            let line = at.and_then(|i| e[i..].chars().next());
+            assert!(line.is_some_and(|c| c.is_ascii_digit()), "a line: {e}");
         }
     }
 }
