@@ -3,7 +3,8 @@
 //! ([`Requests`], the live server's), each at the first step that starts at or after its
 //! time, through the model contract: the brake's load coefficient and the frame's tilt
 //! servo through the actuators (their work is the ledger's), a controller's mode and
-//! set-point through [`Hooks::retune`].
+//! set-point through [`Hooks::retune`], the wave's height and period as a change of the
+//! model itself ([`ModelChange::Wave`], through [`Hooks::take_model_changes`]).
 //!
 //! Every change applied is written in the [`Journal`] with the time of the step it acted
 //! at, so the changes of a live session, written back as `[[changes]]`, replay it bit for
@@ -13,9 +14,12 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
-use crate::model::{ActuatorSet, Actuators, Hooks};
-use crate::scenario::{check_change, Change, Scenario, ScenarioError, CHANGE_KEYS};
+use crate::model::{ActuatorSet, Actuators, Hooks, ModelChange};
+use crate::scenario::{
+    check_change, drop_replaced, is_wave_change_key, Change, Scenario, ScenarioError, CHANGE_KEYS,
+};
 use crate::signals::Sample;
+use crate::waves::{WaveChange, WaveHistory};
 
 /// A change applies at a step that starts at most this much before its time, s (so a
 /// time written with fewer digits than the step's grid still meets its step).
@@ -47,6 +51,10 @@ pub struct Applied {
     pub change: Change,
     /// Where it came from.
     pub origin: Origin,
+    /// The wave it made, for a change of the wave's keys (what the models were given:
+    /// the new field with its phases continued, and its fade), so that whoever shows the
+    /// wave (the recording's and the live water surface) follows it.
+    pub wave: Option<WaveChange>,
 }
 
 /// The changes applied so far, shared with whoever reports them (the recording, the live
@@ -99,9 +107,26 @@ pub struct Requests {
 
 /// The scenario with `set` given as `--set` overrides (the message of a refused value is
 /// `--set`'s).
+///
+/// A key that takes the place of another (`wave.period_s` of a regular wave given by its
+/// `frequency_rad_s`) drops that one first ([`crate::scenario::drop_replaced`]).
 pub fn with_set(scn: &Scenario, set: &[(String, toml::Value)]) -> Result<Scenario, ScenarioError> {
     let overrides: Vec<String> = set.iter().map(|(k, v)| format!("{k}={v}")).collect();
-    Scenario::from_str(&scn.text, scn.source.as_deref(), &overrides)
+    let mut text = std::borrow::Cow::Borrowed(scn.text.as_str());
+    if set.iter().any(|(k, _)| k == "wave.period_s") {
+        if let Ok(mut table) = toml::from_str::<toml::Table>(&scn.text) {
+            let before = table.clone();
+            for (k, _) in set {
+                drop_replaced(&mut table, k);
+            }
+            if table != before {
+                if let Ok(t) = toml::to_string(&table) {
+                    text = std::borrow::Cow::Owned(t);
+                }
+            }
+        }
+    }
+    Scenario::from_str(&text, scn.source.as_deref(), &overrides)
 }
 
 /// Checks a change of `set` on `now` for a model with the inputs `declared`: the new
@@ -195,6 +220,12 @@ pub struct Timed {
     waiting: Arc<AtomicBool>,
     journal: Journal,
     failure: Option<String>,
+    /// The scenario the run started with (its wave is the models' first).
+    start: Scenario,
+    /// The wave as the changes so far have left it (made at the first change of it).
+    wave: Option<WaveHistory>,
+    /// The changes of the model the last step's changes made, for the driver.
+    model_changes: Vec<ModelChange>,
 }
 
 impl std::fmt::Debug for Timed {
@@ -223,6 +254,9 @@ impl Timed {
             waiting: Arc::new(AtomicBool::new(false)),
             journal: Journal::default(),
             failure: None,
+            start: scn.clone(),
+            wave: None,
+            model_changes: Vec::new(),
         }
     }
 
@@ -261,13 +295,29 @@ impl Timed {
             }
         };
         let mut control = false;
+        let mut wave = false;
         for (key, _) in &set {
             match key.as_str() {
                 "pto.load_coefficient" => {
                     actuators.load_coefficient_n_m_s_rad = after.pto.load_coefficient;
                 }
                 "frame.tilt_deg" => actuators.frame_tilt_rad = after.frame.tilt_deg.to_radians(),
+                k if is_wave_change_key(k) => wave = true,
                 _ => control = true,
+            }
+        }
+        let mut made = None;
+        if wave {
+            match wave_change(&mut self.wave, &self.start, &after, time_s) {
+                Ok(c) => {
+                    self.model_changes
+                        .push(ModelChange::Wave(Box::new(c.clone())));
+                    made = Some(c);
+                }
+                Err(e) => {
+                    self.failure = Some(format!("a change at t = {time_s} s: {e}"));
+                    return;
+                }
             }
         }
         if control {
@@ -289,6 +339,7 @@ impl Timed {
         self.journal.push(Applied {
             change: Change { at_s: time_s, set },
             origin,
+            wave: made,
         });
     }
 }
@@ -331,6 +382,32 @@ impl Hooks for Timed {
     fn retune(&mut self, control: &crate::scenario::Control) -> Result<(), String> {
         self.inner.retune(control)
     }
+
+    fn take_model_changes(&mut self) -> Vec<ModelChange> {
+        let mut out = std::mem::take(&mut self.model_changes);
+        out.extend(self.inner.take_model_changes());
+        out
+    }
+}
+
+/// The change of the wave that `after` (the scenario after a change of a wave key) makes
+/// at `time_s`, from the wave in force (`history`, made from the scenario the run started
+/// with, `start`, at the first change).
+fn wave_change(
+    history: &mut Option<WaveHistory>,
+    start: &Scenario,
+    after: &Scenario,
+    time_s: f64,
+) -> Result<WaveChange, String> {
+    let next = crate::setup::wave_field(after).map_err(|e| e.to_string())?;
+    let history = match history {
+        Some(h) => h,
+        None => {
+            let first = crate::setup::wave_field(start).map_err(|e| e.to_string())?;
+            history.insert(WaveHistory::new(first))
+        }
+    };
+    history.change(next, time_s).map_err(|e| e.to_string())
 }
 
 /// The scenario's controllers with its timed changes (the controllers alone when it has

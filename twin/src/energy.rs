@@ -156,6 +156,12 @@ pub struct Summary {
     /// (excitation work in, each loss and the generated energy out, the change of stored
     /// energy), so the loss breakdown of a test reads directly.
     pub window_energy: EnergyAudit,
+    /// Whether the wave changed inside the window (a timed or live change of its height or
+    /// period): the wave power, the available power and the ratios on it are then the
+    /// window's mean incident flux, the wave as it was at each step, and the wave
+    /// amplitude is the wave's at the window's end. Written only when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub wave_changed_in_window: bool,
     /// Figures only the multibody model has.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multibody: Option<MultibodyFigures>,
@@ -409,6 +415,7 @@ impl Summary {
             end_stop_hits: stats.end_stop_hits,
             energy_audit: EnergyAudit::default(),
             window_energy: end.audit(start),
+            wave_changed_in_window: false,
             multibody: mechanism,
             complete: true,
         }

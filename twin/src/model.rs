@@ -256,6 +256,28 @@ impl ActuatorSet {
     }
 }
 
+/// A change of the model itself between two steps: not an actuator input (a controller's
+/// set-point, [`Actuators`]) nor a controller's setting ([`Hooks::retune`]), but what
+/// the model is made of — its wave, and (to come) its parameters. The hooks hand them
+/// to the driver ([`Hooks::take_model_changes`]), which gives them to the model
+/// ([`Model::apply_change`]) before the step, for every user of the driver.
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum ModelChange {
+    /// A new incident wave: its field with the phases continued at the change, faded in
+    /// over one of its periods ([`crate::waves::WaveChange`]).
+    Wave(Box<crate::waves::WaveChange>),
+}
+
+impl ModelChange {
+    /// What changes, for messages (`the wave`).
+    pub fn what(&self) -> &'static str {
+        match self {
+            ModelChange::Wave(_) => "the wave",
+        }
+    }
+}
+
 /// The contract every model implements. The caller owns the loop.
 pub trait Model {
     /// Which model this is.
@@ -321,6 +343,15 @@ pub trait Model {
     /// [`Model::actuators`]; the driver checks). Work an actuator does on the mechanism
     /// is booked in the ledger's control work.
     fn set_actuators(&mut self, next: &Actuators) -> Result<(), ModelError>;
+    /// Takes a change of the model itself between two steps ([`ModelChange`]), from the
+    /// next step on. By default a model takes none: `Err` says which.
+    fn apply_change(&mut self, change: &ModelChange) -> Result<(), ModelError> {
+        Err(ModelError::Actuator(format!(
+            "the {} model cannot take a change of {} during a run",
+            self.kind(),
+            change.what()
+        )))
+    }
 }
 
 /// Called by the driver between steps: read the latest sample, write the actuator
@@ -358,6 +389,12 @@ pub trait Hooks {
     /// hooks cannot (by default they have nothing to retune).
     fn retune(&mut self, _control: &crate::scenario::Control) -> Result<(), String> {
         Err("no controller of this run takes that setting".into())
+    }
+    /// The changes of the model itself the hooks asked for at the last
+    /// [`Hooks::before_step`] ([`ModelChange`]: a new wave), taken: the driver applies
+    /// them before the step. By default none.
+    fn take_model_changes(&mut self) -> Vec<ModelChange> {
+        Vec::new()
     }
 }
 

@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use crate::energy::{self, Ledger, Summary, WindowStats};
-use crate::model::{Counters, Hooks, Model, ModelError, ModelKind};
+use crate::model::{Counters, Hooks, Model, ModelChange, ModelError, ModelKind};
 use crate::multibody::{self, CouplingParams};
 use crate::scenario::{Scenario, ScenarioError};
 use crate::setup::SetupError;
@@ -222,6 +222,52 @@ struct Books {
     stats: WindowStats,
     /// The hooks' drawn energy at the window's start.
     drawn_start_j: f64,
+    /// The wave, once it has changed during the run (`None` before: the setup's).
+    wave: Option<IncidentWave>,
+}
+
+/// The incident wave of a run whose wave changed: its history, and the window's incident
+/// energy flux integrated from the wave as it was at each step.
+struct IncidentWave {
+    history: crate::waves::WaveHistory,
+    /// When each change began and its fade ended.
+    changes_s: Vec<(f64, f64)>,
+    /// ∫ P_w dt over the window so far (J/m) and the time it covers (s).
+    flux_j_per_m: f64,
+    covered_s: f64,
+}
+
+impl IncidentWave {
+    /// Sets the figures that depend on the incident wave from the wave as it was: the
+    /// window's mean energy flux (and the available power and the ratios on it), the
+    /// amplitude of the wave in force at the window's end, whether a change acted inside
+    /// the window.
+    fn correct(&self, s: &mut Summary, setup: &Setup) {
+        let rho = setup.scenario.water.density_kg_m3;
+        let p_w = if self.covered_s > 0.0 {
+            self.flux_j_per_m / self.covered_s
+        } else {
+            self.history.energy_flux_w_per_m(rho, s.window_end_s)
+        };
+        let p_c = p_w * 2.0 * setup.scenario.buoy.radius_m;
+        let p_g = s.mean_generated_power_w;
+        s.wave_power_w_per_m = p_w;
+        s.available_power_w = p_c;
+        s.capture_width_ratio = energy::ratio(s.mean_absorbed_power_w, p_c);
+        s.overall_efficiency = energy::ratio(p_g, p_c);
+        s.heave_efficiency = energy::ratio(p_g, 0.5 * p_c);
+        let field = self.history.current();
+        s.wave_amplitude_m = match field.components.as_slice() {
+            [] => 0.0,
+            [c] => c.amplitude_m,
+            _ => field.significant_height_m() / 2.0,
+        };
+        s.amplitude_ratio = energy::ratio(s.buoy_amplitude_m, s.wave_amplitude_m);
+        s.wave_changed_in_window = self
+            .changes_s
+            .iter()
+            .any(|&(from, to)| to > s.window_start_s && from < s.window_end_s);
+    }
 }
 
 impl Books {
@@ -243,6 +289,9 @@ impl Books {
         s.control_energy_j = hooks.energy_drawn_j() - self.drawn_start_j;
         s.net_generated_energy_j = s.generated_energy_j - s.control_energy_j;
         s.complete = complete;
+        if let Some(w) = &self.wave {
+            w.correct(&mut s, setup);
+        }
         s
     }
 
@@ -336,6 +385,7 @@ pub fn drive(
         window_start: initial,
         stats: WindowStats::start(model.shaft_position_m(), dt, has_mechanism),
         drawn_start_j: hooks.energy_drawn_j(),
+        wave: None,
     };
     let mut samples = Vec::with_capacity(if observer.keeps_samples() {
         (n_steps / stride + 1) as usize
@@ -405,6 +455,24 @@ pub fn drive(
         if let Some(why) = hooks.failure() {
             return Err(RunError::Model(ModelError::Actuator(why)));
         }
+        for change in hooks.take_model_changes() {
+            model.apply_change(&change)?;
+            match &change {
+                ModelChange::Wave(w) => {
+                    let rho = scn.water.density_kg_m3;
+                    let incident = books.wave.get_or_insert_with(|| IncidentWave {
+                        history: crate::waves::WaveHistory::new(setup.wave.clone()),
+                        changes_s: Vec::new(),
+                        // Until the first change the wave was the setup's.
+                        flux_j_per_m: setup.wave.energy_flux_w_per_m(rho)
+                            * (now_s - window_start_s).max(0.0),
+                        covered_s: (now_s - window_start_s).max(0.0),
+                    });
+                    incident.history.push((**w).clone());
+                    incident.changes_s.push((w.at_s, w.end_s()));
+                }
+            }
+        }
         if next != actuators {
             if let Some(name) = declared.undeclared_change(&actuators, &next) {
                 return Err(RunError::Model(ModelError::Actuator(format!(
@@ -443,6 +511,16 @@ pub fn drive(
             model.step_engaged_time_s() * in_window,
             mech.as_ref(),
         );
+        if let Some(w) = books.wave.as_mut().filter(|_| k >= window_start_step) {
+            // The flux at the middle of the step's part inside the window.
+            let t_end_s = model.time_s();
+            let part_s = dt * in_window;
+            let flux = w
+                .history
+                .energy_flux_w_per_m(scn.water.density_kg_m3, t_end_s - 0.5 * part_s);
+            w.flux_j_per_m += flux * part_s;
+            w.covered_s += part_s;
+        }
         if dense {
             let t_end_s = model.time_s();
             loop {

@@ -600,7 +600,7 @@ pub struct Component {
 
 /// A sea state as a sum of linear components travelling along +x, with an optional
 /// start-up ramp applied to everything the field returns (elevation, kinematics).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct WaveField {
     /// The components.
     pub components: Vec<Component>,
@@ -934,6 +934,190 @@ impl WaveField {
             .map(|c| c.amplitude_m * c.amplitude_m / 2.0)
             .sum();
         4.0 * m0.sqrt()
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// A change of the wave during a run
+// ---------------------------------------------------------------------------------------
+
+/// A change of the incident wave while a run goes (a new height or period from a wave
+/// maker): the new field, its phases turned so that each component continues the one it
+/// replaces at the instant of the change (φ' = φ + (ω − ω')·t₀, so θ'(t₀) = θ(t₀)), faded
+/// in over one period of the new wave.
+///
+/// Over the fade, from `at_s` to `at_s + fade_s`, everything the wave gives (elevation,
+/// kinematics, the excitation, which is linear in the wave) is (1 − w)·old + w·new with
+/// w = ½(1 − cos(π(t − t₀)/fade_s)): a wave maker's new setting reaches the buoy within a
+/// period, not at once. The elevation and its rate are continuous at t₀ (w and ẇ are 0
+/// there) and at the fade's end; with the phases continued, the two fields are in phase at
+/// t₀, so the fade does not pass through a beat's node. The new field's start-up ramp
+/// (`ramp_s`) is the old one's.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveChange {
+    /// The field from the change on, its phases continued.
+    pub field: WaveField,
+    /// When the change begins, s.
+    pub at_s: f64,
+    /// How long the new field takes to fade in (one period of its strongest component),
+    /// s.
+    pub fade_s: f64,
+}
+
+impl WaveChange {
+    /// The change at `at_s` from `previous` (the field in force, its phases as they are)
+    /// to `next` (the field as a scenario describes it from t = 0). Components are
+    /// continued in order (the same count: a height or period change keeps them); a
+    /// component of the same frequency keeps its phase.
+    ///
+    /// # Errors
+    /// [`WaveError::Parameter`] when the two fields have different numbers of components
+    /// or depths, or `at_s` is not finite and ≥ 0.
+    pub fn new(previous: &WaveField, mut next: WaveField, at_s: f64) -> Result<Self> {
+        check_non_negative("at_s", at_s)?;
+        if previous.components.len() != next.components.len() {
+            return Err(parameter_error(
+                "components",
+                next.components.len() as f64,
+                "the number of components of the wave in force (a change keeps them)",
+            ));
+        }
+        if previous.depth_m != next.depth_m {
+            return Err(parameter_error(
+                "depth_m",
+                next.depth_m,
+                "the depth of the wave in force",
+            ));
+        }
+        for (c, p) in next.components.iter_mut().zip(&previous.components) {
+            if c.omega_rad_s == p.omega_rad_s {
+                c.phase_rad = p.phase_rad;
+            } else {
+                c.phase_rad =
+                    (p.phase_rad + (p.omega_rad_s - c.omega_rad_s) * at_s).rem_euclid(TAU);
+            }
+        }
+        next.ramp_s = previous.ramp_s;
+        let fade_s = next
+            .components
+            .iter()
+            .max_by(|a, b| a.amplitude_m.total_cmp(&b.amplitude_m))
+            .filter(|c| c.omega_rad_s > 0.0)
+            .map_or(0.0, |c| TAU / c.omega_rad_s);
+        Ok(Self {
+            field: next,
+            at_s,
+            fade_s,
+        })
+    }
+
+    /// The new field's weight at `t_s`: 0 until the change, ½(1 − cos(π(t − t₀)/fade))
+    /// over the fade, 1 after.
+    pub fn weight(&self, t_s: f64) -> f64 {
+        if t_s <= self.at_s {
+            0.0
+        } else if self.fade_s <= 0.0 || t_s >= self.at_s + self.fade_s {
+            1.0
+        } else {
+            0.5 * (1.0 - (PI * (t_s - self.at_s) / self.fade_s).cos())
+        }
+    }
+
+    /// When the fade is over, s.
+    pub fn end_s(&self) -> f64 {
+        self.at_s + self.fade_s
+    }
+}
+
+/// The wave of a run whose wave may change: the field the run started with and the
+/// changes since, in order (each one's fade over before the next begins, or cut short by
+/// it: a change that comes during a fade starts from the field being faded in).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveHistory {
+    /// The field before the last change (the one fading out during its fade).
+    previous: WaveField,
+    /// The last change (`None`: the field the run started with, in `previous`).
+    last: Option<WaveChange>,
+}
+
+impl WaveHistory {
+    /// A run's wave, `field` from t = 0.
+    pub fn new(field: WaveField) -> Self {
+        Self {
+            previous: field,
+            last: None,
+        }
+    }
+
+    /// The field in force (the newest).
+    pub fn current(&self) -> &WaveField {
+        self.last.as_ref().map_or(&self.previous, |c| &c.field)
+    }
+
+    /// The field fading out and the change fading in, while a fade goes at `t_s`.
+    pub fn fading(&self, t_s: f64) -> Option<(&WaveField, &WaveChange)> {
+        self.last
+            .as_ref()
+            .filter(|c| t_s < c.end_s())
+            .map(|c| (&self.previous, c))
+    }
+
+    /// The change to `next` (the field as a scenario describes it) at `at_s`, from the
+    /// field in force ([`WaveChange::new`]), taken in.
+    ///
+    /// # Errors
+    /// As [`WaveChange::new`].
+    pub fn change(&mut self, next: WaveField, at_s: f64) -> Result<WaveChange> {
+        let change = WaveChange::new(self.current(), next, at_s)?;
+        self.push(change.clone());
+        Ok(change)
+    }
+
+    /// Takes in a change made elsewhere (the same as [`WaveHistory::change`] made).
+    pub fn push(&mut self, change: WaveChange) {
+        if let Some(old) = self.last.take() {
+            self.previous = old.field;
+        }
+        self.last = Some(change);
+    }
+
+    /// Free-surface elevation at (x, t), the fade included.
+    pub fn elevation_m(&self, x_m: f64, t_s: f64) -> f64 {
+        match self.fading(t_s) {
+            Some((old, c)) => {
+                let w = c.weight(t_s);
+                (1.0 - w) * old.elevation_m(x_m, t_s) + w * c.field.elevation_m(x_m, t_s)
+            }
+            None => self.current().elevation_m(x_m, t_s),
+        }
+    }
+
+    /// Mean energy flux per metre of crest at `t_s` (W/m): the field in force's, and
+    /// over a fade the faded wave's: per pair of components, ρ g ((1 − w)a + w a')²/2 · c_g
+    /// for one frequency (an amplitude change), (1 − w)² and w² of the two components'
+    /// fluxes for two (their cross term averages out over the beat).
+    pub fn energy_flux_w_per_m(&self, density_kg_m3: f64, t_s: f64) -> f64 {
+        let Some((old, c)) = self.fading(t_s) else {
+            return self.current().energy_flux_w_per_m(density_kg_m3);
+        };
+        let w = c.weight(t_s);
+        let g = c.field.gravity_m_s2;
+        let h = c.field.depth_m;
+        let flux = |a: f64, comp: &Component| {
+            density_kg_m3 * g * a * a / 2.0
+                * group_velocity_from_k(comp.omega_rad_s, comp.wave_number_rad_m, h)
+        };
+        old.components
+            .iter()
+            .zip(&c.field.components)
+            .map(|(o, n)| {
+                if o.omega_rad_s == n.omega_rad_s {
+                    flux((1.0 - w) * o.amplitude_m + w * n.amplitude_m, n)
+                } else {
+                    flux((1.0 - w) * o.amplitude_m, o) + flux(w * n.amplitude_m, n)
+                }
+            })
+            .fold(0.0, |acc, p| acc + p)
     }
 }
 

@@ -210,3 +210,109 @@ fn a_live_request_is_checked_as_set_and_applied_at_the_next_step() {
     assert_eq!(applied[0].change.at_s, 0.37);
     assert_eq!(applied[0].origin, twin::changes::Origin::Live);
 }
+
+/// ch3-case2 with a wave change at `at_s` (`set`), run for `duration_s` (the start-up
+/// ramp 1 s, samples every 10 ms).
+fn wave_scenario(set: &str, at_s: f64, duration_s: f64, extra_set: &[&str]) -> Scenario {
+    let extra = if set.is_empty() {
+        String::new()
+    } else {
+        format!("[[changes]]\nat_s = {at_s}\nset = {{ {set} }}\n")
+    };
+    let text = std::fs::read_to_string(path()).unwrap();
+    let mut all = vec![
+        format!("simulation.duration_s={duration_s}"),
+        "simulation.window_s=2".to_string(),
+        "simulation.ramp_s=1".to_string(),
+    ];
+    all.extend(extra_set.iter().map(|s| s.to_string()));
+    Scenario::from_str(&format!("{text}\n{extra}"), Some(&path()), &all).unwrap()
+}
+
+/// The heave excitation coefficient X₃(ω) of the scenario's database.
+fn heave_x(setup: &run::Setup, omega_rad_s: f64) -> nalgebra::Complex<f64> {
+    setup
+        .database
+        .mode_at(twin::hydro::Dof::Heave, omega_rad_s)
+        .unwrap()
+        .excitation
+}
+
+/// A regular wave's change of height (and of period) in both models: until the change
+/// the run is the unchanged one bit for bit; the elevation at the buoy moves on without a
+/// jump (no step between two samples larger than the wave's own rate allows); after the
+/// fade (one period) the elevation is the new wave's closed form H'/2·cos(ω't + φ') with
+/// φ' = (ω − ω')·t₀, and the excitation along the (vertical) shaft is
+/// Re(X₃(ω')·H'/2·e^{i(ω't + φ')}) to 1e-9 of its amplitude; the energy audit closes at
+/// the unchanged run's level.
+#[test]
+fn a_regular_wave_changes_height_and_period_continuously_in_both_models() {
+    let omega0 = 2.618_f64;
+    let t0 = 3.0;
+    for (set, h1, omega1) in [
+        ("\"wave.height_m\" = 0.25", 0.25, omega0),
+        ("\"wave.period_s\" = 2.0", 0.17, std::f64::consts::TAU / 2.0),
+        (
+            "\"wave.period_s\" = 2.0, \"wave.height_m\" = 0.12",
+            0.12,
+            std::f64::consts::TAU / 2.0,
+        ),
+    ] {
+        for kind in ModelKind::ALL {
+            let plain = wave_scenario("", t0, 8.0, &[]);
+            let changed = wave_scenario(set, t0, 8.0, &[]);
+            let setup = run::setup(&changed).unwrap();
+            let a = run::run(kind, &plain, &mut NoObserver).unwrap();
+            let b = run::run(kind, &changed, &mut NoObserver).unwrap();
+            let dt = run::build(kind, &setup).unwrap().dt_s();
+            let t_first = (t0 / dt - 1e-9).ceil() * dt;
+            for (x, y) in a.samples.iter().zip(&b.samples) {
+                if x.time_s <= t_first + 1e-9 {
+                    assert_eq!(x, y, "{kind} {set}: before the change, t = {}", x.time_s);
+                }
+            }
+            // No jump: consecutive samples differ by at most what the faster of the two
+            // waves moves in 10 ms (the fade's own rate adds a few per cent).
+            let a_max = 0.17_f64.max(h1) / 2.0;
+            let rate = a_max * omega0.max(omega1) * 0.01;
+            let mut worst = 0.0_f64;
+            for w in b.samples.windows(2) {
+                if w[1].time_s > t_first - 0.05 && w[1].time_s < t_first + 0.05 {
+                    let step = (w[1].wave_elevation_m - w[0].wave_elevation_m).abs();
+                    worst = worst.max(step / rate);
+                }
+            }
+            assert!(
+                worst < 1.1,
+                "{kind} {set}: a step of {worst} × the wave's rate"
+            );
+            // After the fade: the new wave's closed forms.
+            let phi1 = (omega0 - omega1) * t_first;
+            let x3 = heave_x(&setup, omega1);
+            let f_amp = x3.norm() * h1 / 2.0;
+            let fade_end = t_first + std::f64::consts::TAU / omega1;
+            let (mut e_eta, mut e_f) = (0.0_f64, 0.0_f64);
+            for s in b.samples.iter().filter(|s| s.time_s > fade_end + 1e-9) {
+                let theta = omega1 * s.time_s + phi1;
+                let eta = h1 / 2.0 * theta.cos();
+                let f = (x3 * h1 / 2.0 * nalgebra::Complex::from_polar(1.0, theta)).re;
+                e_eta = e_eta.max((s.wave_elevation_m - eta).abs());
+                e_f = e_f.max((s.excitation_force_n - f).abs() / f_amp);
+            }
+            assert!(e_eta < 1e-9, "{kind} {set}: elevation off by {e_eta} m");
+            assert!(
+                e_f < 1e-9,
+                "{kind} {set}: excitation off by {e_f} of its amplitude"
+            );
+            let (ra, rb) = (
+                a.summary.energy_audit.residual_fraction,
+                b.summary.energy_audit.residual_fraction,
+            );
+            println!("{kind} {set}: audit residual {rb:.2e} (unchanged run {ra:.2e}), elevation step ≤ {worst:.3} × rate, elevation error {e_eta:.1e} m, excitation error {e_f:.1e}");
+            assert!(
+                rb < 1e-3 && rb < 10.0 * ra.max(1e-7),
+                "{kind} {set}: {rb} against {ra}"
+            );
+        }
+    }
+}

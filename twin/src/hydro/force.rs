@@ -258,6 +258,9 @@ pub struct BuoyHydro {
     pub radiation: Radiation,
     excitation: Vec<ExcitationComponent>,
     wave: WaveField,
+    /// The database the excitation's coefficients are interpolated from (kept for a
+    /// change of the wave during a run, [`BuoyHydro::set_wave`]).
+    database: std::sync::Arc<HydroDatabase>,
     /// Linear heave stiffness (database C33).
     pub heave_stiffness_n_m: f64,
     /// Drag reference areas: surge (submerged section), heave (waterplane).
@@ -266,6 +269,62 @@ pub struct BuoyHydro {
     pub volume_m3: f64,
     /// The hull mesh's pressure element (mesh hydrostatics or mesh Froude–Krylov).
     pub mesh: Option<Box<MeshHydro>>,
+}
+
+/// The excitation's components of `wave` on the buoy: X(ω)·a·e^{iφ} per component in the
+/// database's band (BEM − the mesh's linear Froude–Krylov force with mesh FK).
+///
+/// # Errors
+/// [`HydroError::Parameter`] when more than 1 % of the wave's variance lies outside the
+/// database's band.
+fn excitation_of(
+    db: &HydroDatabase,
+    wave: &WaveField,
+    config: &HydroConfig,
+    mesh: Option<&MeshHydro>,
+) -> Result<Vec<ExcitationComponent>> {
+    let mut excitation = Vec::with_capacity(wave.components.len());
+    let total_var: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
+    let mut dropped_var = 0.0;
+    for (wave_index, comp) in wave.components.iter().enumerate() {
+        if comp.amplitude_m == 0.0 {
+            continue;
+        }
+        let (Ok(s), Ok(h)) = (
+            db.mode_at(Dof::Surge, comp.omega_rad_s),
+            db.mode_at(Dof::Heave, comp.omega_rad_s),
+        ) else {
+            dropped_var += comp.amplitude_m.powi(2);
+            continue;
+        };
+        let a = Complex::from_polar(comp.amplitude_m, comp.phase_rad);
+        // With the mesh's Froude–Krylov force, the BEM excitation keeps its
+        // diffraction part: the databases carry no FK/diffraction split, so the linear
+        // FK on the mean wetted surface (the same quadrature) is taken out of it.
+        let (mut xs, mut xh) = (s.excitation, h.excitation);
+        if let (FroudeKrylovChoice::Mesh, Some(m)) = (config.froude_krylov, &mesh) {
+            let fk = m.linear_froude_krylov(comp.wave_number_rad_m);
+            xs -= fk[0];
+            xh -= fk[2];
+        }
+        excitation.push(ExcitationComponent {
+            omega_rad_s: comp.omega_rad_s,
+            force_n: [xs * a, xh * a],
+            wave_index,
+            force_per_phase_n: [xs * comp.amplitude_m, xh * comp.amplitude_m],
+            per_amplitude_n: [xs, xh],
+        });
+    }
+    if total_var > 0.0 && dropped_var > 0.01 * total_var {
+        return Err(HydroError::Parameter(format!(
+            "{:.1} % of the wave's variance lies outside the database band {:.3}–{:.3} rad/s of {}",
+            100.0 * dropped_var / total_var,
+            db.omega_min(),
+            db.omega_max(),
+            db.source
+        )));
+    }
+    Ok(excitation)
 }
 
 /// Area of the circular segment of height `d` cut from a circle of radius `a` (the
@@ -352,47 +411,7 @@ impl BuoyHydro {
                 }
             }
         };
-        let mut excitation = Vec::with_capacity(wave.components.len());
-        let total_var: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
-        let mut dropped_var = 0.0;
-        for (wave_index, comp) in wave.components.iter().enumerate() {
-            if comp.amplitude_m == 0.0 {
-                continue;
-            }
-            let (Ok(s), Ok(h)) = (
-                db.mode_at(Dof::Surge, comp.omega_rad_s),
-                db.mode_at(Dof::Heave, comp.omega_rad_s),
-            ) else {
-                dropped_var += comp.amplitude_m.powi(2);
-                continue;
-            };
-            let a = Complex::from_polar(comp.amplitude_m, comp.phase_rad);
-            // With the mesh's Froude–Krylov force, the BEM excitation keeps its
-            // diffraction part: the databases carry no FK/diffraction split, so the linear
-            // FK on the mean wetted surface (the same quadrature) is taken out of it.
-            let (mut xs, mut xh) = (s.excitation, h.excitation);
-            if let (FroudeKrylovChoice::Mesh, Some(m)) = (config.froude_krylov, &mesh) {
-                let fk = m.linear_froude_krylov(comp.wave_number_rad_m);
-                xs -= fk[0];
-                xh -= fk[2];
-            }
-            excitation.push(ExcitationComponent {
-                omega_rad_s: comp.omega_rad_s,
-                force_n: [xs * a, xh * a],
-                wave_index,
-                force_per_phase_n: [xs * comp.amplitude_m, xh * comp.amplitude_m],
-                per_amplitude_n: [xs, xh],
-            });
-        }
-        if total_var > 0.0 && dropped_var > 0.01 * total_var {
-            return Err(HydroError::Parameter(format!(
-                "{:.1} % of the wave's variance lies outside the database band {:.3}–{:.3} rad/s of {}",
-                100.0 * dropped_var / total_var,
-                db.omega_min(),
-                db.omega_max(),
-                db.source
-            )));
-        }
+        let excitation = excitation_of(db, wave, &config, mesh.as_deref())?;
         let r_wl = hydrostatics::waterplane_radius_m(config.radius_m, draft_m);
         Ok(Self {
             config,
@@ -400,6 +419,7 @@ impl BuoyHydro {
             radiation,
             excitation,
             wave: wave.clone(),
+            database: std::sync::Arc::new(db.clone()),
             heave_stiffness_n_m: db.hydrostatic_stiffness[(1, 1)],
             drag_area_m2: [
                 segment_area_m2(config.radius_m, draft_m),
@@ -526,6 +546,29 @@ impl BuoyHydro {
             c.amplitude_m = a;
             c.phase_rad = p;
         }
+        Ok(())
+    }
+
+    /// Gives the element a new wave (a change of the wave during a run,
+    /// [`crate::waves::WaveChange`]): the excitation's coefficients are interpolated from
+    /// the database at the new components' frequencies, as [`BuoyHydro::with_parts`]
+    /// makes them. The radiation, which does not depend on the wave (memory) or was taken
+    /// at the frequency the run started with (constant), is kept.
+    ///
+    /// # Errors
+    /// [`HydroError::Parameter`] when the element carries the mesh's Froude–Krylov force
+    /// (its own copy of the wave, integrated under the surface the run started with), or
+    /// more than 1 % of the new wave's variance lies outside the database's band.
+    pub fn set_wave(&mut self, wave: &WaveField) -> Result<()> {
+        if self.mesh.is_some() && self.config.froude_krylov == FroudeKrylovChoice::Mesh {
+            return Err(HydroError::Parameter(
+                "a change of the wave during a run needs hydro.froude_krylov = \"linear\": the \
+                 mesh's Froude–Krylov force is integrated under the wave the run started with"
+                    .into(),
+            ));
+        }
+        self.excitation = excitation_of(&self.database, wave, &self.config, self.mesh.as_deref())?;
+        self.wave = wave.clone();
         Ok(())
     }
 

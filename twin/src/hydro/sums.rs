@@ -611,6 +611,124 @@ impl SumsCache {
     }
 }
 
+/// The wave's sums at the buoy of a model whose wave may change during the run: the
+/// [`WaveSums`] of the field in force and, over the fade of a change
+/// ([`crate::waves::WaveChange`]), those of the field fading out, the two weighted
+/// (everything summed here is linear in the wave). Without a change it is the field's
+/// sums alone, evaluated as before (the same bits).
+#[derive(Debug, Clone)]
+pub struct BuoyWaveSums {
+    sums: WaveSums,
+    cache: SumsCache,
+    fading: Option<Box<Fading>>,
+}
+
+/// The field fading out of a change and its sums.
+#[derive(Debug, Clone)]
+struct Fading {
+    wave: WaveField,
+    sums: WaveSums,
+    cache: SumsCache,
+    change: crate::waves::WaveChange,
+}
+
+impl BuoyWaveSums {
+    /// The sums of `hydro`'s wave for instants `grid_s` apart.
+    pub fn new(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        Self {
+            sums: WaveSums::new(hydro, grid_s),
+            cache: SumsCache::default(),
+            fading: None,
+        }
+    }
+
+    /// The instants' spacing δ.
+    pub fn grid_s(&self) -> f64 {
+        self.sums.grid_s
+    }
+
+    /// Takes in a change of the wave: `hydro` has the new field
+    /// ([`BuoyHydro::set_wave`]), `old_wave` is the field it replaced. A change during
+    /// another's fade fades out the field that was fading in (the older one is dropped).
+    pub fn change(
+        &mut self,
+        hydro: &BuoyHydro,
+        old_wave: WaveField,
+        change: crate::waves::WaveChange,
+    ) {
+        let grid_s = self.sums.grid_s;
+        let old = std::mem::replace(self, Self::new(hydro, grid_s));
+        self.fading = Some(Box::new(Fading {
+            wave: old_wave,
+            sums: old.sums,
+            cache: old.cache,
+            change,
+        }));
+    }
+
+    /// Drops the field faded out once the fade is over at `t_s`.
+    pub fn settle(&mut self, t_s: f64) {
+        if self
+            .fading
+            .as_ref()
+            .is_some_and(|f| t_s >= f.change.end_s())
+        {
+            self.fading = None;
+        }
+    }
+
+    /// Whether a fade goes at `t_s`: the old field's sums, its weight (1 − w) and the
+    /// new one's w.
+    fn fade_at(&self, t_s: f64) -> Option<(&Fading, f64)> {
+        self.fading
+            .as_deref()
+            .filter(|f| t_s < f.change.end_s())
+            .map(|f| (f, f.change.weight(t_s)))
+    }
+
+    /// The excitation (surge, heave) at `t_s`, ramp and fade included.
+    pub fn excitation_n(&self, hydro: &BuoyHydro, t_s: f64) -> [f64; 2] {
+        let now = self.cache.excitation_n(&self.sums, hydro.wave(), t_s);
+        match self.fade_at(t_s) {
+            None => now,
+            Some((f, w)) => {
+                let old = f.cache.excitation_n(&f.sums, &f.wave, t_s);
+                [
+                    (1.0 - w) * old[0] + w * now[0],
+                    (1.0 - w) * old[1] + w * now[1],
+                ]
+            }
+        }
+    }
+
+    /// The free-surface elevation at x = 0 at `t_s`, ramp and fade included.
+    pub fn elevation_m(&self, hydro: &BuoyHydro, t_s: f64) -> f64 {
+        let now = self.cache.elevation_m(&self.sums, hydro.wave(), t_s);
+        match self.fade_at(t_s) {
+            None => now,
+            Some((f, w)) => (1.0 - w) * f.cache.elevation_m(&f.sums, &f.wave, t_s) + w * now,
+        }
+    }
+
+    /// The water's velocity (u, w) at x = 0 and depth `z_m` at `t_s`, ramp and fade
+    /// included: from the sums, or the field's profiles where they do not reach.
+    pub fn water_velocity_m_s(&self, hydro: &BuoyHydro, t_s: f64, z_m: f64) -> (f64, f64) {
+        let velocity = |cache: &SumsCache, sums: &WaveSums, wave: &WaveField| {
+            cache
+                .water_velocity_m_s(sums, wave, t_s, z_m)
+                .unwrap_or_else(|| wave.particle_velocity_m_s(0.0, z_m, t_s))
+        };
+        let now = velocity(&self.cache, &self.sums, hydro.wave());
+        match self.fade_at(t_s) {
+            None => now,
+            Some((f, w)) => {
+                let old = velocity(&f.cache, &f.sums, &f.wave);
+                ((1.0 - w) * old.0 + w * now.0, (1.0 - w) * old.1 + w * now.1)
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used, clippy::expect_used)]

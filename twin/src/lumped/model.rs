@@ -10,7 +10,9 @@ use crate::hydro::force::FroudeKrylovChoice;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::{FkClock, HullPose};
 use crate::mechanism::GuideGeometry;
-use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
+use crate::model::{
+    ActuatorSet, Actuators, Counters, Model, ModelChange, ModelError, ModelKind, StepReport,
+};
 use crate::pose::JointValues;
 use crate::pto::{AcrossLoads, Brmc, EndStops, Guide, HfwBranch, PtoModel};
 use crate::setup::{self, Setup};
@@ -273,8 +275,7 @@ pub struct LumpedEquations {
     pub guide: Option<Guide>,
     /// The wave's sums at the buoy per instant of the step's grid (tables), and the
     /// instants made (see [`crate::hydro::sums`]).
-    sums: crate::hydro::sums::WaveSums,
-    sums_cache: crate::hydro::sums::SumsCache,
+    sums: crate::hydro::sums::BuoyWaveSums,
     pub(crate) sin_b: f64,
     pub(crate) cos_b: f64,
     pub(crate) paths: PathTrig,
@@ -321,7 +322,7 @@ impl LumpedEquations {
         let a = hydro.added_mass_kg();
         let mass_eff_kg = mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
         let t = (sin_b, cos_b);
-        let sums = crate::hydro::sums::WaveSums::new(&hydro, 0.0);
+        let sums = crate::hydro::sums::BuoyWaveSums::new(&hydro, 0.0);
         Self {
             hydro,
             pto,
@@ -333,7 +334,6 @@ impl LumpedEquations {
             hfw: None,
             guide: None,
             sums,
-            sums_cache: Default::default(),
             sin_b,
             cos_b,
             paths: PathTrig {
@@ -350,8 +350,7 @@ impl LumpedEquations {
     /// Sets the fixed step the integrator takes: the wave's sums are then made once per
     /// instant of its half-step grid, phases by rotation (see [`crate::hydro::sums`]).
     pub fn set_step(&mut self, dt_s: f64) {
-        self.sums = crate::hydro::sums::WaveSums::new(&self.hydro, 0.5 * dt_s);
-        self.sums_cache = Default::default();
+        self.sums = crate::hydro::sums::BuoyWaveSums::new(&self.hydro, 0.5 * dt_s);
     }
 
     /// Gives each path of the tilt's effect its own tilt (an analysis: a run with one
@@ -504,12 +503,9 @@ impl LumpedEquations {
                 .radiation_of_n(&y[idx::RADIATION..], [v * sr, v * cr], self.surge_memory);
         let vel = [v * sd, v * cd];
         let z = y[idx::POSITION] * cd;
-        let wave = self.hydro.wave();
-        let exc = self.sums_cache.excitation_n(&self.sums, wave, t_s);
+        let exc = self.sums.excitation_n(&self.hydro, t_s);
         let drag = self.hydro.drag_with_water_n(z, vel, |z_mid| {
-            self.sums_cache
-                .water_velocity_m_s(&self.sums, wave, t_s, z_mid)
-                .unwrap_or_else(|| wave.particle_velocity_m_s(0.0, z_mid, t_s))
+            self.sums.water_velocity_m_s(&self.hydro, t_s, z_mid)
         });
         f.excitation_dof_n = exc;
         f.excitation_n = exc[SURGE] * se + exc[HEAVE] * ce;
@@ -1275,6 +1271,7 @@ impl Model for Lumped {
     }
 
     fn step(&mut self) -> Result<StepReport> {
+        self.equations.sums.settle(self.state.t_s);
         if let Some(mut clock) = self.equations.fk_clock {
             if clock.due(self.steps) {
                 let pose = self.equations.hull_pose(self.state.position_m());
@@ -1417,6 +1414,29 @@ impl Model for Lumped {
         }
         Ok(())
     }
+
+    fn apply_change(&mut self, change: &ModelChange) -> Result<()> {
+        match change {
+            ModelChange::Wave(w) => self.change_wave(w),
+        }
+    }
+}
+
+impl Lumped {
+    /// A change of the wave: the force element's excitation made for the new field, the
+    /// wave's sums fading from the old field's to the new one's.
+    fn change_wave(&mut self, change: &crate::waves::WaveChange) -> Result<()> {
+        let old = self.equations.hydro.wave().clone();
+        self.equations
+            .hydro
+            .set_wave(&change.field)
+            .map_err(|e| ModelError::Mechanism(e.to_string()))?;
+        self.equations
+            .sums
+            .change(&self.equations.hydro, old, change.clone());
+        self.integrator.invalidate();
+        Ok(())
+    }
 }
 
 /// The output sample of the state `y` in `mode` at `t_s`, with the forces `f` and the
@@ -1445,7 +1465,7 @@ fn sample_of(
     let (r_p, k_g) = kinematics;
     let mut s = Sample {
         time_s: t_s,
-        wave_elevation_m: m.sums_cache.elevation_m(&m.sums, m.hydro.wave(), t_s),
+        wave_elevation_m: m.sums.elevation_m(&m.hydro, t_s),
         buoy_position_m: y[idx::POSITION],
         buoy_velocity_m_s: y[idx::VELOCITY],
         flywheel_speed_rad_s: y[idx::FLYWHEEL_SPEED],

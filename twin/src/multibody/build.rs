@@ -250,7 +250,7 @@ impl MultibodyModel {
         let r_sphere = shaft_j.parent_from_joint.translation.vector.z;
         let frame_pivot_z_m = tilt_j.parent_from_joint.translation.vector.z;
         let memory = hydro.discrete_radiation(params.dt_s);
-        let sums = crate::hydro::sums::WaveSums::new(&hydro, params.dt_s);
+        let sums = crate::hydro::sums::BuoyWaveSums::new(&hydro, params.dt_s);
         let rotations_prev = [UnitQuaternion::identity(); GEARS_MAX];
         let mut model = Self {
             world,
@@ -270,7 +270,6 @@ impl MultibodyModel {
             end_stop_contact: false,
             fk_clock: None,
             sums,
-            sums_cache: Default::default(),
             q: [0.0; NQ],
             inertia,
             rotations_prev,

@@ -241,8 +241,7 @@ pub struct MultibodyModel {
     fk_clock: Option<crate::hydro::mesh::FkClock>,
     /// The wave's sums at the buoy per step (the lumped model's, on this model's grid of
     /// whole steps; see [`crate::hydro::sums`]).
-    sums: crate::hydro::sums::WaveSums,
-    sums_cache: crate::hydro::sums::SumsCache,
+    sums: crate::hydro::sums::BuoyWaveSums,
     q: [f64; NQ],
     inertia: [f64; NQ],
     rotations_prev: [UnitQuaternion<f64>; GEARS_MAX],

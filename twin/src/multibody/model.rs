@@ -15,7 +15,9 @@ use crate::energy::Ledger;
 use crate::hydro::force::{BuoyHydro, HEAVE, SURGE};
 use crate::hydro::mesh::{HullPose, Wrench};
 use crate::mechanism::HFW_LINKS;
-use crate::model::{ActuatorSet, Actuators, Counters, Model, ModelError, ModelKind, StepReport};
+use crate::model::{
+    ActuatorSet, Actuators, Counters, Model, ModelChange, ModelError, ModelKind, StepReport,
+};
 use crate::signals::{MechanismState, Sample};
 
 /// Tooth overlap beyond the backlash past which a gear mesh's teeth have passed through
@@ -503,6 +505,7 @@ impl MultibodyModel {
     /// Advances one step of `params.dt_s`; returns the events of the step.
     pub fn step(&mut self) -> Result<u64> {
         let h = self.params.dt_s;
+        self.sums.settle(self.t_s);
         let impacts_before = self.impacts;
         if self.tilt_joint.is_some() {
             self.follow_added_mass();
@@ -801,7 +804,6 @@ impl MultibodyModel {
         let body = &self.world.bodies[self.buoy];
         let heave = body.translation().z - self.sphere_rest_z_m;
         let vel2 = [vel.x, vel.z];
-        let wave = self.hydro.wave();
         // The FK wrench's power is F·v_origin + M_origin·ω (a wrench about the origin).
         let froude_krylov = match (&self.fk_clock, &self.hydro.mesh) {
             (Some(c), _) => c.at(t_s),
@@ -810,15 +812,13 @@ impl MultibodyModel {
         };
         BuoyForces {
             froude_krylov,
-            excitation_n: self.sums_cache.excitation_n(&self.sums, wave, t_s),
+            excitation_n: self.sums.excitation_n(&self.hydro, t_s),
             radiation_n: match &self.memory {
                 Some(m) => [-m[0].output(vel2[0]), -m[1].output(vel2[1])],
                 None => self.hydro.radiation_n(&[], vel2),
             },
             drag_n: self.hydro.drag_with_water_n(heave, vel2, |z_mid| {
-                self.sums_cache
-                    .water_velocity_m_s(&self.sums, wave, t_s, z_mid)
-                    .unwrap_or_else(|| wave.particle_velocity_m_s(0.0, z_mid, t_s))
+                self.sums.water_velocity_m_s(&self.hydro, t_s, z_mid)
             }),
         }
     }
@@ -1064,11 +1064,7 @@ impl Model for MultibodyModel {
         };
         let mut s = Sample {
             time_s: self.t_s,
-            wave_elevation_m: self.sums_cache.elevation_m(
-                &self.sums,
-                self.hydro().wave(),
-                self.t_s,
-            ),
+            wave_elevation_m: self.sums.elevation_m(&self.hydro, self.t_s),
             buoy_position_m: q[L],
             buoy_velocity_m_s: u[L],
             flywheel_speed_rad_s: u[TH],
@@ -1176,5 +1172,18 @@ impl Model for MultibodyModel {
             self.energies.control_j += work;
         }
         Ok(())
+    }
+
+    fn apply_change(&mut self, change: &ModelChange) -> std::result::Result<(), ModelError> {
+        match change {
+            ModelChange::Wave(w) => {
+                let old = self.hydro.wave().clone();
+                self.hydro
+                    .set_wave(&w.field)
+                    .map_err(|e| ModelError::Mechanism(e.to_string()))?;
+                self.sums.change(&self.hydro, old, (**w).clone());
+                Ok(())
+            }
+        }
     }
 }

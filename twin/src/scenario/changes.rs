@@ -47,7 +47,42 @@ pub const CHANGE_KEYS: &[(&str, &str)] = &[
         "control.inertia.mode",
         "how the inertia controller chooses its mass: rule or seek (not locked)",
     ),
+    (
+        "wave.height_m",
+        "a regular wave's height, m (the new wave fades in over one of its periods)",
+    ),
+    (
+        "wave.period_s",
+        "a regular wave's period, s (its phase continued at the buoy; needs hydro.radiation = \"memory\")",
+    ),
+    (
+        "wave.significant_height_m",
+        "an irregular sea's significant height, m (the components' amplitudes scaled)",
+    ),
+    (
+        "wave.peak_period_s",
+        "an irregular sea's peak period, s (the components made anew with the same seed; needs hydro.radiation = \"memory\")",
+    ),
 ];
+
+/// Whether `key` is a key of the wave a running scenario may change.
+pub fn is_wave_change_key(key: &str) -> bool {
+    matches!(
+        key,
+        "wave.height_m" | "wave.period_s" | "wave.significant_height_m" | "wave.peak_period_s"
+    )
+}
+
+/// Drops from a scenario's table the key that `key` replaces (a regular wave's period
+/// given as `frequency_rad_s`, which `wave.period_s` takes the place of), so that a
+/// change names the period whichever way the scenario gave it.
+pub fn drop_replaced(table: &mut toml::Table, key: &str) {
+    if key == "wave.period_s" {
+        if let Some(toml::Value::Table(wave)) = table.get_mut("wave") {
+            wave.remove("frequency_rad_s");
+        }
+    }
+}
 
 /// The rate the tilt servo moves its target at after a change of `frame.tilt_deg`, rad/s
 /// (1°/s: the rig's tilt actuator is a slow screw jack; a step of the target would be a
@@ -125,8 +160,33 @@ pub fn check_change(
         "control.inertia.mode" if after.control.inertia.mode == super::InertiaMode::Locked => {
             Err("expected rule or seek: the controller stays in the run once it is there".into())
         }
+        k if is_wave_change_key(k) => check_wave_change(after, k),
         _ => Ok(()),
     }
+}
+
+/// Whether the running scenario `after` can take a change of the wave's `key`: the
+/// models' wave tables are made anew for it, which the mesh's Froude–Krylov force (its
+/// own wave, integrated under the surface) and constant radiation coefficients (taken at
+/// the first wave's frequency) cannot follow for a new period.
+fn check_wave_change(after: &Scenario, key: &str) -> std::result::Result<(), String> {
+    if after.hydro.froude_krylov == super::FroudeKrylov::Mesh {
+        return Err(
+            "the mesh Froude–Krylov force cannot follow a change of the wave (it is \
+             integrated under the wave the run started with): expected \
+             hydro.froude_krylov = \"linear\""
+                .into(),
+        );
+    }
+    let period = matches!(key, "wave.period_s" | "wave.peak_period_s");
+    if period && after.hydro.radiation == super::Radiation::Constant {
+        return Err(
+            "the constant radiation coefficients are taken at the wave's frequency when the \
+             run starts: a change of the period needs hydro.radiation = \"memory\""
+                .into(),
+        );
+    }
+    Ok(())
 }
 
 /// Where a `[[changes]]` table is written: its header's line, and the line of each key
@@ -311,6 +371,7 @@ pub(super) fn read(
                 lines: ctx.lines.clone(),
                 overrides: vec![ov.clone()],
             };
+            drop_replaced(&mut now_table, key);
             apply_override(&check, &mut now_table, &ov)?;
             let after = build(&check, &now_table, origin).map_err(|e| match e {
                 ScenarioError::Invalid {

@@ -44,7 +44,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 pub use buoy::{Buoy, HullShape};
-pub use changes::{check_change, Change, CHANGE_KEYS, TILT_CHANGE_RATE_RAD_S};
+pub use changes::{
+    check_change, drop_replaced, is_wave_change_key, Change, CHANGE_KEYS, TILT_CHANGE_RATE_RAD_S,
+};
 pub use control::{
     Control, HfwBranchPlace, InertiaControl, InertiaMode, StiffnessControl, StiffnessMode,
 };
