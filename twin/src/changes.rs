@@ -177,7 +177,7 @@ fn check(
             return Err(refuse(
                 key,
                 value,
-                format!("the {model} model of this run has no actuator for it (the tilt servo is the multibody model's)"),
+                format!("the {model} model of this run has no actuator for it (the tilt servo needs frame.tilt_servo = true)"),
             ));
         }
     }
@@ -421,7 +421,7 @@ pub fn with_changes(scn: &Scenario, inner: Box<dyn Hooks>) -> Box<dyn Hooks> {
 }
 
 /// Checks that a model with the inputs `declared` (`model` its name) can take the
-/// scenario's `[[changes]]` (a tilt change needs the multibody model's tilt servo): the
+/// scenario's `[[changes]]` (a tilt change needs the frame's tilt servo): the
 /// error names the file, the key and the change's time.
 pub fn check_declared(
     scn: &Scenario,
@@ -447,8 +447,7 @@ pub fn check_declared(
                     set: None,
                     message: format!(
                         "the [[changes]] at_s = {} cannot act: the {model} model of this run has \
-                         no actuator for it (the tilt servo is the multibody model's, with \
-                         frame.tilt_servo = true)",
+                         no actuator for it (the tilt servo needs frame.tilt_servo = true)",
                         c.at_s
                     ),
                 });

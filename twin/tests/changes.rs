@@ -137,16 +137,117 @@ fn the_tilt_servo_follows_a_change_at_its_rate_and_its_work_is_booked() {
     let audit = &out.summary.energy_audit;
     assert!(audit.control_work_j != 0.0);
     assert!(audit.residual_fraction < 1e-3, "{audit:?}");
-    // The lumped model's frame does not move: it refuses the change before the run.
-    let setup = run::setup(&scn).unwrap();
-    let lumped = run::build(ModelKind::Lumped, &setup).unwrap();
-    let e = twin::changes::check_declared(&scn, lumped.declared_actuators(), "lumped")
+    // Without the servo, neither model's frame moves: the change is refused before the
+    // run.
+    let fixed = scenario("", &[]).unwrap();
+    let setup = run::setup(&fixed).unwrap();
+    for kind in ModelKind::ALL {
+        let model = run::build(kind, &setup).unwrap();
+        assert!(!model.declared_actuators().frame_tilt, "{kind}");
+    }
+    let lumped = run::build(ModelKind::Lumped, &run::setup(&scn).unwrap()).unwrap();
+    assert!(lumped.declared_actuators().frame_tilt);
+    let e = twin::changes::check_declared(&scn, ActuatorSet::default(), "lumped")
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("frame.tilt_deg") && e.contains("no actuator"),
         "{e}"
     );
+}
+
+/// The lumped model's frame on its servo: without a change the run is the fixed frame's
+/// bit for bit (the surge memory it carries stays at rest); after a change of
+/// `frame.tilt_deg` the frame turns at 1°/s to the target, held at the servo's tilt at
+/// each step's middle; the turn's work is control work and the audit closes; once
+/// settled, the buoy's mean position and amplitude are those of a run started at the new
+/// tilt.
+#[test]
+fn the_lumped_frame_follows_the_tilt_servo_and_the_audit_closes() {
+    let base = |extra: &str, set: &[&str]| {
+        let text = std::fs::read_to_string(path()).unwrap();
+        let mut all = vec!["simulation.duration_s=40", "simulation.window_s=12"];
+        all.extend_from_slice(set);
+        let all: Vec<String> = all.iter().map(|s| s.to_string()).collect();
+        Scenario::from_str(&format!("{text}\n{extra}"), Some(&path()), &all).unwrap()
+    };
+    let plain = run::run(ModelKind::Lumped, &base("", &[]), &mut NoObserver).unwrap();
+    let servo = run::run(
+        ModelKind::Lumped,
+        &base("", &["frame.tilt_servo=true"]),
+        &mut NoObserver,
+    )
+    .unwrap();
+    assert_eq!(plain.samples, servo.samples);
+    assert_eq!(
+        plain.summary.generated_energy_j,
+        servo.summary.generated_energy_j
+    );
+    let target_deg = 5.0;
+    let t0 = 2.0;
+    let turned = base(
+        &format!("[[changes]]\nat_s = {t0}\nset = {{ \"frame.tilt_deg\" = {target_deg} }}\n"),
+        &["frame.tilt_servo=true"],
+    );
+    let out = run::run(ModelKind::Lumped, &turned, &mut NoObserver).unwrap();
+    let dt = turned.simulation.dt_s;
+    let rate = twin::scenario::TILT_CHANGE_RATE_RAD_S;
+    let target = f64::to_radians(target_deg);
+    for s in &out.samples {
+        // The sample at a step's end shows the tilt the step held: the servo's at its
+        // middle (samples inside a step show that step's).
+        let step_end = (s.time_s / dt - 1e-9).ceil() * dt;
+        let held = (rate * (step_end - 0.5 * dt - t0)).clamp(0.0, target);
+        let expect = if step_end <= t0 + 1e-9 { 0.0 } else { held };
+        assert!(
+            (s.frame_tilt_rad - expect).abs() < 1e-12,
+            "t = {}: {} rad against {expect}",
+            s.time_s,
+            s.frame_tilt_rad
+        );
+    }
+    assert_eq!(out.samples.last().unwrap().frame_tilt_rad, target);
+    let audit = &out.summary.energy_audit;
+    println!(
+        "lumped tilt 0 → {target_deg}°: control work {:.4} J, audit residual {:.2e} (fixed frame {:.2e})",
+        audit.control_work_j,
+        audit.residual_fraction,
+        plain.summary.energy_audit.residual_fraction
+    );
+    assert!(audit.control_work_j != 0.0);
+    assert!(audit.residual_fraction < 1e-6, "{audit:?}");
+    // Settled (the turn ends at 7 s, the window is the last 12 s): the run started at
+    // the new tilt.
+    let reference = run::run(
+        ModelKind::Lumped,
+        &base("", &[&format!("frame.tilt_deg={target_deg}")]),
+        &mut NoObserver,
+    )
+    .unwrap();
+    let mean = |o: &run::RunOutput| {
+        let w: Vec<f64> = o
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= 28.0)
+            .map(|s| s.buoy_position_m)
+            .collect();
+        w.iter().sum::<f64>() / w.len() as f64
+    };
+    let (m1, m2) = (mean(&out), mean(&reference));
+    let (a1, a2) = (
+        out.summary.buoy_amplitude_m,
+        reference.summary.buoy_amplitude_m,
+    );
+    let (p1, p2) = (
+        out.summary.mean_generated_power_w,
+        reference.summary.mean_generated_power_w,
+    );
+    println!(
+        "settled: mean position {m1:.6} m against {m2:.6} m, amplitude {a1:.6} against {a2:.6} m, power {p1:.5} against {p2:.5} W"
+    );
+    assert!((m1 - m2).abs() < 1e-3 * a2, "{m1} against {m2}");
+    assert!((a1 - a2).abs() < 1e-3 * a2, "{a1} against {a2}");
+    assert!((p1 - p2).abs() < 1e-2 * p2, "{p1} against {p2}");
 }
 
 #[test]

@@ -280,8 +280,15 @@ pub struct LumpedEquations {
     pub(crate) cos_b: f64,
     pub(crate) paths: PathTrig,
     /// Whether the state carries the surge radiation memory: not on a vertical shaft
-    /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest.
+    /// (sin β = 0), where the buoy never moves in surge and that memory stays at rest
+    /// (unless the frame is on its servo, whose tilt may leave the vertical).
     pub(crate) surge_memory: bool,
+    /// Whether the frame is on its tilt servo (`frame.tilt_servo`): its tilt may change
+    /// between steps ([`LumpedEquations::set_tilt`]).
+    pub tilt_servo: bool,
+    /// Whether every path of the tilt's effect follows the frame (false after
+    /// [`LumpedEquations::set_path_tilts`]).
+    paths_follow_frame: bool,
     pub(crate) mass_eff_kg: f64,
 }
 
@@ -343,7 +350,34 @@ impl LumpedEquations {
                 drag: t,
             },
             surge_memory: sin_b != 0.0,
+            tilt_servo: false,
+            paths_follow_frame: true,
             mass_eff_kg,
+        }
+    }
+
+    /// Turns the frame to `tilt_rad` (the tilt servo's motion, between two steps): the
+    /// hull's pose, heave and surge, the load across the shaft, every path's projection
+    /// (those that follow the frame: all of them but in the path analysis) and the added
+    /// mass along the shaft, A₁·sin²β + A₃·cos²β. The state is kept: the change of
+    /// stored energy it makes (potential and kinetic, at the same shaft position and
+    /// velocity) is the servo's work, which the caller books. The state must carry the
+    /// surge memory ([`LumpedEquations::tilt_servo`] makes it do so from the start).
+    pub fn set_tilt(&mut self, tilt_rad: f64) {
+        let (sin_b, cos_b) = tilt_rad.sin_cos();
+        self.tilt_rad = tilt_rad;
+        self.sin_b = sin_b;
+        self.cos_b = cos_b;
+        if self.paths_follow_frame {
+            let t = (sin_b, cos_b);
+            self.paths = PathTrig {
+                hydrostatic: t,
+                excitation: t,
+                radiation: t,
+                drag: t,
+            };
+            let a = self.hydro.added_mass_kg();
+            self.mass_eff_kg = self.mass_kg + a[SURGE] * sin_b * sin_b + a[HEAVE] * cos_b * cos_b;
         }
     }
 
@@ -358,6 +392,7 @@ impl LumpedEquations {
     /// state is made; the surge memory is carried whenever the frame or the radiation
     /// path is tilted.
     pub fn set_path_tilts(&mut self, p: PathTilts) {
+        self.paths_follow_frame = false;
         let a = self.hydro.added_mass_kg();
         let (sa, ca) = p.added_mass_rad.sin_cos();
         self.mass_eff_kg = self.mass_kg + a[SURGE] * sa * sa + a[HEAVE] * ca * ca;
@@ -928,6 +963,28 @@ pub fn step_s(scn: &crate::scenario::Scenario, mesh_froude_krylov: bool) -> f64 
     dt_s
 }
 
+/// The frame's motion toward a new tilt: from `from_rad` at `start_s`, at
+/// [`crate::scenario::TILT_CHANGE_RATE_RAD_S`], to `to_rad`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TiltMotion {
+    from_rad: f64,
+    to_rad: f64,
+    start_s: f64,
+}
+
+impl TiltMotion {
+    /// The tilt at `t_s`.
+    fn at(&self, t_s: f64) -> f64 {
+        let d = self.to_rad - self.from_rad;
+        let moved = crate::scenario::TILT_CHANGE_RATE_RAD_S * (t_s - self.start_s).max(0.0);
+        if moved >= d.abs() {
+            self.to_rad
+        } else {
+            self.from_rad + d.signum() * moved
+        }
+    }
+}
+
 /// The lumped model of a scenario with its state: what the driver steps.
 #[derive(Debug, Clone)]
 pub struct Lumped {
@@ -940,6 +997,13 @@ pub struct Lumped {
     steps: u64,
     /// Work done by changing the flywheel inertia (booked as control work).
     inertia_work_j: f64,
+    /// The tilt servo's target, rad (the frame's tilt when it has no servo).
+    tilt_target_rad: f64,
+    /// The frame's motion toward the target after a change (`None`: at rest).
+    tilt_motion: Option<TiltMotion>,
+    /// The tilt servo's work on the mechanism: the change of stored energy at the same
+    /// shaft state as the frame turns (booked as control work).
+    tilt_work_j: f64,
     /// Pinion radius and gear ratio of the mechanism's kinematics (the joint signals),
     /// whether or not the PTO takes part.
     kinematics: (f64, f64),
@@ -973,6 +1037,12 @@ impl Lumped {
         if let Some(p) = paths {
             equations.set_path_tilts(p);
         }
+        if scn.frame.tilt_servo {
+            // The frame may leave the vertical: the surge memory is carried from the start
+            // (at rest while the shaft is upright, so the run is the same until it turns).
+            equations.tilt_servo = true;
+            equations.surge_memory = true;
+        }
         equations.end_stops = Some(EndStops::of_buoy(&scn.buoy));
         equations.hfw = setup::hfw_branch(scn);
         equations.guide = setup::guide(scn).map_err(|e| ModelError::Mechanism(e.to_string()))?;
@@ -996,6 +1066,9 @@ impl Lumped {
             dt_s,
             steps: 0,
             inertia_work_j: 0.0,
+            tilt_target_rad: scn.frame.tilt_deg.to_radians(),
+            tilt_motion: None,
+            tilt_work_j: 0.0,
             kinematics: (scn.pto.pinion_radius_m, scn.pto.gear_ratio),
             dense_y: Vec::new(),
             dense_dy: Vec::new(),
@@ -1272,6 +1345,20 @@ impl Model for Lumped {
 
     fn step(&mut self) -> Result<StepReport> {
         self.equations.sums.settle(self.state.t_s);
+        if let Some(motion) = self.tilt_motion {
+            // The frame holds, over the step, the servo's tilt at the step's middle; the
+            // turn's change of stored energy is the servo's work.
+            let tilt = motion.at(self.state.t_s + 0.5 * self.dt_s);
+            if tilt != self.equations.tilt_rad {
+                let e0 = self.equations.stored_energy_j(&self.state);
+                self.equations.set_tilt(tilt);
+                self.tilt_work_j += self.equations.stored_energy_j(&self.state) - e0;
+                self.integrator.invalidate();
+            }
+            if tilt == motion.to_rad {
+                self.tilt_motion = None;
+            }
+        }
         if let Some(mut clock) = self.equations.fk_clock {
             if clock.due(self.steps) {
                 let pose = self.equations.hull_pose(self.state.position_m());
@@ -1337,7 +1424,7 @@ impl Model for Lumped {
             bearing_j: y[idx::E_BEARING],
             guide_j: y[idx::E_GUIDE],
             end_stop_j: y[idx::E_END_STOP],
-            control_j: y[idx::W_CONTROL] + self.inertia_work_j,
+            control_j: y[idx::W_CONTROL] + self.inertia_work_j + self.tilt_work_j,
             stored_j: self.equations.stored_energy_j(&self.state),
             flywheel_angle_rad: y[idx::FLYWHEEL_ANGLE],
         }
@@ -1371,7 +1458,7 @@ impl Model for Lumped {
             flywheel_inertia: brmc,
             buoy_force: true,
             hfw_inertia: self.equations.hfw.is_some(),
-            frame_tilt: false,
+            frame_tilt: self.equations.tilt_servo,
         }
     }
 
@@ -1385,7 +1472,7 @@ impl Model for Lumped {
             flywheel_inertia_kg_m2: inertia,
             buoy_force_n: self.equations.control_force_n,
             hfw_inertia_kg_m2: self.equations.hfw.map_or(0.0, |h| h.inertia_kg_m2),
-            frame_tilt_rad: self.equations.tilt_rad,
+            frame_tilt_rad: self.tilt_target_rad,
         }
     }
 
@@ -1404,6 +1491,15 @@ impl Model for Lumped {
             self.inertia_work_j += self.change_hfw_inertia(next.hfw_inertia_kg_m2);
         }
         self.equations.control_force_n = next.buoy_force_n;
+        if next.frame_tilt_rad != now.frame_tilt_rad {
+            // The frame turns from where it is toward the new target at the servo's rate.
+            self.tilt_target_rad = next.frame_tilt_rad;
+            self.tilt_motion = Some(TiltMotion {
+                from_rad: self.equations.tilt_rad,
+                to_rad: next.frame_tilt_rad,
+                start_s: self.state.t_s,
+            });
+        }
         // A new flywheel speed may engage or free the clutch at once. Any other change
         // (a load, a force, the HFW's mass with the speed it shares) is met by the mode's
         // events, which the next sub-step's start finds violated if it is: settling here

@@ -33,7 +33,7 @@ pub const CHANGE_KEYS: &[(&str, &str)] = &[
     ),
     (
         "frame.tilt_deg",
-        "the frame's tilt, degrees: the target of the tilt servo (multibody, frame.tilt_servo = true)",
+        "the frame's tilt, degrees: the target of the tilt servo (frame.tilt_servo = true; the frame follows at 1°/s)",
     ),
     (
         "control.stiffness.mode",
@@ -140,7 +140,7 @@ pub fn check_change(
         }
         "frame.tilt_deg" if !after.frame.tilt_servo => Err(
             "a change of the tilt needs the frame on its servo: set frame.tilt_servo = true \
-             (the multibody model's tilt actuator)"
+             (the tilt actuator)"
                 .into(),
         ),
         "control.stiffness.mode" | "control.stiffness.cylinder_force_n"
