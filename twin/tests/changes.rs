@@ -70,9 +70,9 @@ fn a_bad_change_names_its_line_key_and_what_was_expected() {
         e.contains("changes.at_s") && e.contains("simulation.duration_s = 1"),
         "{e}"
     );
-    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"wave.height_m\" = 0.1 }\n");
+    let e = bad("[[changes]]\nat_s = 0.5\nset = { \"buoy.mass_kg\" = 80.0 }\n");
     assert!(
-        e.contains("wave.height_m") && e.contains("cannot change during a run"),
+        e.contains("buoy.mass_kg") && e.contains("cannot change during a run"),
         "{e}"
     );
     let e = bad("[[changes]]\nat_s = 0.5\nset = { \"frame.tilt_deg\" = 3.0 }\n");
@@ -415,5 +415,213 @@ fn a_regular_wave_changes_height_and_period_continuously_in_both_models() {
                 "{kind} {set}: {rb} against {ra}"
             );
         }
+    }
+}
+
+/// ch3-case2 in a JONSWAP sea (Hs 0.1 m, Tp 2.4 s, 200 components over 1.5–4 rad/s),
+/// with `extra` TOML appended and `set` overrides.
+fn sea(extra: &str, set: &[&str]) -> Result<Scenario, twin::scenario::ScenarioError> {
+    let text = std::fs::read_to_string(path()).unwrap();
+    let start = text.find("[wave]").unwrap();
+    let end = start + text[start..].find("[buoy]").unwrap();
+    let text = format!(
+        "{}[wave]\nkind = \"irregular\"\nspectrum = \"jonswap\"\nsignificant_height_m = 0.1\n\
+         peak_period_s = 2.4\n\n{}\n{extra}",
+        &text[..start],
+        &text[end..]
+    );
+    let mut all = vec![
+        "simulation.duration_s=7",
+        "simulation.window_s=2",
+        "simulation.ramp_s=1",
+    ];
+    all.extend_from_slice(set);
+    let all: Vec<String> = all.iter().map(|s| s.to_string()).collect();
+    Scenario::from_str(&text, Some(&path()), &all)
+}
+
+/// An irregular sea's significant height and peak period in both models: the components
+/// keep their frequencies and phases (the same seed), so after the fade (one peak period)
+/// a new Hs is the old sea's elevation and excitation scaled by Hs'/Hs, and a new Tp is
+/// the sea of a run started with it, both to 1e-9 of their scale.
+#[test]
+fn an_irregular_sea_changes_its_significant_height_and_peak_period() {
+    let t0 = 3.0;
+    let change = |set: &str| format!("[[changes]]\nat_s = {t0}\nset = {{ {set} }}\n");
+    for kind in ModelKind::ALL {
+        let plain = run::run(kind, &sea("", &[]).unwrap(), &mut NoObserver).unwrap();
+        let higher = run::run(
+            kind,
+            &sea(&change("\"wave.significant_height_m\" = 0.15"), &[]).unwrap(),
+            &mut NoObserver,
+        )
+        .unwrap();
+        let longer = run::run(
+            kind,
+            &sea(&change("\"wave.peak_period_s\" = 2.0"), &[]).unwrap(),
+            &mut NoObserver,
+        )
+        .unwrap();
+        let started = run::run(
+            kind,
+            &sea("", &["wave.peak_period_s=2.0"]).unwrap(),
+            &mut NoObserver,
+        )
+        .unwrap();
+        let scale_eta = 0.15;
+        let scale_f = plain
+            .samples
+            .iter()
+            .map(|s| s.excitation_force_n.abs())
+            .fold(0.0, f64::max);
+        let (mut e_hs, mut e_hs_f, mut e_tp, mut e_tp_f) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+        // After the fade of the slowest of the two strongest components (≤ 2.5 s).
+        for (((p, h), l), s) in plain
+            .samples
+            .iter()
+            .zip(&higher.samples)
+            .zip(&longer.samples)
+            .zip(&started.samples)
+            .filter(|(((p, _), _), _)| p.time_s > t0 + 2.6)
+        {
+            e_hs = e_hs.max((h.wave_elevation_m - 1.5 * p.wave_elevation_m).abs() / scale_eta);
+            e_hs_f =
+                e_hs_f.max((h.excitation_force_n - 1.5 * p.excitation_force_n).abs() / scale_f);
+            e_tp = e_tp.max((l.wave_elevation_m - s.wave_elevation_m).abs() / scale_eta);
+            e_tp_f = e_tp_f.max((l.excitation_force_n - s.excitation_force_n).abs() / scale_f);
+        }
+        println!(
+            "{kind}: Hs change: elevation {e_hs:.1e}, excitation {e_hs_f:.1e}; Tp change: \
+             elevation {e_tp:.1e}, excitation {e_tp_f:.1e} (of their scales); audit {:.2e}, {:.2e}",
+            higher.summary.energy_audit.residual_fraction,
+            longer.summary.energy_audit.residual_fraction
+        );
+        assert!(e_hs < 1e-9 && e_hs_f < 1e-9, "{kind}: {e_hs} {e_hs_f}");
+        assert!(e_tp < 1e-9 && e_tp_f < 1e-9, "{kind}: {e_tp} {e_tp_f}");
+        assert!(higher.summary.energy_audit.residual_fraction < 1e-3);
+        assert!(longer.summary.energy_audit.residual_fraction < 1e-3);
+    }
+}
+
+/// What a running wave cannot take is refused as `--set` refuses a value, naming the key
+/// and what was expected: a key of the other kind of wave, a constant radiation's new
+/// period, the mesh Froude–Krylov force, a height not > 0.
+#[test]
+fn a_wave_change_that_cannot_act_is_refused() {
+    let at = |set: &str| format!("[[changes]]\nat_s = 0.5\nset = {{ {set} }}\n");
+    let e = sea(&at("\"wave.period_s\" = 2.0"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("wave.period_s")
+            && e.contains("does not apply to a wave of kind = \"irregular\""),
+        "{e}"
+    );
+    let e = scenario(&at("\"wave.significant_height_m\" = 0.2"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("wave.significant_height_m") && e.contains("kind = \"regular\""),
+        "{e}"
+    );
+    let e = scenario(
+        &at("\"wave.period_s\" = 2.0"),
+        &["hydro.radiation=constant"],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("wave.period_s") && e.contains("hydro.radiation = \"memory\""),
+        "{e}"
+    );
+    // A new height with constant radiation is fine.
+    scenario(
+        &at("\"wave.height_m\" = 0.2"),
+        &["hydro.radiation=constant"],
+    )
+    .unwrap();
+    let e = scenario(
+        &at("\"wave.height_m\" = 0.2"),
+        &["hydro.froude_krylov=mesh"],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("wave.height_m") && e.contains("hydro.froude_krylov = \"linear\""),
+        "{e}"
+    );
+    let e = scenario(&at("\"wave.height_m\" = -0.2"), &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("wave.height_m") && e.contains("> 0"), "{e}");
+}
+
+/// Asks for `set` through the live requests at the first sample at or after `at_s`.
+struct AskAt {
+    requests: twin::changes::Requests,
+    at_s: f64,
+    set: Vec<(String, toml::Value)>,
+    asked: bool,
+}
+
+impl run::Observer for AskAt {
+    fn sample(&mut self, s: &twin::signals::Sample) -> bool {
+        if !self.asked && s.time_s >= self.at_s {
+            self.asked = true;
+            self.requests.ask(self.set.clone()).unwrap();
+        }
+        true
+    }
+}
+
+/// A live session's wave changes, written back as `[[changes]]`, replay it bit for bit in
+/// both models.
+#[test]
+fn a_live_wave_change_replays_bit_for_bit_as_changes() {
+    for kind in ModelKind::ALL {
+        let scn = wave_scenario("", 0.0, 5.0, &[]);
+        let setup = run::setup(&scn).unwrap();
+        let mut model = run::build(kind, &setup).unwrap();
+        let mut timed = Timed::new(&scn, run::scenario_hooks(&setup).unwrap());
+        let journal = timed.journal();
+        let mut observer = AskAt {
+            requests: timed.requests(model.declared_actuators(), kind.name()),
+            at_s: 2.013,
+            set: vec![
+                ("wave.period_s".into(), toml::Value::Float(2.2)),
+                ("wave.height_m".into(), toml::Value::Float(0.2)),
+            ],
+            asked: false,
+        };
+        let live = run::drive(model.as_mut(), &setup, &mut timed, &mut observer).unwrap();
+        let applied = journal.all();
+        assert_eq!(applied.len(), 1);
+        assert!(applied[0].wave.is_some());
+        let tables: String = applied.iter().map(|a| a.change.to_toml()).collect();
+        let replay = Scenario::from_str(
+            &format!("{}\n{tables}", std::fs::read_to_string(path()).unwrap()),
+            Some(&path()),
+            &[
+                "simulation.duration_s=5".to_string(),
+                "simulation.window_s=2".to_string(),
+                "simulation.ramp_s=1".to_string(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(replay.wave, scn.wave);
+        let again = run::run(kind, &replay, &mut NoObserver).unwrap();
+        assert_eq!(live.samples, again.samples, "{kind}");
+        assert_eq!(
+            serde_json::to_string(&live.summary.energy_audit).unwrap(),
+            serde_json::to_string(&again.summary.energy_audit).unwrap()
+        );
+        // The fade (2.2 s from about 2.02 s) reaches into the window (the last 2 s).
+        assert!(live.summary.wave_changed_in_window);
+        assert!(
+            !run::run(kind, &scn, &mut NoObserver)
+                .unwrap()
+                .summary
+                .wave_changed_in_window
+        );
     }
 }
