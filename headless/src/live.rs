@@ -143,6 +143,40 @@ fn parameter(scn: &Scenario, key: &str) -> Parameter {
             key,
             mode(serde_json::to_value(scn.control.inertia.mode).unwrap_or_default()),
         ),
+        "wave.height_m" | "wave.period_s" => match scn.wave {
+            twin::scenario::Wave::Regular {
+                height_m,
+                frequency_rad_s,
+            } => Parameter::float64(
+                key,
+                if key == "wave.height_m" {
+                    height_m
+                } else {
+                    std::f64::consts::TAU / frequency_rad_s
+                },
+            ),
+            _ => Parameter::empty(key),
+        },
+        "wave.significant_height_m" | "wave.peak_period_s" => {
+            use twin::waves::Spectrum;
+            let (hs, tp) = match &scn.wave {
+                twin::scenario::Wave::Irregular {
+                    spectrum:
+                        Spectrum::PiersonMoskowitz {
+                            significant_height_m,
+                            peak_period_s,
+                        }
+                        | Spectrum::Jonswap {
+                            significant_height_m,
+                            peak_period_s,
+                            ..
+                        },
+                    ..
+                } => (*significant_height_m, *peak_period_s),
+                _ => return Parameter::empty(key),
+            };
+            Parameter::float64(key, if key == "wave.peak_period_s" { tp } else { hs })
+        }
         _ => Parameter::empty(key),
     }
 }
@@ -403,6 +437,9 @@ impl LiveServer {
         }
         self.journal_seen += new.len();
         for c in &new {
+            if let Some(w) = &c.wave {
+                self.water.change(w);
+            }
             self.buf.clear();
             if record::write_change(&mut self.buf, c).is_ok() {
                 let ns = record::time_ns(c.change.at_s).max(self.last_ns);

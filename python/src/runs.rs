@@ -24,6 +24,8 @@ pub(crate) struct NativeRun {
     output: RunOutput,
     scenario: Scenario,
     model: ModelKind,
+    /// The changes its `[[changes]]` made, as they acted (summary.json's `changes`).
+    changes: Vec<twin::changes::Applied>,
 }
 
 /// A model's name as the package takes it.
@@ -62,9 +64,14 @@ impl NativeRun {
             .map_err(|e| PyValueError::new_err(format!("cannot format the events: {e}")))
     }
 
-    /// summary.json's text, as `wec run` writes it.
+    /// summary.json's text, as `wec run` writes it (with its `changes` when the scenario
+    /// had `[[changes]]`).
     fn summary_json(&self) -> PyResult<String> {
-        serde_json::to_string(&wec::outputs::summary_json(&self.output, &self.scenario))
+        let mut json = wec::outputs::summary_json(&self.output, &self.scenario);
+        if let (false, Some(obj)) = (self.changes.is_empty(), json.as_object_mut()) {
+            obj.insert("changes".into(), wec::record::changes_json(&self.changes));
+        }
+        serde_json::to_string(&json)
             .map_err(|e| PyValueError::new_err(format!("cannot format the summary: {e}")))
     }
 
@@ -103,8 +110,15 @@ impl NativeRun {
     /// the recording's path when `record`.
     fn save(&self, py: Python<'_>, out_dir: PathBuf, record: bool) -> PyResult<Option<String>> {
         let path = detached(py, |_| {
-            wec::commands::run::save_run(&self.scenario, self.model, &self.output, &out_dir, record)
-                .map_err(Failure::from)
+            wec::commands::run::save_run(
+                &self.scenario,
+                self.model,
+                &self.output,
+                &out_dir,
+                record,
+                &self.changes,
+            )
+            .map_err(Failure::from)
         })?;
         Ok(path.map(|p| p.display().to_string()))
     }
@@ -143,11 +157,13 @@ pub(crate) fn run_scenario(
     detached(py, move |interrupt| {
         let cache = DiskFitCache::from_env();
         let preparations = Preparations::new(&cache);
-        let output = run::run_prepared(kind, &scn, &preparations, &mut StopOnSignal(interrupt))?;
+        let (output, changes) =
+            run::run_prepared_journalled(kind, &scn, &preparations, &mut StopOnSignal(interrupt))?;
         Ok(NativeRun {
             output,
             scenario: scn,
             model: kind,
+            changes,
         })
     })
 }
@@ -183,11 +199,13 @@ pub(crate) fn compare(
                 output: first,
                 scenario: scn,
                 model: models[0],
+                changes: Vec::new(),
             },
             NativeRun {
                 output: second,
                 scenario: second_scenario,
                 model: models[1],
+                changes: Vec::new(),
             },
         ))
     })

@@ -80,7 +80,9 @@ impl Journal {
         self.since(0)
     }
 
-    fn push(&self, a: Applied) {
+    /// Adds a change as applied (by the run's hooks; or a finished run's changes given
+    /// again, in order, to a recording made from its samples after the run).
+    pub fn push(&self, a: Applied) {
         lock(&self.0).push(a);
     }
 }

@@ -193,6 +193,26 @@ pub fn run_prepared(
     run_setup(kind, &setup, hooks.as_mut(), observer)
 }
 
+/// Runs a scenario as [`run_prepared`] does (the same outputs, bit for bit), and returns
+/// the changes its `[[changes]]` made, as they acted ([`crate::changes::Applied`]: the
+/// journal `wec run` writes into summary.json); none without `[[changes]]`.
+pub fn run_prepared_journalled(
+    kind: ModelKind,
+    scn: &Scenario,
+    preparations: &Preparations,
+    observer: &mut dyn Observer,
+) -> Result<(RunOutput, Vec<crate::changes::Applied>)> {
+    if scn.changes.is_empty() {
+        return Ok((run_prepared(kind, scn, preparations, observer)?, Vec::new()));
+    }
+    let setup = preparations.setup(scn)?;
+    let controllers = crate::control::hooks_for(&setup)?;
+    let mut hooks = crate::changes::Timed::new(&setup.scenario, controllers);
+    let journal = hooks.journal();
+    let out = run_setup(kind, &setup, &mut hooks, observer)?;
+    Ok((out, journal.all()))
+}
+
 /// The controllers a scenario enables, as one set of hooks, with its timed changes
 /// (`[[changes]]`, [`crate::changes`]).
 pub fn scenario_hooks(setup: &Setup) -> Result<Box<dyn Hooks>> {

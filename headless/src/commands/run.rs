@@ -201,13 +201,16 @@ fn write_outputs(
 /// Writes a run made elsewhere (the Python package's `Run.save`) into `out_dir` as
 /// `wec run` does: the same files, summary.json last; with `record`, `run.mcap` made from
 /// the run's samples after the run (the messages a recording streamed during the run
-/// would hold). Returns the recording's path.
+/// would hold, the changes `changes` it took among them, each before the first sample
+/// after it acted, as `wec run` records them). summary.json carries the changes as `wec
+/// run` writes them. Returns the recording's path.
 pub fn save_run(
     scn: &Scenario,
     model: ModelKind,
     output: &RunOutput,
     out_dir: &Path,
     record: bool,
+    changes: &[twin::changes::Applied],
 ) -> CliResult<Option<PathBuf>> {
     clear_previous(out_dir)?;
     let mut observer = crate::record::RunObserver::start(
@@ -217,14 +220,22 @@ pub fn save_run(
         record,
         crate::interrupt::Interrupt::never(),
     )?;
+    let journal = twin::changes::Journal::default();
+    observer.follow(journal.clone());
+    let mut next = 0;
     for (k, sample) in output.samples.iter().enumerate() {
+        // A change acted at the start of a step: the samples after it show it.
+        while let Some(c) = changes.get(next).filter(|c| c.change.at_s < sample.time_s) {
+            journal.push(c.clone());
+            next += 1;
+        }
         if !run::Observer::sample_with_mechanism(&mut observer, sample, output.mechanism.get(k)) {
             if let Some(e) = observer.recording_error() {
                 return Err(e);
             }
         }
     }
-    write_outputs(out_dir, scn, output, &mut observer, &[]).map(|(recording, _)| recording)
+    write_outputs(out_dir, scn, output, &mut observer, changes).map(|(recording, _)| recording)
 }
 
 fn pct(x: Option<f64>) -> String {

@@ -72,6 +72,11 @@ impl WaterMessages {
         Self(scene::Water::new(wave, radius_m))
     }
 
+    /// Follows a change of the wave during the run.
+    pub fn change(&mut self, change: &twin::waves::WaveChange) {
+        self.0.change(change);
+    }
+
     /// The message at simulation time `t_s`, into `out`.
     pub fn write(&mut self, out: &mut Vec<u8>, t_s: f64) {
         self.0

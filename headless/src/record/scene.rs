@@ -722,6 +722,8 @@ pub fn water_half_length_m(radius_m: f64) -> f64 {
 #[derive(Debug, Clone)]
 pub struct Water {
     wave: WaveField,
+    /// The surface fading out over a change of the wave (`None`: no change fading).
+    fading: Option<Box<FadingSurface>>,
     x_m: Vec<f64>,
     indices: Vec<u32>,
     /// cos k_c x_j, one row of the points per component (component-major).
@@ -732,6 +734,77 @@ pub struct Water {
     json: Option<WaterJson>,
     /// The elevations of the last message (scratch).
     z_m: Vec<f64>,
+}
+
+/// The drawn components of the wave a change replaced, with their phasors at the
+/// surface's points, and the change (its fade's weights).
+#[derive(Debug, Clone)]
+struct FadingSurface {
+    wave: WaveField,
+    cos_kx: Vec<f64>,
+    sin_kx: Vec<f64>,
+    change: twin::waves::WaveChange,
+}
+
+/// The components of `wave` that are drawn: all of a regular wave's, the strongest of a
+/// sea's (at most [`WATER_MAX_COMPONENTS`], holding 99.9 % of its variance).
+fn drawn(wave: &WaveField) -> WaveField {
+    let mut wave = wave.clone();
+    if wave.components.len() > 1 {
+        wave.components
+            .sort_by(|a, b| b.amplitude_m.abs().total_cmp(&a.amplitude_m.abs()));
+        let total: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
+        let mut acc = 0.0;
+        let mut keep = 0;
+        for c in &wave.components {
+            if keep >= WATER_MAX_COMPONENTS || (total > 0.0 && acc >= 0.999 * total) {
+                break;
+            }
+            acc += c.amplitude_m.powi(2);
+            keep += 1;
+        }
+        wave.components.truncate(keep.max(1));
+    }
+    wave
+}
+
+/// (cos k_c x_j, sin k_c x_j), one row of the points per component of `wave`.
+fn phasors(wave: &WaveField, x_m: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let cells = wave.components.len() * x_m.len();
+    let mut cos_kx = Vec::with_capacity(cells);
+    let mut sin_kx = Vec::with_capacity(cells);
+    for c in &wave.components {
+        for &x in x_m {
+            let (s, co) = (c.wave_number_rad_m * x).sin_cos();
+            cos_kx.push(co);
+            sin_kx.push(s);
+        }
+    }
+    (cos_kx, sin_kx)
+}
+
+/// Adds `weight` × the elevation of `wave`'s components (phasors `cos_kx`, `sin_kx` at
+/// `n` points) at `t_s`, ramp excluded, to `out`.
+fn add_components(
+    wave: &WaveField,
+    cos_kx: &[f64],
+    sin_kx: &[f64],
+    t_s: f64,
+    weight: f64,
+    out: &mut [f64],
+) {
+    let n = out.len();
+    let rows = cos_kx.chunks_exact(n).zip(sin_kx.chunks_exact(n));
+    for (c, (cos_kx, sin_kx)) in wave.components.iter().zip(rows) {
+        let (sin_wt, cos_wt) = (c.omega_rad_s * t_s + c.phase_rad).sin_cos();
+        let (re, im) = (
+            weight * c.amplitude_m * cos_wt,
+            weight * c.amplitude_m * sin_wt,
+        );
+        for ((z, &ck), &sk) in out.iter_mut().zip(cos_kx).zip(sin_kx) {
+            *z += re * ck + im * sk;
+        }
+    }
 }
 
 /// The `/scene/water` message's bytes that do not change, around its time stamp and its
@@ -800,22 +873,7 @@ pub const WATER_MAX_COMPONENTS: usize = 256;
 impl Water {
     /// The surface of `wave` around a buoy of radius `radius_m`.
     pub fn new(wave: &WaveField, radius_m: f64) -> Self {
-        let mut wave = wave.clone();
-        if wave.components.len() > 1 {
-            wave.components
-                .sort_by(|a, b| b.amplitude_m.abs().total_cmp(&a.amplitude_m.abs()));
-            let total: f64 = wave.components.iter().map(|c| c.amplitude_m.powi(2)).sum();
-            let mut acc = 0.0;
-            let mut keep = 0;
-            for c in &wave.components {
-                if keep >= WATER_MAX_COMPONENTS || (total > 0.0 && acc >= 0.999 * total) {
-                    break;
-                }
-                acc += c.amplitude_m.powi(2);
-                keep += 1;
-            }
-            wave.components.truncate(keep.max(1));
-        }
+        let wave = drawn(wave);
         let k_max = wave
             .components
             .iter()
@@ -839,18 +897,10 @@ impl Water {
             let (a, b, c, d) = (2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1);
             indices.extend_from_slice(&[a, b, c, a, c, d]);
         }
-        let cells = wave.components.len() * x_m.len();
-        let mut cos_kx = Vec::with_capacity(cells);
-        let mut sin_kx = Vec::with_capacity(cells);
-        for c in &wave.components {
-            for &x in &x_m {
-                let (s, co) = (c.wave_number_rad_m * x).sin_cos();
-                cos_kx.push(co);
-                sin_kx.push(s);
-            }
-        }
+        let (cos_kx, sin_kx) = phasors(&wave, &x_m);
         let mut water = Self {
             wave,
+            fading: None,
             x_m,
             indices,
             cos_kx,
@@ -888,10 +938,34 @@ impl Water {
                 *z += re * ck + im * sk;
             }
         }
+        if let Some(f) = self.fading.as_deref().filter(|f| t_s < f.change.end_s()) {
+            // Over a change's fade: w × the new wave + (1 − w) × the old one.
+            let w = f.change.weight(t_s);
+            for z in out.iter_mut() {
+                *z *= w;
+            }
+            add_components(&f.wave, &f.cos_kx, &f.sin_kx, t_s, 1.0 - w, out);
+        }
         let ramp = self.wave.ramp(t_s);
         for z in out.iter_mut() {
             *z *= ramp;
         }
+    }
+
+    /// Follows a change of the wave during the run (the models' [`twin::waves::WaveChange`]):
+    /// the new field's components drawn at the same points, the old one's fading out.
+    pub fn change(&mut self, change: &twin::waves::WaveChange) {
+        let wave = drawn(&change.field);
+        let (cos_kx, sin_kx) = phasors(&wave, &self.x_m);
+        let old_wave = std::mem::replace(&mut self.wave, wave);
+        let old_cos = std::mem::replace(&mut self.cos_kx, cos_kx);
+        let old_sin = std::mem::replace(&mut self.sin_kx, sin_kx);
+        self.fading = Some(Box::new(FadingSurface {
+            wave: old_wave,
+            cos_kx: old_cos,
+            sin_kx: old_sin,
+            change: change.clone(),
+        }));
     }
 
     /// The water entity at time `t_s`.

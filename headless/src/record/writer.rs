@@ -503,6 +503,9 @@ impl Encoder {
 
     /// Writes a change on `/wec/events` at the time of its step.
     fn record_change(&mut self, change: &Applied) -> Result<(), RecordError> {
+        if let Some(w) = &change.wave {
+            self.water.change(w);
+        }
         let ns = time_ns(change.change.at_s).max(self.last_ns);
         self.last_ns = ns;
         self.buf.clear();
