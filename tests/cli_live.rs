@@ -88,7 +88,7 @@ fn summary_without(path: &Path, keys: &[&str]) -> String {
 
 const RUN: [&str; 6] = [
     "--set",
-    "simulation.duration_s=5",
+    "simulation.duration_s=7",
     "--set",
     "simulation.window_s=2",
     "--set",
@@ -108,7 +108,7 @@ fn foxglove_clients_steer_a_live_run_that_its_changes_replay() {
     let (mut wec, url) = live(&scn, &[&RUN[..], &["--rate", "1"]].concat(), &out);
     let node = Command::new("node")
         .arg(client_dir.join("live_client.mjs"))
-        .args([url.as_str(), "0.3"])
+        .args([url.as_str(), "0.3", "0.3"])
         .current_dir(&client_dir)
         .output()
         .expect("node (Node.js) runs the test client");
@@ -131,20 +131,20 @@ fn foxglove_clients_steer_a_live_run_that_its_changes_replay() {
     for c in ["parameters", "time"] {
         assert!(caps.iter().any(|x| x == c), "capability {c}: {caps:?}");
     }
-    assert!(report["parameters"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .any(|p| p == "pto.load_coefficient"));
+    let parameters = report["parameters"].as_array().unwrap();
+    for p in ["pto.load_coefficient", "wave.height_m", "wave.period_s"] {
+        assert!(parameters.iter().any(|x| x == p), "{p} in {parameters:?}");
+    }
 
     // Every channel subscribed to had messages; /tf none after its unsubscription.
     let counts = &report["counts"];
     for topic in ["/wec/signals", "/scene/water", "/tf"] {
         assert!(counts[topic].as_u64().unwrap_or(0) > 0, "{topic}: {counts}");
     }
-    for topic in ["/scene", "/wec/events", "/wec/summary"] {
+    for topic in ["/scene", "/wec/summary"] {
         assert_eq!(counts[topic], 1, "{topic}: {counts}");
     }
+    assert_eq!(counts["/wec/events"], 2, "{counts}");
     assert!(
         report["fence_time_s"].is_number(),
         "the unsubscription was confirmed"
@@ -184,8 +184,8 @@ fn foxglove_clients_steer_a_live_run_that_its_changes_replay() {
         assert!(refusal.contains(phrase), "{phrase:?} in {refusal:?}");
     }
 
-    // The change: on /wec/events, in the signals, in the summary and its audit.
-    let event = &report["event"];
+    // The changes: on /wec/events, in the signals, in the summary and its audit.
+    let event = &report["events"][0];
     assert_eq!(event["origin"], "live");
     assert_eq!(
         event["set"],
@@ -196,10 +196,39 @@ fn foxglove_clients_steer_a_live_run_that_its_changes_replay() {
     assert!(at_s >= report["set_sent_at_s"].as_f64().unwrap() && effect_s > at_s);
     let summary: Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let wave = &report["events"][1];
+    assert_eq!(wave["origin"], "live");
+    assert_eq!(wave["set"], serde_json::json!({ "wave.height_m": 0.3 }));
+    let wave_at_s = wave["at_s"].as_f64().unwrap();
+    assert!(wave_at_s >= report["wave_set_at_s"].as_f64().unwrap());
     assert_eq!(
         summary["changes"],
-        serde_json::json!([{ "at_s": at_s, "set": { "pto.load_coefficient": 0.3 } }])
+        serde_json::json!([
+            { "at_s": at_s, "set": { "pto.load_coefficient": 0.3 } },
+            { "at_s": wave_at_s, "set": { "wave.height_m": 0.3 } },
+        ])
     );
+    // The wave's new height in /wec/signals' elevation and on /scene/water: H/2 before
+    // (0.085 m), H'/2 once faded in (0.15 m; the water's points hold the crests).
+    let f = |k: &str| report[k].as_f64().unwrap();
+    eprintln!(
+        "wave.height_m 0.17 → 0.3 m at t = {wave_at_s} s: max |η| {} → {} m, water {} → {} m",
+        f("elevation_before_m"),
+        f("elevation_after_m"),
+        f("water_before_m"),
+        f("water_after_m")
+    );
+    assert!(
+        (f("elevation_before_m") - 0.085).abs() < 0.002,
+        "{report:#}"
+    );
+    assert!((f("elevation_after_m") - 0.15).abs() < 0.002, "{report:#}");
+    assert!((f("water_before_m") - 0.085).abs() < 0.005, "{report:#}");
+    assert!((f("water_after_m") - 0.15).abs() < 0.005, "{report:#}");
+    // The window (the last whole period, from 4.6 s) takes the end of the fade: flagged,
+    // its wave amplitude the new wave's.
+    assert_eq!(summary["wave_amplitude_m"].as_f64(), Some(0.15));
+    assert_eq!(summary["wave_changed_in_window"], true, "{summary:#}");
     assert!(
         summary["energy_audit"]["residual_fraction"]
             .as_f64()

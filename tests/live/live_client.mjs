@@ -2,10 +2,11 @@
 // (@foxglove/ws-protocol's FoxgloveClient, which sends one `subscribe` per channel as
 // the app's panels do). Run by tests/cli_live.rs against a `wec run --live`:
 //
-//   node live_client.mjs ws://127.0.0.1:PORT LOAD_COEFFICIENT
+//   node live_client.mjs ws://127.0.0.1:PORT LOAD_COEFFICIENT WAVE_HEIGHT
 //
 // Client A subscribes to /wec/signals, later to every other channel, unsubscribes /tf,
-// and sets pto.load_coefficient; client B connects later, subscribes to /wec/signals and
+// sets pto.load_coefficient, then wave.height_m, and watches the wave elevation in
+// /wec/signals and the water surface on /scene/water before and after; client B connects later, subscribes to /wec/signals and
 // /scene and sets a value the server must refuse; client C subscribes and vanishes
 // (its socket destroyed, no close handshake). Every step is triggered by the simulated
 // time the messages carry, never by the wall clock. The checks that need the whole
@@ -17,8 +18,11 @@ import WebSocket from "ws";
 
 const { FoxgloveClient } = protocol;
 
-const [url, loadArg] = process.argv.slice(2);
+const [url, loadArg, heightArg] = process.argv.slice(2);
 const newLoad = Number(loadArg);
+const newHeight = Number(heightArg);
+// The wave's new height is asked for at this simulated time (after the load's effect).
+const WAVE_SET_S = 3.0;
 const decoder = new TextDecoder();
 const failures = [];
 const check = (ok, what) => {
@@ -61,7 +65,15 @@ const report = {
   set_sent_at_s: null,
   latency_ms: null,
   effect_at_s: null,
-  event: null,
+  events: [],
+  wave_set_at_s: null,
+  // max |η| at the buoy in /wec/signals, and max |z| of the /scene/water surface: from
+  // the end of the start-up ramp (1 s) until the wave's change, and from 2.5 s after the
+  // change (its fade over) to the end.
+  elevation_before_m: 0,
+  elevation_after_m: 0,
+  water_before_m: 0,
+  water_after_m: 0,
   summary: null,
   capabilities: [],
   parameters: [],
@@ -127,6 +139,16 @@ a.client.on("message", (event) => {
       report.latency_ms = performance.now() - setWall;
       report.effect_at_s = s.time_s;
     }
+    if (stage === 4 && report.latency_ms !== null && t >= WAVE_SET_S) {
+      stage = 5;
+      report.wave_set_at_s = t;
+      a.client.setParameters([{ name: "wave.height_m", value: newHeight }], "wave");
+    }
+    const eta = Math.abs(s.wave_elevation_m);
+    if (stage < 5 && t >= 1.0) report.elevation_before_m = Math.max(report.elevation_before_m, eta);
+    if (stage === 5 && t >= report.wave_set_at_s + 2.5) {
+      report.elevation_after_m = Math.max(report.elevation_after_m, eta);
+    }
     if (report.latency_ms === null && stage < 4) {
       check(s.load_coefficient_n_m_s_rad !== newLoad, "the load coefficient before it was set");
     }
@@ -142,8 +164,15 @@ a.client.on("message", (event) => {
     }
   } else if (topic === "/scene") {
     report.scene_entities = json(event.data).entities.map((e) => [e.id, e.frame_id]);
+  } else if (topic === "/scene/water") {
+    const points = json(event.data).entities[0].triangles[0].points;
+    const z = Math.max(...points.map((p) => Math.abs(p.z)));
+    if (stage < 5 && t >= 1.0) report.water_before_m = Math.max(report.water_before_m, z);
+    if (stage === 5 && t >= report.wave_set_at_s + 2.5) {
+      report.water_after_m = Math.max(report.water_after_m, z);
+    }
   } else if (topic === "/wec/events") {
-    report.event = json(event.data);
+    report.events.push(json(event.data));
   } else if (topic === "/wec/summary") {
     report.summary = json(event.data);
     finish();
