@@ -188,3 +188,29 @@ def test_breakdown_is_the_ledger_and_the_events_are_its_coupling_loss(wec_bin, t
     assert cli["loss_breakdown"] == both.summary["loss_breakdown"]
     written = pd.read_csv(cli_dir / "multibody" / "events.csv")
     assert written["energy_j"].sum() == pytest.approx(events["energy_j"].sum(), rel=1e-12)
+
+
+def test_save_writes_the_changes_of_a_scenario_as_wec_run_does(wec_bin, tmp_path):
+    """A scenario with `[[changes]]` (the load and the wave's height): Run.save's
+    summary.json carries the same `changes` line as `wec run`'s, and the same figures."""
+    text = CASE.read_text().replace('"../../hydro/', f'"{(CASE.parent / "../../hydro").resolve()}/')
+    text += ('\n[[changes]]\nat_s = 5.0\nset = { "pto.load_coefficient" = 0.3 }\n\n'
+             '[[changes]]\nat_s = 8.0\nset = { "wave.height_m" = 0.2 }\n')
+    scenario = tmp_path / "changes.toml"
+    scenario.write_text(text)
+    cli_dir, py_dir = tmp_path / "cli", tmp_path / "py"
+    wec(wec_bin, "run", str(scenario), "--out", str(cli_dir),
+        *[a for s in SHORT_SET for a in ("--set", s)])
+    run = wec_twin.run(wec_twin.Scenario.load(scenario).set(SHORT))
+    run.save(py_dir)
+    cli = json.loads((cli_dir / "summary.json").read_text())
+    saved = json.loads((py_dir / "summary.json").read_text())
+    assert cli["changes"] == [
+        {"at_s": 5.0, "set": {"pto.load_coefficient": 0.3}},
+        {"at_s": 8.0, "set": {"wave.height_m": 0.2}},
+    ]
+    assert saved["changes"] == cli["changes"]
+    assert run.summary["changes"] == cli["changes"]
+    assert without_wall_time(saved) == without_wall_time(cli)
+    for name in ("timeseries.csv", "run.mcap"):
+        assert (py_dir / name).read_bytes() == (cli_dir / name).read_bytes(), name
