@@ -1092,10 +1092,12 @@ impl WaveHistory {
         }
     }
 
-    /// Mean energy flux per metre of crest at `t_s` (W/m): the field in force's, and
-    /// over a fade the faded wave's: per pair of components, ρ g ((1 − w)a + w a')²/2 · c_g
-    /// for one frequency (an amplitude change), (1 − w)² and w² of the two components'
-    /// fluxes for two (their cross term averages out over the beat).
+    /// Mean energy flux per metre of crest at `t_s` (W/m): the field in force's, and over
+    /// a fade the faded wave's, per pair of components ρ g |A|²/2 · c_g with A = (1 − w)·a
+    /// e^{iθ} + w·a' e^{iθ'} (the pair as one slowly modulated wave: its phases, continued
+    /// at the change, drift apart by (ω' − ω)(t − t₀), a fraction of a turn over the fade)
+    /// and c_g = (1 − w)·c_g + w·c_g'. For one frequency (an amplitude change) it is the
+    /// flux of amplitude (1 − w)·a + w·a', exactly.
     pub fn energy_flux_w_per_m(&self, density_kg_m3: f64, t_s: f64) -> f64 {
         let Some((old, c)) = self.fading(t_s) else {
             return self.current().energy_flux_w_per_m(density_kg_m3);
@@ -1103,19 +1105,23 @@ impl WaveHistory {
         let w = c.weight(t_s);
         let g = c.field.gravity_m_s2;
         let h = c.field.depth_m;
-        let flux = |a: f64, comp: &Component| {
-            density_kg_m3 * g * a * a / 2.0
-                * group_velocity_from_k(comp.omega_rad_s, comp.wave_number_rad_m, h)
-        };
+        let c_g =
+            |comp: &Component| group_velocity_from_k(comp.omega_rad_s, comp.wave_number_rad_m, h);
         old.components
             .iter()
             .zip(&c.field.components)
             .map(|(o, n)| {
-                if o.omega_rad_s == n.omega_rad_s {
-                    flux((1.0 - w) * o.amplitude_m + w * n.amplitude_m, n)
+                let (a0, a1) = ((1.0 - w) * o.amplitude_m, w * n.amplitude_m);
+                let (cg, amplitude2) = if o.omega_rad_s == n.omega_rad_s {
+                    (c_g(n), (a0 + a1) * (a0 + a1))
                 } else {
-                    flux((1.0 - w) * o.amplitude_m, o) + flux(w * n.amplitude_m, n)
-                }
+                    let drift = (n.omega_rad_s - o.omega_rad_s) * t_s + n.phase_rad - o.phase_rad;
+                    (
+                        (1.0 - w) * c_g(o) + w * c_g(n),
+                        a0 * a0 + a1 * a1 + 2.0 * a0 * a1 * drift.cos(),
+                    )
+                };
+                density_kg_m3 * g * amplitude2 / 2.0 * cg
             })
             .fold(0.0, |acc, p| acc + p)
     }

@@ -405,6 +405,18 @@ fn a_regular_wave_changes_height_and_period_continuously_in_both_models() {
                 e_f < 1e-9,
                 "{kind} {set}: excitation off by {e_f} of its amplitude"
             );
+            // The window (the last whole period, from 5.6 s) begins after the fade: its
+            // incident flux is the new wave's.
+            let rho = changed.water.density_kg_m3;
+            let new_wave = twin::waves::WaveField::regular(h1, omega1, 1.2, 9.81, 0.0).unwrap();
+            let p_new = new_wave.energy_flux_w_per_m(rho);
+            assert!(!b.summary.wave_changed_in_window);
+            assert!(
+                (b.summary.wave_power_w_per_m - p_new).abs() < 1e-12 * p_new,
+                "{kind} {set}: {} W/m against {p_new}",
+                b.summary.wave_power_w_per_m
+            );
+            assert_eq!(b.summary.wave_amplitude_m, h1 / 2.0);
             let (ra, rb) = (
                 a.summary.energy_audit.residual_fraction,
                 b.summary.energy_audit.residual_fraction,
@@ -615,8 +627,20 @@ fn a_live_wave_change_replays_bit_for_bit_as_changes() {
             serde_json::to_string(&live.summary.energy_audit).unwrap(),
             serde_json::to_string(&again.summary.energy_audit).unwrap()
         );
-        // The fade (2.2 s from about 2.02 s) reaches into the window (the last 2 s).
+        // The fade (2.2 s from about 2.02 s) reaches into the window (the last 2 s): its
+        // incident flux lies between the two waves'.
         assert!(live.summary.wave_changed_in_window);
+        let flux = |h: f64, omega: f64| {
+            twin::waves::WaveField::regular(h, omega, 1.2, 9.81, 0.0)
+                .unwrap()
+                .energy_flux_w_per_m(1000.0)
+        };
+        let (p0, p1) = (flux(0.17, 2.618), flux(0.2, std::f64::consts::TAU / 2.2));
+        let p = live.summary.wave_power_w_per_m;
+        assert!(
+            p > p0.min(p1) && p < p0.max(p1),
+            "{p} W/m, between {p0} and {p1}"
+        );
         assert!(
             !run::run(kind, &scn, &mut NoObserver)
                 .unwrap()
