@@ -132,6 +132,18 @@ fn parameter(scn: &Scenario, key: &str) -> Parameter {
     match key {
         "pto.load_coefficient" => Parameter::float64(key, scn.pto.load_coefficient),
         "frame.tilt_deg" => Parameter::float64(key, scn.frame.tilt_deg),
+        "pto.losses.clutch_drag_torque_n_m" => {
+            Parameter::float64(key, scn.pto.losses.clutch_drag_torque_n_m)
+        }
+        "pto.losses.bearing_drag_torque_n_m" => {
+            Parameter::float64(key, scn.pto.losses.bearing_drag_torque_n_m)
+        }
+        "pto.losses.rack_mesh_efficiency" => {
+            Parameter::float64(key, scn.pto.losses.rack_mesh_efficiency)
+        }
+        "pto.losses.gear_mesh_efficiency" => {
+            Parameter::float64(key, scn.pto.losses.gear_mesh_efficiency)
+        }
         "control.stiffness.mode" => Parameter::string(
             key,
             mode(serde_json::to_value(scn.control.stiffness.mode).unwrap_or_default()),

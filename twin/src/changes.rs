@@ -16,7 +16,8 @@ use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
 use crate::model::{ActuatorSet, Actuators, Hooks, ModelChange};
 use crate::scenario::{
-    check_change, drop_replaced, is_wave_change_key, Change, Scenario, ScenarioError, CHANGE_KEYS,
+    check_change, drop_replaced, is_loss_change_key, is_wave_change_key, Change, Scenario,
+    ScenarioError, CHANGE_KEYS,
 };
 use crate::signals::Sample;
 use crate::waves::{WaveChange, WaveHistory};
@@ -298,6 +299,7 @@ impl Timed {
         };
         let mut control = false;
         let mut wave = false;
+        let mut losses = false;
         for (key, _) in &set {
             match key.as_str() {
                 "pto.load_coefficient" => {
@@ -305,6 +307,7 @@ impl Timed {
                 }
                 "frame.tilt_deg" => actuators.frame_tilt_rad = after.frame.tilt_deg.to_radians(),
                 k if is_wave_change_key(k) => wave = true,
+                k if is_loss_change_key(k) => losses = true,
                 _ => control = true,
             }
         }
@@ -321,6 +324,12 @@ impl Timed {
                     return;
                 }
             }
+        }
+        if losses {
+            self.model_changes
+                .push(ModelChange::Losses(crate::setup::mechanism_losses(
+                    &after.pto.losses,
+                )));
         }
         if control {
             if let Err(e) = self.inner.retune(&after.control) {

@@ -258,7 +258,7 @@ impl ActuatorSet {
 
 /// A change of the model itself between two steps: not an actuator input (a controller's
 /// set-point, [`Actuators`]) nor a controller's setting ([`Hooks::retune`]), but what
-/// the model is made of — its wave, and (to come) its parameters. The hooks hand them
+/// the model is made of — its wave and its mechanism's losses. The hooks hand them
 /// to the driver ([`Hooks::take_model_changes`]), which gives them to the model
 /// ([`Model::apply_change`]) before the step, for every user of the driver.
 #[derive(Debug, Clone, PartialEq)]
@@ -267,6 +267,10 @@ pub enum ModelChange {
     /// A new incident wave: its field with the phases continued at the change, faded in
     /// over one of its periods ([`crate::waves::WaveChange`]).
     Wave(Box<crate::waves::WaveChange>),
+    /// New losses of the mechanism (`[pto.losses]` as the change leaves it: a clutch
+    /// that drags more, a worn mesh), from the next step on. Losses dissipate and store
+    /// nothing, so the energy audit needs no booking at the change.
+    Losses(crate::pto::MechanismLosses),
 }
 
 impl ModelChange {
@@ -274,6 +278,7 @@ impl ModelChange {
     pub fn what(&self) -> &'static str {
         match self {
             ModelChange::Wave(_) => "the wave",
+            ModelChange::Losses(_) => "the mechanism's losses",
         }
     }
 }

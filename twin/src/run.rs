@@ -491,6 +491,8 @@ pub fn drive(
                     incident.history.push((**w).clone());
                     incident.changes_s.push((w.at_s, w.end_s()));
                 }
+                // Losses store nothing: the ledger books what they dissipate from now on.
+                ModelChange::Losses(_) => {}
             }
         }
         if next != actuators {

@@ -625,3 +625,103 @@ fn a_live_wave_change_replays_bit_for_bit_as_changes() {
         );
     }
 }
+
+/// ch3-case2 for 40 s, its window the last 10 s, with `extra` TOML and `set`.
+fn fault_scenario(extra: &str, set: &[&str]) -> Scenario {
+    let text = std::fs::read_to_string(path()).unwrap();
+    let mut set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    set.extend(
+        [
+            "simulation.duration_s=40",
+            "simulation.window_s=10",
+            "simulation.ramp_s=5",
+        ]
+        .map(String::from),
+    );
+    Scenario::from_str(&format!("{text}\n{extra}"), Some(&path()), &set).unwrap()
+}
+
+/// A fault injected by a timed change of the mechanism's losses (the clutches' drag
+/// tripled at 20 s, `ModelChange::Losses`), in both models: the run is the fault-free
+/// one's bit for bit until the change; ten seconds later the clutches dissipate what a
+/// run with the new drag from the start dissipates; the audit closes.
+#[test]
+fn a_clutch_that_drags_more_from_a_change_dissipates_as_a_run_made_with_it() {
+    for kind in ModelKind::ALL {
+        let before = fault_scenario("", &[]);
+        let t_sd = before.pto.losses.clutch_drag_torque_n_m;
+        assert!(t_sd > 0.0);
+        let faulty = fault_scenario(
+            &format!(
+                "[[changes]]\nat_s = 20.0\nset = {{ \"pto.losses.clutch_drag_torque_n_m\" = {} }}\n",
+                3.0 * t_sd
+            ),
+            &[],
+        );
+        let after = fault_scenario(
+            "",
+            &[&format!("pto.losses.clutch_drag_torque_n_m={}", 3.0 * t_sd)],
+        );
+        let run_of = |scn: &Scenario| run::run(kind, scn, &mut NoObserver).unwrap();
+        let (a, f, b) = (run_of(&before), run_of(&faulty), run_of(&after));
+        // Until the change, the fault-free run.
+        for (x, y) in a.samples.iter().zip(&f.samples) {
+            if x.time_s > 20.0 - 1e-9 {
+                break;
+            }
+            assert_eq!(
+                x.buoy_position_m, y.buoy_position_m,
+                "{kind} at {} s",
+                x.time_s
+            );
+            assert_eq!(x.flywheel_speed_rad_s, y.flywheel_speed_rad_s);
+        }
+        let drag = |o: &run::RunOutput| o.summary.window_energy.clutch_drag_j;
+        let (da, df, db) = (drag(&a), drag(&f), drag(&b));
+        assert!(
+            df > 2.5 * da,
+            "{kind}: the window's clutch drag {df} J against {da} J without the fault"
+        );
+        assert!(
+            (df - db).abs() < 0.02 * db,
+            "{kind}: the window's clutch drag {df} J against {db} J with the drag from the start"
+        );
+        let gen = |o: &run::RunOutput| o.summary.generated_energy_j;
+        assert!(gen(&f) < gen(&a), "{kind}: the fault costs power");
+        assert!(
+            (gen(&f) - gen(&b)).abs() < 0.01 * gen(&b),
+            "{kind}: generated {} J against {} J",
+            gen(&f),
+            gen(&b)
+        );
+        let audit = &f.summary.energy_audit;
+        assert!(audit.residual_fraction < 2e-4, "{kind}: {audit:?}");
+        eprintln!(
+            "{kind}: clutch drag in the window {da:.4} J → {df:.4} J (from the start {db:.4} J); \
+             generated {:.3} → {:.3} J ({:.3}); audit residual {:.1e}",
+            gen(&a),
+            gen(&f),
+            gen(&b),
+            audit.residual_fraction
+        );
+    }
+}
+
+/// A change of the losses where there is no mechanism is refused as `--set` refuses.
+#[test]
+fn a_change_of_the_losses_without_a_mechanism_is_refused() {
+    let text = std::fs::read_to_string(path()).unwrap();
+    let e = Scenario::from_str(
+        &format!(
+            "{text}\n[[changes]]\nat_s = 1.0\nset = {{ \"pto.losses.clutch_drag_torque_n_m\" = 0.2 }}\n"
+        ),
+        Some(&path()),
+        &["pto.linear_damping_n_s_m=100".to_string()],
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(
+        e.contains("pto.losses.clutch_drag_torque_n_m") && e.contains("no mechanism"),
+        "{e}"
+    );
+}

@@ -1514,6 +1514,19 @@ impl Model for Lumped {
     fn apply_change(&mut self, change: &ModelChange) -> Result<()> {
         match change {
             ModelChange::Wave(w) => self.change_wave(w),
+            ModelChange::Losses(l) => {
+                let PtoModel::Brmc(b) = &mut self.equations.pto else {
+                    return Err(ModelError::Mechanism(
+                        "a change of the mechanism's losses needs the BRMC power take-off".into(),
+                    ));
+                };
+                b.losses = *l;
+                if let Some(g) = self.equations.guide.as_mut() {
+                    g.friction_coefficient = l.guide_friction_coefficient;
+                }
+                self.integrator.invalidate();
+                Ok(())
+            }
         }
     }
 }

@@ -884,6 +884,23 @@ pub(super) fn mechanism_couplings(
     ]
 }
 
+/// Gives the couplings [`mechanism_couplings`] and [`hfw_couplings`] made the mesh
+/// efficiencies and clutch drag of `losses` (a change of the losses during a run; each
+/// coupling keeps its state: rest angle, side, deflection).
+pub(super) fn set_losses(couplings: &mut [Coupling; COUPLINGS], losses: &MechanismLosses) {
+    for (i, c) in couplings.iter_mut().enumerate() {
+        if c.stiffness == 0.0 && c.damping == 0.0 {
+            continue; // inert: the HFW branch's meshes without the branch
+        }
+        match i {
+            0 | 1 | HFW_RACK => c.efficiency = losses.rack_mesh_efficiency,
+            4 | 5 | HFW_GEAR => c.efficiency = losses.gear_mesh_efficiency,
+            2 | 3 => c.drag = losses.clutch_drag_torque_n_m,
+            _ => {}
+        }
+    }
+}
+
 /// The HFW branch's couplings: its pinion (radius `r_h`) on the rack, and its gear
 /// (radius `r_g`) on the chamber's driven gear (radius `r_c`), with the PTO's mesh
 /// stiffness, damping, backlash and efficiencies.

@@ -1184,6 +1184,11 @@ impl Model for MultibodyModel {
                 self.sums.change(&self.hydro, old, (**w).clone());
                 Ok(())
             }
+            ModelChange::Losses(l) => {
+                self.brmc.losses = *l;
+                coupling::set_losses(&mut self.couplings, l);
+                Ok(())
+            }
         }
     }
 }

@@ -63,7 +63,34 @@ pub const CHANGE_KEYS: &[(&str, &str)] = &[
         "wave.peak_period_s",
         "an irregular sea's peak period, s (the components made anew with the same seed; needs hydro.radiation = \"memory\")",
     ),
+    (
+        "pto.losses.clutch_drag_torque_n_m",
+        "the over-running clutches' drag torque T_sd, N·m (a fault: a clutch that drags)",
+    ),
+    (
+        "pto.losses.bearing_drag_torque_n_m",
+        "the output shaft bearings' drag torque T_b0, N·m",
+    ),
+    (
+        "pto.losses.rack_mesh_efficiency",
+        "the rack–pinion meshes' efficiency η_r (a worn mesh)",
+    ),
+    (
+        "pto.losses.gear_mesh_efficiency",
+        "the gear meshes' efficiency η_g",
+    ),
 ];
+
+/// Whether `key` is a key of the mechanism's losses a running scenario may change.
+pub fn is_loss_change_key(key: &str) -> bool {
+    matches!(
+        key,
+        "pto.losses.clutch_drag_torque_n_m"
+            | "pto.losses.bearing_drag_torque_n_m"
+            | "pto.losses.rack_mesh_efficiency"
+            | "pto.losses.gear_mesh_efficiency"
+    )
+}
 
 /// Whether `key` is a key of the wave a running scenario may change.
 pub fn is_wave_change_key(key: &str) -> bool {
@@ -135,6 +162,11 @@ pub fn check_change(
         ));
     }
     match key {
+        k if is_loss_change_key(k)
+            && (!after.pto.enabled || after.pto.linear_damping_n_s_m.is_some()) =>
+        {
+            Err("this scenario has no mechanism (pto.enabled = false or a linear damper): there are no mechanism losses to change".into())
+        }
         "pto.load_coefficient" if !after.pto.enabled || after.pto.linear_damping_n_s_m.is_some() => {
             Err("this scenario has no brake (pto.enabled = false or a linear damper): there is no load coefficient to change".into())
         }

@@ -45,7 +45,8 @@ use serde::Serialize;
 
 pub use buoy::{Buoy, HullShape};
 pub use changes::{
-    check_change, drop_replaced, is_wave_change_key, Change, CHANGE_KEYS, TILT_CHANGE_RATE_RAD_S,
+    check_change, drop_replaced, is_loss_change_key, is_wave_change_key, Change, CHANGE_KEYS,
+    TILT_CHANGE_RATE_RAD_S,
 };
 pub use control::{
     Control, HfwBranchPlace, InertiaControl, InertiaMode, StiffnessControl, StiffnessMode,
