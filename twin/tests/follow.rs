@@ -417,6 +417,8 @@ struct RigFigures {
     /// The first time from which R_u stays within 10 %, s.
     load_within_10_percent_from_s: f64,
     alarms: Vec<twin::follow::Alarm>,
+    /// The clutch drag's estimate at the end, N·m.
+    clutch_drag_n_m: f64,
 }
 
 /// Runs the multibody rig (its scenario, `set` added, `changes` appended) and follows it
@@ -474,6 +476,7 @@ fn follow_the_multibody_rig(d: f64, set: &[&str], changes: &str) -> RigFigures {
         load_error_after_30_s,
         load_within_10_percent_from_s,
         alarms: s.alarms.clone(),
+        clutch_drag_n_m: s.parameters[2].value,
     }
 }
 
@@ -483,12 +486,7 @@ fn follow_the_multibody_rig(d: f64, set: &[&str], changes: &str) -> RigFigures {
 /// fault-free: displacement innovations within 1.5× the sensor noise, the 2σ bands over
 /// the true states ≥ 90 % of the time after 30 s, R_u within 10 % from 30 s on, and no
 /// alarm.
-///
-/// The fault case (the clutch drag tripled at 120 s) is this test with `[[changes]]
-/// at_s = 120.0, set = { "pto.losses.clutch_drag_torque_n_m" = 0.15 }` as `changes`,
-/// once the scenario and the models take that change, and the lumped rig test's alarm
-/// assertions (no alarm before 120 s, the first within 20 s after it naming
-/// clutch_drag_torque_n_m, the drag re-estimated near 0.15 N·m).
+/// The fault case is [`the_multibody_rig_s_tripled_clutch_drag_is_alarmed_and_named`].
 #[test]
 fn follows_the_multibody_rig_with_its_load_30_percent_off() {
     let f = follow_the_multibody_rig(MULTIBODY_RIG_S, &[], "");
@@ -522,4 +520,33 @@ fn follows_the_multibody_rig_with_its_load_30_percent_off() {
 fn the_multibody_rig_at_a_5_ms_step() {
     let f = follow_the_multibody_rig(MULTIBODY_RIG_S, &["simulation.dt_s=0.005"], "");
     eprintln!("{f:?}");
+}
+
+/// The multibody rig with a fault injected by its scenario's `[[changes]]` (the
+/// clutches' drag tripled at 120 s, 0.05 → 0.15 N·m, `ModelChange::Losses`): no alarm
+/// before it, the first within two windows (20 s, 9 peak periods) naming the clutch
+/// drag, and the drag re-estimated within 20 % of 0.15 N·m by the end (200 s).
+#[test]
+fn the_multibody_rig_s_tripled_clutch_drag_is_alarmed_and_named() {
+    let fault_s = 120.0;
+    let f = follow_the_multibody_rig(
+        200.0,
+        &[],
+        "\n[[changes]]\nat_s = 120.0\nset = { \"pto.losses.clutch_drag_torque_n_m\" = 0.15 }\n",
+    );
+    assert!(
+        f.alarms.iter().all(|a| a.window_s[1] > fault_s),
+        "an alarm before the fault: {:?}",
+        f.alarms.first()
+    );
+    let first = f.alarms.first().expect("the fault is alarmed");
+    assert!(first.window_s[1] <= fault_s + 20.0, "alarmed late: {first:?}");
+    assert_eq!(first.parameter, Some("clutch_drag_torque_n_m"), "{first:?}");
+    assert!(first.parameter_change > 0.0, "{first:?}");
+    eprintln!("clutch drag at the end {}", f.clutch_drag_n_m);
+    assert!(
+        (f.clutch_drag_n_m / 0.15 - 1.0).abs() < 0.2,
+        "clutch drag {}",
+        f.clutch_drag_n_m
+    );
 }
