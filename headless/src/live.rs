@@ -600,7 +600,7 @@ impl LiveServer {
         run.journal_seen += new.len();
         for c in &new {
             if let Some(w) = &c.wave {
-                self.water.change(w);
+                run.water.change(w);
             }
             self.buf.clear();
             if record::write_change(&mut self.buf, c).is_ok() {

@@ -540,7 +540,10 @@ fn the_multibody_rig_s_tripled_clutch_drag_is_alarmed_and_named() {
         f.alarms.first()
     );
     let first = f.alarms.first().expect("the fault is alarmed");
-    assert!(first.window_s[1] <= fault_s + 20.0, "alarmed late: {first:?}");
+    assert!(
+        first.window_s[1] <= fault_s + 20.0,
+        "alarmed late: {first:?}"
+    );
     assert_eq!(first.parameter, Some("clutch_drag_torque_n_m"), "{first:?}");
     assert!(first.parameter_change > 0.0, "{first:?}");
     eprintln!("clutch drag at the end {}", f.clutch_drag_n_m);
