@@ -471,3 +471,133 @@ fn a_working_render_shows_no_graphics_stack_messages() {
         eprintln!("(no Mesa Vulkan device-select layer here: the loud run is not checked)");
     }
 }
+
+/// `wec render` of a followed rig's folder: the rig as its sensors saw it beside the twin
+/// as it estimated it. The two runs are the follow.csv's columns (the measured ones held
+/// between readings, the flywheel angles the speeds integrated), and the video shows both
+/// halves moving.
+#[test]
+fn a_followed_rig_renders_measured_beside_the_twin() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rig_scn =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/follow/pm-rig.toml");
+    let rig = tmp.path().join("rig");
+    let o = wec()
+        .arg("run")
+        .arg(&rig_scn)
+        .args([
+            "--set",
+            "pto.load_coefficient=0.13",
+            "--set",
+            "simulation.duration_s=16",
+            "--set",
+            "simulation.window_s=4",
+        ])
+        .arg("--out")
+        .arg(&rig)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::text(&o));
+    let follow = tmp.path().join("follow");
+    let o = wec()
+        .arg("follow")
+        .arg(rig.join("run.mcap"))
+        .arg("--scenario")
+        .arg(&rig_scn)
+        .args([
+            "--set",
+            "simulation.duration_s=16",
+            "--set",
+            "simulation.window_s=4",
+        ])
+        .arg("--out")
+        .arg(&follow)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::text(&o));
+
+    // The two runs are follow.csv's columns.
+    let [measured, twin] = wec::run_source::load_follow(&follow).unwrap();
+    let text = std::fs::read_to_string(follow.join("follow.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (c_x, c_xe, c_w) = (
+        col("buoy_position_m_measured"),
+        col("buoy_position_m_estimate"),
+        col("flywheel_speed_rad_s_estimate"),
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(measured.samples.len(), rows.len());
+    assert_eq!(twin.samples.len(), rows.len());
+    let mut angle = 0.0;
+    let mut last_x = f64::NAN;
+    for (i, r) in rows.iter().enumerate() {
+        if let Ok(x) = r[c_x].parse::<f64>() {
+            last_x = x;
+        }
+        assert_eq!(measured.samples[i].buoy_position_m, last_x, "row {i}");
+        assert_eq!(
+            twin.samples[i].buoy_position_m,
+            r[c_xe].parse::<f64>().unwrap()
+        );
+        if i > 0 {
+            let w0: f64 = rows[i - 1][c_w].parse().unwrap();
+            let w1: f64 = r[c_w].parse().unwrap();
+            angle += 0.5 * (w0 + w1) * (twin.samples[i].time_s - twin.samples[i - 1].time_s);
+        }
+    }
+    let end = twin.samples.last().unwrap().flywheel_angle_rad;
+    assert!(
+        (end - angle).abs() <= 1e-9 * angle.abs(),
+        "{end} against {angle}"
+    );
+    assert!(angle > 1.0, "the twin's flywheel turned: {angle} rad");
+
+    // The video: both halves move.
+    let out = tmp.path().join("follow.mp4");
+    let frames = tmp.path().join("frames");
+    let o = wec()
+        .arg("render")
+        .arg(&follow)
+        .args(["--from", "12", "--to", "13", "--fps", "10"])
+        .args([
+            "--width", "640", "--height", "180", "--camera", "pto", "--hud",
+        ])
+        .arg("--out")
+        .arg(&out)
+        .arg("--frames")
+        .arg(&frames)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", common::text(&o));
+    assert!(out.is_file());
+    let (w, h, f0) = read_png(&frames.join("frame_00000.png")).unwrap();
+    let (_, _, f1) = read_png(&frames.join("frame_00005.png")).unwrap();
+    assert_eq!((w, h), (640, 180));
+    for half in 0..2 {
+        let changed = f0
+            .chunks_exact(4)
+            .zip(f1.chunks_exact(4))
+            .enumerate()
+            .filter(|(i, (a, b))| {
+                (i % 640) / 320 == half && (0..3).any(|c| a[c].abs_diff(b[c]) > 30)
+            })
+            .count();
+        assert!(
+            changed > 200,
+            "half {half}: only {changed} pixels changed in 0.5 s"
+        );
+    }
+    // --side-by-side does not apply to a followed rig's folder.
+    let o = wec()
+        .arg("render")
+        .arg(&follow)
+        .arg("--side-by-side")
+        .arg(&follow)
+        .arg("--out")
+        .arg(tmp.path().join("x.mp4"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", common::text(&o));
+}

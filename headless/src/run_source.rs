@@ -352,3 +352,142 @@ pub fn scene_of(run: &LoadedRun) -> CliResult<RunScene> {
             .with_overlay(RunOverlay::new(&run.samples, &run.mechanism)),
     )
 }
+
+/// Whether `dir` is a folder `wec follow --out DIR` wrote (its follow.csv).
+pub fn is_follow_dir(dir: &Path) -> bool {
+    dir.join("follow.csv").is_file()
+}
+
+/// A followed rig's folder (`wec follow --out DIR`) as two runs to draw side by side: the
+/// rig as its sensors saw it (the measured displacement, output speed, brake torque and
+/// wave elevation, each held from its last reading between readings) and the twin as it
+/// estimated it (the estimated displacement, velocity and output speed, the identified
+/// wave, the twin's generated power; the rig's is its brake torque times its output
+/// speed). Each run's flywheel angle is its output speed integrated (trapezoidal) from
+/// the first row; the rest of the signal table is zero (the clutches' states are neither
+/// measured nor estimated, so the HUD shows them free).
+/// The scenario is the twin's (summary.json's `scenario`, found as a run folder's is).
+pub fn load_follow(dir: &Path) -> CliResult<[LoadedRun; 2]> {
+    let scenario = run_dir_scenario(dir)?;
+    let path = dir.join("follow.csv");
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| CliError::bad(format!("{}: cannot read: {e}", path.display())))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .collect();
+    const COLUMNS: [&str; 10] = [
+        "time_s",
+        "buoy_position_m_measured",
+        "flywheel_speed_rad_s_measured",
+        "brake_torque_n_m_measured",
+        "wave_elevation_m_measured",
+        "buoy_position_m_estimate",
+        "buoy_velocity_m_s_estimate",
+        "flywheel_speed_rad_s_estimate",
+        "wave_elevation_m_identified",
+        "generated_power_w",
+    ];
+    let index: Vec<usize> = COLUMNS
+        .iter()
+        .map(|c| {
+            header.iter().position(|h| h == c).ok_or_else(|| {
+                CliError::bad(format!(
+                    "{}: no column {c}; expected the columns `wec follow` writes ({})",
+                    path.display(),
+                    COLUMNS.join(", ")
+                ))
+            })
+        })
+        .collect::<CliResult<_>>()?;
+    let mut measured: Vec<Sample> = Vec::new();
+    let mut twin: Vec<Sample> = Vec::new();
+    // The measured channels' last readings (a channel read at a lower rate is empty in
+    // the rows between its readings).
+    let mut held = [f64::NAN; 4];
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        let value = |k: usize| -> CliResult<Option<f64>> {
+            let f = fields.get(index[k]).map(|f| f.trim()).unwrap_or("");
+            if f.is_empty() {
+                return Ok(None);
+            }
+            f.parse::<f64>().map(Some).map_err(|_| {
+                CliError::bad(format!(
+                    "{}: line {}: column {} is not a number",
+                    path.display(),
+                    n + 2,
+                    COLUMNS[k]
+                ))
+            })
+        };
+        let need = |k: usize| -> CliResult<f64> {
+            value(k)?.ok_or_else(|| {
+                CliError::bad(format!(
+                    "{}: line {}: column {} is empty",
+                    path.display(),
+                    n + 2,
+                    COLUMNS[k]
+                ))
+            })
+        };
+        let t = need(0)?;
+        for (h, k) in held.iter_mut().zip(1..=4) {
+            if let Some(v) = value(k)? {
+                *h = v;
+            }
+        }
+        let reading = |v: f64| if v.is_nan() { 0.0 } else { v };
+        let angle = |runs: &[Sample], speed: f64| {
+            runs.last().map_or(0.0, |p| {
+                p.flywheel_angle_rad + 0.5 * (p.flywheel_speed_rad_s + speed) * (t - p.time_s)
+            })
+        };
+        let speed_m = reading(held[1]);
+        measured.push(Sample {
+            time_s: t,
+            buoy_position_m: reading(held[0]),
+            flywheel_speed_rad_s: speed_m,
+            flywheel_angle_rad: angle(&measured, speed_m),
+            brake_torque_n_m: reading(held[2]),
+            // What the brake absorbs, T_u·θ̇, from the two readings.
+            generated_power_w: reading(held[2]) * speed_m,
+            wave_elevation_m: reading(held[3]),
+            ..Sample::default()
+        });
+        let speed_e = need(7)?;
+        twin.push(Sample {
+            time_s: t,
+            buoy_position_m: need(5)?,
+            buoy_velocity_m_s: need(6)?,
+            flywheel_speed_rad_s: speed_e,
+            flywheel_angle_rad: angle(&twin, speed_e),
+            wave_elevation_m: need(8)?,
+            generated_power_w: value(9)?.unwrap_or(0.0),
+            ..Sample::default()
+        });
+    }
+    if twin.len() < 2 {
+        return Err(CliError::bad(format!(
+            "{}: {} rows; expected at least 2 to render",
+            path.display(),
+            twin.len()
+        )));
+    }
+    let run = |samples: Vec<Sample>, label: &str| LoadedRun {
+        samples,
+        scenario: scenario.clone(),
+        label: label.to_string(),
+        mechanism: Vec::new(),
+    };
+    Ok([
+        run(measured, "rig (measured)"),
+        run(twin, "twin (estimate)"),
+    ])
+}

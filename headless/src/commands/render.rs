@@ -20,7 +20,9 @@ use crate::render::fxaa::Fxaa;
 use crate::render::overlay::{EventKind, Overlay, Overlays};
 use crate::render::video::{self, Mp4Encoder};
 use crate::render::{Antialias, CameraPreset, Finish, RenderError, Renderer, RunScene, View};
-use crate::run_source::{load_source, parse_model, scene_of, LoadedRun};
+use crate::run_source::{
+    is_follow_dir, load_follow, load_source, parse_model, scene_of, LoadedRun,
+};
 
 /// Options of `wec render`.
 #[derive(Debug, Clone)]
@@ -414,12 +416,33 @@ pub fn run(
         ));
     }
     opts.validate()?;
+    // A followed rig's folder: the rig as measured beside the twin as estimated.
+    if source.is_dir() && is_follow_dir(source) {
+        if side_by_side.is_some() || !set.is_empty() {
+            return Err(CliError::bad(format!(
+                "{}: a followed rig's folder renders the rig as measured beside the twin as \
+                 estimated; --side-by-side and --set do not apply to it",
+                source.display()
+            )));
+        }
+        let runs = load_follow(source)?;
+        let renderer = make_renderer(opts, 2)?;
+        let report = render_runs_with(renderer, &runs, opts)?;
+        print_report(&report, opts);
+        return Ok(());
+    }
     let renderer = make_renderer(opts, 1 + usize::from(side_by_side.is_some()))?;
     let mut runs = vec![load_source(source, model_a, set)?];
     if let Some(b) = side_by_side {
         runs.push(load_source(b, model_b, set_b)?);
     }
     let report = render_runs_with(renderer, &runs, opts)?;
+    print_report(&report, opts);
+    Ok(())
+}
+
+/// Prints what a render wrote and how fast.
+fn print_report(report: &RenderReport, opts: &RenderOptions) {
     let mut out = std::io::stdout().lock();
     let _ = writeln!(
         out,
@@ -447,13 +470,13 @@ pub fn run(
             d.display()
         );
     }
-    Ok(())
 }
 
 /// Arguments of `wec render`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RenderArgs {
-    /// A scenario file (simulated now) or a run folder written by `wec run` (read back).
+    /// A scenario file (simulated now), a run folder written by `wec run` (read back), or
+    /// a folder written by `wec follow` (the rig as measured beside the twin as estimated).
     pub source: PathBuf,
     /// Output video (H.264 in MP4).
     #[arg(long)]
