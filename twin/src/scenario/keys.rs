@@ -189,8 +189,9 @@ mod tests {
         );
         assert!(allowed_keys("wave").contains(&"frequency_rad_s"));
         assert!(allowed_keys("pto").contains(&"brake"));
-        assert_eq!(allowed_keys("").len(), 9);
+        assert_eq!(allowed_keys("").len(), 10);
         assert!(allowed_keys("").contains(&"changes"));
+        assert!(allowed_keys("").contains(&"sensors"));
     }
 
     #[test]
