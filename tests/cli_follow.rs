@@ -90,34 +90,21 @@ rate_hz = 10
 #[test]
 fn follows_a_recording_and_a_csv_through_a_column_map() {
     let tmp = tempfile::tempdir().unwrap();
-    let rig = tmp.path().join("rig");
-    let (code, out, err) = wec(&[
-        "run",
+    let rig = common::run_rig(
+        tmp.path(),
         SCENARIO,
-        "--set",
-        "pto.load_coefficient=0.13",
-        "--set",
-        "simulation.duration_s=40",
-        "--set",
-        "simulation.window_s=20",
-        "--out",
-        rig.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{out}\n{err}");
+        &[
+            "--set",
+            "pto.load_coefficient=0.13",
+            "--set",
+            "simulation.duration_s=40",
+            "--set",
+            "simulation.window_s=20",
+        ],
+    );
 
     // The recording.
-    let dir = tmp.path().join("follow");
-    let (code, out, err) = wec(&[
-        "follow",
-        rig.join("run.mcap").to_str().unwrap(),
-        "--scenario",
-        SCENARIO,
-        "--forecast-s",
-        "4",
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{out}\n{err}");
+    let dir = common::follow_rig(tmp.path(), &rig, SCENARIO, &["--forecast-s", "4"]);
     let s = summary(&dir, "summary.json");
     assert_eq!(s["complete"], true);
     let r_u = load_estimate(&s);
@@ -307,20 +294,18 @@ const RIG_MULTIBODY: &str = "assets/scenarios/follow/pm-rig-multibody.toml";
 #[test]
 fn a_multibody_rig_with_sensors_is_followed_from_its_recording() {
     let tmp = tempfile::tempdir().unwrap();
-    let rig = tmp.path().join("rig");
-    let (code, out, err) = wec(&[
-        "run",
+    let rig = common::run_rig(
+        tmp.path(),
         RIG_MULTIBODY,
-        "--model",
-        "multibody",
-        "--set",
-        "simulation.duration_s=40",
-        "--set",
-        "simulation.window_s=20",
-        "--out",
-        rig.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{out}\n{err}");
+        &[
+            "--model",
+            "multibody",
+            "--set",
+            "simulation.duration_s=40",
+            "--set",
+            "simulation.window_s=20",
+        ],
+    );
     // The readings beside the truth: 50 Hz, the noise of [sensors.noise].
     let sensors = std::fs::read_to_string(rig.join("sensors.csv")).unwrap();
     let truth = std::fs::read_to_string(rig.join("timeseries.csv")).unwrap();
@@ -358,16 +343,7 @@ fn a_multibody_rig_with_sensors_is_followed_from_its_recording() {
     assert_eq!(code, 0, "{out}\n{err}");
     assert!(out.contains("/wec/sensors"), "{out}");
 
-    let dir = tmp.path().join("follow");
-    let (code, out, err) = wec(&[
-        "follow",
-        rig.join("run.mcap").to_str().unwrap(),
-        "--scenario",
-        SCENARIO,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{out}\n{err}");
+    let dir = common::follow_rig(tmp.path(), &rig, SCENARIO, &[]);
     let s = summary(&dir, "summary.json");
     let pos = &s["innovations"]["buoy_position_m"];
     eprintln!(

@@ -479,42 +479,20 @@ fn a_working_render_shows_no_graphics_stack_messages() {
 #[test]
 fn a_followed_rig_renders_measured_beside_the_twin() {
     let tmp = tempfile::tempdir().unwrap();
-    let rig_scn =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/scenarios/follow/pm-rig.toml");
-    let rig = tmp.path().join("rig");
-    let o = wec()
-        .arg("run")
-        .arg(&rig_scn)
-        .args([
-            "--set",
-            "pto.load_coefficient=0.13",
-            "--set",
-            "simulation.duration_s=16",
-            "--set",
-            "simulation.window_s=4",
-        ])
-        .arg("--out")
-        .arg(&rig)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", common::text(&o));
-    let follow = tmp.path().join("follow");
-    let o = wec()
-        .arg("follow")
-        .arg(rig.join("run.mcap"))
-        .arg("--scenario")
-        .arg(&rig_scn)
-        .args([
-            "--set",
-            "simulation.duration_s=16",
-            "--set",
-            "simulation.window_s=4",
-        ])
-        .arg("--out")
-        .arg(&follow)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", common::text(&o));
+    // Absolute: the followed folder's summary names it, and this test reads the folder
+    // from the package's directory.
+    let rig_scn = common::repo().join("assets/scenarios/follow/pm-rig.toml");
+    let rig_scn = rig_scn.to_str().unwrap();
+    let short = [
+        "--set",
+        "simulation.duration_s=16",
+        "--set",
+        "simulation.window_s=4",
+    ];
+    let mut rig_args = vec!["--set", "pto.load_coefficient=0.13"];
+    rig_args.extend_from_slice(&short);
+    let rig = common::run_rig(tmp.path(), rig_scn, &rig_args);
+    let follow = common::follow_rig(tmp.path(), &rig, rig_scn, &short);
 
     // The two runs are follow.csv's columns.
     let [measured, twin] = wec::run_source::load_follow(&follow).unwrap();

@@ -49,29 +49,9 @@ pub fn read_mechanism_csv(dir: &Path) -> CliResult<Vec<MechanismState>> {
         return Ok(Vec::new());
     };
     let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(str::trim)
-        .collect();
-    let index: Vec<usize> = MECHANISM_SIGNALS
-        .iter()
-        .map(|sig| {
-            header.iter().position(|h| *h == sig.name).ok_or_else(|| {
-                CliError::bad(format!(
-                    "{}: no column {}; expected time_s and {}",
-                    path.display(),
-                    sig.name,
-                    MECHANISM_SIGNALS
-                        .iter()
-                        .map(|s| s.name)
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ))
-            })
-        })
-        .collect::<CliResult<_>>()?;
+    let names: Vec<&str> = MECHANISM_SIGNALS.iter().map(|s| s.name).collect();
+    let expected = format!("time_s and {}", names.join(", "));
+    let index = column_index(lines.next(), &names, &path, &expected)?;
     let mut out = Vec::new();
     for (n, line) in lines.enumerate() {
         if line.trim().is_empty() {
@@ -88,6 +68,28 @@ pub fn read_mechanism_csv(dir: &Path) -> CliResult<Vec<MechanismState>> {
         });
     }
     Ok(out)
+}
+
+/// Where each of `names` is in a CSV file's `header` line (of `path`); a missing one is
+/// bad input naming it and what was `expected`.
+fn column_index(
+    header: Option<&str>,
+    names: &[&str],
+    path: &Path,
+    expected: &str,
+) -> CliResult<Vec<usize>> {
+    let header: Vec<&str> = header.unwrap_or("").split(',').map(str::trim).collect();
+    names
+        .iter()
+        .map(|name| {
+            header.iter().position(|h| h == name).ok_or_else(|| {
+                CliError::bad(format!(
+                    "{}: no column {name}; expected {expected}",
+                    path.display()
+                ))
+            })
+        })
+        .collect()
 }
 
 /// The numbers of one CSV row (line number `line_no` of `path`) in the columns `index`
@@ -373,12 +375,6 @@ pub fn load_follow(dir: &Path) -> CliResult<[LoadedRun; 2]> {
     let text = std::fs::read_to_string(&path)
         .map_err(|e| CliError::bad(format!("{}: cannot read: {e}", path.display())))?;
     let mut lines = text.lines();
-    let header: Vec<&str> = lines
-        .next()
-        .unwrap_or("")
-        .split(',')
-        .map(str::trim)
-        .collect();
     const COLUMNS: [&str; 10] = [
         "time_s",
         "buoy_position_m_measured",
@@ -391,18 +387,8 @@ pub fn load_follow(dir: &Path) -> CliResult<[LoadedRun; 2]> {
         "wave_elevation_m_identified",
         "generated_power_w",
     ];
-    let index: Vec<usize> = COLUMNS
-        .iter()
-        .map(|c| {
-            header.iter().position(|h| h == c).ok_or_else(|| {
-                CliError::bad(format!(
-                    "{}: no column {c}; expected the columns `wec follow` writes ({})",
-                    path.display(),
-                    COLUMNS.join(", ")
-                ))
-            })
-        })
-        .collect::<CliResult<_>>()?;
+    let expected = format!("the columns `wec follow` writes ({})", COLUMNS.join(", "));
+    let index = column_index(lines.next(), &COLUMNS, &path, &expected)?;
     let mut measured: Vec<Sample> = Vec::new();
     let mut twin: Vec<Sample> = Vec::new();
     // The measured channels' last readings (a channel read at a lower rate is empty in

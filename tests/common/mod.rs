@@ -61,3 +61,33 @@ models = ["lumped", "multibody"]
 "simulation.ramp_s" = 4.0
 "simulation.window_s" = 4.8
 "#;
+
+/// Runs the stand-in rig `scenario` (a path from the repository root) with `args` into
+/// `DIR/rig` and asserts it succeeded; returns that folder.
+pub fn run_rig(dir: &std::path::Path, scenario: &str, args: &[&str]) -> PathBuf {
+    let rig = dir.join("rig");
+    let mut all = vec!["run", scenario];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", rig.to_str().unwrap()]);
+    let (code, out, err) = wec(&all);
+    assert_eq!(code, 0, "the rig's run: {out}\n{err}");
+    rig
+}
+
+/// Follows the rig's recording `rig/run.mcap` with the twin `scenario` and `args` into
+/// `DIR/follow` and asserts it succeeded; returns that folder.
+pub fn follow_rig(
+    dir: &std::path::Path,
+    rig: &std::path::Path,
+    scenario: &str,
+    args: &[&str],
+) -> PathBuf {
+    let out_dir = dir.join("follow");
+    let mcap = rig.join("run.mcap");
+    let mut all = vec!["follow", mcap.to_str().unwrap(), "--scenario", scenario];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--out", out_dir.to_str().unwrap()]);
+    let (code, out, err) = wec(&all);
+    assert_eq!(code, 0, "following the rig: {out}\n{err}");
+    out_dir
+}

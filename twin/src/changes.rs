@@ -378,6 +378,11 @@ impl Hooks for Timed {
         self.inner.samples_every_step()
     }
 
+    /// The changes read the time alone: the sample is read if the controllers read it.
+    fn reads_samples(&self) -> bool {
+        self.inner.reads_samples()
+    }
+
     fn energy_drawn_j(&self) -> f64 {
         self.inner.energy_drawn_j()
     }

@@ -421,6 +421,8 @@ pub fn drive(
     // Samples are computed when someone reads them: the observer, the output, or hooks
     // that read the latest one.
     let sampling = keeping || observer.reads_samples() || hooks.reads_samples();
+    // The latest sample is kept for the hooks only when they read it.
+    let hooks_read = hooks.reads_samples();
     let mut latest = if sampling {
         model.sample()
     } else {
@@ -429,7 +431,7 @@ pub fn drive(
     hooks.fill_sample(&mut latest);
     // Hands a sample (and the mechanism's state) to the observer, and keeps them unless
     // the observer writes them away itself; false when the observer stops the run.
-    let take = |s: Sample,
+    let take = |s: &Sample,
                 m: &mut dyn Model,
                 observer: &mut dyn Observer,
                 samples: &mut Vec<Sample>,
@@ -438,9 +440,9 @@ pub fn drive(
             return observer.go_on();
         }
         let st = m.mechanism_state();
-        let go_on = observer.sample_with_mechanism(&s, st.as_ref());
+        let go_on = observer.sample_with_mechanism(s, st.as_ref());
         if keeping {
-            samples.push(s);
+            samples.push(*s);
             mech.extend(st);
         }
         go_on
@@ -448,7 +450,7 @@ pub fn drive(
     if dense && sampling && !model.keep_dense_output() {
         return Err(no_dense_output(model.kind(), dt, output_s));
     }
-    let mut stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
+    let mut stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
     let mut stopped_at_s = model.time_s();
     for k in 0..n_steps {
         if stopped {
@@ -552,27 +554,36 @@ pub fn drive(
                     break;
                 }
                 next_instant += 1;
-                if t_end_s - t_s <= instant_tol_s {
-                    if sampling {
-                        latest = model.sample();
-                        hooks.fill_sample(&mut latest);
-                    }
-                } else if sampling {
-                    let Some(s) = model.sample_inside(t_s) else {
-                        return Err(no_dense_output(model.kind(), dt, output_s));
+                if sampling {
+                    let mut s = if t_end_s - t_s <= instant_tol_s {
+                        model.sample()
+                    } else {
+                        let Some(s) = model.sample_inside(t_s) else {
+                            return Err(no_dense_output(model.kind(), dt, output_s));
+                        };
+                        s
                     };
-                    latest = s;
-                    hooks.fill_sample(&mut latest);
+                    hooks.fill_sample(&mut s);
+                    stopped = !take(&s, model, observer, &mut samples, &mut mechanism);
+                    if hooks_read {
+                        latest = s;
+                    }
+                } else {
+                    stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
                 }
-                stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
                 stopped_at_s = t_s.min(t_end_s);
             }
         } else if (k + 1) % stride == 0 {
             if sampling {
-                latest = model.sample();
-                hooks.fill_sample(&mut latest);
+                let mut s = model.sample();
+                hooks.fill_sample(&mut s);
+                stopped = !take(&s, model, observer, &mut samples, &mut mechanism);
+                if hooks_read {
+                    latest = s;
+                }
+            } else {
+                stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
             }
-            stopped = !take(latest, model, observer, &mut samples, &mut mechanism);
             stopped_at_s = model.time_s();
         }
     }

@@ -2,20 +2,19 @@
 //!
 //! The lumped model: on every shipped thesis scenario and every regression case's lumped
 //! run, the scenario's own step gives the window's generated energy, absorbed power and
-//! buoy amplitude within 1e-4 of a converged reference, with the same clutch engagements,
-//! and an energy audit that closes (with the inertia controller on, whose runs move by
-//! 2e-4 for a one-ulp change of their input, within 1e-3 and the engagements within 2 %).
-//! The reference is computed here, not stored: the same model at 1/32 of the step, itself
-//! checked converged against 1/16 (within 2e-5: the inertia controller's discrete
-//! decisions, its lock band and fuzzy rules, keep the controlled runs from converging
-//! further; the others agree to 1e-8 and better).
+//! buoy amplitude within 1e-4 of a converged reference, with the same clutch engagement
+//! episodes, and an energy audit that closes. The reference is computed here, not stored: the same
+//! model at 1/32 of the step, itself checked converged against 1/16 (within 2e-5). The
+//! inertia controller's runs are held to the same rule: their step is the controller's
+//! sample period (5 ms).
 //!
 //! The multibody model: on the thesis's regular-wave scenarios and the regression cases'
 //! multibody runs without backlash or inertia controller, its 5 ms step against the same
 //! model at 1/16 of it (0.3125 ms), with the same engagement episodes
 //! ([`twin::model::ENGAGEMENT_CHATTER_S`]) and an audit that closes. The issue's rule
-//! (0.2 %) holds on 7 of the 17 cases; the others are up to 0.56 % off (ch3-case1 and
-//! the ch5 cases, whose references also move by up to 0.18 % when halved: the compliant
+//! (0.2 %) holds on 6 of the 17 cases; the others are up to 0.56 % off (ch3-case1, the
+//! ch5 cases and ch4-control-off; the first two's references also move by up to 0.18 %
+//! when halved: the compliant
 //! sprag's and meshes' ringing at each engagement is resolved only below about 0.3 ms).
 //! The test holds the model to what it measures today, so that a change that makes it
 //! worse fails, and prints every case's figures.
@@ -27,14 +26,10 @@ use std::path::{Path, PathBuf};
 use twin::energy::Summary;
 use twin::run::{self, NoObserver};
 use twin::scenario::Scenario;
+use twin::ModelKind;
 
 /// The default step's largest relative difference from the reference.
 const RULE: f64 = 1e-4;
-/// The same with the inertia controller on: its discrete decisions (the lock band, the
-/// fuzzy rules) make its runs move by up to 2.1e-4 for a one-ulp change of the wave
-/// height (ch4-control-on), so they are judged as the regression suite judges them, at
-/// several times that.
-const RULE_CONTROLLED: f64 = 1e-3;
 /// How close the reference is to its own halving.
 const REFERENCE_CONVERGED: f64 = 2e-5;
 
@@ -42,9 +37,9 @@ fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
-fn run(path: &Path, set: &[String]) -> Summary {
+fn run(model: ModelKind, path: &Path, set: &[String]) -> Summary {
     let scn = Scenario::load(path, set).unwrap();
-    run::run(twin::ModelKind::Lumped, &scn, &mut NoObserver)
+    run::run(model, &scn, &mut NoObserver)
         .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
         .summary
 }
@@ -71,11 +66,7 @@ fn cases() -> Vec<(String, PathBuf, Vec<String>)> {
     for f in tomls("tests/regression") {
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
         let case = twin::regress::Case::load(&f, &stem).unwrap();
-        if !case
-            .models
-            .iter()
-            .any(|m| m.model == twin::ModelKind::Lumped)
-        {
+        if !case.models.iter().any(|m| m.model == ModelKind::Lumped) {
             continue;
         }
         out.push((format!("regression {stem}"), case.scenario, case.overrides));
@@ -94,7 +85,6 @@ fn rel(a: f64, b: f64) -> f64 {
 struct Row {
     name: String,
     dt_s: f64,
-    controlled: bool,
     default: Summary,
     fine: Summary,
     finer: Summary,
@@ -108,37 +98,72 @@ fn figures(s: &Summary) -> [(&'static str, f64); 3] {
     ]
 }
 
-#[test]
-fn the_default_step_is_within_1e_4_of_a_converged_reference() {
-    let cases = cases();
-    assert!(
-        cases.len() >= 15,
-        "the thesis scenarios and regression cases"
-    );
-    // Two at a time (the machine's cores), in a fixed order of results.
-    let rows: Vec<Row> = std::thread::scope(|scope| {
-        let chunks: Vec<_> = cases.chunks(cases.len().div_ceil(2)).collect();
-        let handles: Vec<_> = chunks
-            .into_iter()
+/// One row's figures against its reference: the line that prints them (each beyond
+/// `rule` marked), and a failure for each beyond `limit` or whose reference moves by more
+/// than `converged` when halved.
+fn judge_figures(
+    r: &Row,
+    limit: f64,
+    converged: f64,
+    rule: f64,
+    failures: &mut Vec<String>,
+) -> String {
+    let mut line = format!("{:40} dt {:>7}:", r.name, r.dt_s);
+    for ((what, d), ((_, f), (_, g))) in figures(&r.default)
+        .into_iter()
+        .zip(figures(&r.fine).into_iter().zip(figures(&r.finer)))
+    {
+        let (err, conv) = (rel(d, g), rel(f, g));
+        let mark = if err <= rule {
+            String::new()
+        } else {
+            format!(" (> {rule:.0e})")
+        };
+        line += &format!(" {what} {err:.1e}{mark} (ref {conv:.1e})");
+        if err > limit {
+            failures.push(format!("{}: {what} {err:.2e} off the reference", r.name));
+        }
+        if conv > converged {
+            failures.push(format!(
+                "{}: the reference's {what} moves {conv:.2e} when halved",
+                r.name
+            ));
+        }
+    }
+    line
+}
+
+/// Each case run with `model` at its step (`step_s` of its scenario) and at that step
+/// over each of `divisors` (the reference's halving, then the reference), two cases at a
+/// time (the machine's cores), the rows in the cases' order.
+fn rows(
+    cases: &[(String, PathBuf, Vec<String>)],
+    model: ModelKind,
+    step_s: impl Fn(&Scenario) -> f64 + Sync,
+    divisors: [f64; 2],
+) -> Vec<Row> {
+    let step_s = &step_s;
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = cases
+            .chunks(cases.len().div_ceil(2))
             .map(|chunk| {
                 scope.spawn(move || {
                     chunk
                         .iter()
                         .map(|(name, path, set)| {
                             let scn = Scenario::load(path, set).unwrap();
-                            let dt = scn.simulation.dt_s;
+                            let dt = step_s(&scn);
                             let with = |div: f64| {
                                 let mut s = set.clone();
                                 s.push(format!("simulation.dt_s={}", dt / div));
-                                run(path, &s)
+                                run(model, path, &s)
                             };
                             Row {
                                 name: name.clone(),
                                 dt_s: dt,
-                                controlled: scn.control.inertia.enabled,
-                                default: run(path, set),
-                                fine: with(16.0),
-                                finer: with(32.0),
+                                default: run(model, path, set),
+                                fine: with(divisors[0]),
+                                finer: with(divisors[1]),
                             }
                         })
                         .collect::<Vec<_>>()
@@ -149,36 +174,41 @@ fn the_default_step_is_within_1e_4_of_a_converged_reference() {
             .into_iter()
             .flat_map(|h| h.join().unwrap())
             .collect()
-    });
+    })
+}
+
+#[test]
+fn the_default_step_is_within_1e_4_of_a_converged_reference() {
+    let cases = cases();
+    assert!(
+        cases.len() >= 15,
+        "the thesis scenarios and regression cases"
+    );
+    let rows = rows(
+        &cases,
+        ModelKind::Lumped,
+        |scn| scn.simulation.dt_s,
+        [16.0, 32.0],
+    );
     let mut failures = Vec::new();
     for r in &rows {
-        let mut line = format!("{:40} dt {:>7}:", r.name, r.dt_s);
-        for ((what, d), ((_, f), (_, g))) in figures(&r.default)
-            .into_iter()
-            .zip(figures(&r.fine).into_iter().zip(figures(&r.finer)))
-        {
-            let (err, conv) = (rel(d, g), rel(f, g));
-            line += &format!(" {what} {err:.1e} (ref {conv:.1e})");
-            let rule = if r.controlled { RULE_CONTROLLED } else { RULE };
-            if err > rule {
-                failures.push(format!("{}: {what} {err:.2e} off the reference", r.name));
-            }
-            if conv > REFERENCE_CONVERGED {
-                failures.push(format!(
-                    "{}: the reference's {what} moves {conv:.2e} when halved",
-                    r.name
-                ));
-            }
-        }
-        eprintln!("{line}");
-        // The same engagements; with the inertia controller on, within 2 % (its discrete
-        // decisions move one or two of the irregular sea's 170).
-        let (n, n_ref) = (r.default.clutch_engagements, r.finer.clutch_engagements);
-        let allowed = if r.controlled { n_ref / 50 } else { 0 };
-        if n.abs_diff(n_ref) > allowed {
+        let line = judge_figures(r, RULE, REFERENCE_CONVERGED, RULE, &mut failures);
+        // The same engagements, counted as episodes (model::ENGAGEMENT_CHATTER_S): in the
+        // irregular sea a clutch that grazes engagement just after a release is one more
+        // raw engagement at one step and not at another (165 at 5 ms, 166 at 1/32 of it,
+        // 164 episodes at both).
+        let (n, n_ref) = (
+            r.default.clutch_engagement_episodes,
+            r.finer.clutch_engagement_episodes,
+        );
+        eprintln!(
+            "{line} episodes {n} (ref {n_ref}; raw engagements {} / {})",
+            r.default.clutch_engagements, r.finer.clutch_engagements
+        );
+        if n != n_ref {
             failures.push(format!(
-                "{}: {} engagements, the reference {}",
-                r.name, r.default.clutch_engagements, r.finer.clutch_engagements
+                "{}: {n} engagement episodes, the reference {n_ref}",
+                r.name
             ));
         }
         let audit = &r.default.energy_audit;
@@ -199,7 +229,7 @@ const RULE_MULTIBODY: f64 = 2e-3;
 /// 5.6e-3, ch5-case1's generated energy).
 const MEASURED_MULTIBODY: f64 = 6e-3;
 /// How close the multibody reference is to its own halving: the issue asks 1e-4, met
-/// on ch3-case2, ch4-control-off and the heavy-gear case; the largest measured is
+/// on ch3-case2 and the heavy-gear case (ch4-control-off 1.1e-4); the largest measured is
 /// 1.8e-3 (ch5-case2).
 const REFERENCE_CONVERGED_MULTIBODY: f64 = 2e-3;
 /// The multibody audit's residual at its default step (measured ≤ 1.1e-4, ch5-case3's
@@ -209,17 +239,10 @@ const AUDIT_MULTIBODY: f64 = 2e-4;
 /// moves by ≤ 5e-5 when halved on ch3-case2 (0.625 ms moves by 1e-4).
 const MULTIBODY_REFERENCE_DIVISOR: f64 = 16.0;
 
-fn run_multibody(path: &Path, set: &[String]) -> Summary {
-    let scn = Scenario::load(path, set).unwrap();
-    run::run(twin::ModelKind::Multibody, &scn, &mut NoObserver)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .summary
-}
-
 /// The multibody cases: the thesis's regular-wave scenarios and the regression cases'
 /// multibody runs without backlash (the backlash cases are chaotic: the regression suite
-/// judges them by their spread) and without the inertia controller (whose decisions move
-/// its runs by more than the rule for a one-ulp change).
+/// judges them by their spread) and without the inertia controller (a one-ulp change of
+/// the wave height moves its multibody runs by 1.9e-4).
 fn multibody_cases() -> Vec<(String, PathBuf, Vec<String>)> {
     let mut out = Vec::new();
     for f in tomls("assets/scenarios/thesis") {
@@ -231,11 +254,7 @@ fn multibody_cases() -> Vec<(String, PathBuf, Vec<String>)> {
     for f in tomls("tests/regression") {
         let stem = f.file_stem().unwrap().to_string_lossy().into_owned();
         let case = twin::regress::Case::load(&f, &stem).unwrap();
-        if !case
-            .models
-            .iter()
-            .any(|m| m.model == twin::ModelKind::Multibody)
-        {
+        if !case.models.iter().any(|m| m.model == ModelKind::Multibody) {
             continue;
         }
         let scn = Scenario::load(&case.scenario, &case.overrides).unwrap();
@@ -255,65 +274,24 @@ fn the_multibody_step_is_within_0_2_percent_of_a_converged_reference() {
         "the thesis's regular-wave scenarios and the regression cases without backlash"
     );
     let default_dt = twin::multibody::CouplingParams::default().dt_s;
-    let rows: Vec<Row> = std::thread::scope(|scope| {
-        let chunks: Vec<_> = cases.chunks(cases.len().div_ceil(2)).collect();
-        let handles: Vec<_> = chunks
-            .into_iter()
-            .map(|chunk| {
-                scope.spawn(move || {
-                    chunk
-                        .iter()
-                        .map(|(name, path, set)| {
-                            let scn = Scenario::load(path, set).unwrap();
-                            // The model's step: its own, or the scenario's when smaller.
-                            let dt = default_dt.min(scn.simulation.dt_s);
-                            let with = |div: f64| {
-                                let mut s = set.clone();
-                                s.push(format!("simulation.dt_s={}", dt / div));
-                                run_multibody(path, &s)
-                            };
-                            Row {
-                                name: name.clone(),
-                                dt_s: dt,
-                                controlled: false,
-                                default: run_multibody(path, set),
-                                fine: with(MULTIBODY_REFERENCE_DIVISOR / 2.0),
-                                finer: with(MULTIBODY_REFERENCE_DIVISOR),
-                            }
-                        })
-                        .collect::<Vec<_>>()
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .flat_map(|h| h.join().unwrap())
-            .collect()
-    });
+    let rows = rows(
+        &cases,
+        ModelKind::Multibody,
+        |scn| twin::multibody::step_s(scn, default_dt),
+        [
+            MULTIBODY_REFERENCE_DIVISOR / 2.0,
+            MULTIBODY_REFERENCE_DIVISOR,
+        ],
+    );
     let mut failures = Vec::new();
     for r in &rows {
-        let mut line = format!("{:40} dt {:>7}:", r.name, r.dt_s);
-        for ((what, d), ((_, f), (_, g))) in figures(&r.default)
-            .into_iter()
-            .zip(figures(&r.fine).into_iter().zip(figures(&r.finer)))
-        {
-            let (err, conv) = (rel(d, g), rel(f, g));
-            let mark = if err <= RULE_MULTIBODY {
-                ""
-            } else {
-                " (> 0.2 %)"
-            };
-            line += &format!(" {what} {err:.1e}{mark} (ref {conv:.1e})");
-            if err > MEASURED_MULTIBODY {
-                failures.push(format!("{}: {what} {err:.2e} off the reference", r.name));
-            }
-            if conv > REFERENCE_CONVERGED_MULTIBODY {
-                failures.push(format!(
-                    "{}: the reference's {what} moves {conv:.2e} when halved",
-                    r.name
-                ));
-            }
-        }
+        let mut line = judge_figures(
+            r,
+            MEASURED_MULTIBODY,
+            REFERENCE_CONVERGED_MULTIBODY,
+            RULE_MULTIBODY,
+            &mut failures,
+        );
         let (n, n_ref) = (
             r.default.clutch_engagement_episodes,
             r.finer.clutch_engagement_episodes,

@@ -749,3 +749,22 @@ fn a_change_of_the_losses_without_a_mechanism_is_refused() {
         "{e}"
     );
 }
+
+/// The changes read no sample themselves: wrapped around controllers that read none (a
+/// sweep's run without control), the driver computes none; around one that reads them, it
+/// does.
+#[test]
+fn timed_changes_read_the_samples_their_controllers_read() {
+    let scn = scenario(
+        "[[changes]]\nat_s = 0.5\nset = { \"pto.load_coefficient\" = 0.2 }\n",
+        &[],
+    )
+    .unwrap();
+    let quiet = Timed::new(&scn, Box::new(twin::model::NoHooks));
+    assert!(!quiet.reads_samples());
+    /// A controller that reads its samples (the default).
+    struct Reads;
+    impl Hooks for Reads {}
+    let controlled = Timed::new(&scn, Box::new(Reads));
+    assert!(controlled.reads_samples());
+}

@@ -28,23 +28,6 @@ fn scenario(duration_s: f64) -> Scenario {
     .expect("scenario")
 }
 
-/// SplitMix64 → standard normal (Box–Muller), seeded.
-struct Noise(u64);
-impl Noise {
-    fn next_u01(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (a, b) = (self.next_u01(), self.next_u01());
-        (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
-    }
-}
-
 /// The rig's true state at a step.
 #[derive(Debug, Clone, Copy)]
 struct Truth {
@@ -68,7 +51,7 @@ fn rig(
     m.set_parameter(Parameter::LoadCoefficient, load)
         .expect("load");
     let drag0 = m.parameter(Parameter::ClutchDrag).expect("drag");
-    let mut noise = Noise(7);
+    let mut noise = twin::sensors::Normal::new(7);
     let sigma = |c: Channel| {
         config
             .channels

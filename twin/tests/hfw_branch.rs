@@ -260,3 +260,47 @@ fn without_the_controller_the_rig_has_no_branch() {
             .all(|s| s.hfw_speed_rad_s == 0.0 && s.hfw_chamber_angle_rad == 0.0));
     }
 }
+
+/// With lossy meshes the branch is m_s/η_h to the rack while its chamber speeds up and
+/// m_s·η_h while it gives its energy back. A shaft that leaves rest (where each velocity
+/// reversal is located) speeds the chamber up from the first instant: its held power sign
+/// is taken from the acceleration, not from the zero velocity, else the step's first stage
+/// sees the other mass and the run is wrong by O(h²) (it was 2.1e-4 off its converged
+/// reference at 5 ms). The controlled run's window at 5 ms and at 1/8 of it agree.
+#[test]
+fn the_branch_s_lossy_mass_is_held_from_rest_and_the_run_converges() {
+    let run_at = |dt_s: f64| {
+        let dt = format!("simulation.dt_s={dt_s}");
+        let scn = scenario(
+            "thesis/ch4-regular-case2.toml",
+            &["simulation.duration_s=30", "simulation.window_s=10", &dt],
+        );
+        assert!(scn.control.inertia.enabled && scn.pto.losses.rack_mesh_efficiency < 1.0);
+        run::run(ModelKind::Lumped, &scn, &mut NoObserver)
+            .unwrap()
+            .summary
+    };
+    let (coarse, fine) = (run_at(0.005), run_at(0.000625));
+    for (what, a, b) in [
+        (
+            "generated energy",
+            coarse.generated_energy_j,
+            fine.generated_energy_j,
+        ),
+        (
+            "absorbed power",
+            coarse.mean_absorbed_power_w,
+            fine.mean_absorbed_power_w,
+        ),
+        ("amplitude", coarse.buoy_amplitude_m, fine.buoy_amplitude_m),
+        (
+            "control energy",
+            coarse.control_energy_j,
+            fine.control_energy_j,
+        ),
+    ] {
+        let rel = ((a - b) / b).abs();
+        eprintln!("{what}: 5 ms {a}, 0.625 ms {b}, {rel:.1e}");
+        assert!(rel < 1e-6, "{what}: {rel:.2e} between 5 and 0.625 ms");
+    }
+}

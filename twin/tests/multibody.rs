@@ -302,10 +302,10 @@ fn gear_ratio_must_match_the_urdf() {
 }
 
 /// The 5 ms step against 2 ms: the generated energy within 0.2 % on the study's cases
-/// (0.4 % with ch4's HFW branch) with the ideal mechanism and with a 0.25 mm backlash
-/// (measured: 0.04–0.16 %; the
+/// with the ideal mechanism and with a 0.25 mm backlash (measured: 0.04–0.16 %; the
 /// fixed step places clutch hand-overs, stick–slip and impacts on its grid), and both
-/// audits closed to 1e-4.
+/// audits closed to 1e-4. With ch4's HFW branch the model steps at most
+/// [`twin::multibody::HFW_MAX_DT_S`], judged against 1 ms.
 #[test]
 fn the_5_ms_step_generates_what_the_2_ms_step_does() {
     let cases: [(&str, &[&str]); 8] = [
@@ -319,8 +319,7 @@ fn the_5_ms_step_generates_what_the_2_ms_step_does() {
         ("ch3-case2", &["pto.backlash_m=0.00025"]),
     ];
     for (case, set) in cases {
-        // The scenario's step bounds the coupling solve's: 5 ms here (ch4's files take
-        // 2.5 ms for the lumped model's controller).
+        // The scenario's step bounds the coupling solve's: 5 ms here.
         let mut set = set.to_vec();
         set.push("simulation.dt_s=0.005");
         let setup = run::setup(&scenario(&format!("thesis/{case}.toml"), &set)).unwrap();
@@ -339,16 +338,22 @@ fn the_5_ms_step_generates_what_the_2_ms_step_does() {
             .unwrap()
             .summary
         };
-        let (fine, coarse) = (at(2e-3), at(5e-3));
-        assert_eq!(coarse.multibody.unwrap().dt_s, 5e-3);
+        let hfw = case.starts_with("ch4");
+        let (fine, coarse) = (at(if hfw { 1e-3 } else { 2e-3 }), at(5e-3));
+        let step_s = if hfw {
+            twin::multibody::HFW_MAX_DT_S
+        } else {
+            5e-3
+        };
+        assert_eq!(coarse.multibody.unwrap().dt_s, step_s, "{case}");
         let de = rel(coarse.generated_energy_j, fine.generated_energy_j);
         // Ch4's rig has the HFW on the rack (locked here at its empty 112 kg): its rack
-        // mesh rings at √(k (1/m_s + 1/(M + A))) ≈ 250 rad/s, ω·h = 1.25 at 5 ms, and
-        // the fixed step costs 0.3 % (measured 566.6 J against 564.9 J).
-        let tolerance = if case.starts_with("ch4") { 4e-3 } else { 2e-3 };
+        // mesh rings at √(k (1/m_s + 1/(M + A))) ≈ 250 rad/s, ω·h = 0.6 at 2.5 ms.
+        eprintln!("{case} {set:?}: {de:.2e}");
+        let tolerance = 2e-3;
         assert!(
             de < tolerance,
-            "{case} {set:?}: {} J at 5 ms, {} J at 2 ms",
+            "{case} {set:?}: {} J at its step, {} J at the finer one",
             coarse.generated_energy_j,
             fine.generated_energy_j
         );

@@ -153,6 +153,40 @@ impl RadiationMemory {
         acc
     }
 
+    /// [`Self::output`], with [`Self::derivative`] written into `dz`: in one pass over
+    /// the states in the modal form (each sum in its own order, so the same bits).
+    pub fn output_and_derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) -> f64 {
+        let n = self.order;
+        let Some((pairs, reals)) = self.modal.as_ref().filter(|_| n > 0) else {
+            self.derivative(z, velocity_m_s, dz);
+            return self.output(z, velocity_m_s);
+        };
+        let mut acc = self.state_space.d * velocity_m_s;
+        let dz = &mut dz[..n];
+        let split = 2 * pairs.len();
+        let (zp, zr) = z[..n].split_at(split);
+        let (dp, dr) = dz.split_at_mut(split);
+        let (bp, br) = self.b.split_at(split);
+        let (cp, cr) = self.c[..n].split_at(split);
+        for ((((d, z), b), &(sigma, omega)), c) in dp
+            .chunks_exact_mut(2)
+            .zip(zp.chunks_exact(2))
+            .zip(bp.chunks_exact(2))
+            .zip(pairs)
+            .zip(cp.chunks_exact(2))
+        {
+            d[0] = b[0] * velocity_m_s + sigma * z[0] + omega * z[1];
+            d[1] = b[1] * velocity_m_s - omega * z[0] + sigma * z[1];
+            acc += c[0] * z[0];
+            acc += c[1] * z[1];
+        }
+        for ((((d, z), b), p), c) in dr.iter_mut().zip(zr).zip(br).zip(reals).zip(cr) {
+            *d = b * velocity_m_s + p * z;
+            acc += c * z;
+        }
+        acc
+    }
+
     /// ż = A z + B v, written into `dz`; row i summed as B_i v + Σ_j A_ij z_j.
     pub fn derivative(&self, z: &[f64], velocity_m_s: f64, dz: &mut [f64]) {
         let n = self.order;
@@ -610,20 +644,54 @@ impl BuoyHydro {
         velocity_m_s: [f64; 2],
         water: impl FnOnce(f64) -> (f64, f64),
     ) -> [f64; 2] {
+        let draft_m = self.drag_draft_m(heave_m);
+        let water = self.drag_water_depth_m_at(draft_m).map(water);
+        self.drag_at_draft_n(draft_m, velocity_m_s, true, water)
+    }
+
+    /// The instantaneous draft d₀ − z the drag's areas and water depth are taken at, for
+    /// heave displacement `heave_m` (within the hull's range).
+    pub fn drag_draft_m(&self, heave_m: f64) -> f64 {
+        (self.draft_m - heave_m).clamp(0.0, self.max_draft_m())
+    }
+
+    /// The depth the relative-velocity drag takes the water's velocity at, the mid-draft
+    /// of the instantaneous draft `draft_m` ([`Self::drag_draft_m`]); `None` when the
+    /// drag takes none (no drag, or the buoy's own velocity).
+    pub fn drag_water_depth_m_at(&self, draft_m: f64) -> Option<f64> {
+        let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
+        (k != 0.0 && self.config.drag_law.relative_velocity).then_some(-0.5 * draft_m)
+    }
+
+    /// [`Self::drag_with_water_n`] at the instantaneous draft `draft_m`
+    /// ([`Self::drag_draft_m`]) with the water's velocity there (`water`, from
+    /// [`Self::drag_water_depth_m_at`]'s depth; `None` where the law takes none), the
+    /// surge drag left out (0) unless `surge`: for a caller that does not take it (its
+    /// area, the submerged segment, costs an arc cosine). The same bits.
+    pub fn drag_at_draft_n(
+        &self,
+        draft_m: f64,
+        velocity_m_s: [f64; 2],
+        surge: bool,
+        water: Option<(f64, f64)>,
+    ) -> [f64; 2] {
         let k = 0.5 * self.config.density_kg_m3 * self.config.drag_coefficient;
         if k == 0.0 {
             return [0.0, 0.0];
         }
-        let area = self.drag_areas_m2(heave_m);
+        let area = self.drag_areas_at_draft_m2(draft_m, surge);
         let w = if self.config.drag_law.relative_velocity {
-            let d = (self.draft_m - heave_m).clamp(0.0, self.max_draft_m());
-            let (u, wz) = water(-0.5 * d);
+            let (u, wz) = water.unwrap_or((0.0, 0.0));
             [velocity_m_s[SURGE] - u, velocity_m_s[HEAVE] - wz]
         } else {
             velocity_m_s
         };
         [
-            -k * area[SURGE] * w[SURGE] * w[SURGE].abs(),
+            if surge {
+                -k * area[SURGE] * w[SURGE] * w[SURGE].abs()
+            } else {
+                0.0
+            },
             -k * area[HEAVE] * w[HEAVE] * w[HEAVE].abs(),
         ]
     }
@@ -705,6 +773,34 @@ impl BuoyHydro {
         }
     }
 
+    /// [`Self::radiation_of_n`] and, into `out`, [`Self::radiation_derivative_of`]: each
+    /// memory's force and rates in one pass over its states (the same bits).
+    pub fn radiation_with_derivative_of_n(
+        &self,
+        states: &[f64],
+        velocity_m_s: [f64; 2],
+        out: &mut [f64],
+        surge_memory: bool,
+    ) -> [f64; 2] {
+        match &self.radiation {
+            Radiation::Memory { models, .. } => {
+                if !surge_memory {
+                    return [
+                        -(models[0].state_space.d * velocity_m_s[SURGE]),
+                        -models[1].output_and_derivative(states, velocity_m_s[HEAVE], out),
+                    ];
+                }
+                let n0 = models[0].order;
+                let (o0, o1) = out.split_at_mut(n0);
+                [
+                    -models[0].output_and_derivative(&states[..n0], velocity_m_s[SURGE], o0),
+                    -models[1].output_and_derivative(&states[n0..], velocity_m_s[HEAVE], o1),
+                ]
+            }
+            _ => self.radiation_of_n(states, velocity_m_s, surge_memory),
+        }
+    }
+
     /// d/dt of the radiation states.
     pub fn radiation_derivative(&self, states: &[f64], velocity_m_s: [f64; 2], out: &mut [f64]) {
         self.radiation_derivative_of(states, velocity_m_s, out, true);
@@ -756,13 +852,19 @@ impl BuoyHydro {
     /// submerged circular segment and the waterplane disk at the draft d₀ − z (the rest
     /// areas [`Self::drag_area_m2`] unless the law takes the instantaneous draft).
     pub fn drag_areas_m2(&self, heave_m: f64) -> [f64; 2] {
+        self.drag_areas_at_draft_m2(self.drag_draft_m(heave_m), true)
+    }
+
+    /// [`Self::drag_areas_m2`] at the instantaneous draft `draft_m`, the surge area left
+    /// out (0) unless `surge`.
+    fn drag_areas_at_draft_m2(&self, draft_m: f64, surge: bool) -> [f64; 2] {
         if !self.config.drag_law.instantaneous_area {
             return self.drag_area_m2;
         }
-        let a = self.config.radius_m;
-        let d = (self.draft_m - heave_m).clamp(0.0, self.max_draft_m());
+        let (a, d) = (self.config.radius_m, draft_m);
         let r_wl = hydrostatics::waterplane_radius_m(a, d);
-        [segment_area_m2(a, d), std::f64::consts::PI * r_wl * r_wl]
+        let segment = if surge { segment_area_m2(a, d) } else { 0.0 };
+        [segment, std::f64::consts::PI * r_wl * r_wl]
     }
 
     /// Morison drag (surge, heave) at time `t_s` on the body at heave `heave_m` moving at

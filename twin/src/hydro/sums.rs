@@ -17,7 +17,7 @@
 //!   is Σₙ kⁿ·P⁽ⁿ⁾(k, z₀)·(z − z₀)ⁿ/n!, where P⁽ⁿ⁾ alternates between the cosh and sinh
 //!   profiles (in finite and infinite depth alike). The moments Uₙ(t) = Σᵢ aᵢωᵢkᵢⁿ·P⁽ⁿ⁾·cos θᵢ
 //!   depend on time only: made once per instant, to the order the displacement needs
-//!   (the remainder below 1e-16 of the velocity's scale), they give the velocity at any
+//!   (the remainder below 1e-12 of the velocity's scale), they give the velocity at any
 //!   draft by Horner's rule, without an exponential per component.
 //!   The moments are made eight orders at a time, each block in one pass over the
 //!   components (independent sums, so the pass is bound by throughput, not by the
@@ -25,11 +25,15 @@
 //! - **Once per instant.** The two stages at t + h/2, and a step's end and the next
 //!   step's start, share one instant's sums; the sample's wave elevation at the buoy
 //!   (Σᵢ aᵢ·cos θᵢ) takes the same instant's phases.
+//! - **Half steps interpolated** (the lumped model's RK4, [`WaveSums::with_half_steps`]):
+//!   only the step ends' sums are made, their phases turned by 2ωᵢδ, and a half step's
+//!   are the cubic through the four step ends around it, fourth order like the steps
+//!   (not exact: within 0.375·(ωδ)⁴ of each component).
 //!
 //! Instants off the grid (inside a step, where an event is located) take their phases
-//! from the nearest grid point when it is at hand, turned by the short angle ωᵢτ
-//! (|τ| ≤ δ/2; sin and cos of it from a few terms of their series, to 1e-17), else
-//! directly.
+//! from the nearest grid point (with half steps, the nearest step end) when it is at
+//! hand, turned by the short angle ωᵢτ (|τ| ≤ δ/2, or δ; sin and cos of it from a few
+//! terms of their series, to 1e-17), else directly.
 
 use std::cell::RefCell;
 
@@ -52,8 +56,10 @@ const _: () = assert!(
 /// The fewest components the depth series is used for (see [`WaveSums::new`]).
 const SERIES_MIN_COMPONENTS: usize = 8;
 
-/// The remainder of the depth series allowed, relative to the velocity's scale.
-const SERIES_TOLERANCE: f64 = 1e-16;
+/// The remainder of the depth series allowed, relative to the velocity's scale: 1e-12
+/// (about 1e-13 m/s in the study's seas), so that the first block of orders reaches a
+/// mid-draft about 6 cm from its rest.
+const SERIES_TOLERANCE: f64 = 1e-12;
 
 /// The constant tables of a wave field's sums at the buoy, for a grid of `grid_s`.
 #[derive(Debug, Clone)]
@@ -64,6 +70,11 @@ pub struct WaveSums {
     phase_rad: Vec<f64>,
     /// (sin ωδ, cos ωδ) per component.
     rotation: Vec<(f64, f64)>,
+    /// Whether the half steps' instants (odd grid points) are interpolated from the
+    /// step ends' ([`WaveSums::with_half_steps`]).
+    half_steps: bool,
+    /// (sin 2ωδ, cos 2ωδ) per component: the step ends' rotation, with `half_steps`.
+    rotation2: Vec<(f64, f64)>,
     /// The excitation's coefficients per component: surge (Re, Im), heave (Re, Im) of
     /// X·a, F = Re·cos θ − Im·sin θ.
     excitation: [Vec<f64>; 4],
@@ -136,6 +147,24 @@ impl WaveSums {
 
     /// The tables of `hydro`'s wave and excitation for instants `grid_s` apart.
     pub fn new(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        Self::make(hydro, grid_s, false)
+    }
+
+    /// The same for a fixed-step RK4 integrator's grid of half steps δ = `grid_s`, whose
+    /// instants at the half steps (the odd grid points, its second and third stages) are
+    /// interpolated from the four step ends around them, and made only at those:
+    /// F(t + δ) = (9·(F(t) + F(t + 2δ)) − F(t − 2δ) − F(t + 4δ))/16 for every sum (the
+    /// excitation, the elevation, the depth moments: each linear in the phases). For a
+    /// component of frequency ω it is exact but for a factor 1 − 0.375·(ωδ)⁴ (3.8e-9 at
+    /// 4 rad/s and a 5 ms step, 9.6e-7 at 20 ms): fourth order, as the steps. For a sea of
+    /// [`SERIES_MIN_COMPONENTS`] components or more (where the sums are the cost); fewer
+    /// take every instant's sums.
+    pub fn with_half_steps(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        let many = hydro.wave().components.len() >= SERIES_MIN_COMPONENTS;
+        Self::make(hydro, grid_s, many && grid_s > 0.0)
+    }
+
+    fn make(hydro: &BuoyHydro, grid_s: f64, half_steps: bool) -> Self {
         let wave = hydro.wave();
         let n = wave.components.len();
         let mut excitation: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; n]);
@@ -154,8 +183,20 @@ impl WaveSums {
         } else {
             None
         };
+        // Instants off the grid are turned from the nearest step end with half steps
+        // (up to a spacing away), else from the nearest grid point (half a spacing).
+        let turn_reach_s = if half_steps { 2.0 * grid_s } else { grid_s };
         Self {
             grid_s,
+            half_steps,
+            rotation2: if half_steps {
+                wave.components
+                    .iter()
+                    .map(|c| (c.omega_rad_s * 2.0 * grid_s).sin_cos())
+                    .collect()
+            } else {
+                Vec::new()
+            },
             omega_rad_s: wave.components.iter().map(|c| c.omega_rad_s).collect(),
             phase_rad: wave.components.iter().map(|c| c.phase_rad).collect(),
             rotation: wave
@@ -183,7 +224,7 @@ impl WaveSums {
                     .iter()
                     .map(|c| c.omega_rad_s.abs())
                     .fold(0.0, f64::max)
-                    * grid_s,
+                    * turn_reach_s,
             ),
         }
     }
@@ -288,7 +329,13 @@ struct Instant {
     ramp: f64,
     sin: Vec<f64>,
     cos: Vec<f64>,
+    /// The excitation without the ramp.
     excitation: Option<[f64; 2]>,
+    /// The elevation Σ a·cos θ without the ramp, once made.
+    elevation: Option<f64>,
+    /// Interpolated from the step ends (a half step's instant): no phases, its sums made
+    /// by [`SumsCache::half_step`].
+    interpolated: bool,
     /// The depth moments (U₀.., W₀..) made so far.
     u: Vec<f64>,
     w: Vec<f64>,
@@ -307,6 +354,8 @@ impl Instant {
         self.key = key;
         self.ramp = ramp;
         self.excitation = None;
+        self.elevation = None;
+        self.interpolated = false;
         self.u.clear();
         self.w.clear();
     }
@@ -355,12 +404,12 @@ impl Instant {
         }
     }
 
-    /// The phases one grid point after `prev`'s.
-    fn rotated(&mut self, sums: &WaveSums, prev_sin: &[f64], prev_cos: &[f64]) {
-        let n = prev_sin.len();
+    /// The phases one turn `rotation` (per component) after `prev`'s.
+    fn rotated(&mut self, rotation: &[(f64, f64)], prev_sin: &[f64], prev_cos: &[f64]) {
+        let n = prev_sin.len().min(rotation.len());
         self.sin.resize(n, 0.0);
         self.cos.resize(n, 0.0);
-        let rot = &sums.rotation[..n];
+        let rot = &rotation[..n];
         let (prev_cos, sin, cos) = (&prev_cos[..n], &mut self.sin[..n], &mut self.cos[..n]);
         for i in 0..n {
             let (s, c) = (prev_sin[i], prev_cos[i]);
@@ -371,6 +420,12 @@ impl Instant {
     }
 
     fn excitation_n(&mut self, sums: &WaveSums) -> [f64; 2] {
+        let [fs, fh] = self.raw_excitation_n(sums);
+        [fs * self.ramp, fh * self.ramp]
+    }
+
+    /// The excitation without the ramp (made once).
+    fn raw_excitation_n(&mut self, sums: &WaveSums) -> [f64; 2] {
         if let Some(f) = self.excitation {
             return f;
         }
@@ -415,20 +470,29 @@ impl Instant {
                 }
             }
         }
-        let f = [fs * self.ramp, fh * self.ramp];
+        let f = [fs, fh];
         self.excitation = Some(f);
         f
     }
 
     /// The elevation at x = 0, ramp included.
-    fn elevation_m(&self, sums: &WaveSums) -> f64 {
+    fn elevation_m(&mut self, sums: &WaveSums) -> f64 {
+        self.ramp * self.raw_elevation_m(sums)
+    }
+
+    /// The elevation at x = 0 without the ramp (made once).
+    fn raw_elevation_m(&mut self, sums: &WaveSums) -> f64 {
+        if let Some(eta) = self.elevation {
+            return eta;
+        }
         let n = self.cos.len().min(sums.amplitude_m.len());
         let (a, cos) = (&sums.amplitude_m[..n], &self.cos[..n]);
         let mut eta = 0.0;
         for i in 0..n {
             eta += a[i] * cos[i];
         }
-        self.ramp * eta
+        self.elevation = Some(eta);
+        eta
     }
 
     /// The moments up to `order` (≤ [`MAX_ORDER`]), the missing ones made [`BLOCK`] orders
@@ -436,6 +500,11 @@ impl Instant {
     /// over the components in their order, so it has the same bits whichever orders were
     /// made before it or beside it.
     fn moments(&mut self, series: &DepthSeries, order: usize) {
+        if self.interpolated {
+            // Made with the instant, to the order asked ([`SumsCache::half_step`]).
+            debug_assert!(self.u.len() > order.min(MAX_ORDER));
+            return;
+        }
         let n = series.u.len() / ORDERS;
         let (sin, cos) = (
             &self.sin[..n.min(self.sin.len())],
@@ -471,6 +540,13 @@ struct Slots {
     grid: [Instant; 2],
     off: [Instant; 2],
     next_off: usize,
+    /// With half steps ([`WaveSums::with_half_steps`]): the step ends at hand (the four
+    /// around the half step being made), the half steps made, and the order of the depth
+    /// moments last asked (a half step is made to it, at least the first block).
+    ends: [Instant; 4],
+    halves: [Instant; 2],
+    next_half: usize,
+    order: usize,
 }
 
 impl SumsCache {
@@ -483,10 +559,14 @@ impl SumsCache {
         f: impl FnOnce(&mut Instant) -> R,
     ) -> R {
         let mut slots = self.slots.borrow_mut();
+        if sums.half_steps {
+            return Self::with_half_steps(&mut slots, sums, wave, t_s, f);
+        }
         let Slots {
             grid,
             off,
             next_off,
+            ..
         } = &mut *slots;
         match sums.grid_index(t_s) {
             Some(m) => {
@@ -505,7 +585,7 @@ impl SumsCache {
                 let (slot, other) = if i == 0 { (a, b) } else { (b, a) };
                 match prev {
                     Some(_) if m.rem_euclid(ANCHOR_EVERY) != 0 => {
-                        slot.rotated(sums, &other.sin, &other.cos);
+                        slot.rotated(&sums.rotation, &other.sin, &other.cos);
                     }
                     _ => {
                         // From the anchor at or before m, rotated up to m: the same bits
@@ -514,7 +594,7 @@ impl SumsCache {
                         slot.direct(sums, anchor as f64 * sums.grid_s);
                         let mut scratch = Instant::default();
                         for _ in anchor..m {
-                            scratch.rotated(sums, &slot.sin, &slot.cos);
+                            scratch.rotated(&sums.rotation, &slot.sin, &slot.cos);
                             std::mem::swap(&mut slot.sin, &mut scratch.sin);
                             std::mem::swap(&mut slot.cos, &mut scratch.cos);
                         }
@@ -549,6 +629,182 @@ impl SumsCache {
         }
     }
 
+    /// [`Self::with`] for sums with half steps: a step end (even grid point) is made as a
+    /// grid point is, its phases turned by 2δ from the one before; a half step (odd) is
+    /// interpolated from the four step ends around it; an instant off the grid is turned
+    /// from the nearest step end at hand.
+    fn with_half_steps<R>(
+        slots: &mut Slots,
+        sums: &WaveSums,
+        wave: &WaveField,
+        t_s: f64,
+        f: impl FnOnce(&mut Instant) -> R,
+    ) -> R {
+        match sums.grid_index(t_s) {
+            Some(m) if m.rem_euclid(2) == 1 => {
+                let i = Self::half_step(slots, sums, wave, m);
+                f(&mut slots.halves[i])
+            }
+            Some(m) => {
+                let i = Self::step_end(&mut slots.ends, sums, wave, m, (m, m));
+                f(&mut slots.ends[i])
+            }
+            None => {
+                let key = Key::Time(t_s.to_bits());
+                let Slots {
+                    ends,
+                    off,
+                    next_off,
+                    ..
+                } = slots;
+                if let Some(i) = off.iter().position(|s| s.key == key) {
+                    return f(&mut off[i]);
+                }
+                let i = *next_off;
+                *next_off = 1 - i;
+                let slot = &mut off[i];
+                // The nearest step end (|τ| ≤ 2δ·½ + rounding: within the series' reach).
+                let near = sums.near_grid_index(0.5 * t_s).and_then(|(k, _)| {
+                    let m = 2 * k;
+                    let g = ends.iter().position(|s| s.key == Key::Grid(m))?;
+                    Some((g, t_s - m as f64 * sums.grid_s))
+                });
+                match near {
+                    Some((g, tau_s)) if sums.short_turn_terms.is_some() => {
+                        slot.turned(sums, &ends[g].sin, &ends[g].cos, tau_s);
+                    }
+                    _ => slot.direct(sums, t_s),
+                }
+                slot.reset(key, wave.ramp(t_s));
+                f(slot)
+            }
+        }
+    }
+
+    /// The slot of step end `m` (an even grid point; before t = 0 for the first half
+    /// step's), made when it is not at hand. It takes the slot of an empty one, else of
+    /// the earliest end before `keep` (the ends still wanted), else of the latest after.
+    fn step_end(
+        ends: &mut [Instant; 4],
+        sums: &WaveSums,
+        wave: &WaveField,
+        m: i64,
+        keep: (i64, i64),
+    ) -> usize {
+        let key = Key::Grid(m);
+        if let Some(i) = ends.iter().position(|s| s.key == key) {
+            return i;
+        }
+        // Lower is evicted first; the ends wanted never are.
+        let rank = |s: &Instant| match s.key {
+            Key::Grid(k) if k < keep.0 => (1, k),
+            Key::Grid(k) if k > keep.1 => (2, -k),
+            Key::Grid(_) => (3, 0),
+            _ => (0, 0),
+        };
+        let mut i = 0;
+        for (j, s) in ends.iter().enumerate() {
+            if rank(s) < rank(&ends[i]) {
+                i = j;
+            }
+        }
+        let t = m as f64 * sums.grid_s;
+        let prev = ends.iter().position(|s| s.key == Key::Grid(m - 2));
+        let mut slot = std::mem::take(&mut ends[i]);
+        match prev {
+            Some(p) if m > 0 && m.rem_euclid(ANCHOR_EVERY) != 0 && p != i => {
+                slot.rotated(&sums.rotation2, &ends[p].sin, &ends[p].cos);
+            }
+            _ if m <= 0 => slot.direct(sums, t),
+            _ => {
+                // From the anchor at or before m, turned by 2δ up to m: the same bits as
+                // the chain through every step end (anchors are even).
+                let anchor = m - m.rem_euclid(ANCHOR_EVERY);
+                slot.direct(sums, anchor as f64 * sums.grid_s);
+                let mut scratch = Instant::default();
+                for _ in (anchor..m).step_by(2) {
+                    scratch.rotated(&sums.rotation2, &slot.sin, &slot.cos);
+                    std::mem::swap(&mut slot.sin, &mut scratch.sin);
+                    std::mem::swap(&mut slot.cos, &mut scratch.cos);
+                }
+            }
+        }
+        slot.reset(key, wave.ramp(t));
+        ends[i] = slot;
+        i
+    }
+
+    /// The slot of half step `m` (an odd grid point) with its sums to the order asked so
+    /// far: each the cubic through the four step ends m − 3, m − 1, m + 1, m + 3 at m.
+    fn half_step(slots: &mut Slots, sums: &WaveSums, wave: &WaveField, m: i64) -> usize {
+        let key = Key::Grid(m);
+        let orders = sums
+            .depth
+            .as_ref()
+            .map_or(0, |_| slots.order.max(BLOCK - 1) + 1);
+        let made = slots.halves.iter().position(|s| s.key == key);
+        if let Some(i) = made {
+            if slots.halves[i].u.len() >= orders {
+                return i;
+            }
+        }
+        let Slots {
+            ends,
+            halves,
+            next_half,
+            ..
+        } = slots;
+        let mut at = [0usize; 4];
+        for (k, e) in [m - 3, m - 1, m + 1, m + 3].into_iter().enumerate() {
+            at[k] = Self::step_end(ends, sums, wave, e, (m - 3, m + 3));
+        }
+        let mut raw = [[0.0; 2]; 4];
+        let mut eta = [0.0; 4];
+        for k in 0..4 {
+            let end = &mut ends[at[k]];
+            raw[k] = end.raw_excitation_n(sums);
+            eta[k] = end.raw_elevation_m(sums);
+            if let Some(series) = sums.depth.as_ref() {
+                end.moments(series, orders - 1);
+            }
+        }
+        let cubic = |v: [f64; 4]| (9.0 * (v[1] + v[2]) - (v[0] + v[3])) / 16.0;
+        let i = made.unwrap_or_else(|| {
+            let i = *next_half;
+            *next_half = 1 - i;
+            i
+        });
+        let slot = &mut halves[i];
+        slot.sin.clear();
+        slot.cos.clear();
+        slot.reset(key, wave.ramp(m as f64 * sums.grid_s));
+        slot.interpolated = true;
+        slot.excitation = Some([cubic(raw.map(|r| r[0])), cubic(raw.map(|r| r[1]))]);
+        slot.elevation = Some(cubic(eta));
+        for n in 0..orders {
+            let e = |k: usize| &ends[at[k]];
+            slot.u
+                .push(cubic([e(0).u[n], e(1).u[n], e(2).u[n], e(3).u[n]]));
+            slot.w
+                .push(cubic([e(0).w[n], e(1).w[n], e(2).w[n], e(3).w[n]]));
+        }
+        i
+    }
+
+    /// With half steps, notes the order a water velocity's `plan` asks the moments to.
+    fn ask_plan(&self, sums: &WaveSums, plan: Option<WaterPlan>) {
+        if let (true, Some(WaterPlan::Series(order))) = (sums.half_steps, plan) {
+            self.ask_order(order);
+        }
+    }
+
+    /// Notes that the depth moments are asked to `order`: the half steps made from now
+    /// on are made to it (the excitation and the water's velocity at one instant ask in
+    /// turn, so the excitation's half step has the order the velocity then asks).
+    fn ask_order(&self, order: usize) {
+        self.slots.borrow_mut().order = order.min(MAX_ORDER);
+    }
+
     /// The excitation (surge, heave) at `t_s`, ramp included.
     pub fn excitation_n(&self, sums: &WaveSums, wave: &WaveField, t_s: f64) -> [f64; 2] {
         self.with(sums, wave, t_s, |i| i.excitation_n(sums))
@@ -571,16 +827,86 @@ impl SumsCache {
         t_s: f64,
         z_m: f64,
     ) -> Option<(f64, f64)> {
-        if z_m <= -wave.depth_m || z_m > 0.0 || z_m.is_nan() {
-            return None;
-        }
-        let Some(series) = sums.depth.as_ref() else {
-            // Few components: each one's profiles (one exponential over the stored
-            // sinh kh), with the instant's phases.
-            return Some(self.with(sums, wave, t_s, |inst| {
+        let plan = water_plan(sums, wave, z_m)?;
+        self.ask_plan(sums, Some(plan));
+        Some(self.with(sums, wave, t_s, |inst| {
+            inst.water_velocity_m_s(sums, wave, z_m, plan)
+        }))
+    }
+
+    /// The excitation (surge, heave) at `t_s` and, when `z_m` is given, the water's
+    /// velocity at that depth, from one look-up of the instant: the same bits as
+    /// [`Self::excitation_n`] and [`Self::water_velocity_m_s`] (the profiles of
+    /// [`WaveField::particle_velocity_m_s`] where the sums do not reach).
+    pub fn excitation_and_water(
+        &self,
+        sums: &WaveSums,
+        wave: &WaveField,
+        t_s: f64,
+        z_m: Option<f64>,
+    ) -> ([f64; 2], Option<(f64, f64)>) {
+        let plan = z_m.map(|z| (z, water_plan(sums, wave, z)));
+        self.ask_plan(sums, plan.and_then(|(_, p)| p));
+        self.with(sums, wave, t_s, |inst| {
+            let excitation = inst.excitation_n(sums);
+            let water = plan.map(|(z, plan)| match plan {
+                Some(plan) => inst.water_velocity_m_s(sums, wave, z, plan),
+                None => wave.particle_velocity_m_s(0.0, z, t_s),
+            });
+            (excitation, water)
+        })
+    }
+}
+
+/// How the water's velocity at a depth is made from an instant's phases.
+#[derive(Debug, Clone, Copy)]
+enum WaterPlan {
+    /// Each component's profiles (few components).
+    Profiles,
+    /// The depth series to this order.
+    Series(usize),
+}
+
+/// The plan for the water's velocity at `z_m`, or `None` outside the water column or
+/// where the series does not reach.
+fn water_plan(sums: &WaveSums, wave: &WaveField, z_m: f64) -> Option<WaterPlan> {
+    if z_m <= -wave.depth_m || z_m > 0.0 || z_m.is_nan() {
+        return None;
+    }
+    match sums.depth.as_ref() {
+        None => Some(WaterPlan::Profiles),
+        Some(series) => series.order_for(z_m - series.z0_m).map(WaterPlan::Series),
+    }
+}
+
+impl Instant {
+    /// The water's velocity (u, w) at depth `z_m`, ramp included, by `plan`.
+    fn water_velocity_m_s(
+        &mut self,
+        sums: &WaveSums,
+        wave: &WaveField,
+        z_m: f64,
+        plan: WaterPlan,
+    ) -> (f64, f64) {
+        match (plan, sums.depth.as_ref()) {
+            (WaterPlan::Series(order), Some(series)) => {
+                let dz = z_m - series.z0_m;
+                self.moments(series, order);
+                // Horner on Σ Mₙ·dzⁿ/n!.
+                let (mut u, mut w) = (0.0, 0.0);
+                for n in (0..=order).rev() {
+                    let c = dz / (n + 1) as f64;
+                    u = self.u[n] + c * u;
+                    w = self.w[n] + c * w;
+                }
+                (self.ramp * u, self.ramp * w)
+            }
+            _ => {
+                // Few components: each one's profiles (one exponential over the stored
+                // sinh kh), with the instant's phases.
                 let (mut u, mut w) = (0.0, 0.0);
                 let comps = wave.components.iter().zip(&sums.sinh_kh);
-                for ((c, sinh_kh), (s, co)) in comps.zip(inst.sin.iter().zip(&inst.cos)) {
+                for ((c, sinh_kh), (s, co)) in comps.zip(self.sin.iter().zip(&self.cos)) {
                     let (ch, sh) = if *sinh_kh > 0.0 {
                         let e = (c.wave_number_rad_m * (z_m + wave.depth_m)).exp();
                         let inv = 1.0 / e;
@@ -592,22 +918,9 @@ impl SumsCache {
                     u += a_omega * ch * co;
                     w -= a_omega * sh * s;
                 }
-                (inst.ramp * u, inst.ramp * w)
-            }));
-        };
-        let dz = z_m - series.z0_m;
-        let order = series.order_for(dz)?;
-        Some(self.with(sums, wave, t_s, |inst| {
-            inst.moments(series, order);
-            // Horner on Σ Mₙ·dzⁿ/n!.
-            let (mut u, mut w) = (0.0, 0.0);
-            for n in (0..=order).rev() {
-                let c = dz / (n + 1) as f64;
-                u = inst.u[n] + c * u;
-                w = inst.w[n] + c * w;
+                (self.ramp * u, self.ramp * w)
             }
-            (inst.ramp * u, inst.ramp * w)
-        }))
+        }
     }
 }
 
@@ -635,8 +948,18 @@ struct Fading {
 impl BuoyWaveSums {
     /// The sums of `hydro`'s wave for instants `grid_s` apart.
     pub fn new(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        Self::of(WaveSums::new(hydro, grid_s))
+    }
+
+    /// The sums of `hydro`'s wave for a fixed-step RK4 integrator's half steps δ =
+    /// `grid_s`, the half steps' instants interpolated ([`WaveSums::with_half_steps`]).
+    pub fn with_half_steps(hydro: &BuoyHydro, grid_s: f64) -> Self {
+        Self::of(WaveSums::with_half_steps(hydro, grid_s))
+    }
+
+    fn of(sums: WaveSums) -> Self {
         Self {
-            sums: WaveSums::new(hydro, grid_s),
+            sums,
             cache: SumsCache::default(),
             fading: None,
         }
@@ -657,7 +980,12 @@ impl BuoyWaveSums {
         change: crate::waves::WaveChange,
     ) {
         let grid_s = self.sums.grid_s;
-        let old = std::mem::replace(self, Self::new(hydro, grid_s));
+        let next = if self.sums.half_steps {
+            Self::with_half_steps(hydro, grid_s)
+        } else {
+            Self::new(hydro, grid_s)
+        };
+        let old = std::mem::replace(self, next);
         self.fading = Some(Box::new(Fading {
             wave: old_wave,
             sums: old.sums,
@@ -707,6 +1035,37 @@ impl BuoyWaveSums {
         match self.fade_at(t_s) {
             None => now,
             Some((f, w)) => (1.0 - w) * f.cache.elevation_m(&f.sums, &f.wave, t_s) + w * now,
+        }
+    }
+
+    /// The excitation (surge, heave) at `t_s` and, when `z_m` is given, the water's
+    /// velocity at that depth, ramp and fade included, from one look-up of the instant:
+    /// the same bits as [`Self::excitation_n`] and [`Self::water_velocity_m_s`].
+    pub fn excitation_and_water(
+        &self,
+        hydro: &BuoyHydro,
+        t_s: f64,
+        z_m: Option<f64>,
+    ) -> ([f64; 2], Option<(f64, f64)>) {
+        let now = self
+            .cache
+            .excitation_and_water(&self.sums, hydro.wave(), t_s, z_m);
+        match self.fade_at(t_s) {
+            None => now,
+            Some((f, w)) => {
+                let old = f.cache.excitation_and_water(&f.sums, &f.wave, t_s, z_m);
+                let excitation = [
+                    (1.0 - w) * old.0[0] + w * now.0[0],
+                    (1.0 - w) * old.0[1] + w * now.0[1],
+                ];
+                let water = match (old.1, now.1) {
+                    (Some(o), Some(n)) => {
+                        Some(((1.0 - w) * o.0 + w * n.0, (1.0 - w) * o.1 + w * n.1))
+                    }
+                    _ => None,
+                };
+                (excitation, water)
+            }
         }
     }
 
@@ -828,6 +1187,78 @@ mod tests {
                 in_order[(m - 1000) as usize],
                 "point {m} (ask {k})"
             );
+        }
+    }
+
+    /// With half steps: the step ends' sums equal the direct ones to rounding, the half
+    /// steps' are the direct ones but for the interpolation's 0.375·(ωδ)⁴ of each
+    /// component (bounded here by that of the fastest, 4 rad/s), an instant off the grid
+    /// is turned from its nearest step end to rounding, and the half steps' sums, asked in
+    /// any order, are the same bits.
+    #[test]
+    fn half_steps_are_interpolated_from_the_step_ends_within_their_fourth_order() {
+        let (hydro, dt) = irregular();
+        let wave = hydro.wave();
+        let delta = 0.5 * dt;
+        let sums = WaveSums::with_half_steps(&hydro, delta);
+        assert!(sums.half_steps);
+        let cache = SumsCache::default();
+        let scale_f = hydro.excitation_n(200.0)[1].abs().max(1.0);
+        let scale_eta = wave.components.iter().map(|c| c.amplitude_m).sum::<f64>();
+        let (z0, z_low) = hydro.drag_water_depth_m().expect("relative drag");
+        let omega_max = wave
+            .components
+            .iter()
+            .map(|c| c.omega_rad_s)
+            .fold(0.0, f64::max);
+        let bound = 0.375 * (omega_max * delta).powi(4);
+        let (mut ends, mut halves, mut off) = ([0.0f64; 3], [0.0f64; 3], [0.0f64; 3]);
+        let keep = |w: &mut [f64; 3], t: f64| {
+            let f = cache.excitation_n(&sums, wave, t);
+            let d = hydro.excitation_n(t);
+            w[0] = w[0].max((f[0] - d[0]).abs().max((f[1] - d[1]).abs()) / scale_f);
+            let e = cache.elevation_m(&sums, wave, t);
+            w[1] = w[1].max((e - wave.elevation_m(0.0, t)).abs() / scale_eta);
+            for z in [z0, 0.5 * (z0 + z_low), z_low] {
+                let (u, v) = cache.water_velocity_m_s(&sums, wave, t, z).unwrap();
+                let (ud, vd) = wave.particle_velocity_m_s(0.0, z, t);
+                let scale = (ud.abs() + vd.abs()).max(0.05);
+                w[2] = w[2].max((u - ud).abs().max((v - vd).abs()) / scale);
+            }
+        };
+        for m in 0..(3 * ANCHOR_EVERY + 9) {
+            let t = 40.0 + m as f64 * delta;
+            let t = (t / delta).round() * delta;
+            if (t / delta).round() as i64 % 2 == 0 {
+                keep(&mut ends, t);
+            } else {
+                keep(&mut halves, t);
+            }
+            keep(&mut off, t + 0.37 * delta);
+        }
+        eprintln!("step ends {ends:?}, half steps {halves:?} (bound {bound:.1e}), off {off:?}");
+        assert!(
+            ends.iter().chain(&off).all(|w| *w < 1e-12),
+            "{ends:?} {off:?}"
+        );
+        assert!(
+            halves.iter().all(|w| *w < bound),
+            "{halves:?} against {bound:e}"
+        );
+        assert!(halves[0] > 1e-3 * bound, "the half steps are interpolated");
+        // The same bits whichever order they are asked in.
+        let at = |cache: &SumsCache, m: i64| {
+            let t = m as f64 * delta;
+            let f = cache.excitation_n(&sums, wave, t);
+            let u = cache.water_velocity_m_s(&sums, wave, t, z0 - 0.01).unwrap();
+            let e = cache.elevation_m(&sums, wave, t);
+            [f[0], f[1], u.0, u.1, e].map(f64::to_bits)
+        };
+        let chain = SumsCache::default();
+        let in_order: Vec<_> = (1000..1200).map(|m| at(&chain, m)).collect();
+        let jumps = SumsCache::default();
+        for m in [1199, 1000, 1063, 1064, 1131, 1001, 1002, 1065] {
+            assert_eq!(at(&jumps, m), in_order[(m - 1000) as usize], "point {m}");
         }
     }
 }

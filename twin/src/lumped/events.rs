@@ -158,6 +158,61 @@ impl LumpedEquations {
         }
     }
 
+    /// The value of event `ev`'s function alone, as [`Self::event_values`] gives it (0
+    /// for an event the mode does not have): the forces evaluated only for an event
+    /// that reads them (the engaged clutch's release, the HFW branch's power, the break
+    /// away of a stuck shaft).
+    pub(crate) fn event_value(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        v_sign0: f64,
+        ev: Event,
+        scratch: &mut [f64],
+    ) -> f64 {
+        let (l, v) = (y[idx::POSITION], y[idx::VELOCITY]);
+        if let Some(e) = self.end_stops {
+            match (ev, mode.end_stop) {
+                (Event::EndStopContact(1), 0) => return l - e.stroke_m,
+                (Event::EndStopContact(-1), 0) => return -l - e.stroke_m,
+                (Event::EndStopRelease, side) if side != 0 => return -e.push_n(side, l, v),
+                _ => {}
+            }
+        }
+        let Some(b) = self.brmc() else {
+            return 0.0;
+        };
+        let w = y[idx::FLYWHEEL_SPEED];
+        if mode.stuck {
+            return match ev {
+                Event::BreakAway => {
+                    let (net, threshold) = self.static_balance(t_s, y);
+                    net.abs() - threshold
+                }
+                Event::FlywheelStops => -w,
+                _ => 0.0,
+            };
+        }
+        match (ev, mode.clutch) {
+            (Event::HfwPowerReverses, _)
+                if self.hfw.is_some_and(|h| h.efficiency != 1.0) && mode.hfw_power != 0 =>
+            {
+                let f = self.rates(t_s, y, mode, scratch);
+                -f64::from(mode.hfw_power) * f.acceleration_m_s2 * v
+            }
+            (Event::Release, Clutch::Engaged(_)) => {
+                let f = self.rates(t_s, y, mode, scratch);
+                -(f.clutch_torque_n_m + b.clutch_hold_torque_n_m())
+            }
+            (Event::VelocityZero, Clutch::Engaged(d)) => -f64::from(d) * v,
+            (Event::Engage, Clutch::Free) => b.ratio_rad_per_m() * v.abs() - w,
+            (Event::FlywheelStops, Clutch::Free) => -w,
+            (Event::VelocityZero, Clutch::Free) if v_sign0 != 0.0 => -v_sign0 * v,
+            _ => 0.0,
+        }
+    }
+
     /// Event functions of the current mode: (event, value). Each event fires when its
     /// value crosses zero from negative to non-negative (the integrator pairs the two
     /// ends of a step by kind).
@@ -200,7 +255,7 @@ impl LumpedEquations {
         if self.hfw.is_some_and(|h| h.efficiency != 1.0) && mode.hfw_power != 0 {
             let f = match forces {
                 Some(f) => *f,
-                None => self.derivative(t_s, y, mode, scratch),
+                None => self.rates(t_s, y, mode, scratch),
             };
             out.push((
                 Event::HfwPowerReverses,
@@ -211,7 +266,7 @@ impl LumpedEquations {
             Clutch::Engaged(d) => {
                 let f = match forces {
                     Some(f) => *f,
-                    None => self.derivative(t_s, y, mode, scratch),
+                    None => self.rates(t_s, y, mode, scratch),
                 };
                 out.push((
                     Event::Release,

@@ -14,6 +14,8 @@ const REST_SPEED_RAD_S: f64 = 1e-6;
 #[derive(Debug, Clone)]
 pub struct Integrator {
     k: [Vec<f64>; 4],
+    /// The forces of the RK4 stages (not read: their evaluations' scratch).
+    stage_forces: Forces,
     tmp: Vec<f64>,
     y_try: Vec<f64>,
     y0: Vec<f64>,
@@ -21,6 +23,10 @@ pub struct Integrator {
     scratch: Vec<f64>,
     ev0: Vec<(Event, f64)>,
     ev1: Vec<(Event, f64)>,
+    /// What `ev1` holds the event functions of, when they are a sub-step end's: its
+    /// time's bits, the mode, the sliding side's bits and the kept derivative's
+    /// generation (the next sub-step's start, at the same state, has the same values).
+    ev1_at: Option<(u64, Mode, u64, u64)>,
     /// Counters of the run.
     pub counters: Counters,
     /// What the last step covered: the lowest and highest shaft position within it and
@@ -63,16 +69,18 @@ struct Dense {
 }
 
 impl Dense {
-    /// Keeps a sub-step (when enabled).
+    /// Keeps a sub-step (when enabled). Its start, end and derivative at the start are
+    /// taken by exchanging buffers of the same length: the caller's hold the piece's old
+    /// values afterwards (its scratch, overwritten before it is read again).
     #[allow(clippy::too_many_arguments)]
     fn keep(
         &mut self,
         t0_s: f64,
         h_s: f64,
         mode: Mode,
-        y0: &[f64],
-        y1: &[f64],
-        dy0: &[f64],
+        y0: &mut Vec<f64>,
+        y1: &mut Vec<f64>,
+        dy0: &mut Vec<f64>,
         dy1: Option<&[f64]>,
     ) {
         if !self.enabled {
@@ -92,9 +100,9 @@ impl Dense {
         p.t0_s = t0_s;
         p.h_s = h_s;
         p.mode = Some(mode);
-        p.y0.copy_from_slice(y0);
-        p.y1.copy_from_slice(y1);
-        p.dy0.copy_from_slice(dy0);
+        std::mem::swap(&mut p.y0, y0);
+        std::mem::swap(&mut p.y1, y1);
+        std::mem::swap(&mut p.dy0, dy0);
         p.dy1_known = dy1.is_some();
         if let Some(d) = dy1 {
             p.dy1.copy_from_slice(d);
@@ -212,6 +220,8 @@ fn hermite_peak(g0: f64, m0: f64, g1: f64, m1: f64) -> Option<(f64, f64)> {
 #[derive(Debug, Clone, Default)]
 struct Memo {
     valid: bool,
+    /// Counts the evaluations kept.
+    generation: u64,
     t_bits: u64,
     mode: Option<Mode>,
     y: Vec<f64>,
@@ -227,9 +237,16 @@ impl Memo {
         self.valid
             && self.t_bits == t.to_bits()
             && self.mode == Some(mode)
-            && self.y[..idx::FLYWHEEL_ANGLE] == y[..idx::FLYWHEEL_ANGLE]
-            && self.y[idx::RADIATION..] == y[idx::RADIATION..]
+            && self.y.len() == y.len()
+            && equal(&self.y[..idx::FLYWHEEL_ANGLE], &y[..idx::FLYWHEEL_ANGLE])
+            && equal(&self.y[idx::RADIATION..], &y[idx::RADIATION..])
     }
+}
+
+/// Whether two slices of the same length are equal element by element (as `==`), every
+/// pair compared (no early exit, so the compiler vectorises it).
+fn equal(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).fold(true, |all, (x, y)| all & (x == y))
 }
 
 impl Integrator {
@@ -238,6 +255,7 @@ impl Integrator {
         let n = model.state_len();
         Self {
             k: [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            stage_forces: Forces::default(),
             tmp: vec![0.0; n],
             y_try: vec![0.0; n],
             y0: vec![0.0; n],
@@ -245,6 +263,7 @@ impl Integrator {
             scratch: vec![0.0; n],
             ev0: Vec::new(),
             ev1: Vec::new(),
+            ev1_at: None,
             counters: Counters::default(),
             last_step: StepCoverage::default(),
             velocity_sign: 0.0,
@@ -267,8 +286,10 @@ impl Integrator {
     /// The state at `t_s` inside the last step, into `y`, with the mode of the sub-step
     /// it falls in (an instant at an event belongs to the sub-step that ends there): the
     /// cubic Hermite interpolant of the sub-step's ends and derivatives, fourth-order
-    /// accurate as RK4's own step, with the mode's constraints. `None` when dense output
-    /// is off or `t_s` is outside the last step.
+    /// accurate as RK4's own step, with the mode's constraints. Of the energy integrals
+    /// only the generated energy is interpolated (a sample reads no other; the rest of
+    /// `y` there is left as it is). `None` when dense output is off or `t_s` is outside
+    /// the last step.
     pub fn state_at(&mut self, m: &LumpedEquations, t_s: f64, y: &mut [f64]) -> Option<Mode> {
         let d = &mut self.dense;
         let tol = EVENT_TIME_TOL_S;
@@ -277,7 +298,7 @@ impl Integrator {
             .find(|p| t_s <= p.t0_s + p.h_s + tol && t_s >= p.t0_s - tol)?;
         let mode = p.mode?;
         if !p.dy1_known {
-            m.derivative(p.t0_s + p.h_s, &p.y1, mode, &mut p.dy1);
+            m.rates(p.t0_s + p.h_s, &p.y1, mode, &mut p.dy1);
             p.dy1_known = true;
         }
         let h = p.h_s;
@@ -291,9 +312,19 @@ impl Integrator {
         let h10 = (s3 - 2.0 * s2 + s) * h;
         let h01 = -2.0 * s3 + 3.0 * s2;
         let h11 = (s3 - s2) * h;
-        for ((((out, a), b), da), db) in y.iter_mut().zip(&p.y0).zip(&p.y1).zip(&p.dy0).zip(&p.dy1)
-        {
-            *out = h00 * a + h10 * da + h01 * b + h11 * db;
+        // The states the derivative and a sample read: the motion, the flywheel's angle,
+        // the generated energy and the radiation memory (the other energy integrals are
+        // left as they are in `y`).
+        for part in [0..idx::E_BRAKE + 1, idx::RADIATION..y.len()] {
+            let (out, a, b) = (
+                &mut y[part.clone()],
+                &p.y0[part.clone()],
+                &p.y1[part.clone()],
+            );
+            let (da, db) = (&p.dy0[part.clone()], &p.dy1[part]);
+            for ((((out, a), b), da), db) in out.iter_mut().zip(a).zip(b).zip(da).zip(db) {
+                *out = h00 * a + h10 * da + h01 * b + h11 * db;
+            }
         }
         Self::mode_constraints(m, mode, &p.y0, y);
         Some(mode)
@@ -311,14 +342,23 @@ impl Integrator {
     }
 
     /// The derivative at (t, y, mode) into `k[0]`, from the kept evaluation when it is
-    /// the same; returns its forces.
-    fn first_stage(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) -> Forces {
-        let memo = &self.memo;
+    /// the same; returns its forces and whether it was the kept one.
+    fn first_stage(
+        &mut self,
+        m: &LumpedEquations,
+        t: f64,
+        y: &[f64],
+        mode: Mode,
+    ) -> (Forces, bool) {
+        let memo = &mut self.memo;
         if memo.holds(t, y, mode) {
-            self.k[0].copy_from_slice(&memo.dy);
-            return memo.forces;
+            // The kept rates become k1 by exchange; the memo, without them, is spent
+            // (the sub-step's end keeps the next one).
+            std::mem::swap(&mut self.k[0], &mut memo.dy);
+            memo.valid = false;
+            return (memo.forces, true);
         }
-        m.derivative(t, y, mode, &mut self.k[0])
+        (m.derivative(t, y, mode, &mut self.k[0]), false)
     }
 
     /// The derivative at (t, y, mode), from the kept evaluation when it is the same, else
@@ -338,19 +378,20 @@ impl Integrator {
     }
 
     /// Evaluates and keeps the derivative at (t, y, mode).
-    fn keep(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) -> Forces {
+    fn keep(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) {
         let memo = &mut self.memo;
-        memo.forces = m.derivative(t, y, mode, &mut memo.dy);
+        m.derivative_into(t, y, mode, &mut memo.dy, &mut memo.forces);
         memo.y.copy_from_slice(y);
         memo.t_bits = t.to_bits();
         memo.mode = Some(mode);
         memo.valid = true;
-        memo.forces
+        memo.generation = memo.generation.wrapping_add(1);
     }
 
     /// RK4 with k1 (the derivative at (t, y)) already in `k[0]`.
     fn rk4_from_k1(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, h: f64) {
         let [k1, k2, k3, k4] = &mut self.k;
+        let f = &mut self.stage_forces;
         // The stage sums as zips without indices: no bounds checks, so the compiler
         // vectorises them (each element's operations unchanged, so the same bits). The
         // stages need only the states the derivative reads: the energy integrals and the
@@ -364,11 +405,11 @@ impl Integrator {
             }
         };
         stage(&mut self.tmp, k1, 0.5 * h);
-        m.derivative(t + 0.5 * h, &self.tmp, mode, k2);
+        m.rates_into(t + 0.5 * h, &self.tmp, mode, k2, f);
         stage(&mut self.tmp, k2, 0.5 * h);
-        m.derivative(t + 0.5 * h, &self.tmp, mode, k3);
+        m.rates_into(t + 0.5 * h, &self.tmp, mode, k3, f);
         stage(&mut self.tmp, k3, h);
-        m.derivative(t + h, &self.tmp, mode, k4);
+        m.rates_into(t + h, &self.tmp, mode, k4, f);
         let sixth = h / 6.0;
         for ((((out, yi), a), (b, c)), d) in self
             .y_try
@@ -444,7 +485,7 @@ impl Integrator {
             } else {
                 0
             };
-            let f0 = self.first_stage(m, s.t_s, &y0, s.mode);
+            let (f0, mut kept) = self.first_stage(m, s.t_s, &y0, s.mode);
             // The side the shaft moves to: at rest (v = 0, which `signum` would call +1)
             // the side it accelerates to.
             self.velocity_sign = if v0 != 0.0 {
@@ -458,9 +499,14 @@ impl Integrator {
                 s.mode.slide = self.velocity_sign as i8;
             }
             // The HFW branch's power sign, held over the sub-step from its start (kept
-            // across sub-steps; an event that changes the motion lets it be taken anew).
+            // across sub-steps; an event that changes the motion lets it be taken anew):
+            // the acceleration's sign times the side the shaft moves to, so a shaft
+            // leaving rest (v = 0, as a located reversal leaves it) takes power, m_s/η_h,
+            // from the start. The first stage was evaluated without a held sign, which at
+            // rest is the branch's other mass: evaluated again in the held mode.
+            let mut f0 = f0;
             if s.mode.hfw_power == 0 && m.hfw.is_some() && !s.mode.stuck {
-                let p = f0.acceleration_m_s2 * v0;
+                let p = f0.acceleration_m_s2 * self.velocity_sign;
                 s.mode.hfw_power = if p > 0.0 {
                     1
                 } else if p < 0.0 {
@@ -468,17 +514,32 @@ impl Integrator {
                 } else {
                     0
                 };
+                if v0 == 0.0 && s.mode.hfw_power != 0 {
+                    (f0, kept) = self.first_stage(m, s.t_s, &y0, s.mode);
+                }
             }
             let mode = s.mode;
-            m.event_values(
-                s.t_s,
-                &y0,
+            // At the last sub-step's end, in its mode, from its kept derivative: the
+            // event functions it ended with.
+            let at = (
+                s.t_s.to_bits(),
                 mode,
-                self.velocity_sign,
-                Some(&f0),
-                &mut self.scratch,
-                &mut self.ev0,
+                self.velocity_sign.to_bits(),
+                self.memo.generation,
             );
+            if kept && self.ev1_at == Some(at) {
+                self.ev0.clone_from(&self.ev1);
+            } else {
+                m.event_values(
+                    s.t_s,
+                    &y0,
+                    mode,
+                    self.velocity_sign,
+                    Some(&f0),
+                    &mut self.scratch,
+                    &mut self.ev0,
+                );
+            }
             // A mode already violated at the start of the sub-step (a tie resolved the
             // wrong way by rounding at the previous event) switches at once.
             // An end-stop beyond which the buoy already is (a bumper that let go) is met
@@ -522,26 +583,33 @@ impl Integrator {
                 (remaining, t_end)
             };
             self.rk4_from_k1(m, s.t_s, &y0, mode, h_sub);
+            // The sub-step's end: `y_try` takes the other buffer (every RK4 sub-step
+            // writes all of it).
             let mut y1 = std::mem::take(&mut self.y1);
-            y1.copy_from_slice(&self.y_try);
+            std::mem::swap(&mut y1, &mut self.y_try);
             // The derivative at the end is the next sub-step's first stage: evaluated
             // once and kept. Engaged, the event function needs its forces; free, the
             // rates of the event functions at both ends show a crossing and its return
             // inside the sub-step (below).
-            let f1 = if mode.stuck {
-                None
-            } else {
-                Some(self.keep(m, sub_end, &y1, mode))
-            };
+            let kept_end = !mode.stuck;
+            if kept_end {
+                self.keep(m, sub_end, &y1, mode);
+            }
             m.event_values(
                 sub_end,
                 &y1,
                 mode,
                 self.velocity_sign,
-                f1.as_ref(),
+                kept_end.then_some(&self.memo.forces),
                 &mut self.scratch,
                 &mut self.ev1,
             );
+            self.ev1_at = kept_end.then_some((
+                sub_end.to_bits(),
+                mode,
+                self.velocity_sign.to_bits(),
+                self.memo.generation,
+            ));
             // Each event that fired, with the right end of its bracket and its value
             // there: a sign change over the sub-step, or a crossing and return inside it
             // (both ends negative, the function's cubic through the ends' values and
@@ -559,7 +627,7 @@ impl Integrator {
                     }
                 }
             }
-            if n_fired == 0 && f1.is_some() {
+            if n_fired == 0 && kept_end {
                 let graze = self.grazing(m, mode, h_sub);
                 if let Some((e, s_max)) = graze {
                     let tau = s_max * h_sub;
@@ -572,10 +640,11 @@ impl Integrator {
             }
             if n_fired == 0 {
                 self.last_step.sub_step(&y0, &y1, h_sub, mode);
-                let dy1 = f1.is_some().then_some(&self.memo.dy[..]);
-                self.dense
-                    .keep(s.t_s, h_sub, mode, &y0, &y1, &self.k[0], dy1);
                 s.y.copy_from_slice(&y1);
+                // k1 is taken afresh at the next sub-step's start.
+                let dy1 = kept_end.then_some(&self.memo.dy[..]);
+                self.dense
+                    .keep(s.t_s, h_sub, mode, &mut y0, &mut y1, &mut self.k[0], dy1);
                 s.t_s = sub_end;
                 self.y0 = y0;
                 self.y1 = y1;
@@ -616,9 +685,16 @@ impl Integrator {
                 self.rk4_from_k1(m, s.t_s, &y0, mode, tau);
             }
             self.last_step.sub_step(&y0, &self.y_try, tau, mode);
-            self.dense
-                .keep(s.t_s, tau, mode, &y0, &self.y_try, &self.k[0], None);
             s.y.copy_from_slice(&self.y_try);
+            self.dense.keep(
+                s.t_s,
+                tau,
+                mode,
+                &mut y0,
+                &mut self.y_try,
+                &mut self.k[0],
+                None,
+            );
             s.t_s += tau;
             self.y0 = y0;
             self.y1 = y1;
@@ -652,20 +728,7 @@ impl Integrator {
 
     /// The value of event `ev`'s function at `y` (time t).
     fn event_at(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode, ev: Event) -> f64 {
-        m.event_values(
-            t,
-            y,
-            mode,
-            self.velocity_sign,
-            None,
-            &mut self.scratch,
-            &mut self.ev1,
-        );
-        self.ev1
-            .iter()
-            .find(|(e, _)| *e == ev)
-            .map(|(_, v)| *v)
-            .unwrap_or(0.0)
+        m.event_value(t, y, mode, self.velocity_sign, ev, &mut self.scratch)
     }
 
     /// The value of event `ev`'s function after a full RK4 sub-step of τ from (t, y0),
@@ -759,14 +822,14 @@ impl Integrator {
             if !(g0 < 0.0 && g1 < 0.0) {
                 continue;
             }
-            let (Some(r0), Some(r1)) = (rate(e, dy0), rate(e, dy1)) else {
-                continue;
-            };
             // A positive interior maximum needs the function rising at the start and
             // falling at the end.
-            if !(r0 > 0.0 && r1 < 0.0) {
+            let Some(r0) = rate(e, dy0).filter(|r0| *r0 > 0.0) else {
                 continue;
-            }
+            };
+            let Some(r1) = rate(e, dy1).filter(|r1| *r1 < 0.0) else {
+                continue;
+            };
             if let Some((s_peak, g_peak)) = hermite_peak(g0, h * r0, g1, h * r1) {
                 if g_peak > 0.0 && best.is_none_or(|(_, bs, _)| s_peak < bs) {
                     best = Some((e, s_peak, g_peak));

@@ -142,6 +142,17 @@ impl Forces {
     }
 }
 
+/// What an evaluation of the equations is for (see [`LumpedEquations::rates`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Need {
+    /// Every force and rate.
+    All,
+    /// The rates, and the forces the events read.
+    Rates,
+    /// Every force, the rates but the radiation memory's (an output sample).
+    Sample,
+}
+
 /// The BRMC's rates at one instant (see [`LumpedEquations::brmc_derivative`]).
 #[derive(Debug, Clone, Copy, Default)]
 struct BrmcRates {
@@ -382,9 +393,10 @@ impl LumpedEquations {
     }
 
     /// Sets the fixed step the integrator takes: the wave's sums are then made once per
-    /// instant of its half-step grid, phases by rotation (see [`crate::hydro::sums`]).
+    /// step end, phases by rotation, and interpolated at the half steps (see
+    /// [`crate::hydro::sums`]).
     pub fn set_step(&mut self, dt_s: f64) {
-        self.sums = crate::hydro::sums::BuoyWaveSums::new(&self.hydro, 0.5 * dt_s);
+        self.sums = crate::hydro::sums::BuoyWaveSums::with_half_steps(&self.hydro, 0.5 * dt_s);
     }
 
     /// Gives each path of the tilt's effect its own tilt (an analysis: a run with one
@@ -523,8 +535,35 @@ impl LumpedEquations {
         }
     }
 
-    /// Forces acting on the shaft other than the PTO, at time t with state y.
+    /// Whether the loads across the shaft act on the derivative: through the guide's
+    /// friction on the bushings' reactions (μ_g ≠ 0), or with the hull mesh. Otherwise
+    /// they, and the surge drag where the drag path is upright, are outputs only.
+    fn across_loads_act(&self) -> bool {
+        self.hydro.mesh.is_some()
+            || self
+                .brmc()
+                .is_some_and(|b| b.losses.guide_friction_coefficient != 0.0)
+    }
+
+    /// Forces acting on the shaft other than the PTO, at time t with state y. With
+    /// `full` false, what acts only on the outputs is left out (see
+    /// [`LumpedEquations::rates`]).
     pub(crate) fn external(&self, t_s: f64, y: &[f64], mode_stop: i8, f: &mut Forces) {
+        self.external_of(t_s, y, mode_stop, f, true, None);
+    }
+
+    /// [`Self::external`]; with `radiation_rates`, the radiation memory's rates written
+    /// there in the same pass as its force.
+    fn external_of(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode_stop: i8,
+        f: &mut Forces,
+        full: bool,
+        radiation_rates: Option<&mut [f64]>,
+    ) {
+        let across = full || self.across_loads_act();
         let v = y[idx::VELOCITY];
         let PathTrig {
             hydrostatic: (_, ch),
@@ -533,19 +572,36 @@ impl LumpedEquations {
             drag: (sd, cd),
             ..
         } = self.paths;
-        let rad =
-            self.hydro
-                .radiation_of_n(&y[idx::RADIATION..], [v * sr, v * cr], self.surge_memory);
+        let states = &y[idx::RADIATION..];
+        let rad_vel = [v * sr, v * cr];
+        let rad = match radiation_rates {
+            Some(out) => {
+                self.hydro
+                    .radiation_with_derivative_of_n(states, rad_vel, out, self.surge_memory)
+            }
+            None => self
+                .hydro
+                .radiation_of_n(states, rad_vel, self.surge_memory),
+        };
         let vel = [v * sd, v * cd];
         let z = y[idx::POSITION] * cd;
-        let exc = self.sums.excitation_n(&self.hydro, t_s);
-        let drag = self.hydro.drag_with_water_n(z, vel, |z_mid| {
-            self.sums.water_velocity_m_s(&self.hydro, t_s, z_mid)
-        });
+        // The excitation and the drag's water velocity from one look-up of the instant.
+        let draft = self.hydro.drag_draft_m(z);
+        let (exc, water) = self.sums.excitation_and_water(
+            &self.hydro,
+            t_s,
+            self.hydro.drag_water_depth_m_at(draft),
+        );
+        let surge_drag = across || sd != 0.0;
+        let drag = self.hydro.drag_at_draft_n(draft, vel, surge_drag, water);
         f.excitation_dof_n = exc;
         f.excitation_n = exc[SURGE] * se + exc[HEAVE] * ce;
         f.radiation_n = rad[SURGE] * sr + rad[HEAVE] * cr;
-        f.drag_n = drag[SURGE] * sd + drag[HEAVE] * cd;
+        f.drag_n = if surge_drag {
+            drag[SURGE] * sd + drag[HEAVE] * cd
+        } else {
+            drag[HEAVE] * cd
+        };
         f.control_n = self.control_force_n;
         if let (Some(e), side @ (1 | -1)) = (self.end_stops, mode_stop) {
             f.end_stop_n = e.contact_force_n(side, y[idx::POSITION], v);
@@ -553,6 +609,9 @@ impl LumpedEquations {
         if self.hydro.mesh.is_none() {
             let buoyancy = self.hydro.buoyancy_net_n(y[idx::POSITION] * ch);
             f.hydrostatic_n = buoyancy * ch;
+            if !across {
+                return;
+            }
             // Across the shaft, along the frame's x axis (cos β, 0, −sin β).
             let surge = exc[SURGE] + rad[SURGE] + drag[SURGE];
             let heave = exc[HEAVE] + rad[HEAVE] + drag[HEAVE] + buoyancy;
@@ -617,6 +676,7 @@ impl LumpedEquations {
     /// output bearings resist the flywheel, and the linear bearings' friction μ_g·|N| on
     /// the side load N (which includes the engaged rack mesh's separating force, so it
     /// depends on l̈) is solved exactly with l̈, one linear equation per sign of N.
+    #[allow(clippy::too_many_arguments)]
     fn brmc_derivative(
         &self,
         b: &Brmc,
@@ -625,6 +685,7 @@ impl LumpedEquations {
         mode: Mode,
         f_ext: f64,
         f: &mut Forces,
+        full: bool,
     ) -> BrmcRates {
         let (v, position_m) = (y[idx::VELOCITY], y[idx::POSITION]);
         let r = b.ratio_rad_per_m();
@@ -763,7 +824,9 @@ impl LumpedEquations {
                 } else {
                     b.engaged_force_per_torque_per_m()
                 };
-                if !(mu > 0.0 && sliding) {
+                // The separating force and the bushings' reactions on it: outputs only
+                // when the guide's friction does not take them (it did, in the solve).
+                if full && !(mu > 0.0 && sliding) {
                     let separating = s
                         * l.separating_ratio
                         * (l.clutch_drag_torque_n_m / b.pinion_radius_m
@@ -853,10 +916,83 @@ impl LumpedEquations {
     /// Evaluates forces and the state derivative in a given mode.
     pub fn derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
         let mut f = Forces::default();
-        self.external(t_s, y, mode.end_stop, &mut f);
+        self.evaluate(t_s, y, mode, dy, Need::All, &mut f);
+        f
+    }
+
+    /// [`Self::derivative`] into `f`.
+    pub(crate) fn derivative_into(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        dy: &mut [f64],
+        f: &mut Forces,
+    ) {
+        *f = Forces::default();
+        self.evaluate(t_s, y, mode, dy, Need::All, f);
+    }
+
+    /// The forces of [`Self::derivative`] and the rates of the state other than the
+    /// radiation memory's (left as they are in `dy`): an output sample's, which reads
+    /// no radiation rate.
+    pub(crate) fn sample_forces(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        dy: &mut [f64],
+        f: &mut Forces,
+    ) {
+        *f = Forces::default();
+        self.evaluate(t_s, y, mode, dy, Need::Sample, f);
+    }
+
+    /// The derivative of [`Self::derivative`], the same bits, with the forces only as
+    /// far as the derivative and the event functions take them (the acceleration, the
+    /// clutch torque): where the loads across the shaft do not act on it (no guide
+    /// friction, no hull mesh) the side load, the bushings' reactions, the separating
+    /// force and, on an upright drag path, the surge drag (its area an arc cosine) are
+    /// left out. For the RK4 stages and the event location, whose forces are not output.
+    pub(crate) fn rates(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
+        let mut f = Forces::default();
+        self.evaluate(t_s, y, mode, dy, Need::Rates, &mut f);
+        f
+    }
+
+    /// [`Self::rates`] into `f`.
+    pub(crate) fn rates_into(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        dy: &mut [f64],
+        f: &mut Forces,
+    ) {
+        *f = Forces::default();
+        self.evaluate(t_s, y, mode, dy, Need::Rates, f);
+    }
+
+    /// The derivative and the forces `need` asks for, into `f` (at its defaults).
+    fn evaluate(
+        &self,
+        t_s: f64,
+        y: &[f64],
+        mode: Mode,
+        dy: &mut [f64],
+        need: Need,
+        f: &mut Forces,
+    ) {
+        let full = need != Need::Rates;
+        // The radiation memory's rates in the pass that makes its force (a sample reads
+        // none).
+        let (dy_head, dy_radiation) = dy.split_at_mut(idx::RADIATION);
+        let radiation_rates = (need != Need::Sample).then_some(dy_radiation);
+        self.external_of(t_s, y, mode.end_stop, f, full, radiation_rates);
+        let dy = dy_head;
         let v = y[idx::VELOCITY];
         let mut w_fly = y[idx::FLYWHEEL_SPEED].max(0.0);
-        let f_ext = Self::external_sum(&f);
+        let f_ext = Self::external_sum(f);
         let mut load_power = 0.0;
         let mut load_only_power = 0.0;
         let mut accel: f64;
@@ -873,7 +1009,7 @@ impl LumpedEquations {
                 load_only_power = load_power;
             }
             PtoModel::Brmc(b) => {
-                let p = self.brmc_derivative(b, y, w_fly, mode, f_ext, &mut f);
+                let p = self.brmc_derivative(b, y, w_fly, mode, f_ext, f, full);
                 accel = p.accel_m_s2;
                 w_dot = p.w_dot_rad_s2;
                 w_fly = p.w_fly_rad_s;
@@ -902,15 +1038,6 @@ impl LumpedEquations {
             Some(e) if mode.end_stop != 0 => e.damping_n_s_m * v * v,
             _ => 0.0,
         };
-        let (sr, cr) = self.paths.radiation;
-        let vel = [v * sr, v * cr];
-        self.hydro.radiation_derivative_of(
-            &y[idx::RADIATION..],
-            vel,
-            &mut dy[idx::RADIATION..],
-            self.surge_memory,
-        );
-        f
     }
 
     /// Mechanical energy stored in the buoy, flywheel and hydrostatic spring.
@@ -1400,7 +1527,8 @@ impl Model for Lumped {
         let mut dy = std::mem::take(&mut self.dense_dy);
         dy.resize(self.state.y.len(), 0.0);
         let sample = self.integrator.state_at(m, time_s, &mut y).map(|mode| {
-            let f = m.derivative(time_s, &y, mode, &mut dy);
+            let mut f = Forces::default();
+            m.sample_forces(time_s, &y, mode, &mut dy, &mut f);
             sample_of(m, self.kinematics, time_s, &y, mode, &f, &dy)
         });
         self.dense_y = y;

@@ -615,6 +615,28 @@ pub fn build(
     build_with_mechanism(setup, params, mech, brmc)
 }
 
+/// The longest step with the HFW branch on the rack: its rack mesh carries the HFW's
+/// reflected mass (112 kg empty, 1,136 kg full) against the buoy's, and at 5 ms its
+/// damping books a negative loss (−0.25 J over the ch4-control-on regression run, against
+/// +0.012 J at 2.5 ms and +0.065 J at 0.3125 ms, and 0.48 % off that run's generated
+/// energy, against 0.27 % at 2.5 ms).
+pub const HFW_MAX_DT_S: f64 = 0.0025;
+
+/// The multibody model's step for `scn` with the coupling solve's own step `own_s`: that,
+/// or the scenario's if smaller (the step a blow-up's error suggests is then one a user
+/// can set), or the output interval if smaller still (the model has no output between
+/// steps), and at most [`HFW_MAX_DT_S`] with the HFW branch.
+pub fn step_s(scn: &crate::scenario::Scenario, own_s: f64) -> f64 {
+    let dt_s = own_s
+        .min(scn.simulation.dt_s)
+        .min(scn.simulation.output_interval_s);
+    if setup::hfw_branch(scn).is_some() {
+        dt_s.min(HFW_MAX_DT_S)
+    } else {
+        dt_s
+    }
+}
+
 /// The multibody model of a prepared scenario built from `mech` (as loaded, not yet
 /// adapted to the scenario) instead of the scenario's URDF, with the transmission laws
 /// `brmc` ([`setup::pto_model`]).
@@ -634,13 +656,7 @@ pub fn build_with_mechanism(
     );
     let params = CouplingParams {
         backlash_m: scn.pto.backlash_m,
-        // The coupling solve's own step, or the scenario's if that is smaller (the step
-        // a blow-up's error suggests is then one a user can set), or the output
-        // interval if that is smaller still (the model has no output between steps).
-        dt_s: params
-            .dt_s
-            .min(scn.simulation.dt_s)
-            .min(scn.simulation.output_interval_s),
+        dt_s: step_s(scn, params.dt_s),
         ..params
     };
     let mut model = MultibodyModel::new(

@@ -43,7 +43,7 @@ mod model;
 mod pricing;
 
 use crate::hydro::memory::DiscreteStateSpace;
-pub use build::{build, build_with_mechanism, tilt_profile};
+pub use build::{build, build_with_mechanism, step_s, tilt_profile, HFW_MAX_DT_S};
 use coupling::{CoordinateFriction, Coupling, Solution};
 
 /// Stiffness and damping of the couplings, and the integration step.
