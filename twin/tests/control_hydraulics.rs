@@ -154,6 +154,57 @@ fn eha_lock_holds_the_piston_without_power() {
 }
 
 #[test]
+fn eha_locked_chambers_equalise_through_the_leakage_as_the_closed_form() {
+    // Pumped against the end stop to a pressure difference, then locked: the trapped
+    // chambers at fixed volumes relax as ΔP₀·e^(−λt), λ = β_e·C_l·(1/V_a + 1/V_b), with
+    // V_a·P_a + V_b·P_b kept and the compression energy lost to the leakage.
+    let params = EhaParams {
+        leakage_m3_s_pa: 2.0e-11,
+        ..EhaParams::default()
+    };
+    let locked_after_pumping = || {
+        let mut eha = Eha::new(params, chamber(), 0.19).unwrap();
+        run_eha(&mut eha, 0.005, 0.4, params.motor_speed_max_rad_s, 0.0);
+        eha.set_lock(true);
+        eha
+    };
+    let mut one_step = locked_after_pumping();
+    let mut many_steps = locked_after_pumping();
+    let (pa0, pb0) = one_step.pressures_pa();
+    let dp0 = pa0 - pb0;
+    assert!(dp0 > 1.0e6, "ΔP₀ = {dp0} Pa");
+    let stroke = one_step.chamber().params().stroke_m;
+    let area = params.piston_area_m2();
+    let x = one_step.position_m();
+    let (v_a, v_b) = (
+        params.dead_volume_m3 + area * x,
+        params.dead_volume_m3 + area * (stroke - x),
+    );
+    let rate_1_s = params.bulk_modulus_pa * params.leakage_m3_s_pa * (1.0 / v_a + 1.0 / v_b);
+    let duration_s = 1.0 / rate_1_s;
+    let e0 = one_step.energy();
+    let compression0 = one_step.compression_energy_j();
+    one_step.step(duration_s, 0.0, 50.0).unwrap();
+    run_eha(&mut many_steps, duration_s / 400.0, duration_s, 0.0, 50.0);
+    for eha in [&one_step, &many_steps] {
+        let (pa, pb) = eha.pressures_pa();
+        let expected = dp0 * (-1.0f64).exp();
+        assert!(
+            ((pa - pb) - expected).abs() < 1e-9 * dp0,
+            "ΔP {} vs {expected}",
+            pa - pb
+        );
+        let kept = v_a * pa + v_b * pb;
+        assert!((kept - (v_a * pa0 + v_b * pb0)).abs() < 1e-12 * kept);
+        let lost = e0.leakage_loss_j;
+        let leaked = eha.energy().leakage_loss_j - lost;
+        let released = compression0 - eha.compression_energy_j();
+        assert!(leaked > 0.0 && (leaked - released).abs() < 1e-9 * released);
+        assert_eq!(eha.position_m(), x);
+    }
+}
+
+#[test]
 fn eha_relief_caps_the_pressure_at_the_end_stop() {
     let mut eha = eha_at(0.18);
     let p = *eha.params();

@@ -198,8 +198,21 @@ pub fn centroid(levels: &[f64; 5]) -> f64 {
     let mut moment = 0.0;
     for j in 0..4 {
         let y0 = j as f64 * SET_HALF_WIDTH;
-        let mut knots = [0.0, 1.0, 0.5, c[j], 1.0 - c[j], c[j + 1], 1.0 - c[j + 1]];
-        knots.sort_by(f64::total_cmp);
+        // The knots in order: each pair c, 1 − c straddles ½, so the two lower ends, ½
+        // and the two upper ends are sorted by two comparisons.
+        let split = |c: f64| if c <= 0.5 { (c, 1.0 - c) } else { (1.0 - c, c) };
+        let ((lo_a, hi_a), (lo_b, hi_b)) = (split(c[j]), split(c[j + 1]));
+        let (lo_0, lo_1) = if lo_a <= lo_b {
+            (lo_a, lo_b)
+        } else {
+            (lo_b, lo_a)
+        };
+        let (hi_0, hi_1) = if hi_a <= hi_b {
+            (hi_a, hi_b)
+        } else {
+            (hi_b, hi_a)
+        };
+        let knots = [0.0, lo_0, lo_1, 0.5, hi_0, hi_1, 1.0];
         let f = |s: f64| c[j].min(1.0 - s).max(c[j + 1].min(s));
         for pair in knots.windows(2) {
             let (s0, s1) = (pair[0], pair[1]);
@@ -224,14 +237,37 @@ pub fn centroid(levels: &[f64; 5]) -> f64 {
 /// The normalised logistic sigmoid of the module doc: 0 → 0, ½ → ½, 1 → 1, odd about ½;
 /// `steepness` a ≤ 0 (or not finite) gives the identity. `x` is clamped to [0, 1].
 pub fn sigmoid(x: f64, steepness: f64) -> f64 {
-    let x = clamp_unit(x);
-    if !(steepness.is_finite() && steepness > 0.0) {
-        return x;
+    Sigmoid::new(steepness).at(x)
+}
+
+/// The sigmoid of one steepness, its ends' logistic values made once.
+#[derive(Debug, Clone, Copy)]
+struct Sigmoid {
+    steepness: f64,
+    /// The logistic at x = 0 and x = 1; `None` for the identity.
+    ends: Option<(f64, f64)>,
+}
+
+fn logistic(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+impl Sigmoid {
+    fn new(steepness: f64) -> Self {
+        let ends = (steepness.is_finite() && steepness > 0.0)
+            .then(|| (logistic(-0.5 * steepness), logistic(0.5 * steepness)));
+        Self { steepness, ends }
     }
-    let logistic = |z: f64| 1.0 / (1.0 + (-z).exp());
-    let lo = logistic(-0.5 * steepness);
-    let hi = logistic(0.5 * steepness);
-    ((logistic(steepness * (x - 0.5)) - lo) / (hi - lo)).clamp(0.0, 1.0)
+
+    fn at(&self, x: f64) -> f64 {
+        let x = clamp_unit(x);
+        match self.ends {
+            None => x,
+            Some((lo, hi)) => {
+                ((logistic(self.steepness * (x - 0.5)) - lo) / (hi - lo)).clamp(0.0, 1.0)
+            }
+        }
+    }
 }
 
 /// The fuzzy tuner: scaled |e| and |ė| in, [U_P, U_I, U_D] ∈ [0, 1]³ out.
@@ -258,8 +294,9 @@ impl FuzzyTuner {
     /// [U_P, U_I, U_D] for |e| and |ė| scaled to [0, 1] (clamped there; NaN taken as 0):
     /// inference, centroid, sigmoid.
     pub fn gains(&self, error_scaled: f64, error_rate_scaled: f64) -> [f64; 3] {
+        let sigmoid = Sigmoid::new(self.sigmoid_steepness);
         self.centroids(error_scaled, error_rate_scaled)
-            .map(|x| sigmoid(x, self.sigmoid_steepness))
+            .map(|x| sigmoid.at(x))
     }
 }
 

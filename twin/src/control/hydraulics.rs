@@ -51,10 +51,15 @@
 //!
 //! **Stepping.** The oil column is a stiff spring on the piston, k_h = β_e·A²·(1/V_a +
 //! 1/V_b) (≈ 1.4·10⁷ N/m with the defaults, ω_h ≈ 2200 rad/s, a period of 3 ms), so a
-//! step of 2–5 ms is split into sub-steps with ω_h,max·h ≤ 0.2, ω_h,max at the stiffest
-//! (end-of-stroke) position. Each sub-step is semi-implicit: the piston's velocity from the
+//! step of 2–5 ms is split into sub-steps with ω_h,max·h ≤ 0.4 (16 per period of the oil
+//! column; semi-implicit Euler is stable to 2), ω_h,max at the stiffest (end-of-stroke)
+//! position. Each sub-step is semi-implicit: the piston's velocity from the
 //! pressure and centrifugal forces with the damping implicit, then its position, then the
 //! pressures with the new velocity (symplectic Euler on the oil spring), then the valves.
+//! The sub-step bounds only the control energy: in the thesis's controlled runs the
+//! judged figures move by less than 1e-7 from 0.05 to 0.4, the control energy by about
+//! 5e-5 of itself per doubling. With the lock set the step is exact and whole: the
+//! chambers at fixed volumes equalise through the leakage as ΔP₀·e^(−λt).
 //!
 //! **Energy.** The pump's hydraulic power is Q·(P_a − P_b); the electrical power drawn is
 //! that / η_pump when pumping and that × η_pump when the pressures drive the pump as a motor
@@ -379,7 +384,7 @@ pub struct Eha {
 }
 
 /// Step of the semi-implicit piston-and-oil sub-step: ω_h,max·h ≤ this.
-const EHA_SUBSTEP_PHASE: f64 = 0.2;
+const EHA_SUBSTEP_PHASE: f64 = 0.4;
 
 impl Eha {
     /// An EHA at rest at `position_m` (clamped to the stroke), both chambers at the
@@ -504,81 +509,108 @@ impl Eha {
         } else {
             motor_speed_rad_s.clamp(-max, max)
         };
+        if self.locked {
+            self.hold(dt_s);
+            return Ok(());
+        }
         let n = (dt_s * self.hydraulic_frequency_max_rad_s() / EHA_SUBSTEP_PHASE)
             .ceil()
             .max(1.0);
-        let h = dt_s / n;
-        for _ in 0..(n as usize) {
-            self.substep(h, flywheel_omega_rad_s);
-        }
+        self.substeps(n as usize, dt_s / n, flywheel_omega_rad_s);
         Ok(())
     }
 
-    fn substep(&mut self, h: f64, flywheel_omega_rad_s: f64) {
+    /// The lock's step, exact: the piston is held and the motor off, so with the volumes
+    /// fixed V_a·P_a + V_b·P_b is conserved and ΔP = P_a − P_b decays as e^(−λt),
+    /// λ = β_e·C_l·(1/V_a + 1/V_b); the leakage dissipates C_l·ΔP₀²·(1 − e^(−2λt))/(2λ),
+    /// the compression energy lost. The pressures stay between their values at the start,
+    /// so no valve opens.
+    fn hold(&mut self, dt_s: f64) {
+        self.velocity_m_s = 0.0;
+        let p = &self.params;
+        let (v_a, v_b) = self.volumes_m3(self.position_m);
+        let rate_1_s = p.bulk_modulus_pa * p.leakage_m3_s_pa * (1.0 / v_a + 1.0 / v_b);
+        if rate_1_s <= 0.0 {
+            return;
+        }
+        let dp0 = self.pressure_a_pa - self.pressure_b_pa;
+        let change = dp0 * (-rate_1_s * dt_s).exp_m1();
+        self.pressure_a_pa += change * v_b / (v_a + v_b);
+        self.pressure_b_pa -= change * v_a / (v_a + v_b);
+        self.energy.leakage_loss_j +=
+            -p.leakage_m3_s_pa * dp0 * dp0 * (-2.0 * rate_1_s * dt_s).exp_m1() / (2.0 * rate_1_s);
+    }
+
+    /// `n` semi-implicit sub-steps of `h` with the piston free (module docs): the piston's
+    /// velocity from the pressure and centrifugal forces with the damping implicit, then
+    /// its position (inelastic stops), then the pressures with the new velocity, then the
+    /// valves; the energies booked on the way.
+    fn substeps(&mut self, n: usize, h: f64, flywheel_omega_rad_s: f64) {
         let p = self.params;
         let a = p.piston_area_m2();
-        let dp = self.pressure_a_pa - self.pressure_b_pa;
-        if self.locked {
-            self.velocity_m_s = 0.0;
-        } else {
-            self.move_piston(h, a * dp, flywheel_omega_rad_s);
-        }
-        let v = self.velocity_m_s;
-        let q_pump = p.pump_displacement_m3_rad * self.motor_speed_rad_s;
-        let q_leak = p.leakage_m3_s_pa * dp;
-        let pump_hydraulic_w = q_pump * dp;
-        self.energy.pump_hydraulic_work_j += pump_hydraulic_w * h;
-        self.energy.pump_work_j += electrical_power_w(pump_hydraulic_w, p.pump_efficiency) * h;
-        self.energy.leakage_loss_j += q_leak * dp * h;
-        let (v_a, v_b) = self.volumes_m3(self.position_m);
-        self.pressure_a_pa += h * p.bulk_modulus_pa / v_a * (q_pump - a * v - q_leak);
-        self.pressure_b_pa += h * p.bulk_modulus_pa / v_b * (-q_pump + a * v + q_leak);
-        self.pressure_a_pa = self.valves(self.pressure_a_pa, v_a);
-        self.pressure_b_pa = self.valves(self.pressure_b_pa, v_b);
-    }
-
-    /// Semi-implicit piston step under the pressure force: damping implicit, end stops
-    /// inelastic; books the piston's energies.
-    fn move_piston(&mut self, h: f64, pressure_force_n: f64, flywheel_omega_rad_s: f64) {
-        let p = self.params;
-        let f_cf = self
-            .chamber
-            .centrifugal_force_n(flywheel_omega_rad_s, self.position_m);
         let m = p.piston_mass_kg;
-        let mut v = (self.velocity_m_s + h * (pressure_force_n + f_cf) / m)
-            / (1.0 + h * p.piston_damping_n_s_m / m);
         let stroke = self.chamber.params().stroke_m;
-        let x = self.position_m + h * v;
-        let x_stop = x.clamp(0.0, stroke);
-        if x_stop != x {
-            // The stop takes the part of the sub-step beyond it: the piston arrives with v
-            // and stops, its kinetic energy lost.
-            self.energy.end_stop_loss_j += 0.5 * m * v * v;
-            v = (x_stop - self.position_m) / h;
+        let h_over_m = h / m;
+        let damping_factor = 1.0 / (1.0 + h * p.piston_damping_n_s_m / m);
+        let h_beta = h * p.bulk_modulus_pa;
+        let q_pump = p.pump_displacement_m3_rad * self.motor_speed_rad_s;
+        let (mut x, mut v) = (self.position_m, self.velocity_m_s);
+        let (mut p_a, mut p_b) = (self.pressure_a_pa, self.pressure_b_pa);
+        let mut e = self.energy;
+        for _ in 0..n {
+            let dp = p_a - p_b;
+            let pressure_force_n = a * dp;
+            let f_cf = self.chamber.centrifugal_force_n(flywheel_omega_rad_s, x);
+            v = (v + h_over_m * (pressure_force_n + f_cf)) * damping_factor;
+            let x_free = x + h * v;
+            let x_stop = x_free.clamp(0.0, stroke);
+            if x_stop != x_free {
+                // The stop takes the part of the sub-step beyond it: the piston arrives
+                // with v and stops, its kinetic energy lost.
+                e.end_stop_loss_j += 0.5 * m * v * v;
+                v = (x_stop - x) / h;
+            }
+            e.piston_work_j += pressure_force_n * v * h;
+            e.centrifugal_work_j += f_cf * v * h;
+            e.damping_loss_j += p.piston_damping_n_s_m * v * v * h;
+            x = x_stop;
+            let q_leak = p.leakage_m3_s_pa * dp;
+            let pump_hydraulic_w = q_pump * dp;
+            e.pump_hydraulic_work_j += pump_hydraulic_w * h;
+            e.pump_work_j += electrical_power_w(pump_hydraulic_w, p.pump_efficiency) * h;
+            e.leakage_loss_j += q_leak * dp * h;
+            let (v_a, v_b) = (
+                p.dead_volume_m3 + a * x,
+                p.dead_volume_m3 + a * (stroke - x),
+            );
+            let q_net = q_pump - a * v - q_leak;
+            p_a = valve(&p, &mut e, p_a + h_beta / v_a * q_net, v_a);
+            p_b = valve(&p, &mut e, p_b - h_beta / v_b * q_net, v_b);
+            if x_stop != x_free {
+                v = 0.0;
+            }
         }
-        self.energy.piston_work_j += pressure_force_n * v * h;
-        self.energy.centrifugal_work_j += f_cf * v * h;
-        self.energy.damping_loss_j += p.piston_damping_n_s_m * v * v * h;
-        self.position_m = x_stop;
-        self.velocity_m_s = if x_stop != x { 0.0 } else { v };
+        self.position_m = x;
+        self.velocity_m_s = v;
+        self.pressure_a_pa = p_a;
+        self.pressure_b_pa = p_b;
+        self.energy = e;
     }
+}
 
-    /// Check valve from the reservoir and relief valve to it, on a chamber of volume
-    /// `volume_m3` at `pressure_pa`; returns the pressure after them.
-    fn valves(&mut self, pressure_pa: f64, volume_m3: f64) -> f64 {
-        let p = &self.params;
-        if pressure_pa < p.reservoir_pressure_pa {
-            self.energy.makeup_volume_m3 +=
-                (p.reservoir_pressure_pa - pressure_pa) * volume_m3 / p.bulk_modulus_pa;
-            p.reservoir_pressure_pa
-        } else if pressure_pa > p.relief_pressure_pa {
-            let relieved_m3 = (pressure_pa - p.relief_pressure_pa) * volume_m3 / p.bulk_modulus_pa;
-            self.energy.relief_loss_j +=
-                (p.relief_pressure_pa - p.reservoir_pressure_pa) * relieved_m3;
-            p.relief_pressure_pa
-        } else {
-            pressure_pa
-        }
+/// Check valve from the reservoir and relief valve to it, on a chamber of volume
+/// `volume_m3` at `pressure_pa`; returns the pressure after them and books their flows.
+fn valve(p: &EhaParams, e: &mut EhaEnergy, pressure_pa: f64, volume_m3: f64) -> f64 {
+    if pressure_pa < p.reservoir_pressure_pa {
+        e.makeup_volume_m3 +=
+            (p.reservoir_pressure_pa - pressure_pa) * volume_m3 / p.bulk_modulus_pa;
+        p.reservoir_pressure_pa
+    } else if pressure_pa > p.relief_pressure_pa {
+        let relieved_m3 = (pressure_pa - p.relief_pressure_pa) * volume_m3 / p.bulk_modulus_pa;
+        e.relief_loss_j += (p.relief_pressure_pa - p.reservoir_pressure_pa) * relieved_m3;
+        p.relief_pressure_pa
+    } else {
+        pressure_pa
     }
 }
 
