@@ -484,3 +484,38 @@ fn csm_relief_caps_the_node() {
     assert!(csm.node_pressure_pa() <= params.relief_pressure_pa * (1.0 + 1e-9));
     assert!(csm.energy().relief_loss_j > 0.0);
 }
+
+#[test]
+fn eha_free_piston_converges_with_its_sub_step() {
+    // At a 5 ms step the free piston takes sub-steps of ω_h,max·h ≤ 0.4; steps 256 times
+    // shorter take one sub-step each, at ω_h,max·h < 0.01. Pumping against the
+    // centrifugal load, with the motor reversing, the pump's work, the centrifugal work
+    // and the piston's travel agree within 2e-4 (measured 4e-8, 6.6e-5 and 6.3e-5: a
+    // first-order method, whose error halves with the sub-step).
+    let run = |dt_s: f64| {
+        let mut eha = eha_at(0.05);
+        for (motor_rad_s, duration_s) in [(150.0, 0.6), (-80.0, 0.4), (220.0, 0.5)] {
+            run_eha(&mut eha, dt_s, duration_s, motor_rad_s, 60.0);
+        }
+        eha
+    };
+    let coarse = run(0.005);
+    let fine = run(0.005 / 256.0);
+    let (ec, ef) = (coarse.energy(), fine.energy());
+    let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+    assert!(ef.pump_work_j.abs() > 1.0, "pump work {} J", ef.pump_work_j);
+    assert!(
+        rel(ec.pump_work_j, ef.pump_work_j) < 2e-4,
+        "pump work {} J against {} J",
+        ec.pump_work_j,
+        ef.pump_work_j
+    );
+    assert!(
+        rel(ec.centrifugal_work_j, ef.centrifugal_work_j) < 2e-4,
+        "centrifugal work {} J against {} J",
+        ec.centrifugal_work_j,
+        ef.centrifugal_work_j
+    );
+    let travel = fine.position_m() - 0.05;
+    assert!(travel > 0.01 && (coarse.position_m() - fine.position_m()).abs() < 2e-4 * travel);
+}
