@@ -488,7 +488,7 @@ fn csm_relief_caps_the_node() {
 #[test]
 fn eha_free_piston_converges_with_its_sub_step() {
     // At a 5 ms step the free piston takes sub-steps of ω_h,max·h ≤ 0.4; steps 256 times
-    // shorter take one sub-step each, at ω_h,max·h < 0.01. Pumping against the
+    // shorter take one sub-step each, at ω_h,max·h ≈ 0.05. Pumping against the
     // centrifugal load, with the motor reversing, the pump's work, the centrifugal work
     // and the piston's travel agree within 2e-4 (measured 4e-8, 6.6e-5 and 6.3e-5: a
     // first-order method, whose error halves with the sub-step).
