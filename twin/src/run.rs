@@ -316,17 +316,18 @@ impl Books {
     }
 
     /// The run's output so far: the counts of the window, the summary, the samples.
-    #[allow(clippy::too_many_arguments)]
     fn output(
         &mut self,
         model: &mut dyn Model,
         hooks: &dyn Hooks,
         setup: &Setup,
         counts0: Counters,
-        samples: Vec<Sample>,
-        mechanism: Vec<MechanismState>,
+        out: Outlet,
         complete: bool,
     ) -> RunOutput {
+        let Outlet {
+            samples, mechanism, ..
+        } = out;
         let counts = model.counters();
         self.stats.engagements = counts.engagements - counts0.engagements;
         self.stats.engagement_episodes = counts.engagement_episodes - counts0.engagement_episodes;
@@ -358,6 +359,54 @@ fn no_dense_output(kind: ModelKind, dt_s: f64, output_s: f64) -> RunError {
         "the {kind} model has no output inside its steps of {dt_s} s: expected \
          simulation.output_interval_s ≥ {dt_s} s (got {output_s} s)"
     )))
+}
+
+/// Where a run's output samples go: to the observer, and kept with the mechanism's
+/// states unless the observer writes them away itself; the latest one for the hooks.
+struct Outlet {
+    /// Whether the run computes samples at all.
+    sampling: bool,
+    /// Whether the samples are kept for the output.
+    keeping: bool,
+    /// Whether the hooks read the latest sample.
+    hooks_read: bool,
+    latest: Sample,
+    samples: Vec<Sample>,
+    mechanism: Vec<MechanismState>,
+}
+
+impl Outlet {
+    /// One output instant: a fresh sample (`Some`: the hooks fill it, and it becomes the
+    /// latest when they read samples) or, when the run computes none, the latest again.
+    /// False when the observer stops the run.
+    fn emit(
+        &mut self,
+        fresh: Option<Sample>,
+        hooks: &mut dyn Hooks,
+        model: &mut dyn Model,
+        observer: &mut dyn Observer,
+    ) -> bool {
+        let s = match fresh {
+            Some(mut s) => {
+                hooks.fill_sample(&mut s);
+                if self.hooks_read {
+                    self.latest = s;
+                }
+                s
+            }
+            None => self.latest,
+        };
+        if !self.sampling {
+            return observer.go_on();
+        }
+        let st = model.mechanism_state();
+        let go_on = observer.sample_with_mechanism(&s, st.as_ref());
+        if self.keeping {
+            self.samples.push(s);
+            self.mechanism.extend(st);
+        }
+        go_on
+    }
 }
 
 /// Drives a model through the scenario's duration: `hooks` before every step, every
@@ -408,49 +457,35 @@ pub fn drive(
         drawn_start_j: hooks.energy_drawn_j(),
         wave: None,
     };
-    let mut samples = Vec::with_capacity(if observer.keeps_samples() {
-        (n_steps / stride + 1) as usize
-    } else {
-        0
-    });
-    let mut mechanism = Vec::new();
-    let mut counts0 = model.counters();
-    let mut actuators = model.actuators();
-    let declared = model.declared_actuators();
     let keeping = observer.keeps_samples();
     // Samples are computed when someone reads them: the observer, the output, or hooks
     // that read the latest one.
     let sampling = keeping || observer.reads_samples() || hooks.reads_samples();
-    // The latest sample is kept for the hooks only when they read it.
-    let hooks_read = hooks.reads_samples();
     let mut latest = if sampling {
         model.sample()
     } else {
         Sample::default()
     };
     hooks.fill_sample(&mut latest);
-    // Hands a sample (and the mechanism's state) to the observer, and keeps them unless
-    // the observer writes them away itself; false when the observer stops the run.
-    let take = |s: &Sample,
-                m: &mut dyn Model,
-                observer: &mut dyn Observer,
-                samples: &mut Vec<Sample>,
-                mech: &mut Vec<MechanismState>| {
-        if !sampling {
-            return observer.go_on();
-        }
-        let st = m.mechanism_state();
-        let go_on = observer.sample_with_mechanism(s, st.as_ref());
-        if keeping {
-            samples.push(*s);
-            mech.extend(st);
-        }
-        go_on
+    let mut out = Outlet {
+        sampling,
+        keeping,
+        hooks_read: hooks.reads_samples(),
+        latest,
+        samples: Vec::with_capacity(if keeping {
+            (n_steps / stride + 1) as usize
+        } else {
+            0
+        }),
+        mechanism: Vec::new(),
     };
+    let mut counts0 = model.counters();
+    let mut actuators = model.actuators();
+    let declared = model.declared_actuators();
     if dense && sampling && !model.keep_dense_output() {
         return Err(no_dense_output(model.kind(), dt, output_s));
     }
-    let mut stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
+    let mut stopped = !out.emit(None, hooks, model, observer);
     let mut stopped_at_s = model.time_s();
     for k in 0..n_steps {
         if stopped {
@@ -473,7 +508,7 @@ pub fn drive(
             let fresh = model.sample();
             hooks.before_step(now_s, &fresh, &mut next);
         } else {
-            hooks.before_step(now_s, &latest, &mut next);
+            hooks.before_step(now_s, &out.latest, &mut next);
         }
         if let Some(why) = hooks.failure() {
             return Err(RunError::Model(ModelError::Actuator(why)));
@@ -514,7 +549,7 @@ pub fn drive(
             Err(e) => return Err(e.into()),
         };
         if let Some(error) = failure {
-            let output = books.output(model, hooks, setup, counts0, samples, mechanism, false);
+            let output = books.output(model, hooks, setup, counts0, out, false);
             return Err(RunError::Diverged {
                 error,
                 output: Box::new(output),
@@ -554,40 +589,26 @@ pub fn drive(
                     break;
                 }
                 next_instant += 1;
-                if sampling {
-                    let mut s = if t_end_s - t_s <= instant_tol_s {
-                        model.sample()
-                    } else {
-                        let Some(s) = model.sample_inside(t_s) else {
-                            return Err(no_dense_output(model.kind(), dt, output_s));
-                        };
-                        s
-                    };
-                    hooks.fill_sample(&mut s);
-                    stopped = !take(&s, model, observer, &mut samples, &mut mechanism);
-                    if hooks_read {
-                        latest = s;
-                    }
+                let fresh = if !sampling {
+                    None
+                } else if t_end_s - t_s <= instant_tol_s {
+                    Some(model.sample())
                 } else {
-                    stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
-                }
+                    let Some(s) = model.sample_inside(t_s) else {
+                        return Err(no_dense_output(model.kind(), dt, output_s));
+                    };
+                    Some(s)
+                };
+                stopped = !out.emit(fresh, hooks, model, observer);
                 stopped_at_s = t_s.min(t_end_s);
             }
         } else if (k + 1) % stride == 0 {
-            if sampling {
-                let mut s = model.sample();
-                hooks.fill_sample(&mut s);
-                stopped = !take(&s, model, observer, &mut samples, &mut mechanism);
-                if hooks_read {
-                    latest = s;
-                }
-            } else {
-                stopped = !take(&latest, model, observer, &mut samples, &mut mechanism);
-            }
+            let fresh = sampling.then(|| model.sample());
+            stopped = !out.emit(fresh, hooks, model, observer);
             stopped_at_s = model.time_s();
         }
     }
-    let output = books.output(model, hooks, setup, counts0, samples, mechanism, !stopped);
+    let output = books.output(model, hooks, setup, counts0, out, !stopped);
     if stopped {
         // The instant of the last sample (inside the last step with dense output).
         return Err(RunError::Interrupted {

@@ -2,7 +2,7 @@
 //! by Illinois regula falsi and the step resumed from each event in the new mode.
 
 use super::events::Event;
-use super::model::{idx, Clutch, Forces, LumpedEquations, Mode, Result, State};
+use super::model::{idx, Clutch, Forces, LumpedEquations, Mode, Need, Result, State};
 use crate::model::{Counters, ModelError, ENGAGEMENT_CHATTER_S};
 
 const EVENT_TIME_TOL_S: f64 = 1e-12;
@@ -380,7 +380,7 @@ impl Integrator {
     /// Evaluates and keeps the derivative at (t, y, mode).
     fn keep(&mut self, m: &LumpedEquations, t: f64, y: &[f64], mode: Mode) {
         let memo = &mut self.memo;
-        m.derivative_into(t, y, mode, &mut memo.dy, &mut memo.forces);
+        m.evaluate_into(Need::All, t, y, mode, &mut memo.dy, &mut memo.forces);
         memo.y.copy_from_slice(y);
         memo.t_bits = t.to_bits();
         memo.mode = Some(mode);
@@ -405,11 +405,11 @@ impl Integrator {
             }
         };
         stage(&mut self.tmp, k1, 0.5 * h);
-        m.rates_into(t + 0.5 * h, &self.tmp, mode, k2, f);
+        m.evaluate_into(Need::Rates, t + 0.5 * h, &self.tmp, mode, k2, f);
         stage(&mut self.tmp, k2, 0.5 * h);
-        m.rates_into(t + 0.5 * h, &self.tmp, mode, k3, f);
+        m.evaluate_into(Need::Rates, t + 0.5 * h, &self.tmp, mode, k3, f);
         stage(&mut self.tmp, k3, h);
-        m.rates_into(t + h, &self.tmp, mode, k4, f);
+        m.evaluate_into(Need::Rates, t + h, &self.tmp, mode, k4, f);
         let sixth = h / 6.0;
         for ((((out, yi), a), (b, c)), d) in self
             .y_try

@@ -144,7 +144,7 @@ impl Forces {
 
 /// What an evaluation of the equations is for (see [`LumpedEquations::rates`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Need {
+pub(crate) enum Need {
     /// Every force and rate.
     All,
     /// The rates, and the forces the events read.
@@ -916,36 +916,8 @@ impl LumpedEquations {
     /// Evaluates forces and the state derivative in a given mode.
     pub fn derivative(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
         let mut f = Forces::default();
-        self.evaluate(t_s, y, mode, dy, Need::All, &mut f);
+        self.evaluate_into(Need::All, t_s, y, mode, dy, &mut f);
         f
-    }
-
-    /// [`Self::derivative`] into `f`.
-    pub(crate) fn derivative_into(
-        &self,
-        t_s: f64,
-        y: &[f64],
-        mode: Mode,
-        dy: &mut [f64],
-        f: &mut Forces,
-    ) {
-        *f = Forces::default();
-        self.evaluate(t_s, y, mode, dy, Need::All, f);
-    }
-
-    /// The forces of [`Self::derivative`] and the rates of the state other than the
-    /// radiation memory's (left as they are in `dy`): an output sample's, which reads
-    /// no radiation rate.
-    pub(crate) fn sample_forces(
-        &self,
-        t_s: f64,
-        y: &[f64],
-        mode: Mode,
-        dy: &mut [f64],
-        f: &mut Forces,
-    ) {
-        *f = Forces::default();
-        self.evaluate(t_s, y, mode, dy, Need::Sample, f);
     }
 
     /// The derivative of [`Self::derivative`], the same bits, with the forces only as
@@ -956,13 +928,18 @@ impl LumpedEquations {
     /// left out. For the RK4 stages and the event location, whose forces are not output.
     pub(crate) fn rates(&self, t_s: f64, y: &[f64], mode: Mode, dy: &mut [f64]) -> Forces {
         let mut f = Forces::default();
-        self.evaluate(t_s, y, mode, dy, Need::Rates, &mut f);
+        self.evaluate_into(Need::Rates, t_s, y, mode, dy, &mut f);
         f
     }
 
-    /// [`Self::rates`] into `f`.
-    pub(crate) fn rates_into(
+    /// The evaluation `need` asks for into `f`, reset first: [`Need::All`] is
+    /// [`Self::derivative`], [`Need::Rates`] [`Self::rates`], and [`Need::Sample`] the
+    /// forces of [`Self::derivative`] with the rates of the state other than the radiation
+    /// memory's (left as they are in `dy`): an output sample's, which reads no radiation
+    /// rate.
+    pub(crate) fn evaluate_into(
         &self,
+        need: Need,
         t_s: f64,
         y: &[f64],
         mode: Mode,
@@ -970,7 +947,7 @@ impl LumpedEquations {
         f: &mut Forces,
     ) {
         *f = Forces::default();
-        self.evaluate(t_s, y, mode, dy, Need::Rates, f);
+        self.evaluate(t_s, y, mode, dy, need, f);
     }
 
     /// The derivative and the forces `need` asks for, into `f` (at its defaults).
@@ -1528,7 +1505,7 @@ impl Model for Lumped {
         dy.resize(self.state.y.len(), 0.0);
         let sample = self.integrator.state_at(m, time_s, &mut y).map(|mode| {
             let mut f = Forces::default();
-            m.sample_forces(time_s, &y, mode, &mut dy, &mut f);
+            m.evaluate_into(Need::Sample, time_s, &y, mode, &mut dy, &mut f);
             sample_of(m, self.kinematics, time_s, &y, mode, &f, &dy)
         });
         self.dense_y = y;
