@@ -198,20 +198,12 @@ pub fn centroid(levels: &[f64; 5]) -> f64 {
     let mut moment = 0.0;
     for j in 0..4 {
         let y0 = j as f64 * SET_HALF_WIDTH;
-        // The knots in order: each pair c, 1 − c straddles ½, so the two lower ends, ½
-        // and the two upper ends are sorted by two comparisons.
-        let split = |c: f64| if c <= 0.5 { (c, 1.0 - c) } else { (1.0 - c, c) };
-        let ((lo_a, hi_a), (lo_b, hi_b)) = (split(c[j]), split(c[j + 1]));
-        let (lo_0, lo_1) = if lo_a <= lo_b {
-            (lo_a, lo_b)
-        } else {
-            (lo_b, lo_a)
-        };
-        let (hi_0, hi_1) = if hi_a <= hi_b {
-            (hi_a, hi_b)
-        } else {
-            (hi_b, hi_a)
-        };
+        // The knots in order: each pair c, 1 − c straddles ½, so ordering each pair and
+        // then the two lower ends and the two upper ends sorts them.
+        let ordered = |a: f64, b: f64| if a <= b { (a, b) } else { (b, a) };
+        let ((lo_a, hi_a), (lo_b, hi_b)) =
+            (ordered(c[j], 1.0 - c[j]), ordered(c[j + 1], 1.0 - c[j + 1]));
+        let ((lo_0, lo_1), (hi_0, hi_1)) = (ordered(lo_a, lo_b), ordered(hi_a, hi_b));
         let knots = [0.0, lo_0, lo_1, 0.5, hi_0, hi_1, 1.0];
         let f = |s: f64| c[j].min(1.0 - s).max(c[j + 1].min(s));
         for pair in knots.windows(2) {

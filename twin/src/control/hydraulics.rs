@@ -579,10 +579,7 @@ impl Eha {
             e.pump_hydraulic_work_j += pump_hydraulic_w * h;
             e.pump_work_j += electrical_power_w(pump_hydraulic_w, p.pump_efficiency) * h;
             e.leakage_loss_j += q_leak * dp * h;
-            let (v_a, v_b) = (
-                p.dead_volume_m3 + a * x,
-                p.dead_volume_m3 + a * (stroke - x),
-            );
+            let (v_a, v_b) = self.volumes_m3(x);
             let q_net = q_pump - a * v - q_leak;
             p_a = valve(&p, &mut e, p_a + h_beta / v_a * q_net, v_a);
             p_b = valve(&p, &mut e, p_b - h_beta / v_b * q_net, v_b);
