@@ -301,6 +301,79 @@ fn gear_ratio_must_match_the_urdf() {
     );
 }
 
+/// On a fixed frame the turning links are on locked axes, with no joint for the solver;
+/// on the tilt servo (`frame.tilt_servo = true`: the frame is a dynamic body the servo
+/// holds at its tilt) they are on Rapier's revolute joints. The two mechanisms turn
+/// alike: window energies and amplitude within 2e-5 (measured: 3.6e-6, what the servo's
+/// compliance lets the frame move), the same clutch engagements, the window's books
+/// closed to 1e-4. Level only: tilted, the frame's weight turns the servo off its
+/// target (6.7e-4 of the energy at 10°); the tilted fixed frame is judged against the
+/// lumped model by `tilt_sweep_agrees_with_the_lumped_model`.
+#[test]
+fn links_on_locked_axes_turn_as_on_revolute_joints() {
+    {
+        let tilt = 0;
+        let at = |servo: bool| {
+            let set = [
+                format!("frame.tilt_deg={tilt}"),
+                format!("frame.tilt_servo={servo}"),
+                "simulation.duration_s=30".to_string(),
+                "simulation.window_s=10".to_string(),
+            ];
+            let set: Vec<&str> = set.iter().map(String::as_str).collect();
+            let setup = run::setup(&scenario("thesis/ch3-case2.toml", &set)).unwrap();
+            let mut model = twin::multibody::build(&setup, CouplingParams::default()).unwrap();
+            let joints = model.solver_joints();
+            let out = run::drive(
+                &mut model,
+                &setup,
+                &mut twin::model::NoHooks,
+                &mut NoObserver,
+            )
+            .unwrap();
+            (joints, out.summary)
+        };
+        let ((locked_joints, locked), (jointed_joints, jointed)) = (at(false), at(true));
+        // The shaft's prismatic joint alone; with the servo also the tilt joint and the
+        // five turning links' revolute joints.
+        assert_eq!((locked_joints, jointed_joints), (1, 7), "tilt {tilt}°");
+        for (name, a, b) in [
+            (
+                "generated energy",
+                locked.generated_energy_j,
+                jointed.generated_energy_j,
+            ),
+            (
+                "absorbed power",
+                locked.mean_absorbed_power_w,
+                jointed.mean_absorbed_power_w,
+            ),
+            (
+                "buoy amplitude",
+                locked.buoy_amplitude_m,
+                jointed.buoy_amplitude_m,
+            ),
+        ] {
+            eprintln!("tilt {tilt}°: {name} {a} on locked axes, {b} on joints");
+            assert!(rel(a, b) < 2e-5, "tilt {tilt}°: {name} {a} against {b}");
+        }
+        assert_eq!(locked.clutch_engagements, jointed.clutch_engagements);
+        for s in [&locked, &jointed] {
+            eprintln!(
+                "tilt {tilt}°: audit residual {:.2e}, in the window {:.2e}",
+                s.energy_audit.residual_fraction, s.window_energy.residual_fraction
+            );
+            assert!(s.window_energy.residual_fraction.abs() < 1e-4, "{s:?}");
+        }
+        // The whole run's books close as before on the fixed frame (the servo's frame
+        // swings through the start-up: its audit is the servo tests' concern).
+        assert!(
+            locked.energy_audit.residual_fraction.abs() < 1e-4,
+            "{locked:?}"
+        );
+    }
+}
+
 /// The 5 ms step against 2 ms: the generated energy within 0.2 % on the study's cases
 /// with the ideal mechanism and with a 0.25 mm backlash (measured: 0.04–0.16 %; the
 /// fixed step places clutch hand-overs, stick–slip and impacts on its grid), and both

@@ -5,8 +5,8 @@
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 use rapier3d_f64::math::{Pose, Vector};
 use rapier3d_f64::prelude::{
-    GenericJointBuilder, ImpulseJointHandle, JointAxesMask, MassProperties, PhysicsWorld,
-    PrismaticJointBuilder, RevoluteJointBuilder, RigidBodyBuilder, RigidBodyHandle,
+    GenericJointBuilder, ImpulseJointHandle, JointAxesMask, LockedAxes, MassProperties,
+    PhysicsWorld, PrismaticJointBuilder, RevoluteJointBuilder, RigidBodyBuilder, RigidBodyHandle,
 };
 
 use super::coupling;
@@ -227,7 +227,14 @@ impl MultibodyModel {
                     .flat_map(|_| HFW_LINKS.iter().copied().zip(HFW_JOINTS)),
             )
             .collect();
-        let placed = insert_gears(&mut world, frame, &mechanism, &world_of, &turning)?;
+        let frame_fixed = world.bodies[frame].is_fixed();
+        let placed = insert_gears(
+            &mut world,
+            (frame, frame_fixed),
+            &mechanism,
+            &world_of,
+            &turning,
+        )?;
         let gears = placed.bodies;
         // Coordinates of parts the mechanism does not have stay at rest with unit inertia.
         let mut inertia = [1.0; NQ];
@@ -406,9 +413,14 @@ struct PlacedGears {
 /// Inserts the turning links `names` (link, joint): pinions, drive gears, the output
 /// shaft (merged with the flywheel and brake rotor it carries) and, with the HFW branch,
 /// its pinion and chamber, on revolute joints to the frame.
+///
+/// On a fixed frame a link whose axis lies along a world axis and through its centre of
+/// mass turns on locked axes instead ([`locked_revolute`]): its translations and its
+/// rotations across the axis are removed from its dynamics, the revolute joint exactly,
+/// with no constraint for the solver to assemble and solve each step.
 fn insert_gears(
     world: &mut PhysicsWorld,
-    frame: RigidBodyHandle,
+    (frame, frame_fixed): (RigidBodyHandle, bool),
     mechanism: &Mechanism,
     world_of: &dyn Fn(&str) -> Isometry3<f64>,
     names: &[(&str, &str)],
@@ -433,20 +445,35 @@ fn insert_gears(
             (j.axis.transpose() * l.inertia_kg_m2 * j.axis.into_inner())[(0, 0)]
                 + l.mass_kg * d.norm_squared(),
         );
+        let pose = world_of(ln);
+        let locked = if frame_fixed {
+            locked_revolute(&pose, &j.axis.into_inner(), &l.com_m)
+        } else {
+            None
+        };
+        let mut builder = RigidBodyBuilder::dynamic().pose(pose_of(&pose));
+        if let Some(axes) = locked {
+            l.inertia_kg_m2 = axial_principal(&l.inertia_kg_m2, &j.axis.into_inner());
+            // The bearings carry the gyroscopic moment of a spin about a fixed axis; left
+            // on, Rapier's explicit gyroscopic correction (in the principal frame, past
+            // the locks) feeds roundoff into the locked rotations, where nothing damps it.
+            builder = builder.locked_axes(axes).gyroscopic_forces_enabled(false);
+        }
         let body = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(pose_of(&world_of(ln)))
+            builder
                 .additional_mass_properties(mass_props(&l))
                 .can_sleep(false)
                 .build(),
         );
-        // The joint axis: in the frame's coordinates, and the URDF axis in the body's.
-        let rev = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-            .local_axis1(v(&axis_local))
-            .local_axis2(v(&j.axis.into_inner()))
-            .local_anchor1(v(&j.parent_from_joint.translation.vector))
-            .local_anchor2(Vector::ZERO);
-        world.impulse_joints.insert(frame, body, rev, true);
+        if locked.is_none() {
+            // The joint axis: in the frame's coordinates, and the URDF axis in the body's.
+            let rev = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_axis1(v(&axis_local))
+                .local_axis2(v(&j.axis.into_inner()))
+                .local_anchor1(v(&j.parent_from_joint.translation.vector))
+                .local_anchor2(Vector::ZERO);
+            world.impulse_joints.insert(frame, body, rev, true);
+        }
         placed.bodies.push(body);
         if *ln == "output_shaft" {
             placed.output_body = (l, j.axis.into_inner());
@@ -455,6 +482,49 @@ fn insert_gears(
         }
     }
     Ok(placed)
+}
+
+/// The locked axes that make a body at `pose` a revolute joint about `axis_local` (its
+/// link's coordinates) on a fixed frame: every translation and the rotations about the
+/// two world axes across it. `None` unless the axis lies along a world axis (within
+/// 1e-12) and passes through the centre of mass `com_local` (within 1e-12 m): Rapier
+/// locks world axes and turns a body about its centre of mass.
+fn locked_revolute(
+    pose: &Isometry3<f64>,
+    axis_local: &Vector3<f64>,
+    com_local: &Vector3<f64>,
+) -> Option<LockedAxes> {
+    const TOLERANCE: f64 = 1e-12;
+    let off_axis = com_local - com_local.dot(axis_local) * axis_local;
+    if off_axis.norm() > TOLERANCE {
+        return None;
+    }
+    let a = pose.rotation * axis_local;
+    let free = (0..3).find(|&k| (a[k].abs() - 1.0).abs() <= TOLERANCE)?;
+    let rotations = [
+        LockedAxes::ROTATION_LOCKED_X,
+        LockedAxes::ROTATION_LOCKED_Y,
+        LockedAxes::ROTATION_LOCKED_Z,
+    ];
+    Some(
+        (0..3)
+            .filter(|&k| k != free)
+            .fold(LockedAxes::TRANSLATION_LOCKED, |m, k| m | rotations[k]),
+    )
+}
+
+/// The inertia `inertia` (about the centre of mass) without its products between `axis`
+/// and the plane across it. A body on a revolute joint about `axis` turns with the
+/// inertia about it alone, τ = I_aa·α; on locked axes Rapier uses (I⁻¹)_aa, which equals
+/// 1/I_aa once those products are gone. The kinetic energy of a spin about `axis` is
+/// unchanged.
+fn axial_principal(
+    inertia: &nalgebra::Matrix3<f64>,
+    axis: &Vector3<f64>,
+) -> nalgebra::Matrix3<f64> {
+    let along = axis * axis.transpose();
+    let across = nalgebra::Matrix3::identity() - along;
+    across * inertia * across + along * inertia * along
 }
 
 /// Merges the output shaft's fixed children (flywheel, brake rotor) into its link `l`,

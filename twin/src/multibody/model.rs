@@ -872,6 +872,14 @@ impl MultibodyModel {
         fw.dot(&(iso_of(frame.position()).rotation * Vector3::y()))
     }
 
+    /// How many of Rapier's impulse joints the solver assembles each step: the shaft's
+    /// prismatic joint, and on a frame that moves (the tilt servo) the tilt joint and a
+    /// revolute joint per turning link; on a fixed frame the turning links are on locked
+    /// axes instead.
+    pub fn solver_joints(&self) -> usize {
+        self.world.impulse_joints.len()
+    }
+
     /// Current frame tilt.
     pub fn tilt_angle(&self) -> f64 {
         let f = iso_of(self.world.bodies[self.frame].position());
