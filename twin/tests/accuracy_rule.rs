@@ -8,16 +8,22 @@
 //! inertia controller's runs are held to the same rule: their step is the controller's
 //! sample period (5 ms).
 //!
-//! The multibody model: on the thesis's regular-wave scenarios and the regression cases'
-//! multibody runs without backlash or inertia controller, its 5 ms step against the same
-//! model at 1/16 of it (0.3125 ms), with the same engagement episodes
-//! ([`twin::model::ENGAGEMENT_CHATTER_S`]) and an audit that closes. The rule
-//! (0.2 %) holds on 6 of the 17 cases; the others are up to 0.56 % off (ch3-case1, the
-//! ch5 cases and ch4-control-off; the first two's references also move by up to 0.18 %
-//! when halved: the compliant
-//! sprag's and meshes' ringing at each engagement is resolved only below about 0.3 ms).
-//! The test holds the model to what it measures today, so that a change that makes it
-//! worse fails, and prints every case's figures.
+//! The multibody model, in two tests. Its converged reference, as the rule defines it
+//! (halving the step moves no judged figure by more than 1e-4), is 5 ms / 512 = 9.8 µs:
+//! the couplings' stiff modes (the gear mesh's ~225 Hz at ζ ≈ 0.07, the sprags' and the
+//! free pinions' higher) ring at every engagement, and the sprags chatter while they
+//! ring down; that is resolved only below ~0.15 ms, and the reference converges only
+//! once it is (ch3-case1, generated energy per halving from 0.156 ms: −7.8e-4, −4.6e-4,
+//! −2.4e-4, −6.7e-5). Against it the 5 ms step is within the rule's 0.2 % on ch3-case2
+//! (9.4e-4) and 0.62 % off on ch3-case1, whose ring-down costs more of its smaller
+//! energy: the 5 ms step damps the ring in one step and misses what the chatter
+//! dissipates. The first test computes that reference for those two cases. The second
+//! runs the thesis's regular-wave scenarios and the regression cases' multibody runs
+//! without backlash or inertia controller at 5 ms and at 1/16 of it (0.3125 ms, which
+//! is not converged: it moves by up to 0.18 % when halved), with the same engagement
+//! episodes ([`twin::model::ENGAGEMENT_CHATTER_S`]) and an audit that closes, and holds
+//! the model to what it measures today, so that a change that makes it worse fails; it
+//! prints every case's figures.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -315,6 +321,50 @@ fn the_multibody_step_is_within_0_2_percent_of_a_converged_reference() {
                 "{}: the audit leaves {:.2e} of the energy",
                 r.name, audit.residual_fraction
             ));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
+
+/// The multibody model's converged reference (the first test of the module's note):
+/// ch3-case2 and ch3-case1 at 5 ms, at 5 ms / 256 and at 5 ms / 512.
+const MULTIBODY_CONVERGED_DIVISORS: [f64; 2] = [256.0, 512.0];
+/// ch3-case1's 5 ms step off that reference (measured 6.2e-3 in generated energy,
+/// 5.7e-3 in absorbed power, 5.9e-3 in amplitude): held so that a worse change fails.
+const MEASURED_MULTIBODY_CASE1: f64 = 7e-3;
+
+#[test]
+fn the_multibody_model_converges_where_its_couplings_ring_down_resolved() {
+    let thesis = root().join("assets/scenarios/thesis");
+    let cases: Vec<(String, PathBuf, Vec<String>)> = ["ch3-case2", "ch3-case1"]
+        .iter()
+        .map(|c| (c.to_string(), thesis.join(format!("{c}.toml")), Vec::new()))
+        .collect();
+    let default_dt = twin::multibody::CouplingParams::default().dt_s;
+    let rows = rows(
+        &cases,
+        ModelKind::Multibody,
+        |scn| twin::multibody::step_s(scn, default_dt),
+        MULTIBODY_CONVERGED_DIVISORS,
+    );
+    let mut failures = Vec::new();
+    for r in &rows {
+        let limit = if r.name == "ch3-case2" {
+            RULE_MULTIBODY
+        } else {
+            MEASURED_MULTIBODY_CASE1
+        };
+        // The reference converged as the rule asks: 1e-4 for the multibody model.
+        let line = judge_figures(r, limit, 1e-4, RULE_MULTIBODY, &mut failures);
+        eprintln!(
+            "{line} episodes {} (ref {}; raw engagements {} / {})",
+            r.default.clutch_engagement_episodes,
+            r.finer.clutch_engagement_episodes,
+            r.default.clutch_engagements,
+            r.finer.clutch_engagements
+        );
+        if r.default.clutch_engagement_episodes != r.finer.clutch_engagement_episodes {
+            failures.push(format!("{}: the engagement episodes differ", r.name));
         }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
