@@ -301,8 +301,8 @@ fn gear_ratio_must_match_the_urdf() {
     );
 }
 
-/// On a fixed frame the turning links are on locked axes, with no joint for the solver;
-/// on the tilt servo (`frame.tilt_servo = true`: the frame is a dynamic body the servo
+/// On a level fixed frame the turning links and the shaft are on locked axes, with no
+/// joint for the solver; on the tilt servo (`frame.tilt_servo = true`: the frame is a dynamic body the servo
 /// holds at its tilt) they are on Rapier's revolute joints. The two mechanisms turn
 /// alike: window energies and amplitude within 2e-5 (measured: 3.6e-6, what the servo's
 /// compliance lets the frame move), the same clutch engagements, the window's books
@@ -334,9 +334,9 @@ fn links_on_locked_axes_turn_as_on_revolute_joints() {
             (joints, out.summary)
         };
         let ((locked_joints, locked), (jointed_joints, jointed)) = (at(false), at(true));
-        // The shaft's prismatic joint alone; with the servo also the tilt joint and the
-        // five turning links' revolute joints.
-        assert_eq!((locked_joints, jointed_joints), (1, 7), "tilt {tilt}°");
+        // None on the level fixed frame (the shaft on locked axes too); on the servo the
+        // tilt joint, the shaft's prismatic joint and five revolute joints.
+        assert_eq!((locked_joints, jointed_joints), (0, 7), "tilt {tilt}°");
         for (name, a, b) in [
             (
                 "generated energy",

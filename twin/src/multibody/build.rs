@@ -116,32 +116,86 @@ fn insert_frame(
 }
 
 /// The buoy body (its URDF link, scaled to `body_mass_kg` with its added mass) at its
-/// pose, on the prismatic shaft joint to the frame.
+/// pose, on the prismatic shaft joint to the frame; on a fixed frame whose shaft lies
+/// along a world axis (a level frame) on locked axes instead, every rotation and the
+/// translations across the shaft, and no joint (`None`): its reactions are then the
+/// applied loads across the shaft ([`MultibodyModel::measured_reactions_n`]).
 fn insert_buoy(
     world: &mut PhysicsWorld,
-    frame: RigidBodyHandle,
+    (frame, frame_fixed): (RigidBodyHandle, bool),
     (buoy_urdf, shaft_j): (&Link, &Joint),
-    buoy_world: &Isometry3<f64>,
+    (buoy_world, frame_world): (&Isometry3<f64>, &Isometry3<f64>),
     body_mass_kg: f64,
-) -> (RigidBodyHandle, ImpulseJointHandle) {
+) -> (RigidBodyHandle, Option<ImpulseJointHandle>) {
     let mut buoy_link = buoy_urdf.clone();
     let inertia_scale = body_mass_kg / buoy_link.mass_kg;
     buoy_link.mass_kg = body_mass_kg;
     buoy_link.inertia_kg_m2 *= inertia_scale;
+    let axis_frame = shaft_j.parent_from_joint.rotation * shaft_j.axis.into_inner();
+    let locked = if frame_fixed {
+        locked_prismatic(&(frame_world.rotation * axis_frame))
+    } else {
+        None
+    };
+    let mut builder = RigidBodyBuilder::dynamic().pose(pose_of(buoy_world));
+    if let Some(axes) = locked {
+        builder = builder.locked_axes(axes).gyroscopic_forces_enabled(false);
+    }
     let buoy = world.bodies.insert(
-        RigidBodyBuilder::dynamic()
-            .pose(pose_of(buoy_world))
+        builder
             .additional_mass_properties(mass_props(&buoy_link))
             .can_sleep(false)
             .build(),
     );
-    let axis = v(&(shaft_j.parent_from_joint.rotation * shaft_j.axis.into_inner()));
-    let prism = PrismaticJointBuilder::new(axis)
+    if locked.is_some() {
+        return (buoy, None);
+    }
+    let prism = PrismaticJointBuilder::new(v(&axis_frame))
         .local_anchor1(v(&shaft_j.parent_from_joint.translation.vector))
         .local_anchor2(Vector::ZERO);
     let shaft_joint = world.impulse_joints.insert(frame, buoy, prism, true);
-    (buoy, shaft_joint)
+    (buoy, Some(shaft_joint))
 }
+
+/// The locked axes that make a body a prismatic joint along `axis_world` on a fixed
+/// frame: every rotation and the translations across it; `None` unless it lies along a
+/// world axis (within 1e-12).
+fn locked_prismatic(axis_world: &Vector3<f64>) -> Option<LockedAxes> {
+    world_axis(axis_world).map(|k| locked_all_but(Some(k), None))
+}
+
+/// Every world axis locked but the translation along `free_translation` and the
+/// rotation about `free_rotation` (0, 1, 2: x, y, z).
+fn locked_all_but(free_translation: Option<usize>, free_rotation: Option<usize>) -> LockedAxes {
+    const TRANSLATIONS: [LockedAxes; 3] = [
+        LockedAxes::TRANSLATION_LOCKED_X,
+        LockedAxes::TRANSLATION_LOCKED_Y,
+        LockedAxes::TRANSLATION_LOCKED_Z,
+    ];
+    const ROTATIONS: [LockedAxes; 3] = [
+        LockedAxes::ROTATION_LOCKED_X,
+        LockedAxes::ROTATION_LOCKED_Y,
+        LockedAxes::ROTATION_LOCKED_Z,
+    ];
+    (0..3).fold(LockedAxes::empty(), |mut m, k| {
+        if free_translation != Some(k) {
+            m |= TRANSLATIONS[k];
+        }
+        if free_rotation != Some(k) {
+            m |= ROTATIONS[k];
+        }
+        m
+    })
+}
+
+/// The world axis (0, 1, 2) the unit vector `a` lies along, within 1e-12.
+fn world_axis(a: &Vector3<f64>) -> Option<usize> {
+    (0..3).find(|&k| (a[k].abs() - 1.0).abs() <= LOCKED_AXIS_TOLERANCE)
+}
+
+/// How far from a world axis (and from the centre of mass, m) a joint axis may be for
+/// its body to ride locked axes.
+const LOCKED_AXIS_TOLERANCE: f64 = 1e-12;
 
 impl MultibodyModel {
     /// Builds the model. `mechanism` must already be adapted to the scenario
@@ -209,11 +263,12 @@ impl MultibodyModel {
         // Buoy on the prismatic shaft joint.
         let buoy_urdf = link_of(&mechanism, "buoy")?;
         let shaft_j = joint_of(&mechanism, "shaft")?;
+        let frame_fixed = world.bodies[frame].is_fixed();
         let (buoy, shaft_joint) = insert_buoy(
             &mut world,
-            frame,
+            (frame, frame_fixed),
             (&buoy_urdf, &shaft_j),
-            &world_of("buoy"),
+            (&world_of("buoy"), &world_of("tilt_frame")),
             buoy_body_mass,
         );
 
@@ -227,7 +282,6 @@ impl MultibodyModel {
                     .flat_map(|_| HFW_LINKS.iter().copied().zip(HFW_JOINTS)),
             )
             .collect();
-        let frame_fixed = world.bodies[frame].is_fixed();
         let placed = insert_gears(
             &mut world,
             (frame, frame_fixed),
@@ -309,6 +363,7 @@ impl MultibodyModel {
             last_solution: Default::default(),
             friction_shares: Default::default(),
             side_load_n: 0.0,
+            buoy_across: (0.0, 0.0),
             guide,
             bushing_n: [0.0; 2],
             explicit_bushing_n: [0.0; 2],
@@ -494,23 +549,12 @@ fn locked_revolute(
     axis_local: &Vector3<f64>,
     com_local: &Vector3<f64>,
 ) -> Option<LockedAxes> {
-    const TOLERANCE: f64 = 1e-12;
     let off_axis = com_local - com_local.dot(axis_local) * axis_local;
-    if off_axis.norm() > TOLERANCE {
+    if off_axis.norm() > LOCKED_AXIS_TOLERANCE {
         return None;
     }
-    let a = pose.rotation * axis_local;
-    let free = (0..3).find(|&k| (a[k].abs() - 1.0).abs() <= TOLERANCE)?;
-    let rotations = [
-        LockedAxes::ROTATION_LOCKED_X,
-        LockedAxes::ROTATION_LOCKED_Y,
-        LockedAxes::ROTATION_LOCKED_Z,
-    ];
-    Some(
-        (0..3)
-            .filter(|&k| k != free)
-            .fold(LockedAxes::TRANSLATION_LOCKED, |m, k| m | rotations[k]),
-    )
+    let free = world_axis(&(pose.rotation * axis_local))?;
+    Some(locked_all_but(None, Some(free)))
 }
 
 /// The inertia `inertia` (about the centre of mass) without its products between `axis`

@@ -245,6 +245,7 @@ impl MultibodyModel {
             }
         }
         let p_contact = p;
+        self.buoy_across = (f_hydro.dot(&x_f), torque.dot(&(f.rotation * Vector3::y())));
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
             b.add_force(v(&f_hydro), true);
             if torque != Vector3::zeros() {
@@ -383,8 +384,15 @@ impl MultibodyModel {
             let rest = self.sphere_rest_z_m - self.frame_pivot_z_m;
             f * nalgebra::Point3::new(0.0, 0.0, rest + g.geometry.pinion_contact_m)
         });
+        let sep = x_f * (separating[0] + separating[1]);
+        if sep != Vector3::zeros() {
+            let h = self.params.dt_s;
+            let com = n3(self.world.bodies[self.buoy].center_of_mass());
+            let arm = p_contact.map_or(Vector3::zeros(), |pc| pc.coords - com);
+            self.buoy_across.0 += sep.dot(&x_f) / h;
+            self.buoy_across.1 += arm.cross(&sep).dot(&y) / h;
+        }
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            let sep = x_f * (separating[0] + separating[1]);
             match p_contact {
                 Some(pc) if sep != Vector3::zeros() => {
                     b.apply_impulse(v(&(e * gen[L])), true);
@@ -417,26 +425,13 @@ impl MultibodyModel {
         }
     }
 
-    /// The guide friction's magnitude on the bushings' reactions `bushing_n`, or on the
-    /// side load `side_n` for a guide without bushings.
-    fn guide_friction_n(&self, side_n: f64, bushing_n: [f64; 2]) -> f64 {
-        match &self.guide {
-            Some(g) => g.friction_n(bushing_n),
-            None => self.brmc.losses.guide_friction_n(side_n),
-        }
-    }
-
-    /// The side load the shaft's linear bearings carried over the last step, from the
-    /// prismatic joint's reaction (+ along the frame's x; the load on the bearings, as
-    /// the lumped model's), and the two bushings' reactions on the shaft that make up
-    /// the joint's force F across the shaft and its moment M about the sphere centre:
-    /// N₁ + N₂ = F, (u₁ − l)·N₁ + (u₂ − l)·N₂ = M.
-    fn measured_reactions_n(&self) -> (f64, [f64; 2]) {
-        let h = self.params.dt_s;
-        let Some(j) = self.world.impulse_joints.get(self.shaft_joint) else {
-            return (0.0, [0.0; 2]);
-        };
-        let fr = iso_of(self.world.bodies[self.frame].position());
+    /// The shaft joint `j`'s reaction on the frame (at pose `fr`) over a step of `h`: its
+    /// force along the frame's x and its torque about the frame's y.
+    fn joint_reaction(
+        j: &rapier3d_f64::prelude::ImpulseJoint,
+        fr: &Isometry3<f64>,
+        h: f64,
+    ) -> (f64, f64) {
         let frame1 = fr * iso_of(&j.data.local_frame1);
         let x_f = fr.rotation * Vector3::x();
         let y_f = fr.rotation * Vector3::y();
@@ -453,6 +448,35 @@ impl MultibodyModel {
                 .map(|i| j.impulses[3 + i] * axes.column(i).dot(&y_f))
                 .sum::<f64>()
             / h;
+        (force, torque)
+    }
+
+    /// The guide friction's magnitude on the bushings' reactions `bushing_n`, or on the
+    /// side load `side_n` for a guide without bushings.
+    fn guide_friction_n(&self, side_n: f64, bushing_n: [f64; 2]) -> f64 {
+        match &self.guide {
+            Some(g) => g.friction_n(bushing_n),
+            None => self.brmc.losses.guide_friction_n(side_n),
+        }
+    }
+
+    /// The side load the shaft's linear bearings carried over the last step, from the
+    /// prismatic joint's reaction (+ along the frame's x; the load on the bearings, as
+    /// the lumped model's), and the two bushings' reactions on the shaft that make up
+    /// the joint's force F across the shaft and its moment M about the sphere centre:
+    /// N₁ + N₂ = F, (u₁ − l)·N₁ + (u₂ − l)·N₂ = M.
+    fn measured_reactions_n(&self) -> (f64, [f64; 2]) {
+        let h = self.params.dt_s;
+        let fr = iso_of(self.world.bodies[self.frame].position());
+        let (force, torque) = match self.shaft_joint {
+            Some(handle) => match self.world.impulse_joints.get(handle) {
+                Some(j) => Self::joint_reaction(j, &fr, h),
+                None => return (0.0, [0.0; 2]),
+            },
+            // On locked axes the shaft moves only along itself: the bushings take every
+            // load across it, and the frame their opposite, the loads themselves.
+            None => self.buoy_across,
+        };
         let Some(g) = &self.guide else {
             return (force, [0.0; 2]);
         };
@@ -872,10 +896,10 @@ impl MultibodyModel {
         fw.dot(&(iso_of(frame.position()).rotation * Vector3::y()))
     }
 
-    /// How many of Rapier's impulse joints the solver assembles each step: the shaft's
-    /// prismatic joint, and on a frame that moves (the tilt servo) the tilt joint and a
+    /// How many of Rapier's impulse joints the solver assembles each step: on a frame
+    /// that moves (the tilt servo) the tilt joint, the shaft's prismatic joint and a
     /// revolute joint per turning link; on a fixed frame the turning links are on locked
-    /// axes instead.
+    /// axes instead, and on a level one the shaft too (none).
     pub fn solver_joints(&self) -> usize {
         self.world.impulse_joints.len()
     }
