@@ -792,3 +792,79 @@ pub fn build_with_mechanism(
     }
     Ok(model)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+
+    use super::*;
+
+    fn tilted(beta_rad: f64) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            nalgebra::Translation3::new(0.1, 0.2, 0.9),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), beta_rad),
+        )
+    }
+
+    #[test]
+    fn a_gear_about_the_tilt_axis_turns_on_locked_axes_at_any_tilt() {
+        let axes = LockedAxes::TRANSLATION_LOCKED
+            | LockedAxes::ROTATION_LOCKED_X
+            | LockedAxes::ROTATION_LOCKED_Z;
+        for beta in [0.0, 0.17, -0.5] {
+            let pose = tilted(beta);
+            // About ±y, its centre of mass anywhere along the axis.
+            for axis in [Vector3::y(), -Vector3::y()] {
+                let com = Vector3::new(0.0, -0.25, 0.0);
+                assert_eq!(locked_revolute(&pose, &axis, &com), Some(axes));
+            }
+            // Off the axis, the body would turn about its centre of mass: a joint.
+            let com = Vector3::new(1e-6, 0.0, 0.0);
+            assert_eq!(locked_revolute(&pose, &Vector3::y(), &com), None);
+        }
+        // An axis across the tilt's turns away from the world's: a joint.
+        let com = Vector3::zeros();
+        assert_eq!(locked_revolute(&tilted(0.17), &Vector3::x(), &com), None);
+        assert_eq!(
+            locked_revolute(&tilted(0.0), &Vector3::x(), &com),
+            Some(
+                LockedAxes::TRANSLATION_LOCKED
+                    | LockedAxes::ROTATION_LOCKED_Y
+                    | LockedAxes::ROTATION_LOCKED_Z
+            )
+        );
+    }
+
+    #[test]
+    fn the_shaft_rides_locked_axes_only_along_a_world_axis() {
+        let level = locked_prismatic(&Vector3::z()).unwrap();
+        assert_eq!(
+            level,
+            LockedAxes::ROTATION_LOCKED
+                | LockedAxes::TRANSLATION_LOCKED_X
+                | LockedAxes::TRANSLATION_LOCKED_Y
+        );
+        let tilted_axis = tilted(0.17).rotation * Vector3::z();
+        assert_eq!(locked_prismatic(&tilted_axis), None);
+    }
+
+    #[test]
+    fn a_locked_link_s_inertia_keeps_its_axial_part_and_loses_the_products_across() {
+        let i = nalgebra::Matrix3::new(
+            0.004, 0.0003, 0.0001, //
+            0.0003, 0.0175, -0.0002, //
+            0.0001, -0.0002, 0.005,
+        );
+        let a = Vector3::y();
+        let p = axial_principal(&i, &a);
+        assert_eq!(p[(1, 1)], i[(1, 1)]);
+        for k in [0, 2] {
+            assert_eq!(p[(1, k)], 0.0);
+            assert_eq!(p[(k, 1)], 0.0);
+        }
+        assert_eq!(p[(0, 2)], i[(0, 2)]);
+        // (I⁻¹)_aa of the result is 1/I_aa: what a revolute joint about a turns with.
+        let inv = p.try_inverse().unwrap();
+        assert!((inv[(1, 1)] * i[(1, 1)] - 1.0).abs() < 1e-12);
+    }
+}
