@@ -356,3 +356,33 @@ fn sphere_cap_potential_is_consistent_with_its_force() {
         h.heave_stiffness_n_m
     );
 }
+
+/// The step the radiation memory allows is that of the memories the state carries: on a
+/// vertical shaft the heave memory's alone (its real pole at −72.4 rad/s: 36.6 ms), tilted
+/// also the surge memory's (its pair −93 ± 85i rad/s: 20.5 ms). A level run at 30 ms is
+/// stable and within 1e-5 of the file's 20 ms; tilted 5°, 30 ms is refused naming the
+/// step, the pole and the bound.
+#[test]
+fn the_step_bound_is_the_carried_memories() {
+    let at = |set: &[&str]| {
+        let setup = run::setup(&scenario("thesis/ch3-case2.toml", set)).unwrap();
+        run_model(twin::ModelKind::Lumped, &setup).map(|o| o.summary)
+    };
+    let level = at(&["simulation.dt_s=0.03"]).unwrap();
+    let file = at(&[]).unwrap();
+    let d = (level.generated_energy_j - file.generated_energy_j).abs() / file.generated_energy_j;
+    assert!(d < 1e-5, "30 ms against 20 ms: {d:.2e}");
+    for (set, pole, bound) in [
+        (&["simulation.dt_s=0.04"][..], "72.4 rad/s", "0.03656 s"),
+        (
+            &["simulation.dt_s=0.03", "frame.tilt_deg=5"][..],
+            "126.4 rad/s",
+            "0.02053 s",
+        ),
+    ] {
+        let e = at(set).unwrap_err().to_string();
+        for needle in ["simulation.dt_s", "too large for stability", pole, bound] {
+            assert!(e.contains(needle), "{set:?}: {e}");
+        }
+    }
+}

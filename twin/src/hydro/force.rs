@@ -830,11 +830,30 @@ impl BuoyHydro {
     /// The largest step RK4 is stable at on the radiation memory (infinite without it):
     /// [`RadiationMemory::rk4_stable_dt_s`] of both models.
     pub fn rk4_stable_dt_s(&self) -> f64 {
+        self.rk4_stable_dt_of_s(true)
+    }
+
+    /// [`Self::rk4_stable_dt_s`] over the memories a state carries: the heave memory's
+    /// alone without the surge memory (`surge_memory` false, a vertical shaft, whose
+    /// surge memory stays at rest outside the state).
+    pub fn rk4_stable_dt_of_s(&self, surge_memory: bool) -> f64 {
         match &self.radiation {
-            Radiation::Memory { models, .. } => {
+            Radiation::Memory { models, .. } if surge_memory => {
                 models[0].rk4_stable_dt_s.min(models[1].rk4_stable_dt_s)
             }
+            Radiation::Memory { models, .. } => models[1].rk4_stable_dt_s,
             _ => f64::INFINITY,
+        }
+    }
+
+    /// [`Self::fastest_pole_rad_s`] over the memories a state carries.
+    pub fn fastest_pole_of_rad_s(&self, surge_memory: bool) -> f64 {
+        match &self.radiation {
+            Radiation::Memory { models, .. } if surge_memory => models[0]
+                .fastest_pole_rad_s
+                .max(models[1].fastest_pole_rad_s),
+            Radiation::Memory { models, .. } => models[1].fastest_pole_rad_s,
+            _ => 0.0,
         }
     }
 

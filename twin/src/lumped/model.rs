@@ -417,11 +417,13 @@ impl LumpedEquations {
         self.surge_memory = self.sin_b != 0.0 || self.paths.radiation.0 != 0.0;
     }
 
-    /// Largest step RK4 stays stable at on the radiation memory: every pole within 95 %
-    /// of the stability region along its ray ([`BuoyHydro::rk4_stable_dt_s`]; for the
-    /// study's buoy the surge pair −93 ± 85i rad/s gives 20.5 ms).
+    /// Largest step RK4 stays stable at on the radiation memory the state carries: every
+    /// pole within 95 % of the stability region along its ray
+    /// ([`BuoyHydro::rk4_stable_dt_of_s`]; for the study's buoy the surge pair
+    /// −93 ± 85i rad/s gives 20.5 ms, the heave memory alone, on a vertical shaft, its
+    /// real pole at −72.4 rad/s 36.6 ms).
     pub fn max_stable_dt_s(&self) -> f64 {
-        self.hydro.rk4_stable_dt_s()
+        self.hydro.rk4_stable_dt_of_s(self.surge_memory)
     }
 
     /// Largest sub-step that resolves an end-stop contact of the free buoy (ω·dt ≤ ¼
@@ -442,7 +444,7 @@ impl LumpedEquations {
                 "simulation.dt_s = {dt_s} s is too large for stability: the radiation memory's \
                  fastest pole is {:.1} rad/s, so the step must be at most {max:.5} s (95 % of \
                  RK4's stability region along each pole's ray)",
-                self.hydro.fastest_pole_rad_s()
+                self.hydro.fastest_pole_of_rad_s(self.surge_memory)
             )));
         }
         Ok(())
