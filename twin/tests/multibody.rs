@@ -301,7 +301,7 @@ fn gear_ratio_must_match_the_urdf() {
     );
 }
 
-/// On a level fixed frame the turning links and the shaft are on locked axes, with no
+/// On a fixed frame the turning links and the shaft are on locked axes, with no
 /// joint for the solver; on the tilt servo (`frame.tilt_servo = true`: the frame is a dynamic body the servo
 /// holds at its tilt) they are on Rapier's revolute joints. The two mechanisms turn
 /// alike: window energies and amplitude within 2e-5 (measured: 3.6e-6, what the servo's
@@ -334,9 +334,14 @@ fn links_on_locked_axes_turn_as_on_revolute_joints() {
             (joints, out.summary)
         };
         let ((locked_joints, locked), (jointed_joints, jointed)) = (at(false), at(true));
-        // None on the level fixed frame (the shaft on locked axes too); on the servo the
+        // None on the fixed frame (the shaft on locked axes too); on the servo the
         // tilt joint, the shaft's prismatic joint and five revolute joints.
         assert_eq!((locked_joints, jointed_joints), (0, 7), "tilt {tilt}°");
+        // Tilted, the fixed frame's shaft is on locked axes as well.
+        let tilted =
+            run::setup(&scenario("thesis/ch3-case2.toml", &["frame.tilt_deg=10"])).unwrap();
+        let model = twin::multibody::build(&tilted, CouplingParams::default()).unwrap();
+        assert_eq!(model.solver_joints(), 0);
         for (name, a, b) in [
             (
                 "generated energy",

@@ -116,10 +116,10 @@ fn insert_frame(
 }
 
 /// The buoy body (its URDF link, scaled to `body_mass_kg` with its added mass) at its
-/// pose, on the prismatic shaft joint to the frame; on a fixed frame whose shaft lies
-/// along a world axis (a level frame) on locked axes instead, every rotation and the
-/// translations across the shaft, and no joint (`None`): its reactions are then the
-/// applied loads across the shaft ([`MultibodyModel::measured_reactions_n`]).
+/// pose, on the prismatic shaft joint to a frame that moves; on a fixed frame with no
+/// joint (`None`) but its rotations and the world's translations across the shaft locked
+/// ([`locked_shaft`]), the model applying only the loads along the shaft (the bushings'
+/// reactions are then the loads across it, [`MultibodyModel::measured_reactions_n`]).
 fn insert_buoy(
     world: &mut PhysicsWorld,
     (frame, frame_fixed): (RigidBodyHandle, bool),
@@ -132,11 +132,7 @@ fn insert_buoy(
     buoy_link.mass_kg = body_mass_kg;
     buoy_link.inertia_kg_m2 *= inertia_scale;
     let axis_frame = shaft_j.parent_from_joint.rotation * shaft_j.axis.into_inner();
-    let locked = if frame_fixed {
-        locked_prismatic(&(frame_world.rotation * axis_frame))
-    } else {
-        None
-    };
+    let locked = frame_fixed.then(|| locked_shaft(&(frame_world.rotation * axis_frame)));
     let mut builder = RigidBodyBuilder::dynamic().pose(pose_of(buoy_world));
     if let Some(axes) = locked {
         builder = builder.locked_axes(axes).gyroscopic_forces_enabled(false);
@@ -157,35 +153,31 @@ fn insert_buoy(
     (buoy, Some(shaft_joint))
 }
 
-/// The locked axes that make a body a prismatic joint along `axis_world` on a fixed
-/// frame: every rotation and the translations across it; `None` unless it lies along a
-/// world axis (within 1e-12).
-fn locked_prismatic(axis_world: &Vector3<f64>) -> Option<LockedAxes> {
-    world_axis(axis_world).map(|k| locked_all_but(Some(k), None))
-}
-
-/// Every world axis locked but the translation along `free_translation` and the
-/// rotation about `free_rotation` (0, 1, 2: x, y, z).
-fn locked_all_but(free_translation: Option<usize>, free_rotation: Option<usize>) -> LockedAxes {
+/// The locked axes of a shaft along `axis_world` on a fixed frame: every rotation and the
+/// translations along the world axes across it (within 1e-12; a level shaft keeps only
+/// z, one tilted about y x and z, where the model applies the loads along the shaft
+/// alone, so the velocity stays along it).
+fn locked_shaft(axis_world: &Vector3<f64>) -> LockedAxes {
     const TRANSLATIONS: [LockedAxes; 3] = [
         LockedAxes::TRANSLATION_LOCKED_X,
         LockedAxes::TRANSLATION_LOCKED_Y,
         LockedAxes::TRANSLATION_LOCKED_Z,
     ];
+    (0..3)
+        .filter(|&k| axis_world[k].abs() <= LOCKED_AXIS_TOLERANCE)
+        .fold(LockedAxes::ROTATION_LOCKED, |m, k| m | TRANSLATIONS[k])
+}
+
+/// Every translation and the rotations about the world axes but `free` (0, 1, 2: x, y, z).
+fn locked_all_but_rotation(free: usize) -> LockedAxes {
     const ROTATIONS: [LockedAxes; 3] = [
         LockedAxes::ROTATION_LOCKED_X,
         LockedAxes::ROTATION_LOCKED_Y,
         LockedAxes::ROTATION_LOCKED_Z,
     ];
-    (0..3).fold(LockedAxes::empty(), |mut m, k| {
-        if free_translation != Some(k) {
-            m |= TRANSLATIONS[k];
-        }
-        if free_rotation != Some(k) {
-            m |= ROTATIONS[k];
-        }
-        m
-    })
+    (0..3)
+        .filter(|&k| k != free)
+        .fold(LockedAxes::TRANSLATION_LOCKED, |m, k| m | ROTATIONS[k])
 }
 
 /// The world axis (0, 1, 2) the unit vector `a` lies along, within 1e-12.
@@ -554,7 +546,7 @@ fn locked_revolute(
         return None;
     }
     let free = world_axis(&(pose.rotation * axis_local))?;
-    Some(locked_all_but(None, Some(free)))
+    Some(locked_all_but_rotation(free))
 }
 
 /// The inertia `inertia` (about the centre of mass) without its products between `axis`
@@ -836,16 +828,18 @@ mod tests {
     }
 
     #[test]
-    fn the_shaft_rides_locked_axes_only_along_a_world_axis() {
-        let level = locked_prismatic(&Vector3::z()).unwrap();
+    fn the_shaft_keeps_the_translations_in_its_plane() {
         assert_eq!(
-            level,
+            locked_shaft(&Vector3::z()),
             LockedAxes::ROTATION_LOCKED
                 | LockedAxes::TRANSLATION_LOCKED_X
                 | LockedAxes::TRANSLATION_LOCKED_Y
         );
         let tilted_axis = tilted(0.17).rotation * Vector3::z();
-        assert_eq!(locked_prismatic(&tilted_axis), None);
+        assert_eq!(
+            locked_shaft(&tilted_axis),
+            LockedAxes::ROTATION_LOCKED | LockedAxes::TRANSLATION_LOCKED_Y
+        );
     }
 
     #[test]

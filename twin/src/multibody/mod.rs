@@ -225,7 +225,7 @@ pub struct MultibodyModel {
     gears: Vec<RigidBodyHandle>,
     tilt_joint: Option<ImpulseJointHandle>,
     /// The buoy's prismatic joint on the frame (its reaction is the side load); `None`
-    /// on a level fixed frame, where the buoy rides locked axes.
+    /// on a fixed frame, where the buoy rides locked axes.
     shaft_joint: Option<ImpulseJointHandle>,
     /// The loads applied to the buoy across the shaft over the last step, as force along
     /// the frame's x (N) and moment about its y at the centre of mass (N·m): on locked

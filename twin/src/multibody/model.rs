@@ -246,10 +246,17 @@ impl MultibodyModel {
         }
         let p_contact = p;
         self.buoy_across = (f_hydro.dot(&x_f), torque.dot(&(f.rotation * Vector3::y())));
+        // On locked axes (no shaft joint) the shaft takes only the loads along itself:
+        // the bushings take the rest (`buoy_across`), and the velocity stays along it.
+        let locked = self.shaft_joint.is_none();
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
-            b.add_force(v(&f_hydro), true);
-            if torque != Vector3::zeros() {
-                b.add_torque(v(&torque), true);
+            if locked {
+                b.add_force(v(&(e * f_hydro.dot(&e))), true);
+            } else {
+                b.add_force(v(&f_hydro), true);
+                if torque != Vector3::zeros() {
+                    b.add_torque(v(&torque), true);
+                }
             }
         }
         let control = self.control_force_n;
@@ -392,8 +399,11 @@ impl MultibodyModel {
             self.buoy_across.0 += sep.dot(&x_f) / h;
             self.buoy_across.1 += arm.cross(&sep).dot(&y) / h;
         }
+        let locked = self.shaft_joint.is_none();
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
             match p_contact {
+                // On locked axes the bushings take the separating impulses.
+                _ if locked => b.apply_impulse(v(&(e * gen[L])), true),
                 Some(pc) if sep != Vector3::zeros() => {
                     b.apply_impulse(v(&(e * gen[L])), true);
                     b.apply_impulse_at_point(v(&sep), v(&pc.coords), true);
@@ -898,8 +908,8 @@ impl MultibodyModel {
 
     /// How many of Rapier's impulse joints the solver assembles each step: on a frame
     /// that moves (the tilt servo) the tilt joint, the shaft's prismatic joint and a
-    /// revolute joint per turning link; on a fixed frame the turning links are on locked
-    /// axes instead, and on a level one the shaft too (none).
+    /// revolute joint per turning link; on a fixed frame none, the links and the shaft
+    /// on locked axes instead.
     pub fn solver_joints(&self) -> usize {
         self.world.impulse_joints.len()
     }
