@@ -859,12 +859,7 @@ impl BuoyHydro {
 
     /// The fastest radiation pole (rad/s; 0 without memory).
     pub fn fastest_pole_rad_s(&self) -> f64 {
-        match &self.radiation {
-            Radiation::Memory { models, .. } => models[0]
-                .fastest_pole_rad_s
-                .max(models[1].fastest_pole_rad_s),
-            _ => 0.0,
-        }
+        self.fastest_pole_of_rad_s(true)
     }
 
     /// Drag reference areas (surge, heave) at heave displacement `heave_m`: the

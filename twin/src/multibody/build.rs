@@ -252,7 +252,7 @@ impl MultibodyModel {
             params.tilt_servo,
         );
 
-        // Buoy on the prismatic shaft joint.
+        // Buoy on the shaft: on its prismatic joint, or on locked axes on a fixed frame.
         let buoy_urdf = link_of(&mechanism, "buoy")?;
         let shaft_j = joint_of(&mechanism, "shaft")?;
         let frame_fixed = world.bodies[frame].is_fixed();

@@ -246,9 +246,9 @@ impl MultibodyModel {
         }
         let p_contact = p;
         self.buoy_across = (f_hydro.dot(&x_f), torque.dot(&(f.rotation * Vector3::y())));
-        // On locked axes (no shaft joint) the shaft takes only the loads along itself:
-        // the bushings take the rest (`buoy_across`), and the velocity stays along it.
-        let locked = self.shaft_joint.is_none();
+        // On locked axes the shaft takes only the loads along itself: the bushings take
+        // the rest (`buoy_across`), and the velocity stays along it.
+        let locked = self.shaft_locked();
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
             if locked {
                 b.add_force(v(&(e * f_hydro.dot(&e))), true);
@@ -399,7 +399,7 @@ impl MultibodyModel {
             self.buoy_across.0 += sep.dot(&x_f) / h;
             self.buoy_across.1 += arm.cross(&sep).dot(&y) / h;
         }
-        let locked = self.shaft_joint.is_none();
+        let locked = self.shaft_locked();
         if let Some(b) = self.world.bodies.get_mut(self.buoy) {
             match p_contact {
                 // On locked axes the bushings take the separating impulses.
@@ -433,6 +433,11 @@ impl MultibodyModel {
                 b.apply_torque_impulse(v(&(y * p_out)), true);
             }
         }
+    }
+
+    /// Whether the shaft rides locked axes (no prismatic joint: a fixed frame).
+    fn shaft_locked(&self) -> bool {
+        self.shaft_joint.is_none()
     }
 
     /// The shaft joint `j`'s reaction on the frame (at pose `fr`) over a step of `h`: its
